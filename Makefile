@@ -1,0 +1,19 @@
+# The two commands of README.md. Both set the machine up first (scripts/setup.sh is idempotent).
+.PHONY: setup demo test test-fast lint
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	.venv/bin/apprentice demo --out out/demo
+
+# pytest exits 5 when it collected no tests: that is a failure, not a pass.
+test: setup
+	@.venv/bin/python -m pytest; s=$$?; \
+	if [ $$s -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$s
+
+test-fast: setup
+	.venv/bin/python -m pytest -m "not slow"
+
+lint: setup
+	.venv/bin/ruff check src tests benchmarks

@@ -1,0 +1,7 @@
+"""Apprentice: teach an industrial robot arm by talking to it and guiding it by hand.
+
+The system around the :mod:`dmpplus` movement library: a message bus, a knowledge base, a dialogue
+system, speech, and a simulated KUKA LBR iiwa driven by a Learn-Adapt-Produce controller.
+"""
+
+__version__ = "0.1.0"

@@ -1,0 +1,65 @@
+"""The ``apprentice`` command and its sub-commands.
+
+Each sub-command lives in the module of the part it belongs to; that module provides
+``add_arguments(parser)`` and ``run(args) -> int``. Modules are imported only when their
+sub-command runs, so ``apprentice --help`` stays fast and one part's heavy dependencies
+(MuJoCo, pocketsphinx, ...) are loaded only when needed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+#: sub-command name -> (module providing add_arguments/run, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "fit": ("apprentice.commands.fit", "fit a DMP+ model to a demonstration CSV and plot it"),
+    "reproduce": (
+        "apprentice.experiments.reproduce",
+        "reproduce the paper's experiments on the UJI Pen Characters",
+    ),
+    "demo": ("apprentice.robot.demo", "run the gluing demonstration end to end (the main job)"),
+    "chat": ("apprentice.dialogue.chat", "talk to the robot apprentice (typed, scripted or spoken)"),
+    "nlu": ("apprentice.dialogue.nlu_cli", "print the NLU frame of an utterance as JSON"),
+    "kb": ("apprentice.knowledge.cli", "query, validate and serve the knowledge base"),
+    "listen": ("apprentice.speech.listen", "recognise a WAV file: n-best, correction and frame"),
+    "say": ("apprentice.speech.say", "speak a sentence to a WAV file"),
+    "speech-bench": ("apprentice.speech.bench", "benchmark recognition and correction"),
+}
+
+
+def _load(name: str):
+    module_name = SUBCOMMANDS[name][0]
+    return importlib.import_module(module_name)
+
+
+def build_parser(argv: list[str]) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="apprentice",
+        description="Teach a robot arm by talking to it and guiding it by hand.",
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    wanted = next((a for a in argv if a in SUBCOMMANDS), None)
+    for name, (_, help_text) in SUBCOMMANDS.items():
+        sp = sub.add_parser(name, help=help_text, description=help_text)
+        # Only the chosen sub-command's module is imported (for its own arguments).
+        if name == wanted:
+            _load(name).add_arguments(sp)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser(argv).parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
+    )
+    return int(_load(args.command).run(args) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
