@@ -1,0 +1,403 @@
+"""Tests of the message bus: topics, priorities, services, units, transports, messages."""
+
+from __future__ import annotations
+
+import asyncio
+import doctest
+import threading
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from pydantic import ValidationError
+
+import apprentice.bus
+from apprentice.bus import (
+    Bus,
+    InProcessTransport,
+    Priority,
+    ServiceError,
+    SubscriptionClosed,
+    Unit,
+)
+from apprentice.messages import (
+    TOPIC_TYPES,
+    Alarm,
+    Prompt,
+    RobotState,
+    SkillEvent,
+    StopRequest,
+    StopResponse,
+    TaskParameters,
+    TaskParameterSnapshot,
+    Utterance,
+    ValidationReport,
+    Violation,
+    register_topic,
+    services,
+    topics,
+)
+
+
+def run(coro):
+    return asyncio.run(asyncio.wait_for(coro, 5))
+
+
+def state(**kw) -> RobotState:
+    base = dict(stamp=0.0, heartbeat=0.0, joint_positions=(0.0,) * 7, joint_velocities=(0.0,) * 7)
+    base.update(kw)
+    return RobotState(**base)
+
+
+@pytest.fixture(params=[False, True], ids=["objects", "json-wire"])
+def transport(request):
+    return InProcessTransport(serialise=request.param)
+
+
+def test_module_docstring_example_runs():
+    assert doctest.testmod(apprentice.bus).failed == 0
+
+
+def test_handler_receives_messages_in_order(transport):
+    async def main():
+        got = []
+        async with Bus(transport) as bus:
+            bus.subscribe(topics.PROMPT, lambda m: got.append(m.text))
+            for i in range(5):
+                bus.publish(topics.PROMPT, Prompt(text=str(i)))
+            await asyncio.sleep(0.01)
+        return got
+
+    assert run(main()) == ["0", "1", "2", "3", "4"]
+
+
+def test_async_handler_and_several_subscribers(transport):
+    async def main():
+        a, b = [], []
+
+        async def slow(m):
+            await asyncio.sleep(0)
+            a.append(m.text)
+
+        async with Bus(transport) as bus:
+            bus.subscribe(topics.PROMPT, slow)
+            bus.subscribe(topics.PROMPT, lambda m: b.append(m.text))
+            bus.publish(topics.PROMPT, Prompt(text="x"))
+            bus.publish("other/topic", Prompt(text="not for them"))
+            await asyncio.sleep(0.01)
+        return a, b
+
+    assert run(main()) == (["x"], ["x"])
+
+
+def test_raising_subscriber_is_logged_and_does_not_kill_the_bus(caplog):
+    async def main():
+        good = []
+
+        def bad(m):
+            raise RuntimeError("boom")
+
+        async with Bus() as bus:
+            bad_sub = bus.subscribe(topics.PROMPT, bad)
+            bus.subscribe(topics.PROMPT, lambda m: good.append(m.text))
+            inline_bad = bus.subscribe(topics.PROMPT, bad, inline=True)
+            bus.publish(topics.PROMPT, Prompt(text="1"))
+            bus.publish(topics.PROMPT, Prompt(text="2"))
+            await asyncio.sleep(0.01)
+        return good, bad_sub.errors, inline_bad.errors
+
+    good, errors, inline_errors = run(main())
+    assert good == ["1", "2"]
+    assert errors == 2 and inline_errors == 2
+    assert "boom" in caplog.text
+
+
+def test_urgent_messages_and_topic_priorities_preempt():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe(
+                {"dialogue/frame": Priority.NORMAL, "gui/button": Priority.HIGH, topics.ALARM: 0}
+            )
+            bus.publish("dialogue/frame", Prompt(text="n1"))
+            bus.publish("dialogue/frame", Prompt(text="n2"))
+            bus.publish("gui/button", Prompt(text="h1"))
+            bus.publish(topics.ALARM, Alarm(source="t", kind="k", message="stop!"))
+            bus.publish("dialogue/frame", Prompt(text="u", urgent=True))
+            out = []
+            for _ in range(5):
+                d = await inbox.get()
+                out.append((d.topic, getattr(d.message, "text", None), d.priority))
+            return out
+
+    out = run(main())
+    assert [o[2] for o in out] == [100, 100, 10, 0, 0]
+    assert out[0][0] == topics.ALARM  # urgent, first to arrive among the urgent ones
+    assert [o[1] for o in out[1:]] == ["u", "h1", "n1", "n2"]
+
+
+def test_discard_drops_stale_messages_below_priority():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe("t")
+            for i in range(3):
+                bus.publish("t", Prompt(text=str(i)))
+            bus.publish("t", Prompt(text="stop", urgent=True))
+            dropped = inbox.discard(below=Priority.URGENT)
+            first = await inbox.get()
+            return dropped, first.message.text, inbox.pending
+
+    assert run(main()) == (3, "stop", 0)
+
+
+def test_bounded_queue_drops_oldest_of_lowest_priority():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe("t", maxsize=3)
+            bus.publish("t", Prompt(text="urgent", urgent=True))
+            for i in range(5):
+                bus.publish("t", Prompt(text=str(i)))
+            texts = [inbox.get_nowait().message.text for _ in range(inbox.pending)]
+            return texts, inbox.dropped
+
+    assert run(main()) == (["urgent", "3", "4"], 3)
+
+
+def test_close_ends_iteration_and_wakes_getter():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe("t")
+            waiter = asyncio.ensure_future(inbox.get())
+            await asyncio.sleep(0)
+            inbox.close()
+            with pytest.raises(SubscriptionClosed):
+                await waiter
+            bus.publish("t", Prompt(text="late"))  # no longer delivered
+            return [d async for d in inbox]
+
+    assert run(main()) == []
+
+
+def test_publish_checks_registered_types():
+    bus = Bus()
+    with pytest.raises(TypeError, match="'robot/state' carries RobotState"):
+        bus.publish(topics.ROBOT_STATE, Prompt(text="x"))
+    with pytest.raises(TypeError, match="expected a Message"):
+        bus.publish("any", {"text": "x"})
+
+
+def test_handler_subscription_needs_a_loop_and_inline_needs_handler():
+    bus = Bus()
+    with pytest.raises(RuntimeError, match="running event loop"):
+        bus.subscribe("t", print)
+    with pytest.raises(ValueError, match="inline"):
+        bus.subscribe("t", inline=True)
+    with pytest.raises(ValueError, match="empty"):
+        bus.subscribe([])
+
+
+def test_publish_from_another_thread_reaches_the_loop():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe(topics.ROBOT_STATE)
+            t = threading.Thread(
+                target=lambda: [bus.publish(topics.ROBOT_STATE, state(stamp=i)) for i in range(10)]
+            )
+            t.start()
+            t.join()
+            return [(await inbox.get()).message.stamp for _ in range(10)]
+
+    assert run(main()) == [float(i) for i in range(10)]
+
+
+def test_services_sync_async_errors(transport):
+    async def main():
+        stops = []
+
+        def stop(req: StopRequest) -> StopResponse:
+            stops.append(req.reason)
+            return StopResponse(stopped=True, message="ok")
+
+        async def echo(req):
+            await asyncio.sleep(0)
+            return Prompt(text=req.text.upper())
+
+        def broken(req):
+            raise ValueError("bad request")
+
+        async with Bus(transport) as bus:
+            bus.advertise(services.ROBOT_STOP, stop)
+            bus.advertise("echo", echo)
+            bus.advertise("broken", broken)
+            # a sync handler has acted before call_nowait returns
+            fut = bus.call_nowait(services.ROBOT_STOP, StopRequest(reason="test", source="me"))
+            assert stops == ["test"] and fut.done() and fut.result().stopped
+            assert (await bus.call("echo", Prompt(text="hi"))).text == "HI"
+            with pytest.raises(ServiceError, match="bad request"):
+                await bus.call("broken", Prompt(text="x"))
+            with pytest.raises(ServiceError, match="no unit serves"):
+                await bus.call("missing", Prompt(text="x"))
+            with pytest.raises(ValueError, match="already advertised"):
+                bus.advertise("echo", echo)
+            with pytest.raises(TypeError, match="carries StopRequest"):
+                bus.call_nowait(services.ROBOT_STOP, Prompt(text="x"))
+
+    run(main())
+
+
+def test_service_call_times_out():
+    async def main():
+        async def never(req):
+            await asyncio.sleep(10)
+
+        async with Bus() as bus:
+            bus.advertise("slow", never)
+            with pytest.raises(TimeoutError):
+                await bus.call("slow", Prompt(text="x"), timeout=0.05)
+
+    run(main())
+
+
+def test_call_from_another_thread():
+    async def main():
+        async def echo(req):
+            return Prompt(text=req.text + "!")
+
+        async with Bus() as bus:
+            bus.advertise("echo", echo)
+            fut = await asyncio.to_thread(bus.call_nowait, "echo", Prompt(text="hey"))
+            return (await asyncio.wrap_future(fut)).text
+
+    assert run(main()) == "hey!"
+
+
+class Counter(Unit):
+    def __init__(self, bus):
+        super().__init__(bus)
+        self.ticks = 0
+        self.seen = []
+        self.stopped_hook = False
+
+    async def on_start(self):
+        self.subscribe(topics.PROMPT, lambda m: self.seen.append(m.text))
+        self.advertise("count", lambda req: Prompt(text=str(self.ticks)))
+        self.every(0.01, self._tick)
+
+    def _tick(self):
+        self.ticks += 1
+        if self.ticks == 2:
+            raise RuntimeError("a bad tick is logged, ticking goes on")
+
+    async def on_stop(self):
+        self.stopped_hook = True
+
+
+def test_unit_lifecycle_releases_everything():
+    async def main():
+        async with Bus() as bus:
+            unit = Counter(bus)
+            async with unit:
+                assert unit.running
+                await unit.start()  # idempotent
+                bus.publish(topics.PROMPT, Prompt(text="a"))
+                await asyncio.sleep(0.06)
+                count = int((await bus.call("count", Prompt(text=""))).text)
+            ticks_at_stop = unit.ticks
+            await asyncio.sleep(0.03)
+            bus.publish(topics.PROMPT, Prompt(text="after stop"))
+            await asyncio.sleep(0)
+            with pytest.raises(ServiceError):
+                await bus.call("count", Prompt(text=""))
+            await unit.stop()  # idempotent
+            return unit, count, ticks_at_stop
+
+    unit, count, ticks_at_stop = run(main())
+    assert count >= 3 and unit.ticks == ticks_at_stop
+    assert unit.seen == ["a"] and unit.stopped_hook and not unit.running
+
+
+def test_every_rejects_bad_period():
+    async def main():
+        async with Bus() as bus, Unit(bus) as unit:
+            with pytest.raises(ValueError, match="period_s"):
+                unit.every(0, lambda: None)
+
+    run(main())
+
+
+# --------------------------------------------------------------------------- messages
+
+EXAMPLES = [
+    TaskParameters(
+        task="t",
+        figurine="figurine_one",
+        part="head",
+        speed_mm_s=30,
+        glue_type="point",
+        point_spacing_mm=5,
+    ),
+    TaskParameterSnapshot(stamp=1.0, seq=3, tasks=(TaskParameters(task="a"),)),
+    state(tool_position=(0.1, 0.2, 0.3), glue_level_ml=12.5, safety_break=True),
+    Alarm(source="watchdog", kind="heartbeat", message="late", details={"late_s": 0.2}),
+    StopRequest(reason="r", source="s"),
+    StopResponse(stopped=True),
+    SkillEvent(skill="execute", event="progress", progress=0.5),
+    Utterance(text="glue the head"),
+    Prompt(text="Shall I glue the head?"),
+    ValidationReport(ok=False, violations=(Violation(code="c", params={"a": 1}, text="t"),)),
+]
+
+
+@pytest.mark.parametrize("message", EXAMPLES, ids=lambda m: type(m).__name__)
+def test_messages_roundtrip_json(message):
+    assert type(message).from_json(message.to_json()) == message
+
+
+def test_messages_are_frozen_and_validated():
+    p = TaskParameters(speed_mm_s=20)
+    with pytest.raises(ValidationError):
+        p.speed_mm_s = 30
+    with pytest.raises(ValidationError, match="speed_mm_s"):
+        TaskParameters(speed_mm_s=-1)
+    with pytest.raises(ValidationError, match="glue_type"):
+        TaskParameters(glue_type="spray")
+    with pytest.raises(ValidationError, match="extra"):
+        TaskParameters(colour="red")
+
+
+def test_task_parameters_missing_and_merged():
+    p = TaskParameters(figurine="figurine_one", glue_type="point")
+    assert p.missing() == ["part", "speed_mm_s", "point_spacing_mm"]
+    q = p.merged(TaskParameters(glue_type="continuous", part="head", speed_mm_s=20))
+    assert q.missing() == [] and q.figurine == "figurine_one" and q.glue_type == "continuous"
+
+
+def test_register_topic():
+    class Frame(Prompt):
+        pass
+
+    register_topic("test/frame", Frame)
+    register_topic("test/frame", Frame)  # same type again is fine
+    assert TOPIC_TYPES["test/frame"] is Frame
+    with pytest.raises(ValueError, match="already registered"):
+        register_topic("test/frame", Prompt)
+    with pytest.raises(TypeError):
+        register_topic("test/other", dict)
+
+
+@given(st.lists(st.tuples(st.sampled_from(["a", "b", "c"]), st.booleans()), max_size=40))
+def test_property_inbox_order_is_priority_then_fifo(items):
+    prio = {"a": 0, "b": 5, "c": -3}
+
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe(prio)
+            for i, (topic, urgent) in enumerate(items):
+                bus.publish(topic, Prompt(text=str(i), urgent=urgent))
+            return [inbox.get_nowait() for _ in range(inbox.pending)]
+
+    out = asyncio.run(main())
+    expected = sorted(
+        range(len(items)),
+        key=lambda i: (-(100 if items[i][1] else prio[items[i][0]]), i),
+    )
+    assert [int(d.message.text) for d in out] == expected
