@@ -1,0 +1,210 @@
+"""Kinaesthetic teaching: an operator guides the compliant arm by hand; the robot records itself.
+
+In simulation the operator is a :class:`VirtualOperator`: a hand that holds the glue head and
+pulls it, through the stiffness and damping of a human arm, towards a point that moves along the
+intended outline. The point moves with a human-like velocity profile (minimum jerk, Flash & Hogan
+1985, over the arc length of each stroke, so the hand slows down at the corners between strokes)
+plus physiological tremor (a few tenths of a millimetre at 8--12 Hz) and a slow wander. The hand
+also keeps the nozzle pointing down, by a torque proportional to its tilt.
+
+The arm is in compliant mode (gravity-compensated, lightly damped), and what is recorded at 50 Hz
+is the robot's own measurement: the joint angles of the simulated joints and the nozzle tip from
+their forward kinematics, never the intended path.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.simulation import SimulatedIiwa
+
+__all__ = ["TeachingResult", "VirtualOperator", "minimum_jerk", "teach"]
+
+logger = logging.getLogger(__name__)
+
+
+def minimum_jerk(tau: np.ndarray) -> np.ndarray:
+    """Minimum-jerk position profile :math:`10\\tau^3 - 15\\tau^4 + 6\\tau^5` on [0, 1]."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10 - 15 * tau + 6 * tau**2)
+
+
+@dataclass
+class VirtualOperator:
+    """A simulated human hand tracing a path with the glue head.
+
+    Parameters
+    ----------
+    path_mm : array, shape (n_points, 3)
+        The intended nozzle tip path, workpiece frame, mm.
+    strokes : sequence of float
+        Arc lengths (mm) where the hand slows to a halt between strokes (corners), besides the
+        path's ends; each stroke is traced with a minimum-jerk profile.
+    mean_speed : float
+        Mean tip speed along the path, mm/s.
+    tremor_mm : float
+        Amplitude of the physiological tremor, mm.
+    seed : int
+        Seed of the tremor's phases and of the wander.
+    stiffness, damping : float
+        Translational stiffness (N/m) and damping (N s/m) of the hand.
+    rot_stiffness, rot_damping : float
+        The same for the tilt of the nozzle (N m / rad, N m s / rad).
+    """
+
+    path_mm: np.ndarray
+    strokes: tuple[float, ...] = ()
+    mean_speed: float = 40.0
+    tremor_mm: float = 0.25
+    seed: int = 0
+    stiffness: float = 2500.0
+    damping: float = 80.0
+    rot_stiffness: float = 40.0
+    rot_damping: float = 2.0
+
+    def __post_init__(self) -> None:
+        path = np.asarray(self.path_mm, dtype=float)
+        if path.ndim != 2 or path.shape[1] != 3 or len(path) < 2:
+            raise ValueError(f"path_mm must have shape (n_points >= 2, 3), got {path.shape}")
+        if self.mean_speed <= 0:
+            raise ValueError(f"mean_speed must be > 0 mm/s, got {self.mean_speed}")
+        self.path_mm = path
+        self._s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        inner = sorted(float(b) for b in self.strokes if 0.0 < b < self._s[-1])
+        self._bounds = np.array([0.0, *inner, self._s[-1]])
+        self._t_bounds = np.concatenate([[0.0], np.cumsum(np.diff(self._bounds) / self.mean_speed)])
+        rng = np.random.default_rng(self.seed)
+        self._freqs = rng.uniform(8.0, 12.0, (2, 3))
+        self._phases = rng.uniform(0, 2 * np.pi, (2, 3))
+        self._wander_freqs = rng.uniform(0.2, 0.6, (2, 3))
+        self._wander_phases = rng.uniform(0, 2 * np.pi, (2, 3))
+
+    @property
+    def duration(self) -> float:
+        """Time to trace the whole path, s."""
+        return float(self._t_bounds[-1])
+
+    def intended(self, t: np.ndarray | float) -> np.ndarray:
+        """Where the hand means the tip to be at ``t`` (s from the start), mm, shape (..., 3)."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        k = np.clip(np.searchsorted(self._t_bounds, t, side="right") - 1, 0, len(self._bounds) - 2)
+        t0, t1 = self._t_bounds[k], self._t_bounds[k + 1]
+        s = self._bounds[k] + minimum_jerk((t - t0) / (t1 - t0)) * (
+            self._bounds[k + 1] - self._bounds[k]
+        )
+        return np.stack([np.interp(s, self._s, self.path_mm[:, j]) for j in range(3)], axis=-1)
+
+    def tremor(self, t: np.ndarray | float) -> np.ndarray:
+        """Tremor and wander of the hand at time ``t`` (s), mm, shape (..., 3)."""
+        t = np.asarray(t, dtype=float)[..., None, None]
+        shake = np.sin(2 * np.pi * self._freqs * t + self._phases).sum(axis=-2) / 2
+        wander = np.sin(2 * np.pi * self._wander_freqs * t + self._wander_phases).sum(axis=-2) / 2
+        return self.tremor_mm * shake + 0.6 * self.tremor_mm * wander
+
+
+@dataclass(frozen=True)
+class TeachingResult:
+    """What a teaching session produced.
+
+    Attributes
+    ----------
+    demonstration : Demonstration
+        The recording at 50 Hz: measured joints and their forward kinematics.
+    intended : array, shape (n_samples, 3)
+        Where the operator meant the tip to be at each recorded instant, mm (without tremor).
+    path_deviation_mm : array, shape (n_samples,)
+        Distance of each recorded tip position from the intended path (the polyline), mm.
+    """
+
+    demonstration: Demonstration
+    intended: np.ndarray
+    path_deviation_mm: np.ndarray
+
+
+def distance_to_polyline(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance of each point (shape (n, 3)) to a polyline (shape (m, 3)), shape (n,)."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    denom = np.maximum((ab * ab).sum(axis=1), 1e-12)
+    out = np.empty(len(points))
+    for i, p in enumerate(points):
+        u = np.clip(((p - a) * ab).sum(axis=1) / denom, 0.0, 1.0)
+        out[i] = np.sqrt((((a + u[:, None] * ab) - p) ** 2).sum(axis=1).min())
+    return out
+
+
+def teach(
+    robot: SimulatedIiwa,
+    operator: VirtualOperator,
+    label: str,
+    rest_s: float = 0.3,
+) -> TeachingResult:
+    """Record a kinaesthetic demonstration of ``operator``'s path at the control rate (50 Hz).
+
+    The arm is first driven (in position mode) to the path's start, nozzle down; then it goes
+    compliant and the operator takes it by hand, holds still for ``rest_s``, traces the path,
+    and holds still again for ``rest_s``. Every cycle the measured joints are recorded.
+
+    Parameters
+    ----------
+    robot : SimulatedIiwa
+        The arm (its ``external_wrench`` is the operator's hand during the session).
+    operator : VirtualOperator
+        Who guides it, and along what.
+    label : str
+        Label of the demonstration.
+    rest_s : float
+        Still time before and after the stroke, s.
+    """
+    kin = robot.kinematics
+    start = kin.solve(operator.path_mm[0], robot.read_state().q)
+    if not start.converged:
+        raise ValueError(f"the path's start {operator.path_mm[0]} mm is out of reach")
+    robot.move_to(start.q)
+    robot.set_mode("compliant")
+    t_start = robot.time + rest_s
+    n_cycles = round((operator.duration + 2 * rest_s) / robot.control_period) + 1
+    # The hand's target at every physics step, precomputed (base frame, m and m/s).
+    step = robot.model.opt.timestep
+    t_phys = robot.time + step * np.arange(n_cycles * robot.n_substeps + 2) - t_start
+    target = kin.to_base(operator.intended(t_phys) + operator.tremor(t_phys))
+    target_velocity = np.gradient(kin.to_base(operator.intended(t_phys)), step, axis=0)
+    time0 = robot.time
+    down = kin.down
+    op = operator
+
+    def hand(time, tip, velocity, rotation, angular_velocity):
+        i = round((time - time0) / step)
+        force = op.stiffness * (target[i] - tip) + op.damping * (target_velocity[i] - velocity)
+        tilt = np.cross(rotation[:, 2], down)
+        torque = op.rot_stiffness * tilt - op.rot_damping * angular_velocity
+        return force, torque
+
+    robot.external_wrench = hand
+    t, q = np.empty(n_cycles), np.empty((n_cycles, 7))
+    state = robot.read_state()
+    t0 = state.stamp
+    try:
+        for k in range(n_cycles):
+            t[k], q[k] = state.stamp - t0, state.q
+            if k + 1 < n_cycles:
+                state = robot.wait_cycle()
+    finally:
+        robot.external_wrench = None
+        robot.set_mode("position")
+    position = kin.forward_path(q)
+    demo = Demonstration(t=t, position=position, joints=q, label=label)
+    intended = op.intended(t + t0 - t_start)
+    deviation = distance_to_polyline(position, op.path_mm)
+    logger.info(
+        "taught %r: %d samples at %.1f Hz, deviation from the intended path %.2f mm max",
+        label,
+        demo.n_samples,
+        demo.sample_rate,
+        deviation.max(),
+    )
+    return TeachingResult(demo, intended, deviation)
