@@ -1,0 +1,141 @@
+"""The NLU: text -> :class:`~apprentice.dialogue.frame.Frame`, grammar first, classifier second."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+from apprentice.dialogue.frame import Frame
+from apprentice.dialogue.nlu.classifier import NaiveBayesIntentClassifier
+from apprentice.dialogue.nlu.entities import VALUE_SLOTS, extract
+from apprentice.dialogue.nlu.grammar import RULES
+from apprentice.dialogue.nlu.normalise import Normaliser
+from apprentice.dialogue.nlu.rules import Match, RuleMatcher
+
+__all__ = ["NLU", "Analysis", "default_nlu", "parse"]
+
+log = logging.getLogger(__name__)
+
+_MAX_CHARS = 2000
+_DENIALS = frozenset({"no", "nope", "not", "wrong", "actually", "rather"})
+
+
+@dataclass
+class Analysis:
+    """Every intermediate result of one parse (for ``apprentice nlu --explain`` and tests)."""
+
+    text: str
+    tokens: list[str]
+    delexicalised: list[str]
+    slots: dict
+    matches: list[Match] = field(default_factory=list)
+    classifier: tuple[str, float] | None = None
+    frame: Frame | None = None
+
+
+class NLU:
+    """Rule-based natural-language understanding with a statistical fallback.
+
+    Parameters
+    ----------
+    use_classifier : bool
+        Whether utterances the grammar misses go to the naive Bayes classifier.
+    threshold : float
+        Minimum posterior for the classifier's intent to be accepted; below it the intent is
+        ``"unknown"``.
+    n_training : int
+        Number of grammar-generated utterances the classifier is trained on (with the
+        hand-written variants). Training happens on the first miss, not at construction.
+    """
+
+    def __init__(self, use_classifier: bool = True, threshold: float = 0.6,
+                 n_training: int = 4000):
+        if not 0.0 <= threshold <= 1.0:
+            raise ValueError(f"threshold must be in [0, 1], got {threshold!r}")
+        from apprentice.dialogue.corpus import vocabulary
+
+        self.normalise = Normaliser(vocabulary())
+        self.matcher = RuleMatcher(RULES)
+        self.use_classifier = use_classifier
+        self.threshold = threshold
+        self.n_training = n_training
+        self._classifier: NaiveBayesIntentClassifier | None = None
+
+    @property
+    def classifier(self) -> NaiveBayesIntentClassifier:
+        """The fallback classifier, trained on first use."""
+        if self._classifier is None:
+            from apprentice.dialogue.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
+
+            data = [(t, f.intent) for t, f in generate_utterances(self.n_training, seed=0)]
+            data += list(HAND_WRITTEN_VARIANTS) * 3
+            X = [extract(self.normalise(t))[0] for t, _ in data]
+            self._classifier = NaiveBayesIntentClassifier().fit(X, [i for _, i in data])
+            log.debug("trained the NLU fallback classifier on %d utterances", len(data))
+        return self._classifier
+
+    def analyse(self, text: str) -> Analysis:
+        """Parse ``text`` and keep every intermediate result.
+
+        Raises
+        ------
+        TypeError
+            If ``text`` is not a string.
+        """
+        if not isinstance(text, str):
+            raise TypeError(f"text must be a str, got {type(text).__name__}")
+        tokens = self.normalise(text[:_MAX_CHARS])
+        delex, slots = extract(tokens)
+        analysis = Analysis(text, tokens, delex, slots, self.matcher.matches(delex))
+        analysis.frame = self._decide(analysis)
+        return analysis
+
+    def parse(self, text: str) -> Frame:
+        """The frame of ``text`` (see :class:`~apprentice.dialogue.frame.Frame`)."""
+        return self.analyse(text).frame
+
+    def _decide(self, a: Analysis) -> Frame:
+        slots = dict(a.slots)
+        has_value = any(s in slots for s in VALUE_SLOTS)
+        if a.matches:
+            best = a.matches[0]
+            intent = best.rule.intent
+            slots.update(best.rule.slots)
+            if has_value and intent in ("deny", "affirm", "set_parameters") and (
+                    intent == "deny" or (a.tokens and a.tokens[0] in _DENIALS)):
+                intent = "correct"
+            elif has_value and intent == "affirm":
+                intent = "set_parameters"
+            if intent == "set_parameters" and _only_figurine(slots):
+                intent = "switch_task"
+            return Frame(intent=intent, slots=slots, text=a.text, rule=best.rule.name,
+                         urgent=intent == "stop")
+        if has_value or "number" in slots:
+            intent = "correct" if a.tokens and a.tokens[0] in _DENIALS else "set_parameters"
+            if intent == "set_parameters" and _only_figurine(slots):
+                intent = "switch_task"
+            return Frame(intent=intent, slots=slots, text=a.text, rule="slots_only")
+        if self.use_classifier and a.delexicalised:
+            intent, p = self.classifier.predict(a.delexicalised)
+            a.classifier = (intent, p)
+            if p >= self.threshold:
+                return Frame(intent=intent, slots=slots, text=a.text, source="classifier",
+                             confidence=p, urgent=intent == "stop")
+        return Frame(intent="unknown", slots=slots, text=a.text, source="none", confidence=0.0)
+
+
+def _only_figurine(slots: dict) -> bool:
+    """Naming only a figurine ("the bear") means switching to its task."""
+    return "figurine" in slots and not any(s in slots for s in VALUE_SLOTS if s != "figurine")
+
+
+@lru_cache(maxsize=1)
+def default_nlu() -> NLU:
+    """The process-wide NLU with default settings (built on first call)."""
+    return NLU()
+
+
+def parse(text: str) -> Frame:
+    """Parse ``text`` with :func:`default_nlu`."""
+    return default_nlu().parse(text)

@@ -1,0 +1,72 @@
+"""The rule matcher: finds the grammar rule that best explains a delexicalised utterance."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from apprentice.dialogue.nlu.grammar import RULES, Rule
+
+__all__ = ["Match", "RuleMatcher"]
+
+
+@dataclass(frozen=True)
+class Match:
+    """A rule that matched, with its score.
+
+    Attributes
+    ----------
+    rule : Rule
+    template : str
+        The template that matched.
+    covered : int
+        Number of tokens the match spans.
+    """
+
+    rule: Rule
+    template: str
+    covered: int
+
+    @property
+    def key(self) -> tuple[bool, int, int]:
+        """Sort key: safety first, then coverage, then priority (see the grammar's docstring)."""
+        return self.rule.priority >= 3, self.covered, self.rule.priority
+
+
+class RuleMatcher:
+    """Scores every rule of a grammar against an utterance.
+
+    Parameters
+    ----------
+    rules : sequence of Rule
+        The grammar; on equal score the earlier rule wins.
+    """
+
+    def __init__(self, rules: tuple[Rule, ...] = RULES):
+        names = [r.name for r in rules]
+        duplicates = sorted({n for n in names if names.count(n) > 1})
+        if duplicates:
+            raise ValueError(f"rule names must be unique, repeated: {duplicates}")
+        self.rules = rules
+        self._compiled = [(r, t.source, t.regex) for r in rules for t in r.parsed]
+
+    def matches(self, delexicalised: list[str]) -> list[Match]:
+        """Every rule that matches, best first."""
+        text = " ".join(delexicalised) + " " if delexicalised else ""
+        best: dict[str, Match] = {}
+        for rule, source, regex in self._compiled:
+            if rule.anchored:
+                m = regex.fullmatch(text)
+                spans = [m] if m else []
+            else:
+                spans = list(regex.finditer(text))
+            for m in spans:
+                covered = m.group().count(" ")
+                if covered and (rule.name not in best or covered > best[rule.name].covered):
+                    best[rule.name] = Match(rule, source, covered)
+        order = {r.name: k for k, r in enumerate(self.rules)}
+        return sorted(best.values(), key=lambda m: (*(-k for k in m.key), order[m.rule.name]))
+
+    def best(self, delexicalised: list[str]) -> Match | None:
+        """The best match, or None."""
+        found = self.matches(delexicalised)
+        return found[0] if found else None
