@@ -1,0 +1,265 @@
+"""Validation of a task's parameters against the SHACL shapes in ``shapes.ttl`` (pyshacl).
+
+The parameters become a candidate ``ap:GluingTask`` node; the data graph is the knowledge base's
+domain facts (figurines, segments, process profiles, robot, tool, cartridge -- read from the store
+at each call, so a changed glue level counts at once) plus that node. Each SHACL result is turned
+into a :class:`~apprentice.messages.Violation`: the shape's ``aps:code``, the parameters its
+sentence talks about, and the sentence (the shape's ``sh:message`` with its ``{placeholders}``
+filled in), ready for the NLG.
+
+>>> from apprentice.knowledge.store import KnowledgeBase
+>>> from apprentice.messages import TaskParameters
+>>> v = Validator(KnowledgeBase.in_memory())
+>>> report = v.validate(TaskParameters(figurine="the bear", part="head", speed_mm_s=80,
+...                                    glue_type="continuous"))
+>>> [(x.code, x.params["max_mm_s"]) for x in report.violations]
+[('speed_out_of_range', 40.0)]
+>>> print(report.violations[0].text)
+80 millimetres per second is outside the range for continuous gluing on wood: between 10 and 40 millimetres per second.
+"""  # noqa: E501
+
+from __future__ import annotations
+
+import logging
+import string
+from importlib import resources
+from pathlib import Path
+from typing import Any
+from urllib.parse import quote
+
+import pyoxigraph as ox
+import pyshacl
+import rdflib
+from rdflib.namespace import RDF, SH
+
+from apprentice.knowledge.recommend import profile
+from apprentice.knowledge.store import (
+    AP,
+    GLUE_TYPES,
+    ROBOT,
+    SUPPLY,
+    TOOL,
+    KnowledgeBase,
+    check_name,
+    iri,
+    local_name,
+    node,
+    term,
+)
+from apprentice.messages import TaskParameters, ValidationReport, Violation
+
+__all__ = ["SHAPES_NS", "Validator", "shapes_path"]
+
+log = logging.getLogger(__name__)
+
+SHAPES_NS = "https://w3id.org/apprentice/gluing/shapes#"
+_CANDIDATE = "urn:apprentice:candidate-task"
+
+#: the facts validation needs: every individual of the domain classes, not tasks or skills
+_DOMAIN_QUERY = """
+CONSTRUCT { ?s ?p ?o } WHERE {
+  VALUES ?class { ap:Figurine ap:Segment ap:Material ap:GlueType ap:ProcessProfile ap:Robot
+                  ap:GlueHead ap:GlueCartridge ap:Capability }
+  ?s a ?class ; ?p ?o .
+}
+"""
+
+
+def shapes_path() -> Path:
+    """Path of the shipped SHACL shapes (``shapes.ttl``)."""
+    return Path(str(resources.files("apprentice.knowledge") / "shapes.ttl"))
+
+
+class Validator:
+    """Checks task parameters against the SHACL shapes, with explanations.
+
+    Parameters
+    ----------
+    kb : KnowledgeBase
+        Where the domain facts come from.
+    shapes : path-like, optional
+        A SHACL shapes file (Turtle); the shipped ``shapes.ttl`` by default.
+    """
+
+    def __init__(self, kb: KnowledgeBase, shapes: str | Path | None = None) -> None:
+        self.kb = kb
+        self.shapes = rdflib.Graph().parse(str(shapes or shapes_path()), format="turtle")
+        code, param = rdflib.URIRef(SHAPES_NS + "code"), rdflib.URIRef(SHAPES_NS + "parameter")
+        #: shape or constraint IRI -> (code, parameter or None, message template)
+        self.rules: dict[rdflib.term.Node, tuple[str, str | None, str]] = {}
+        for shape, value in self.shapes.subject_objects(code):
+            parameter = self.shapes.value(shape, param)
+            message = self.shapes.value(shape, SH.message)
+            if message is None:
+                raise ValueError(f"shape {shape} has an aps:code but no sh:message")
+            self.rules[shape] = (str(value), str(parameter) if parameter else None, str(message))
+
+    def validate(self, parameters: TaskParameters, *, complete: bool = True) -> ValidationReport:
+        """Validate ``parameters`` (figurine may be an alias such as "the bear").
+
+        Parameters
+        ----------
+        parameters : TaskParameters
+            The task to check.
+        complete : bool
+            If true, missing parameters are violations (``missing_parameter``); if false only the
+            values given are checked (for early feedback while the dialogue is filling slots).
+
+        Returns
+        -------
+        ValidationReport
+            ``ok`` and the violations, sorted by the parameter they concern.
+        """
+        figurine = _resolve(self.kb, parameters.figurine)
+        # The data graph is a small in-memory Oxigraph store: pyshacl then runs the SPARQL
+        # constraints in Oxigraph, about 20 times faster than in rdflib's SPARQL engine.
+        data = ox.Store()
+        nt = self.kb.query(_DOMAIN_QUERY) + _candidate_ntriples(parameters, figurine)
+        data.load(nt.encode(), format=ox.RdfFormat.N_TRIPLES)
+        conforms, results, _ = pyshacl.validate(
+            data,
+            shacl_graph=self.shapes,
+            inference="none",
+            advanced=True,
+            allow_warnings=True,
+        )
+        if conforms:
+            return ValidationReport(ok=True)
+        violations: list[Violation] = []
+        context: dict[str, Any] | None = None
+        for result in results.subjects(RDF.type, SH.ValidationResult):
+            rule = self._rule(results, result)
+            if rule is None:
+                message = results.value(result, SH.resultMessage)
+                log.warning("SHACL result without an aps:code: %s", message)
+                continue
+            code, parameter, template = rule
+            if code == "missing_parameter" and not complete:
+                continue
+            if context is None:
+                context = self._context(parameters, figurine)
+            value = results.value(result, SH.value)
+            violations.append(_violation(code, parameter, template, context, value))
+        unique = {(v.code, v.path, v.text): v for v in violations}
+        ordered = sorted(unique.values(), key=lambda v: (_ORDER.get(v.path, 9), v.code))
+        return ValidationReport(ok=not ordered, violations=tuple(ordered))
+
+    def _rule(self, results: rdflib.Graph, result: rdflib.term.Node):
+        for key in (SH.sourceConstraint, SH.sourceShape):
+            shape = results.value(result, key)
+            if shape in self.rules:
+                return self.rules[shape]
+        return None
+
+    def _context(self, p: TaskParameters, figurine: str | None) -> dict[str, Any]:
+        """Every value a violation sentence may mention."""
+        figurines = self.kb.figurines()
+        labels = {f["name"]: f["label"] or f["name"] for f in figurines}
+        ctx: dict[str, Any] = {
+            "figurine": p.figurine,
+            "figurine_label": labels.get(figurine or "", p.figurine),
+            "known_figurines": [labels[n] for n in sorted(labels)],
+            "part": p.part,
+            "known_parts": self.kb.parts(figurine) if figurine else [],
+            "glue_type": p.glue_type,
+            "speed_mm_s": p.speed_mm_s,
+            "point_spacing_mm": p.point_spacing_mm,
+            "level_ml": self.kb.glue_level_ml(),
+        }
+        ctx.update(self._labels())
+        if p.glue_type is not None:
+            prof = profile(self.kb, p.glue_type, figurine=figurine) or {}
+            ctx.update(
+                material=prof.get("material"),
+                on_material=f" on {prof['material']}" if prof.get("material") else "",
+                min_mm_s=prof.get("minSpeed"),
+                max_mm_s=prof.get("maxSpeed"),
+                min_mm=prof.get("minSpacing"),
+                max_mm=prof.get("maxSpacing"),
+            )
+        if figurine and p.part and p.part in ctx["known_parts"]:
+            ctx["path_length_mm"] = self.kb.path_length_mm(figurine, p.part)
+        return ctx
+
+    def _labels(self) -> dict[str, str]:
+        found = self.kb.select(
+            f"SELECT ?robot ?tool WHERE {{ OPTIONAL {{ {node(ROBOT)} rdfs:label ?robot }} "
+            f"OPTIONAL {{ {node(TOOL)} rdfs:label ?tool }} }}"
+        )
+        row = found[0] if found else {}
+        return {
+            "robot": row.get("robot", local_name(ROBOT)),
+            "tool": row.get("tool", local_name(TOOL)),
+        }
+
+
+_ORDER = {"figurine": 0, "part": 1, "glue_type": 2, "speed_mm_s": 3, "point_spacing_mm": 4}
+
+
+def _resolve(kb: KnowledgeBase, figurine: str | None) -> str | None:
+    if figurine is None:
+        return None
+    return kb.resolve_figurine(figurine)
+
+
+def _candidate_ntriples(p: TaskParameters, figurine: str | None) -> str:
+    """The parameters as N-Triples of one ``ap:GluingTask`` node."""
+    s = f"<{_CANDIDATE}>"
+    lines = [
+        f"{s} {node(str(RDF.type))} {node(AP + 'GluingTask')}",
+        f"{s} {node(AP + 'usesTool')} {node(TOOL)}",
+        f"{s} {node(AP + 'usesSupply')} {node(SUPPLY)}",
+        f"{s} {node(AP + 'performedBy')} {node(ROBOT)}",
+        f"{s} {node(AP + 'requiresCapability')} {node(AP + 'Gluing')}",
+    ]
+    if p.figurine is not None:
+        fig_iri = iri(figurine) if figurine else iri(quote(p.figurine.strip(), safe=""))
+        lines.append(f"{s} {node(AP + 'onWorkpiece')} {node(fig_iri)}")
+        if p.part is not None:
+            lines.append(f"{s} {node(AP + 'onSegment')} {node(_segment_iri(fig_iri, p.part))}")
+    if p.glue_type is not None:
+        lines.append(f"{s} {node(AP + 'glueType')} {node(GLUE_TYPES[p.glue_type])}")
+    if p.speed_mm_s is not None:
+        lines.append(f"{s} {node(AP + 'speedMmS')} {term(float(p.speed_mm_s))}")
+    if p.point_spacing_mm is not None:
+        lines.append(f"{s} {node(AP + 'pointSpacingMm')} {term(float(p.point_spacing_mm))}")
+    return "\n" + " .\n".join(lines) + " .\n"
+
+
+def _segment_iri(figurine_iri: str, part: str) -> str:
+    try:
+        return figurine_iri + "_" + check_name(part, "part")
+    except ValueError:
+        return figurine_iri + "_" + quote(part.strip(), safe="")
+
+
+def _violation(
+    code: str, parameter: str | None, template: str, context: dict[str, Any], value: Any
+) -> Violation:
+    ctx = dict(context)
+    if code == "not_enough_glue" and value is not None:
+        ctx["needed_ml"] = round(float(value.toPython()), 2)
+    if code in ("tool_not_owned", "missing_capability") and value is not None:
+        ctx["tool" if code == "tool_not_owned" else "capability"] = local_name(str(value))
+    names = [f for _, f, _, _ in string.Formatter().parse(template) if f]
+    params = {n: ctx.get(n) for n in names if n != "on_material"}
+    if "material" in ctx and "on_material" in names:
+        params["material"] = ctx["material"]
+    if parameter is not None:
+        params.setdefault("parameter", parameter)
+    text = template.format_map({n: _say(ctx.get(n)) for n in names})
+    return Violation(code=code, params=params, text=text, path=parameter)
+
+
+def _say(value: Any) -> str:
+    """A value as words: 30.0 -> "30", ["a", "b", "c"] -> "a, b and c", None -> "nothing"."""
+    if value is None:
+        return "nothing"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list | tuple):
+        words = [_say(v) for v in value]
+        return (
+            " and ".join(words) if len(words) < 3 else ", ".join(words[:-1]) + " and " + words[-1]
+        )
+    return str(value).replace("_", " ")
