@@ -9,7 +9,7 @@ motor torques from the measured state:
   .. math:: \\tau = M(q)\\,\\big(K_p (q_r - q) + K_d (\\dot q_r - \\dot q)\\big) + c(q, \\dot q)
 
   with :math:`c` MuJoCo's ``qfrc_bias`` (gravity, Coriolis and centrifugal forces) and
-  :math:`K_p = \\omega^2, K_d = 2\\omega` (critically damped, :math:`\\omega = 2\\pi \\cdot 8` Hz);
+  :math:`K_p = \\omega^2, K_d = 2\\omega` (critically damped, :math:`\\omega = 2\\pi \\cdot 12` Hz);
 
 * **compliant mode** (hand guiding: gravity-compensated, lightly damped joints; any force on the
   tool moves the arm):
@@ -77,7 +77,7 @@ class SimulatedIiwa:
         self,
         q0: np.ndarray | None = None,
         model: mujoco.MjModel | None = None,
-        stiffness_hz: float = 8.0,
+        stiffness_hz: float = 12.0,
         compliant_damping: float = 2.0,
     ) -> None:
         self.model = build_model() if model is None else model

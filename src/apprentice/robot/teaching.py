@@ -15,11 +15,13 @@ their forward kinematics, never the intended path.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.interface import JointState
 from apprentice.robot.simulation import SimulatedIiwa
 
 __all__ = ["TeachingResult", "VirtualOperator", "minimum_jerk", "teach"]
@@ -142,6 +144,7 @@ def teach(
     operator: VirtualOperator,
     label: str,
     rest_s: float = 0.3,
+    on_cycle: Callable[[JointState], None] | None = None,
 ) -> TeachingResult:
     """Record a kinaesthetic demonstration of ``operator``'s path at the control rate (50 Hz).
 
@@ -159,6 +162,9 @@ def teach(
         Label of the demonstration.
     rest_s : float
         Still time before and after the stroke, s.
+    on_cycle : callable, optional
+        Called with every measured state (safety checks, state publishing); an exception it
+        raises ends the session and propagates.
     """
     kin = robot.kinematics
     start = kin.solve(operator.path_mm[0], robot.read_state().q)
@@ -191,6 +197,8 @@ def teach(
     try:
         for k in range(n_cycles):
             t[k], q[k] = state.stamp - t0, state.q
+            if on_cycle is not None:
+                on_cycle(state)
             if k + 1 < n_cycles:
                 state = robot.wait_cycle()
     finally:
