@@ -1,0 +1,275 @@
+"""The watchdog: health checks of the robot that stop execution and tell the dialogue manager.
+
+The watchdog watches :class:`~apprentice.messages.RobotState` on :data:`topics.ROBOT_STATE` and
+checks every state as it is published (an *inline* subscription: the check runs inside the
+robot's ``publish`` call, so a fault is acted on within the same 50 Hz control cycle):
+
+* **heartbeat** -- the controller's heartbeat lags the state's stamp by more than
+  ``heartbeat_timeout_s`` (both on the robot's clock), or, checked on a timer, no state at all
+  has arrived for ``heartbeat_timeout_s`` (on the watchdog's clock);
+* **joint_limit** / **velocity_limit** -- a joint outside its range, or faster than its limit;
+* **glue_supply** -- the cartridge below ``min_glue_ml``;
+* **safety_break** -- the safety circuit is open;
+* **malformed_state** -- a state with the wrong number of joints.
+
+On a failed check it publishes an urgent :class:`~apprentice.messages.Alarm` on
+:data:`topics.ALARM` and calls :data:`services.ROBOT_STOP`. Each kind of fault is *latched*: it
+is reported once, and re-armed when a state passes that check again, so a fault that persists
+does not flood the bus at 50 Hz.
+
+The same checks are available without the bus: :meth:`Watchdog.check` is a pure function of a
+state, for a controller that wants to call it itself.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from apprentice.bus import Bus, Unit
+from apprentice.messages import Alarm, RobotState, StopRequest, services, topics
+
+__all__ = ["IIWA14_JOINT_LIMITS", "IIWA14_VELOCITY_LIMITS", "Watchdog", "WatchdogConfig"]
+
+#: KUKA LBR iiwa 14 R820 joint ranges, rad (data sheet: +-170, 120, 170, 120, 170, 120, 175 deg)
+IIWA14_JOINT_LIMITS: tuple[tuple[float, float], ...] = tuple(
+    (-math.radians(d), math.radians(d)) for d in (170, 120, 170, 120, 170, 120, 175)
+)
+#: KUKA LBR iiwa 14 R820 maximum joint speeds, rad/s (data sheet: 85, 85, 100, 75, 130, 135, 135
+#: deg/s)
+IIWA14_VELOCITY_LIMITS: tuple[float, ...] = tuple(
+    math.radians(d) for d in (85, 85, 100, 75, 130, 135, 135)
+)
+
+
+@dataclass(frozen=True)
+class WatchdogConfig:
+    """Thresholds of the watchdog's checks.
+
+    Attributes
+    ----------
+    heartbeat_timeout_s : float
+        Longest admissible heartbeat lag and gap between states, s (default 0.1 s: five cycles
+        at 50 Hz).
+    joint_limits : tuple of (float, float), shape (n_joints, 2)
+        Lower and upper joint limits, rad.
+    joint_margin_rad : float
+        Alarm this far inside the joint limits already, rad.
+    velocity_limits : tuple of float, shape (n_joints,)
+        Maximum absolute joint velocities, rad/s.
+    min_glue_ml : float
+        Glue level below which the process stops, ml (the ontology's ``ap:minimumLevelMl``).
+    period_s : float
+        How often the timer checks that states still arrive, s.
+    """
+
+    heartbeat_timeout_s: float = 0.1
+    joint_limits: tuple[tuple[float, float], ...] = IIWA14_JOINT_LIMITS
+    joint_margin_rad: float = 0.0
+    velocity_limits: tuple[float, ...] = IIWA14_VELOCITY_LIMITS
+    min_glue_ml: float = 0.5
+    period_s: float = 0.02
+
+    def __post_init__(self) -> None:
+        if not self.heartbeat_timeout_s > 0:
+            raise ValueError(f"heartbeat_timeout_s must be > 0, got {self.heartbeat_timeout_s}")
+        if not self.period_s > 0:
+            raise ValueError(f"period_s must be > 0, got {self.period_s}")
+        if len(self.joint_limits) != len(self.velocity_limits):
+            raise ValueError(
+                f"joint_limits has {len(self.joint_limits)} joints but velocity_limits has "
+                f"{len(self.velocity_limits)}"
+            )
+        for i, (lo, hi) in enumerate(self.joint_limits):
+            if not lo < hi:
+                raise ValueError(f"joint_limits[{i}] = ({lo}, {hi}): lower must be below upper")
+
+
+class Watchdog(Unit):
+    """Bus unit checking robot health; raises alarms and stops the robot on a fault.
+
+    Parameters
+    ----------
+    bus : Bus
+    config : WatchdogConfig, optional
+    clock : callable, optional
+        The watchdog's own clock for the "no state arrives" check (``time.monotonic``).
+    name : str
+        Unit name, also the ``source`` of its alarms.
+
+    Attributes
+    ----------
+    alarms : list of Alarm
+        Every alarm raised since the start, oldest first.
+    stop_requests : int
+        How many stops were requested.
+    """
+
+    def __init__(
+        self,
+        bus: Bus,
+        config: WatchdogConfig | None = None,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        name: str = "watchdog",
+    ) -> None:
+        super().__init__(bus, name=name)
+        self.config = config or WatchdogConfig()
+        self.clock = clock
+        self.alarms: list[Alarm] = []
+        self.stop_requests = 0
+        self._latched: set[str] = set()
+        self._last_received: float | None = None
+
+    async def on_start(self) -> None:
+        self._latched.clear()
+        self._last_received = None
+        self.subscribe(topics.ROBOT_STATE, self.on_state, inline=True)
+        self.every(self.config.period_s, self.check_liveness, name="liveness")
+
+    # -- checks
+
+    def check(self, state: RobotState) -> list[Alarm]:
+        """Every fault visible in one state (pure: no latching, no publishing).
+
+        Returns
+        -------
+        list of Alarm
+            One alarm per failed check (at most one per kind), empty if the state is healthy.
+        """
+        cfg = self.config
+        found: list[Alarm] = []
+        n = len(cfg.joint_limits)
+        if len(state.joint_positions) != n or len(state.joint_velocities) != n:
+            return [
+                self._alarm(
+                    "malformed_state",
+                    f"The robot state has {len(state.joint_positions)} joint positions and "
+                    f"{len(state.joint_velocities)} velocities; {n} were expected.",
+                    expected=n,
+                )
+            ]
+        if state.safety_break:
+            found.append(self._alarm("safety_break", "The safety circuit is open."))
+        lag = state.stamp - state.heartbeat
+        if lag > cfg.heartbeat_timeout_s:
+            found.append(
+                self._alarm(
+                    "heartbeat",
+                    f"The robot controller's heartbeat is {lag:.3f} s old "
+                    f"(limit {cfg.heartbeat_timeout_s:.3f} s).",
+                    lag_s=lag,
+                    limit_s=cfg.heartbeat_timeout_s,
+                )
+            )
+        for i, (q, (lo, hi)) in enumerate(
+            zip(state.joint_positions, cfg.joint_limits, strict=True)
+        ):
+            lo, hi = lo + cfg.joint_margin_rad, hi - cfg.joint_margin_rad
+            if not lo <= q <= hi:
+                found.append(
+                    self._alarm(
+                        "joint_limit",
+                        f"Joint {i + 1} is at {math.degrees(q):.1f} degrees, outside "
+                        f"[{math.degrees(lo):.1f}, {math.degrees(hi):.1f}].",
+                        joint=i,
+                        value=q,
+                        lower=lo,
+                        upper=hi,
+                    )
+                )
+                break
+        for i, (v, vmax) in enumerate(
+            zip(state.joint_velocities, cfg.velocity_limits, strict=True)
+        ):
+            if abs(v) > vmax:
+                found.append(
+                    self._alarm(
+                        "velocity_limit",
+                        f"Joint {i + 1} moves at {math.degrees(abs(v)):.1f} degrees per second, "
+                        f"above its limit of {math.degrees(vmax):.1f}.",
+                        joint=i,
+                        value=v,
+                        limit=vmax,
+                    )
+                )
+                break
+        if state.glue_level_ml < cfg.min_glue_ml:
+            found.append(
+                self._alarm(
+                    "glue_supply",
+                    f"Only {state.glue_level_ml:.2f} ml of glue left in the cartridge "
+                    f"(minimum {cfg.min_glue_ml:.2f} ml).",
+                    level_ml=state.glue_level_ml,
+                    minimum_ml=cfg.min_glue_ml,
+                )
+            )
+        return found
+
+    def on_state(self, state: RobotState) -> list[Alarm]:
+        """Check one state and act on new faults (alarm + stop). Returns the new alarms.
+
+        Called inline for every state on :data:`topics.ROBOT_STATE`; a controller not on the bus
+        may call it directly each cycle.
+        """
+        self._last_received = self.clock()
+        alarms = self.check(state)
+        kinds = {a.kind for a in alarms}
+        # a fault that has cleared is re-armed (the liveness latch is cleared by any state)
+        self._latched &= kinds
+        return self._raise([a for a in alarms if a.kind not in self._latched])
+
+    def check_liveness(self) -> Alarm | None:
+        """The timer check: alarm if no state has arrived for ``heartbeat_timeout_s``.
+
+        Nothing is checked before the first state arrives.
+        """
+        if self._last_received is None or "heartbeat" in self._latched:
+            return None
+        gap = self.clock() - self._last_received
+        if gap <= self.config.heartbeat_timeout_s:
+            return None
+        alarm = self._alarm(
+            "heartbeat",
+            f"No robot state for {gap:.3f} s (limit {self.config.heartbeat_timeout_s:.3f} s).",
+            gap_s=gap,
+            limit_s=self.config.heartbeat_timeout_s,
+        )
+        self._raise([alarm])
+        return alarm
+
+    # -- acting
+
+    def _raise(self, alarms: list[Alarm]) -> list[Alarm]:
+        if not alarms:
+            return alarms
+        for alarm in alarms:
+            self._latched.add(alarm.kind)
+            self.alarms.append(alarm)
+            self.log.warning("%s: %s", alarm.kind, alarm.message)
+            self.bus.publish(topics.ALARM, alarm)
+        reason = "; ".join(a.message for a in alarms)
+        self.stop_requests += 1
+        future = self.bus.call_nowait(
+            services.ROBOT_STOP, StopRequest(reason=reason, source=self.name)
+        )
+        if future.done():
+            self._stop_done(future)
+        else:
+            future.add_done_callback(self._stop_done)
+        return alarms
+
+    def _stop_done(self, future) -> None:
+        if future.cancelled():
+            self.log.error("the stop request was cancelled")
+            return
+        exc = future.exception()
+        if exc is not None:
+            self.log.error("the stop request on %s failed: %s", services.ROBOT_STOP, exc)
+        elif not future.result().stopped:
+            self.log.error("the robot did not confirm the stop: %s", future.result().message)
+
+    def _alarm(self, kind: str, message: str, **details: float) -> Alarm:
+        return Alarm(source=self.name, kind=kind, message=message, urgent=True, details=details)
