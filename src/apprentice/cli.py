@@ -15,7 +15,7 @@ import sys
 
 #: sub-command name -> (module providing add_arguments/run, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "fit": ("apprentice.commands.fit", "fit a DMP+ model to a demonstration CSV and plot it"),
+    "fit": ("apprentice.commands.fit", "fit a DMP+ model to a demonstration CSV, plot it"),
     "reproduce": (
         "apprentice.experiments.reproduce",
         "reproduce the paper's experiments on the UJI Pen Characters",

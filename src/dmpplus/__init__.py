@@ -1,0 +1,28 @@
+"""dmpplus: Dynamic Movement Primitives Plus with linear decay, and their surgery.
+
+Three formulations share one transformation system and one Euler discretisation:
+
+- :class:`DMPPlus` with ``decay="linear"`` (Wu et al.), the default, whose learned primitives
+  can be joined (:func:`join`) and partly re-taught (:func:`insert`);
+- :class:`DMPPlus` with ``decay="exponential"`` (the earlier DMP+);
+- :class:`ClassicDMP`, the original DMP (Ijspeert et al. 2013).
+
+Depends on numpy and scipy only.
+"""
+
+from ._base import MovementPrimitive, mse
+from .classic import ClassicDMP
+from .dmp_plus import DMPPlus
+from .selection import select_n_kernels
+from .serialization import load
+from .transformation import Trajectory
+
+__all__ = [
+    "ClassicDMP",
+    "DMPPlus",
+    "MovementPrimitive",
+    "Trajectory",
+    "load",
+    "mse",
+    "select_n_kernels",
+]

@@ -1,0 +1,127 @@
+"""Checks shared by every formulation: demonstrations, time grids and hyper-parameters.
+
+Every check raises :class:`ValueError` (or :class:`TypeError`) naming the argument and the value
+that was wrong, so that a caller can tell which input to fix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Relative tolerance on the spacing of a time grid for it to count as uniform.
+UNIFORM_RTOL = 1e-6
+
+
+def as_trajectory(t, y, *, min_samples: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a demonstration and return it as float arrays.
+
+    Parameters
+    ----------
+    t : array-like, shape (n_samples,)
+        Sample times in seconds, strictly increasing and uniformly spaced.
+    y : array-like, shape (n_samples,) or (n_samples, n_dims)
+        Positions.
+    min_samples : int
+        Fewest samples accepted.
+
+    Returns
+    -------
+    t : ndarray, shape (n_samples,)
+    y : ndarray, shape (n_samples, n_dims)
+    """
+    t = as_time_grid(t, name="t", min_samples=min_samples)
+    y = np.asarray(y, dtype=float)
+    if y.ndim == 1:
+        y = y[:, None]
+    if y.ndim != 2:
+        raise ValueError(f"y must have shape (n_samples,) or (n_samples, n_dims), got {y.shape}")
+    if y.shape[0] != t.shape[0]:
+        raise ValueError(
+            f"t and y disagree on the number of samples: t has {t.shape[0]}, y has {y.shape[0]}"
+        )
+    if y.shape[1] < 1:
+        raise ValueError("y must have at least one dimension")
+    check_finite(y, "y")
+    return t, y
+
+
+def as_time_grid(t, *, name: str = "t", min_samples: int = 2) -> np.ndarray:
+    """Validate a strictly increasing, uniformly spaced time grid.
+
+    Parameters
+    ----------
+    t : array-like, shape (n_samples,)
+    name : str
+        Argument name used in error messages.
+    min_samples : int
+        Fewest samples accepted.
+
+    Returns
+    -------
+    t : ndarray, shape (n_samples,)
+    """
+    if isinstance(t, str | bytes):
+        raise TypeError(f"{name} must be an array of times, got {type(t).__name__}")
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1:
+        raise ValueError(f"{name} must be one-dimensional (n_samples,), got shape {t.shape}")
+    if t.shape[0] < min_samples:
+        raise ValueError(f"{name} needs at least {min_samples} samples, got {t.shape[0]}")
+    check_finite(t, name)
+    steps = np.diff(t)
+    bad = np.flatnonzero(steps <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"{name} must be strictly increasing: {name}[{i}]={t[i]!r} is followed by "
+            f"{name}[{i + 1}]={t[i + 1]!r}"
+        )
+    dt = (t[-1] - t[0]) / (t.shape[0] - 1)
+    worst = int(np.argmax(np.abs(steps - dt)))
+    if abs(steps[worst] - dt) > UNIFORM_RTOL * dt:
+        raise ValueError(
+            f"{name} must be uniformly sampled (Euler integration at the demonstration's step): "
+            f"step {worst} is {steps[worst]!r} s but the mean step is {dt!r} s; resample the "
+            "demonstration first, e.g. with numpy.interp"
+        )
+    return t
+
+
+def check_finite(a: np.ndarray, name: str) -> None:
+    """Raise if ``a`` holds NaN or infinity, naming the first bad index."""
+    bad = ~np.isfinite(a)
+    if bad.any():
+        index = tuple(int(i) for i in np.argwhere(bad)[0])
+        where = ", ".join(map(str, index))
+        raise ValueError(f"{name} must be finite: {name}[{where}] is {float(a[index])}")
+
+
+def check_vector(value, n_dims: int, name: str) -> np.ndarray:
+    """Return ``value`` as a finite vector of shape (n_dims,); a scalar is broadcast."""
+    v = np.asarray(value, dtype=float)
+    if v.ndim == 0:
+        v = np.full(n_dims, float(v))
+    if v.shape != (n_dims,):
+        raise ValueError(f"{name} must have shape ({n_dims},) to match the model, got {v.shape}")
+    check_finite(v, name)
+    return v
+
+
+def check_positive(value, name: str) -> float:
+    """Return ``value`` as a float after checking it is finite and > 0."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return v
+
+
+def check_n_kernels(n_kernels) -> int:
+    """Return ``n_kernels`` as an int >= 2."""
+    if isinstance(n_kernels, bool) or not isinstance(n_kernels, int | np.integer):
+        raise TypeError(f"n_kernels must be an integer, got {n_kernels!r}")
+    if n_kernels < 2:
+        raise ValueError(f"n_kernels must be at least 2, got {n_kernels}")
+    return int(n_kernels)

@@ -1,0 +1,66 @@
+"""Choosing the number of kernels, section IV-B."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._base import mse
+from ._validation import as_trajectory, check_n_kernels, check_positive
+from .dmp_plus import DMPPlus
+
+
+def select_n_kernels(
+    t,
+    y,
+    phi: float = 1e-6,
+    decay: str = "linear",
+    n_min: int = 2,
+    n_max: int | None = None,
+    **params,
+) -> DMPPlus:
+    """The DMP+ with the fewest kernels whose reproduction MSE, eq. (7), is below ``phi``.
+
+    Kernel counts are tried in increasing order from ``n_min``, so the answer is the smallest
+    sufficient ``N`` even where the MSE does not fall monotonically with ``N``. Each fit costs
+    O(n_samples), so the search costs O(N* n_samples) for the ``N*`` it returns.
+
+    Parameters
+    ----------
+    t : array-like, shape (n_samples,)
+    y : array-like, shape (n_samples,) or (n_samples, n_dims)
+    phi : float
+        MSE threshold, in squared units of ``y``.
+    decay : {"linear", "exponential"}
+    n_min, n_max : int
+        Range of kernel counts tried; ``n_max`` defaults to ``n_samples`` (one kernel per
+        sample).
+    **params
+        Other :class:`DMPPlus` arguments (``p``, ``q``, ``alpha_z``, ...).
+
+    Returns
+    -------
+    DMPPlus
+        Fitted, with ``mse_`` set to its reproduction MSE (below ``phi``).
+
+    Raises
+    ------
+    ValueError
+        If no ``N`` up to ``n_max`` reaches ``phi`` (the message gives the best MSE found).
+    """
+    phi = check_positive(phi, "phi")
+    t, y = as_trajectory(t, y)
+    n_min = check_n_kernels(n_min)
+    n_max = t.shape[0] if n_max is None else check_n_kernels(n_max)
+    if n_max < n_min:
+        raise ValueError(f"n_max must be at least n_min={n_min}, got {n_max}")
+    best = (np.inf, None)
+    for n in range(n_min, n_max + 1):
+        model = DMPPlus(n_kernels=n, decay=decay, **params).fit(t, y)
+        model.mse_ = mse(y, model.rollout())
+        if model.mse_ < phi:
+            return model
+        best = min(best, (model.mse_, n), key=lambda b: b[0])
+    raise ValueError(
+        f"no number of kernels from {n_min} to {n_max} reaches MSE below phi={phi:g}; "
+        f"the best was {best[0]:.3g} with {best[1]} kernels: raise phi or n_max"
+    )
