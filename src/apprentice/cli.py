@@ -21,7 +21,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "reproduce the paper's experiments on the UJI Pen Characters",
     ),
     "demo": ("apprentice.robot.demo", "run the gluing demonstration end to end (the main job)"),
-    "chat": ("apprentice.dialogue.chat", "talk to the robot apprentice (typed, scripted or spoken)"),
+    "chat": ("apprentice.dialogue.chat", "talk to the robot apprentice: typed, scripted, spoken"),
     "nlu": ("apprentice.dialogue.nlu_cli", "print the NLU frame of an utterance as JSON"),
     "kb": ("apprentice.knowledge.cli", "query, validate and serve the knowledge base"),
     "listen": ("apprentice.speech.listen", "recognise a WAV file: n-best, correction and frame"),

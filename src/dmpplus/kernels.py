@@ -119,9 +119,7 @@ def support_pairs(x: np.ndarray, kernels: Kernels) -> tuple[np.ndarray, np.ndarr
     return x.shape[0] - 1 - position, kernel_index, psi
 
 
-def forcing(
-    x: np.ndarray, kernels: Kernels, weights: np.ndarray, biases: np.ndarray
-) -> np.ndarray:
+def forcing(x: np.ndarray, kernels: Kernels, weights: np.ndarray, biases: np.ndarray) -> np.ndarray:
     """Evaluate the DMP+ forcing term of eq. (2).
 
     Parameters

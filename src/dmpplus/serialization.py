@@ -30,14 +30,29 @@ VERSION = 1
 _SCHEMA = {
     "DMPPlus": (
         DMPPlus,
-        {"centers_": 1, "widths_": 1, "radii_": 1, "weights_": 2, "biases_": 2,
-         "y0_": 1, "goal_": 1, "yd0_": 1},
+        {
+            "centers_": 1,
+            "widths_": 1,
+            "radii_": 1,
+            "weights_": 2,
+            "biases_": 2,
+            "y0_": 1,
+            "goal_": 1,
+            "yd0_": 1,
+        },
         ("phase_period_", "phase_start_", "dt_", "duration_", "n_samples_", "n_dims_"),
     ),
     "ClassicDMP": (
         ClassicDMP,
-        {"centers_": 1, "widths_": 1, "weights_": 2, "amplitude_scaled_": 1,
-         "y0_": 1, "goal_": 1, "yd0_": 1},
+        {
+            "centers_": 1,
+            "widths_": 1,
+            "weights_": 2,
+            "amplitude_scaled_": 1,
+            "y0_": 1,
+            "goal_": 1,
+            "yd0_": 1,
+        },
         ("dt_", "duration_", "n_samples_", "n_dims_"),
     ),
 }
@@ -54,8 +69,13 @@ def to_dict(model: MovementPrimitive) -> dict:
     fitted.update({name: getattr(model, name) for name in scalars})
     for name, value in _optional(model).items():
         fitted[name] = value
-    return {"format": FORMAT, "version": VERSION, "kind": kind,
-            "params": model.get_params(), "fitted": fitted}
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "kind": kind,
+        "params": model.get_params(),
+        "fitted": fitted,
+    }
 
 
 def from_dict(data: dict, source: str = "model") -> MovementPrimitive:

@@ -26,8 +26,10 @@ def test_dmp_plus_reproduces_a_smooth_curve(curve, decay):
 def test_error_keeps_falling_as_kernels_are_added(curve, decay):
     """No floor from the integration scheme: only function approximation is left."""
     t, y = curve
-    errors = [dmpplus.mse(y, dmpplus.DMPPlus(n, decay=decay).fit(t, y).rollout())
-              for n in (5, 10, 20, 50, 100)]
+    errors = [
+        dmpplus.mse(y, dmpplus.DMPPlus(n, decay=decay).fit(t, y).rollout())
+        for n in (5, 10, 20, 50, 100)
+    ]
     assert all(b < a for a, b in itertools.pairwise(errors))
     assert errors[-1] < 1e-11
 
@@ -82,8 +84,9 @@ def test_dmp_plus_is_translation_invariant(curve):
     t, y = curve
     m = dmpplus.DMPPlus(10).fit(t, y)
     shift = np.array([0.3, -1.2])
-    np.testing.assert_allclose(m.rollout(y0=m.y0_ + shift, goal=m.goal_ + shift),
-                               m.rollout() + shift, atol=1e-12)
+    np.testing.assert_allclose(
+        m.rollout(y0=m.y0_ + shift, goal=m.goal_ + shift), m.rollout() + shift, atol=1e-12
+    )
 
 
 def test_new_goal_is_reached(curve):

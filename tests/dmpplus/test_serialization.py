@@ -14,8 +14,11 @@ T, Y = smooth_curve()
 
 @pytest.mark.parametrize(
     "model",
-    [dmpplus.DMPPlus(12), dmpplus.DMPPlus(8, decay="exponential", p=1.5, q=2.5),
-     dmpplus.ClassicDMP(20)],
+    [
+        dmpplus.DMPPlus(12),
+        dmpplus.DMPPlus(8, decay="exponential", p=1.5, q=2.5),
+        dmpplus.ClassicDMP(20),
+    ],
     ids=["linear", "exponential", "classic"],
 )
 def test_round_trip_gives_the_same_movement(tmp_path, model):

@@ -11,8 +11,9 @@ GAINS = Gains(25.0, 25.0 / 4)
 
 def test_linear_phase_runs_from_one_to_zero_and_beyond():
     phase = LinearPhase(period=2.0)
-    np.testing.assert_allclose(phase.analytical_solution(np.array([0.0, 1.0, 2.0, 3.0])),
-                               [1.0, 0.5, 0.0, -0.5])
+    np.testing.assert_allclose(
+        phase.analytical_solution(np.array([0.0, 1.0, 2.0, 3.0])), [1.0, 0.5, 0.0, -0.5]
+    )
     np.testing.assert_allclose(phase.analytical_solution(np.array([4.0]), tau=2.0), [0.0])
     np.testing.assert_allclose(phase.differential_equation(np.array([0.3])), [-0.5])
 
@@ -22,8 +23,9 @@ def test_exponential_phase_solves_its_equation():
     t = np.linspace(0, 1.5, 3001)
     x = phase.analytical_solution(t)
     assert x[-1] == pytest.approx(np.exp(-4.0))
-    np.testing.assert_allclose(np.gradient(x, t)[1:-1], phase.differential_equation(x)[1:-1],
-                               rtol=1e-5)
+    np.testing.assert_allclose(
+        np.gradient(x, t)[1:-1], phase.differential_equation(x)[1:-1], rtol=1e-5
+    )
 
 
 @given(st.integers(3, 300), st.integers(1, 4), st.integers(0, 2**31))
