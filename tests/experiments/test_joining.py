@@ -1,0 +1,65 @@
+"""Tests of the joining experiment (Fig. 3)."""
+
+import numpy as np
+import pytest
+
+import dmpplus
+from apprentice.experiments import joining
+
+needs_join = pytest.mark.skipif(not hasattr(dmpplus, "join"),
+                                reason="dmpplus.join has not landed yet")
+
+
+def test_concatenate_starts_the_second_at_the_first_end():
+    t1, y1 = np.arange(4) * 0.1, np.column_stack([np.arange(4.0), np.zeros(4)])
+    t2, y2 = 5 + np.arange(3) * 0.1, np.array([[10.0, 10.0], [11.0, 12.0], [12.0, 14.0]])
+    t, y = joining.concatenate(t1, y1, t2, y2)
+    np.testing.assert_allclose(t, np.arange(6) * 0.1)
+    np.testing.assert_allclose(y, [[0, 0], [1, 0], [2, 0], [3, 0], [4, 2], [5, 4]])
+
+
+def test_random_pairs_are_distinct_and_never_self():
+    pairs = joining.random_pairs(30, 200, seed=1)
+    assert pairs.shape == (200, 2)
+    assert np.all(pairs[:, 0] != pairs[:, 1])
+    assert len({tuple(p) for p in pairs}) == 200
+    np.testing.assert_array_equal(pairs, joining.random_pairs(30, 200, seed=1))
+    assert len(joining.random_pairs(3, 100)) == 6  # only 3 * 2 ordered pairs exist
+    with pytest.raises(ValueError, match="at least 2"):
+        joining.random_pairs(1, 5)
+
+
+def test_junction_roughness_of_a_parabola():
+    dt = 0.01
+    t = np.arange(100) * dt
+    y = np.column_stack([3.0 * t**2, t])  # acceleration 6 everywhere, no change
+    r = joining.junction_roughness(y, dt, 50)
+    assert r["peak_acc"] == pytest.approx(6.0)
+    assert r["peak_jump"] == pytest.approx(0.0, abs=1e-6)
+    kinked = np.column_stack([np.abs(t - t[50]), t])  # velocity jumps at 50
+    assert joining.junction_roughness(kinked, dt, 50)["peak_jump"] > 10
+
+
+def test_pick_pair_prefers_one_writer(demos):
+    from apprentice.experiments import uji
+    a, b = joining.pick_pair(uji.single_stroke_demos())
+    assert (a.label, b.label) == ("a", "b")
+    assert a.key[:-1] == b.key[:-1]
+    with pytest.raises(ValueError, match="no single-stroke"):
+        joining.pick_pair(demos, "a", "%")
+
+
+@needs_join
+def test_join_pair_is_comparable_to_batch(demos):
+    r = joining.join_pair(demos[0], demos[1], n_kernels=10)
+    assert r["y_join"].shape == r["y"].shape == r["y_batch"].shape
+    assert r["n_kernels"] == 19
+    assert r["mse_join"] < 10 * r["mse_batch"] + 1e-9
+
+
+@needs_join
+def test_joining_section(demos, tmp_path):
+    sec = joining.joining_section(list(demos), tmp_path, n_pairs=6)
+    assert sec.numbers["n_pairs"] + sec.numbers["n_failed"] == 6
+    assert (tmp_path / "fig3_join.png").exists()
+    assert ("**supported**" in sec.verdict) == sec.numbers["supported"]

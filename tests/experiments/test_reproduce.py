@@ -1,0 +1,53 @@
+"""End-to-end tests of ``apprentice reproduce`` on reduced subsets."""
+
+import json
+
+import pytest
+
+import dmpplus
+from apprentice import cli
+from apprentice.experiments import peers
+
+SURGERY = hasattr(dmpplus, "join") and hasattr(dmpplus, "insert")
+
+
+def run(tmp_path, *extra):
+    out = tmp_path / "out"
+    rc = cli.main(["reproduce", "--out", str(out), "--no-progress", *extra])
+    return rc, out
+
+
+def test_missing_peers_are_reported_and_the_run_goes_on(tmp_path, monkeypatch):
+    monkeypatch.setattr(peers, "available_peers",
+                        lambda: {"movement_primitives": None, "pydmps": None})
+    rc, out = run(tmp_path, "--limit", "6", "--rates", "100", "--pairs", "4", "--cases", "4",
+                  "--sweep-chars", "2", "--phis", "1e-6")
+    text = (out / "report.md").read_text()
+    assert "Peers not installed (skipped): movement_primitives, pydmps." in text
+    results = json.loads((out / "results.json").read_text())
+    assert results["missing_peers"] == ["movement_primitives", "pydmps"]
+    assert set(results["accuracy"]["per_rate"]["100Hz"]["methods"]) == {
+        "dmpplus_linear", "dmpplus_exponential", "classic"}
+    assert "Not installed, so not measured: movement_primitives, pydmps." in text
+    assert rc == (0 if SURGERY else 1)
+
+
+@pytest.mark.slow
+def test_reproduce_on_a_subset(tmp_path):
+    rc, out = run(tmp_path, "--limit", "30", "--pairs", "20", "--cases", "12",
+                  "--sweep-chars", "6")
+    results = json.loads((out / "results.json").read_text())
+    text = (out / "report.md").read_text()
+    for key in ("accuracy", "kernels_sweep", "joining", "insertion", "choosing_n", "speed"):
+        assert results[key]["verdict"] and results[key]["verdict"] in text
+    for png in ("fig2_accuracy.png", "mse_vs_kernels.png", "choosing_n.png"):
+        assert (out / png).stat().st_size > 5000 and f"({png})" in text
+    assert results["n_characters"] == 30 and results["rates_hz"] == [100.0, 50.0]
+    assert len(results["accuracy"]["per_character"]["50Hz"]["dmpplus_linear"]) == 30
+    assert "within the 180 s budget" in text or "over the 180 s budget" in text
+    if SURGERY:
+        assert rc == 0
+        assert (out / "fig3_join.png").exists() and (out / "fig6_insert.png").exists()
+        assert results["joining"]["n_pairs"] + results["joining"]["n_failed"] == 20
+    else:
+        assert rc == 1 and "Could not be run here" in results["joining"]["verdict"]
