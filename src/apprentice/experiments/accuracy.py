@@ -323,7 +323,8 @@ def accuracy_section(per_rate: dict[float, Sequence[Measurement]], out_dir: Path
     notes = ["MSE is eq. (7), the mean over samples of the squared Euclidean distance between "
              "demonstration and reproduction, in m² (characters fit in 1 cm × 1 cm; "
              "1e-8 m² is an RMS error of 0.1 mm). Paired tests use the characters every "
-             "method reproduced."]
+             "method reproduced. pydmps runs every movement in its own unit of time, so its "
+             "results do not change with the sampling rate."]
     if failures:
         notes.append("Failures: " + " | ".join(failures))
     numbers = {"rates_hz": rates, "per_rate": stats,
