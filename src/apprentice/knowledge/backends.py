@@ -36,8 +36,8 @@ class Backend(ABC):
     location: str
 
     @abstractmethod
-    def query(self, sparql: str) -> dict[str, Any] | str:
-        """Run a SPARQL query.
+    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
+        """Run a SPARQL query; ``prefixes`` (name -> IRI) are predeclared.
 
         Returns
         -------
@@ -52,7 +52,7 @@ class Backend(ABC):
         """
 
     @abstractmethod
-    def update(self, sparql: str) -> None:
+    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
         """Run a SPARQL update, atomically: all of it is applied or none of it.
 
         Raises
@@ -94,9 +94,9 @@ class LocalBackend(Backend):
         except OSError as exc:
             raise StoreUnavailable(f"cannot open the store at {self.location}: {exc}") from exc
 
-    def query(self, sparql: str) -> dict[str, Any] | str:
+    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
         try:
-            result = self._store.query(sparql)
+            result = self._store.query(sparql, prefixes=prefixes)
             if isinstance(result, ox.QueryTriples):
                 return result.serialize(format=ox.RdfFormat.N_TRIPLES).decode()
             return json.loads(result.serialize(format=ox.QueryResultsFormat.JSON))
@@ -105,9 +105,9 @@ class LocalBackend(Backend):
         except (OSError, RuntimeError) as exc:
             raise SparqlError(f"query failed: {exc}") from exc
 
-    def update(self, sparql: str) -> None:
+    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
         try:
-            self._store.update(sparql)
+            self._store.update(sparql, prefixes=prefixes)
         except SyntaxError as exc:
             raise SparqlError(f"invalid SPARQL update: {exc}") from exc
         except (OSError, RuntimeError) as exc:
@@ -151,10 +151,10 @@ class RemoteBackend(Backend):
         self._httpx = httpx
         self._client = httpx.Client(timeout=timeout)
 
-    def query(self, sparql: str) -> dict[str, Any] | str:
+    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
         response = self._post(
             self.query_url,
-            sparql,
+            _prologue(prefixes) + sparql,
             "application/sparql-query",
             "application/sparql-results+json, application/n-triples;q=0.9",
         )
@@ -162,8 +162,10 @@ class RemoteBackend(Backend):
             return response.json()
         return response.text
 
-    def update(self, sparql: str) -> None:
-        self._post(self.update_url, sparql, "application/sparql-update", "*/*")
+    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
+        self._post(
+            self.update_url, _prologue(prefixes) + sparql, "application/sparql-update", "*/*"
+        )
 
     def _post(self, url: str, body: str, content_type: str, accept: str):
         try:
@@ -184,3 +186,8 @@ class RemoteBackend(Backend):
 
     def close(self) -> None:
         self._client.close()
+
+
+def _prologue(prefixes: dict[str, str] | None) -> str:
+    """PREFIX declarations on one line, so that error line numbers still match the caller's text."""
+    return "".join(f"PREFIX {p}: <{iri}> " for p, iri in (prefixes or {}).items())

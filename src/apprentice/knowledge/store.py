@@ -49,7 +49,7 @@ AP = "https://w3id.org/apprentice/gluing#"
 ONTOLOGY_IRI = "https://w3id.org/apprentice/gluing"
 XSD = "http://www.w3.org/2001/XMLSchema#"
 
-#: prefixes every query of this package may use (prepended by :meth:`KnowledgeBase.prefixed`)
+#: prefixes predeclared in every query and update of :class:`KnowledgeBase`
 PREFIXES = {
     "ap": AP,
     "rdf": "http://www.w3.org/1999/02/22-rdf-syntax-ns#",
@@ -58,7 +58,6 @@ PREFIXES = {
     "xsd": XSD,
     "skos": "http://www.w3.org/2004/02/skos/core#",
 }
-_PROLOGUE = "".join(f"PREFIX {p}: <{iri}>\n" for p, iri in PREFIXES.items())
 
 #: the single robot, tool and supply of the cell (individuals of the ontology)
 ROBOT, TOOL, SUPPLY = f"{AP}iiwa14", f"{AP}glue_head", f"{AP}glue_cartridge"
@@ -227,7 +226,7 @@ class KnowledgeBase:
         """Open (creating if needed) the store at ``path`` (default: :func:`default_store_path`)."""
         path = Path(path) if path is not None else default_store_path()
         path.mkdir(parents=True, exist_ok=True)
-        log.info("knowledge base at %s", path)
+        log.debug("knowledge base at %s", path)
         return cls(LocalBackend(path))
 
     @classmethod
@@ -257,11 +256,6 @@ class KnowledgeBase:
 
     # -- raw SPARQL
 
-    @staticmethod
-    def prefixed(sparql: str) -> str:
-        """``sparql`` with the package's PREFIX declarations (``ap:``, ``rdfs:`` ...) in front."""
-        return _PROLOGUE + sparql
-
     def query(self, sparql: str) -> dict[str, Any] | str:
         """Run a SPARQL query (the standard prefixes are declared for you).
 
@@ -275,7 +269,7 @@ class KnowledgeBase:
         SparqlError
             If the query is invalid.
         """
-        return self.backend.query(self.prefixed(sparql))
+        return self.backend.query(sparql, PREFIXES)
 
     def select(self, sparql: str) -> list[dict[str, Any]]:
         """Run a SELECT query and return its rows as Python values (see :func:`rows`)."""
@@ -293,7 +287,7 @@ class KnowledgeBase:
 
     def update(self, sparql: str) -> None:
         """Run a SPARQL update atomically (the standard prefixes are declared for you)."""
-        self.backend.update(self.prefixed(sparql))
+        self.backend.update(sparql, PREFIXES)
 
     # -- ontology
 

@@ -1,0 +1,261 @@
+"""``apprentice kb``: query, validate, recommend and serve the knowledge base.
+
+Examples::
+
+    apprentice kb query "SELECT ?name WHERE { ?f a ap:Figurine ; ap:name ?name }"
+    apprentice kb validate --figurine bear --part head --speed 30 --glue point --spacing 8
+    apprentice kb recommend --glue point --figurine "figurine two"
+    apprentice kb tasks
+    apprentice kb serve --port 8765
+    apprentice kb --endpoint http://127.0.0.1:7878/query tasks     # a remote SPARQL server
+
+The store is ``$APPRENTICE_KB``, else ``$APPRENTICE_HOME/kb``, else
+``~/.local/share/apprentice/kb`` (``--store`` overrides). Exit status: 0 on success, 1 when
+validation finds violations, 2 on a usage, SPARQL or store error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from typing import Any
+
+from apprentice.knowledge.backends import SparqlError, StoreUnavailable
+from apprentice.knowledge.store import KnowledgeBase, default_store_path, rows
+from apprentice.messages import TaskParameters
+
+__all__ = ["add_arguments", "run"]
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``kb`` options and sub-commands to ``parser``."""
+    parser.description = (
+        "Query, validate, recommend and serve the knowledge base (the gluing ontology in a "
+        "persistent RDF store). Exit status: 0 on success, 1 when validation finds violations, "
+        "2 on a usage, SPARQL or store error."
+    )
+    parser.epilog = (
+        "The ap:, rdf:, rdfs:, owl:, xsd: and skos: prefixes are predeclared in every query. "
+        f"Default store: {default_store_path()}"
+    )
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--store", metavar="DIR", help="store directory (default: see below)")
+    where.add_argument(
+        "--endpoint",
+        metavar="URL",
+        help="use a remote SPARQL 1.1 query endpoint instead (e.g. http://host:7878/query)",
+    )
+    parser.add_argument(
+        "--update-endpoint", metavar="URL", help="its update endpoint (default: .../update)"
+    )
+    sub = parser.add_subparsers(dest="kb_command", metavar="ACTION", required=True)
+
+    q = sub.add_parser("query", help="run a SPARQL query and print the result")
+    q.add_argument("sparql", help="the query text (or - to read it from standard input)")
+    q.add_argument("--json", action="store_true", help="print the raw SPARQL JSON results")
+
+    u = sub.add_parser("update", help="run a SPARQL update")
+    u.add_argument("sparql", help="the update text (or - to read it from standard input)")
+
+    sub.add_parser("tasks", help="list every task's parameters")
+    sub.add_parser("learned", help="list the learned tasks and their model files")
+    sub.add_parser("figurines", help="list the figurines, their parts and aliases")
+
+    v = sub.add_parser(
+        "validate", help="check task parameters against the SHACL shapes and explain"
+    )
+    _parameter_options(v)
+    v.add_argument("--task", help="start from the stored parameters of this task")
+    v.add_argument(
+        "--partial", action="store_true", help="check only the values given (no missing ones)"
+    )
+    v.add_argument("--json", action="store_true", help="print the report as JSON")
+
+    s = sub.add_parser("set", help="create a task or update its parameters")
+    s.add_argument("task", help="task name")
+    _parameter_options(s)
+
+    r = sub.add_parser("recommend", help="recommended speed (and point spacing) for a glue type")
+    r.add_argument("--glue", required=True, choices=["continuous", "point"], help="glue type")
+    r.add_argument("--figurine", help="the workpiece (its material decides)")
+    r.add_argument("--material", help="the material, if no figurine is given")
+    r.add_argument("--json", action="store_true", help="print JSON")
+
+    srv = sub.add_parser("serve", help="serve the REST face (FastAPI + uvicorn)")
+    srv.add_argument("--host", default="127.0.0.1", help="interface (default 127.0.0.1)")
+    srv.add_argument("--port", type=int, default=8765, help="port (default 8765)")
+
+
+def _parameter_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--figurine", help="figurine name or alias (figurine_one, 'the bear' ...)")
+    p.add_argument("--part", help="part of the figurine (outline, head, body)")
+    p.add_argument("--speed", type=float, metavar="MM_S", help="speed, mm/s")
+    p.add_argument("--glue", choices=["continuous", "point"], help="glue type")
+    p.add_argument("--spacing", type=float, metavar="MM", help="point spacing, mm")
+
+
+def _parameters(args: argparse.Namespace) -> TaskParameters:
+    return TaskParameters(
+        figurine=args.figurine,
+        part=args.part,
+        speed_mm_s=args.speed,
+        glue_type=args.glue,
+        point_spacing_mm=args.spacing,
+    )
+
+
+def _open(args: argparse.Namespace) -> KnowledgeBase:
+    if args.endpoint:
+        return KnowledgeBase.remote(args.endpoint, args.update_endpoint)
+    return KnowledgeBase.open(args.store)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the ``kb`` sub-command chosen in ``args``; returns the exit status."""
+    try:
+        with _open(args) as kb:
+            return _ACTIONS[args.kb_command](kb, args)
+    except (SparqlError, StoreUnavailable, ValueError) as exc:
+        print(f"apprentice kb {args.kb_command}: {exc}", file=sys.stderr)
+        return 2
+
+
+def _text(value: str) -> str:
+    return sys.stdin.read() if value == "-" else value
+
+
+def _query(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    result = kb.query(_text(args.sparql))
+    if isinstance(result, str):
+        print(result, end="")
+    elif args.json:
+        print(json.dumps(result, indent=2))
+    elif "boolean" in result:
+        print("yes" if result["boolean"] else "no")
+    else:
+        _table(result["head"]["vars"], rows(result))
+    return 0
+
+
+def _table(columns: list[str], data: list[dict[str, Any]]) -> None:
+    cells = [[_cell(r.get(c)) for c in columns] for r in data]
+    widths = [max([len(c), *(len(row[i]) for row in cells)]) for i, c in enumerate(columns)]
+    print("  ".join(c.ljust(w) for c, w in zip(columns, widths, strict=True)).rstrip())
+    for row in cells:
+        print("  ".join(v.ljust(w) for v, w in zip(row, widths, strict=True)).rstrip())
+    print(f"({len(cells)} row{'s' if len(cells) != 1 else ''})")
+
+
+def _cell(value: Any) -> str:
+    if value is None:
+        return ""
+    text = str(value)
+    return (
+        "ap:" + text[len("https://w3id.org/apprentice/gluing#") :]
+        if text.startswith("https://w3id.org/apprentice/gluing#")
+        else text
+    )
+
+
+def _update(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    kb.update(_text(args.sparql))
+    print("updated")
+    return 0
+
+
+def _tasks(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    fields = ["task", "figurine", "part", "speed_mm_s", "glue_type", "point_spacing_mm"]
+    _table(fields, [t.model_dump() for t in kb.all_task_parameters()])
+    return 0
+
+
+def _learned(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    fields = ["name", "model_path", "n_kernels", "adapted_from", "learned_at"]
+    _table(fields, [t.model_dump() for t in kb.learned_tasks()])
+    return 0
+
+
+def _figurines(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    data = [
+        {**f, "aliases": ", ".join(f["aliases"]), "parts": ", ".join(f["parts"])}
+        for f in kb.figurines()
+    ]
+    _table(["name", "label", "material", "parts", "aliases"], data)
+    return 0
+
+
+def _validate(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    from apprentice.knowledge.validation import Validator
+
+    parameters = _parameters(args)
+    if args.task:
+        stored = kb.get_task_parameters(args.task)
+        if stored is None:
+            raise ValueError(f"--task {args.task!r}: no such task in {kb.location}")
+        parameters = stored.merged(parameters)
+    report = Validator(kb).validate(parameters, complete=not args.partial)
+    if args.json:
+        print(report.model_dump_json(indent=2))
+    elif report.ok:
+        print("valid: " + _describe(parameters))
+    else:
+        for v in report.violations:
+            print(f"[{v.code}] {v.text}")
+    return 0 if report.ok else 1
+
+
+def _describe(p: TaskParameters) -> str:
+    given = {k: v for k, v in p.model_dump().items() if v is not None}
+    return ", ".join(f"{k}={v}" for k, v in given.items()) or "(no parameters)"
+
+
+def _set(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    kb.set_task_parameters(args.task, _parameters(args))
+    print(_describe(kb.get_task_parameters(args.task)))
+    return 0
+
+
+def _recommend(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    from apprentice.knowledge.recommend import recommend
+
+    found = recommend(kb, args.glue, figurine=args.figurine, material=args.material)
+    if args.json:
+        print(json.dumps([r.model_dump() for r in found], indent=2))
+        return 0
+    if not found:
+        print(f"no recommendation for {args.glue} gluing")
+        return 0
+    for r in found:
+        on = f" on {r.material}" if r.material else ""
+        print(
+            f"{r.parameter}: {r.value:g} {r.unit} for {r.glue_type} gluing{on} "
+            f"(admissible {r.minimum:g} to {r.maximum:g} {r.unit})"
+        )
+    return 0
+
+
+def _serve(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from apprentice.knowledge.rest import create_app
+
+    log.info("serving %s on http://%s:%d (OpenAPI at /docs)", kb.location, args.host, args.port)
+    uvicorn.run(create_app(kb), host=args.host, port=args.port, log_level="info")
+    return 0
+
+
+_ACTIONS = {
+    "query": _query,
+    "update": _update,
+    "tasks": _tasks,
+    "learned": _learned,
+    "figurines": _figurines,
+    "validate": _validate,
+    "set": _set,
+    "recommend": _recommend,
+    "serve": _serve,
+}
