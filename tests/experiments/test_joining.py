@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import dmpplus
-from apprentice.experiments import joining
+from apprentice.experiments import joining, uji
 
 needs_join = pytest.mark.skipif(not hasattr(dmpplus, "join"),
                                 reason="dmpplus.join has not landed yet")
@@ -41,7 +41,6 @@ def test_junction_roughness_of_a_parabola():
 
 
 def test_pick_pair_prefers_one_writer(demos):
-    from apprentice.experiments import uji
     a, b = joining.pick_pair(uji.single_stroke_demos())
     assert (a.label, b.label) == ("a", "b")
     assert a.key[:-1] == b.key[:-1]
@@ -59,7 +58,8 @@ def test_join_pair_is_comparable_to_batch(demos):
 
 @needs_join
 def test_joining_section(demos, tmp_path):
-    sec = joining.joining_section(list(demos), tmp_path, n_pairs=6)
+    a_and_b = list(joining.pick_pair(uji.single_stroke_demos()))
+    sec = joining.joining_section(a_and_b + list(demos), tmp_path, n_pairs=6)
     assert sec.numbers["n_pairs"] + sec.numbers["n_failed"] == 6
     assert (tmp_path / "fig3_join.png").exists()
     assert ("**supported**" in sec.verdict) == sec.numbers["supported"]

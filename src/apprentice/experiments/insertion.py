@@ -275,7 +275,7 @@ def fig6(result: dict, fig: dict, path: Path) -> None:
         ax.axvline(t[i], color="grey", lw=0.8, ls=":")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("position error [mm]")
-    ax.set_title(f"{result['n_kernels']} kernels each")
+    ax.set_title(f"{result['n_kernels']} kernels (insertion and batch)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig_.tight_layout()

@@ -175,7 +175,7 @@ def fig3(result: dict, first: Demo, second: Demo, path: Path) -> None:
         ax.set_xlabel("t [s]")
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    axes[0][1].set_title(f"N = {result['n_kernels']} kernels each; junction at {tj:.2f} s")
+    axes[0][1].set_title(f"{result['n_kernels']} kernels (join and batch); junction at {tj:.2f} s")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -247,7 +247,8 @@ def joining_section(
         f'{fmt(fig_result["mse_join"])} m² against {fmt(fig_result["mse_batch"])} m² for batch '
         f"learning. Over {n_ok} random pairs the median per-pair ratio join/batch is "
         f"{fmt(mse_ratio['median'])} (IQR {fmt(mse_ratio['q1'])}–{fmt(mse_ratio['q3'])}; "
-        f"join better on {test['n_a_less']} of {test['n']}, Wilcoxon {fmt(test['p_value'], 2)}): "
+        f"join better on {test['n_a_less']} of {test['n']}, Wilcoxon p = "
+        f"{fmt(test['p_value'], 2)}): "
         + (f"**supported** — comparable to batch learning (target ≤ {JOIN_TARGET})." if meets
            else f"**not supported** — the join is less accurate than batch learning beyond the "
                 f"target ratio {JOIN_TARGET}.")
