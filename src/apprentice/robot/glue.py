@@ -37,12 +37,15 @@ class GlueDeposit:
         Glue dots.
     volume_ml : float
         Glue used.
+    spacing_mm : float or None
+        Dot spacing (point glue).
     """
 
     glue_type: Literal["continuous", "point"]
     beads: list[np.ndarray] = field(default_factory=list)
     dots: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     volume_ml: float = 0.0
+    spacing_mm: float | None = None
 
     @property
     def length_mm(self) -> float:
@@ -101,4 +104,6 @@ def deposit(
         at = np.arange(0.0, s[-1] + 1e-9, spacing_mm)
         dots.append(np.column_stack([np.interp(at, s, xy[:, 0]), np.interp(at, s, xy[:, 1])]))
     dots_arr = np.vstack(dots) if dots else np.zeros((0, 2))
-    return GlueDeposit("point", dots=dots_arr, volume_ml=len(dots_arr) * DOT_VOLUME_ML)
+    return GlueDeposit(
+        "point", dots=dots_arr, volume_ml=len(dots_arr) * DOT_VOLUME_ML, spacing_mm=spacing_mm
+    )

@@ -14,7 +14,8 @@ The URDF in ``data/kuka_iiwa/model.urdf`` is never edited. At load time its text
   all tool positions of the project are given (in millimetres),
 * one torque motor per joint (``ctrlrange`` = the URDF effort limit), driven by the joint impedance
   controller of :mod:`apprentice.robot.simulation`,
-* cameras ``overview`` and ``top``, and lights.
+* cameras ``overview`` (the cell from the front right) and ``top`` (straight down on the
+  workpiece, its +y up in the image), and lights.
 
 The arm's collision meshes are kept but put in geom group 3 and excluded from contact: nothing in
 the gluing task touches, and leaving 16 mesh pairs to the collision detector would only slow the
@@ -54,6 +55,10 @@ TIMESTEP = 0.002
 NOZZLE_SITE = "nozzle_tip"
 WORKPIECE_SITE = "workpiece"
 FLANGE_BODY = "lbr_iiwa_link_7"
+#: Geom groups: the cell (table, fixture, workpiece) 0, the robot and its glue head 1, the
+#: collision meshes 3 (not drawn).
+ROBOT_GROUP = 1
+HIDDEN_GROUP = 3
 #: Flange surface in link 7's frame, m (iiwa 14: 0.126 m from the axis of joint 6, 0.081 of them
 #: before link 7's origin).
 FLANGE_OFFSET = 0.045
@@ -83,6 +88,15 @@ class SceneLayout:
     plate_thickness: float = 0.01
     nozzle_length: float = 0.11
     table_height: float = 0.75
+
+
+def _look_at(position, target) -> list[float]:
+    """``xyaxes`` of a camera at ``position`` looking at ``target`` with the world's z up."""
+    forward = np.asarray(target, dtype=float) - np.asarray(position, dtype=float)
+    forward /= np.linalg.norm(forward)
+    x = np.cross(forward, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    return [*x, *np.cross(x, forward)]
 
 
 def _urdf_with_compiler(urdf: Path) -> str:
@@ -146,9 +160,9 @@ def build_spec(
     for geom in spec.geoms:  # the URDF's geoms: visual in group 1, collision meshes in group 0
         if geom.contype or geom.conaffinity:
             geom.contype = geom.conaffinity = 0
-            geom.group = 3
+            geom.group = HIDDEN_GROUP
         else:
-            geom.group = 0
+            geom.group = ROBOT_GROUP
     for joint in spec.joints:
         joint.armature = 0.05  # rotor inertia behind the gear (the URDF has none)
 
@@ -211,11 +225,12 @@ def build_spec(
         rgba=[0.93, 0.9, 0.82, 1],
     )
     world.add_site(name=WORKPIECE_SITE, pos=origin, size=[0.005, 0.005, 0.005], group=4)
+    eye = np.array([1.45, -1.0, 0.95])
     world.add_camera(
-        name="overview", pos=[1.55, -1.25, 1.05], xyaxes=[0.63, 0.78, 0, -0.3, 0.24, 0.92]
+        name="overview", pos=eye, xyaxes=_look_at(eye, origin + np.array([-0.15, 0, 0.2]))
     )
     world.add_camera(
-        name="top", pos=[origin[0], origin[1], origin[2] + 0.75], xyaxes=[0, 1, 0, -1, 0, 0]
+        name="top", pos=origin + np.array([0, 0, 0.55]), xyaxes=[1, 0, 0, 0, 1, 0], fovy=40
     )
 
     flange = spec.body(FLANGE_BODY)
@@ -228,6 +243,7 @@ def build_spec(
         pos=[0, 0, holder_len / 2],
         rgba=[0.85, 0.85, 0.85, 1],
         mass=0.4,
+        group=ROBOT_GROUP,
     )
     nozzle.add_geom(
         name="glue_nozzle",
@@ -236,6 +252,7 @@ def build_spec(
         size=[0.006, 0, 0],
         rgba=[0.95, 0.75, 0.1, 1],
         mass=0.05,
+        group=ROBOT_GROUP,
     )
     nozzle.add_site(name=NOZZLE_SITE, pos=[0, 0, layout.nozzle_length], size=[0.003, 0, 0], group=4)
 

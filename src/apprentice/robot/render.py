@@ -1,0 +1,263 @@
+"""Pictures of the cell: offscreen MuJoCo rendering to PNG, a matplotlib fallback, and animations.
+
+MuJoCo renders offscreen through OSMesa (software; Debian's ``libosmesa6``) or EGL (GPU). The
+backend is chosen by ``MUJOCO_GL`` when MuJoCo is first imported; :mod:`apprentice.robot` sets it
+to ``osmesa`` when it is not set. If no GL context can be made (no library, a broken driver), the
+:class:`SceneRenderer` falls back to matplotlib: the arm as a chain of its joint positions over
+the table and the workpiece, in the same camera views. Either way glue on the workpiece is drawn:
+continuous beads as yellow capsules, glue dots as spheres.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from pathlib import Path
+from typing import Literal
+
+import mujoco
+import numpy as np
+
+from apprentice.robot.controller import ExecutionResult
+from apprentice.robot.glue import BEAD_WIDTH_MM, GlueDeposit, deposit
+from apprentice.robot.kinematics import Kinematics
+from apprentice.robot.model import ROBOT_GROUP, build_model
+
+__all__ = ["SceneRenderer", "save_png"]
+
+logger = logging.getLogger(__name__)
+
+GLUE_RGBA = np.array([1.0, 0.85, 0.05, 1.0], dtype=np.float32)
+_GLUE_LIFT_MM = 0.8  # draw the glue just above the plate
+_MAX_BEAD_SEGMENTS = 600
+Camera = Literal["overview", "top"]
+
+
+def save_png(image: np.ndarray, path: str | Path) -> Path:
+    """Write an RGB image (shape (height, width, 3), uint8) as PNG, atomically."""
+    import imageio.v3 as iio
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    iio.imwrite(tmp, image, extension=".png")
+    tmp.replace(path)
+    return path
+
+
+class SceneRenderer:
+    """Renders the cell at given joint angles, with glue on the workpiece.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel, optional
+        The cell; default :func:`~apprentice.robot.model.build_model`.
+    width, height : int
+        Image size, pixels.
+    backend : {"auto", "mujoco", "matplotlib"}
+        ``"auto"`` tries MuJoCo's renderer and falls back to matplotlib.
+
+    Attributes
+    ----------
+    backend : str
+        The backend in use (``"mujoco"`` or ``"matplotlib"``).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel | None = None,
+        width: int = 640,
+        height: int = 480,
+        backend: Literal["auto", "mujoco", "matplotlib"] = "auto",
+    ) -> None:
+        self.model = build_model() if model is None else model
+        self.data = mujoco.MjData(self.model)
+        self.kinematics = Kinematics(self.model)
+        self.width, self.height = int(width), int(height)
+        self._renderer = None
+        if backend not in ("auto", "mujoco", "matplotlib"):
+            raise ValueError(f"backend must be 'auto', 'mujoco' or 'matplotlib', got {backend!r}")
+        if backend != "matplotlib":
+            try:
+                self._renderer = mujoco.Renderer(self.model, self.height, self.width, max_geom=4000)
+            except Exception as exc:  # no GL library, no display, broken driver ...
+                if backend == "mujoco":
+                    raise RuntimeError(f"MuJoCo cannot render offscreen here: {exc}") from exc
+                logger.warning("MuJoCo offscreen rendering unavailable (%s); using matplotlib", exc)
+        self.backend = "mujoco" if self._renderer is not None else "matplotlib"
+
+    def close(self) -> None:
+        """Free the GL context."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> SceneRenderer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ frames
+    def render(
+        self,
+        q: np.ndarray,
+        glue: GlueDeposit | None = None,
+        camera: Camera = "overview",
+        show_robot: bool = True,
+        shadows: bool = True,
+    ) -> np.ndarray:
+        """One picture of the cell.
+
+        Parameters
+        ----------
+        q : array, shape (7,)
+            Joint angles, rad.
+        glue : GlueDeposit, optional
+            Glue to draw on the workpiece.
+        camera : {"overview", "top"}
+        show_robot : bool
+            Draw the arm (hide it to see the whole workpiece from the top).
+        shadows : bool
+            Cast shadows (with OSMesa they cost ten times the rest of a frame).
+
+        Returns
+        -------
+        array, shape (height, width, 3), uint8
+        """
+        self.data.qpos[:7] = np.asarray(q, dtype=float)
+        mujoco.mj_forward(self.model, self.data)
+        if self._renderer is None:
+            return self._render_matplotlib(glue, camera, show_robot)
+        option = mujoco.MjvOption()
+        option.geomgroup[ROBOT_GROUP] = int(show_robot)
+        self._renderer.update_scene(self.data, camera=camera, scene_option=option)
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
+        if glue is not None:
+            self._add_glue(self._renderer.scene, glue)
+        return self._renderer.render().copy()
+
+    def _glue_points(self, xy: np.ndarray) -> np.ndarray:
+        xyz = np.column_stack([xy, np.full(len(xy), _GLUE_LIFT_MM)])
+        return self.kinematics.to_base(xyz)
+
+    def _add_glue(self, scene: mujoco.MjvScene, glue: GlueDeposit) -> None:
+        radius = BEAD_WIDTH_MM / 2000.0
+        eye3 = np.eye(3).flatten()
+        room = scene.maxgeom - scene.ngeom
+        n_points = sum(len(b) for b in glue.beads)
+        stride = max(1, int(np.ceil(n_points / min(room, _MAX_BEAD_SEGMENTS))))
+        for bead in glue.beads:
+            pts = self._glue_points(np.vstack([bead[:-1:stride], bead[-1:]]))
+            for a, b in itertools.pairwise(pts):
+                if scene.ngeom >= scene.maxgeom:
+                    return
+                geom = scene.geoms[scene.ngeom]
+                mujoco.mjv_initGeom(
+                    geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), eye3, GLUE_RGBA
+                )
+                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b)
+                scene.ngeom += 1
+        for p in self._glue_points(glue.dots):
+            if scene.ngeom >= scene.maxgeom:
+                return
+            mujoco.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mujoco.mjtGeom.mjGEOM_SPHERE,
+                np.array([1.6 * radius, 0, 0]),
+                p,
+                eye3,
+                GLUE_RGBA,
+            )
+            scene.ngeom += 1
+
+    # ------------------------------------------------------------------ matplotlib fallback
+    def _render_matplotlib(self, glue: GlueDeposit | None, camera: Camera, show_robot: bool):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        dpi = 100
+        fig = Figure(figsize=(self.width / dpi, self.height / dpi), dpi=dpi)
+        canvas = FigureCanvasAgg(fig)
+        ax = fig.add_subplot(projection="3d")
+        wp = self.kinematics.workpiece_origin
+        plate = self.model.geom("workpiece_plate")
+        hx, hy = plate.size[:2]
+        corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy], [-hx, -hy]]) + wp[:2]
+        ax.plot(corners[:, 0], corners[:, 1], np.full(5, wp[2]), color="0.4")
+        table = self.model.geom("table")
+        tx, ty = table.size[:2]
+        tc = table.pos
+        t_corners = np.array([[-tx, -ty], [tx, -ty], [tx, ty], [-tx, ty], [-tx, -ty]]) + tc[:2]
+        ax.plot(t_corners[:, 0], t_corners[:, 1], np.zeros(5), color="saddlebrown")
+        if show_robot:
+            # link 0 is fused into the world body (the base at the origin)
+            links = [self.data.body(f"lbr_iiwa_link_{i}").xpos for i in range(1, 8)]
+            chain = np.array([np.zeros(3), *links, self.data.site("nozzle_tip").xpos])
+            ax.plot(*chain.T, "-o", color="tab:blue", lw=4, ms=5)
+        if glue is not None:
+            for bead in glue.beads:
+                ax.plot(*self._glue_points(bead).T, color="gold", lw=2)
+            if len(glue.dots):
+                ax.scatter(*self._glue_points(glue.dots).T, color="gold", s=8)
+        if camera == "top":
+            ax.view_init(elev=90, azim=-90)
+            ax.set_xlim(wp[0] - hx, wp[0] + hx)
+            ax.set_ylim(wp[1] - hy, wp[1] + hy)
+            ax.set_zlim(wp[2] - 0.01, wp[2] + 0.01)
+            ax.set_box_aspect((hx, hy, 0.01))
+        else:
+            ax.view_init(elev=25, azim=-35)
+            ax.set_xlim(-0.2, 0.9)
+            ax.set_ylim(-0.45, 0.45)
+            ax.set_zlim(0, 1.0)
+            ax.set_box_aspect((1.1, 0.9, 1.0))
+        ax.set_axis_off()
+        fig.tight_layout(pad=0)
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path, q: np.ndarray, **kwargs) -> Path:
+        """Render (arguments as :meth:`render`) and write a PNG."""
+        return save_png(self.render(q, **kwargs), path)
+
+    def animate(
+        self,
+        result: ExecutionResult,
+        path: str | Path,
+        fps: int = 10,
+        max_frames: int = 60,
+        camera: Camera = "overview",
+    ) -> Path:
+        """An animated GIF of an execution, the glue growing behind the nozzle.
+
+        Parameters
+        ----------
+        result : ExecutionResult
+            The execution (measured joints, tip path and valve state per control cycle).
+        path : path-like
+            The ``.gif`` to write (atomically).
+        fps, max_frames : int
+            Frame rate and most frames (the execution is subsampled to fit).
+        camera : {"overview", "top"}
+        """
+        import imageio.v3 as iio
+
+        n = len(result.joints)
+        if n == 0:
+            raise ValueError("the execution has no samples to animate")
+        frames = []
+        for k in np.unique(np.linspace(0, n - 1, min(max_frames, n)).round().astype(int)):
+            glue = deposit(
+                result.executed[: k + 1],
+                result.valve_open[: k + 1],
+                result.glue.glue_type,
+                result.glue.spacing_mm,
+            )
+            frames.append(self.render(result.joints[k], glue=glue, camera=camera, shadows=False))
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp")
+        iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=1000 / fps, loop=0)
+        tmp.replace(path)
+        logger.info("wrote %d-frame animation %s (%s)", len(frames), path, self.backend)
+        return path
