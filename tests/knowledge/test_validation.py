@@ -174,3 +174,12 @@ def test_recommended_values_always_validate(validator, shared_kb):
             values = {r.parameter: r.value for r in recommend(shared_kb, glue, figurine=figurine)}
             p = TaskParameters(figurine=figurine, part="outline", glue_type=glue, **values)
             assert validator.validate(p).ok, (figurine, glue)
+
+
+def test_concurrent_validations_agree(validator):
+    from concurrent.futures import ThreadPoolExecutor
+
+    cases = [GOOD.model_copy(update={"speed_mm_s": s}) for s in (5, 20, 45, 20, 39, 41) * 3]
+    with ThreadPoolExecutor(4) as pool:
+        verdicts = list(pool.map(lambda p: validator.validate(p).ok, cases))
+    assert verdicts == [10 <= p.speed_mm_s <= 40 for p in cases]

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import logging
 import string
+import threading
+from collections import OrderedDict
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -30,6 +32,7 @@ from urllib.parse import quote
 import pyoxigraph as ox
 import pyshacl
 import rdflib
+from pyshacl.graph_abstraction import DataGraph
 from rdflib.namespace import RDF, SH
 
 from apprentice.knowledge.recommend import profile
@@ -54,6 +57,7 @@ log = logging.getLogger(__name__)
 
 SHAPES_NS = "https://w3id.org/apprentice/gluing/shapes#"
 _CANDIDATE = "urn:apprentice:candidate-task"
+_CACHE_SIZE = 256
 
 #: the facts validation needs: every individual of the domain classes, not tasks or skills
 _DOMAIN_QUERY = """
@@ -79,6 +83,10 @@ class Validator:
         Where the domain facts come from.
     shapes : path-like, optional
         A SHACL shapes file (Turtle); the shipped ``shapes.ttl`` by default.
+
+    Notes
+    -----
+    Safe to call from several threads (validations are serialised by a lock).
     """
 
     def __init__(self, kb: KnowledgeBase, shapes: str | Path | None = None) -> None:
@@ -93,6 +101,16 @@ class Validator:
             if message is None:
                 raise ValueError(f"shape {shape} has an aps:code but no sh:message")
             self.rules[shape] = (str(value), str(parameter) if parameter else None, str(message))
+        self._data = ox.Store()
+        self._engine = pyshacl.Validator(
+            DataGraph.from_oxigraph_store(self._data),
+            shacl_graph=self.shapes,
+            options={"inference": "none", "allow_warnings": True, "inplace": True},
+        )
+        self._lock = threading.Lock()
+        # Validation is a pure function of the domain facts and the candidate, so recent reports
+        # are memoised on exactly those (the N-Triples text): a changed glue level misses the cache.
+        self._cache: OrderedDict[tuple[str, bool], ValidationReport] = OrderedDict()
 
     def validate(self, parameters: TaskParameters, *, complete: bool = True) -> ValidationReport:
         """Validate ``parameters`` (figurine may be an alias such as "the bear").
@@ -111,20 +129,41 @@ class Validator:
             ``ok`` and the violations, sorted by the parameter they concern.
         """
         figurine = _resolve(self.kb, parameters.figurine)
-        # The data graph is a small in-memory Oxigraph store: pyshacl then runs the SPARQL
-        # constraints in Oxigraph, about 20 times faster than in rdflib's SPARQL engine.
-        data = ox.Store()
-        nt = self.kb.query(_DOMAIN_QUERY) + _candidate_ntriples(parameters, figurine)
-        data.load(nt.encode(), format=ox.RdfFormat.N_TRIPLES)
-        conforms, results, _ = pyshacl.validate(
-            data,
-            shacl_graph=self.shapes,
-            inference="none",
-            advanced=True,
-            allow_warnings=True,
-        )
-        if conforms:
-            return ValidationReport(ok=True)
+        data = self.kb.query(_DOMAIN_QUERY) + _candidate_ntriples(parameters, figurine)
+        key = (data, complete)
+        with self._lock:
+            if key in self._cache:
+                self._cache.move_to_end(key)
+                return self._cache[key]
+            conforms, results, _ = self._run(data)
+            report = (
+                ValidationReport(ok=True)
+                if conforms
+                else self._report(results, parameters, figurine, complete)
+            )
+            self._cache[key] = report
+            if len(self._cache) > _CACHE_SIZE:
+                self._cache.popitem(last=False)
+            return report
+
+    def _run(self, data: str):
+        """Run pyshacl on the data graph given as N-Triples (caller holds the lock).
+
+        The data graph is one small in-memory Oxigraph store, refilled for each call: pyshacl then
+        runs the SPARQL constraints in Oxigraph (about 20 times faster than rdflib's SPARQL
+        engine), and one pyshacl validator is reused so that the shapes are read only once.
+        """
+        self._data.clear()
+        self._data.load(data.encode(), format=ox.RdfFormat.N_TRIPLES)
+        return self._engine.run()
+
+    def _report(
+        self,
+        results: rdflib.Graph,
+        parameters: TaskParameters,
+        figurine: str | None,
+        complete: bool,
+    ) -> ValidationReport:
         violations: list[Violation] = []
         context: dict[str, Any] | None = None
         for result in results.subjects(RDF.type, SH.ValidationResult):
