@@ -204,9 +204,13 @@ def joining_section(
     n_kernels: int = 10,
     seed: int = 0,
     tick: Callable[[], None] | None = None,
+    pair: tuple[Demo, Demo] | None = None,
 ) -> Section:
-    """Fig. 3 for "a" + "b", then join vs batch over ``n_pairs`` random pairs."""
-    a, b = pick_pair(demos)
+    """Fig. 3 for "a" + "b", then join vs batch over ``n_pairs`` random pairs of ``demos``.
+
+    ``pair`` is the figure's pair (default :func:`pick_pair` of ``demos``).
+    """
+    a, b = pair if pair is not None else pick_pair(demos)
     fig_result = join_pair(a, b, n_kernels)
     fig3(fig_result, a, b, out_dir / "fig3_join.png")
 

@@ -117,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.rates or any(r <= 0 for r in args.rates):
         raise ValueError(f"--rates must be positive, got {args.rates}")
     characters = load_uji(args.data)
-    per_rate = {r: _spread(single_stroke_demos(characters, rate_hz=r), args.limit)
-                for r in args.rates}
+    every = {r: single_stroke_demos(characters, rate_hz=r) for r in args.rates}
+    per_rate = {r: _spread(every[r], args.limit) for r in args.rates}
     main_rate = args.rates[0]
     demos = per_rate[main_rate]
     methods, missing = available_methods()
@@ -157,7 +157,8 @@ def run(args: argparse.Namespace) -> int:
     sections.append(_guarded(
         "joining", "Fig. 3 — joining", joining.CLAIM,
         lambda: joining.joining_section(demos, out, n_pairs=n_pairs, seed=args.seed,
-                                        tick=step("joining"))))
+                                        tick=step("joining"),
+                                        pair=joining.pick_pair(every[main_rate]))))
     sections.append(_guarded(
         "insertion", "Fig. 6 — insertion", insertion.CLAIM,
         lambda: insertion.insertion_section(demos, out, n_cases=n_cases, seed=args.seed,
