@@ -204,3 +204,18 @@ def test_module_examples_run(module):
     import importlib
 
     assert doctest.testmod(importlib.import_module(module)).failed == 0
+
+
+@settings(max_examples=60, deadline=None)
+@given(name=st.text(max_size=20), figurine=st.text(max_size=20), part=st.text(max_size=20))
+def test_property_names_are_stored_or_refused_never_injected(shared_kb, name, figurine, part):
+    before = shared_kb.select("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }")[0]["n"]
+    try:
+        shared_kb.set_task_parameters(name, TaskParameters(figurine=figurine, part=part))
+    except ValueError:
+        # refused: nothing was written
+        assert shared_kb.select("SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }")[0]["n"] == before
+        return
+    stored = shared_kb.get_task_parameters(name)
+    assert stored.task == name and stored.part == part
+    shared_kb.delete_task(name)

@@ -183,3 +183,22 @@ def test_concurrent_validations_agree(validator):
     with ThreadPoolExecutor(4) as pool:
         verdicts = list(pool.map(lambda p: validator.validate(p).ok, cases))
     assert verdicts == [10 <= p.speed_mm_s <= 40 for p in cases]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    figurine=st.one_of(st.none(), st.text(max_size=30)),
+    part=st.one_of(st.none(), st.text(max_size=30)),
+    speed=st.one_of(st.none(), st.floats(min_value=1e-6, max_value=1e6)),
+    spacing=st.one_of(st.none(), st.floats(min_value=1e-6, max_value=1e6)),
+    glue=st.one_of(st.none(), st.sampled_from(["continuous", "point"])),
+)
+def test_property_any_text_validates_without_crashing(
+    validator, figurine, part, speed, spacing, glue
+):
+    p = TaskParameters(
+        figurine=figurine, part=part, speed_mm_s=speed, point_spacing_mm=spacing, glue_type=glue
+    )
+    report = validator.validate(p)
+    assert report.ok == (not report.violations)
+    assert all(v.text and v.code for v in report.violations)
