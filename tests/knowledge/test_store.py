@@ -219,3 +219,18 @@ def test_property_names_are_stored_or_refused_never_injected(shared_kb, name, fi
     stored = shared_kb.get_task_parameters(name)
     assert stored.task == name and stored.part == part
     shared_kb.delete_task(name)
+
+
+def test_ontology_properties_are_declared_and_not_punned():
+    g = rdflib.Graph().parse(ontology_path(), format="turtle")
+    ap = rdflib.Namespace("https://w3id.org/apprentice/gluing#")
+    object_props = set(g.subjects(rdflib.RDF.type, rdflib.OWL.ObjectProperty))
+    data_props = set(g.subjects(rdflib.RDF.type, rdflib.OWL.DatatypeProperty))
+    assert not object_props & data_props
+    for _s, p, o in g:
+        if not str(p).startswith(str(ap)):
+            continue
+        if isinstance(o, rdflib.Literal):
+            assert p in data_props, f"{p} has a literal value but is not a DatatypeProperty"
+        else:
+            assert p in object_props, f"{p} links to {o} but is not an ObjectProperty"
