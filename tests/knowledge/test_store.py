@@ -43,6 +43,7 @@ def test_ontology_is_valid_owl_turtle_with_labelled_terms():
             OWL.NamedIndividual,
             OWL.Ontology,
             OWL.AllDisjointClasses,
+            OWL.AnnotationProperty,
         ):
             assert c in classes, f"{s} has undeclared class {c}"
 
