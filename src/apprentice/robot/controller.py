@@ -213,6 +213,8 @@ class LAPController:
         Glue in a full cartridge.
     kinematics : Kinematics, optional
         IK for planning; default the robot's own (``robot.kinematics``) or a new one.
+    phi : float
+        MSE threshold (mm^2) with which Adapt chooses the number of kernels of the new segment.
     """
 
     def __init__(
@@ -222,7 +224,11 @@ class LAPController:
         publish: Callable[[RobotState], None] | None = None,
         glue_capacity_ml: float = 50.0,
         kinematics: Kinematics | None = None,
+        phi: float = DEFAULT_PHI,
     ) -> None:
+        if not phi > 0:
+            raise ValueError(f"phi must be > 0, got {phi!r}")
+        self.phi = float(phi)
         self.robot = robot
         self.limits = SafetyLimits.for_robot(robot) if limits is None else limits
         self.publish = publish
@@ -263,11 +269,17 @@ class LAPController:
         """Replace the stretch of ``model`` that ``partial_demonstration`` re-teaches.
 
         The stretch is found by :func:`locate`; :func:`dmpplus.insert` replaces it, re-learning
-        only the kernels near the two junctions (``relearned_kernels_`` on the result).
+        only the kernels near the two junctions besides the new segment's own, whose number is
+        chosen with the threshold :attr:`phi` (``relearned_kernels_`` on the result lists both).
         """
         t_start, t_end, gap = locate(model, partial_demonstration)
         new = dmpplus.insert(
-            model, t_start, t_end, partial_demonstration.t, partial_demonstration.position
+            model,
+            t_start,
+            t_end,
+            partial_demonstration.t,
+            partial_demonstration.position,
+            phi=self.phi,
         )
         logger.info(
             "adapted with %r: replaced %.2f-%.2f s (end points %.2f mm off), re-learned kernels %s",
