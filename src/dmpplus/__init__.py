@@ -15,6 +15,7 @@ from .classic import ClassicDMP
 from .dmp_plus import DMPPlus
 from .selection import select_n_kernels
 from .serialization import load
+from .surgery import insert, insert_phase, join, scale_left, scale_right
 from .transformation import Trajectory
 
 __all__ = [
@@ -22,7 +23,12 @@ __all__ = [
     "DMPPlus",
     "MovementPrimitive",
     "Trajectory",
+    "insert",
+    "insert_phase",
+    "join",
     "load",
     "mse",
+    "scale_left",
+    "scale_right",
     "select_n_kernels",
 ]

@@ -34,6 +34,11 @@ import numpy as np
 #: Regulariser of the normalisation in eq. (2).
 EPSILON = 1e-8
 
+#: Relative slack on the truncation radius: a sample exactly at ``|x - c| = theta``, as on a
+#: regular grid, counts as inside whatever the rounding, so that scaling a model (which moves
+#: both the samples' phases and the kernels) never flips a kernel on or off.
+TRUNCATION_SLACK = 1e-9
+
 
 @dataclass(frozen=True)
 class Kernels:
@@ -107,7 +112,7 @@ def support_pairs(x: np.ndarray, kernels: Kernels) -> tuple[np.ndarray, np.ndarr
         Activations :math:`\\psi_i(x)` of eq. (3), all positive.
     """
     ascending = x[::-1]
-    c, theta = kernels.centers, kernels.radii
+    c, theta = kernels.centers, kernels.radii * (1.0 + TRUNCATION_SLACK)
     lo = np.searchsorted(ascending, c - theta, side="left")
     counts = np.searchsorted(ascending, c + theta, side="right") - lo
     kernel_index = np.repeat(np.arange(c.shape[0]), counts)

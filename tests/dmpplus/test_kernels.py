@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from dmpplus.kernels import (
     EPSILON,
+    TRUNCATION_SLACK,
     Kernels,
     exponential_layout,
     fit_local_lines,
@@ -19,11 +20,12 @@ from dmpplus.kernels import (
 def dense_activations(x, k: Kernels) -> np.ndarray:
     """Eq. (3) computed directly, shape (n, N): the independent reference.
 
-    The support is tested as ``c - theta <= x <= c + theta`` (the same rounding as the code).
+    The support is tested as ``c - theta <= x <= c + theta`` with the code's slack on theta.
     """
     d = x[:, None] - k.centers[None, :]
     psi = np.exp(-0.5 * k.widths * d**2)
-    inside = (x[:, None] >= k.centers - k.radii) & (x[:, None] <= k.centers + k.radii)
+    theta = k.radii * (1 + TRUNCATION_SLACK)
+    inside = (x[:, None] >= k.centers - theta) & (x[:, None] <= k.centers + theta)
     return np.where(inside, psi, 0.0)
 
 

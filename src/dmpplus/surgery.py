@@ -1,0 +1,464 @@
+"""Surgery on learned DMP+ with linear decay: scaling, joining and insertion.
+
+With a linear phase, a stretch of the movement is a stretch of the phase, so a learned model
+can be squeezed into part of the phase interval without changing what it produces
+(:func:`scale_left`, :func:`scale_right`). Two models squeezed side by side make one that
+performs the first movement and then the second (:func:`join`, Algorithm 3); a model with one
+stretch cut out and a new demonstration squeezed into the gap is a partly re-taught model
+(:func:`insert`, Algorithm 4). Only the kernels whose support reaches a junction are learned
+again, a number that does not grow with the model's size.
+
+**The scaling maps, derived.** ScaleLeft maps the phase ``x`` of the original onto
+``x' = 1 - (1 - x) r``, i.e. ``[0, 1]`` onto ``[1 - r, 1]``. Substituting
+``x = 1 - (1 - x') / r`` into a local line and a kernel,
+
+.. math::
+
+    w x + b = \\frac{w}{r} x' + \\left(b + w - \\frac{w}{r}\\right), \\qquad
+    -\\frac{h}{2} (x - c)^2 = -\\frac{h}{2 r^2} (x' - c')^2
+
+so ``w' = w/r``, ``b' = b + (r - 1) w'``, ``c' = 1 - (1 - c) r``, ``h' = h / r^2`` and the
+truncation radius ``theta' = r theta``. ScaleRight maps ``x`` onto ``x' = r x``, ``[0, 1]``
+onto ``[0, r]``: ``w' = w/r``, ``b' = b``, ``c' = r c``, ``h' = h / r^2``, ``theta' = r theta``.
+Every activation is unchanged (``psi'(x') = psi(x)``), so the forcing term is unchanged to
+rounding, including the normalisation of eq. (2) and its epsilon. For the trajectory to be
+unchanged in time, the phase must also move ``r`` times as fast: the canonical system becomes
+``xd' = -r / T`` (``phase_period_`` ``T / r``), starting at ``x' = 1`` (left) or ``x' = r``
+(right).
+
+Corrections to the paper's listings, following that algebra: the bias update of ScaleLeft is
+``b'_i = b_i + (r - 1) w'_i`` (the listing's ``b_i = b'_i`` would change the trajectory); the
+range ScaleLeft maps onto is ``[1 - r, 1]``, not ``[r, 1]``; and the truncation radii scale
+with ``r`` as the standard deviations ``1/sqrt(h)`` do.
+
+**The goal shift of joining.** The first primitive was learned with its own goal ``g_1``; in
+the joined model it runs towards ``G = g_2 + g_1 - s_2``. Its target forcing term was
+``f_1 = ydd - alpha_z (beta_z (g_1 - y) - yd)``, so to produce the same motion under ``G``
+its forcing term must be ``f_1 - alpha_z beta_z delta`` with ``delta = G - g_1 = g_2 - s_2``:
+a constant, which is subtracted from every bias of the first part (exact up to the epsilon of
+eq. (2): the shift is scaled by ``sum psi / (sum psi + eps)``, 1 to within 2e-8 wherever a
+kernel is active). The second part keeps its
+forcing term: ``G - y`` there equals ``g_2 - y_2`` of the second model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ._validation import as_trajectory, check_n_kernels, check_positive
+from .dmp_plus import DMPPlus
+from .kernels import Kernels, fit_local_lines
+from .selection import select_n_kernels
+from .transformation import target_forcing
+
+#: Default tolerance for the ends of an inserted segment, as a fraction of the movement's extent.
+END_TOLERANCE = 0.10
+
+_KERNEL_ARRAYS = ("centers_", "widths_", "radii_", "weights_", "biases_")
+
+
+def scale_left(model: DMPPlus, r: float) -> DMPPlus:
+    """Move a model's kernels into the phase interval ``[1 - r, 1]`` (Algorithm 1).
+
+    Parameters
+    ----------
+    model : DMPPlus
+        Fitted, linear decay.
+    r : float
+        In (0, 1).
+
+    Returns
+    -------
+    DMPPlus
+        A new model producing the same trajectory; ``model`` is untouched.
+    """
+    _check_linear(model, "model")
+    return _scaled_left(model, _check_ratio(r))
+
+
+def _scaled_left(model: DMPPlus, r: float) -> DMPPlus:
+    """The map of :func:`scale_left` for any ``r > 0`` (``r > 1`` stretches the phase)."""
+    w = model.weights_ / r
+    return _with(
+        model,
+        centers_=1.0 - (1.0 - model.centers_) * r,
+        widths_=model.widths_ / r**2,
+        radii_=model.radii_ * r,
+        weights_=w,
+        biases_=model.biases_ + (r - 1.0) * w,
+        phase_period_=model.phase_period_ / r,
+        phase_start_=1.0 - (1.0 - model.phase_start_) * r,
+    )
+
+
+def scale_right(model: DMPPlus, r: float) -> DMPPlus:
+    """Move a model's kernels into the phase interval ``[0, r]`` (Algorithm 2).
+
+    Parameters
+    ----------
+    model : DMPPlus
+        Fitted, linear decay.
+    r : float
+        In (0, 1).
+
+    Returns
+    -------
+    DMPPlus
+        A new model producing the same trajectory (its phase starts at ``r``).
+    """
+    _check_linear(model, "model")
+    return _scaled_right(model, _check_ratio(r))
+
+
+def _scaled_right(model: DMPPlus, r: float) -> DMPPlus:
+    """The map of :func:`scale_right` for any ``r > 0``."""
+    return _with(
+        model,
+        centers_=model.centers_ * r,
+        widths_=model.widths_ / r**2,
+        radii_=model.radii_ * r,
+        weights_=model.weights_ / r,
+        biases_=model.biases_.copy(),
+        phase_period_=model.phase_period_ / r,
+        phase_start_=model.phase_start_ * r,
+    )
+
+
+def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
+    """One primitive after the other, the second starting at the first's goal (Algorithm 3).
+
+    The joined model runs on ``xd = -1 / (T1 + T2)``, eq. (9): the first model scaled left by
+    ``r1 = T1 / (T1 + T2)``, the second scaled right by ``1 - r1``, the first's last kernel
+    dropped (it sits on the junction, where the second's first kernel is), the first part's
+    biases shifted for the new goal (see the module notes), and only the kernels whose support
+    reaches the junction re-learned, by locally weighted regression on the two reproductions
+    placed end to end: ``floor(2q/p)`` kernels (3 by default) whatever N.
+
+    Parameters
+    ----------
+    first, second : DMPPlus
+        Fitted, linear decay, same gains, dimensions and sampling step, each fresh from
+        :meth:`DMPPlus.fit`, :func:`join` or :func:`insert` (phase from 1 to 0 over its length).
+
+    Returns
+    -------
+    DMPPlus
+        Goal ``goal_2 + goal_1 - y0_2``; ``relearned_kernels_`` lists the re-learned kernels.
+    """
+    _check_linear(first, "first")
+    _check_linear(second, "second")
+    _check_compatible(first, second)
+    t1, t2 = first.duration_, second.duration_
+    r1 = t1 / (t1 + t2)
+    delta = second.goal_ - second.y0_
+    goal = first.goal_ + delta
+    gains = first.gains
+    left, right = scale_left(first, r1), scale_right(second, 1.0 - r1)
+    junction = 1.0 - r1
+    keep = left.centers_ > junction + 1e-12 * max(1.0, junction)
+    parts = {
+        name: np.concatenate([getattr(right, name), getattr(left, name)[keep]])
+        for name in _KERNEL_ARRAYS
+    }
+    n_right = right.centers_.shape[0]
+    parts["biases_"][n_right:] -= gains.alpha_z * gains.beta_z * delta  # the goal shift
+    y = np.vstack([first.rollout(), second.rollout()[1:] + (first.goal_ - second.y0_)])
+    return _relearn(
+        first,
+        parts,
+        y=y,
+        goal=goal,
+        junctions=(junction,),
+        extra={"y0_": first.y0_.copy(), "yd0_": first.yd0_.copy()},
+    )
+
+
+def insert(
+    model: DMPPlus,
+    t_start: float,
+    t_end: float,
+    t_new,
+    y_new,
+    n_kernels: int | None = None,
+    phi: float | None = None,
+    tolerance: float | None = None,
+) -> DMPPlus:
+    """Replace the stretch between two times by a new demonstration of any length (Algorithm 4).
+
+    The new model lasts ``T' = (1 - (x1 - x2)) T + T_M``: the kernels before the stretch are
+    scaled into the front of the phase, those after it into the back (both by ``r = T / T'``),
+    the kernels centred inside the stretch are dropped, ``N_m`` new kernels are laid evenly
+    over the new segment's phase interval, and the new kernels together with the old kernels
+    whose support reaches a junction (a constant number) are learned on the edited
+    trajectory: the old reproduction before and after, the new segment between.
+
+    The new segment's ends need only be near the old trajectory at ``t_start`` and ``t_end``:
+    the offsets are blended away with a quintic smooth step (zero slope and curvature at both
+    ends), so the segment keeps its own shape and velocity profile.
+
+    Parameters
+    ----------
+    model : DMPPlus
+        Fitted, linear decay.
+    t_start, t_end : float
+        Seconds from the start, ``0 <= t_start < t_end <= duration_``; rounded to the nearest
+        samples of the model's step ``dt_``.
+    t_new : array-like, shape (n_new,)
+        Times of the new demonstration; only their spacing counts. A spacing other than
+        ``dt_`` is resampled to ``dt_`` (cubic spline, the length rounded to whole steps).
+    y_new : array-like, shape (n_new,) or (n_new, n_dims)
+    n_kernels : int, optional
+        ``N_m``. By default chosen with the MSE threshold ``phi`` by
+        :func:`select_n_kernels` on the segment alone or, when no ``phi`` is given either,
+        with the model's own density of kernels per second.
+    phi : float, optional
+        MSE threshold for choosing ``N_m``.
+    tolerance : float, optional
+        Largest distance allowed between an end of the new segment and the old trajectory,
+        in units of ``y``; default 10% of the movement's largest extent.
+
+    Returns
+    -------
+    DMPPlus
+        ``relearned_kernels_`` lists the re-learned kernels (the new ones included).
+
+    Raises
+    ------
+    ValueError
+        On a model of another formulation, ``t_start >= t_end``, a stretch outside the
+        movement, mismatched dimensions, or segment ends farther than ``tolerance``.
+    """
+    _check_linear(model, "model")
+    _check_fresh(model, "model")
+    t_new, y_new = as_trajectory(t_new, y_new)
+    if y_new.shape[1] != model.n_dims_:
+        raise ValueError(f"y_new has {y_new.shape[1]} dimensions but the model has {model.n_dims_}")
+    t_start, t_end = float(t_start), float(t_end)
+    if not t_start < t_end:
+        raise ValueError(f"t_start must be before t_end, got t_start={t_start}, t_end={t_end}")
+    length = model.duration_
+    if t_start < -1e-9 * length or t_end > length * (1 + 1e-9):
+        raise ValueError(
+            f"the stretch [{t_start}, {t_end}] s lies outside the movement [0, {length}] s"
+        )
+    dt = model.dt_
+    k_a, k_b = round(t_start / dt), round(t_end / dt)
+    if k_a >= k_b:
+        raise ValueError(
+            f"the stretch [{t_start}, {t_end}] s is shorter than one sample step ({dt} s)"
+        )
+    segment = _resample(t_new, y_new, dt)
+    old = model.rollout()
+    segment = _blend_ends(segment, old[k_a], old[k_b], _tolerance(old, tolerance))
+    y = np.vstack([old[:k_a], segment, old[k_b + 1 :]])
+    new_length = (y.shape[0] - 1) * dt
+    r = length / new_length
+    x_b = 1.0 - k_b * dt / length  # old phase of the stretch's end
+    left, right = _scaled_left(model, r), _scaled_right(model, r)  # r > 1 for a shorter segment
+    junction_a, junction_b = 1.0 - k_a * dt / new_length, r * x_b
+    # Old kernels centred in the replaced stretch go; so does an old kernel closer to a
+    # junction than half its own spacing, which would crowd the new segment's end kernel
+    # there (as join drops the first model's last kernel).
+    half_spacing = 0.5 * (model.p / model.q) * left.radii_
+    front = left.centers_ >= junction_a + half_spacing
+    back = right.centers_ <= junction_b - half_spacing
+    n_m = _segment_kernels(model, segment, dt, n_kernels, phi)
+    fresh = _even_kernels(junction_b, junction_a, n_m, model.p, model.q, model.n_dims_)
+    parts = {
+        name: np.concatenate([getattr(right, name)[back], fresh[name], getattr(left, name)[front]])
+        for name in _KERNEL_ARRAYS
+    }
+    first_new = int(back.sum())
+    return _relearn(
+        model,
+        parts,
+        y=y,
+        goal=model.goal_,
+        junctions=(junction_b, junction_a),
+        always=np.arange(first_new, first_new + n_m),
+        extra={"y0_": y[0].copy(), "yd0_": (y[1] - y[0]) / dt if k_a == 0 else model.yd0_},
+    )
+
+
+def insert_phase(model: DMPPlus, x1: float, x2: float, t_new, y_new, **kwargs) -> DMPPlus:
+    """:func:`insert` with the stretch given by its phases ``1 >= x1 > x2 >= 0``."""
+    _check_linear(model, "model")
+    if not x1 > x2:
+        raise ValueError(f"x1 must be greater than x2 (the phase decreases), got {x1}, {x2}")
+    if not (0.0 <= x2 and x1 <= 1.0):
+        raise ValueError(f"phases must lie in [0, 1], got x1={x1}, x2={x2}")
+    t = model.duration_
+    return insert(model, (1.0 - x1) * t, (1.0 - x2) * t, t_new, y_new, **kwargs)
+
+
+# -- helpers ------------------------------------------------------------------------------
+
+
+def _relearn(
+    template: DMPPlus,
+    parts: dict,
+    y: np.ndarray,
+    goal: np.ndarray,
+    junctions: tuple[float, ...],
+    extra: dict,
+    always: np.ndarray | None = None,
+) -> DMPPlus:
+    """Assemble a model on ``y`` (n, n_dims) and re-learn the kernels around ``junctions``."""
+    dt = template.dt_
+    length = (y.shape[0] - 1) * dt
+    c, theta = parts["centers_"], parts["radii_"]
+    reaches = np.zeros(c.shape[0], dtype=bool)
+    for x_j in junctions:
+        reaches |= np.abs(c - x_j) <= theta
+    if always is not None:
+        reaches[always] = True
+    which = np.flatnonzero(reaches)
+    order = np.argsort(c, kind="stable")
+    f = target_forcing(y, dt, goal, template.gains)
+    x = 1.0 - dt * np.arange(y.shape[0] - 1) / length
+    kernels = Kernels(c[which], parts["widths_"][which], theta[which])
+    w, b = fit_local_lines(x, f, kernels)
+    parts["weights_"][which], parts["biases_"][which] = w, b
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.shape[0])
+    fitted = {name: value[order] for name, value in parts.items()}
+    result = _with(
+        template,
+        **fitted,
+        **extra,
+        goal_=np.asarray(goal, dtype=float).copy(),
+        phase_period_=length,
+        phase_start_=1.0,
+        duration_=length,
+        n_samples_=int(y.shape[0]),
+    )
+    result.relearned_kernels_ = np.sort(rank[which])
+    return result
+
+
+def _with(model: DMPPlus, **attributes) -> DMPPlus:
+    """A copy of a fitted model with some fitted attributes replaced."""
+    params = model.get_params()
+    new = DMPPlus(**params)
+    for name in (
+        "y0_",
+        "goal_",
+        "yd0_",
+        "dt_",
+        "duration_",
+        "n_samples_",
+        "n_dims_",
+        "phase_period_",
+        "phase_start_",
+        *_KERNEL_ARRAYS,
+    ):
+        value = getattr(model, name)
+        setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
+    for name, value in attributes.items():
+        setattr(new, name, value)
+    new.n_kernels = int(new.centers_.shape[0])
+    return new
+
+
+def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int) -> dict:
+    """``n`` kernels spread over the phase interval [lo, hi] as eq. (8) spreads them over [0, 1]."""
+    spacing = (hi - lo) / (n - 1)
+    return {
+        "centers_": np.linspace(lo, hi, n),
+        "widths_": np.full(n, (p / spacing) ** 2),
+        "radii_": np.full(n, q * spacing / p),
+        "weights_": np.zeros((n, n_dims)),
+        "biases_": np.zeros((n, n_dims)),
+    }
+
+
+def _segment_kernels(model, segment, dt, n_kernels, phi) -> int:
+    """Number of kernels for a new segment (see :func:`insert`)."""
+    if n_kernels is not None:
+        return check_n_kernels(n_kernels)
+    t = dt * np.arange(segment.shape[0])
+    if phi is not None:
+        params = {k: v for k, v in model.get_params().items() if k not in ("n_kernels", "decay")}
+        return select_n_kernels(t, segment, phi=check_positive(phi, "phi"), **params).n_kernels
+    per_second = (model.n_kernels_ - 1) / model.duration_
+    return max(2, round(per_second * t[-1]) + 1)
+
+
+def _resample(t: np.ndarray, y: np.ndarray, dt: float) -> np.ndarray:
+    """``y`` (n, n_dims) at spacing ``dt``, its length rounded to whole steps."""
+    step = (t[-1] - t[0]) / (t.shape[0] - 1)
+    if abs(step - dt) <= 1e-6 * dt:
+        return y.copy()
+    n = max(3, round((t[-1] - t[0]) / dt) + 1)
+    s = (t - t[0]) / (t[-1] - t[0])
+    return CubicSpline(s, y, axis=0)(np.linspace(0.0, 1.0, n))
+
+
+def _tolerance(old: np.ndarray, tolerance: float | None) -> float:
+    if tolerance is not None:
+        return check_positive(tolerance, "tolerance")
+    return END_TOLERANCE * max(float(np.ptp(old, axis=0).max()), np.finfo(float).tiny)
+
+
+def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: float):
+    """Shift a segment's ends onto ``start`` and ``end`` with a quintic smooth step."""
+    for name, have, want in (("start", segment[0], start), ("end", segment[-1], end)):
+        gap = float(np.linalg.norm(have - want))
+        if gap > tol:
+            raise ValueError(
+                f"the new segment's {name} is {gap:.4g} away from the learned trajectory "
+                f"there (tolerance {tol:.4g}): demonstrate from closer to that point, or pass a "
+                "larger tolerance"
+            )
+    s = np.linspace(0.0, 1.0, segment.shape[0])[:, None]
+    step = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+    return segment + (1.0 - step) * (start - segment[0]) + step * (end - segment[-1])
+
+
+def _check_linear(model, name: str) -> None:
+    if not isinstance(model, DMPPlus) or model.decay != "linear":
+        kind = type(model).__name__
+        decay = getattr(model, "decay", None)
+        raise ValueError(
+            f"{name} must be a DMPPlus with decay='linear' (surgery needs the linear phase), "
+            f"got {kind}" + (f" with decay={decay!r}" if decay else "")
+        )
+    model._check_fitted()
+
+
+def _check_fresh(model: DMPPlus, name: str) -> None:
+    if (
+        abs(model.phase_start_ - 1.0) > 1e-12
+        or abs(model.phase_period_ - model.duration_) > 1e-9 * model.duration_
+    ):
+        raise ValueError(
+            f"{name} must run its phase from 1 to 0 over its length (a fitted, joined or "
+            "inserted model), not a scaled one"
+        )
+
+
+def _check_compatible(first: DMPPlus, second: DMPPlus) -> None:
+    _check_fresh(first, "first")
+    _check_fresh(second, "second")
+    if first.n_dims_ != second.n_dims_:
+        raise ValueError(
+            f"cannot join a {first.n_dims_}-dimensional model with a "
+            f"{second.n_dims_}-dimensional one"
+        )
+    if first.gains != second.gains:
+        raise ValueError(f"cannot join models with different gains: {first.gains}, {second.gains}")
+    if abs(first.dt_ - second.dt_) > 1e-9 * first.dt_:
+        raise ValueError(
+            f"cannot join models sampled at different steps: {first.dt_} s and {second.dt_} s"
+        )
+
+
+def _check_ratio(r) -> float:
+    try:
+        r = float(r)
+    except (TypeError, ValueError):
+        raise TypeError(f"r must be a number, got {r!r}") from None
+    if not 0.0 < r < 1.0:
+        raise ValueError(f"r must lie in (0, 1), got {r}")
+    return r
