@@ -8,10 +8,12 @@ from pydantic import Field
 
 from apprentice.messages import Message, register_topic
 
-__all__ = ["FRAME_TOPIC", "Frame"]
+__all__ = ["FRAME_TOPIC", "GUI_TOPIC", "Frame", "GuiCommand"]
 
 FRAME_TOPIC = "dialogue/frame"
 """Topic carrying :class:`Frame` from the NLU to the dialogue manager."""
+GUI_TOPIC = "gui/command"
+"""Topic carrying :class:`GuiCommand` from the operator GUI to the dialogue manager."""
 
 
 class Frame(Message):
@@ -49,4 +51,24 @@ class Frame(Message):
         return {"intent": self.intent, "slots": dict(self.slots)}
 
 
+class GuiCommand(Message):
+    """A button pressed on the operator GUI.
+
+    Attributes
+    ----------
+    command : str
+        The intent the button stands for (``"stop"``, ``"execute"``, ``"teach_start"``,
+        ``"affirm"``, ...), so a button and the spoken command go the same way.
+    slots : dict
+        Values chosen in the GUI (``{"figurine": "figurine_two"}``).
+    urgent : bool
+        True for the stop button.
+    """
+
+    command: str
+    slots: dict[str, Any] = Field(default_factory=dict)
+    urgent: bool = False
+
+
 register_topic(FRAME_TOPIC, Frame)
+register_topic(GUI_TOPIC, GuiCommand)

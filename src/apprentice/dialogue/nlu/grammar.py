@@ -307,6 +307,7 @@ RULES: tuple[Rule, ...] = (
         "as you (recommend | suggest | said | recommended | suggested)",
         "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
         "(i will | we will) (take | use) (that | it | those | your advice)",
+        "(use | take) (that | it | those) [value | values]",
     )),
     Rule("status", "status", (
         "what are you doing", "(what is | tell me) [the | your] (status | state | progress)",

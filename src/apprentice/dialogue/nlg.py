@@ -1,0 +1,373 @@
+"""Template natural-language generation: what the apprentice says.
+
+Sentences about actions are *realised* from parts rather than written out whole, so one template
+serves every tense, mood, subject, object and verb (:func:`realise`):
+
+>>> realise("glue", "the head", complements=["at 30 millimetres per second"])
+'I will glue the head at 30 millimetres per second.'
+>>> realise("glue", "the head", tense="perfect")
+'I have glued the head.'
+>>> realise("glue", "the head", mood="question")
+'Shall I glue the head?'
+>>> realise("teach", "the task", subject="you", tense="progressive")
+'You are teaching the task.'
+
+:class:`NLG` builds the apprentice's prompts on top: questions for missing slots, confirmations,
+explanations of validation violations (the knowledge base's structured
+:class:`~apprentice.messages.Violation`) and of recommendations. Wording varies between
+paraphrases, drawn from a seeded random generator so that a session replays identically.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Iterable, Sequence
+from typing import Literal
+
+from apprentice.dialogue.lexicon import FIGURINE_NAMES, PART_NAMES
+from apprentice.messages import Recommendation, TaskParameters, Violation
+
+__all__ = ["NLG", "VERBS", "describe_parameters", "figurine_name", "realise", "task_phrase"]
+
+Tense = Literal["present", "future", "perfect", "past", "progressive"]
+Mood = Literal["statement", "question", "command"]
+
+#: verb -> (base, third person singular, past, past participle, present participle)
+VERBS: dict[str, tuple[str, str, str, str, str]] = {
+    "glue": ("glue", "glues", "glued", "glued", "gluing"),
+    "learn": ("learn", "learns", "learned", "learned", "learning"),
+    "teach": ("teach", "teaches", "taught", "taught", "teaching"),
+    "relearn": ("re-learn", "re-learns", "re-learned", "re-learned", "re-learning"),
+    "load": ("load", "loads", "loaded", "loaded", "loading"),
+    "stop": ("stop", "stops", "stopped", "stopped", "stopping"),
+    "record": ("record", "records", "recorded", "recorded", "recording"),
+    "use": ("use", "uses", "used", "used", "using"),
+    "execute": ("execute", "executes", "executed", "executed", "executing"),
+    "show": ("show", "shows", "showed", "shown", "showing"),
+    "demonstrate": ("demonstrate", "demonstrates", "demonstrated", "demonstrated",
+                    "demonstrating"),
+}
+
+_BE = {"i": "am", "you": "are", "we": "are"}
+_HAVE = {"i": "have", "you": "have", "we": "have"}
+_PARAMETER_NAMES = {"speed_mm_s": "speed", "glue_type": "glue type", "part": "part",
+                    "figurine": "figurine", "point_spacing_mm": "distance between the glue points"}
+
+
+def _third_person(subject: str) -> bool:
+    return subject.lower() not in ("i", "you", "we", "they")
+
+
+def realise(verb: str, obj: str = "", *, subject: str = "I", tense: Tense = "future",
+            mood: Mood = "statement", complements: Sequence[str] = (),
+            negated: bool = False) -> str:
+    """One sentence about an action.
+
+    Parameters
+    ----------
+    verb : str
+        Key of :data:`VERBS`.
+    obj : str
+        The object noun phrase ("the head of the bear"); may be empty.
+    subject : str
+        "I", "we", "you" or a noun phrase ("the robot"); ignored in commands.
+    tense : {"present", "future", "perfect", "past", "progressive"}
+    mood : {"statement", "question", "command"}
+        A question in the future with I/we is an offer ("Shall I glue ...?").
+    complements : sequence of str
+        Phrases after the object ("at 30 millimetres per second", "with point glue").
+    negated : bool
+        "I will not glue ...", "Do not glue ...".
+
+    Raises
+    ------
+    ValueError
+        If ``verb``, ``tense`` or ``mood`` is unknown.
+    """
+    if verb not in VERBS:
+        raise ValueError(f"verb must be one of {sorted(VERBS)}, got {verb!r}")
+    if tense not in ("present", "future", "perfect", "past", "progressive"):
+        raise ValueError(f"unknown tense {tense!r}")
+    if mood not in ("statement", "question", "command"):
+        raise ValueError(f"unknown mood {mood!r}")
+    base, third, past, participle, ing = VERBS[verb]
+    rest = " ".join(p for p in (obj, *complements) if p)
+    subj = subject.lower()
+    not_ = " not" if negated else ""
+    if mood == "command":
+        words = f"do not {base}" if negated else base
+        return _sentence(f"{words} {rest}", ".")
+    s3 = _third_person(subj)
+    shown = subject if s3 else ("I" if subj == "i" else subj)
+    if tense == "future":
+        aux, main = ("shall" if subj in ("i", "we") and mood == "question" else "will"), base
+    elif tense == "perfect":
+        aux, main = ("has" if s3 else _HAVE.get(subj, "have")), participle
+    elif tense == "progressive":
+        aux, main = ("is" if s3 else _BE.get(subj, "are")), ing
+    elif tense == "past":
+        aux, main = ("did", base) if (mood == "question" or negated) else (None, past)
+    else:  # present
+        if mood == "question" or negated:
+            aux, main = ("does" if s3 else "do"), base
+        else:
+            aux, main = None, (third if s3 else base)
+    if mood == "question":
+        return _sentence(f"{aux}{not_} {shown} {main} {rest}", "?")
+    verb_group = f"{aux}{not_} {main}" if aux else main
+    return _sentence(f"{shown} {verb_group} {rest}", ".")
+
+
+def _sentence(text: str, end: str) -> str:
+    text = " ".join(text.split())
+    return text[:1].upper() + text[1:] + end
+
+
+def _number(value: float) -> str:
+    return f"{value:g}"
+
+
+def figurine_name(figurine: str | None) -> str:
+    """How to name a figurine in a sentence ("the bear"); the raw name if unknown."""
+    if figurine is None:
+        return "the figurine"
+    return FIGURINE_NAMES.get(figurine, figurine.replace("_", " "))
+
+
+def task_phrase(task: str) -> str:
+    """How to name a learned task ("glue_figurine_one" -> "gluing the bear")."""
+    if task.startswith("glue_") and task[5:] in FIGURINE_NAMES:
+        return f"gluing {figurine_name(task[5:])}"
+    return task.replace("_", " ")
+
+
+def describe_parameters(p: TaskParameters) -> tuple[str, list[str]]:
+    """The object phrase and complements that describe a gluing task.
+
+    >>> obj, more = describe_parameters(TaskParameters(
+    ...     part="head", figurine="figurine_one", speed_mm_s=30, glue_type="point",
+    ...     point_spacing_mm=10))
+    >>> obj
+    'the head of the bear'
+    >>> more
+    ['at 30 millimetres per second', 'with glue points 10 millimetres apart']
+    """
+    part = PART_NAMES.get(p.part, f"the {p.part}") if p.part else None
+    if part is None:
+        obj = figurine_name(p.figurine)
+    else:
+        obj = part if p.figurine is None else f"{part} of {figurine_name(p.figurine)}"
+    complements = []
+    if p.speed_mm_s is not None:
+        complements.append(f"at {_number(p.speed_mm_s)} millimetres per second")
+    if p.glue_type == "point":
+        spacing = (f" {_number(p.point_spacing_mm)} millimetres apart"
+                   if p.point_spacing_mm is not None else "")
+        complements.append(f"with glue points{spacing}")
+    elif p.glue_type == "continuous":
+        complements.append("with a continuous bead of glue")
+    return obj, complements
+
+
+def _join(items: Sequence[str], conjunction: str = "and") -> str:
+    items = list(items)
+    if len(items) <= 1:
+        return "".join(items)
+    return ", ".join(items[:-1]) + f" {conjunction} " + items[-1]
+
+
+class NLG:
+    """The apprentice's sentences.
+
+    Parameters
+    ----------
+    seed : int or None
+        Seed of the generator choosing among paraphrases (None: not reproducible).
+    """
+
+    def __init__(self, seed: int | None = 0):
+        self._rng = random.Random(seed)
+
+    def _pick(self, *options: str) -> str:
+        return self._rng.choice(options)
+
+    # -------------------------------------------------------------- social
+    def greeting(self) -> str:
+        """Opening line of a session."""
+        return self._pick("Hello! I am your gluing apprentice.", "Hello, I am ready to help.") \
+            + " " + self._pick("Which figurine shall we work on: the bear or the rabbit?",
+                               "Shall we glue the bear or the rabbit today?")
+
+    def acknowledge(self) -> str:
+        """A short acknowledgement."""
+        return self._pick("Okay.", "Alright.", "Fine.", "Good.")
+
+    def welcome(self) -> str:
+        """Answer to thanks."""
+        return self._pick("You are welcome.", "Glad to help.")
+
+    def goodbye(self) -> str:
+        """Closing line of a session."""
+        return self._pick("Goodbye! I have saved everything I learned.",
+                          "Thank you, goodbye. What I learned is stored for next time.")
+
+    def not_understood(self, text: str = "") -> str:
+        """Reply to an utterance the NLU could not understand."""
+        return self._pick("Sorry, I did not understand that.",
+                          "I am afraid I did not get that.") + " " + self._pick(
+            "You can say 'help' to hear what I understand.", "Could you say it differently?")
+
+    def help(self, expected: Iterable[str] = ()) -> str:
+        """What the operator can say, with the replies the current state expects first."""
+        hints = list(expected)
+        text = ("You can tell me what to glue and how, for example 'glue the head at 20 "
+                "millimetres per second in point mode', ask me for a recommendation, teach me a "
+                "new task, re-teach one part of it, or say 'stop' at any time.")
+        return text if not hints else f"Right now I expect {_join(hints, 'or')}. " + text
+
+    # -------------------------------------------------------------- slots and confirmation
+    def ask_for(self, slot: str, options: Sequence[str] = ()) -> str:
+        """Question for a missing slot; ``options`` are the admissible values, if few."""
+        opts = [figurine_name(o) if slot == "figurine" else PART_NAMES.get(o, o) for o in options]
+        choice = f": {_join(opts, 'or')}" if opts else ""
+        if slot == "figurine":
+            lead = self._pick("Which figurine shall I work on", "Which figurine is it")
+            return f"{lead}{choice}?"
+        if slot == "part":
+            return self._pick("Which part shall I glue", "What shall I glue") + f"{choice}?"
+        if slot == "speed_mm_s":
+            return self._pick("At what speed shall I glue?", "How fast shall I glue?") + \
+                " You can also ask me for a recommendation."
+        if slot == "glue_type":
+            return self._pick("Continuous or point gluing?",
+                              "Shall I lay a continuous bead or glue points?")
+        if slot == "point_spacing_mm":
+            return self._pick("How far apart shall I put the glue points?",
+                              "What distance between the glue points?")
+        return f"What {_PARAMETER_NAMES.get(slot, slot)} shall I use?"
+
+    def noted(self, changes: dict[str, object], corrected: bool = False) -> str:
+        """Acknowledge slot values the operator gave ("Point gluing, then.")."""
+        phrases = []
+        for slot, value in changes.items():
+            if slot == "speed_mm_s":
+                phrases.append(f"{_number(value)} millimetres per second")
+            elif slot == "glue_type":
+                phrases.append(f"{value} gluing")
+            elif slot == "part":
+                phrases.append(PART_NAMES.get(value, str(value)))
+            elif slot == "figurine":
+                phrases.append(figurine_name(value))
+            elif slot == "point_spacing_mm":
+                phrases.append(f"points {_number(value)} millimetres apart")
+        if not phrases:
+            return self.acknowledge()
+        said = _join(phrases)
+        if corrected:
+            return self._pick(f"Sorry, {said} then.", f"Okay, {said} instead.")
+        return self._pick(f"{said[:1].upper()}{said[1:]}.", f"Okay, {said}.")
+
+    def propose(self, p: TaskParameters) -> str:
+        """Offer to execute the configured task ("Shall I glue the head of the bear ...?")."""
+        obj, complements = describe_parameters(p)
+        return realise("glue", obj, mood="question", complements=complements)
+
+    def announce(self, p: TaskParameters, tense: Tense = "progressive") -> str:
+        """Say what is being done or has been done ("I am gluing ...", "I have glued ...")."""
+        obj, complements = describe_parameters(p)
+        return realise("glue", obj, tense=tense, complements=complements)
+
+    def executed(self, p: TaskParameters, summary: dict | None = None) -> str:
+        """Report a finished execution, then ask whether to repeat."""
+        text = self.announce(p, "perfect")
+        if summary and "glue_ml" in summary:
+            text += f" I used {summary['glue_ml']:.2f} millilitres of glue."
+        return text + " " + self._pick("Shall I do another one, or are we finished?",
+                                       "Again, or is that all?")
+
+    # -------------------------------------------------------------- knowledge base
+    def violations(self, violations: Sequence[Violation],
+                   recommendations: Sequence[Recommendation] = ()) -> str:
+        """Explain why a task cannot be executed, and what would be admissible."""
+        if not violations:
+            return ""
+        lead = self._pick("I cannot do that yet.", "That will not work.", "There is a problem.")
+        reasons = " ".join(v.text for v in violations)
+        text = f"{lead} {reasons}"
+        wrong = {v.path for v in violations}
+        useful = [r for r in recommendations if r.parameter in wrong]
+        if useful:
+            text += " " + self.recommendation(useful, offer=True)
+        return text
+
+    def recommendation(self, recs: Sequence[Recommendation], offer: bool = True) -> str:
+        """Put recommendations into words ("For point gluing on wood I recommend ...")."""
+        if not recs:
+            return "I have no recommendation for that."
+        first = recs[0]
+        where = f" on {first.material}" if first.material else ""
+        parts = []
+        for r in recs:
+            unit = "millimetres per second" if r.unit == "mm/s" else "millimetres"
+            value = f"{_number(r.value)} {unit}"
+            what = "a speed of " + value if r.parameter == "speed_mm_s" else (
+                f"glue points {value} apart" if r.parameter == "point_spacing_mm" else value)
+            if r.minimum is not None and r.maximum is not None:
+                what += f" (between {_number(r.minimum)} and {_number(r.maximum)})"
+            parts.append(what)
+        text = f"For {first.glue_type} gluing{where} I recommend {_join(parts)}."
+        if offer:
+            text += " " + self._pick("Shall I use that?", "Do you want me to use that?")
+        return text
+
+    # -------------------------------------------------------------- teaching and models
+    def teaching_started(self) -> str:
+        """Teaching mode has begun."""
+        return ("Teaching mode is on: I am compliant now. Guide my glue head along the path, "
+                "and say 'stop teaching' when you are done.")
+
+    def demonstration_received(self, n_samples: int, duration_s: float) -> str:
+        """Ask to confirm a recorded demonstration."""
+        return (f"I have recorded {n_samples} samples over {duration_s:.1f} seconds. "
+                + self._pick("Shall I learn it?", "Do you want me to keep this demonstration?"))
+
+    def learned(self, task: str, n_kernels: int) -> str:
+        """A task was learned from a demonstration."""
+        what = task_phrase(task)
+        what = "to glue" + what[len("gluing"):] if what.startswith("gluing ") else what
+        return realise("learn", what, tense="perfect",
+                       complements=[f"with {n_kernels} kernels"]) + " It is stored."
+
+    def adapting(self, part: str) -> str:
+        """Partial re-teaching of one part has begun."""
+        return (f"Show me {PART_NAMES.get(part, part)} again: guide my glue head along it only, "
+                "and say 'stop teaching' when you are done.")
+
+    def adapted(self, part: str, relearned: int, total: int) -> str:
+        """A part was re-learned."""
+        return realise("relearn", PART_NAMES.get(part, part), tense="perfect",
+                       complements=[f"({relearned} of {total} kernels)"])
+
+    def loaded(self, task: str) -> str:
+        """A learned model was loaded."""
+        return realise("load", f"what I learned about {task_phrase(task)}", tense="perfect")
+
+    def list_tasks(self, names: Sequence[str]) -> str:
+        """Which tasks are learned."""
+        if not names:
+            return "I have not learned any task yet. You can teach me one."
+        return "I know " + _join([task_phrase(n) for n in names]) + "."
+
+    # -------------------------------------------------------------- stop and errors
+    def stopped(self, reason: str = "") -> str:
+        """The robot has been stopped."""
+        text = realise("stop", "", tense="perfect")
+        if reason:
+            text += f" {reason}"
+        return text + " " + self._pick("Say 'restart' to try again or 'reconfigure' to change "
+                                       "the task.", "Shall I restart, or do you want to change "
+                                                    "something?")
+
+    def error(self, message: str) -> str:
+        """Explain a failure of a skill."""
+        return f"Something went wrong: {message}"

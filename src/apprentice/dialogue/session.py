@@ -1,0 +1,175 @@
+"""A whole dialogue system in one process: bus, knowledge base, skill server, NLU and manager.
+
+:class:`Session` wires the units together and talks to them through the bus the way any other
+front end would (utterances in, prompts out), so the chat window, the scripted sessions and the
+tests all exercise the real path: ``operator/utterance`` -> NLU -> ``dialogue/frame`` ->
+dialogue manager -> skill server -> controller, with skill events and prompts back on the bus.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from apprentice.bus import Bus, Unit
+from apprentice.dialogue.manager import DialogueUnit
+from apprentice.dialogue.nlg import NLG
+from apprentice.dialogue.nlu import NLU
+from apprentice.dialogue.nlu_unit import NLUUnit
+from apprentice.messages import Prompt, Utterance, topics
+from apprentice.skills import (
+    DemonstrationSource,
+    RecordedDemonstrationController,
+    RecordedDemonstrations,
+    RobotController,
+    SkillServer,
+)
+
+__all__ = ["Session", "SessionConfig"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class SessionConfig:
+    """How to build a :class:`Session`.
+
+    Attributes
+    ----------
+    store : path-like or None
+        Directory of the persistent knowledge base; None for an in-memory one.
+    models_dir : path-like
+        Where learned models are written.
+    demonstrations : DemonstrationSource or None
+        Source of demonstrations; by default traced along the figurines' outlines.
+    controller : RobotController or None
+        The robot controller; by default :class:`RecordedDemonstrationController`.
+    time_scale : float
+        Playback clock of the default controller (wall seconds per path second).
+    seed : int
+        Seed of the NLG's choice of paraphrases.
+    extra_units : list of Unit
+        Further units started with the session (a watchdog, a state publisher ...).
+    """
+
+    store: str | os.PathLike | None = None
+    models_dir: str | os.PathLike = "models"
+    demonstrations: DemonstrationSource | None = None
+    controller: RobotController | None = None
+    time_scale: float = 0.0
+    seed: int = 0
+    extra_units: list = field(default_factory=list)
+
+
+class Session:
+    """The running dialogue system (use ``async with Session(config) as s``).
+
+    Attributes
+    ----------
+    transcript : list of (str, str)
+        ``("operator" | "robot", text)`` in order.
+    """
+
+    def __init__(self, config: SessionConfig, nlu: NLU | None = None):
+        self.config = config
+        self._nlu = nlu
+        self.transcript: list[tuple[str, str]] = []
+        self.bus: Bus | None = None
+        self.units: list[Unit] = []
+        self.listeners: list = []
+
+    async def __aenter__(self) -> Session:
+        from apprentice.knowledge import KnowledgeBase
+
+        cfg = self.config
+        self.kb = KnowledgeBase.open(cfg.store) if cfg.store else KnowledgeBase.in_memory()
+        self.bus = Bus()
+        await self.bus.start()
+        self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
+        self.skills = SkillServer(
+            cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale),
+            self.kb,
+            cfg.demonstrations or RecordedDemonstrations.synthetic(),
+            Path(cfg.models_dir),
+            bus=self.bus,
+        )
+        self.nlu_unit = NLUUnit(self.bus, self._nlu)
+        self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
+        self.units = [self.nlu_unit, self.dialogue, *cfg.extra_units]
+        for unit in self.units:
+            await unit.start()
+        await self.settle()
+        return self
+
+    async def __aexit__(self, *exc) -> None:
+        for unit in reversed(self.units):
+            await unit.stop()
+        await self.bus.stop()
+        self.kb.close()
+
+    def _on_prompt(self, prompt: Prompt) -> None:
+        self.transcript.append(("robot", prompt.text))
+        for listener in self.listeners:
+            listener(prompt.text)
+
+    @property
+    def state(self) -> str:
+        """The dialogue manager's state."""
+        return self.dialogue.manager.state
+
+    def busy(self, wait_for_robot: bool = True) -> bool:
+        """Whether messages are still in flight (or, if ``wait_for_robot``, a skill runs)."""
+        if self.nlu_unit.pending or (self.dialogue.inbox and self.dialogue.inbox.pending):
+            return True
+        return wait_for_robot and self.dialogue.inflight > 0
+
+    async def settle(self, wait_for_robot: bool = True, timeout: float = 120.0) -> None:
+        """Wait until the system has reacted to everything sent (see :meth:`busy`).
+
+        Raises
+        ------
+        TimeoutError
+            If it is still busy after ``timeout`` seconds.
+        """
+        async with asyncio.timeout(timeout):
+            await asyncio.sleep(0)
+            while self.busy(wait_for_robot):
+                await asyncio.sleep(0.002)
+            await asyncio.sleep(0)
+
+    async def say(self, text: str, wait_for_robot: bool = True) -> list[str]:
+        """Send one operator line; return what the robot said in reply."""
+        start = len(self.transcript)
+        self.transcript.append(("operator", text))
+        self.bus.publish(topics.UTTERANCE, Utterance(text=text, source="script"))
+        await self.settle(wait_for_robot)
+        return [t for who, t in self.transcript[start:] if who == "robot"]
+
+    async def run_script(self, lines: list[str]) -> list[tuple[str, str]]:
+        """Say each line in turn.
+
+        After a line the script waits until the robot has finished what it started (an
+        execution, a learning), except when the *next* line is a stop order: a scripted operator
+        interrupts a running execution the way a real one would.
+        """
+        for k, line in enumerate(lines):
+            following = lines[k + 1] if k + 1 < len(lines) else ""
+            interrupt = bool(following) and self.nlu_unit.nlu.parse(following).intent == "stop"
+            await self.say(line, wait_for_robot=not interrupt)
+            if interrupt:
+                await self._until_started()
+        await self.settle()
+        return self.transcript
+
+    async def _until_started(self, fraction: float = 0.25, timeout: float = 30.0) -> None:
+        """Wait until a skill runs in a worker thread and, if the controller reports its
+        progress, until ``fraction`` of it is done (so that the stop finds it half-way)."""
+        async with asyncio.timeout(timeout):
+            while self.dialogue.inflight == 0 and self.busy(False):
+                await asyncio.sleep(0.002)
+            while self.dialogue.inflight and \
+                    self.skills.status()["controller"].get("progress", 1.0) < fraction:
+                await asyncio.sleep(0.002)
