@@ -452,6 +452,7 @@ class Bus:
         for sub in list(self._subscriptions):
             sub.close()
         await self.transport.stop()
+        self._loop = self._thread = None
 
     async def __aenter__(self) -> Bus:
         await self.start()
@@ -553,7 +554,10 @@ class Bus:
         """
         _check_type(message, TOPIC_TYPES.get(topic), f"topic {topic!r}")
         if self._loop is not None and threading.get_ident() != self._thread:
-            self._loop.call_soon_threadsafe(self.transport.publish, topic, message)
+            try:
+                self._loop.call_soon_threadsafe(self.transport.publish, topic, message)
+            except RuntimeError:  # the loop has closed under a publishing thread
+                log.warning("bus loop closed; dropped a message on %s", topic)
         else:
             self.transport.publish(topic, message)
 
