@@ -55,19 +55,25 @@ def choose_n(
         ``"keys"``: character keys}.
     """
     per_sample = MAX_KERNELS_PER_SAMPLE if max_per_sample is None else max_per_sample
-    out: dict[float, dict[str, list]] = {}
-    for phi in phis:
-        picked: list[int | None] = []
-        for d in demos:
-            try:
-                n_max = per_sample * len(d.t)
-                picked.append(int(dmpplus.select_n_kernels(d.t, d.y, phi=phi, decay=decay,
-                                                           n_max=n_max).n_kernels))
-            except ValueError:
-                picked.append(None)
+    out = {phi: {"n": [], "keys": [d.key for d in demos]} for phi in phis}
+    for d in demos:
+        n_max = per_sample * len(d.t)
+        n_min = 2
+        # loosest threshold first: the smallest N for a tighter phi is at least the smallest N
+        # for a looser one (its MSE is below both), so each search may start where the last
+        # one ended and still returns exactly what a search from N = 2 would
+        for phi in sorted(phis, reverse=True):
+            n = None
+            if n_min <= n_max:
+                try:
+                    n = int(dmpplus.select_n_kernels(d.t, d.y, phi=phi, decay=decay,
+                                                     n_min=n_min, n_max=n_max).n_kernels)
+                except ValueError:
+                    n = None
+            out[phi]["n"].append(n)
+            n_min = n if n is not None else n_max + 1
             if tick:
                 tick()
-        out[phi] = {"n": picked, "keys": [d.key for d in demos]}
     return out
 
 
