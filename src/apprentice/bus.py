@@ -594,8 +594,9 @@ class Bus:
     ) -> asyncio.Future | concurrent.futures.Future:
         """Send ``request`` to ``service`` without waiting; return a future of the response.
 
-        A **sync** handler runs before this returns (the returned future is already done), which is
-        what a 50 Hz safety check needs. An async handler is started as a task on the bus loop.
+        A **sync** handler runs before this returns, in the caller's thread (the returned future
+        is already done), which is what a 50 Hz safety check needs. An async handler is started
+        as a task on the bus loop.
         The future holds a :class:`ServiceError` if the service is unknown or the handler raised.
 
         Returns
