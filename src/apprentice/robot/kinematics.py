@@ -20,6 +20,7 @@ step; a joint that sits at a limit and is pushed further drops out of the Jacobi
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -27,11 +28,18 @@ import numpy as np
 
 from apprentice.robot.model import NOZZLE_SITE, WORKPIECE_SITE, build_model
 
-__all__ = ["REST_POSTURE", "IKResult", "Kinematics"]
+__all__ = ["REST_POSTURE", "IKResult", "Kinematics", "cross3"]
 
 #: A posture with the nozzle above the workpiece, pointing down (rad).
 REST_POSTURE = np.array([0.0, 0.85, 0.0, -1.65, 0.0, 0.65, 0.0])
 _MM = 1000.0
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (``np.cross`` costs ten times more on one pair)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 @dataclass(frozen=True)
@@ -181,9 +189,9 @@ class Kinematics:
             self._update(q)
             frame = site.xmat.reshape(3, 3)
             dp = target - site.xpos
-            cross = np.cross(frame[:, 2], self.down)
-            pos_err = float(np.linalg.norm(dp)) * _MM
-            axis_err = float(np.arctan2(np.linalg.norm(cross), frame[:, 2] @ self.down))
+            cross = cross3(frame[:, 2], self.down)
+            pos_err = math.sqrt(dp @ dp) * _MM
+            axis_err = math.atan2(math.sqrt(cross @ cross), frame[:, 2] @ self.down)
             if pos_err < tol_mm and axis_err < tol_axis:
                 return IKResult(q, pos_err, axis_err, iteration, True)
             if iteration == max_iter:
@@ -198,17 +206,17 @@ class Kinematics:
                 J[:, blocked] = 0.0
                 dq = self._dls_step(J, e, q, eye5)
                 dq[blocked] = 0.0
-            largest = np.abs(dq).max()
+            largest = float(np.abs(dq).max())
             if largest > max_step:
                 dq *= max_step / largest
             q = np.clip(q + dq, self.lower, self.upper)
         return IKResult(q, pos_err, axis_err, max_iter, False)
 
     def _dls_step(self, J: np.ndarray, e: np.ndarray, q: np.ndarray, eye: np.ndarray) -> np.ndarray:
-        JJt = J @ J.T + self.damping**2 * eye
-        dq = J.T @ np.linalg.solve(JJt, e)
-        J_pinv = J.T @ np.linalg.solve(JJt, eye)
-        return dq + (np.eye(J.shape[1]) - J_pinv @ J) @ (self.null_gain * (self.rest - q))
+        # one factorisation for both the task step and the null-space projector J^+ J
+        x = np.linalg.solve(J @ J.T + self.damping**2 * eye, np.column_stack([e, J]))
+        projector = np.eye(J.shape[1]) - J.T @ x[:, 1:]
+        return J.T @ x[:, 0] + projector @ (self.null_gain * (self.rest - q))
 
     def solve_path(
         self, targets_mm: np.ndarray, q0: np.ndarray, tol_mm: float = 0.01

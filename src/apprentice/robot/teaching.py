@@ -22,6 +22,7 @@ import numpy as np
 
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.interface import JointState
+from apprentice.robot.kinematics import cross3
 from apprentice.robot.simulation import SimulatedIiwa
 
 __all__ = ["TeachingResult", "VirtualOperator", "minimum_jerk", "teach"]
@@ -186,7 +187,7 @@ def teach(
     def hand(time, tip, velocity, rotation, angular_velocity):
         i = round((time - time0) / step)
         force = op.stiffness * (target[i] - tip) + op.damping * (target_velocity[i] - velocity)
-        tilt = np.cross(rotation[:, 2], down)
+        tilt = cross3(rotation[:, 2], down)
         torque = op.rot_stiffness * tilt - op.rot_damping * angular_velocity
         return force, torque
 
