@@ -31,3 +31,13 @@ def test_speed_ratios():
     sec = speed.speed_section([timed("dmpplus_linear", 1e-3, 1e-3),
                                timed("movement_primitives", 1e-3, 2e-3)], 100.0)
     assert "**misses**" in sec.verdict
+
+
+def test_choose_n_matches_a_search_from_two(demos):
+    import dmpplus
+
+    picked = kernels.choose_n(demos[:3], [1e-7, 1e-9])
+    for phi in (1e-7, 1e-9):
+        for d, n in zip(demos[:3], picked[phi]["n"], strict=True):
+            direct = dmpplus.select_n_kernels(d.t, d.y, phi=phi, n_max=2 * len(d.t))
+            assert n == direct.n_kernels

@@ -340,28 +340,32 @@ def sweep_kernels(
     methods: Sequence[Method],
     n_values: Sequence[int],
     tick: Callable[[], None] | None = None,
-) -> dict[str, dict[int, np.ndarray]]:
-    """MSE of each method for each number of kernels.
+) -> dict[str, dict[int, Measurement]]:
+    """Fit and roll out each method with each number of kernels (see :func:`measure`).
 
     Returns
     -------
     dict
-        Method name -> {N: array of per-character MSE, shape (n_chars,), NaN on failure}.
+        Method name -> {N: Measurement}.
     """
-    out: dict[str, dict[int, np.ndarray]] = {}
+    out: dict[str, dict[int, Measurement]] = {}
     for n in n_values:
         for res in measure(demos, [(m, n) for m in methods], tick):
-            out.setdefault(res.method.name, {})[n] = res.mse
+            out.setdefault(res.method.name, {})[n] = res
     return out
 
 
 def kernels_sweep_section(
-    sweep: dict[str, dict[int, np.ndarray]],
+    measured: dict[str, dict[int, Measurement]],
     methods: Sequence[Method],
     n_chars: int,
     out_dir: Path,
 ) -> Section:
     """MSE of each formulation as N grows: table, log-log plot and a verdict on convergence."""
+    sweep = {name: {n: m.mse for n, m in per_n.items()} for name, per_n in measured.items()}
+    times_ms = {name: {n: float(np.nanmedian(m.fit_s + m.rollout_s) * 1e3)
+                       if np.isfinite(m.fit_s).any() else None for n, m in per_n.items()}
+                for name, per_n in measured.items()}
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -393,7 +397,11 @@ def kernels_sweep_section(
     fig.savefig(out_dir / "mse_vs_kernels.png", dpi=120)
     plt.close(fig)
     rows = [[labels[name]] + [medians[name][n] for n in n_values] for name in sweep]
-    table = md_table(["method"] + [f"N={n}" for n in n_values], rows)
+    table = ("Median MSE [m²]\n\n"
+             + md_table(["method"] + [f"N={n}" for n in n_values], rows))
+    rows = [[labels[name]] + [times_ms[name][n] for n in n_values] for name in sweep]
+    time_table = ("Median time of fit + rollout per character [ms]\n\n"
+                  + md_table(["method"] + [f"N={n}" for n in n_values], rows))
     falls = {}
     for name in sweep:
         vals = [medians[name][n] for n in n_values]
@@ -412,6 +420,6 @@ def kernels_sweep_section(
                   "integration scheme." if lin.get("monotone") else
                   "DMP+ linear does not improve monotonically with N here."))
     numbers = {"n_values": n_values, "n_chars": n_chars, "median_mse": medians, "trend": falls,
-               "per_character": sweep}
+               "median_time_ms": times_ms, "per_character": sweep}
     return Section("kernels_sweep", "MSE as the number of kernels grows", SWEEP_CLAIM, verdict,
-                   [table], ["mse_vs_kernels.png"], numbers)
+                   [table, time_table], ["mse_vs_kernels.png"], numbers)

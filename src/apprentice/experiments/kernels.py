@@ -126,10 +126,15 @@ def choosing_n_section(picked: dict[float, dict[str, list]], out_dir: Path,
         if labels:
             common = ", ".join(f'"{c}" {k}' for c, k in labels.most_common(3))
             unreached[f"{phi:g}"] = f"{sum(labels.values())} (most: {common})"
+    tight = stats[phis[-1]]["summary"]
+    spread = tight["q3"] / tight["q1"] if tight and tight["q1"] > 0 else None
     verdict = ("The threshold picks N per character: " + "; ".join(parts) + ". "
-               + ("A tighter threshold asks for more kernels, and the spread shows that one N "
-                  "does not suit every character — the point of choosing N from phi."
-                  if monotone else "**The median N does not grow as phi tightens.**")
+               + ("A tighter threshold asks for more kernels."
+                  if monotone else "**The median N does not grow as φ tightens.**")
+               + (f" At φ = {phis[-1]:g} the upper quartile of N is {fmt(spread)}× the lower "
+                  + ("one, so no single N suits every character: choosing N per demonstration "
+                     "pays." if spread >= 1.5 else "one: a single N would suit most characters.")
+                  if spread else "")
                + (f" Characters for which no N up to {MAX_KERNELS_PER_SAMPLE} kernels per sample "
                   "reaches φ: "
                   + "; ".join(f"φ = {k}: {v}" for k, v in unreached.items())
@@ -138,7 +143,7 @@ def choosing_n_section(picked: dict[float, dict[str, list]], out_dir: Path,
     numbers = {"decay": decay, "phis": phis, "max_kernels_per_sample": MAX_KERNELS_PER_SAMPLE,
                "stats": {f"{phi:g}": stats[phi] for phi in phis},
                "per_character": {f"{phi:g}": picked[phi] for phi in phis},
-               "median_grows_as_phi_tightens": bool(monotone)}
+               "median_grows_as_phi_tightens": bool(monotone), "quartile_spread": spread}
     return Section("choosing_n", "Choosing N from an MSE threshold φ (section IV-B)", CLAIM,
                    verdict, [table],
                    ["choosing_n.png"], numbers)

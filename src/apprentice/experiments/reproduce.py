@@ -42,6 +42,8 @@ ACCURACY_KERNELS = {"dmpplus_linear": 10, "dmpplus_exponential": 10, "classic": 
                     "movement_primitives": 20, "pydmps": 20}
 #: numbers of kernels of the MSE-vs-N sweep
 SWEEP_KERNELS = (4, 6, 10, 15, 20, 30, 40)
+#: the sweep's N at which the speed experiment also compares every method
+EQUAL_N = 20
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -149,9 +151,12 @@ def run(args: argparse.Namespace) -> int:
 
     sections.append(_guarded("accuracy", "Fig. 2 — accuracy", accuracy.CLAIM, run_accuracy))
 
+    swept: dict[str, dict[int, accuracy.Measurement]] = {}
+
     def run_sweep() -> Section:
-        sweep = accuracy.sweep_kernels(sweep_demos, methods, SWEEP_KERNELS, step("MSE vs N"))
-        return accuracy.kernels_sweep_section(sweep, methods, len(sweep_demos), out)
+        swept.update(accuracy.sweep_kernels(sweep_demos, methods, SWEEP_KERNELS,
+                                            step("MSE vs N")))
+        return accuracy.kernels_sweep_section(swept, methods, len(sweep_demos), out)
 
     sections.append(_guarded("kernels_sweep", "MSE as N grows", accuracy.SWEEP_CLAIM, run_sweep))
     sections.append(_guarded(
@@ -169,7 +174,9 @@ def run(args: argparse.Namespace) -> int:
             kernels.choose_n(demos, args.phis, tick=step("choosing N")), out)))
     sections.append(_guarded(
         "speed", "Speed", speed.CLAIM,
-        lambda: speed.speed_section(measured[main_rate], main_rate, missing)))
+        lambda: speed.speed_section(
+            measured[main_rate], main_rate, missing,
+            {name: per_n[EQUAL_N] for name, per_n in swept.items() if EQUAL_N in per_n})))
     bar.close()
 
     elapsed = time.perf_counter() - started
