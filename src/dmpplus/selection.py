@@ -32,8 +32,9 @@ def select_n_kernels(
         MSE threshold, in squared units of ``y``.
     decay : {"linear", "exponential"}
     n_min, n_max : int
-        Range of kernel counts tried; ``n_max`` defaults to ``n_samples`` (one kernel per
-        sample).
+        Range of kernel counts tried; ``n_max`` defaults to ``2 n_samples``: with overlapping
+        truncated kernels, an exact reproduction of a sharp cusp can need more kernels than
+        samples (the MSE is not monotone in N around ``N = n_samples``).
     **params
         Other :class:`DMPPlus` arguments (``p``, ``q``, ``alpha_z``, ...).
 
@@ -50,7 +51,7 @@ def select_n_kernels(
     phi = check_positive(phi, "phi")
     t, y = as_trajectory(t, y)
     n_min = check_n_kernels(n_min)
-    n_max = t.shape[0] if n_max is None else check_n_kernels(n_max)
+    n_max = 2 * t.shape[0] if n_max is None else check_n_kernels(n_max)
     if n_max < n_min:
         raise ValueError(f"n_max must be at least n_min={n_min}, got {n_max}")
     best = (np.inf, None)
