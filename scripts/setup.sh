@@ -26,6 +26,10 @@ stamp=.venv/.setup-stamp
 if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
     echo "setup: installing the project and its extras into .venv"
     .venv/bin/python -m pip install -q --upgrade pip
+    # movement_primitives (a benchmark peer) builds its Cython integrator only when Cython and
+    # numpy are importable at build time, so install those first and build it without isolation.
+    .venv/bin/python -m pip install -q "cython==3.3.2" "numpy==2.4.6" "setuptools>=68" wheel
+    .venv/bin/python -m pip install -q --no-build-isolation "movement-primitives==0.9.1"
     .venv/bin/python -m pip install -q -e ".[peers,server,dev]"
     touch "$stamp"
 fi
