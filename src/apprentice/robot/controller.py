@@ -238,6 +238,8 @@ class LAPController:
         self._stop_reason = ""
         self._state: ControllerStatus = ControllerStatus("idle", glue_level_ml=self.glue_level_ml)
         self._lock = threading.Lock()
+        #: every ExecutionResult produced, oldest first (for reports and a GUI)
+        self.executions: list[ExecutionResult] = []
 
     # ------------------------------------------------------------------ Learn
     def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
@@ -411,6 +413,7 @@ class LAPController:
         final = (
             "idle" if fault is None else ("stopped" if fault.kind == "stop_request" else "fault")
         )
+        self.executions.append(result)
         self._set(final, fault=fault, progress=n / len(planned), details=result.summary())
         logger.info("produced %s: %s", params.task or "task", result.summary())
         return result
@@ -482,7 +485,9 @@ class LAPController:
     def teach(self, operator, label: str) -> Demonstration:
         """Record a kinaesthetic demonstration (simulated arm and :class:`VirtualOperator`).
 
-        The state is checked and published every cycle, as in Produce.
+        The arm first moves (in position mode) to the start of the operator's path; then it is
+        compliant while the operator guides it. The state is checked and published every cycle,
+        as in Produce.
 
         Raises
         ------
@@ -493,6 +498,15 @@ class LAPController:
 
         self._stop.clear()
         self._set("teaching")
+        start = self.kinematics.solve(operator.path_mm[0], self.robot.read_state().q)
+        if not start.converged:
+            self._set("idle")
+            raise ValueError(f"the demonstration's start {operator.path_mm[0]} mm is out of reach")
+        approach = self._approach(start.q)
+        fault = self._run(approach, executing=False) if len(approach) else None
+        if fault is not None:
+            self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
+            raise RobotFault(fault)
         previous = [self.robot.read_state()]
 
         def on_cycle(state: JointState) -> None:
@@ -509,6 +523,19 @@ class LAPController:
         result = teach(self.robot, operator, label=label, on_cycle=on_cycle)
         self._set("idle")
         return result.demonstration
+
+    def publish_idle_state(self) -> bool:
+        """Publish the arm's state while no skill moves it (a real arm's state never stops).
+
+        Returns False, publishing nothing, while teaching or executing: then the control loop
+        publishes every cycle itself.
+        """
+        with self._lock:
+            if self.publish is None or self._state.state in ("executing", "teaching"):
+                return False
+            state = self.robot.read_state()
+        self._publish(state, executing=False)
+        return True
 
     # ------------------------------------------------------------------ stop / status
     def stop(self, reason: str = "operator request") -> None:
