@@ -272,6 +272,9 @@ def accuracy_section(per_rate: dict[float, Sequence[Measurement]], out_dir: Path
         grade = main["verdict"]["almost_identical"]
         lo, hi = ALMOST_IDENTICAL
         which = "more" if t["ratio"]["median"] < 1 else "less"
+        w = t["wilcoxon"]
+        share = (w["n_a_less"] if which == "more" else w["n"] - w["n_a_less"]) / w["n"]
+        how = "consistently" if share >= 0.9 else f"on {share:.0%} of the characters"
         sentences.append(
             f"At {rates[0]:g} Hz the median per-character MSE ratio DMP+ linear / exponential is "
             f"{fmt(t['ratio']['median'])} (IQR {fmt(t['ratio']['q1'])}–{fmt(t['ratio']['q3'])}; "
@@ -281,7 +284,7 @@ def accuracy_section(per_rate: dict[float, Sequence[Measurement]], out_dir: Path
                             f"within {lo}–{hi})",
                "partly": f"**partly supported** — the two decays are far closer to each other "
                          f"than to the original DMP, but not identical: the median ratio is "
-                         f"outside {lo}–{hi} and linear decay is consistently {which} accurate",
+                         f"outside {lo}–{hi} and linear decay is {how} {which} accurate",
                "not supported": f"**not supported** — the median ratio is outside {lo}–{hi}: "
                                 "the two decays are not almost identical"}[grade]
             + ("; the difference is statistically detectable." if t["wilcoxon"]["p_value"] < ALPHA

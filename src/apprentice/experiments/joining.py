@@ -253,9 +253,11 @@ def joining_section(
         f"{fmt(mse_ratio['median'])} (IQR {fmt(mse_ratio['q1'])}–{fmt(mse_ratio['q3'])}; "
         f"join better on {test['n_a_less']} of {test['n']}, Wilcoxon p = "
         f"{fmt(test['p_value'], 2)}): "
-        + (f"**supported** — comparable to batch learning (target ≤ {JOIN_TARGET})." if meets
+        + (f"**supported** — comparable to batch learning (target ≤ {JOIN_TARGET})" if meets
            else f"**not supported** — the join is less accurate than batch learning beyond the "
-                f"target ratio {JOIN_TARGET}.")
+                f"target ratio {JOIN_TARGET}")
+        + (", although batch learning is still significantly more accurate on most pairs."
+           if meets and test["p_value"] < 0.05 and test["n_a_less"] < test["n"] / 2 else ".")
         + f" Around the junction (±{WINDOW} samples) the median ratio join/batch of peak "
         f"acceleration is {fmt(acc_ratio['median'])} and of the peak change of acceleration "
         f"{fmt(jump_ratio['median'])}: "

@@ -88,7 +88,7 @@ def speed_section(results: Sequence[Measurement], rate_hz: float,
         sentences.append(
             f"With the same N = {ref_n.n_kernels} for every method (the sweep's "
             f"{len(ref_n.keys)} characters), DMP+ linear takes "
-            f"{fmt(same_n['dmpplus_linear']['total_ms'])} ms and the others as long as: "
+            f"{fmt(same_n['dmpplus_linear']['total_ms'])} ms; time relative to it: "
             + ", ".join(others) + ".")
     if missing_peers:
         sentences.append("Not installed, so not measured: " + ", ".join(missing_peers) + ".")
