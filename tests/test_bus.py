@@ -116,13 +116,13 @@ def test_urgent_messages_and_topic_priorities_preempt():
     async def main():
         async with Bus() as bus:
             inbox = bus.subscribe(
-                {"dialogue/frame": Priority.NORMAL, "gui/button": Priority.HIGH, topics.ALARM: 0}
+                {"test/normal": Priority.NORMAL, "test/high": Priority.HIGH, topics.ALARM: 0}
             )
-            bus.publish("dialogue/frame", Prompt(text="n1"))
-            bus.publish("dialogue/frame", Prompt(text="n2"))
-            bus.publish("gui/button", Prompt(text="h1"))
+            bus.publish("test/normal", Prompt(text="n1"))
+            bus.publish("test/normal", Prompt(text="n2"))
+            bus.publish("test/high", Prompt(text="h1"))
             bus.publish(topics.ALARM, Alarm(source="t", kind="k", message="stop!"))
-            bus.publish("dialogue/frame", Prompt(text="u", urgent=True))
+            bus.publish("test/normal", Prompt(text="u", urgent=True))
             out = []
             for _ in range(5):
                 d = await inbox.get()
