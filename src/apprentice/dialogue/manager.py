@@ -162,8 +162,8 @@ class DialogueManager:
                           urgent=message.urgent)
             return self._dispatch(message.command, frame)
         if isinstance(message, SkillEvent):
-            if message.event not in ("done", "failed", "stopped"):
-                return []  # started / progress: nothing to say
+            if message.event not in ("done", "failed", "stopped") or message.skill == "stop":
+                return []  # started / progress, and the stop it ordered itself: nothing to say
             outcome = self.skills.last_outcome(message.skill) or SkillOutcome(
                 message.event == "done", message.skill, message.task, message.message)
             return self._dispatch(f"{message.skill}_{message.event}", outcome)
@@ -184,7 +184,8 @@ class DialogueManager:
         return self.said[start:]
 
     def _fire(self, trigger: str, payload: Any) -> None:
-        row = lookup(self.state, trigger)
+        state = self.state
+        row = lookup(state, trigger)
         if isinstance(payload, Frame):
             self.frame = payload
         try:
@@ -192,16 +193,16 @@ class DialogueManager:
         except TransitionError:
             raise
         except Exception as exc:  # one bad input never kills the dialogue
-            log.exception("action %s failed in state %s", row.action, self.state)
+            log.exception("action %s failed in state %s", row.action, state)
             self._say(self.nlg.error(str(exc) or type(exc).__name__))
             target = STAY
         if target != STAY and target not in row.targets and not (
-                target == self.state and STAY in row.targets):
-            raise TransitionError(f"{row.action} chose {target!r} from {self.state!r}; the "
+                target == state and STAY in row.targets):
+            raise TransitionError(f"{row.action} chose {target!r} from {state!r}; the "
                                   f"table allows {row.targets}")
-        new = self.state if target == STAY else target
-        self.history.append((self.state, trigger, row.action, new))
-        log.debug("%s --%s/%s--> %s", self.state, trigger, row.action, new)
+        new = state if target == STAY else target
+        self.history.append((state, trigger, row.action, new))
+        log.debug("%s --%s/%s--> %s", state, trigger, row.action, new)
         self.state = new
 
     # ------------------------------------------------------------------ speaking
@@ -465,16 +466,17 @@ class DialogueManager:
         self.proposal = None
         self._ask("What shall I change?")
 
-    def on_accept_or_reask(self, _):
-        if self.pending:
-            return self._accept()
+    def on_accept_or_reask(self, payload):
+        if self.pending or (self.frame is not None
+                            and self.frame.intent == "accept_recommendation"):
+            return self.on_accept_recommendation(payload)
         changes = self._apply(self._slots())
         if changes:
             self._say(self.nlg.noted(changes))
-            return self._advance()
         return self._advance()
 
     def on_reask(self, _):
+        self.pending = []  # a "no" declines what was recommended
         self._ask(self.question or self.nlg.help(_EXPECTED.get(self.state, ())))
 
     def on_ask_task(self, _):
@@ -597,9 +599,11 @@ class DialogueManager:
         return "stopped"
 
     def on_execution_stopped(self, outcome: SkillOutcome):
-        done = outcome.details.get("samples"), outcome.details.get("planned_samples")
-        if all(done):
-            self._say(f"The robot stopped after {100 * done[0] / done[1]:.0f} percent of the path.")
+        done, planned = outcome.details.get("samples"), outcome.details.get("planned_samples")
+        if done == 0:
+            self._say("The robot had not started to move yet.")
+        elif done and planned:
+            self._say(f"The robot stopped after {100 * done / planned:.0f} percent of the path.")
         return "stopped"
 
     def on_execution_failed(self, outcome: SkillOutcome):
@@ -650,11 +654,11 @@ class DialogueManager:
 class DialogueUnit(Unit):
     """The dialogue manager on the bus.
 
-    Inputs, in one inbox by priority: watchdog alarms (``topics.ALARM``, urgent), GUI buttons
-    (``GUI_TOPIC``, high), skill events (``topics.SKILL_EVENTS``, high), NLU frames
-    (``FRAME_TOPIC``, normal; a stop frame is urgent). When an urgent message stops the robot,
-    everything queued before it at a lower priority is dropped. Skills run in worker threads;
-    their outcome comes back as the skill server's event. Prompts are published on
+    Inputs, in one inbox by priority: watchdog alarms (``topics.ALARM``) and skill events
+    (``topics.SKILL_EVENTS``), urgent; GUI buttons (``GUI_TOPIC``), high; NLU frames
+    (``FRAME_TOPIC``), normal -- a stop frame or the GUI's stop button is urgent. When an urgent
+    message stops the robot, the operator's requests still queued are dropped. Skills run in
+    worker threads; their outcome comes back as the skill server's event. Prompts are published on
     ``topics.PROMPT``.
 
     Parameters
@@ -692,8 +696,11 @@ class DialogueUnit(Unit):
         return self.inflight == 0 and (self.inbox is None or self.inbox.pending == 0)
 
     async def on_start(self) -> None:
-        self.inbox = self.subscribe({topics.ALARM: Priority.URGENT, GUI_TOPIC: Priority.HIGH,
-                                     topics.SKILL_EVENTS: Priority.HIGH,
+        # skill events are queued as urgent too: what the robot did is never dropped with the
+        # operator's stale requests when a stop pre-empts them
+        self.inbox = self.subscribe({topics.ALARM: Priority.URGENT,
+                                     topics.SKILL_EVENTS: Priority.URGENT,
+                                     GUI_TOPIC: Priority.HIGH,
                                      FRAME_TOPIC: Priority.NORMAL}, name="dialogue-inbox")
         self.spawn(self._consume(), name="inbox")
         self.manager.start()

@@ -160,16 +160,18 @@ class Session:
             interrupt = bool(following) and self.nlu_unit.nlu.parse(following).intent == "stop"
             await self.say(line, wait_for_robot=not interrupt)
             if interrupt:
-                await self._until_started()
+                await self.until_moving()
         await self.settle()
         return self.transcript
 
-    async def _until_started(self, fraction: float = 0.25, timeout: float = 30.0) -> None:
+    async def until_moving(self, fraction: float = 0.25, timeout: float = 30.0) -> None:
         """Wait until a skill runs in a worker thread and, if the controller reports its
         progress, until ``fraction`` of it is done (so that the stop finds it half-way)."""
         async with asyncio.timeout(timeout):
             while self.dialogue.inflight == 0 and self.busy(False):
                 await asyncio.sleep(0.002)
-            while self.dialogue.inflight and \
-                    self.skills.status()["controller"].get("progress", 1.0) < fraction:
+            while self.dialogue.inflight:
+                status = self.skills.status()["controller"]
+                if status.get("state") == "executing" and status.get("progress", 1.0) >= fraction:
+                    return
                 await asyncio.sleep(0.002)

@@ -55,7 +55,7 @@ STAY = "="
 #: the states a change of configuration may lead to (the next missing slot, the proposal, or an
 #: error the knowledge base reports that no slot can fix)
 CONFIGURE: tuple[str, ...] = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing",
-                              "fill_speed", "confirm", "teaching", "stopped")
+                              "fill_speed", "confirm", "teaching", "adapting", "stopped")
 
 _FILLING = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing", "fill_speed")
 _READY = ("greeting", *_FILLING, "confirm", "repeat_or_finish", "stopped")

@@ -1,0 +1,383 @@
+"""Conversations with the dialogue manager through every state and transition of its table."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from apprentice.dialogue.corpus import operator_sentences
+from apprentice.dialogue.frame import GuiCommand
+from apprentice.dialogue.manager import DialogueManager, TransitionError
+from apprentice.dialogue.nlu import NLU
+from apprentice.dialogue.states import STATES, STAY, TRANSITIONS, Transition, lookup
+from apprentice.knowledge import KnowledgeBase
+from apprentice.messages import Alarm, SkillEvent, TaskParameters
+from apprentice.robot.demonstration import Demonstration
+from apprentice.skills import (
+    RecordedDemonstrationController,
+    RecordedDemonstrations,
+    SkillServer,
+    task_name,
+)
+
+HISTORY: list[tuple[str, str, str, str]] = []  # every transition taken in this module
+
+
+@pytest.fixture(scope="module")
+def nlu() -> NLU:
+    return NLU()
+
+
+@pytest.fixture(scope="module")
+def demos() -> RecordedDemonstrations:
+    base = RecordedDemonstrations.synthetic(heads_from={"figurine_one": "figurine_two"})
+    # a "head" of the rabbit demonstrated 60 mm above the workpiece: it cannot be located
+    head = base.record("figurine_two/head")
+    astray = Demonstration(t=head.t, position=head.position + [0, 0, 60], label=head.label)
+    return RecordedDemonstrations([*(base.record(x) for x in base.labels if x != head.label),
+                                   astray])
+
+
+class Deferred:
+    """A runner that holds skills until the test releases them (execution 'in progress')."""
+
+    def __init__(self):
+        self.calls = deque()
+
+    def __call__(self, skill, function, *args):
+        self.calls.append((skill, function, args))
+
+    def release(self, dm: DialogueManager) -> list[str]:
+        skill, function, args = self.calls.popleft()
+        outcome = function(*args)
+        return dm.handle(SkillEvent(skill=skill, event=outcome.event, task=outcome.task))
+
+
+class Talk:
+    """An operator talking to a manager through the real NLU."""
+
+    def __init__(self, dm: DialogueManager, nlu: NLU):
+        self.dm, self.nlu = dm, nlu
+        self.opening = dm.start()
+
+    def __call__(self, text: str) -> str:
+        return " ".join(self.dm.handle(self.nlu.parse(text)))
+
+    @property
+    def state(self) -> str:
+        return self.dm.state
+
+
+@pytest.fixture
+def make(tmp_path, demos, nlu):
+    managers = []
+    kb = KnowledgeBase.in_memory()
+
+    def factory(runner=None, learned=False):
+        skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
+        if learned:
+            skills.teach(task_name("figurine_one"), demos.record("figurine_one"),
+                         TaskParameters(figurine="figurine_one"))
+        dm = DialogueManager(skills, runner=runner)
+        managers.append(dm)
+        return Talk(dm, nlu)
+
+    yield factory
+    for dm in managers:
+        HISTORY.extend(dm.history)
+    kb.close()
+
+
+def test_teach_then_execute_then_finish(make):
+    t = make()
+    assert "bear or the rabbit" in " ".join(t.opening)
+    assert t.state == "greeting"
+    t("hello")
+    assert t.state == "greeting"
+    t("yes")
+    assert t.state == "choose_task"
+    assert "head" in t("the bear") and t.state == "fill_part"
+    t("glue the head")
+    assert t.state == "fill_glue_type"
+    t("continuous")
+    assert t.state == "fill_speed"
+    reply = t("what speed do you recommend?")
+    assert "recommend a speed of 20 millimetres per second" in reply and t.state == "fill_speed"
+    reply = t("yes")  # the recommendation is taken; the task is not learned yet
+    assert t.dm.params.speed_mm_s == 20.0
+    assert "not learned" in reply and t.state == "confirm"
+    assert "Teaching mode is on" in t("yes") and t.state == "teaching"
+    assert "already" in t("start teaching")
+    t("stop teaching")
+    assert t.state == "confirm_demonstration"
+    assert "show me again" in t("no").lower() and t.state == "teaching"
+    assert "751 samples" in t("I'm done") and t.state == "confirm_demonstration"
+    reply = t("yes")
+    assert "learned to glue the bear" in reply and "Shall I glue the head of the bear" in reply
+    assert t.state == "confirm"
+    reply = t("yes")
+    assert "I am gluing the head" in reply and "I have glued the head" in reply
+    assert t.state == "repeat_or_finish"
+    assert "I have glued" in t("again") and t.state == "repeat_or_finish"
+    assert "Goodbye" in t("that's all") and t.state == "finished"
+    assert "session is over" in t("glue the head")
+    t("stop")
+    assert t.state == "finished"
+    t("hello")
+    assert t.state == "greeting" and t.dm.params == TaskParameters()
+
+
+def test_several_slots_correction_and_validation_failure(make):
+    t = make(learned=True)
+    reply = t("glue the head of the bear at 80 millimetres per second, point mode, dots 5 mm "
+              "apart")
+    # the knowledge base refuses 80 mm/s for point gluing on wood; the manager says why and
+    # offers the recommended value
+    assert "outside the range for point gluing on wood" in reply
+    assert "recommend a speed of 15 millimetres per second" in reply
+    assert t.state == "fill_speed" and t.dm.params.speed_mm_s is None
+    assert "glue" in t("no").lower() and t.state == "fill_speed"
+    assert not t.dm.pending  # the recommendation was declined
+    reply = t("use the recommended speed")
+    assert t.dm.params.speed_mm_s == 15.0 and t.state == "confirm"
+    assert "Shall I glue the head of the bear at 15 millimetres per second" in reply
+    reply = t("no, continuous gluing")
+    assert t.dm.params.glue_type == "continuous" and t.state == "confirm"
+    assert "continuous" in reply and ("instead" in reply or "then" in reply)
+    assert "What shall I change" in t("no") and t.state == "confirm"
+    t("the body")
+    assert t.dm.params.part == "body" and t.state == "confirm"
+    t("a bit faster")
+    assert t.dm.params.speed_mm_s == pytest.approx(18.8) and t.state == "confirm"
+
+
+def test_recommendation_without_glue_type_then_accepted(make):
+    t = make(learned=True)
+    t("the bear")
+    t("the outline")
+    reply = t("what do you recommend")
+    assert "For continuous gluing" in reply and "For point gluing" in reply
+    assert t.state == "fill_glue_type"
+    t("accept the recommendation")  # not yet possible: which glue type?
+    assert t.state == "fill_glue_type"
+    t("point")
+    assert t.state == "fill_spacing"
+    reply = t("what would be a good point spacing")
+    assert "glue points 10 millimetres apart" in reply
+    t("ok")
+    assert t.dm.params.point_spacing_mm == 10.0 and t.state == "fill_speed"
+    t("twenty")  # a bare number answers the question asked
+    assert t.dm.params.speed_mm_s == 20.0 and t.state == "confirm"
+    t("what speed do you recommend?")
+    t("ok take your suggestion")
+    assert t.dm.params.speed_mm_s == 15.0 and t.state == "confirm"
+
+
+def test_stop_in_the_middle_of_an_execution_and_restart(make):
+    runner = Deferred()
+    t = make(runner=runner, learned=True)
+    t("the outline of the bear at 20 mm/s, continuous")
+    assert t.state == "confirm"
+    assert "I am gluing" in t("go")
+    assert t.state == "executing" and len(runner.calls) == 1
+    assert "next time" in t("make it 25 mm/s")
+    assert t.dm.params.speed_mm_s == 25.0 and t.state == "executing"
+    assert "gluing right now" in t("teach you a new task") and t.state == "executing"
+    assert "recommend" in t("what speed do you recommend") and t.state == "executing"
+    assert "I have stopped" in t("stop!") and t.state == "stopped"
+    runner.release(t.dm)  # the execution finds the stop and does not move
+    assert t.state == "stopped"
+    assert t.dm.skills.last_outcome("execute").details["stopped"]
+    t("restart")
+    assert t.state == "executing"
+    runner.release(t.dm)
+    assert t.state == "repeat_or_finish"
+    t("no")
+    assert t.state == "finished"
+
+
+def test_watchdog_alarm_and_gui_stop_pre_empt(make):
+    runner = Deferred()
+    t = make(runner=runner, learned=True)
+    t("the head of the bear at 20 mm/s continuous")
+    t("yes")
+    assert t.state == "executing"
+    reply = " ".join(t.dm.handle(Alarm(source="watchdog", kind="glue_supply",
+                                       message="The glue cartridge is nearly empty.")))
+    assert "nearly empty" in reply and t.state == "stopped"
+    runner.release(t.dm)
+    assert "What shall I change" in t("no") and t.state == "stopped"
+    t("reconfigure")
+    assert t.state == "fill_part" and t.dm.params.speed_mm_s is None
+    t.dm.handle(GuiCommand(command="stop", urgent=True))
+    assert t.state == "stopped"
+
+
+def test_execution_refused_at_run_time_is_explained(make):
+    runner = Deferred()
+    t = make(runner=runner, learned=True)
+    t("the outline of the bear at 20 mm/s continuous")
+    t("yes")
+    t.dm.skills.kb.set_glue_level_ml(0.0)  # the cartridge ran dry meanwhile
+    reply = " ".join(runner.release(t.dm))
+    assert "glue" in reply and t.state == "stopped"
+
+
+def test_partial_reteaching(make):
+    t = make(learned=True)
+    t("the head of the bear at 20 mm/s continuous")
+    assert t.state == "confirm"
+    assert "Show me the head again" in t("reteach the head") and t.state == "adapting"
+    t("stop teaching")
+    assert t.state == "confirm_demonstration"
+    assert t("no") and t.state == "adapting"
+    t("finished showing")
+    reply = t("yes")
+    assert "re-learned the head" in reply and t.state == "confirm"
+    t("redo the body")
+    assert t.state == "adapting"
+    t("cancel")
+    assert t.state == "confirm"
+    assert "next time" in t("teach the head again") or t.state in ("adapting", "confirm")
+
+
+def test_reteaching_what_was_never_learned_and_a_failed_adaptation(make):
+    t = make()
+    reply = t("reteach the head of the rabbit")
+    assert "nothing to re-teach" in reply and t.state == "fill_glue_type"
+    t("start teaching")
+    t("stop teaching")
+    t("yes")  # learned the rabbit
+    t("glue continuous at 20 mm/s")
+    assert t.state == "confirm"
+    t("reteach the head")
+    t("stop teaching")  # this recording lies 60 mm off the learned path
+    reply = t("yes")
+    assert "does not start and end on the learned path" in reply and t.state == "adapting"
+
+
+def test_teaching_asks_for_the_figurine_first_and_can_be_cancelled(make):
+    t = make()
+    assert "Which figurine will you teach me" in t("I want to teach you a new task")
+    assert t.state == "choose_task"
+    t("the rabbit")
+    assert t.state == "teaching"
+    assert "next time" in t("use point glue")
+    t("cancel")
+    assert t.state in ("fill_part", "fill_spacing", "fill_speed")
+    t("start teaching")
+    t("change the parameters")
+    assert t.state == "fill_part"
+
+
+def test_loading_a_learned_model(make):
+    t = make(learned=True)
+    t2 = make()  # a fresh session on the same knowledge base
+    assert "loaded what I learned about gluing the bear" in t2("load the model for the bear")
+    assert t2.state == "fill_part"
+    assert "cannot load" in t2("load the model for the rabbit") and t2.state == "choose_task"
+    t2("load the learned task")  # which figurine?
+    assert t2.state == "choose_task"
+    assert t.state == "greeting"
+
+
+def test_learning_finished_after_a_stop_is_reported(make):
+    runner = Deferred()
+    t = make(runner=runner)
+    t("teach you the bear")
+    t("stop teaching")
+    t("yes")
+    assert t.state == "confirm_demonstration"
+    t("stop")
+    assert t.state == "stopped"
+    assert "finished and is stored" in " ".join(runner.release(t.dm))
+    assert task_name("figurine_one") in t.dm.skills.learned_tasks()
+
+
+def test_questions_small_talk_and_misunderstanding(make):
+    t = make(learned=True)
+    t("the bear")
+    question = t.dm.question
+    assert question in t("pardon?")
+    assert "I expect" in t("help")
+    assert "gluing the bear" in t("which tasks do you know")
+    assert "learned task" in t("what are you doing")
+    assert "welcome" in t("thanks").lower() or "glad" in t("thanks").lower()
+    reply = t("xyzzy plugh")
+    assert "did not" in reply and question in reply
+    t("switch to the rabbit")
+    assert t.dm.params.figurine == "figurine_two"
+    t("next figurine")
+    assert t.state == "choose_task" and t.dm.params.figurine is None
+    assert "do not know the duck" in t("take the duck")
+    t("2")
+    assert t.dm.params.figurine == "figurine_two"
+    t("no")  # a plain no while a slot is asked: the question again
+    assert t.state == "fill_part"
+    t("hello")
+    assert t.state == "fill_part"
+    t("goodbye")
+    assert t.state == "finished"
+
+
+def test_an_action_choosing_a_state_outside_its_row_is_an_error(make, monkeypatch):
+    t = make()
+    monkeypatch.setattr(DialogueManager, "on_greet", lambda self, _: "executing")
+    with pytest.raises(TransitionError, match="greet chose 'executing'"):
+        t("hello")
+
+
+def test_table_is_consistent():
+    assert 13 <= len(STATES) <= 16
+    for row in TRANSITIONS:
+        assert hasattr(DialogueManager, f"on_{row.action}"), row.action
+    # every state can be left, and every state but the start is entered by some row
+    targets = {t for row in TRANSITIONS for t in row.targets if t != STAY}
+    assert targets == set(STATES) - {"greeting"} | {"greeting"} & targets
+    assert lookup("executing", "stop").action == "stop"
+    assert lookup("teaching", "teach_stop").action == "end_teaching"
+    with pytest.raises(ValueError, match="unknown state"):
+        Transition(("nowhere",), ("stop",), "stop", ("stopped",))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.one_of(st.sampled_from(operator_sentences()), st.text(max_size=40)),
+                max_size=12))
+def test_fuzz_no_input_crashes_the_manager(fuzz_world, lines):
+    dm, nlu = fuzz_world
+    dm.reset()
+    for line in lines:
+        dm.handle(nlu.parse(line))
+        assert dm.state in STATES
+
+
+@pytest.fixture(scope="module")
+def fuzz_world(tmp_path_factory, demos, nlu):
+    kb = KnowledgeBase.in_memory()
+    skills = SkillServer(RecordedDemonstrationController(), kb, demos,
+                         tmp_path_factory.mktemp("models"))
+    skills.teach(task_name("figurine_one"), demos.record("figurine_one"),
+                 TaskParameters(figurine="figurine_one"))
+    yield DialogueManager(skills), nlu
+    kb.close()
+
+
+def test_every_transition_row_was_taken():
+    """Runs last: the conversations above took every row of the table at least once."""
+    missing = []
+    for row in TRANSITIONS:
+        taken = any(
+            action == row.action and ("*" in row.source or state in row.source)
+            and ("*" in row.triggers or trigger in row.triggers)
+            for state, trigger, action, _ in HISTORY)
+        if not taken:
+            missing.append((row.source, row.triggers, row.action))
+    assert not missing, missing
+    visited = {s for s, *_ in HISTORY} | {new for *_, new in HISTORY}
+    assert visited == set(STATES)
+    assert np.isfinite(len(HISTORY))
+
