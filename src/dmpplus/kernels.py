@@ -39,6 +39,9 @@ EPSILON = 1e-8
 #: both the samples' phases and the kernels) never flips a kernel on or off.
 TRUNCATION_SLACK = 1e-9
 
+#: Samples per kernel from which :func:`forcing` sums run by run instead of pair by pair.
+LONG_RUN = 256
+
 
 @dataclass(frozen=True)
 class Kernels:
@@ -95,6 +98,13 @@ def exponential_layout(n_kernels: int, p: float, q: float, alpha_x: float) -> Ke
     return Kernels(centers, sigma**-2.0, q * sigma)
 
 
+def _supports(ascending: np.ndarray, kernels: Kernels) -> tuple[np.ndarray, np.ndarray]:
+    """For each kernel, the first position and the number of ``ascending`` phases it covers."""
+    c, theta = kernels.centers, kernels.radii * (1.0 + TRUNCATION_SLACK)
+    lo = np.searchsorted(ascending, c - theta, side="left")
+    return lo, np.searchsorted(ascending, c + theta, side="right") - lo
+
+
 def support_pairs(x: np.ndarray, kernels: Kernels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The (sample, kernel) pairs with ``|x - c_i| <= theta_i`` and their activations.
 
@@ -112,14 +122,12 @@ def support_pairs(x: np.ndarray, kernels: Kernels) -> tuple[np.ndarray, np.ndarr
         Activations :math:`\\psi_i(x)` of eq. (3), all positive.
     """
     ascending = x[::-1]
-    c, theta = kernels.centers, kernels.radii * (1.0 + TRUNCATION_SLACK)
-    lo = np.searchsorted(ascending, c - theta, side="left")
-    counts = np.searchsorted(ascending, c + theta, side="right") - lo
-    kernel_index = np.repeat(np.arange(c.shape[0]), counts)
+    lo, counts = _supports(ascending, kernels)
+    kernel_index = np.repeat(np.arange(counts.shape[0]), counts)
     first = np.repeat(lo - np.cumsum(counts) + counts, counts)
     position = first + np.arange(kernel_index.shape[0])
     # np.take: several times faster than fancy indexing on these small arrays
-    d = ascending.take(position) - c.take(kernel_index)
+    d = ascending.take(position) - kernels.centers.take(kernel_index)
     psi = np.exp(-0.5 * kernels.widths.take(kernel_index) * d * d)
     return x.shape[0] - 1 - position, kernel_index, psi
 
@@ -139,14 +147,38 @@ def forcing(x: np.ndarray, kernels: Kernels, weights: np.ndarray, biases: np.nda
     -------
     f : ndarray, shape (n_samples, n_dims)
         Zero wherever every kernel is truncated away.
+
+    Notes
+    -----
+    Each kernel covers a contiguous run of samples. Where the runs are long (many samples per
+    kernel, as in long reproductions) the sums are accumulated run by run on slices; where they
+    are short, on the list of pairs with ``bincount``. Both give the same numbers.
     """
     n = x.shape[0]
+    if n >= LONG_RUN * len(kernels):
+        return _forcing_by_runs(x, kernels, weights, biases)
     samples, k, psi = support_pairs(x, kernels)
     local = weights.take(k, axis=0) * x.take(samples)[:, None]
     local += biases.take(k, axis=0)
     local *= psi[:, None]
     denominator = np.bincount(samples, weights=psi, minlength=n) + EPSILON
     return _sum_by(samples, local, n) / denominator[:, None]
+
+
+def _forcing_by_runs(x, kernels, weights, biases) -> np.ndarray:
+    """:func:`forcing`, accumulated kernel by kernel over each one's run of samples."""
+    ascending = x[::-1]
+    lo, counts = _supports(ascending, kernels)
+    numerator = np.zeros((x.shape[0], weights.shape[1]))
+    denominator = np.full(x.shape[0], EPSILON)
+    for i in np.flatnonzero(counts):
+        run = slice(lo[i], lo[i] + counts[i])
+        xs = ascending[run]
+        d = xs - kernels.centers[i]
+        psi = np.exp(-0.5 * kernels.widths[i] * d * d)
+        denominator[run] += psi
+        numerator[run] += psi[:, None] * (xs[:, None] * weights[i] + biases[i])
+    return (numerator / denominator[:, None])[::-1]
 
 
 def fit_local_lines(

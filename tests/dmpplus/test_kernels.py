@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from dmpplus.kernels import (
     EPSILON,
+    LONG_RUN,
     TRUNCATION_SLACK,
     Kernels,
     exponential_layout,
@@ -125,3 +126,16 @@ def test_kernel_without_samples_gets_zero_line():
     w, b = fit_local_lines(x, np.ones((50, 1)), k)
     assert w[0, 0] == 0.0 and b[0, 0] == 0.0
     assert b[1, 0] == pytest.approx(1.0)
+
+
+@given(kernel_sets(), st.integers(0, 2**31))
+def test_long_runs_and_pairs_give_the_same_forcing(k, seed):
+    """forcing() sums run by run for long runs of samples per kernel: same numbers as pairs."""
+    rng = np.random.default_rng(seed)
+    n = LONG_RUN * len(k) + 7
+    x = np.linspace(1.1, -0.1, n)
+    w, b = rng.normal(size=(len(k), 2)), rng.normal(size=(len(k), 2))
+    psi = dense_activations(x, k)
+    expected = (psi[:, :, None] * (w[None] * x[:, None, None] + b[None])).sum(1)
+    expected /= psi.sum(1)[:, None] + EPSILON
+    np.testing.assert_allclose(forcing(x, k, w, b), expected, rtol=1e-9, atol=1e-12)
