@@ -49,18 +49,30 @@ def test_uji_cases(demos):
     assert sorted({c["ratio"] for c in cases}) == list(insertion.LENGTH_RATIOS)
     for c in cases:
         d = c["target"]
-        np.testing.assert_allclose(c["y_new"][0], d.y[c["i1"]])
-        np.testing.assert_allclose(c["y_new"][-1], d.y[c["i2"]])
-        assert len(c["y_new"]) == round(c["ratio"] * (c["i2"] - c["i1"])) + 1
+        assert len(c["piece"]) == round(c["ratio"] * (c["i2"] - c["i1"])) + 1
         assert c["donor"] != d.key
+        chord = np.linalg.norm(c["piece"][-1] - c["piece"][0])
+        assert 0.25 <= np.linalg.norm(d.y[c["i2"]] - d.y[c["i1"]]) / chord <= 4
 
 
 @needs_insert
-def test_insert_case_is_comparable_to_batch():
+@pytest.mark.parametrize("reference", ["learned", "demonstration"])
+def test_insert_case(reference):
+    import dmpplus
+
     fig = insertion.figurine()
-    r = insertion.insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"], 30, 20)
-    assert r["y_insert"].shape == r["y"].shape
-    assert r["mse_insert"] < 10 * r["mse_batch"] + 1e-9
+    r = insertion.insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"], 30, 16,
+                              reference=reference)
+    assert r["y_insert"].shape == r["y"].shape == r["y_batch"].shape
+    assert len(r["y"]) == len(fig["y"]) - (fig["i2"] - fig["i1"] + 1) + len(fig["y_new"])
+    base = (dmpplus.DMPPlus(30).fit(fig["t"], fig["y"]).rollout() if reference == "learned"
+            else fig["y"])
+    np.testing.assert_allclose(r["y"][: fig["i1"]], base[: fig["i1"]])  # the edit keeps the rest
+    np.testing.assert_allclose(r["y"][r["i2_new"]], base[fig["i2"]])
+    # a sensible reproduction of a 8 cm outline: sub-millimetre RMS error
+    assert r["mse_insert"] < 1e-6 and r["mse_batch"] < 1e-6
+    with pytest.raises(ValueError, match="reference"):
+        insertion.insert_case(fig["t"], fig["y"], 10, 20, fig["y_new"], 30, 16, reference="x")
 
 
 @needs_insert
@@ -68,3 +80,5 @@ def test_insertion_section(demos, tmp_path):
     sec = insertion.insertion_section(list(demos), tmp_path, n_cases=8)
     assert sec.numbers["n_cases"] + sec.numbers["n_failed"] == 8
     assert (tmp_path / "fig6_insert.png").exists()
+    assert set(sec.numbers["mse_ratio"]) == {"learned", "demonstration"}
+    assert ("**supported**" in sec.verdict) == sec.numbers["supported"]

@@ -71,35 +71,47 @@ def edit(t, y, i1: int, i2: int, y_new) -> tuple[np.ndarray, np.ndarray]:
     return t_edit, y_edit
 
 
-def insert_case(t, y, i1: int, i2: int, y_new, n_kernels: int, n_new: int) -> dict:
-    """Learn ``(t, y)``, insert ``y_new`` over samples ``i1..i2`` and batch-learn the edit.
+def insert_case(t, y, i1: int, i2: int, piece, n_kernels: int, n_new: int,
+                reference: str = "learned") -> dict:
+    """Learn ``(t, y)``, insert a new segment over samples ``i1..i2``, batch-learn the edit.
 
     Parameters
     ----------
     t : array, shape (P,)
-    y : array, shape (P, D)
+    y : array, shape (P, 2)
     i1, i2 : int
         Replaced samples (see :func:`edit`).
-    y_new : array, shape (M, D)
-        The new segment, sampled at the step of ``t``.
+    piece : array, shape (M, 2)
+        The new segment, sampled at the step of ``t``; it is mapped by :func:`similarity_onto`
+        onto the reference's points at ``i1`` and ``i2``.
     n_kernels : int
         Kernels of the original model.
     n_new : int
         Kernels given to the new segment (``dmpplus.insert``'s ``n_kernels``).
+    reference : {"learned", "demonstration"}
+        What the edit is made of around the new segment: the original model's reproduction
+        (what Algorithm 4 keeps: the segment starts and ends on the learned trajectory) or the
+        original demonstration (then ``dmpplus.insert`` blends the small offset between the
+        demonstration and the learned trajectory at the segment's ends, and inherits the
+        original model's error elsewhere).
 
     Returns
     -------
     dict
-        ``t``, ``y`` (the edited trajectory), ``y_insert``, ``y_batch``, ``mse_insert``,
+        ``t``, ``y`` (the edited reference), ``y_insert``, ``y_batch``, ``mse_insert``,
         ``mse_batch``, ``n_kernels`` (of the edited model), ``relearned``, ``i1`` and ``i2_new``
         (the new segment's last sample in the edited trajectory).
     """
+    if reference not in ("learned", "demonstration"):
+        raise ValueError(f"reference must be 'learned' or 'demonstration', got {reference!r}")
     model = dmpplus.DMPPlus(n_kernels=n_kernels, decay="linear").fit(t, y)
+    base = model.rollout() if reference == "learned" else np.asarray(y, float)
+    y_new = similarity_onto(np.asarray(piece, float), base[i1], base[i2])
     dt = float(t[1] - t[0])
     t_new = np.arange(len(y_new)) * dt
     edited = dmpplus.insert(model, float(t[i1] - t[0]), float(t[i2] - t[0]), t_new, y_new,
                             n_kernels=n_new)
-    t_edit, y_edit = edit(t, y, i1, i2, y_new)
+    t_edit, y_edit = edit(t, base, i1, i2, y_new)
     n = n_kernels_of(edited)
     batch = dmpplus.DMPPlus(n_kernels=n, decay="linear").fit(t_edit, y_edit)
     y_ins = edited.rollout(t=t_edit - t_edit[0])
@@ -215,13 +227,15 @@ def uji_cases(demos: Sequence[Demo], n_cases: int, seed: int = 0,
     """Edits built from UJI characters: a middle segment of one replaced by a piece of another.
 
     The replaced segment runs from 30 % to 60 % of the character's samples; the new one is taken
-    from a random other character at a random place, ``ratio`` times as many samples long, mapped
-    by :func:`similarity_onto` with a scale between 1/4 and 4 (otherwise another donor is drawn).
+    from a random other character at a random place, ``ratio`` times as many samples long, such
+    that :func:`similarity_onto` maps it with a scale between 1/4 and 4 (otherwise another donor
+    is drawn).
 
     Yields
     ------
     dict
-        ``target``, ``donor`` (Demo keys), ``ratio``, ``i1``, ``i2``, ``y_new`` (M, 2).
+        ``target`` (Demo), ``donor`` (key), ``ratio``, ``i1``, ``i2``, ``piece`` (M, 2): the
+        donor's samples, to be mapped onto the target by :func:`insert_case`.
     """
     rng = np.random.default_rng(seed)
     made = 0
@@ -244,7 +258,7 @@ def uji_cases(demos: Sequence[Demo], n_cases: int, seed: int = 0,
             continue
         made += 1
         yield {"target": target, "donor": donor.key, "ratio": float(ratio), "i1": i1, "i2": i2,
-               "y_new": similarity_onto(piece, target.y[i1], target.y[i2])}
+               "piece": piece}
 
 
 def fig6(result: dict, fig: dict, path: Path) -> None:
@@ -288,6 +302,9 @@ def _new_kernels(n_kernels: int, n_old: int, n_new: int) -> int:
     return max(3, round(n_kernels * n_new / n_old))
 
 
+REFERENCES = ("learned", "demonstration")
+
+
 def insertion_section(
     demos: Sequence[Demo],
     out_dir: Path,
@@ -297,79 +314,108 @@ def insertion_section(
     seed: int = 0,
     tick: Callable[[], None] | None = None,
 ) -> Section:
-    """Fig. 6 on the figurine, then insertion vs batch over ``n_cases`` UJI edits."""
+    """Fig. 6 on the figurine, then insertion vs batch over ``n_cases`` UJI edits.
+
+    Every case is measured against both references of :func:`insert_case`; the verdict is
+    drawn from the edited learned trajectory (Algorithm 4's premise), the edited
+    demonstration is reported beside it.
+    """
     fig = figurine()
     p = len(fig["t"])
-    fres = insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"], figurine_kernels,
-                       _new_kernels(figurine_kernels, p, len(fig["y_new"])))
-    fig6(fres, fig, out_dir / "fig6_insert.png")
+    n_fig_new = _new_kernels(figurine_kernels, p, len(fig["y_new"]))
+    fres = {ref: insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"],
+                             figurine_kernels, n_fig_new, reference=ref) for ref in REFERENCES}
+    fig6(fres["learned"], fig, out_dir / "fig6_insert.png")
 
     per_ratio: dict[float, dict[str, list]] = {}
     failures = []
     for case in uji_cases(demos, n_cases, seed):
         d = case["target"]
+        n_new = _new_kernels(n_kernels, len(d.t), len(case["piece"]))
         try:
-            r = insert_case(d.t, d.y, case["i1"], case["i2"], case["y_new"], n_kernels,
-                            _new_kernels(n_kernels, len(d.t), len(case["y_new"])))
+            r = {ref: insert_case(d.t, d.y, case["i1"], case["i2"], case["piece"], n_kernels,
+                                  n_new, reference=ref) for ref in REFERENCES}
         except Exception as exc:  # reported in the section, not fatal
             failures.append((d.key, case["donor"], case["ratio"], f"{type(exc).__name__}: {exc}"))
         else:
-            rows = per_ratio.setdefault(case["ratio"], {"insert": [], "batch": [],
-                                                        "relearned": [], "cases": []})
-            rows["insert"].append(r["mse_insert"])
-            rows["batch"].append(r["mse_batch"])
-            rows["relearned"].append(r["relearned"])
+            rows = per_ratio.setdefault(case["ratio"], {
+                **{f"{k}_{ref}": [] for k in ("insert", "batch") for ref in REFERENCES},
+                "relearned": [], "cases": []})
+            for ref in REFERENCES:
+                rows[f"insert_{ref}"].append(r[ref]["mse_insert"])
+                rows[f"batch_{ref}"].append(r[ref]["mse_batch"])
+            rows["relearned"].append(r["learned"]["relearned"])
             rows["cases"].append([d.key, case["donor"]])
         if tick:
             tick()
     if not per_ratio:
         raise RuntimeError(f"every insertion failed, e.g. {failures[:1]}")
-    all_ins = [v for rows in per_ratio.values() for v in rows["insert"]]
-    all_bat = [v for rows in per_ratio.values() for v in rows["batch"]]
-    overall = paired_ratio(all_ins, all_bat)
-    test = wilcoxon_paired(all_ins, all_bat)
-    by_ratio = {f"{k:g}": {"n": len(v["insert"]), "mse_ratio": paired_ratio(v["insert"],
-                                                                            v["batch"]),
+
+    def pooled(key: str) -> list[float]:
+        return [v for rows in per_ratio.values() for v in rows[key]]
+
+    overall = {ref: paired_ratio(pooled(f"insert_{ref}"), pooled(f"batch_{ref}"))
+               for ref in REFERENCES}
+    test = {ref: wilcoxon_paired(pooled(f"insert_{ref}"), pooled(f"batch_{ref}"))
+            for ref in REFERENCES}
+    by_ratio = {f"{k:g}": {"n": len(v["relearned"]),
+                           **{f"mse_ratio_{ref}": paired_ratio(v[f"insert_{ref}"],
+                                                               v[f"batch_{ref}"])
+                              for ref in REFERENCES},
                            "relearned": summary(v["relearned"])}
                 for k, v in sorted(per_ratio.items())}
-    relearned = summary([v for rows in per_ratio.values() for v in rows["relearned"]])
-    meets = overall["median"] <= INSERT_TARGET
+    relearned = summary(pooled("relearned"))
+    main, demo = overall["learned"], overall["demonstration"]
+    meets = main["median"] <= INSERT_TARGET
     table = md_table(
-        ["new / replaced length", "cases", "median MSE ratio insert/batch", "Q1", "Q3",
-         "re-learned kernels (median)"],
-        [[k, v["n"], v["mse_ratio"]["median"], v["mse_ratio"]["q1"], v["mse_ratio"]["q3"],
+        ["new / replaced length", "cases", "median MSE ratio insert/batch (learned edit)", "Q1",
+         "Q3", "median ratio (demonstration edit)", "re-learned kernels (median)"],
+        [[k, v["n"], v["mse_ratio_learned"]["median"], v["mse_ratio_learned"]["q1"],
+          v["mse_ratio_learned"]["q3"], v["mse_ratio_demonstration"]["median"],
           v["relearned"]["median"]] for k, v in by_ratio.items()]
-        + [["all", overall["n"], overall["median"], overall["q1"], overall["q3"],
+        + [["all", main["n"], main["median"], main["q1"], main["q3"], demo["median"],
             relearned["median"]]])
-    worst = max(by_ratio.items(), key=lambda kv: kv[1]["mse_ratio"]["median"])
+    worst = max(by_ratio.items(), key=lambda kv: kv[1]["mse_ratio_learned"]["median"])
+    fl, fd = fres["learned"], fres["demonstration"]
+    t_main = test["learned"]
     verdict = (
         f"Figurine ({p} samples, {figurine_kernels} kernels; head replaced by one "
-        f"{fig['ratio']:.2f}× as long; edited model {fres['n_kernels']} kernels): insertion MSE "
-        f"{fmt(fres['mse_insert'])} m² against {fmt(fres['mse_batch'])} m² for batch learning "
-        f"(ratio {fmt(fres['mse_insert'] / fres['mse_batch'])}). Over {overall['n']} UJI edits "
-        f"the median per-case ratio insert/batch is {fmt(overall['median'])} (IQR "
-        f"{fmt(overall['q1'])}–{fmt(overall['q3'])}; insertion better on {test['n_a_less']} of "
-        f"{test['n']}, Wilcoxon p = {fmt(test['p_value'], 2)}): "
+        f"{fig['ratio']:.2f}× as long; edited model {fl['n_kernels']} kernels): insertion MSE "
+        f"{fmt(fl['mse_insert'])} m² against {fmt(fl['mse_batch'])} m² for batch learning of the "
+        f"edited learned trajectory (ratio {fmt(fl['mse_insert'] / fl['mse_batch'])}). Over "
+        f"{main['n']} UJI edits the median per-case ratio insert/batch is {fmt(main['median'])} "
+        f"(IQR {fmt(main['q1'])}–{fmt(main['q3'])}; insertion better on {t_main['n_a_less']} of "
+        f"{t_main['n']}, Wilcoxon p = {fmt(t_main['p_value'], 2)}): "
         + (f"**supported** — comparable to batch learning (target ≤ {INSERT_TARGET})" if meets
            else f"**not supported** — insertion is less accurate than batch learning beyond "
                 f"the target ratio {INSERT_TARGET}")
-        + f"; the worst length ratio is {worst[0]} (median {fmt(worst[1]['mse_ratio']['median'])})."
+        + f"; the worst length ratio is {worst[0]} (median "
+        f"{fmt(worst[1]['mse_ratio_learned']['median'])}). Measured against the edited "
+        f"demonstration instead (insertion keeps the original model's error outside the "
+        f"segment, batch learning does not), the median ratio is {fmt(demo['median'])} (figurine "
+        f"{fmt(fd['mse_insert'] / fd['mse_batch'])})."
         + f" Kernels re-learned per insertion: median {fmt(relearned['median'])} (range "
         f"{fmt(relearned['min'])}–{fmt(relearned['max'])}).")
     numbers = {"figurine": {"n_samples": p, "n_kernels": figurine_kernels,
-                            "edited_kernels": fres["n_kernels"], "length_ratio": fig["ratio"],
-                            "mse_insert": fres["mse_insert"], "mse_batch": fres["mse_batch"],
-                            "relearned": fres["relearned"]},
-               "n_cases": overall["n"], "n_kernels": n_kernels, "seed": seed,
+                            "new_segment_kernels": n_fig_new, "length_ratio": fig["ratio"],
+                            **{ref: {"edited_kernels": fres[ref]["n_kernels"],
+                                     "mse_insert": fres[ref]["mse_insert"],
+                                     "mse_batch": fres[ref]["mse_batch"],
+                                     "relearned": fres[ref]["relearned"]}
+                               for ref in REFERENCES}},
+               "n_cases": main["n"], "n_kernels": n_kernels, "seed": seed,
                "mse_ratio": overall, "wilcoxon": test, "by_length_ratio": by_ratio,
                "relearned": relearned, "supported": bool(meets),
                "n_failed": len(failures), "failures": failures[:20],
                "per_case": {f"{k:g}": v for k, v in sorted(per_ratio.items())}}
     notes = [f"UJI edits: each target character learned with N = {n_kernels}; samples 30 %–60 % "
              "replaced by a piece of another character, 0.5–2× as many samples, mapped by a "
-             "similarity onto the replaced end points; the new segment gets kernels at the "
-             "original density (at least 3); batch learning uses the edited model's number of "
-             "kernels."]
+             "similarity onto the reference's points at the ends of the replaced stretch; the "
+             "new segment gets kernels at the original density (at least 3); batch learning "
+             "uses the edited model's number of kernels. The learned edit is the original "
+             "model's reproduction with the new segment in place of the stretch (what "
+             "Algorithm 4 is asked to produce); the demonstration edit uses the original "
+             "demonstration instead. Fig. 6 shows the learned edit."]
     if failures:
         notes.append(f"{len(failures)} insertions failed, e.g. {failures[0]}.")
     return Section("insertion", "Fig. 6 — insertion of any length (Algorithm 4) against batch "
