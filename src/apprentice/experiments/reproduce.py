@@ -46,6 +46,26 @@ SWEEP_KERNELS = (4, 6, 10, 15, 20, 30, 40)
 EQUAL_N = 20
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not value > 0 or not np.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice reproduce``."""
     parser.description = (
@@ -56,18 +76,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="output directory (created)")
     parser.add_argument("--data", type=Path, default=None,
                         help="directory of the UJIpenchars-wNN files (default: data/uji/v1)")
-    parser.add_argument("--rates", type=float, nargs="+", default=[DEFAULT_RATE_HZ, 50.0],
+    parser.add_argument("--rates", type=_positive_float, nargs="+", default=[DEFAULT_RATE_HZ, 50.0],
                         metavar="HZ",
                         help="sampling rates assumed for the characters; the first is the main "
                              "one, the others repeat the accuracy comparison (default: 100 50)")
-    parser.add_argument("--limit", type=int, default=None, metavar="N",
+    parser.add_argument("--limit", type=_positive_int, default=None, metavar="N",
                         help="use only N characters spread over all writers (quick runs)")
-    parser.add_argument("--pairs", type=int, default=500, help="random pairs joined (500)")
-    parser.add_argument("--cases", type=int, default=400, help="UJI insertion cases (400)")
-    parser.add_argument("--sweep-chars", type=int, default=100,
+    parser.add_argument("--pairs", type=_positive_int, default=500,
+                        help="random pairs joined (500)")
+    parser.add_argument("--cases", type=_positive_int, default=400,
+                        help="UJI insertion cases (400)")
+    parser.add_argument("--sweep-chars", type=_positive_int, default=100,
                         help="characters in the MSE-vs-N sweep (100)")
-    parser.add_argument("--phis", type=float, nargs="+", default=list(kernels.DEFAULT_PHIS),
-                        metavar="PHI", help="MSE thresholds for choosing N, m² (1e-7 1e-8 1e-9)")
+    parser.add_argument("--phis", type=_positive_float, nargs="+",
+                        default=list(kernels.DEFAULT_PHIS), metavar="PHI",
+                        help="MSE thresholds for choosing N, m² (1e-7 1e-8 1e-9)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random pairs and cases")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -116,8 +139,8 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    if not args.rates or any(r <= 0 for r in args.rates):
-        raise ValueError(f"--rates must be positive, got {args.rates}")
+    if len(set(args.rates)) != len(args.rates):
+        raise ValueError(f"--rates must be different from each other, got {args.rates}")
     characters = load_uji(args.data)
     every = {r: single_stroke_demos(characters, rate_hz=r) for r in args.rates}
     per_rate = {r: _spread(every[r], args.limit) for r in args.rates}
@@ -193,8 +216,10 @@ def run(args: argparse.Namespace) -> int:
         + (f" (a --limit subset of {sum(len(c.strokes) == 1 for c in characters)})"
            if args.limit else "")
         + f", each scaled to fit 1 cm × 1 cm (metres), points taken as sampled at "
-        f"{main_rate:g} Hz (accuracy repeated at "
-        + ", ".join(f"{r:g}" for r in args.rates[1:]) + " Hz). MSE is eq. (7) in m².",
+        f"{main_rate:g} Hz"
+        + (" (accuracy repeated at " + ", ".join(f"{r:g}" for r in args.rates[1:]) + " Hz)"
+           if len(args.rates) > 1 else "")
+        + ". MSE is eq. (7) in m².",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + ".",
         ("Peers not installed (skipped): " + ", ".join(missing) + "." if missing else
          "Both peer libraries are installed and measured."),
