@@ -283,13 +283,18 @@ class LAPController:
             partial_demonstration.position,
             phi=self.phi,
         )
+        relearned = np.asarray(new.relearned_kernels_)
         logger.info(
-            "adapted with %r: replaced %.2f-%.2f s (end points %.2f mm off), re-learned kernels %s",
+            "adapted with %r: replaced %.2f-%.2f s (end points %.2f mm off); re-learned %d of %d "
+            "kernels (%d to %d)",
             partial_demonstration.label,
             t_start,
             t_end,
             gap,
-            list(np.asarray(new.relearned_kernels_)),
+            len(relearned),
+            new.n_kernels_,
+            relearned.min(),
+            relearned.max(),
         )
         return new
 

@@ -62,6 +62,9 @@ class InsertionComparison:
         Wall time of the insertion and of the batch fit (with its search for N).
     t_start, t_end : float
         Where the partial demonstration was inserted, s on the first model.
+    partial_duration : float
+        Duration of the inserted demonstration, s (it spans ``t_start`` to ``t_start +
+        partial_duration`` on the reference).
     """
 
     reference: Demonstration
@@ -73,6 +76,7 @@ class InsertionComparison:
     seconds_batch: float
     t_start: float
     t_end: float
+    partial_duration: float
 
     def summary(self) -> dict:
         """The figures as plain numbers."""
@@ -125,4 +129,5 @@ def insertion_vs_batch(
         seconds_batch=seconds_batch,
         t_start=t_start,
         t_end=t_end,
+        partial_duration=partial.duration,
     )

@@ -225,10 +225,9 @@ def build_spec(
         rgba=[0.93, 0.9, 0.82, 1],
     )
     world.add_site(name=WORKPIECE_SITE, pos=origin, size=[0.005, 0.005, 0.005], group=4)
-    eye = np.array([1.45, -1.0, 0.95])
-    world.add_camera(
-        name="overview", pos=eye, xyaxes=_look_at(eye, origin + np.array([-0.15, 0, 0.2]))
-    )
+    eye = np.array([1.25, -0.85, 0.8])
+    target = origin + np.array([-0.15, 0.0, 0.18])
+    world.add_camera(name="overview", pos=eye, xyaxes=_look_at(eye, target))
     world.add_camera(
         name="top", pos=origin + np.array([0, 0, 0.55]), xyaxes=[1, 0, 0, 0, 1, 0], fovy=40
     )

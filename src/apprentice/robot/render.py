@@ -28,8 +28,10 @@ __all__ = ["SceneRenderer", "save_png"]
 logger = logging.getLogger(__name__)
 
 GLUE_RGBA = np.array([1.0, 0.85, 0.05, 1.0], dtype=np.float32)
+OUTLINE_RGBA = np.array([0.35, 0.35, 0.4, 1.0], dtype=np.float32)
+_EYE3 = np.eye(3).flatten()
 _GLUE_LIFT_MM = 0.8  # draw the glue just above the plate
-_MAX_BEAD_SEGMENTS = 600
+_MAX_SEGMENTS = 400  # per polyline
 Camera = Literal["overview", "top"]
 
 
@@ -105,6 +107,7 @@ class SceneRenderer:
         camera: Camera = "overview",
         show_robot: bool = True,
         shadows: bool = True,
+        outline: np.ndarray | None = None,
     ) -> np.ndarray:
         """One picture of the cell.
 
@@ -119,6 +122,8 @@ class SceneRenderer:
             Draw the arm (hide it to see the whole workpiece from the top).
         shadows : bool
             Cast shadows (with OSMesa they cost ten times the rest of a frame).
+        outline : array, shape (n, 2), optional
+            A polyline printed on the workpiece (the figurine's outline), mm.
 
         Returns
         -------
@@ -127,51 +132,56 @@ class SceneRenderer:
         self.data.qpos[:7] = np.asarray(q, dtype=float)
         mujoco.mj_forward(self.model, self.data)
         if self._renderer is None:
-            return self._render_matplotlib(glue, camera, show_robot)
+            return self._render_matplotlib(glue, camera, show_robot, outline)
         option = mujoco.MjvOption()
         option.geomgroup[ROBOT_GROUP] = int(show_robot)
         self._renderer.update_scene(self.data, camera=camera, scene_option=option)
-        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
+        scene = self._renderer.scene
+        scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
+        if outline is not None:
+            self._add_polyline(scene, np.asarray(outline), 0.4, OUTLINE_RGBA, lift_mm=0.1)
         if glue is not None:
-            self._add_glue(self._renderer.scene, glue)
+            radius = BEAD_WIDTH_MM / 2
+            for bead in glue.beads:
+                self._add_polyline(scene, bead, radius, GLUE_RGBA, lift_mm=_GLUE_LIFT_MM)
+            for p in self._surface_points(glue.dots, _GLUE_LIFT_MM):
+                self._add_geom(scene, mujoco.mjtGeom.mjGEOM_SPHERE, [1.6 * radius / 1000, 0, 0], p)
         return self._renderer.render().copy()
 
-    def _glue_points(self, xy: np.ndarray) -> np.ndarray:
-        xyz = np.column_stack([xy, np.full(len(xy), _GLUE_LIFT_MM)])
+    def _surface_points(self, xy: np.ndarray, lift_mm: float) -> np.ndarray:
+        xyz = np.column_stack([xy, np.full(len(xy), lift_mm)])
         return self.kinematics.to_base(xyz)
 
-    def _add_glue(self, scene: mujoco.MjvScene, glue: GlueDeposit) -> None:
-        radius = BEAD_WIDTH_MM / 2000.0
-        eye3 = np.eye(3).flatten()
-        room = scene.maxgeom - scene.ngeom
-        n_points = sum(len(b) for b in glue.beads)
-        stride = max(1, int(np.ceil(n_points / min(room, _MAX_BEAD_SEGMENTS))))
-        for bead in glue.beads:
-            pts = self._glue_points(np.vstack([bead[:-1:stride], bead[-1:]]))
-            for a, b in itertools.pairwise(pts):
-                if scene.ngeom >= scene.maxgeom:
-                    return
-                geom = scene.geoms[scene.ngeom]
-                mujoco.mjv_initGeom(
-                    geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), eye3, GLUE_RGBA
-                )
-                mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius, a, b)
-                scene.ngeom += 1
-        for p in self._glue_points(glue.dots):
-            if scene.ngeom >= scene.maxgeom:
-                return
-            mujoco.mjv_initGeom(
-                scene.geoms[scene.ngeom],
-                mujoco.mjtGeom.mjGEOM_SPHERE,
-                np.array([1.6 * radius, 0, 0]),
-                p,
-                eye3,
-                GLUE_RGBA,
+    def _add_geom(self, scene, kind, size, pos, rgba=GLUE_RGBA) -> mujoco.MjvGeom | None:
+        if scene.ngeom >= scene.maxgeom:
+            return None
+        geom = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(geom, kind, np.asarray(size, dtype=float), pos, _EYE3, rgba)
+        scene.ngeom += 1
+        return geom
+
+    def _add_polyline(self, scene, xy: np.ndarray, radius_mm: float, rgba, lift_mm: float) -> None:
+        """Capsules along a polyline on the workpiece (at most ``_MAX_SEGMENTS`` of them)."""
+        if len(xy) < 2:
+            return
+        stride = max(1, int(np.ceil(len(xy) / _MAX_SEGMENTS)))
+        pts = self._surface_points(np.vstack([xy[:-1:stride], xy[-1:]]), lift_mm)
+        for a, b in itertools.pairwise(pts):
+            geom = self._add_geom(
+                scene, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), rgba
             )
-            scene.ngeom += 1
+            if geom is None:
+                return
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, radius_mm / 1000, a, b)
 
     # ------------------------------------------------------------------ matplotlib fallback
-    def _render_matplotlib(self, glue: GlueDeposit | None, camera: Camera, show_robot: bool):
+    def _render_matplotlib(
+        self,
+        glue: GlueDeposit | None,
+        camera: Camera,
+        show_robot: bool,
+        outline: np.ndarray | None,
+    ) -> np.ndarray:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
@@ -194,11 +204,13 @@ class SceneRenderer:
             links = [self.data.body(f"lbr_iiwa_link_{i}").xpos for i in range(1, 8)]
             chain = np.array([np.zeros(3), *links, self.data.site("nozzle_tip").xpos])
             ax.plot(*chain.T, "-o", color="tab:blue", lw=4, ms=5)
+        if outline is not None:
+            ax.plot(*self._surface_points(np.asarray(outline), 0.1).T, color="0.35", lw=0.6)
         if glue is not None:
             for bead in glue.beads:
-                ax.plot(*self._glue_points(bead).T, color="gold", lw=2)
+                ax.plot(*self._surface_points(bead, _GLUE_LIFT_MM).T, color="gold", lw=2)
             if len(glue.dots):
-                ax.scatter(*self._glue_points(glue.dots).T, color="gold", s=8)
+                ax.scatter(*self._surface_points(glue.dots, _GLUE_LIFT_MM).T, color="gold", s=8)
         if camera == "top":
             ax.view_init(elev=90, azim=-90)
             ax.set_xlim(wp[0] - hx, wp[0] + hx)

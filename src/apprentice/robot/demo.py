@@ -1,0 +1,212 @@
+"""``apprentice demo --out DIR``: the gluing demonstration end to end.
+
+A scripted operator talks to the real dialogue system (NLU, dialogue manager, knowledge base,
+skill server; :class:`apprentice.dialogue.session.Session`) in text. The skill server drives the
+LAP controller of the simulated iiwa, and demonstrations are taught kinaesthetically by a virtual
+operator (:class:`~apprentice.robot.kinaesthetic.KinaestheticDemonstrations`); the robot and the
+system's watchdog are on the same bus. The script:
+
+1. greets, chooses the bear, sets the parameters (outline, continuous bead, the recommended
+   speed);
+2. teaches the bear kinaesthetically, has it learned, glues it;
+3. switches to the rabbit -- whose task starts from the bear's learned model, since the two
+   differ only in the head -- re-teaches only the head, has it inserted, glues the rabbit;
+4. finishes.
+
+Then it writes ``DIR/report.md`` with the figures (PNG) and an animation (GIF): the figurine
+outlines, demonstrations against learned and executed paths, insertion against batch learning,
+glue on the workpiece, the transcript and the timing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import shutil
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import dmpplus
+from apprentice.messages import TaskParameters
+from apprentice.robot.controller import LAPController
+from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+from apprentice.robot.simulation import SimulatedIiwa
+
+__all__ = ["PART_ONE", "PART_TWO", "DemoRun", "add_arguments", "run", "run_dialogue"]
+
+logger = logging.getLogger(__name__)
+
+#: What the operator says about the first figurine.
+PART_ONE: tuple[str, ...] = (
+    "hello",
+    "let's glue the bear",
+    "the outline",
+    "a continuous bead",
+    "what speed do you recommend?",
+    "yes",
+    "yes",
+    "I'm done",
+    "yes",
+    "yes",
+)
+#: ... and about the second, once the rabbit's task has been derived from the bear's.
+PART_TWO: tuple[str, ...] = (
+    "switch to the rabbit",
+    "reteach the head",
+    "I'm done",
+    "yes",
+    "glue the whole outline",
+    "yes",
+    "that's all",
+)
+FIRST, SECOND = "figurine_one", "figurine_two"
+
+
+@dataclass
+class DemoRun:
+    """What the scripted session did, for the report.
+
+    Attributes
+    ----------
+    transcript : list of (str, str)
+        ``("operator" | "robot" | "note", text)`` in order.
+    controller : LAPController
+        With its ``executions``.
+    source : KinaestheticDemonstrations
+        With its ``recorded`` demonstrations.
+    models : dict of str to dmpplus.DMPPlus
+        ``"figurine_one"``: the bear's learned model; ``"figurine_two"``: the rabbit's after Adapt.
+    timings : list of (str, float)
+        Wall seconds per operator line (what each reply took, robot work included).
+    alarms : list of str
+        Alarms the watchdog raised (none in a clean run).
+    learned_tasks : list of str
+        The learned tasks in the knowledge base at the end, with their model files.
+    """
+
+    transcript: list[tuple[str, str]] = field(default_factory=list)
+    controller: LAPController | None = None
+    source: KinaestheticDemonstrations | None = None
+    models: dict[str, dmpplus.DMPPlus] = field(default_factory=dict)
+    timings: list[tuple[str, float]] = field(default_factory=list)
+    alarms: list[str] = field(default_factory=list)
+    learned_tasks: list[str] = field(default_factory=list)
+
+
+def _derive_task(session, out: Path) -> str:
+    """Register the rabbit's task as a copy of the bear's learned model (same body, new head).
+
+    The dialogue has no words for "like the bear, but with another head" yet, so the demo does
+    this step itself through the knowledge base's API; re-teaching the head then goes through
+    the dialogue as usual.
+    """
+    from apprentice.skills import task_name
+
+    kb = session.skills.kb
+    bear = kb.get_learned_task(task_name(FIRST))
+    if bear is None:
+        raise RuntimeError("the dialogue did not store the bear's learned task")
+    model = dmpplus.load(bear.model_path)
+    path = out / "models" / f"{task_name(SECOND)}.from_{task_name(FIRST)}.json"
+    model.save(path)
+    kb.add_learned_task(
+        task_name(SECOND),
+        path,
+        TaskParameters(task=task_name(SECOND), figurine=SECOND),
+        demonstration=bear.demonstration,
+        n_kernels=int(model.n_kernels_),
+        adapted_from=task_name(FIRST),
+    )
+    note = (
+        f"(the cell: the rabbit's task {task_name(SECOND)} starts as a copy of the bear's learned "
+        f"model, {model.n_kernels_} kernels; the two figurines differ only in the head)"
+    )
+    logger.info(note)
+    return note
+
+
+async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
+    """Run the scripted session; learned models and the knowledge base go under ``out``."""
+    from apprentice.dialogue.session import Session, SessionConfig
+    from apprentice.robot.unit import RobotUnit
+    from apprentice.skills import task_name
+    from apprentice.watchdog import Watchdog
+
+    controller = LAPController(SimulatedIiwa())
+    source = KinaestheticDemonstrations(controller, seed=seed)
+    config = SessionConfig(
+        store=out / "knowledge",
+        models_dir=out / "models",
+        demonstrations=source,
+        controller=controller,
+        seed=seed,
+    )
+    result = DemoRun(controller=controller, source=source)
+    async with Session(config) as session:
+        robot, watchdog = RobotUnit(session.bus, controller), Watchdog(session.bus)
+        await robot.start()
+        await watchdog.start()
+        try:
+            for part, lines in ((1, PART_ONE), (2, PART_TWO)):
+                if part == 2:
+                    session.transcript.append(("note", _derive_task(session, out)))
+                for line in lines:
+                    start = time.perf_counter()
+                    await session.say(line)
+                    result.timings.append((line, time.perf_counter() - start))
+            for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
+                learned = session.skills.kb.get_learned_task(task)
+                if learned is not None:
+                    result.models[name] = dmpplus.load(learned.model_path)
+                    result.learned_tasks.append(f"{task}: {learned.model_path}")
+        finally:
+            await watchdog.stop()
+            await robot.stop()
+        result.alarms = [f"{a.kind}: {a.message}" for a in watchdog.alarms]
+        result.transcript = list(session.transcript)
+    return result
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``apprentice demo``."""
+    parser.description = (
+        "Run the gluing demonstration end to end: a scripted operator talks to the dialogue "
+        "system, teaches the bear figurine kinaesthetically on the simulated KUKA iiwa, has it "
+        "glued, switches to the rabbit, re-teaches only its head and has it glued. Writes "
+        "DIR/report.md with figures (PNG), an animation (GIF), the transcript and timings. "
+        "DIR/knowledge and DIR/models are recreated on every run."
+    )
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="report directory")
+    parser.add_argument(
+        "--render",
+        choices=("auto", "mujoco", "matplotlib"),
+        default="auto",
+        help="picture backend: MuJoCo offscreen (OSMesa/EGL), matplotlib, or auto (default)",
+    )
+    parser.add_argument(
+        "--frames", type=int, default=40, help="frames of the execution animation (default 40)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the operator's tremor")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demonstration and write the report; 0 on success."""
+    from apprentice.robot.demo_report import write_report
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    for sub in ("knowledge", "models"):
+        shutil.rmtree(out / sub, ignore_errors=True)
+    start = time.perf_counter()
+    demo = asyncio.run(run_dialogue(out, seed=args.seed))
+    dialogue_s = time.perf_counter() - start
+    report = write_report(demo, out, backend=args.render, frames=args.frames, dialogue_s=dialogue_s)
+    print(f"report: {report}")
+    ok = len(demo.controller.executions) == 2 and all(
+        e.completed for e in demo.controller.executions
+    )
+    if not ok:
+        logger.error("the demonstration did not glue both figurines; see %s", report)
+    return 0 if ok else 1
