@@ -208,7 +208,7 @@ RULES: tuple[Rule, ...] = (
         "(reconfigure | re configure | reset | change | modify | redo | edit) [the] (parameters"
         " | settings | configuration | setup | config)",
         "(new | different | other) (parameters | settings | configuration)",
-        "configure [the] [task | parameters | gluing]",
+        "[re] configure [the] [task | parameters | gluing]", "reconfigure [the] [task | it]",
         "(i | we) (want | would like | need) to change (something | the settings | a parameter"
         " | the parameters)", "change something",
     )),
