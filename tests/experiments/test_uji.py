@@ -4,6 +4,8 @@ from collections import Counter
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from apprentice.experiments import uji
 
@@ -157,3 +159,60 @@ def test_to_demo_keeps_aspect_and_flips_y():
 def test_to_demo_bad_input(points, kwargs, match):
     with pytest.raises(ValueError, match=match):
         uji.to_demo(points, **kwargs)
+
+
+# -- property-based: any well-formed file parses back, any broken point line is named ----------
+
+LABELS = "abcXYZ019"
+strokes_st = st.lists(
+    st.lists(st.tuples(st.integers(-5000, 5000), st.integers(-5000, 5000)), min_size=1,
+             max_size=6),
+    min_size=1, max_size=3)
+file_st = st.lists(st.tuples(st.sampled_from(LABELS), strokes_st), min_size=1, max_size=5)
+
+
+def write_uji(chars):
+    """UJI text for [(label, strokes)]; returns the lines and the line numbers of point lines."""
+    lines = [".LEXICON " + " ".join(f'"{c}"' for c in LABELS), ".HIERARCHY CHARACTER", ""]
+    points = []
+    stroke = 0
+    for label, strokes in chars:
+        last = stroke + len(strokes) - 1
+        rng = f"{stroke}" if last == stroke else f"{stroke}-{last}"
+        lines += [f'.SEGMENT CHARACTER {rng} ? "{label}"', f".COMMENT Class [{label.upper()}]", ""]
+        for s in strokes:
+            lines.append(".PEN_DOWN")
+            for x, y in s:
+                lines.append(f" {x} {y}")
+                points.append(len(lines))
+            lines += [".PEN_UP", ".DT 100", ""]
+        stroke = last + 1
+    return lines, points
+
+
+def at_most_twice(chars):
+    return all(n <= 2 for n in Counter(label for label, _ in chars).values())
+
+
+@settings(max_examples=40, deadline=None)
+@given(file_st.filter(at_most_twice))
+def test_round_trip(chars):
+    lines, _ = write_uji(chars)
+    parsed = uji.parse_uji(lines, source="UJIpenchars-w05")
+    assert [c.label for c in parsed] == [label for label, _ in chars]
+    for c, (label, strokes) in zip(parsed, chars, strict=True):
+        assert [s.tolist() for s in c.strokes] == [[list(p) for p in s] for s in strokes]
+        assert c.writer == 5 and c.class_name == label.upper()
+    assert [c.session for c in parsed] == [
+        sum(1 for lab, _ in chars[: i + 1] if lab == label) for i, (label, _) in enumerate(chars)]
+
+
+@settings(max_examples=40, deadline=None)
+@given(file_st.filter(at_most_twice), st.data())
+def test_a_broken_point_line_is_named(chars, data):
+    lines, points = write_uji(chars)
+    bad = data.draw(st.sampled_from(points))
+    lines[bad - 1] = data.draw(st.sampled_from(["1 2 3", "x 4", "7", "1.5 2"]))
+    with pytest.raises(uji.UJIFormatError) as info:
+        uji.parse_uji(lines, source="f")
+    assert info.value.line == bad
