@@ -34,6 +34,8 @@ JOIN_TARGET = 1.5
 CLAIM = ("Joining two learned primitives is as accurate as learning the whole trajectory at once "
          "with the same number of kernels, and smooth in position, velocity and acceleration at "
          "the junction, re-learning only a constant number of kernels.")
+#: kernels per character at which the re-learned count of the "a"+"b" join is checked
+RELEARN_NS = (10, 100, 1000)
 #: samples either side of the junction in which smoothness is measured
 WINDOW = 5
 
@@ -213,6 +215,11 @@ def joining_section(
     a, b = pair if pair is not None else pick_pair(demos)
     fig_result = join_pair(a, b, n_kernels)
     fig3(fig_result, a, b, out_dir / "fig3_join.png")
+    by_n = {}
+    for n in RELEARN_NS:
+        r = join_pair(a, b, n)
+        by_n[n] = {"relearned": r["relearned"], "n_kernels": r["n_kernels"],
+                   "mse_join": r["mse_join"], "mse_batch": r["mse_batch"]}
 
     models = []
     for d in demos:
@@ -264,7 +271,11 @@ def joining_section(
         + ("no roughness beyond what the batch model shows." if smooth else
            "**the join is rougher at the junction than the batch model.**")
         + f" Kernels re-learned per join: median {fmt(relearned['median'])} (range "
-        f"{fmt(relearned['min'])}–{fmt(relearned['max'])}) of {fig_result['n_kernels']}.")
+        f"{fmt(relearned['min'])}–{fmt(relearned['max'])}) of {fig_result['n_kernels']}; for "
+        f'"a"+"b" with N = ' + ", ".join(str(n) for n in RELEARN_NS) + " kernels each: "
+        + ", ".join(str(v["relearned"]) for v in by_n.values())
+        + (" — constant, whatever N." if len({v["relearned"] for v in by_n.values()}) == 1
+           else " — **it grows with N**."))
     table = md_table(
         ["quantity (join / batch)", "median", "Q1", "Q3"],
         [["MSE ratio", mse_ratio["median"], mse_ratio["q1"], mse_ratio["q3"]],
@@ -280,7 +291,7 @@ def joining_section(
                         "mse_join": fig_result["mse_join"], "mse_batch": fig_result["mse_batch"],
                         "relearned": fig_result["relearned"],
                         "rough_join": fig_result["rough_join"],
-                        "rough_batch": fig_result["rough_batch"]},
+                        "rough_batch": fig_result["rough_batch"], "by_n_kernels": by_n},
                "n_pairs": n_ok, "n_kernels_each": n_kernels, "seed": seed,
                "mse_ratio": mse_ratio, "wilcoxon": test, "peak_acc_ratio": acc_ratio,
                "peak_jump_ratio": jump_ratio, "relearned": relearned,
