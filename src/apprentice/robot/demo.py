@@ -28,6 +28,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tqdm import tqdm
+
 import dmpplus
 from apprentice.messages import TaskParameters
 from apprentice.robot.controller import LAPController
@@ -149,13 +151,17 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
         await robot.start()
         await watchdog.start()
         try:
-            for part, lines in ((1, PART_ONE), (2, PART_TWO)):
-                if part == 2:
-                    session.transcript.append(("note", _derive_task(session, out)))
-                for line in lines:
-                    start = time.perf_counter()
-                    await session.say(line)
-                    result.timings.append((line, time.perf_counter() - start))
+            with tqdm(
+                total=len(PART_ONE) + len(PART_TWO), desc="scripted dialogue", unit="line"
+            ) as progress:
+                for part, lines in ((1, PART_ONE), (2, PART_TWO)):
+                    if part == 2:
+                        session.transcript.append(("note", _derive_task(session, out)))
+                    for line in lines:
+                        start = time.perf_counter()
+                        await session.say(line)
+                        result.timings.append((line, time.perf_counter() - start))
+                        progress.update()
             for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
                 learned = session.skills.kb.get_learned_task(task)
                 if learned is not None:

@@ -52,7 +52,7 @@ def plot_figurines(out: Path) -> str:
         ax.set_aspect("equal")
         ax.set_xlabel("x (mm)")
         ax.grid(alpha=0.3)
-        ax.legend(loc="lower right", fontsize=8)
+        ax.legend(loc="center", fontsize=8)
     axes[0].set_ylabel("y (mm, workpiece frame)")
     fig.suptitle("The two figurines: same body, the rabbit's head takes twice as long to trace")
     return _save(fig, out / "figurines.png")
