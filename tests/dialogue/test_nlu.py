@@ -53,6 +53,7 @@ def nlu() -> NLU:
         ("reteach the haed", "adapt", {"part": "head"}),
         ("glue teh outlin", "execute", {"part": "outline"}),
         ("whats the status", "status", {}),
+        ("glue the rabbit's head", "execute", {"figurine": "figurine_two", "part": "head"}),
         ("load the learned model for the teddy bear", "load_model",
          {"figurine": "figurine_one"}),
         ("a bit faster", "set_parameters", {"adjust": "increase"}),
@@ -105,6 +106,14 @@ def test_heldout_accuracy(nlu):
     rows = load_labelled(HELDOUT)
     assert len(rows) >= 200
     score = evaluate(nlu, rows)
+    assert score.intent_accuracy >= 0.9, score.errors
+    assert score.slot_f1 >= 0.9, score.errors
+
+
+def test_blind_set_accuracy(nlu):
+    # a second hand-written set, scored after the grammar was frozen against the first one
+    score = evaluate(nlu, load_labelled(HELDOUT.with_name("heldout_blind.jsonl")))
+    assert score.n >= 100
     assert score.intent_accuracy >= 0.9, score.errors
     assert score.slot_f1 >= 0.9, score.errors
 

@@ -64,6 +64,7 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern, str], ...] = tuple(
         (r"\b(you|we|they)'?re\b", r"\1 are"),
         (r"\b(i|you|we|they)'ve\b", r"\1 have"),
         (r"\b(i|you|we|they)'d\b", r"\1 would"),
+        (r"\b([a-z]{3,})'s\b", r"\1"),  # possessive (after the "what's" -> "what is" above)
         (r"\bgonna\b", "going to"),
         (r"\bwanna\b", "want to"),
     )
