@@ -279,7 +279,7 @@ def fig6(result: dict, fig: dict, path: Path) -> None:
     ax.set_xlabel("x [cm]")
     ax.set_ylabel("y [cm]")
     ax.set_title(f"head replaced by one {fig['ratio']:.2f}× as long")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="center")  # inside the body, clear of the outline
     ax = axes[1]
     t = result["t"]
     for name, key, style in (("insertion", "y_insert", "C3-"), ("batch", "y_batch", "C0--")):
