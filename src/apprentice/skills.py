@@ -492,6 +492,10 @@ class SkillServer:
         """Known figurine -> its parts, from the knowledge base."""
         return {f["name"]: sorted(f["parts"]) for f in self.kb.figurines()}
 
+    def glue_level_ml(self) -> float:
+        """Glue left in the cartridge, ml, as the knowledge base records it."""
+        return self.kb.glue_level_ml()
+
     def learned_tasks(self) -> list[str]:
         """Names of the learned tasks in the knowledge base."""
         return [t.name for t in self.kb.learned_tasks()]

@@ -305,7 +305,10 @@ def test_questions_small_talk_and_misunderstanding(make):
     assert question in t("pardon?")
     assert "I expect" in t("help")
     assert "gluing the bear" in t("which tasks do you know")
-    assert "learned task" in t("what are you doing")
+    assert "which part to glue" in t("what are you doing")
+    assert "1 learned task." in t("what are you doing")
+    assert "10.0 millilitres of glue" in t("how much glue is left?")
+    assert t("what are the current settings") == "The task so far: the bear."
     assert "welcome" in t("thanks").lower() or "glad" in t("thanks").lower()
     reply = t("xyzzy plugh")
     assert "did not" in reply and question in reply

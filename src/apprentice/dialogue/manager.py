@@ -36,7 +36,7 @@ from apprentice.bus import Bus, Priority, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC, GUI_TOPIC, Frame, GuiCommand
 from apprentice.dialogue.lexicon import figurine_value
 from apprentice.dialogue.nlg import NLG, figurine_name
-from apprentice.dialogue.states import START, STATES, STAY, lookup
+from apprentice.dialogue.states import START, STAY, lookup
 from apprentice.messages import (
     Alarm,
     Prompt,
@@ -76,6 +76,25 @@ _EXPECTED = {
     "repeat_or_finish": ["'again'", "'that is all'", "a new task"],
     "stopped": ["'restart'", "'reconfigure'", "a new task"],
     "finished": ["'hello' to start again"],
+}
+
+
+#: what the manager is doing in each state, for "what are you doing?"
+_DOING = {
+    "greeting": "We have just started.",
+    "choose_task": "I am waiting for you to choose a figurine.",
+    "fill_part": "I am waiting to hear which part to glue.",
+    "fill_glue_type": "I am waiting to hear whether to glue continuously or in points.",
+    "fill_spacing": "I am waiting to hear how far apart the glue points go.",
+    "fill_speed": "I am waiting to hear the gluing speed.",
+    "confirm": "I am waiting for your go-ahead.",
+    "teaching": "I am in teaching mode, recording your demonstration.",
+    "adapting": "I am recording the part you are re-teaching.",
+    "confirm_demonstration": "I am waiting to know whether to learn your demonstration.",
+    "loading": "I am loading a learned task.",
+    "repeat_or_finish": "I have finished the task and wait to know whether to repeat it.",
+    "stopped": "I am stopped.",
+    "finished": "The session is over.",
 }
 
 
@@ -632,18 +651,18 @@ class DialogueManager:
             self._say(self._status_sentence())
 
     def _status_sentence(self) -> str:
-        status = self.skills.status()
-        p = self.params
+        about = self._slots().get("about")
+        if about == "glue":
+            return f"There are {self.skills.glue_level_ml():.1f} millilitres of glue left."
+        if about == "configuration":
+            return self.nlg.configuration(self.params)
         if self.state == "executing":
-            doing = self.nlg.announce(p, "progressive")
+            doing = self.nlg.announce(self.params, "progressive")
         else:
-            doing = f"I am {STATES[self.state].split(';')[0]}."
-        settings = [f"{k.replace('_mm_s', '').replace('_mm', '').replace('_', ' ')} "
-                    f"{figurine_name(v) if k == 'figurine' else v}"
-                    for k, v in p.model_dump(exclude_none=True).items() if k != "task"]
-        text = doing + (" The task so far: " + ", ".join(settings) + "." if settings else "")
-        learned = status.get("learned") or []
-        return text + f" I know {len(learned)} learned task{'s' if len(learned) != 1 else ''}."
+            doing = _DOING[self.state]
+        learned = self.skills.status().get("learned") or []
+        return (f"{doing} {self.nlg.configuration(self.params)} I know {len(learned)} learned "
+                f"task{'s' if len(learned) != 1 else ''}.")
 
     def on_not_understood(self, _):
         self._say(self.nlg.not_understood())

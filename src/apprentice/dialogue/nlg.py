@@ -267,6 +267,13 @@ class NLG:
             return self._pick(f"Sorry, {said} then.", f"Okay, {said} instead.")
         return self._pick(f"{said[:1].upper()}{said[1:]}.", f"Okay, {said}.")
 
+    def configuration(self, p: TaskParameters) -> str:
+        """The task frame so far ("The task so far: the head of the bear at ...")."""
+        if not any(getattr(p, k) is not None for k in TaskParameters.model_fields if k != "task"):
+            return "Nothing is configured yet."
+        obj, complements = describe_parameters(p)
+        return "The task so far: " + " ".join([obj, *complements]) + "."
+
     def propose(self, p: TaskParameters) -> str:
         """Offer to execute the configured task ("Shall I glue the head of the bear ...?")."""
         obj, complements = describe_parameters(p)
