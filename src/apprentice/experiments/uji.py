@@ -19,15 +19,16 @@ paper uses them: each scaled to fit within 1 cm x 1 cm, in metres, at a chosen s
 Sampling rate
 -------------
 The dataset carries no timestamps. We assume the points are uniformly sampled at
-:data:`DEFAULT_RATE_HZ` = 100 Hz: the recording tablet (Toshiba Portégé M400, a Wacom-class
-digitiser) reports pen positions at about 100 Hz, and at that rate the median single-stroke
-character (about 50 points) takes 0.5 s, a normal handwriting speed. ``apprentice reproduce``
-repeats the accuracy comparison at a second rate (50 Hz, i.e. characters written twice as slowly)
-to show the conclusions do not depend on this choice.
+:data:`DEFAULT_RATE_HZ` = 100 Hz: pen digitisers of tablet PCs like the recording Toshiba
+Portégé M400 report positions on the order of 100 times a second (the upstream notes give no
+rate), and at 100 Hz the median single-stroke character (about 50 points) takes 0.5 s, a normal
+handwriting speed. ``apprentice reproduce`` repeats the accuracy comparison at a second rate
+(50 Hz, i.e. characters written twice as slowly) to show the conclusions do not depend on this
+choice.
 
-Runs of identical consecutive points (the digitiser repeats a position while the pen rests) are
-kept, as the upstream notes leave that choice to the user: under uniform sampling they are moments
-in which the pen stands still.
+Runs of identical consecutive points, which the upstream notes report as frequent, are kept, as
+those notes leave that choice to the user: under uniform sampling they are moments in which the
+pen stands still.
 """
 
 from __future__ import annotations
