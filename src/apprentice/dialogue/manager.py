@@ -651,10 +651,10 @@ class DialogueManager:
             self._say(self._status_sentence())
 
     def _status_sentence(self) -> str:
-        about = self._slots().get("about")
-        if about == "glue":
+        rule = self.frame.rule if self.frame is not None else None
+        if rule == "status_glue":
             return f"There are {self.skills.glue_level_ml():.1f} millilitres of glue left."
-        if about == "configuration":
+        if rule == "status_configuration":
             return self.nlg.configuration(self.params)
         if self.state == "executing":
             doing = self.nlg.announce(self.params, "progressive")

@@ -316,11 +316,11 @@ RULES: tuple[Rule, ...] = (
     Rule("status_glue", "status", (
         "how much glue [is left | do you have | is there]", "(is there | do you have) enough glue",
         "[what is the] glue level",
-    ), slots={"about": "glue"}),
+    )),
     Rule("status_configuration", "status", (
         "(what | which) (are | is) the [current] (parameters | settings | configuration)",
         "what (task | figurine) (is | are) (loaded | selected | active)",
-    ), slots={"about": "configuration"}),
+    )),
     Rule("help", "help", (
         "help [me]", "what can (i | you) (say | do | tell you)", _WHO + " (need | want) help",
         "how does (this | it) work", "(what are | list) [the] (options | commands)",
