@@ -188,10 +188,11 @@ def insert(
 
     The new model lasts ``T' = (1 - (x1 - x2)) T + T_M``: the kernels before the stretch are
     scaled into the front of the phase, those after it into the back (both by ``r = T / T'``),
-    the kernels centred inside the stretch are dropped, ``N_m`` new kernels are laid evenly
-    over the new segment's phase interval, and the new kernels together with the old kernels
-    whose support reaches a junction (a constant number) are learned on the edited
-    trajectory: the old reproduction before and after, the new segment between.
+    the kernels centred inside the stretch are dropped, ``N_m`` new kernels are laid evenly in
+    the gap between the nearest old kernels that remain (so the spacing has no crowding or
+    hole at the junctions), and the new kernels together with the old kernels whose support
+    reaches a junction (a constant number) are learned on the edited trajectory: the old
+    reproduction before and after, the new segment between.
 
     The new segment's ends need only be near the old trajectory at ``t_start`` and ``t_end``:
     the offsets are blended away with a quintic smooth step (zero slope and curvature at both
@@ -210,8 +211,8 @@ def insert(
     y_new : array-like, shape (n_new,) or (n_new, n_dims)
     n_kernels : int, optional
         ``N_m``. By default chosen with the MSE threshold ``phi`` by
-        :func:`select_n_kernels` on the segment alone or, when no ``phi`` is given either,
-        with the model's own density of kernels per second.
+        :func:`select_n_kernels` on the segment alone or, when no ``phi`` is given either, so
+        that the new kernels are as dense in phase as the old ones.
     phi : float, optional
         MSE threshold for choosing ``N_m``.
     tolerance : float, optional
@@ -257,14 +258,16 @@ def insert(
     x_b = 1.0 - k_b * dt / length  # old phase of the stretch's end
     left, right = _scaled_left(model, r), _scaled_right(model, r)  # r > 1 for a shorter segment
     junction_a, junction_b = 1.0 - k_a * dt / new_length, r * x_b
-    # Old kernels centred in the replaced stretch go; so does an old kernel closer to a
-    # junction than half its own spacing, which would crowd the new segment's end kernel
-    # there (as join drops the first model's last kernel).
-    half_spacing = 0.5 * (model.p / model.q) * left.radii_
-    front = left.centers_ >= junction_a + half_spacing
-    back = right.centers_ <= junction_b - half_spacing
-    n_m = _segment_kernels(model, segment, dt, n_kernels, phi)
-    fresh = _even_kernels(junction_b, junction_a, n_m, model.p, model.q, model.n_dims_)
+    # Old kernels centred in the replaced stretch go; the new ones fill the gap between the
+    # nearest old kernels that stay, evenly, so the spacing has no crowding at the junctions.
+    front = left.centers_ >= junction_a
+    back = right.centers_ <= junction_b
+    gap_hi = left.centers_[front].min() if front.any() else junction_a
+    gap_lo = right.centers_[back].max() if back.any() else junction_b
+    old_spacing = float(np.median(left.radii_)) * model.p / model.q
+    n_m = _segment_kernels(model, segment, dt, n_kernels, phi, gap=(gap_hi - gap_lo) / old_spacing)
+    fresh = _even_kernels(gap_lo, gap_hi, n_m + 2, model.p, model.q, model.n_dims_)
+    fresh = {name: value[1:-1] for name, value in fresh.items()}
     parts = {
         name: np.concatenate([getattr(right, name)[back], fresh[name], getattr(left, name)[front]])
         for name in _KERNEL_ARRAYS
@@ -373,16 +376,18 @@ def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int)
     }
 
 
-def _segment_kernels(model, segment, dt, n_kernels, phi) -> int:
-    """Number of kernels for a new segment (see :func:`insert`)."""
+def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float) -> int:
+    """Number of kernels for a new segment (see :func:`insert`).
+
+    ``gap`` is the length of the phase gap the new kernels fill, in old kernel spacings.
+    """
     if n_kernels is not None:
         return check_n_kernels(n_kernels)
     t = dt * np.arange(segment.shape[0])
     if phi is not None:
         params = {k: v for k, v in model.get_params().items() if k not in ("n_kernels", "decay")}
         return select_n_kernels(t, segment, phi=check_positive(phi, "phi"), **params).n_kernels
-    per_second = (model.n_kernels_ - 1) / model.duration_
-    return max(2, round(per_second * t[-1]) + 1)
+    return max(2, round(gap) - 1)
 
 
 def _resample(t: np.ndarray, y: np.ndarray, dt: float) -> np.ndarray:
