@@ -189,3 +189,16 @@ def test_constructor_errors(tmp_path, demos):
         RecordedDemonstrationController(time_scale=-1)
     with pytest.raises(ValueError, match="speed_mm_s"):
         RecordedDemonstrationController().plan(None, 0)
+
+
+def test_an_unexpected_controller_error_is_a_failed_outcome(server, demos, monkeypatch):
+    task = task_name("figurine_one")
+    server.teach(task, demos.record("figurine_one"), PARAMS)
+
+    def broken(model, params):
+        raise TypeError("a bug in the controller")
+
+    monkeypatch.setattr(server.controller, "produce", broken)
+    outcome = server.execute(task, PARAMS)
+    assert not outcome.ok and outcome.message == "TypeError: a bug in the controller"
+    assert server.last_outcome("execute") is outcome

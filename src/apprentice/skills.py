@@ -449,9 +449,13 @@ class SkillServer:
         self._event(skill, "started", task)
         try:
             outcome = work()
-        except (ValueError, KeyError, FileNotFoundError, RuntimeError) as exc:
+        except Exception as exc:  # a skill that fails reports it; the server carries on
             message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-            log.warning("%s of %s failed: %s", skill, task, message)
+            if isinstance(exc, ValueError | KeyError | OSError | RuntimeError):
+                log.warning("%s of %s failed: %s", skill, task, message)
+            else:
+                log.exception("%s of %s failed unexpectedly", skill, task)
+                message = f"{type(exc).__name__}: {message}"
             outcome = SkillOutcome(False, skill, task, message)
             with self._lock:
                 self._last[skill] = outcome

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections import deque
 
-import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -242,7 +241,8 @@ def test_partial_reteaching(make):
     assert t.state == "adapting"
     t("cancel")
     assert t.state == "confirm"
-    assert "next time" in t("teach the head again") or t.state in ("adapting", "confirm")
+    assert "Show me the head again" in t("I will show you the head again")
+    assert t.state == "adapting" and t.dm.adapt_part == "head"
 
 
 def test_reteaching_what_was_never_learned_and_a_failed_adaptation(make):
@@ -340,7 +340,7 @@ def test_table_is_consistent():
         assert hasattr(DialogueManager, f"on_{row.action}"), row.action
     # every state can be left, and every state but the start is entered by some row
     targets = {t for row in TRANSITIONS for t in row.targets if t != STAY}
-    assert targets == set(STATES) - {"greeting"} | {"greeting"} & targets
+    assert set(STATES) <= targets
     assert lookup("executing", "stop").action == "stop"
     assert lookup("teaching", "teach_stop").action == "end_teaching"
     with pytest.raises(ValueError, match="unknown state"):
@@ -382,5 +382,4 @@ def test_every_transition_row_was_taken():
     assert not missing, missing
     visited = {s for s, *_ in HISTORY} | {new for *_, new in HISTORY}
     assert visited == set(STATES)
-    assert np.isfinite(len(HISTORY))
 

@@ -99,9 +99,13 @@ class Session:
         self.nlu_unit = NLUUnit(self.bus, self._nlu)
         self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
         self.units = [self.nlu_unit, self.dialogue, *cfg.extra_units]
-        for unit in self.units:
-            await unit.start()
-        await self.settle()
+        try:
+            for unit in self.units:
+                await unit.start()
+            await self.settle()
+        except BaseException:
+            await self.__aexit__(None, None, None)
+            raise
         return self
 
     async def __aexit__(self, *exc) -> None:
