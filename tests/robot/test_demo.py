@@ -27,5 +27,5 @@ def test_apprentice_demo_writes_the_report(tmp_path):
     ):
         assert must in report
     assert "**operator**: reteach the head" in report
-    assert "Watchdog alarms during the run: none" in report
+    assert "Watchdog alarms during the run: none " in report
     assert "| bear |" in report and "| rabbit |" in report and "| no (" not in report

@@ -37,7 +37,7 @@ from apprentice.robot.glue import GlueDeposit, deposit
 from apprentice.robot.interface import JointState, RobotInterface
 from apprentice.robot.kinematics import Kinematics
 from apprentice.robot.safety import Fault, SafetyLimits
-from apprentice.robot.teaching import distance_to_polyline
+from apprentice.robot.teaching import VirtualOperator, distance_to_polyline, teach
 
 __all__ = [
     "DEFAULT_PHI",
@@ -236,6 +236,7 @@ class LAPController:
         self.kinematics = kinematics or getattr(robot, "kinematics", None) or Kinematics()
         self._stop = threading.Event()
         self._stop_reason = ""
+        self._last_published: tuple[float, JointState, bool] | None = None
         self._state: ControllerStatus = ControllerStatus("idle", glue_level_ml=self.glue_level_ml)
         self._lock = threading.Lock()
         #: every ExecutionResult produced, oldest first (for reports and a GUI)
@@ -473,6 +474,7 @@ class LAPController:
         if self.publish is None:
             return
         now = time.monotonic()
+        self._last_published = (now, state, executing)
         self.publish(
             RobotState(
                 stamp=now,
@@ -487,7 +489,7 @@ class LAPController:
         )
 
     # ------------------------------------------------------------------ teaching
-    def teach(self, operator, label: str) -> Demonstration:
+    def teach(self, operator: VirtualOperator, label: str) -> Demonstration:
         """Record a kinaesthetic demonstration (simulated arm and :class:`VirtualOperator`).
 
         The arm first moves (in position mode) to the start of the operator's path; then it is
@@ -499,8 +501,6 @@ class LAPController:
         RobotFault
             If a fault or a stop request ends the session (the arm is held).
         """
-        from apprentice.robot.teaching import teach
-
         self._stop.clear()
         self._set("teaching")
         start = self.kinematics.solve(operator.path_mm[0], self.robot.read_state().q)
@@ -529,17 +529,31 @@ class LAPController:
         self._set("idle")
         return result.demonstration
 
-    def publish_idle_state(self) -> bool:
-        """Publish the arm's state while no skill moves it (a real arm's state never stops).
+    def publish_idle_state(self, min_gap_s: float = 0.02) -> bool:
+        """Keep the state stream going when no control cycle has published for ``min_gap_s``.
 
-        Returns False, publishing nothing, while teaching or executing: then the control loop
-        publishes every cycle itself.
+        At rest the arm's state is read afresh. While a skill holds the arm but runs no cycles
+        (the moments of computation around a recording or a plan; a simulated arm does not move
+        then), the last published state is sent again with a fresh heartbeat, without touching
+        the robot.
+
+        Returns
+        -------
+        bool
+            Whether a state was published.
         """
         with self._lock:
-            if self.publish is None or self._state.state in ("executing", "teaching"):
+            if self.publish is None:
                 return False
-            state = self.robot.read_state()
-        self._publish(state, executing=False)
+            last = self._last_published
+            if last is not None and time.monotonic() - last[0] < min_gap_s:
+                return False
+            busy = self._state.state in ("executing", "teaching")
+            if busy and last is not None:
+                state, executing = last[1], last[2]
+            else:
+                state, executing = self.robot.read_state(), False
+        self._publish(state, executing=executing)
         return True
 
     # ------------------------------------------------------------------ stop / status

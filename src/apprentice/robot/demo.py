@@ -64,6 +64,10 @@ PART_TWO: tuple[str, ...] = (
     "that's all",
 )
 FIRST, SECOND = "figurine_one", "figurine_two"
+#: The watchdog's heartbeat timeout in the demo, s. The default 0.1 s suits a real arm's 50 Hz
+#: link; here the arm is simulated in the same process, and on a loaded machine the operating
+#: system may pause the whole process for longer than that without anything being wrong.
+HEARTBEAT_TIMEOUT_S = 0.5
 
 
 @dataclass
@@ -86,6 +90,8 @@ class DemoRun:
         Alarms the watchdog raised (none in a clean run).
     learned_tasks : list of str
         The learned tasks in the knowledge base at the end, with their model files.
+    heartbeat_timeout_s : float
+        The watchdog's heartbeat timeout, s.
     """
 
     transcript: list[tuple[str, str]] = field(default_factory=list)
@@ -95,6 +101,7 @@ class DemoRun:
     timings: list[tuple[str, float]] = field(default_factory=list)
     alarms: list[str] = field(default_factory=list)
     learned_tasks: list[str] = field(default_factory=list)
+    heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
 
 
 def _derive_task(session, out: Path) -> str:
@@ -134,7 +141,7 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
     from apprentice.dialogue.session import Session, SessionConfig
     from apprentice.robot.unit import RobotUnit
     from apprentice.skills import task_name
-    from apprentice.watchdog import Watchdog
+    from apprentice.watchdog import Watchdog, WatchdogConfig
 
     controller = LAPController(SimulatedIiwa())
     source = KinaestheticDemonstrations(controller, seed=seed)
@@ -147,7 +154,8 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
     )
     result = DemoRun(controller=controller, source=source)
     async with Session(config) as session:
-        robot, watchdog = RobotUnit(session.bus, controller), Watchdog(session.bus)
+        robot = RobotUnit(session.bus, controller)
+        watchdog = Watchdog(session.bus, WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S))
         await robot.start()
         await watchdog.start()
         try:

@@ -267,10 +267,13 @@ def write_report(
                     out / "cell.png", execution.joints[mid], glue=so_far, outline=outline
                 ).name
         backend_used = renderer.backend
-    if executions:
+    if executions and len(executions[-1].joints):
         with SceneRenderer(width=320, height=240, backend=backend) as renderer:
             figures["animation"] = renderer.animate(
-                executions[-1], out / "execution.gif", max_frames=frames
+                executions[-1],
+                out / "execution.gif",
+                max_frames=frames,
+                outline=figurine(shapes[min(len(executions), 2) - 1]).points,
             ).name
     render_s = time.perf_counter() - render_start
     text = _markdown(
@@ -303,7 +306,8 @@ def _markdown(demo, figures, comparison, backend, dialogue_s, report_s, render_s
         "the robot's own measured joints at 50 Hz and their forward kinematics. The robot "
         "publishes its state on the bus every cycle, where the system's watchdog checks it.",
         "",
-        f"Watchdog alarms during the run: {', '.join(demo.alarms) if demo.alarms else 'none'}.",
+        f"Watchdog alarms during the run: {', '.join(demo.alarms) if demo.alarms else 'none'} "
+        f"(heartbeat timeout {demo.heartbeat_timeout_s} s).",
         "",
         "## The figurines",
         "",

@@ -14,8 +14,8 @@ The URDF in ``data/kuka_iiwa/model.urdf`` is never edited. At load time its text
   all tool positions of the project are given (in millimetres),
 * one torque motor per joint (``ctrlrange`` = the URDF effort limit), driven by the joint impedance
   controller of :mod:`apprentice.robot.simulation`,
-* cameras ``overview`` (the cell from the front right) and ``top`` (straight down on the
-  workpiece, its +y up in the image), and lights.
+* cameras ``overview`` (the cell from the front right), ``closeup`` (the workpiece and the glue
+  head) and ``top`` (straight down on the workpiece, its +y up in the image), and lights.
 
 The arm's collision meshes are kept but put in geom group 3 and excluded from contact: nothing in
 the gluing task touches, and leaving 16 mesh pairs to the collision detector would only slow the
@@ -228,6 +228,10 @@ def build_spec(
     eye = np.array([1.25, -0.85, 0.8])
     target = origin + np.array([-0.15, 0.0, 0.18])
     world.add_camera(name="overview", pos=eye, xyaxes=_look_at(eye, target))
+    near = origin + np.array([0.42, -0.5, 0.42])
+    world.add_camera(
+        name="closeup", pos=near, xyaxes=_look_at(near, origin + np.array([0, 0, 0.06]))
+    )
     world.add_camera(
         name="top", pos=origin + np.array([0, 0, 0.55]), xyaxes=[1, 0, 0, 0, 1, 0], fovy=40
     )

@@ -32,7 +32,7 @@ OUTLINE_RGBA = np.array([0.35, 0.35, 0.4, 1.0], dtype=np.float32)
 _EYE3 = np.eye(3).flatten()
 _GLUE_LIFT_MM = 0.8  # draw the glue just above the plate
 _MAX_SEGMENTS = 400  # per polyline
-Camera = Literal["overview", "top"]
+Camera = Literal["overview", "closeup", "top"]
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
@@ -117,7 +117,7 @@ class SceneRenderer:
             Joint angles, rad.
         glue : GlueDeposit, optional
             Glue to draw on the workpiece.
-        camera : {"overview", "top"}
+        camera : {"overview", "closeup", "top"}
         show_robot : bool
             Draw the arm (hide it to see the whole workpiece from the top).
         shadows : bool
@@ -239,7 +239,8 @@ class SceneRenderer:
         path: str | Path,
         fps: int = 10,
         max_frames: int = 60,
-        camera: Camera = "overview",
+        camera: Camera = "closeup",
+        outline: np.ndarray | None = None,
     ) -> Path:
         """An animated GIF of an execution, the glue growing behind the nozzle.
 
@@ -251,7 +252,9 @@ class SceneRenderer:
             The ``.gif`` to write (atomically).
         fps, max_frames : int
             Frame rate and most frames (the execution is subsampled to fit).
-        camera : {"overview", "top"}
+        camera : {"overview", "closeup", "top"}
+        outline : array, shape (n, 2), optional
+            The figurine outline printed on the workpiece, mm.
         """
         import imageio.v3 as iio
 
@@ -266,7 +269,11 @@ class SceneRenderer:
                 result.glue.glue_type,
                 result.glue.spacing_mm,
             )
-            frames.append(self.render(result.joints[k], glue=glue, camera=camera, shadows=False))
+            frames.append(
+                self.render(
+                    result.joints[k], glue=glue, camera=camera, shadows=False, outline=outline
+                )
+            )
         path = Path(path)
         tmp = path.with_name(f".{path.name}.tmp")
         iio.imwrite(tmp, np.stack(frames), extension=".gif", duration=1000 / fps, loop=0)
