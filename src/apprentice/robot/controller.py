@@ -360,6 +360,7 @@ class LAPController:
             If a parameter is missing or invalid, the path is out of reach, or the speed would
             break a joint speed limit (checked on the plan, before anything moves).
         """
+        self._stop.clear()  # a stop from now on, during planning too, ends this execution
         missing = [n for n in ("speed_mm_s", "glue_type") if getattr(params, n) is None]
         if params.glue_type == "point" and params.point_spacing_mm is None:
             missing.append("point_spacing_mm")
@@ -384,7 +385,6 @@ class LAPController:
                 f"{np.degrees(joint_speed[j]):.0f} degrees/s, over 90% of its limit"
             )
         valve = self._valve(planned, params)
-        self._stop.clear()
         self._set("executing", progress=0.0)
         approach = self._approach(joints[0])
         fault = self._run(approach, executing=True) if len(approach) else None
