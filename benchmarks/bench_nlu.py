@@ -10,12 +10,14 @@ utterances). Prints
 * the median NLU parse time over the held-out utterances (goal < 2 ms);
 * the median time of a full dialogue turn -- NLU, dialogue manager, SHACL validation in the
   knowledge base, NLG -- for the turn that completes a task frame and is validated (goal < 20 ms),
-  and of an ordinary slot-filling turn.
+  and of an ordinary slot-filling turn; both called directly, and the first also through the bus
+  (utterance published -> NLU unit -> dialogue unit -> first prompt received).
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import statistics
 import tempfile
 import time
@@ -25,8 +27,9 @@ from apprentice.dialogue.manager import DialogueManager
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.nlu.entities import extract
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled, novel
+from apprentice.dialogue.session import Session, SessionConfig
 from apprentice.knowledge import KnowledgeBase
-from apprentice.messages import TaskParameters
+from apprentice.messages import TaskParameters, Utterance, topics
 from apprentice.skills import (
     RecordedDemonstrationController,
     RecordedDemonstrations,
@@ -122,6 +125,32 @@ def turn_speed(repeats: int = 30) -> None:
           f"{_median_ms(filling):.2f} ms")
 
 
+async def _bus_turns(repeats: int) -> list[float]:
+    with tempfile.TemporaryDirectory() as tmp:
+        async with Session(SessionConfig(models_dir=tmp)) as s:
+            await s.run_script(["teach you the bear", "stop teaching", "yes",
+                                "the head, continuous, 20 mm/s"])
+            assert s.state == "confirm", s.transcript[-1]
+            heard = asyncio.Event()
+            s.listeners.append(lambda _text: heard.set())
+            times = []
+            for k in range(repeats + 3):
+                heard.clear()
+                start = time.perf_counter()
+                s.bus.publish(topics.UTTERANCE, Utterance(text=f"{21 + k % 5} mm/s"))
+                await heard.wait()
+                times.append(time.perf_counter() - start)
+                await s.settle()
+            return times[3:]
+
+
+def bus_turn_speed(repeats: int = 30) -> None:
+    times = asyncio.run(_bus_turns(repeats))
+    print(f"full turn through the bus (utterance -> NLU unit -> dialogue unit with validation -> "
+          f"first prompt): median {_median_ms(times):.2f} ms over {len(times)} turns "
+          f"(goal < 20 ms, ratio {_median_ms(times) / 20:.2f})")
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--errors", action="store_true", help="list the misparsed utterances")
@@ -129,6 +158,7 @@ def main() -> int:
     accuracy(args.errors)
     parse_speed()
     turn_speed()
+    bus_turn_speed()
     return 0
 
 
