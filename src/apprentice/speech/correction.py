@@ -1,0 +1,283 @@
+"""A statistical corrector of recognition errors, trained on the recogniser's own n-best lists.
+
+The paper corrects the recogniser with a phrase-based machine translation system trained on
+n-best output against the reference sentences. This is that system, small:
+
+1. **Alignment.** Each training hypothesis is aligned to its reference by edit distance
+   (:func:`apprentice.speech.align.align`).
+2. **Phrase table.** Every run of up to ``max_phrase`` hypothesis words in the alignment, with the
+   reference words aligned to it, is a phrase pair. Relative frequencies give the direct
+   :math:`P(r \\mid h)` and the noisy-channel :math:`P(h \\mid r)` probabilities.
+3. **Phonetic candidates.** A hypothesis word never seen in training may still be a domain word
+   misheard: domain words with the same (or a one-edit) metaphone code are offered too.
+4. **Decoding.** Monotone phrase-based beam search over each n-best entry, with a log-linear score
+
+   .. math::
+
+       s = \\lambda_d \\log P(r \\mid h) + \\lambda_i \\log P(h \\mid r)
+           + \\lambda_{lm} \\log P_{LM}(r) + \\lambda_w |r| - \\lambda_k k
+
+   where :math:`P_{LM}` is the domain trigram model and :math:`k` the rank in the n-best list.
+   The best-scoring output over the whole n-best list wins.
+5. **Tuning.** The weights are chosen by coordinate search on a held-out part of the training
+   utterances, minimising word errors.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import os
+import random
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+
+import jellyfish
+from rapidfuzz.distance import Levenshtein
+
+from apprentice.speech.align import align, word_errors
+from apprentice.speech.ngram import WittenBellLM
+
+log = logging.getLogger(__name__)
+
+#: One training example: the n-best texts of an utterance, best first, and its reference.
+Example = tuple[Sequence[str], str]
+
+
+@dataclass
+class Weights:
+    """Log-linear weights of the corrector's score (see the module docstring)."""
+
+    direct: float = 1.0
+    inverse: float = 0.5
+    lm: float = 1.0
+    word: float = 0.0
+    rank: float = 0.5
+
+
+@dataclass(frozen=True)
+class Correction:
+    """The corrector's answer.
+
+    Attributes
+    ----------
+    text : str
+        The corrected sentence.
+    rank : int
+        Which n-best entry it was decoded from (0 = 1-best).
+    score : float
+        Its log-linear score.
+    """
+
+    text: str
+    rank: int
+    score: float
+
+
+def phrase_pairs(hyp: Sequence[str], ref: Sequence[str], max_phrase: int = 3):
+    """Phrase pairs consistent with the edit-distance alignment of ``hyp`` to ``ref``.
+
+    Yields
+    ------
+    (tuple of str, tuple of str)
+        A run of 1..``max_phrase`` hypothesis words and the reference words aligned to it.
+    """
+    cols = align(hyp, ref)
+    for a in range(len(cols)):
+        n_src = 0
+        for b in range(a, len(cols)):
+            n_src += cols[b][0] is not None
+            if n_src > max_phrase or b - a > max_phrase:
+                break
+            if n_src == 0:
+                continue
+            src = tuple(h for h, _ in cols[a : b + 1] if h is not None)
+            tgt = tuple(r for _, r in cols[a : b + 1] if r is not None)
+            yield src, tgt
+
+
+@dataclass
+class Corrector:
+    """Phrase-based corrector of n-best lists.
+
+    Parameters
+    ----------
+    max_phrase : int
+        Longest source phrase, in words.
+    max_options : int
+        Translations kept per source phrase (the most frequent).
+    beam : int
+        Partial hypotheses kept per source position.
+    max_nbest : int
+        How many n-best entries are decoded.
+    seed : int
+        Seed of the train/held-out split used for tuning.
+    """
+
+    max_phrase: int = 3
+    max_options: int = 6
+    beam: int = 8
+    max_nbest: int = 5
+    seed: int = 0
+    weights: Weights = field(default_factory=Weights)
+
+    # ------------------------------------------------------------------ training
+    def fit(self, examples: Sequence[Example], lm: WittenBellLM, tune: bool = True) -> Corrector:
+        """Learn the phrase table from ``examples`` and tune the weights; returns self.
+
+        Parameters
+        ----------
+        examples : sequence of (sequence of str, str)
+            n-best texts (best first) and the reference sentence, all in spoken form.
+        lm : WittenBellLM
+            The domain language model.
+        tune : bool
+            Tune :attr:`weights` on a held-out fifth of the examples.
+        """
+        if not examples:
+            raise ValueError("Corrector.fit needs at least one (n-best, reference) example")
+        self.lm_ = lm
+        order = list(range(len(examples)))
+        random.Random(self.seed).shuffle(order)
+        n_held = len(examples) // 5 if tune and len(examples) >= 20 else 0
+        held = [examples[i] for i in order[:n_held]]
+        self._count([examples[i] for i in order[n_held:]])
+        if held:
+            self._tune(held)
+        self._count(examples)  # final table from every example
+        return self
+
+    def _count(self, examples: Sequence[Example]) -> None:
+        pair_counts: dict[tuple, dict[tuple, int]] = defaultdict(lambda: defaultdict(int))
+        for nbest, ref in examples:
+            r = ref.split()
+            for hyp in list(nbest)[: self.max_nbest]:
+                for src, tgt in phrase_pairs(hyp.split(), r, self.max_phrase):
+                    pair_counts[src][tgt] += 1
+        self._set_table(pair_counts)
+
+    def _set_table(self, pair_counts) -> None:
+        tgt_totals: dict[tuple, int] = defaultdict(int)
+        for options in pair_counts.values():
+            for tgt, k in options.items():
+                tgt_totals[tgt] += k
+        table = {}
+        for src, options in pair_counts.items():
+            total = sum(options.values())
+            best = sorted(options.items(), key=lambda kv: -kv[1])[: self.max_options]
+            table[src] = [
+                (tgt, math.log(k / total), math.log(k / tgt_totals[tgt])) for tgt, k in best
+            ]
+        self.table_ = table
+        self.counts_ = {src: dict(opts) for src, opts in pair_counts.items()}
+        self.vocabulary_ = sorted(self.lm_.vocabulary_ - {"</s>"})
+        self._phonetic: dict[str, list[str]] = defaultdict(list)
+        for w in self.vocabulary_:
+            self._phonetic[jellyfish.metaphone(w)].append(w)
+
+    def _tune(self, held: Sequence[Example]) -> None:
+        grid = {
+            "lm": (0.25, 0.5, 1.0, 2.0),
+            "inverse": (0.0, 0.5, 1.0),
+            "word": (-1.0, 0.0, 1.0),
+            "rank": (0.0, 0.5, 1.5, 4.0),
+        }
+        best = self._errors(held)
+        for name, values in grid.items():
+            for value in values:
+                old = getattr(self.weights, name)
+                setattr(self.weights, name, value)
+                errors = self._errors(held)
+                if errors < best:
+                    best = errors
+                else:
+                    setattr(self.weights, name, old)
+        log.info("corrector weights %s: %d errors on %d held out", self.weights, best, len(held))
+
+    def _errors(self, held: Sequence[Example]) -> int:
+        return sum(word_errors(self.correct(nb).text.split(), ref.split()) for nb, ref in held)
+
+    # ------------------------------------------------------------------ decoding
+    def _candidates(self, src: tuple[str, ...]):
+        """(target, log direct, log inverse) options for a source phrase."""
+        options = self.table_.get(src)
+        if options is not None:
+            return options
+        if len(src) > 1:
+            return []
+        word = src[0]
+        out = [(src, 0.0, 0.0)]
+        code = jellyfish.metaphone(word)
+        for other_code, words in self._phonetic.items():
+            if Levenshtein.distance(code, other_code) <= (0 if len(code) < 3 else 1):
+                out += [((w,), math.log(0.1), math.log(0.1)) for w in words if w != word]
+        return out
+
+    def _decode_one(self, words: list[str]) -> tuple[float, list[str]]:
+        """Best (score, output words) for one hypothesis, rank term excluded."""
+        w = self.weights
+        lm = self.lm_
+        # position -> {lm context: (score, output)}
+        stacks: list[dict[tuple, tuple[float, list[str]]]] = [{} for _ in range(len(words) + 1)]
+        stacks[0][("<s>",)] = (0.0, [])
+        for i in range(len(words)):
+            if not stacks[i]:
+                continue
+            states = sorted(stacks[i].items(), key=lambda kv: -kv[1][0])[: self.beam]
+            for length in range(1, min(self.max_phrase, len(words) - i) + 1):
+                options = self._candidates(tuple(words[i : i + length]))
+                for tgt, ld, li in options:
+                    base = w.direct * ld + w.inverse * li + w.word * len(tgt)
+                    for ctx, (score, out) in states:
+                        s = score + base
+                        c = ctx
+                        for t in tgt:
+                            s += w.lm * math.log(lm.prob(t, c))
+                            c = (*c, t)[-2:]
+                        stack = stacks[i + length]
+                        if c not in stack or stack[c][0] < s:
+                            stack[c] = (s, out + list(tgt))
+        final = [
+            (score + w.lm * math.log(lm.prob("</s>", ctx)), out)
+            for ctx, (score, out) in stacks[-1].items()
+        ]
+        return max(final, key=lambda so: so[0]) if final else (-math.inf, [])
+
+    def correct(self, nbest: Sequence[str]) -> Correction:
+        """Correct an n-best list (texts, best first) into one sentence."""
+        best = Correction("", -1, -math.inf)
+        for rank, hyp in enumerate(list(nbest)[: self.max_nbest]):
+            score, out = self._decode_one(hyp.split())
+            score -= self.weights.rank * rank
+            if score > best.score:
+                best = Correction(" ".join(out), rank, score)
+        return best
+
+    # ------------------------------------------------------------------ persistence
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the trained corrector (phrase counts, weights, language model) as JSON."""
+        data = {
+            "config": {k: getattr(self, k) for k in ("max_phrase", "max_options", "beam",
+                                                     "max_nbest", "seed")},
+            "weights": asdict(self.weights),
+            "phrases": [[list(s), [[list(t), k] for t, k in o.items()]]
+                        for s, o in self.counts_.items()],
+            "lm": self.lm_.to_dict(),
+        }  # fmt: skip
+        tmp = f"{os.fspath(path)}.tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(data, fh)
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> Corrector:
+        """Read a corrector written by :meth:`save`."""
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+        self = cls(**data["config"], weights=Weights(**data["weights"]))
+        self.lm_ = WittenBellLM.from_dict(data["lm"])
+        counts = {tuple(s): {tuple(t): k for t, k in opts} for s, opts in data["phrases"]}
+        self._set_table(counts)
+        return self

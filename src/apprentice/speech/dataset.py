@@ -1,0 +1,131 @@
+"""Speech data made for real: domain sentences spoken by espeak-ng voices, decoded to n-best lists.
+
+Each record of a data set is one utterance: the reference sentence, the speaker, its duration, and
+for every search of the recogniser the n-best list and the decoding time. Records are stored as
+JSON lines (``data/speech/train_nbest.jsonl``).
+
+Sentences: the operator sentences of :func:`apprentice.dialogue.corpus.operator_sentences`, and
+*variants* drawn from the NLU grammar (:func:`apprentice.dialogue.corpus.generate_utterances`,
+spoken form). Training uses :data:`~apprentice.speech.voices.TRAIN_VOICES` only, the test set
+:data:`~apprentice.speech.voices.TEST_VOICES` only.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from apprentice.speech.asr import Recogniser
+from apprentice.speech.domain import corpus_sentences, operator_sentences, variant_sentences
+from apprentice.speech.tts import Synthesiser
+from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES, Speaker, draw_speakers, render
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Item:
+    """One utterance to record: a reference sentence (spoken form) and who says it."""
+
+    reference: str
+    speaker: Speaker
+    kind: str  # "operator", "variant" (in the domain sentences) or "unseen"
+
+
+def training_items(repetitions: int = 2, n_variants: int = 40, seed: int = 0) -> list[Item]:
+    """The corrector's training utterances: every operator sentence ``repetitions`` times by each
+    of :data:`TRAIN_VOICES` (speed, pitch and noise drawn anew each time), and ``n_variants``
+    of the domain's grammar variants once by each voice."""
+    ops = operator_sentences()
+    variants = corpus_sentences()[len(ops) :][:n_variants]
+    speakers = draw_speakers(TRAIN_VOICES, repetitions, seed)
+    items = [Item(s, sp, "operator") for sp in speakers for s in ops]
+    once = speakers[::repetitions]
+    items += [Item(s, sp, "variant") for sp in once for s in variants]
+    return items
+
+
+def test_items(n_variants: int = 30, seed: int = 1) -> list[Item]:
+    """The benchmark's utterances, by :data:`TEST_VOICES` only: every operator sentence once by
+    each voice, and ``n_variants`` *unseen* grammar sentences (in neither the grammar, the
+    language model nor the training data) once by each voice."""
+    ops = operator_sentences()
+    unseen = variant_sentences(n_variants, seed + 1000, exclude=corpus_sentences())
+    speakers = draw_speakers(TEST_VOICES, 1, seed)
+    return [Item(s, sp, "operator") for sp in speakers for s in ops] + [
+        Item(s, sp, "unseen") for sp in speakers for s in unseen
+    ]
+
+
+def record(
+    items: Sequence[Item],
+    recogniser: Recogniser,
+    searches: Sequence[str],
+    synth: Synthesiser | None = None,
+    seed: int = 0,
+    progress: bool = True,
+) -> Iterator[dict]:
+    """Speak and decode ``items``; yields one JSON-ready record per item.
+
+    Parameters
+    ----------
+    items : sequence of Item
+    recogniser : Recogniser
+    searches : sequence of str
+        Recogniser searches to decode every utterance with.
+    synth : Synthesiser, optional
+    seed : int
+        Seed of the room noise.
+    progress : bool
+        Show a tqdm progress bar.
+    """
+    synth = synth or Synthesiser()
+    rng = np.random.default_rng(seed)
+    for item in tqdm(items, desc="speak+decode", unit="utt", disable=not progress):
+        samples = render(item.reference, item.speaker, synth, rng)
+        rec = {
+            "reference": item.reference,
+            "speaker": item.speaker.label,
+            "kind": item.kind,
+            "duration_s": round(samples.size / 16000, 3),
+            "searches": {},
+        }
+        for search in searches:
+            result = recogniser.recognise(samples, 16000, search=search)
+            rec["searches"][search] = {
+                "nbest": [[h.text, round(h.score, 3)] for h in result.nbest],
+                "decode_s": round(result.decode_s, 4),
+            }
+        yield rec
+
+
+def write_jsonl(records: Iterable[dict], path: str | os.PathLike) -> int:
+    """Write records as JSON lines (atomically); returns how many."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    n = 0
+    with open(tmp, "w", encoding="utf-8") as fh:
+        for rec in records:
+            fh.write(json.dumps(rec) + "\n")
+            n += 1
+    os.replace(tmp, path)
+    return n
+
+
+def read_jsonl(path: str | os.PathLike) -> list[dict]:
+    """Read records written by :func:`write_jsonl`."""
+    if not os.path.exists(path):
+        raise FileNotFoundError(
+            f"{path} does not exist: generate it with "
+            "'nice python -m apprentice.speech.train --generate' (see data/speech/README.md)"
+        )
+    with open(path, encoding="utf-8") as fh:
+        return [json.loads(line) for line in fh if line.strip()]

@@ -1,0 +1,163 @@
+"""The recogniser's domain models, generated from the NLU's corpus (never written by hand).
+
+:func:`corpus_sentences` takes the operator sentences and a sample of the sentences the NLU grammar
+generates (:mod:`apprentice.dialogue.corpus`), in spoken form. (The corpus also offers the whole
+template grammar as JSGF, :func:`apprentice.dialogue.corpus.jsgf`; measured on 30 operator
+sentences it gave 33 % WER at a CPU real-time factor of 3.3, against 5 % and 0.3 for the
+sentence grammar, so it is not used.) From them :meth:`DomainModels.build`
+writes into one directory:
+
+``domain.jsgf``
+    a grammar accepting exactly those sentences (:func:`apprentice.speech.jsgf.sentences_to_jsgf`);
+``domain.arpa``
+    a Witten-Bell trigram model of them (:class:`apprentice.speech.ngram.WittenBellLM`);
+``sentences.txt``
+    the sentences themselves;
+``manifest.json``
+    pronunciations (from espeak-ng's rules) of the words the CMU dictionary lacks, and a
+    fingerprint of the sentences, so that :meth:`DomainModels.default` rebuilds the models when
+    the NLU corpus changes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from apprentice.speech.g2p import out_of_vocabulary
+from apprentice.speech.jsgf import sentences_to_jsgf
+from apprentice.speech.ngram import WittenBellLM
+from apprentice.speech.text import spoken
+
+log = logging.getLogger(__name__)
+
+#: Where the project keeps its speech data and models.
+DATA_DIR = Path(__file__).resolve().parents[3] / "data" / "speech"
+#: How many distinct grammar-generated sentences join the operator sentences. More cover more
+#: phrasings but slow the grammar search down (CPU real-time factor 0.03 with none, 0.08 with
+#: 300, 0.19 with 1000) and spread the n-gram model thinner.
+N_VARIANTS = 300
+
+
+def operator_sentences() -> list[str]:
+    """The NLU's operator sentences in spoken form, without duplicates."""
+    from apprentice.dialogue import corpus
+
+    return list(dict.fromkeys(spoken(s) for s in corpus.operator_sentences()))
+
+
+def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[str]:
+    """``n`` distinct sentences (spoken form, at most 14 words) generated from the NLU grammar,
+    none of them in ``exclude``."""
+    from apprentice.dialogue import corpus
+
+    banned = set(exclude)
+    out: dict[str, None] = {}
+    for text, _ in corpus.generate_utterances(30 * n, seed, spoken=True):
+        s = spoken(text)
+        if s and s not in banned and len(s.split()) <= 14:
+            out[s] = None
+            if len(out) == n:
+                break
+    return list(out)
+
+
+def corpus_sentences(n_variants: int = N_VARIANTS, seed: int = 0) -> list[str]:
+    """The domain's sentences: the operator sentences, then ``n_variants`` grammar variants."""
+    ops = operator_sentences()
+    return ops + variant_sentences(n_variants, seed, exclude=ops)
+
+
+def fingerprint(sentences: list[str]) -> str:
+    """SHA-256 of the sentences, to tell whether built models are stale."""
+    return hashlib.sha256("\n".join(sentences).encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class DomainModels:
+    """A directory holding the grammar, the language model and the added words (see above)."""
+
+    directory: Path
+
+    @property
+    def jsgf(self) -> Path:
+        """The JSGF grammar."""
+        return self.directory / "domain.jsgf"
+
+    @property
+    def arpa(self) -> Path:
+        """The ARPA trigram language model."""
+        return self.directory / "domain.arpa"
+
+    @property
+    def manifest(self) -> dict:
+        """The build manifest (fingerprint, sentence count, added words)."""
+        path = self.directory / "manifest.json"
+        if not path.exists():
+            raise FileNotFoundError(
+                f"no domain models in {self.directory}: build them with "
+                "DomainModels.build() (apprentice speech-bench --rebuild does)"
+            )
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+
+    def extra_words(self) -> dict[str, str]:
+        """Words missing from the CMU dictionary -> their ARPAbet pronunciation."""
+        return dict(self.manifest["oov"])
+
+    def language_model(self) -> WittenBellLM:
+        """The domain trigram model, fitted again from the stored sentences."""
+        return WittenBellLM(3).fit(s.split() for s in self.sentences())
+
+    def sentences(self) -> list[str]:
+        """The sentences the models were built from (spoken form)."""
+        return (self.directory / "sentences.txt").read_text(encoding="utf-8").splitlines()
+
+    @classmethod
+    def build(cls, directory: str | os.PathLike, sentences: list[str]) -> DomainModels:
+        """Write the grammar, language model and manifest for ``sentences`` (spoken form)."""
+        if not sentences:
+            raise ValueError("DomainModels.build needs at least one sentence")
+        models = cls(Path(directory))
+        models.directory.mkdir(parents=True, exist_ok=True)
+        tokens = [s.split() for s in sentences]
+        _write(models.directory / "sentences.txt", "\n".join(sentences) + "\n")
+        _write(models.jsgf, sentences_to_jsgf(tokens))
+        WittenBellLM(3).fit(tokens).write_arpa(models.arpa)
+        vocabulary = {w for t in tokens for w in t}
+        oov = out_of_vocabulary(vocabulary)
+        manifest = {
+            "fingerprint": fingerprint(sentences),
+            "n_sentences": len(sentences),
+            "n_words": len(vocabulary),
+            "oov": oov,
+        }
+        _write(models.directory / "manifest.json", json.dumps(manifest, indent=1) + "\n")
+        log.info("domain models: %d sentences, %d words (%d from espeak-ng rules) in %s",
+                 len(sentences), len(vocabulary), len(oov), models.directory)  # fmt: skip
+        return models
+
+    @classmethod
+    def default(cls) -> DomainModels:
+        """The project's models in ``data/speech/models``, rebuilt if the NLU corpus changed."""
+        models = cls(DATA_DIR / "models")
+        sentences = corpus_sentences()
+        try:
+            fresh = models.manifest["fingerprint"] == fingerprint(sentences)
+        except FileNotFoundError:
+            fresh = False
+        if not fresh:
+            log.info("NLU corpus changed or models missing: rebuilding %s", models.directory)
+            models = cls.build(models.directory, sentences)
+        return models
+
+
+def _write(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)

@@ -1,0 +1,89 @@
+"""Build the speech models: domain grammar and language model, training n-best lists, correctors.
+
+Run as ``python -m apprentice.speech.train``::
+
+    nice python -m apprentice.speech.train --generate   # speak + decode the training set (minutes)
+    python -m apprentice.speech.train                   # train the correctors (under a minute)
+
+Writes into ``data/speech/``: ``models/`` (grammar, language model, added pronunciations),
+``train_nbest.jsonl`` (one record per training utterance) and ``corrector-{search}.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from apprentice.speech.asr import Recogniser, merge_nbest
+from apprentice.speech.correction import Corrector
+from apprentice.speech.dataset import read_jsonl, record, training_items, write_jsonl
+from apprentice.speech.domain import DATA_DIR, DomainModels
+
+log = logging.getLogger(__name__)
+
+#: The searches each utterance is decoded with (``both`` is merged from these two).
+RECORDED_SEARCHES = ("grammar", "lm")
+CORRECTED_SEARCHES = ("grammar", "lm", "both")
+
+
+def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
+    """The n-best texts of one data-set record for ``search`` (``both`` merges the two)."""
+    if search == "both":
+        from apprentice.speech.asr import Hypothesis
+
+        lists = [
+            tuple(Hypothesis(t, s) for t, s in rec["searches"][x]["nbest"])
+            for x in RECORDED_SEARCHES
+        ]
+        return [h.text for h in merge_nbest(*lists, n=n)]
+    return [t for t, _ in rec["searches"][search]["nbest"]][:n]
+
+
+def corrector_path(search: str, directory: Path = DATA_DIR) -> Path:
+    """Where the corrector for ``search`` is stored."""
+    return directory / f"corrector-{search}.json"
+
+
+def train_correctors(records: list[dict], models: DomainModels, directory: Path = DATA_DIR):
+    """Fit and save one corrector per search of :data:`CORRECTED_SEARCHES`; returns them."""
+    lm = models.language_model()
+    out = {}
+    for search in CORRECTED_SEARCHES:
+        t0 = time.perf_counter()
+        examples = [(nbest_texts(r, search), r["reference"]) for r in records]
+        corrector = Corrector().fit(examples, lm)
+        corrector.save(corrector_path(search, directory))
+        log.info("corrector for %r: %d phrases, trained in %.1f s", search,
+                 len(corrector.table_), time.perf_counter() - t0)  # fmt: skip
+        out[search] = corrector
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command-line entry point."""
+    parser = argparse.ArgumentParser(
+        prog="python -m apprentice.speech.train",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--generate", action="store_true",
+                        help="speak and decode the training utterances first (slow)")  # fmt: skip
+    parser.add_argument("--out", type=Path, default=DATA_DIR, help="output directory")
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    models = DomainModels.default()
+    data = args.out / "train_nbest.jsonl"
+    if args.generate:
+        items = training_items()
+        n = write_jsonl(record(items, Recogniser(models), RECORDED_SEARCHES), data)
+        log.info("wrote %d records to %s", n, data)
+    records = read_jsonl(data)
+    train_correctors(records, models, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,89 @@
+"""Synthetic speakers: espeak-ng voices with accents, speeds and pitches, in a noisy room.
+
+The corrector is trained on :data:`TRAIN_VOICES` and every benchmark uses :data:`TEST_VOICES`;
+the two sets share no espeak-ng voice variant, and no (language, variant) pair.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import lfilter
+
+from apprentice.speech import audio
+from apprentice.speech.tts import Synthesiser, Voice
+
+#: Accent + voice variant of the training speakers (espeak-ng ``-v``).
+TRAIN_VOICES: tuple[str, ...] = (
+    "en-us+m1", "en-us+f1", "en-us+m4", "en-gb+m2", "en-gb+f3",
+    "en-gb-x-rp+m5", "en-029+f4", "en-gb-scotland+m6",
+)  # fmt: skip
+#: Speakers never used in training.
+TEST_VOICES: tuple[str, ...] = ("en-us+f2", "en-gb+m3", "en-gb-x-gbclan+m7")
+
+
+@dataclass(frozen=True)
+class Speaker:
+    """One rendition: a voice with its speed and pitch, and the room's noise floor.
+
+    Attributes
+    ----------
+    voice : Voice
+        espeak-ng voice, speed and pitch.
+    snr_db : float
+        Speech-to-noise ratio of the added pink noise, in dB.
+    gain_db : float
+        Overall level change (microphone distance), in dB.
+    """
+
+    voice: Voice
+    snr_db: float
+    gain_db: float
+
+    @property
+    def label(self) -> str:
+        """E.g. ``"en-gb+f3/s150/p60/snr22"``."""
+        return f"{self.voice.label}/snr{self.snr_db:.0f}"
+
+
+def draw_speakers(voices: tuple[str, ...], repetitions: int, seed: int) -> list[Speaker]:
+    """``repetitions`` renditions of every voice, with speed 140-190 wpm, pitch 30-70,
+    SNR 15-30 dB and gain -10..0 dB drawn from a seeded generator."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for name in voices:
+        for _ in range(repetitions):
+            voice = Voice(name, speed=int(rng.integers(140, 191)), pitch=int(rng.integers(30, 71)))
+            out.append(Speaker(voice, float(rng.uniform(15, 30)), float(rng.uniform(-10, 0))))
+    return out
+
+
+def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Unit-RMS pink (1/f) noise, shape (n,), by Kellet's economy filter on white noise."""
+    b = [0.049922035, -0.095993537, 0.050612699, -0.004408786]
+    a = [1, -2.494956002, 2.017265875, -0.522189400]
+    x = lfilter(b, a, rng.standard_normal(n + 2000))[2000:]
+    return (x / np.sqrt(np.mean(x * x))).astype(np.float32)
+
+
+def render(
+    text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Generator
+) -> np.ndarray:
+    """Speak ``text`` as ``speaker`` would into a microphone.
+
+    Returns
+    -------
+    ndarray of float32, shape (n_samples,)
+        16 kHz mono: the synthesised speech with 0.3 s of room before and after, pink noise at
+        ``snr_db`` below the speech level, scaled by ``gain_db``.
+    """
+    speech, rate = synth.synthesise(text, speaker.voice)
+    x = audio.to_mono_16k(speech, rate)
+    pad = np.zeros(int(0.3 * audio.TARGET_RATE), np.float32)
+    x = np.concatenate([pad, x, pad])
+    voiced = x[np.abs(x) > 1e-4]
+    level = np.sqrt(np.mean(voiced**2)) if voiced.size else 1e-3
+    x = x + pink_noise(x.size, rng) * level * 10 ** (-speaker.snr_db / 20)
+    x *= 10 ** (speaker.gain_db / 20)
+    return np.clip(x, -1.0, 1.0).astype(np.float32)
