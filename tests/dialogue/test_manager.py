@@ -285,16 +285,27 @@ def test_loading_a_learned_model(make):
     assert t.state == "greeting"
 
 
+def test_loading_takes_a_moment(make):
+    runner = Deferred()
+    t = make(runner=runner, learned=True)
+    t("load the model for the bear")
+    assert t.state == "loading"
+    assert "still loading" in t("glue the head") and t.state == "loading"
+    assert "loaded what I learned" in " ".join(runner.release(t.dm))
+    assert t.state == "fill_part"
+
+
 def test_learning_finished_after_a_stop_is_reported(make):
     runner = Deferred()
     t = make(runner=runner)
     t("teach you the bear")
     t("stop teaching")
     t("yes")
-    assert t.state == "confirm_demonstration"
+    assert t.state == "learning"
+    assert "still learning" in t("glue the outline at 20 mm/s") and t.state == "learning"
     t("stop")
     assert t.state == "stopped"
-    assert "finished and is stored" in " ".join(runner.release(t.dm))
+    assert "finished learning gluing the bear" in " ".join(runner.release(t.dm))
     assert task_name("figurine_one") in t.dm.skills.learned_tasks()
 
 

@@ -35,7 +35,7 @@ from pydantic import ValidationError
 from apprentice.bus import Bus, Priority, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC, GUI_TOPIC, Frame, GuiCommand
 from apprentice.dialogue.lexicon import figurine_value
-from apprentice.dialogue.nlg import NLG, figurine_name
+from apprentice.dialogue.nlg import NLG, figurine_name, task_phrase
 from apprentice.dialogue.states import START, STAY, lookup
 from apprentice.messages import (
     Alarm,
@@ -73,6 +73,7 @@ _EXPECTED = {
     "adapting": ["'stop teaching' when you are done"],
     "confirm_demonstration": ["yes to learn it", "no to show it again"],
     "loading": ["a moment of patience"],
+    "learning": ["a moment of patience"],
     "repeat_or_finish": ["'again'", "'that is all'", "a new task"],
     "stopped": ["'restart'", "'reconfigure'", "a new task"],
     "finished": ["'hello' to start again"],
@@ -91,6 +92,7 @@ _DOING = {
     "teaching": "I am in teaching mode, recording your demonstration.",
     "adapting": "I am recording the part you are re-teaching.",
     "confirm_demonstration": "I am waiting to know whether to learn your demonstration.",
+    "learning": "I am learning from your demonstration.",
     "loading": "I am loading a learned task.",
     "repeat_or_finish": "I have finished the task and wait to know whether to repeat it.",
     "stopped": "I am stopped.",
@@ -215,8 +217,8 @@ class DialogueManager:
             log.exception("action %s failed in state %s", row.action, state)
             self._say(self.nlg.error(str(exc) or type(exc).__name__))
             target = STAY
-        if target != STAY and target not in row.targets and not (
-                target == state and STAY in row.targets):
+        allowed = target in row.targets or (target == state and STAY in row.targets)
+        if not allowed:
             raise TransitionError(f"{row.action} chose {target!r} from {state!r}; the "
                                   f"table allows {row.targets}")
         new = state if target == STAY else target
@@ -402,7 +404,9 @@ class DialogueManager:
             self._say(f"I will use {self.nlg.noted(changes).rstrip('.').lower()} next time.")
 
     def on_busy(self, _):
-        self._say("I am gluing right now. Say 'stop' if you want me to stop.")
+        doing = {"learning": "I am still learning", "loading": "I am still loading the task"}
+        self._say(doing.get(self.state, "I am gluing right now")
+                  + ". Say 'stop' if you want me to stop.")
 
     def on_end_teaching(self, _):
         try:
@@ -432,15 +436,13 @@ class DialogueManager:
         self._say("We are in teaching mode already. Guide my glue head, then say 'stop teaching'.")
 
     def on_learn_demonstration(self, _):
-        if self.demo is None:
-            self._say("There is no demonstration to learn.")
-            return STAY
         self._say("Learning it now.")
         if self.demo_kind == "partial":
             self.runner("adapt", self.skills.adapt, self._task(), self.demo)
         else:
             params = self.params.model_copy(update={"task": self._task()})
             self.runner("teach", self.skills.teach, self._task(), self.demo, params)
+        return "learning"
 
     def on_reject_demonstration(self, _):
         self.demo = None
@@ -462,7 +464,7 @@ class DialogueManager:
 
     def on_learning_failed(self, outcome: SkillOutcome):
         self._say(self.nlg.error(outcome.message) + " Please show me again.")
-        return "adapting" if self.demo_kind == "partial" else "teaching"
+        return "adapting" if outcome.skill == "adapt" else "teaching"
 
     def on_loaded(self, outcome: SkillOutcome):
         self._say(self.nlg.loaded(outcome.task))
@@ -635,7 +637,9 @@ class DialogueManager:
         log.info("%s outcome arrived in state %s: ok=%s %s", outcome.skill, self.state,
                  outcome.ok, outcome.message)
         if outcome.ok and outcome.skill in ("teach", "adapt"):
-            self._say(f"By the way, the {outcome.skill} of {outcome.task} finished and is stored.")
+            what = "learning" if outcome.skill == "teach" else "re-learning"
+            self._say(f"By the way, I have finished {what} {task_phrase(outcome.task)}; "
+                      "it is stored.")
 
     def on_inform(self, _):
         intent = self.frame.intent if self.frame is not None else "help"

@@ -43,6 +43,7 @@ STATES: dict[str, str] = {
     "teaching": "teaching mode: the operator guides the arm along the whole path",
     "adapting": "partial re-teaching: the operator guides the arm along one part only",
     "confirm_demonstration": "a demonstration was recorded; asking whether to learn it",
+    "learning": "learning (or re-learning a part of) a task from the demonstration",
     "loading": "loading a learned task's model from the knowledge base",
     "repeat_or_finish": "the task is done; asking whether to repeat it or finish",
     "stopped": "the robot was stopped (operator, alarm or error); waiting for what next",
@@ -57,6 +58,10 @@ STAY = "="
 CONFIGURE: tuple[str, ...] = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing",
                               "fill_speed", "confirm", "teaching", "adapting", "stopped")
 
+#: what an operator may ask for while the robot is busy (answered with "one moment")
+_COMMANDS = ("set_parameters", "correct", "execute", "restart", "repeat", "teach_start",
+             "teach_stop", "adapt", "load_model", "switch_task", "reconfigure", "finish",
+             "affirm", "deny", "greet", "ask_recommendation", "accept_recommendation")
 _FILLING = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing", "fill_speed")
 _READY = ("greeting", *_FILLING, "confirm", "repeat_or_finish", "stopped")
 
@@ -116,15 +121,16 @@ TRANSITIONS: tuple[Transition, ...] = (
        ("confirm_demonstration", "adapting")),
     _t("adapting", ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
     _t("confirm_demonstration", ("affirm", "accept_recommendation"), "learn_demonstration",
-       STAY),
+       "learning"),
     _t("confirm_demonstration", "deny", "reject_demonstration", ("teaching", "adapting")),
-    _t("confirm_demonstration", "teach_done", "learned", CONFIGURE),
-    _t("confirm_demonstration", "adapt_done", "adapted", CONFIGURE),
-    _t("confirm_demonstration", ("teach_failed", "adapt_failed"), "learning_failed",
+    _t("learning", "teach_done", "learned", CONFIGURE),
+    _t("learning", "adapt_done", "adapted", CONFIGURE),
+    _t("learning", ("teach_failed", "adapt_failed"), "learning_failed",
        ("teaching", "adapting")),
     # --- loading a learned model
     _t("loading", "load_done", "loaded", CONFIGURE),
     _t("loading", "load_failed", "load_failed", "choose_task"),
+    _t(("learning", "loading"), _COMMANDS, "busy", STAY),
     # --- proposals and their answers
     _t("confirm", ("affirm", "execute"), "confirmed", ("executing", "teaching", *CONFIGURE)),
     _t("confirm", "deny", "what_to_change", STAY),
