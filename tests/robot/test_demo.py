@@ -7,6 +7,7 @@ import re
 import pytest
 
 from apprentice.cli import main
+from apprentice.robot.demonstration import Demonstration
 
 
 @pytest.mark.slow
@@ -27,5 +28,11 @@ def test_apprentice_demo_writes_the_report(tmp_path):
     ):
         assert must in report
     assert "**operator**: reteach the head" in report
+    # the recordings are there as CSV and as ROS bags, the same in each
+    csv = Demonstration.load_csv(out / "demonstrations" / "figurine_two__head.csv")
+    for bag in ("figurine_two__head_ros2", "figurine_two__head.bag"):
+        back = Demonstration.load_rosbag(out / "demonstrations" / bag)
+        assert back.label == csv.label == "figurine_two/head"
+        assert abs(back.position - csv.position).max() < 1e-6
     assert "Watchdog alarms during the run: none " in report
     assert "| bear |" in report and "| rabbit |" in report and "| no (" not in report

@@ -242,6 +242,7 @@ def write_report(
             demo.models["figurine_two"],
             executions[1],
         )
+    saved = _save_demonstrations(source.recorded, out / "demonstrations")
     render_start = time.perf_counter()
     shapes = ("figurine_one", "figurine_two")
     with SceneRenderer(backend=backend) as renderer:
@@ -280,6 +281,7 @@ def write_report(
         demo,
         figures,
         comparison,
+        saved,
         backend_used if executions else "none",
         dialogue_s,
         time.perf_counter() - start,
@@ -293,7 +295,22 @@ def write_report(
     return path
 
 
-def _markdown(demo, figures, comparison, backend, dialogue_s, report_s, render_s) -> str:
+def _save_demonstrations(demos: list, directory: Path) -> dict[str, list[str]]:
+    """Each recording as CSV, ROS 2 bag and ROS 1 bag; label -> paths relative to the report."""
+    directory.mkdir(parents=True, exist_ok=True)
+    saved = {}
+    for demo in demos:
+        stem = demo.label.replace("/", "__")
+        files = [
+            demo.save_csv(directory / f"{stem}.csv"),
+            demo.save_rosbag(directory / f"{stem}_ros2"),
+            demo.save_rosbag(directory / f"{stem}.bag"),
+        ]
+        saved[demo.label] = [f"{directory.name}/{f.name}" for f in files]
+    return saved
+
+
+def _markdown(demo, figures, comparison, saved, backend, dialogue_s, report_s, render_s) -> str:
     controller = demo.controller
     ex = controller.executions
     parts = ["# The gluing demonstration", ""]
@@ -346,10 +363,21 @@ def _markdown(demo, figures, comparison, backend, dialogue_s, report_s, render_s
                 f"{d.sample_rate:.1f}",
                 f"{d.duration:.2f}",
                 f"{d.path_length:.1f}",
+                ", ".join(f"`{f}`" for f in saved.get(d.label, [])),
             ]
         )
     parts += [
-        _table(["demonstration", "samples", "rate (Hz)", "duration (s)", "path (mm)"], rows),
+        _table(
+            [
+                "demonstration",
+                "samples",
+                "rate (Hz)",
+                "duration (s)",
+                "path (mm)",
+                "files (CSV, ROS 2 bag, ROS 1 bag)",
+            ],
+            rows,
+        ),
         "",
     ]
     rows = []
