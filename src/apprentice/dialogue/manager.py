@@ -17,14 +17,11 @@ corrections at any point, validates the complete task with the knowledge base (t
 server) before proposing it, explains violations with the recommended values, and offers those
 values for a yes.
 
-:class:`DialogueUnit` puts the manager on the bus: one inbox merges the four topics by priority
-(alarms and stop orders are urgent and jump the queue; a stop also drops what was queued before
-it), long skills run in worker threads, and prompts go out on ``topics.PROMPT``.
+:class:`apprentice.dialogue.unit.DialogueUnit` puts the manager on the bus.
 """
 
 from __future__ import annotations
 
-import asyncio
 import logging
 from collections import deque
 from collections.abc import Callable
@@ -32,22 +29,14 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from apprentice.bus import Bus, Priority, Unit
-from apprentice.dialogue.frame import FRAME_TOPIC, GUI_TOPIC, Frame, GuiCommand
+from apprentice.dialogue.frame import Frame, GuiCommand
 from apprentice.dialogue.lexicon import figurine_value
 from apprentice.dialogue.nlg import NLG, figurine_name, task_phrase
 from apprentice.dialogue.states import START, STAY, lookup
-from apprentice.messages import (
-    Alarm,
-    Prompt,
-    Recommendation,
-    SkillEvent,
-    TaskParameters,
-    topics,
-)
+from apprentice.messages import Alarm, Recommendation, SkillEvent, TaskParameters
 from apprentice.skills import SkillOutcome, SkillServer, task_name
 
-__all__ = ["DialogueManager", "DialogueUnit", "TransitionError"]
+__all__ = ["DialogueManager", "TransitionError", "run_now"]
 
 log = logging.getLogger(__name__)
 
@@ -672,70 +661,3 @@ class DialogueManager:
         self._say(self.nlg.not_understood())
         if self.question:
             self._say(self.question)
-
-
-class DialogueUnit(Unit):
-    """The dialogue manager on the bus.
-
-    Inputs, in one inbox by priority: watchdog alarms (``topics.ALARM``) and skill events
-    (``topics.SKILL_EVENTS``), urgent; GUI buttons (``GUI_TOPIC``), high; NLU frames
-    (``FRAME_TOPIC``), normal -- a stop frame or the GUI's stop button is urgent. When an urgent
-    message stops the robot, the operator's requests still queued are dropped. Skills run in
-    worker threads; their outcome comes back as the skill server's event. Prompts are published on
-    ``topics.PROMPT``.
-
-    Parameters
-    ----------
-    bus : Bus
-    skills : SkillServer
-        Must publish its events on the same bus.
-    nlg : NLG, optional
-    """
-
-    def __init__(self, bus: Bus, skills: SkillServer, nlg: NLG | None = None,
-                 name: str = "dialogue"):
-        if skills.bus is not bus:
-            raise ValueError("the skill server must publish its events on the dialogue's bus")
-        super().__init__(bus, name=name)
-        self.manager = DialogueManager(skills, nlg, runner=self._run_skill,
-                                       on_say=self._publish_prompt)
-        self.inbox = None
-        self.inflight = 0
-
-    def _publish_prompt(self, text: str) -> None:
-        self.bus.publish(topics.PROMPT, Prompt(text=text))
-
-    def _run_skill(self, skill: str, function: Callable[..., SkillOutcome], *args: Any) -> None:
-        self.inflight += 1
-        task = self.spawn(asyncio.to_thread(function, *args), name=skill)
-        task.add_done_callback(self._skill_finished)
-
-    def _skill_finished(self, _task: asyncio.Task) -> None:
-        self.inflight -= 1
-
-    @property
-    def idle(self) -> bool:
-        """Nothing queued and no skill running."""
-        return self.inflight == 0 and (self.inbox is None or self.inbox.pending == 0)
-
-    async def on_start(self) -> None:
-        # skill events are queued as urgent too: what the robot did is never dropped with the
-        # operator's stale requests when a stop pre-empts them
-        self.inbox = self.subscribe({topics.ALARM: Priority.URGENT,
-                                     topics.SKILL_EVENTS: Priority.URGENT,
-                                     GUI_TOPIC: Priority.HIGH,
-                                     FRAME_TOPIC: Priority.NORMAL}, name="dialogue-inbox")
-        self.spawn(self._consume(), name="inbox")
-        self.manager.start()
-
-    async def _consume(self) -> None:
-        async for delivery in self.inbox:
-            try:
-                self.manager.handle(delivery.message)
-            except Exception:
-                self.log.exception("the dialogue manager failed on a %s message",
-                                   type(delivery.message).__name__)
-            if delivery.priority >= Priority.URGENT and self.manager.state == "stopped":
-                dropped = self.inbox.discard(Priority.URGENT)
-                if dropped:
-                    self.log.info("stop: dropped %d message(s) queued before it", dropped)

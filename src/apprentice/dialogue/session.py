@@ -15,10 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from apprentice.bus import Bus, Unit
-from apprentice.dialogue.manager import DialogueUnit
 from apprentice.dialogue.nlg import NLG
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.nlu_unit import NLUUnit
+from apprentice.dialogue.unit import DialogueUnit
 from apprentice.messages import Prompt, Utterance, topics
 from apprentice.skills import (
     DemonstrationSource,
