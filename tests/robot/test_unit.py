@@ -64,3 +64,55 @@ def test_idle_heartbeat_stop_service_and_watchdog():
 def test_bad_period():
     with pytest.raises(ValueError, match="idle_period_s"):
         RobotUnit(Bus(), LAPController(SimulatedIiwa()), idle_period_s=0)
+
+
+@pytest.mark.parametrize("fault", ["safety_break", "joint_limit", "velocity_limit"])
+def test_the_system_watchdog_alone_stops_the_arm_within_a_cycle(fault):
+    """With the controller's own limits opened wide, the bus watchdog's stop acts in one cycle."""
+    import numpy as np
+
+    from apprentice.robot.kinematics import REST_POSTURE
+    from apprentice.robot.safety import SafetyLimits
+    from apprentice.watchdog import IIWA14_JOINT_LIMITS, WatchdogConfig
+
+    async def scenario():
+        sim = SimulatedIiwa()
+        wide = SafetyLimits(velocity_limit=np.full(7, 1e9), max_tool_speed=1e9)
+        controller = LAPController(sim, limits=wide)
+        model = _head_model(controller)
+        planned, _ = controller.plan(model, 60.0)
+        joints, _ = sim.kinematics.solve_path(planned, REST_POSTURE)
+        limits = list(IIWA14_JOINT_LIMITS)
+        if fault == "joint_limit":  # joint 1 may not pass the middle of its sweep along the path
+            limits[0] = (limits[0][0], float(joints[:, 0].min() + joints[:, 0].max()) / 2)
+        config = WatchdogConfig(heartbeat_timeout_s=5.0, joint_limits=tuple(limits))
+        async with Bus() as bus:
+            watchdog = Watchdog(bus, config)
+            await watchdog.start()
+            bus.advertise(services.ROBOT_STOP, controller.handle_stop)
+            seen = []
+
+            def publish(state):
+                seen.append(sim.time)
+                if len(seen) == 80 and fault == "safety_break":
+                    sim.safety_break = True
+                if len(seen) == 80 and fault == "velocity_limit":
+                    sim.external_wrench = lambda *_: (np.array([0.0, 2000.0, 0.0]), np.zeros(3))
+                bus.publish(topics.ROBOT_STATE, state)  # on the loop: the watchdog runs inline
+
+            controller.publish = publish
+            params = TaskParameters(
+                figurine="figurine_one", part="head", speed_mm_s=60.0, glue_type="continuous"
+            )
+            result = controller.produce(model, params)
+            await watchdog.stop()
+        return sim, result, watchdog, seen
+
+    sim, result, watchdog, seen = asyncio.run(scenario())
+    assert watchdog.alarms[0].kind == fault and watchdog.stop_requests == 1
+    if fault == "safety_break":  # the controller's own check (not switchable) fires in step
+        assert result.fault.kind == "safety_break"
+    else:
+        assert result.fault.kind == "stop_request" and "watchdog" in result.fault.message
+    # the stop came in the cycle whose state showed the fault: no further cycle ran
+    assert sim.time == pytest.approx(seen[-1])
