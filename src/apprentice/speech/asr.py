@@ -64,6 +64,8 @@ class Recognition:
         What the front end measured.
     decode_s : float
         Wall-clock seconds spent decoding.
+    decode_cpu_s : float
+        CPU seconds of this process spent decoding (the machine may be shared).
     message : str
         ``""``, or what went wrong in words (``"I did not hear anything"``, clipping).
     """
@@ -72,6 +74,7 @@ class Recognition:
     search: str
     levels: audio.LevelReport
     decode_s: float
+    decode_cpu_s: float
     message: str = ""
 
     @property
@@ -261,6 +264,7 @@ class Stream:
         if not live:
             self._decoder.reinit_feat()  # resets the running cepstral mean
         self._decode_s = 0.0
+        self._decode_cpu_s = 0.0
         self._decoder.start_utt()
         self._open = True
 
@@ -273,18 +277,19 @@ class Stream:
             raise ValueError(f"a stream chunk must be mono, shape (n,), got shape {x.shape}")
         x = x.astype(np.float32) / 32768.0 if x.dtype == np.int16 else x.astype(np.float32)
         self._chunks.append(x)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         pcm = audio.to_pcm16(audio.dither(x, self._rec.dither_dbfs, self._rng))
         if self._live:
             self._decoder.process_raw(pcm, False, False)
         self._pcm.append(pcm)
         self._decode_s += time.perf_counter() - t0
+        self._decode_cpu_s += time.process_time() - c0
 
     def finish(self) -> Recognition:
         """End the utterance and return its n-best list."""
         if not self._open:
             raise RuntimeError("this stream is already finished")
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         levels = audio.levels(np.concatenate(self._chunks) if self._chunks else np.zeros(0))
         if not self._live and not levels.silent:
             self._decoder.process_raw(b"".join(self._pcm), False, True)
@@ -300,6 +305,7 @@ class Stream:
                 decoder.end_utt()
                 nbest = merge_nbest(nbest, self._rec._nbest(decoder), n=self._rec.n_best)
         self._decode_s += time.perf_counter() - t0
+        self._decode_cpu_s += time.process_time() - c0
         message = ""
         if not nbest:
             message = NOTHING_HEARD
@@ -307,4 +313,6 @@ class Stream:
             pct = 100 * levels.clipped_fraction
             message = f"the recording is clipped ({pct:.1f} % of the samples at full scale)"
             log.warning("%s; recognition may suffer", message)
-        return Recognition(nbest, self._search, levels, self._decode_s, message)
+        return Recognition(
+            nbest, self._search, levels, self._decode_s, self._decode_cpu_s, message
+        )

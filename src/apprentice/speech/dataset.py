@@ -102,6 +102,7 @@ def record(
             rec["searches"][search] = {
                 "nbest": [[h.text, round(h.score, 3)] for h in result.nbest],
                 "decode_s": round(result.decode_s, 4),
+                "cpu_s": round(result.decode_cpu_s, 4),
             }
         yield rec
 

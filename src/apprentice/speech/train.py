@@ -21,6 +21,7 @@ from apprentice.speech.asr import Recogniser, merge_nbest
 from apprentice.speech.correction import Corrector
 from apprentice.speech.dataset import read_jsonl, record, training_items, write_jsonl
 from apprentice.speech.domain import DATA_DIR, DomainModels
+from apprentice.speech.pipeline import corrector_path
 
 log = logging.getLogger(__name__)
 
@@ -40,11 +41,6 @@ def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
         ]
         return [h.text for h in merge_nbest(*lists, n=n)]
     return [t for t, _ in rec["searches"][search]["nbest"]][:n]
-
-
-def corrector_path(search: str, directory: Path = DATA_DIR) -> Path:
-    """Where the corrector for ``search`` is stored."""
-    return directory / f"corrector-{search}.json"
 
 
 def train_correctors(records: list[dict], models: DomainModels, directory: Path = DATA_DIR):

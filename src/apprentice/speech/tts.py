@@ -206,8 +206,8 @@ class Synthesiser:
         samples, rate = self.synthesise(text, voice)
         return write_wav(path, samples, rate)
 
-    def play(self, text: str, voice: Voice | None = None) -> None:
-        """Speak ``text`` on the default sound device.
+    def play(self, text: str, voice: Voice | None = None, blocking: bool = True) -> None:
+        """Speak ``text`` on the default sound device (``blocking=False`` returns at once).
 
         Raises
         ------
@@ -217,7 +217,7 @@ class Synthesiser:
         samples, rate = self.synthesise(text, voice)
         sd = _sounddevice()
         try:
-            sd.play(samples, rate, blocking=True)
+            sd.play(samples, rate, blocking=blocking)
         except Exception as exc:  # PortAudioError has no stable import path
             raise AudioDeviceError(f"cannot play on the sound device: {exc}") from exc
 

@@ -1,0 +1,188 @@
+"""``apprentice speech-bench``: recognition and correction on voices never used for training.
+
+Builds the test set (:func:`apprentice.speech.dataset.test_items`: every operator sentence and
+30 grammar sentences unseen by the models, each spoken by the three
+:data:`~apprentice.speech.voices.TEST_VOICES` with a noise floor), decodes it with the grammar
+and the domain n-gram model, and prints for every search the word error rate, the sentence
+accuracy and the intent+slot accuracy of
+
+* ``raw 1-best``         the recogniser's first hypothesis;
+* ``oracle n-best``      the hypothesis closest to the reference (what a perfect chooser would get);
+* ``corrected``          the statistical corrector's output;
+* ``corrected+snapped``  after snapping onto the domain sentences;
+
+and the real-time factor (decoding time / audio duration; CPU time and wall time, the machine
+being shared). Intent+slot accuracy compares the NLU frame of the final sentence with the NLU
+frame of the reference sentence. A second table measures the front end's dither on clean
+synthesised speech framed by digital silence (exact zeros).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["add_arguments", "run"]
+
+log = logging.getLogger(__name__)
+
+STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``apprentice speech-bench``."""
+    parser.description = __doc__.split("\n\n")[0] + (
+        " Prints the table of every stage; goals: intent+slot accuracy >= 97 %, WER < 5 %, "
+        "real-time factor < 0.3."
+    )
+    parser.add_argument("--records", metavar="FILE.jsonl",
+                        help="reuse decoded test records instead of speaking and decoding anew")
+    parser.add_argument("--save", metavar="FILE.jsonl", help="save the decoded test records")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument("--limit", type=int, default=0,
+                        help="use only the first N test utterances (0 = all)")
+    parser.add_argument("--no-dither-table", action="store_true",
+                        help="skip the dither measurement")
+
+
+def _frame_key(nlu, text: str) -> tuple:
+    frame = nlu.parse(text).to_dict()
+    return frame["intent"], tuple(sorted((k, str(v)) for k, v in frame["slots"].items()))
+
+
+def evaluate(records: list[dict], search: str, pipeline, nlu) -> dict[str, dict[str, float]]:
+    """Figures of every stage for one search over decoded test records.
+
+    Returns
+    -------
+    dict
+        stage -> {"wer", "sentence_acc", "intent_slot_acc"}.
+    """
+    from apprentice.speech.align import word_error_rate, word_errors
+    from apprentice.speech.train import nbest_texts
+
+    outputs: dict[str, list[str]] = {s: [] for s in STAGES}
+    refs = [r["reference"] for r in records]
+    for rec in records:
+        nbest = nbest_texts(rec, search)
+        ref = rec["reference"].split()
+        outputs["raw 1-best"].append(nbest[0] if nbest else "")
+        oracle = min(nbest, key=lambda h: word_errors(h.split(), ref)) if nbest else ""
+        outputs["oracle n-best"].append(oracle)
+        corrected, final, _ = pipeline.post_process(nbest)
+        outputs["corrected"].append(corrected)
+        outputs["corrected+snapped"].append(final)
+    gold = [_frame_key(nlu, r) for r in refs]
+    out = {}
+    for stage, hyps in outputs.items():
+        pairs = list(zip(hyps, refs, strict=True))
+        out[stage] = {
+            "wer": word_error_rate([(h.split(), r.split()) for h, r in pairs]),
+            "sentence_acc": float(np.mean([h == r for h, r in pairs])),
+            "intent_slot_acc": float(
+                np.mean([_frame_key(nlu, h) == g for h, g in zip(hyps, gold, strict=True)])
+            ),
+        }
+    return out
+
+
+def real_time_factors(records: list[dict]) -> dict[str, dict[str, float]]:
+    """CPU and wall-clock real-time factor per search from decoded records."""
+    audio_s = sum(r["duration_s"] for r in records)
+    out = {}
+    for search in ("grammar", "lm"):
+        out[search] = {
+            key: sum(r["searches"][search][field] for r in records) / audio_s
+            for key, field in (("cpu", "cpu_s"), ("wall", "decode_s"))
+        }
+    out["both"] = {k: out["grammar"][k] + out["lm"][k] for k in ("wall", "cpu")}
+    return out
+
+
+def dither_table(n: int = 20) -> dict[str, dict[str, float]]:
+    """WER with and without the -60 dBFS dither on clean speech framed by exact zeros."""
+    from apprentice.speech.align import word_error_rate
+    from apprentice.speech.asr import Recogniser
+    from apprentice.speech.audio import to_mono_16k
+    from apprentice.speech.domain import operator_sentences
+    from apprentice.speech.tts import Synthesiser, Voice
+    from apprentice.speech.voices import TEST_VOICES
+
+    synth = Synthesiser()
+    sentences = operator_sentences()[:n]
+    clips = []
+    for k, s in enumerate(sentences):
+        x, rate = synth.synthesise(s, Voice(TEST_VOICES[k % len(TEST_VOICES)]))
+        silence = np.zeros(8000, np.float32)
+        clips.append((s, np.concatenate([silence, to_mono_16k(x, rate), silence])))
+    out: dict[str, dict[str, float]] = {}
+    for label, level in (("dither -60 dBFS", -60.0), ("no dither", None)):
+        rec = Recogniser(dither_dbfs=level)
+        out[label] = {}
+        for search in ("grammar", "lm"):
+            pairs = [(rec.recognise(x, 16000, search).text.split(), s.split()) for s, x in clips]
+            out[label][search] = word_error_rate(pairs)
+    return out
+
+
+def _print_table(results, rtf, kinds, file=sys.stdout) -> None:
+    print(f"\n{'search':8s} {'stage':18s} {'WER %':>7s} {'sent %':>7s} {'int+slot %':>10s}"
+          f"   (n = {kinds})", file=file)  # fmt: skip
+    for search, stages in results.items():
+        for stage, m in stages.items():
+            print(f"{search:8s} {stage:18s} {100 * m['wer']:7.2f} {100 * m['sentence_acc']:7.1f} "
+                  f"{100 * m['intent_slot_acc']:10.1f}", file=file)  # fmt: skip
+    print("\nreal-time factor (decoding time / audio time)", file=file)
+    for search, r in rtf.items():
+        print(f"{search:8s} CPU {r['cpu']:.3f}   wall {r['wall']:.3f}", file=file)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Build the test set, decode it, and print the tables."""
+    from apprentice.dialogue.nlu import NLU
+    from apprentice.speech.asr import Recogniser
+    from apprentice.speech.dataset import read_jsonl, record, test_items, write_jsonl
+    from apprentice.speech.domain import DomainModels
+    from apprentice.speech.pipeline import SpeechPipeline
+
+    models = DomainModels.default()
+    if args.records:
+        records = read_jsonl(args.records)
+    else:
+        items = test_items()
+        if args.limit:
+            items = items[: args.limit]
+        records = list(record(items, Recogniser(models), ("grammar", "lm"), seed=1))
+        if args.save:
+            write_jsonl(records, args.save)
+    nlu = NLU()
+    results = {}
+    kinds = {k: sum(r["kind"] == k for r in records) for k in ("operator", "unseen")}
+    by_kind: dict[str, dict] = {}
+    for search in ("grammar", "lm", "both"):
+        pipeline = SpeechPipeline(search=search, models=models)
+        results[search] = evaluate(records, search, pipeline, nlu)
+        by_kind[search] = {
+            kind: evaluate([r for r in records if r["kind"] == kind], search, pipeline, nlu)
+            for kind in kinds if kinds[kind]
+        }  # fmt: skip
+    rtf = real_time_factors(records)
+    _print_table(results, rtf, kinds)
+    for kind in kinds:
+        if kinds[kind]:
+            print(f"\n-- {kind} sentences only --")
+            _print_table({s: by_kind[s][kind] for s in by_kind}, {}, {kind: kinds[kind]})
+    figures = {"all": results, "by_kind": by_kind, "rtf": rtf, "n": kinds}
+    if not args.no_dither_table:
+        figures["dither"] = dither_table()
+        print("\nfront-end dither on clean speech framed by digital silence (WER %)")
+        for label, d in figures["dither"].items():
+            print(f"{label:16s} grammar {100 * d['grammar']:6.2f}   lm {100 * d['lm']:6.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=1) + "\n", encoding="utf-8")
+    return 0

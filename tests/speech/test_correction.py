@@ -1,0 +1,94 @@
+"""The corrector and the snapper, on examples whose right answers are known."""
+
+from __future__ import annotations
+
+import pytest
+
+from apprentice.speech.correction import Corrector, phrase_pairs
+from apprentice.speech.ngram import WittenBellLM
+from apprentice.speech.snap import Snapper
+
+DOMAIN = ["glue the head", "glue the body", "glue the outline", "stop", "use point glue",
+          "start teaching mode", "stop teaching"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def lm():
+    return WittenBellLM(3).fit(s.split() for s in DOMAIN)
+
+
+def _examples():
+    """A recogniser that hears 'head' as 'had' and drops 'mode', and is otherwise right."""
+    out = []
+    for _ in range(5):
+        out += [
+            (["glue the had", "glue the head"], "glue the head"),
+            (["glue the body"], "glue the body"),
+            (["start teaching"], "start teaching mode"),
+            (["use point glue"], "use point glue"),
+            (["stop"], "stop"),
+            (["stop teaching"], "stop teaching"),
+            (["glue the outline"], "glue the outline"),
+        ]
+    return out
+
+
+def test_phrase_pairs_follow_the_alignment():
+    pairs = set(phrase_pairs("glue the had".split(), "glue the head".split(), max_phrase=2))
+    assert (("had",), ("head",)) in pairs
+    assert (("the", "had"), ("the", "head")) in pairs
+    assert (("glue",), ("glue",)) in pairs
+    # a deleted reference word travels with a neighbouring hypothesis word
+    pairs = set(phrase_pairs("start teaching".split(), "start teaching mode".split()))
+    assert (("teaching",), ("teaching", "mode")) in pairs
+
+
+def test_corrector_learns_the_recognisers_errors(lm):
+    corrector = Corrector().fit(_examples(), lm)
+    assert corrector.correct(["glue the had"]).text == "glue the head"
+    assert corrector.correct(["start teaching"]).text == "start teaching mode"
+    assert corrector.correct(["glue the body"]).text == "glue the body"
+    assert corrector.correct(["stop teaching"]).text == "stop teaching"
+
+
+def test_corrector_uses_phonetics_for_unseen_words(lm):
+    corrector = Corrector().fit(_examples(), lm)
+    # "outlyne" was never seen; its metaphone code matches "outline"
+    assert corrector.correct(["glue the outlyne"]).text == "glue the outline"
+
+
+def test_corrector_round_trip(lm, tmp_path):
+    corrector = Corrector().fit(_examples(), lm)
+    corrector.save(tmp_path / "c.json")
+    again = Corrector.load(tmp_path / "c.json")
+    assert again.weights == corrector.weights
+    for nbest, _ in _examples()[:7]:
+        assert again.correct(nbest) == corrector.correct(nbest)
+
+
+def test_corrector_needs_examples(lm):
+    with pytest.raises(ValueError, match="at least one"):
+        Corrector().fit([], lm)
+
+
+def test_snapper():
+    snapper = Snapper(DOMAIN, max_distance=0.34)
+    assert snapper.snap("glue the head").snapped is False
+    s = snapper.snap("glue a head")
+    assert s.snapped and s.text == "glue the head" and s.distance == pytest.approx(1 / 3)
+    far = snapper.snap("what is the weather like")
+    assert not far.snapped and far.text == "what is the weather like"
+    assert snapper.snap("").text == ""
+
+
+def test_snapper_leaves_accepted_sentences_alone():
+    snapper = Snapper(DOMAIN, accepts=lambda t: t.startswith("glue"))
+    assert snapper.snap("glue the bear").text == "glue the bear"
+    assert snapper.snap("start teachin mode").text == "start teaching mode"
+
+
+def test_snapper_arguments():
+    with pytest.raises(ValueError, match="at least one"):
+        Snapper([])
+    with pytest.raises(ValueError, match="max_distance"):
+        Snapper(DOMAIN, max_distance=2.0)
