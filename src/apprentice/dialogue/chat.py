@@ -167,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
         source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
         asyncio.run(_interactive(config, source, sink))
         return 0
-    except (ValueError, FileNotFoundError, RuntimeError) as exc:
+    except (ValueError, OSError, RuntimeError) as exc:  # OSError: missing files, timeouts
         print(f"apprentice chat: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
