@@ -68,3 +68,15 @@ def test_bad_arguments(sim):
         sim.command_joints(np.zeros(6))
     with pytest.raises(ValueError, match=r"shape \(7,\)"):
         sim.reset(np.zeros(3))
+
+
+def test_paced_cycles_take_real_time():
+    import time
+
+    paced = SimulatedIiwa(time_scale=1.0)
+    start = time.perf_counter()
+    for _ in range(10):
+        paced.wait_cycle()
+    assert time.perf_counter() - start == pytest.approx(0.2, abs=0.06)
+    with pytest.raises(ValueError, match="time_scale"):
+        SimulatedIiwa(time_scale=-1.0)

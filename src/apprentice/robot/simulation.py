@@ -27,6 +27,7 @@ not the real arm's.
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 
 import mujoco
@@ -64,6 +65,10 @@ class SimulatedIiwa:
         Bandwidth :math:`\\omega / 2\\pi` of the position-mode joint impedance.
     compliant_damping : float
         :math:`D` of compliant mode, N m s / rad.
+    time_scale : float
+        Wall-clock seconds per simulated second: 1 paces :meth:`wait_cycle` in real time as a
+        real arm's driver would (it blocks until the next cycle is due); 0, the default, runs
+        as fast as the computer allows.
 
     Attributes
     ----------
@@ -79,7 +84,12 @@ class SimulatedIiwa:
         model: mujoco.MjModel | None = None,
         stiffness_hz: float = 12.0,
         compliant_damping: float = 2.0,
+        time_scale: float = 0.0,
     ) -> None:
+        if not time_scale >= 0:
+            raise ValueError(f"time_scale must be >= 0, got {time_scale!r}")
+        self.time_scale = float(time_scale)
+        self._pace: float | None = None  # wall-clock time the next cycle is due (paced mode)
         self.model = build_model() if model is None else model
         self.data = mujoco.MjData(self.model)
         self.kinematics = Kinematics(self.model)
@@ -203,7 +213,20 @@ class SimulatedIiwa:
             mujoco.mj_step2(m, d)
         self._q_prev = q_end
         mujoco.mj_kinematics(m, d)  # site pose of the final state for read_state
+        if self.time_scale:
+            self._wait_for_the_cycle()
         return self.read_state()
+
+    def _wait_for_the_cycle(self) -> None:
+        now = time.perf_counter()
+        due = (
+            self._pace if self._pace is not None else now
+        ) + self.time_scale * self.control_period
+        if due > now:
+            time.sleep(due - now)
+            self._pace = due
+        else:  # late (or the first cycle): restart the clock rather than rush to catch up
+            self._pace = now
 
     def _apply_wrench(self) -> None:
         m, d = self.model, self.data
