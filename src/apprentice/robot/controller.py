@@ -77,8 +77,9 @@ class ExecutionResult:
     ----------
     t : array, shape (n,)
         Robot time of each executed cycle, s from the start of gluing.
-    planned : array, shape (n,)
-        Planned tip positions (the DMP rollout), mm.
+    planned : array, shape (n_planned, 3)
+        Planned tip positions (the DMP rollout), mm, one per cycle; ``n < n_planned`` when a
+        fault ended the execution early.
     executed : array, shape (n, 3)
         Measured tip positions at the end of each cycle, mm.
     joints : array, shape (n, 7)

@@ -81,6 +81,8 @@ class Kinematics:
         :math:`\\lambda` of the damped least squares.
     null_gain : float
         :math:`k_0`, the pull towards the rest posture in the null space.
+    rest : array, shape (7,)
+        :math:`q_{rest}`, the posture the null-space motion pulls towards, rad.
     """
 
     def __init__(
