@@ -63,6 +63,8 @@ class DMPPlus(MovementPrimitive):
         Set by :func:`dmpplus.select_n_kernels`: the reproduction MSE, eq. (7).
     relearned_kernels_ : ndarray of int
         Set by :func:`dmpplus.join` and :func:`dmpplus.insert`: the kernels they re-learned.
+    new_kernels_ : ndarray of int
+        Set by :func:`dmpplus.insert`: the kernels it laid over the new segment.
 
     Examples
     --------

@@ -117,8 +117,9 @@ def from_dict(data: dict, source: str = "model") -> MovementPrimitive:
         if not isinstance(value, int | float) or isinstance(value, bool):
             raise ValueError(f"{source}: {name} must be a number, got {value!r}")
         setattr(model, name, value)
-    if "relearned_kernels_" in fitted:
-        model.relearned_kernels_ = np.asarray(fitted["relearned_kernels_"], dtype=int)
+    for name in ("relearned_kernels_", "new_kernels_"):
+        if name in fitted:
+            setattr(model, name, np.asarray(fitted[name], dtype=int))
     if "mse_" in fitted:
         model.mse_ = float(fitted["mse_"])
     n, d = model.centers_.shape[0], model.n_dims_
@@ -130,8 +131,9 @@ def from_dict(data: dict, source: str = "model") -> MovementPrimitive:
 def _optional(model: MovementPrimitive) -> dict:
     """Attributes that only some fitted models carry (set by selection or surgery)."""
     out = {}
-    if hasattr(model, "relearned_kernels_"):
-        out["relearned_kernels_"] = np.asarray(model.relearned_kernels_).tolist()
+    for name in ("relearned_kernels_", "new_kernels_"):
+        if hasattr(model, name):
+            out[name] = np.asarray(getattr(model, name)).tolist()
     if hasattr(model, "mse_"):
         out["mse_"] = float(model.mse_)
     return out

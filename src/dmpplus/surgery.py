@@ -222,7 +222,8 @@ def insert(
     Returns
     -------
     DMPPlus
-        ``relearned_kernels_`` lists the re-learned kernels (the new ones included).
+        ``relearned_kernels_`` lists the re-learned kernels, the new ones included;
+        ``new_kernels_`` lists the new ones, so the old kernels re-learned are the difference.
 
     Raises
     ------
@@ -337,6 +338,8 @@ def _relearn(
         n_samples_=int(y.shape[0]),
     )
     result.relearned_kernels_ = np.sort(rank[which])
+    if always is not None:
+        result.new_kernels_ = np.sort(rank[always])
     return result
 
 

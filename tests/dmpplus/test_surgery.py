@@ -237,7 +237,9 @@ def test_insert_relearns_a_constant_number_of_old_kernels(n_kernels):
     k_a, k_b = 8000, 8500
     seg = _segment_for(m, k_a, k_b, 2.0)
     out = dmpplus.insert(m, t[k_a], t[k_b], t[: len(seg)], seg, n_kernels=5)
-    assert len(out.relearned_kernels_) - 5 <= 2 * (3 // 2 + 1)
+    assert len(out.new_kernels_) == 5
+    old_relearned = np.setdiff1d(out.relearned_kernels_, out.new_kernels_)
+    assert len(old_relearned) <= 2 * (3 // 2 + 1)  # at most floor(q/p) + 1 on each side
 
 
 def test_insert_matches_batch_learning_on_uji(uji):
