@@ -551,8 +551,10 @@ class SkillServer:
                 self._models[task] = new
                 self.loaded = task
             relearned = [int(k) for k in np.atleast_1d(getattr(new, "relearned_kernels_", []))]
+            fresh = [int(k) for k in np.atleast_1d(getattr(new, "new_kernels_", []))]
             return SkillOutcome(True, "adapt", task, details={
                 "n_kernels": int(new.n_kernels_), "relearned_kernels": relearned,
+                "new_kernels": fresh,
                 "model_path": str(path), "previous_kernels": int(model.n_kernels_)})
         return self._guarded("adapt", task, work)
 

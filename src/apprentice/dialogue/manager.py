@@ -447,8 +447,9 @@ class DialogueManager:
     def on_adapted(self, outcome: SkillOutcome):
         self.demo = self.demo_kind = None
         d = outcome.details
-        self._say(self.nlg.adapted(self.adapt_part or "part", len(d.get("relearned_kernels", [])),
-                                   d.get("n_kernels", 0)))
+        new = len(d.get("new_kernels", []))
+        old = len(d.get("relearned_kernels", [])) - new
+        self._say(self.nlg.adapted(self.adapt_part or "part", new, old, d.get("n_kernels", 0)))
         return self._advance()
 
     def on_learning_failed(self, outcome: SkillOutcome):

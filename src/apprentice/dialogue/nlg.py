@@ -350,10 +350,11 @@ class NLG:
         return (f"Show me {PART_NAMES.get(part, part)} again: guide my glue head along it only, "
                 "and say 'stop teaching' when you are done.")
 
-    def adapted(self, part: str, relearned: int, total: int) -> str:
-        """A part was re-learned."""
+    def adapted(self, part: str, new: int, old: int, total: int) -> str:
+        """A part was re-learned with ``new`` kernels, adjusting ``old`` kernels around it."""
         return realise("relearn", PART_NAMES.get(part, part), tense="perfect",
-                       complements=[f"({relearned} of {total} kernels)"])
+                       complements=[f"with {new} new kernels, adjusting {old} of the old ones "
+                                    f"where it joins ({total} kernels in all)"])
 
     def loaded(self, task: str) -> str:
         """A learned model was loaded."""

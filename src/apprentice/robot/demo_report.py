@@ -189,6 +189,15 @@ def plot_insertion(out: Path, c: InsertionComparison) -> str:
     return _save(fig, out / "insertion_vs_batch.png")
 
 
+def _relearned(model) -> str:
+    """``"103 (100 new, 3 old)"`` for an adapted model, ``"-"`` for a learned one."""
+    relearned = len(getattr(model, "relearned_kernels_", []))
+    if not relearned:
+        return "-"
+    new = len(getattr(model, "new_kernels_", []))
+    return f"{relearned} ({new} new, {relearned - new} old at the junctions)"
+
+
 def _table(header: list[str], rows: list[list]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(v) for v in row) + " |" for row in rows]
@@ -387,7 +396,7 @@ def _markdown(demo, figures, comparison, saved, backend, dialogue_s, report_s, r
                 f"{name} ({_NAMES[name]})",
                 model.n_kernels_,
                 f"{model.duration_:.2f}",
-                len(getattr(model, "relearned_kernels_", [])) or "-",
+                _relearned(model),
             ]
         )
     parts += [_table(["learned task", "kernels", "duration (s)", "re-learned kernels"], rows), ""]
