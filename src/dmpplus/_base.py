@@ -148,12 +148,8 @@ class MovementPrimitive(ABC):
         Trajectory
             Positions, velocities and accelerations, each (n_samples, n_dims).
         """
-        self._check_fitted()
-        tau = check_positive(tau, "tau")
+        tau, y0, goal, yd0 = self._start(tau, y0, goal, yd0)
         t = self.default_times(tau) if t is None else as_time_grid(t, name="t")
-        y0 = self.y0_ if y0 is None else check_vector(y0, self.n_dims_, "y0")
-        goal = self.goal_ if goal is None else check_vector(goal, self.n_dims_, "goal")
-        yd0 = self.yd0_ / tau if yd0 is None else check_vector(yd0, self.n_dims_, "yd0")
         rel = t - t[0]
         h = float(rel[-1] / (rel.shape[0] - 1))
         f = self.forcing_term(self._phase(rel, tau), y0, goal)
@@ -174,16 +170,21 @@ class MovementPrimitive(ABC):
             ``forcing(t) -> ndarray (n_dims,)``, the forcing term at time ``t`` (seconds from
             the start) for this start, goal and ``tau``.
         """
-        self._check_fitted()
-        tau = check_positive(tau, "tau")
-        y0 = self.y0_ if y0 is None else check_vector(y0, self.n_dims_, "y0")
-        goal = self.goal_ if goal is None else check_vector(goal, self.n_dims_, "goal")
-        yd0 = self.yd0_ / tau if yd0 is None else check_vector(yd0, self.n_dims_, "yd0")
+        tau, y0, goal, yd0 = self._start(tau, y0, goal, yd0)
 
         def forcing(t: float) -> np.ndarray:
             return self.forcing_term(self._phase(np.array([float(t)]), tau), y0, goal)[0]
 
         return Integrator(y0, yd0, goal, self.gains, tau), forcing
+
+    def _start(self, tau, y0, goal, yd0) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Validated ``tau`` and start, goal and starting velocity, defaulted from the fit."""
+        self._check_fitted()
+        tau = check_positive(tau, "tau")
+        y0 = self.y0_ if y0 is None else check_vector(y0, self.n_dims_, "y0")
+        goal = self.goal_ if goal is None else check_vector(goal, self.n_dims_, "goal")
+        yd0 = self.yd0_ / tau if yd0 is None else check_vector(yd0, self.n_dims_, "yd0")
+        return tau, y0, goal, yd0
 
     def save(self, path) -> None:
         """Write the fitted model to ``path`` as JSON (atomically); see :func:`dmpplus.load`."""
