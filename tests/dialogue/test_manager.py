@@ -394,3 +394,11 @@ def test_every_transition_row_was_taken():
     visited = {s for s, *_ in HISTORY} | {new for *_, new in HISTORY}
     assert visited == set(STATES)
 
+
+def test_greeting_back_repeats_only_the_question(make):
+    t = make()
+    said = t.dm.handle(t.nlu.parse("hello"))
+    assert said[0] == "Hello!"
+    assert len(said) == 2 and not said[1].startswith("Hello")
+    assert "bear or the rabbit" in said[1]
+

@@ -587,10 +587,12 @@ class DialogueManager:
         return "loading"
 
     def on_greet(self, _):
-        if not self.question.startswith("Hello"):
-            self._say("Hello!")
-        if self.question:
-            self._ask(self.question)
+        self._say("Hello!")
+        # greet back, then repeat only the question (not the whole opening greeting)
+        question = self.question.split(". ", 1)[-1] if self.question.startswith("Hello") \
+            else self.question
+        if question:
+            self._ask(question)
 
     def on_stop(self, payload):
         reason = "the operator said stop"
