@@ -246,7 +246,7 @@ class RecordedDemonstrationController:
 
     * learn: :func:`dmpplus.select_n_kernels` (linear decay) on the demonstration's tool path;
     * adapt: the partial demonstration is located on the learned path by matching its end points
-      (``apprentice.robot.controller.locate``, the LAP controller's own rule), then inserted with
+      (``apprentice.robot.locate.locate``, the LAP controller's own rule), then inserted with
       :func:`dmpplus.insert`;
     * produce: the model is rolled out at the requested speed by temporal scaling,
       :math:`\\tau = \\bar v_{demo} / v` (the mean speed of the learned path over the requested
@@ -282,7 +282,7 @@ class RecordedDemonstrationController:
         ValueError
             If the partial demonstration does not start and end on the learned path.
         """
-        from apprentice.robot.controller import locate  # heavy import (MuJoCo), needed only here
+        from apprentice.robot.locate import locate
 
         t_start, t_end, gap = locate(model, partial_demonstration)
         new = dmpplus.insert(model, t_start, t_end, partial_demonstration.t,

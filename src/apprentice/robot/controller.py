@@ -36,6 +36,7 @@ from apprentice.robot.figurines import FIGURINES, PARTS, figurine
 from apprentice.robot.glue import GlueDeposit, deposit
 from apprentice.robot.interface import JointState, RobotInterface
 from apprentice.robot.kinematics import Kinematics
+from apprentice.robot.locate import locate
 from apprentice.robot.safety import Fault, SafetyLimits
 from apprentice.robot.teaching import VirtualOperator, distance_to_polyline, teach
 
@@ -55,8 +56,6 @@ logger = logging.getLogger(__name__)
 DEFAULT_PHI = 0.05
 #: Stated tolerance of Produce: the executed tip stays within this of the plan, mm.
 TRACKING_TOLERANCE_MM = 1.0
-#: Distance within which a partial demonstration's end points must lie from the learned path, mm.
-LOCATE_TOLERANCE_MM = 10.0
 #: Distance from the figurine outline beyond which the glue valve stays shut, mm.
 VALVE_DISTANCE_MM = 10.0
 
@@ -159,43 +158,6 @@ class ControllerStatus:
     glue_level_ml: float = 0.0
     progress: float = 0.0
     details: dict = field(default_factory=dict)
-
-
-def locate(model: dmpplus.DMPPlus, partial: Demonstration) -> tuple[float, float, float]:
-    """Where on the learned path a partial demonstration belongs.
-
-    The learned trajectory is rolled out at its demonstration's times; the segment starts at the
-    sample nearest to the partial demonstration's first point and ends at the sample nearest to its
-    last point after that start.
-
-    Returns
-    -------
-    t_start, t_end : float
-        Times on the learned trajectory, s.
-    gap_mm : float
-        The larger of the two end-point distances, mm.
-
-    Raises
-    ------
-    ValueError
-        If an end point is farther than :data:`LOCATE_TOLERANCE_MM` from the learned path.
-    """
-    y = model.rollout()
-    t = model.default_times()
-    d_start = np.linalg.norm(y - partial.position[0], axis=1)
-    i0 = int(np.argmin(d_start))
-    d_end = np.linalg.norm(y[i0 + 1 :] - partial.position[-1], axis=1)
-    if len(d_end) == 0:
-        raise ValueError("the partial demonstration starts at the end of the learned path")
-    i1 = i0 + 1 + int(np.argmin(d_end))
-    gap = max(float(d_start[i0]), float(d_end[i1 - i0 - 1]))
-    if gap > LOCATE_TOLERANCE_MM:
-        raise ValueError(
-            f"partial demonstration {partial.label!r} does not start and end on the learned path: "
-            f"its end points are {d_start[i0]:.1f} and {d_end[i1 - i0 - 1]:.1f} mm away "
-            f"(tolerance {LOCATE_TOLERANCE_MM} mm)"
-        )
-    return float(t[i0]), float(t[i1]), gap
 
 
 class LAPController:

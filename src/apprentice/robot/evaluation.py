@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 import dmpplus
-from apprentice.robot.controller import locate
 from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.locate import locate
 
 __all__ = ["InsertionComparison", "combined_demonstration", "insertion_vs_batch"]
 
