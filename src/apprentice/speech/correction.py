@@ -242,6 +242,7 @@ class Corrector:
         final = [
             (score + w.lm * math.log(lm.prob("</s>", ctx)), out)
             for ctx, (score, out) in stacks[-1].items()
+            if out  # something was heard: the correction is never the empty sentence
         ]
         return max(final, key=lambda so: so[0]) if final else (-math.inf, [])
 

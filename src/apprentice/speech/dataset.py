@@ -23,7 +23,13 @@ import numpy as np
 from tqdm import tqdm
 
 from apprentice.speech.asr import Recogniser
-from apprentice.speech.domain import corpus_sentences, operator_sentences, variant_sentences
+from apprentice.speech.domain import (
+    N_GRAMMAR_VARIANTS,
+    N_LM_VARIANTS,
+    corpus_sentences,
+    operator_sentences,
+    variant_sentences,
+)
 from apprentice.speech.tts import Synthesiser
 from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES, Speaker, draw_speakers, render
 
@@ -39,12 +45,15 @@ class Item:
     kind: str  # "operator", "variant" (in the domain sentences) or "unseen"
 
 
-def training_items(repetitions: int = 2, n_variants: int = 40, seed: int = 0) -> list[Item]:
+def training_items(repetitions: int = 2, n_variants: int = 30, seed: int = 0) -> list[Item]:
     """The corrector's training utterances: every operator sentence ``repetitions`` times by each
     of :data:`TRAIN_VOICES` (speed, pitch and noise drawn anew each time), and ``n_variants``
-    of the domain's grammar variants once by each voice."""
+    variants of the command grammar plus ``n_variants`` of the n-gram model only, once by each
+    voice."""
     ops = operator_sentences()
-    variants = corpus_sentences()[len(ops) :][:n_variants]
+    grammar = corpus_sentences(N_GRAMMAR_VARIANTS)
+    lm_only = corpus_sentences(N_LM_VARIANTS)[len(grammar) :]
+    variants = grammar[len(ops) :][:n_variants] + lm_only[:n_variants]
     speakers = draw_speakers(TRAIN_VOICES, repetitions, seed)
     items = [Item(s, sp, "operator") for sp in speakers for s in ops]
     once = speakers[::repetitions]
@@ -55,9 +64,9 @@ def training_items(repetitions: int = 2, n_variants: int = 40, seed: int = 0) ->
 def test_items(n_variants: int = 30, seed: int = 1) -> list[Item]:
     """The benchmark's utterances, by :data:`TEST_VOICES` only: every operator sentence once by
     each voice, and ``n_variants`` *unseen* grammar sentences (in neither the grammar, the
-    language model nor the training data) once by each voice."""
+    n-gram model nor the training data) once by each voice."""
     ops = operator_sentences()
-    unseen = variant_sentences(n_variants, seed + 1000, exclude=corpus_sentences())
+    unseen = variant_sentences(n_variants, seed + 1000, exclude=corpus_sentences(N_LM_VARIANTS))
     speakers = draw_speakers(TEST_VOICES, 1, seed)
     return [Item(s, sp, "operator") for sp in speakers for s in ops] + [
         Item(s, sp, "unseen") for sp in speakers for s in unseen

@@ -1,22 +1,23 @@
 """The recogniser's domain models, generated from the NLU's corpus (never written by hand).
 
 :func:`corpus_sentences` takes the operator sentences and a sample of the sentences the NLU grammar
-generates (:mod:`apprentice.dialogue.corpus`), in spoken form. (The corpus also offers the whole
-template grammar as JSGF, :func:`apprentice.dialogue.corpus.jsgf`; measured on 30 operator
-sentences it gave 33 % WER at a CPU real-time factor of 3.3, against 5 % and 0.3 for the
-sentence grammar, so it is not used.) From them :meth:`DomainModels.build`
-writes into one directory:
+generates (:mod:`apprentice.dialogue.corpus`), in spoken form: a narrow set (operator sentences
+and :data:`N_GRAMMAR_VARIANTS` variants) for the command grammar and a broad one
+(:data:`N_LM_VARIANTS` variants) for the n-gram model. (The corpus also offers the whole template
+grammar as JSGF, :func:`apprentice.dialogue.corpus.jsgf`; measured on 30 operator sentences it
+gave 33 % WER at a CPU real-time factor of 3.3, against 5 % and 0.3 for a sentence grammar, so
+it is not used.) From them :meth:`DomainModels.build` writes into one directory:
 
 ``domain.jsgf``
-    a grammar accepting exactly those sentences (:func:`apprentice.speech.jsgf.sentences_to_jsgf`);
+    a grammar accepting exactly the narrow set (:func:`apprentice.speech.jsgf.sentences_to_jsgf`);
 ``domain.arpa``
-    a Witten-Bell trigram model of them (:class:`apprentice.speech.ngram.WittenBellLM`);
-``sentences.txt``
-    the sentences themselves;
+    a Witten-Bell trigram model of the broad set (:class:`apprentice.speech.ngram.WittenBellLM`);
+``sentences.txt``, ``lm_sentences.txt``
+    the two sets;
 ``manifest.json``
     pronunciations (from espeak-ng's rules) of the words the CMU dictionary lacks, and a
-    fingerprint of the sentences, so that :meth:`DomainModels.default` rebuilds the models when
-    the NLU corpus changes.
+    fingerprint of the NLU corpus (:func:`corpus_fingerprint`), so that
+    :meth:`DomainModels.default` rebuilds the models when the corpus changes.
 """
 
 from __future__ import annotations
@@ -38,10 +39,14 @@ log = logging.getLogger(__name__)
 
 #: Where the project keeps its speech data and models.
 DATA_DIR = Path(__file__).resolve().parents[3] / "data" / "speech"
-#: How many distinct grammar-generated sentences join the operator sentences. More cover more
-#: phrasings but slow the grammar search down (CPU real-time factor 0.03 with none, 0.08 with
-#: 300, 0.19 with 1000) and spread the n-gram model thinner.
-N_VARIANTS = 300
+#: How many distinct grammar-generated sentences join the operator sentences in the command
+#: grammar. More cover more phrasings but slow the grammar search down (CPU real-time factor 0.03
+#: with none, 0.08 with 300, 0.19 with 1000) and make commands easier to confuse.
+N_GRAMMAR_VARIANTS = 300
+#: ... and in the n-gram model. On the test voices, 300 variants gave 11.7 % WER on operator
+#: sentences and 42 % on unseen grammar sentences; 1500 gave 15.5 % and 17.9 %; 5000 14.3 % and
+#: 15.8 %. The grammar covers the operator sentences, so the n-gram model is made broad.
+N_LM_VARIANTS = 3000
 
 
 def operator_sentences() -> list[str]:
@@ -67,15 +72,24 @@ def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[st
     return list(out)
 
 
-def corpus_sentences(n_variants: int = N_VARIANTS, seed: int = 0) -> list[str]:
-    """The domain's sentences: the operator sentences, then ``n_variants`` grammar variants."""
+def corpus_sentences(n_variants: int = N_GRAMMAR_VARIANTS, seed: int = 0) -> list[str]:
+    """The domain's sentences: the operator sentences, then ``n_variants`` grammar variants
+    (the first of a larger sample are those of a smaller one)."""
     ops = operator_sentences()
     return ops + variant_sentences(n_variants, seed, exclude=ops)
 
 
-def fingerprint(sentences: list[str]) -> str:
-    """SHA-256 of the sentences, to tell whether built models are stale."""
-    return hashlib.sha256("\n".join(sentences).encode()).hexdigest()
+def corpus_fingerprint() -> str:
+    """SHA-256 of what the domain sentences are generated from: the source of the NLU corpus,
+    lexicon, grammar and template modules, and the sample sizes. Cheap to compute (generating
+    the sentences takes seconds), it tells whether built models are stale."""
+    import importlib
+
+    h = hashlib.sha256(f"{N_GRAMMAR_VARIANTS} {N_LM_VARIANTS}".encode())
+    for name in ("corpus", "lexicon", "nlu.grammar", "nlu.template"):
+        module = importlib.import_module(f"apprentice.dialogue.{name}")
+        h.update(Path(module.__file__).read_bytes())
+    return h.hexdigest()
 
 
 @dataclass(frozen=True)
@@ -101,7 +115,7 @@ class DomainModels:
         if not path.exists():
             raise FileNotFoundError(
                 f"no domain models in {self.directory}: build them with "
-                "DomainModels.build() (apprentice speech-bench --rebuild does)"
+                "DomainModels.default() (python -m apprentice.speech.train does)"
             )
         with open(path, encoding="utf-8") as fh:
             return json.load(fh)
@@ -111,29 +125,37 @@ class DomainModels:
         return dict(self.manifest["oov"])
 
     def language_model(self) -> WittenBellLM:
-        """The domain trigram model, fitted again from the stored sentences."""
-        return WittenBellLM(3).fit(s.split() for s in self.sentences())
+        """The domain trigram model, fitted again from the stored n-gram sentences."""
+        return WittenBellLM(3).fit(s.split() for s in self.sentences("lm"))
 
-    def sentences(self) -> list[str]:
-        """The sentences the models were built from (spoken form)."""
-        return (self.directory / "sentences.txt").read_text(encoding="utf-8").splitlines()
+    def sentences(self, which: str = "grammar") -> list[str]:
+        """The sentences (spoken form) of the grammar (``"grammar"``) or the n-gram model
+        (``"lm"``)."""
+        name = {"grammar": "sentences.txt", "lm": "lm_sentences.txt"}[which]
+        return (self.directory / name).read_text(encoding="utf-8").splitlines()
 
     @classmethod
-    def build(cls, directory: str | os.PathLike, sentences: list[str]) -> DomainModels:
-        """Write the grammar, language model and manifest for ``sentences`` (spoken form)."""
-        if not sentences:
-            raise ValueError("DomainModels.build needs at least one sentence")
+    def build(
+        cls, directory: str | os.PathLike, sentences: list[str], lm_sentences: list[str]
+    ) -> DomainModels:
+        """Write the grammar of ``sentences``, the language model of ``lm_sentences`` (both
+        spoken form) and the manifest."""
+        if not sentences or not lm_sentences:
+            raise ValueError("DomainModels.build needs at least one sentence for each model")
         models = cls(Path(directory))
         models.directory.mkdir(parents=True, exist_ok=True)
         tokens = [s.split() for s in sentences]
+        lm_tokens = [s.split() for s in lm_sentences]
         _write(models.directory / "sentences.txt", "\n".join(sentences) + "\n")
+        _write(models.directory / "lm_sentences.txt", "\n".join(lm_sentences) + "\n")
         _write(models.jsgf, sentences_to_jsgf(tokens))
-        WittenBellLM(3).fit(tokens).write_arpa(models.arpa)
-        vocabulary = {w for t in tokens for w in t}
+        WittenBellLM(3).fit(lm_tokens).write_arpa(models.arpa)
+        vocabulary = {w for t in tokens + lm_tokens for w in t}
         oov = out_of_vocabulary(vocabulary)
         manifest = {
-            "fingerprint": fingerprint(sentences),
+            "fingerprint": corpus_fingerprint(),
             "n_sentences": len(sentences),
+            "n_lm_sentences": len(lm_sentences),
             "n_words": len(vocabulary),
             "oov": oov,
         }
@@ -146,14 +168,17 @@ class DomainModels:
     def default(cls) -> DomainModels:
         """The project's models in ``data/speech/models``, rebuilt if the NLU corpus changed."""
         models = cls(DATA_DIR / "models")
-        sentences = corpus_sentences()
         try:
-            fresh = models.manifest["fingerprint"] == fingerprint(sentences)
+            fresh = models.manifest["fingerprint"] == corpus_fingerprint()
         except FileNotFoundError:
             fresh = False
         if not fresh:
             log.info("NLU corpus changed or models missing: rebuilding %s", models.directory)
-            models = cls.build(models.directory, sentences)
+            models = cls.build(
+                models.directory,
+                corpus_sentences(N_GRAMMAR_VARIANTS),
+                corpus_sentences(N_LM_VARIANTS),
+            )
         return models
 
 

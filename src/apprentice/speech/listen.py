@@ -18,9 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "converted (--strict refuses it); silence gives 'I did not hear anything'."
     )
     parser.add_argument("files", nargs="+", metavar="FILE.wav", help="recordings to recognise")
-    parser.add_argument("--search", choices=("grammar", "lm", "both"), default="both",
+    parser.add_argument("--search", choices=("grammar", "lm", "both"), default="grammar",
                         help="grammar, domain n-gram model, or both with their n-best lists "
-                             "merged (default both)")
+                             "merged (default grammar: see docs/speech.md)")
     parser.add_argument("--no-correct", action="store_true", help="skip the statistical corrector")
     parser.add_argument("--no-snap", action="store_true", help="skip snapping onto the domain")
     parser.add_argument("--strict", action="store_true",

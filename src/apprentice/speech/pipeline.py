@@ -21,7 +21,7 @@ from apprentice.speech.snap import Snapper
 log = logging.getLogger(__name__)
 
 #: The search the pipeline uses unless told otherwise (the benchmark says why).
-DEFAULT_SEARCH = "both"
+DEFAULT_SEARCH = "grammar"
 
 
 def corrector_path(search: str, directory: Path = DATA_DIR) -> Path:

@@ -1,0 +1,57 @@
+"""``apprentice say`` and ``apprentice listen`` end to end (real synthesiser and recogniser)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import soundfile as sf
+
+from apprentice.speech import listen, say
+from apprentice.speech.tts import ESPEAK_ENV
+
+
+def _args(module, argv):
+    parser = argparse.ArgumentParser()
+    module.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def test_say_writes_a_wav(tmp_path):
+    out = tmp_path / "hello.wav"
+    assert say.run(_args(say, ["hello", "operator", "--out", str(out), "--voice", "en-gb+f2"])) == 0
+    assert sf.info(out).duration > 0.5
+
+
+def test_say_without_espeak_names_the_package(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv(ESPEAK_ENV, str(tmp_path / "missing-espeak-ng"))
+    assert say.run(_args(say, ["hello", "--out", str(tmp_path / "x.wav")])) == 2
+    assert "apt-get install espeak-ng" in capsys.readouterr().err
+
+
+def test_say_rejects_bad_voice_settings(tmp_path, capsys):
+    assert say.run(_args(say, ["hello", "--speed", "5", "--out", str(tmp_path / "x.wav")])) == 2
+    assert "speed" in capsys.readouterr().err
+
+
+def test_listen_prints_nbest_correction_and_frame(tmp_path, synth, capsys):
+    wav = tmp_path / "cmd.wav"
+    synth.to_wav("use point glue", wav)
+    silent = tmp_path / "silent.wav"
+    sf.write(silent, np.zeros(16000, np.float32), 16000)
+    status = listen.run(_args(listen, [str(wav), str(silent), str(tmp_path / "missing.wav")]))
+    captured = capsys.readouterr()
+    assert status == 2 and "missing.wav" in captured.err
+    first, second = (json.loads(line) for line in captured.out.splitlines())
+    assert first["nbest"] and {"text", "score"} <= set(first["nbest"][0])
+    assert first["text"] == "use point glue"
+    assert first["frame"] == {"intent": "set_parameters", "slots": {"glue_type": "point"}}
+    assert second["message"] == "I did not hear anything" and second["frame"] is None
+
+
+def test_listen_strict_refuses_other_rates(tmp_path, synth, capsys):
+    wav = tmp_path / "cmd22k.wav"
+    synth.to_wav("stop", wav)  # espeak-ng writes 22050 Hz
+    assert listen.run(_args(listen, [str(wav), "--strict"])) == 2
+    assert "22050 Hz" in capsys.readouterr().err

@@ -1,0 +1,118 @@
+"""A spoken gluing session: recordings by voices never used in training are recognised,
+corrected and understood, the dialogue runs the gluing task, and the robot answers in WAV files."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import io
+
+import numpy as np
+import pytest
+
+from apprentice.dialogue import chat
+from apprentice.dialogue.session import Session, SessionConfig
+from apprentice.speech.chat_io import OUT_ENV, SpeechInput, SpeechOutput
+from apprentice.speech.tts import Voice, write_wav
+from apprentice.speech.voices import TEST_VOICES, Speaker, render
+
+#: The operator's side of the session, in the words of the operator sentences.
+SPOKEN_SCRIPT = [
+    "hello",
+    "take the bear",
+    "glue the head",
+    "use point glue",
+    "points five millimetres apart",
+    "set the speed to twenty five millimetres per second",
+    "start teaching mode",
+    "stop teaching",
+    "yes",
+    "yes",
+    "reteach the head",
+    "stop teaching",
+    "yes",
+    "yes",
+    "that is all",
+]
+
+
+@pytest.fixture(scope="module")
+def recordings(tmp_path_factory, synth):
+    """One WAV per line, the three unseen voices taking turns, with a room noise floor."""
+    directory = tmp_path_factory.mktemp("spoken")
+    rng = np.random.default_rng(7)
+    paths = []
+    for k, line in enumerate(SPOKEN_SCRIPT):
+        speaker = Speaker(Voice(TEST_VOICES[k % len(TEST_VOICES)], speed=160), 25.0, -3.0)
+        samples = render(line, speaker, synth, rng)
+        paths.append(write_wav(directory / f"{k:02d}.wav", samples, 16000))
+    return paths
+
+
+@pytest.mark.slow
+def test_spoken_gluing_session(recordings, tmp_path, capsys):
+    """The gluing task through speech: every recording is heard by the speech input, the
+    dialogue runs on the bus (waiting for the robot after each line, as an operator would), and
+    the robot's sentences are spoken into WAV files."""
+    source = SpeechInput(microphone=False)
+    heard = [source.hear(str(p)) for p in recordings]
+    right = sum(h == s for h, s in zip(heard, SPOKEN_SCRIPT, strict=True))
+    assert right >= len(SPOKEN_SCRIPT) - 2, heard
+    sink = SpeechOutput(out_dir=tmp_path / "robot")
+
+    async def main():
+        config = SessionConfig(models_dir=tmp_path / "models", time_scale=0.0)
+        async with Session(config) as session:
+            session.listeners.append(sink.say)
+            return await session.run_script([h for h in heard if h])
+
+    transcript = asyncio.run(main())
+    said = " ".join(t for who, t in transcript if who == "robot")
+    steps = ["Teaching mode is on", "I have learned to glue the bear", "Show me the head again",
+             "I have re-learned the head", "Goodbye"]  # fmt: skip
+    position = 0
+    for step in steps:
+        found = said.find(step, position)
+        assert found >= 0, f"missing (in order): {step!r}\n{transcript}"
+        position = found
+    spoken = sorted((tmp_path / "robot").glob("robot-*.wav"))
+    # every sentence after the greeting (said before the sink was attached) was spoken
+    assert len(spoken) == sum(who == "robot" for who, _ in transcript) - 1 > 10
+
+
+@pytest.mark.slow
+def test_chat_speech_command(recordings, tmp_path, monkeypatch, capsys):
+    """``apprentice chat --speech`` reads WAV paths from stdin and writes the robot's voice."""
+    first_and_last = [recordings[0], recordings[-1]]  # "hello", "that is all"
+    monkeypatch.setattr("sys.stdin", io.StringIO("".join(f"{p}\n" for p in first_and_last)))
+    monkeypatch.setenv(OUT_ENV, str(tmp_path / "robot"))
+    parser = argparse.ArgumentParser()
+    chat.add_arguments(parser)
+    args = parser.parse_args(["--speech", "--memory", "--models", str(tmp_path / "models"),
+                              "--time-scale", "0"])  # fmt: skip
+    assert chat.run(args) == 0
+    out = capsys.readouterr().out
+    assert "operator (heard): hello" in out and "Goodbye" in out
+    assert len(list((tmp_path / "robot").glob("robot-*.wav"))) == out.count("robot: ")
+
+
+def test_input_skips_unreadable_and_silent_recordings(tmp_path, capsys):
+    silent = write_wav(tmp_path / "silent.wav", np.zeros(16000, np.float32), 16000)
+    source = SpeechInput(paths=io.StringIO(f"{silent}\n{tmp_path / 'missing.wav'}\n# comment\n"),
+                         microphone=False)  # fmt: skip
+
+    async def collect():
+        return [line async for line in source.lines()]
+
+    assert asyncio.run(collect()) == []
+    out = capsys.readouterr().out
+    assert "I did not hear anything" in out and "cannot listen" in out
+
+
+def test_output_survives_a_missing_synthesiser(tmp_path, monkeypatch, capsys):
+    from apprentice.speech.tts import ESPEAK_ENV, Synthesiser
+
+    monkeypatch.setenv(ESPEAK_ENV, str(tmp_path / "no-espeak"))
+    sink = SpeechOutput(Synthesiser(), out_dir=tmp_path)
+    sink.say("Hello.")  # logs the error, does not raise
+    assert "robot: Hello." in capsys.readouterr().out
