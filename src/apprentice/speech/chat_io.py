@@ -69,6 +69,9 @@ class SpeechInput:
         self.microphone = (
             microphone_available() and self.paths.isatty() if microphone is None else microphone
         )
+        #: Recordings read from files are a script: the dialogue should let the robot finish
+        #: before the next line (a live microphone speaks whenever the operator does).
+        self.wait_for_robot = not self.microphone
 
     def hear(self, path: str) -> str | None:
         """The sentence understood from one recording, or None (with a message) if none."""
