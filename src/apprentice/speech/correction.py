@@ -19,8 +19,9 @@ n-best output against the reference sentences. This is that system, small:
 
    where :math:`P_{LM}` is the domain trigram model and :math:`k` the rank in the n-best list.
    The best-scoring output over the whole n-best list wins.
-5. **Tuning.** The weights are chosen by coordinate search on a held-out part of the training
-   utterances, minimising word errors.
+5. **Tuning.** A pseudo-count towards leaving each phrase unchanged (an identity prior that a
+   rewrite must out-count) and then the weights are chosen by coordinate search on a held-out
+   part of the training utterances, minimising word errors.
 """
 
 from __future__ import annotations
@@ -111,7 +112,9 @@ class Corrector:
     beam : int
         Partial hypotheses kept per source position.
     max_nbest : int
-        How many n-best entries are decoded.
+        How many n-best entries are decoded (and learned from).
+    identity_prior : float
+        Pseudo-count added to every source phrase's identity translation.
     seed : int
         Seed of the train/held-out split used for tuning.
     """
@@ -120,6 +123,7 @@ class Corrector:
     max_options: int = 6
     beam: int = 8
     max_nbest: int = 5
+    identity_prior: float = 0.0
     seed: int = 0
     weights: Weights = field(default_factory=Weights)
 
@@ -159,12 +163,18 @@ class Corrector:
         self._set_table(pair_counts)
 
     def _set_table(self, pair_counts) -> None:
-        tgt_totals: dict[tuple, int] = defaultdict(int)
-        for options in pair_counts.values():
+        tgt_totals: dict[tuple, float] = defaultdict(float)
+        for src, options in pair_counts.items():
+            tgt_totals[src] += self.identity_prior
             for tgt, k in options.items():
                 tgt_totals[tgt] += k
         table = {}
-        for src, options in pair_counts.items():
+        for src, counted in pair_counts.items():
+            # a Dirichlet prior towards leaving the phrase as it is: a rewrite must be seen more
+            # often than ``identity_prior`` times before it can beat the identity
+            options = dict(counted)
+            if self.identity_prior > 0:
+                options[src] = options.get(src, 0) + self.identity_prior
             total = sum(options.values())
             best = sorted(options.items(), key=lambda kv: -kv[1])[: self.max_options]
             table[src] = [
@@ -185,6 +195,16 @@ class Corrector:
             "rank": (0.0, 0.5, 1.5, 4.0),
         }
         best = self._errors(held)
+        for prior in (3.0, 10.0):  # the identity prior first: it reshapes the phrase table
+            old_prior = self.identity_prior
+            self.identity_prior = prior
+            self._set_table(self.counts_)
+            errors = self._errors(held)
+            if errors < best:
+                best = errors
+            else:
+                self.identity_prior = old_prior
+        self._set_table(self.counts_)
         for name, values in grid.items():
             for value in values:
                 old = getattr(self.weights, name)
@@ -194,7 +214,8 @@ class Corrector:
                     best = errors
                 else:
                     setattr(self.weights, name, old)
-        log.info("corrector weights %s: %d errors on %d held out", self.weights, best, len(held))
+        log.info("corrector identity prior %g, weights %s: %d errors on %d held out",
+                 self.identity_prior, self.weights, best, len(held))  # fmt: skip
 
     def _errors(self, held: Sequence[Example]) -> int:
         return sum(word_errors(self.correct(nb).text.split(), ref.split()) for nb, ref in held)
@@ -261,7 +282,7 @@ class Corrector:
         """Write the trained corrector (phrase counts, weights, language model) as JSON."""
         data = {
             "config": {k: getattr(self, k) for k in ("max_phrase", "max_options", "beam",
-                                                     "max_nbest", "seed")},
+                                                     "max_nbest", "identity_prior", "seed")},
             "weights": asdict(self.weights),
             "phrases": [[list(s), [[list(t), k] for t, k in o.items()]]
                         for s, o in self.counts_.items()],
