@@ -141,8 +141,10 @@ async def _interactive(config, source: InputSource, sink: OutputSink) -> None:
     session = Session(config)
     session.listeners.append(sink.say)
     async with session:
+        # a live operator can talk over the robot; lines read from files wait for its answers
+        wait = getattr(source, "wait_for_robot", False)
         async for line in source.lines():
-            await session.say(line, wait_for_robot=False)
+            await session.say(line, wait_for_robot=wait)
             if session.state == "finished":
                 break
         await session.settle()
