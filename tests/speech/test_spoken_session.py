@@ -82,9 +82,9 @@ def test_spoken_gluing_session(recordings, tmp_path, capsys):
 
 @pytest.mark.slow
 def test_chat_speech_command(recordings, tmp_path, monkeypatch, capsys):
-    """``apprentice chat --speech`` reads WAV paths from stdin and writes the robot's voice."""
-    first_and_last = [recordings[0], recordings[-1]]  # "hello", "that is all"
-    monkeypatch.setattr("sys.stdin", io.StringIO("".join(f"{p}\n" for p in first_and_last)))
+    """``apprentice chat --speech`` runs the whole gluing task from WAV paths on stdin, waiting
+    for the robot after each recording, and writes the robot's voice."""
+    monkeypatch.setattr("sys.stdin", io.StringIO("".join(f"{p}\n" for p in recordings)))
     monkeypatch.setenv(OUT_ENV, str(tmp_path / "robot"))
     parser = argparse.ArgumentParser()
     chat.add_arguments(parser)
@@ -92,7 +92,13 @@ def test_chat_speech_command(recordings, tmp_path, monkeypatch, capsys):
                               "--time-scale", "0"])  # fmt: skip
     assert chat.run(args) == 0
     out = capsys.readouterr().out
-    assert "operator (heard): hello" in out and "Goodbye" in out
+    assert "operator (heard): hello" in out
+    position = 0
+    for step in ("Teaching mode is on", "I have learned to glue the bear",
+                 "Show me the head again", "I have re-learned the head", "Goodbye"):
+        found = out.find(step, position)
+        assert found >= 0, f"missing (in order): {step!r}\n{out}"
+        position = found
     assert len(list((tmp_path / "robot").glob("robot-*.wav"))) == out.count("robot: ")
 
 
