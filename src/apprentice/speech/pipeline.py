@@ -23,6 +23,12 @@ log = logging.getLogger(__name__)
 #: The search the pipeline uses unless told otherwise (the benchmark says why).
 DEFAULT_SEARCH = "grammar"
 
+#: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
+STOP_WINDOW = 3
+#: Words a bare stop order is made of ("stop", "stop the robot now", "halt").
+STOP_WORDS = frozenset({"stop", "halt", "emergency", "the", "robot", "arm", "now", "please",
+                        "everything", "it", "immediately"})
+
 
 def corrector_path(search: str, directory: Path = DATA_DIR) -> Path:
     """Where the trained corrector for ``search`` lives."""
@@ -89,6 +95,11 @@ class SpeechPipeline:
         Snap onto the nearest domain sentence when the NLU grammar does not accept the sentence.
     strict : bool
         Refuse audio that is not 16 kHz mono instead of converting it.
+    safe_stop : bool
+        Safety first: when one of the :data:`STOP_WINDOW` best hypotheses is a bare stop
+        order (only :data:`STOP_WORDS`, such as "stop" or "halt the robot") and the sentence
+        the corrector chose is not a stop, the stop order wins. A needless stop costs a
+        restart; a missed one can hurt ("stop" is confused with "slow" by the recogniser).
     models : DomainModels, optional
         Defaults to :meth:`DomainModels.default`.
     """
@@ -97,6 +108,7 @@ class SpeechPipeline:
     correct: bool = True
     snap: bool = True
     strict: bool = False
+    safe_stop: bool = True
     models: DomainModels | None = None
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
@@ -134,7 +146,20 @@ class SpeechPipeline:
         if not self.snap:
             return corrected, corrected, False
         s = self._part("snapper").snap(corrected)
+        if self.safe_stop:
+            stop = self._stop_order(nbest[:STOP_WINDOW])
+            if stop is not None and not self._is_stop(s.text):
+                log.info("heard a stop order among the best hypotheses (%r): stopping", stop)
+                return corrected, stop, s.snapped
         return corrected, s.text, s.snapped
+
+    def _is_stop(self, text: str) -> bool:
+        return self._part("nlu").parse(text).intent == "stop"
+
+    def _stop_order(self, hypotheses: list[str]) -> str | None:
+        """The first hypothesis that is a bare stop order, if any."""
+        bare = (h for h in hypotheses if h and set(h.split()) <= STOP_WORDS)
+        return next((h for h in bare if self._is_stop(h)), None)
 
     def understand(self, samples: np.ndarray, rate: int) -> Understanding:
         """Recognise, correct, snap and parse one utterance, shape (n,) or (n, channels)."""
