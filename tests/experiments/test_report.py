@@ -30,16 +30,6 @@ def test_write_results_turns_nan_into_null_and_arrays_into_lists(tmp_path):
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
 
 
-def test_write_atomic_keeps_the_old_file_when_writing_fails(tmp_path):
-    path = tmp_path / "report.md"
-    path.write_text("good")
-
-    with pytest.raises(TypeError):
-        report.write_atomic(path, 42)  # not text: fails while writing
-    assert path.read_text() == "good"
-    assert list(tmp_path.iterdir()) == [path]
-
-
 def test_render_report_contains_every_part():
     s = report.Section("k", "Title", "The claim.", "The verdict.", ["| t |"], ["f.png"],
                        {"x": 1}, ["A note."])

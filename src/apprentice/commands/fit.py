@@ -14,13 +14,12 @@ from __future__ import annotations
 import argparse
 import csv
 import logging
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 import dmpplus
+from apprentice.fileio import save_figure
 
 logger = logging.getLogger(__name__)
 
@@ -109,19 +108,8 @@ def plot_reproduction(model, t, y, names, path) -> None:
     mse = dmpplus.mse(y, sim.y)
     fig.suptitle(f"{type(model).__name__} ({model.decay}, N = {model.n_kernels_}): MSE {mse:.3g}")
     fig.tight_layout()
-    _atomic_savefig(fig, Path(path))
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
-
-
-def _atomic_savefig(fig, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

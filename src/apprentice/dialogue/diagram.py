@@ -23,11 +23,11 @@ import logging
 import os
 import shutil
 import subprocess
-import tempfile
 from collections import defaultdict
 from pathlib import Path
 
 from apprentice.dialogue.states import CONFIGURE, START, STATES, STAY, TRANSITIONS
+from apprentice.fileio import replacing, save_figure, write_text_atomic
 
 __all__ = ["edges", "main", "to_dot", "transitions_markdown", "write"]
 
@@ -130,19 +130,10 @@ def transitions_markdown() -> str:
     return header + "\n".join(rows) + "\n"
 
 
-def _write_text(path: Path, text: str) -> None:
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp",
-                                     encoding="utf-8") as tmp:
-        tmp.write(text)
-    os.chmod(tmp.name, 0o644)
-    os.replace(tmp.name, path)
-
-
 def _render_dot(dot: str, out: Path, fmt: str) -> None:
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    subprocess.run(["dot", f"-T{fmt}", "-Gdpi=60" if fmt == "png" else "-Gdpi=72",
-                    "-o", str(tmp)], input=dot.encode(), check=True, timeout=60)
-    os.replace(tmp, out)
+    with replacing(out) as tmp:
+        subprocess.run(["dot", f"-T{fmt}", "-Gdpi=60" if fmt == "png" else "-Gdpi=72",
+                        "-o", str(tmp)], input=dot.encode(), check=True, timeout=60)
 
 
 def _render_matplotlib(directory: Path) -> None:
@@ -169,9 +160,7 @@ def _render_matplotlib(directory: Path) -> None:
     ax.set_axis_off()
     ax.set_title("dialogue manager states (drawn by matplotlib: Graphviz is not installed)")
     for fmt in ("svg", "png"):
-        tmp = directory / f"dialogue_states.tmp.{fmt}"
-        fig.savefig(tmp, format=fmt, dpi=100)
-        os.replace(tmp, directory / f"dialogue_states.{fmt}")
+        save_figure(fig, directory / f"dialogue_states.{fmt}", format=fmt, dpi=100)
     plt.close(fig)
 
 
@@ -186,8 +175,8 @@ def write(directory: str | os.PathLike) -> list[Path]:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     dot = to_dot()
-    _write_text(directory / "dialogue_states.dot", dot)
-    _write_text(directory / "dialogue_transitions.md", transitions_markdown())
+    write_text_atomic(directory / "dialogue_states.dot", dot)
+    write_text_atomic(directory / "dialogue_transitions.md", transitions_markdown())
     if shutil.which("dot"):
         for fmt in ("svg", "png"):
             _render_dot(dot, directory / f"dialogue_states.{fmt}", fmt)

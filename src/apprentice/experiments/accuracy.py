@@ -22,6 +22,7 @@ from apprentice.experiments.methods import Method
 from apprentice.experiments.report import Section, fmt, md_table
 from apprentice.experiments.stats import paired_ratio, summary, wilcoxon_paired
 from apprentice.experiments.uji import Demo
+from apprentice.fileio import save_figure
 
 __all__ = [
     "ALMOST_IDENTICAL",
@@ -222,7 +223,7 @@ def box_plot(per_rate: dict[float, Sequence[Measurement]], path: Path) -> None:
         ax.grid(True, axis="y", alpha=0.3)
     axes[0][0].set_ylabel("MSE of position, eq. (7) [m$^2$] (whiskers 5-95 %)")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
@@ -397,7 +398,7 @@ def kernels_sweep_section(
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(out_dir / "mse_vs_kernels.png", dpi=120)
+    save_figure(fig, out_dir / "mse_vs_kernels.png", dpi=120)
     plt.close(fig)
     rows = [[labels[name]] + [medians[name][n] for n in n_values] for name in sweep]
     table = ("Median MSE [m²]\n\n"

@@ -23,6 +23,7 @@ from apprentice.experiments.joining import n_kernels_of
 from apprentice.experiments.report import Section, fmt, md_table
 from apprentice.experiments.stats import paired_ratio, summary, wilcoxon_paired
 from apprentice.experiments.uji import Demo
+from apprentice.fileio import save_figure
 
 __all__ = [
     "CLAIM",
@@ -293,7 +294,7 @@ def fig6(result: dict, fig: dict, path: Path) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig_.tight_layout()
-    fig_.savefig(path, dpi=120)
+    save_figure(fig_, path, dpi=120)
     plt.close(fig_)
 
 

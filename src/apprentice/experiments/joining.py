@@ -17,6 +17,7 @@ import dmpplus
 from apprentice.experiments.report import Section, fmt, md_table
 from apprentice.experiments.stats import paired_ratio, summary, wilcoxon_paired
 from apprentice.experiments.uji import Demo
+from apprentice.fileio import save_figure
 
 __all__ = [
     "CLAIM",
@@ -179,7 +180,7 @@ def fig3(result: dict, first: Demo, second: Demo, path: Path) -> None:
         ax.grid(True, alpha=0.3)
     axes[0][1].set_title(f"{result['n_kernels']} kernels (join and batch); junction at {tj:.2f} s")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 

@@ -13,6 +13,7 @@ import dmpplus
 from apprentice.experiments.report import Section, fmt, md_table
 from apprentice.experiments.stats import summary
 from apprentice.experiments.uji import Demo
+from apprentice.fileio import save_figure
 
 __all__ = ["CLAIM", "DEFAULT_PHIS", "MAX_KERNELS_PER_SAMPLE", "choose_n", "choosing_n_section"]
 
@@ -104,7 +105,7 @@ def choosing_n_section(picked: dict[float, dict[str, list]], out_dir: Path,
     ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(out_dir / "choosing_n.png", dpi=120)
+    save_figure(fig, out_dir / "choosing_n.png", dpi=120)
     plt.close(fig)
     rows = []
     for phi in phis:

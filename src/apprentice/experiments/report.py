@@ -9,14 +9,15 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Section", "fmt", "md_table", "render_report", "write_atomic", "write_results"]
+from apprentice.fileio import write_text_atomic
+
+__all__ = ["Section", "fmt", "md_table", "render_report", "write_results"]
 
 
 @dataclass
@@ -78,22 +79,6 @@ def md_table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
     return "\n".join(lines)
 
 
-def write_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; give it a normal file's mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def _jsonable(obj):
     if isinstance(obj, dict):
         return {str(k): _jsonable(v) for k, v in obj.items()}
@@ -113,7 +98,7 @@ def _jsonable(obj):
 
 def write_results(path: str | os.PathLike, results: dict) -> None:
     """Write ``results.json`` (NaN and inf become null)."""
-    write_atomic(path, json.dumps(_jsonable(results), indent=1, sort_keys=False) + "\n")
+    write_text_atomic(path, json.dumps(_jsonable(results), indent=1, sort_keys=False) + "\n")
 
 
 def render_report(title: str, preamble: Sequence[str], sections: Sequence[Section]) -> str:

@@ -30,8 +30,9 @@ import numpy as np
 
 from apprentice.experiments import accuracy, insertion, joining, kernels, speed
 from apprentice.experiments.methods import METHODS, available_methods
-from apprentice.experiments.report import Section, render_report, write_atomic, write_results
+from apprentice.experiments.report import Section, render_report, write_results
 from apprentice.experiments.uji import DEFAULT_RATE_HZ, load_uji, single_stroke_demos
+from apprentice.fileio import write_text_atomic
 
 __all__ = ["add_arguments", "run"]
 
@@ -234,7 +235,7 @@ def run(args: argparse.Namespace) -> int:
                **{s.key: {"title": s.title, "claim": s.claim, "verdict": s.verdict, **s.numbers}
                   for s in sections}}
     write_results(out / "results.json", results)
-    write_atomic(out / "report.md",
+    write_text_atomic(out / "report.md",
                  render_report("Reproducing DMP+ with linear decay on the UJI Pen Characters",
                                preamble, sections))
     failed = [s.key for s in sections if "error" in s.numbers]

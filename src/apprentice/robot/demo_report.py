@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import logging
-import os
 import time
 from pathlib import Path
 
@@ -11,6 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 import dmpplus
+from apprentice.fileio import save_figure, write_text_atomic
 from apprentice.robot.controller import TRACKING_TOLERANCE_MM, ExecutionResult
 from apprentice.robot.evaluation import InsertionComparison, insertion_vs_batch
 from apprentice.robot.figurines import FIGURINES, figurine
@@ -26,10 +26,7 @@ _NAMES = {"figurine_one": "bear", "figurine_two": "rabbit"}
 
 
 def _save(fig, path: Path) -> str:
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
-    return path.name
+    return save_figure(fig, path, dpi=110, bbox_inches="tight").name
 
 
 def plot_figurines(out: Path) -> str:
@@ -297,9 +294,7 @@ def write_report(
         render_s,
     )
     path = out / "report.md"
-    tmp = path.with_name(".report.md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    write_text_atomic(path, text)
     logger.info("wrote %s", path)
     return path
 

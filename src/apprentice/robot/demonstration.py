@@ -41,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from apprentice.fileio import write_text_atomic
+
 __all__ = ["JOINT_NAMES", "Demonstration"]
 
 logger = logging.getLogger(__name__)
@@ -174,7 +176,7 @@ class Demonstration:
         buffer.write(",".join(header) + "\n")
         np.savetxt(buffer, np.hstack(columns), delimiter=",", fmt="%.10g")
         path = Path(path)
-        _atomic_write_text(path, buffer.getvalue())
+        write_text_atomic(path, buffer.getvalue(), newline="")
         logger.info("wrote %r to %s", self, path)
         return path
 
@@ -407,18 +409,6 @@ class Demonstration:
         return cls(
             t=t, position=position, joints=joints, label=found_label if label is None else label
         )
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temp file in the same directory and a rename."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _replace_path(src: Path, dst: Path) -> None:

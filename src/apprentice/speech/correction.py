@@ -38,6 +38,7 @@ from dataclasses import asdict, dataclass, field
 import jellyfish
 from rapidfuzz.distance import Levenshtein
 
+from apprentice.fileio import write_text_atomic
 from apprentice.speech.align import align, word_errors
 from apprentice.speech.ngram import WittenBellLM
 
@@ -288,10 +289,7 @@ class Corrector:
                         for s, o in self.counts_.items()],
             "lm": self.lm_.to_dict(),
         }  # fmt: skip
-        tmp = f"{os.fspath(path)}.tmp"
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump(data, fh)
-        os.replace(tmp, path)
+        write_text_atomic(path, json.dumps(data))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Corrector:

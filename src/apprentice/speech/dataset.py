@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from apprentice.fileio import replacing
 from apprentice.speech.asr import Recogniser
 from apprentice.speech.domain import (
     N_GRAMMAR_VARIANTS,
@@ -120,13 +121,11 @@ def write_jsonl(records: Iterable[dict], path: str | os.PathLike) -> int:
     """Write records as JSON lines (atomically); returns how many."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
     n = 0
-    with open(tmp, "w", encoding="utf-8") as fh:
+    with replacing(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         for rec in records:
             fh.write(json.dumps(rec) + "\n")
             n += 1
-    os.replace(tmp, path)
     return n
 
 

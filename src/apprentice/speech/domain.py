@@ -30,6 +30,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+from apprentice.fileio import write_text_atomic as _write
 from apprentice.speech.g2p import out_of_vocabulary
 from apprentice.speech.jsgf import sentences_to_jsgf
 from apprentice.speech.ngram import WittenBellLM
@@ -182,7 +183,3 @@ class DomainModels:
         return models
 
 
-def _write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)

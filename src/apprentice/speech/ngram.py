@@ -21,6 +21,8 @@ import os
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 
+from apprentice.fileio import write_text_atomic
+
 BOS, EOS, UNK = "<s>", "</s>", "<unk>"
 
 
@@ -144,7 +146,4 @@ class WittenBellLM:
         for n, lines in enumerate(sections):
             out += ["", f"\\{n + 1}-grams:", *lines]
         out += ["", "\\end\\", ""]
-        tmp = f"{os.fspath(path)}.tmp"
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write("\n".join(out))
-        os.replace(tmp, path)
+        write_text_atomic(path, "\n".join(out))

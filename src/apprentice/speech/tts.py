@@ -18,12 +18,13 @@ import logging
 import os
 import shutil
 import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import soundfile as sf
+
+from apprentice.fileio import replacing
 
 log = logging.getLogger(__name__)
 
@@ -226,14 +227,9 @@ def write_wav(path: str | os.PathLike, samples: np.ndarray, rate: int) -> Path:
     """Write mono float samples, shape (n_samples,), as 16-bit PCM WAV via a temp file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".wav", dir=path.parent)
-    os.close(fd)
-    try:
-        sf.write(tmp, np.asarray(samples, dtype=np.float32), int(rate), subtype="PCM_16")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with replacing(path) as tmp:
+        sf.write(tmp, np.asarray(samples, dtype=np.float32), int(rate), subtype="PCM_16",
+                 format="WAV")
     return path
 
 
