@@ -398,16 +398,13 @@ class DialogueManager:
                   + ". Say 'stop' if you want me to stop.")
 
     def on_end_teaching(self, _):
-        try:
-            self.demo = self.skills.record(self.params.figurine)
-        except KeyError as exc:
-            self._say(f"I could not record a demonstration: {exc.args[0]}")
-            return STAY
-        self._ask(self.nlg.demonstration_received(self.demo.n_samples, self.demo.duration))
-        return "confirm_demonstration"
+        return self._record(self.params.figurine)
 
     def on_end_adapting(self, _):
-        label = f"{self.params.figurine}/{self.adapt_part}"
+        return self._record(f"{self.params.figurine}/{self.adapt_part}")
+
+    def _record(self, label: str):
+        """Take the demonstration ``label`` and ask whether to keep it."""
         try:
             self.demo = self.skills.record(label)
         except KeyError as exc:
