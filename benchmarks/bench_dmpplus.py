@@ -35,13 +35,18 @@ def curve(n_samples: int, duration: float = 1.0) -> tuple[np.ndarray, np.ndarray
     return t, np.c_[np.sin(np.pi * s) + 0.3 * s, s**2 * np.cos(3 * s)]
 
 
-def formulations(n_kernels: int) -> dict:
-    """Fresh, unfitted models of every formulation and installed peer."""
-    models = {
+def ours(n_kernels: int) -> dict:
+    """Fresh, unfitted models of this project's three formulations."""
+    return {
         "DMP+ linear": dmpplus.DMPPlus(n_kernels, decay="linear"),
         "DMP+ exponential": dmpplus.DMPPlus(n_kernels, decay="exponential"),
         "original DMP": dmpplus.ClassicDMP(n_kernels),
     }
+
+
+def formulations(n_kernels: int) -> dict:
+    """:func:`ours` and every installed peer library, unfitted."""
+    models = ours(n_kernels)
     for name, version in available_peers().items():
         if version is not None:
             models[f"{name} {version}"] = make_peer(name, n_kernels)
@@ -101,10 +106,8 @@ def accuracy_beside_peers() -> None:
         demos = []
     if demos:
         rows = []
-        for name in formulations(20):
-            errors = [
-                dmpplus.mse(d.y, formulations(20)[name].fit(d.t, d.y).rollout()) for d in demos
-            ]
+        for name, model in formulations(20).items():
+            errors = [dmpplus.mse(d.y, model.fit(d.t, d.y).rollout()) for d in demos]
             rows.append((name, f"{np.median(errors):.3e}"))
         print(f"\n4b. median MSE (m^2) on {len(demos)} UJI characters (1 cm), 20 kernels")
         print(table(rows, ("formulation", "median MSE")))
@@ -113,10 +116,7 @@ def accuracy_beside_peers() -> None:
         rows.append(
             (
                 n,
-                *(
-                    f"{dmpplus.mse(y, m.fit(t, y).rollout()):.2e}"
-                    for m in list(formulations(n).values())[:3]
-                ),
+                *(f"{dmpplus.mse(y, m.fit(t, y).rollout()):.2e}" for m in ours(n).values()),
             )
         )
     print("\n4c. MSE as N grows (the 200-sample curve): no floor from the integration scheme")
