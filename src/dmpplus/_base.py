@@ -107,7 +107,6 @@ class MovementPrimitive(ABC):
         t, y = as_trajectory(t, y)
         self.dt_ = float((t[-1] - t[0]) / (t.shape[0] - 1))
         self.n_samples_ = int(t.shape[0])
-        self.duration_ = self.dt_ * (self.n_samples_ - 1)
         self.n_dims_ = int(y.shape[1])
         check_sampling(self.dt_, self.gains)
         self.y0_ = y[0].copy()
@@ -122,6 +121,11 @@ class MovementPrimitive(ABC):
     @abstractmethod
     def _start_learning(self) -> None:
         """Lay the kernels out once the demonstration's length is known."""
+
+    @property
+    def duration_(self) -> float:
+        """Length of the reproduction by default, s: ``dt_ * (n_samples_ - 1)``."""
+        return self.dt_ * (self.n_samples_ - 1)
 
     def default_times(self, tau: float = 1.0) -> np.ndarray:
         """The demonstration's sample times stretched by ``tau``, shape (n_samples,)."""

@@ -40,7 +40,7 @@ _SCHEMA = {
             "goal_": 1,
             "yd0_": 1,
         },
-        ("phase_period_", "phase_start_", "dt_", "duration_", "n_samples_", "n_dims_"),
+        ("phase_period_", "phase_start_", "dt_", "n_samples_", "n_dims_"),
     ),
     "ClassicDMP": (
         ClassicDMP,
@@ -53,7 +53,7 @@ _SCHEMA = {
             "goal_": 1,
             "yd0_": 1,
         },
-        ("dt_", "duration_", "n_samples_", "n_dims_"),
+        ("dt_", "n_samples_", "n_dims_"),
     ),
 }
 

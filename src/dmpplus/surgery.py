@@ -334,7 +334,6 @@ def _relearn(
         goal_=np.asarray(goal, dtype=float).copy(),
         phase_period_=length,
         phase_start_=1.0,
-        duration_=length,
         n_samples_=int(y.shape[0]),
     )
     result.relearned_kernels_ = np.sort(rank[which])
@@ -352,7 +351,6 @@ def _with(model: DMPPlus, **attributes) -> DMPPlus:
         "goal_",
         "yd0_",
         "dt_",
-        "duration_",
         "n_samples_",
         "n_dims_",
         "phase_period_",
