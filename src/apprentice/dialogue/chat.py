@@ -23,7 +23,13 @@ __all__ = ["ConsoleInput", "InputSource", "OutputSink", "PrintSink", "add_argume
 
 @runtime_checkable
 class InputSource(Protocol):
-    """Where the operator's lines come from."""
+    """Where the operator's lines come from.
+
+    ``wait_for_robot``: whether each line waits for the robot's answer before the next is read
+    (lines from files do; a live operator may talk over the robot).
+    """
+
+    wait_for_robot: bool
 
     def lines(self) -> AsyncIterator[str]:
         """The operator's utterances, as they come (ends when the operator is done)."""
@@ -39,6 +45,8 @@ class OutputSink(Protocol):
 
 class ConsoleInput:
     """Lines typed on a terminal (or piped into stdin)."""
+
+    wait_for_robot = False  # a person at the keyboard may talk over the robot
 
     def __init__(self, stream: TextIO | None = None, prompt: str = "> "):
         self.stream = stream or sys.stdin
@@ -141,10 +149,8 @@ async def _interactive(config, source: InputSource, sink: OutputSink) -> None:
     session = Session(config)
     session.listeners.append(sink.say)
     async with session:
-        # a live operator can talk over the robot; lines read from files wait for its answers
-        wait = getattr(source, "wait_for_robot", False)
         async for line in source.lines():
-            await session.say(line, wait_for_robot=wait)
+            await session.say(line, wait_for_robot=source.wait_for_robot)
             if session.state == "finished":
                 break
         await session.settle()
