@@ -6,9 +6,6 @@ import pytest
 import dmpplus
 from apprentice.experiments import insertion
 
-needs_insert = pytest.mark.skipif(not hasattr(dmpplus, "insert"),
-                                  reason="dmpplus.insert has not landed yet")
-
 
 def test_edit_replaces_the_segment_and_keeps_the_step():
     t = np.arange(6) * 0.1
@@ -55,10 +52,8 @@ def test_uji_cases(demos):
         assert 0.25 <= np.linalg.norm(d.y[c["i2"]] - d.y[c["i1"]]) / chord <= 4
 
 
-@needs_insert
 @pytest.mark.parametrize("reference", ["learned", "demonstration"])
 def test_insert_case(reference):
-    import dmpplus
 
     fig = insertion.figurine()
     r = insertion.insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"], 30, 16,
@@ -75,7 +70,6 @@ def test_insert_case(reference):
         insertion.insert_case(fig["t"], fig["y"], 10, 20, fig["y_new"], 30, 16, reference="x")
 
 
-@needs_insert
 def test_insertion_section(demos, tmp_path):
     sec = insertion.insertion_section(list(demos), tmp_path, n_cases=8)
     assert sec.numbers["n_cases"] + sec.numbers["n_failed"] == 8

@@ -3,11 +3,7 @@
 import numpy as np
 import pytest
 
-import dmpplus
 from apprentice.experiments import joining, uji
-
-needs_join = pytest.mark.skipif(not hasattr(dmpplus, "join"),
-                                reason="dmpplus.join has not landed yet")
 
 
 def test_concatenate_starts_the_second_at_the_first_end():
@@ -48,7 +44,6 @@ def test_pick_pair_prefers_one_writer(demos):
         joining.pick_pair(demos, "a", "%")
 
 
-@needs_join
 def test_join_pair_is_comparable_to_batch(demos):
     r = joining.join_pair(demos[0], demos[1], n_kernels=10)
     assert r["y_join"].shape == r["y"].shape == r["y_batch"].shape
@@ -56,7 +51,6 @@ def test_join_pair_is_comparable_to_batch(demos):
     assert r["mse_join"] < 10 * r["mse_batch"] + 1e-9
 
 
-@needs_join
 def test_joining_section(demos, tmp_path):
     a_and_b = list(joining.pick_pair(uji.single_stroke_demos()))
     sec = joining.joining_section(a_and_b + list(demos), tmp_path, n_pairs=6)
