@@ -29,6 +29,18 @@ def test_grammar_recognises_a_command(recogniser, glue_head):
     assert result.to_dict()["nbest"][0]["text"] == "glue the head"
 
 
+def test_grammar_sentences_come_before_partial_paths(recogniser, models, synth):
+    # a short command: pocketsphinx's grammar n-best list then holds paths that stop inside
+    # the grammar, which must come after every sentence the grammar accepts
+    speaker = Speaker(Voice("en-gb+m3", speed=180), snr_db=20.0, gain_db=-3.0)
+    help_me = render("help", speaker, synth, np.random.default_rng(1))
+    nbest = [h.text for h in recogniser.recognise(help_me, 16000).nbest]
+    accepted = set(models.sentences("grammar"))
+    flags = [h in accepted for h in nbest]
+    assert any(flags) and not all(flags), nbest
+    assert flags == sorted(flags, reverse=True), nbest
+
+
 def test_language_model_search(recogniser, glue_head):
     result = recogniser.recognise(glue_head, 16000, search="lm")
     assert result.search == "lm"

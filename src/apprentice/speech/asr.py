@@ -33,6 +33,15 @@ log = logging.getLogger(__name__)
 SEARCHES = ("grammar", "lm", "both", "general")
 NOTHING_HEARD = "I did not hear anything"
 
+#: Decoder settings that differ from pocketsphinx's defaults (beam 1e-48, wbeam 7e-29, pbeam
+#: 1e-48, wip 0.65). Chosen on a development set of the *training* voices (the 55 operator
+#: sentences by the 8 training voices, new speeds, pitches and noise; 440 utterances, grammar
+#: search): the defaults prune the right sentence out of the lattice for 8 % of the utterances
+#: (n-best oracle 91.8 %); these beams give 95.2 % at 1.6x the decoding time (1e-80 everywhere
+#: gave 95.9 % at 8x), and the lower word insertion penalty raises the 1-best from 81.1 % to
+#: 84.1 %.
+DECODER_SETTINGS = {"beam": 1e-60, "wbeam": 1e-40, "pbeam": 1e-60, "wip": 0.2}
+
 
 @dataclass(frozen=True)
 class Hypothesis:
@@ -133,6 +142,7 @@ class Recogniser:
     seed: int = 0
     _decoder: object = field(default=None, init=False, repr=False)
     _searches: dict = field(default_factory=dict, init=False, repr=False)
+    _accepted: frozenset = field(default=frozenset(), init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._check_search(self.search)
@@ -160,7 +170,9 @@ class Recogniser:
             t0 = time.perf_counter()
             # pocketsphinx 5 cannot start without a search (lm=None crashes), so the decoder starts
             # with its general model (memory-mapped, cheap) as the "general" search.
-            self._decoder = Decoder(hmm=hmm, samprate=audio.TARGET_RATE, loglevel="FATAL")
+            self._decoder = Decoder(
+                hmm=hmm, samprate=audio.TARGET_RATE, loglevel="FATAL", **DECODER_SETTINGS
+            )
             for word, phones in self.models.extra_words().items():
                 self._decoder.add_word(word, phones, False)
             self._searches = {"general": self._decoder.current_search()}
@@ -210,8 +222,14 @@ class Recogniser:
         self._check_search(search)
         return Stream(self, search, live=True)
 
-    def _nbest(self, decoder) -> tuple[Hypothesis, ...]:
-        """Distinct hypotheses, best first (pocketsphinx repeats a string for each alignment)."""
+    def _nbest(self, decoder, search: str) -> tuple[Hypothesis, ...]:
+        """Distinct hypotheses, best first (pocketsphinx repeats a string for each alignment).
+
+        pocketsphinx's n-best list of a grammar search also holds paths that stop inside the
+        grammar ("do" for "do it again"); the sentences the grammar accepts come first, in their
+        order, and the partial ones after them (on the development set of the training voices
+        this took the 1-best from 84.1 % to 89.5 % sentence accuracy).
+        """
         best: dict[str, float] = {}
         for k, hyp in enumerate(decoder.nbest()):
             if len(best) >= self.n_best or k >= 20 * self.n_best:
@@ -224,7 +242,12 @@ class Recogniser:
         top = decoder.hyp()
         if top is not None and top.hypstr and top.hypstr not in best:
             best = {top.hypstr: math.log(top.score) if top.score > 0 else -math.inf, **best}
-        return tuple(Hypothesis(t, s) for t, s in best.items())[: self.n_best]
+        hypotheses = [Hypothesis(t, s) for t, s in best.items()][: self.n_best]
+        if search == "grammar":
+            if not self._accepted:
+                self._accepted = frozenset(self.models.sentences("grammar"))
+            hypotheses.sort(key=lambda h: h.text not in self._accepted)  # stable: keeps the order
+        return tuple(hypotheses)
 
 
 def merge_nbest(*lists: Sequence[Hypothesis], n: int = 10) -> tuple[Hypothesis, ...]:
@@ -255,7 +278,8 @@ class Stream:
         self._rec = recogniser
         self._search = search
         self._live = live
-        self._decoder = recogniser._activate("grammar" if search == "both" else search)
+        self._first_search = "grammar" if search == "both" else search
+        self._decoder = recogniser._activate(self._first_search)
         self._chunks: list[np.ndarray] = []
         self._pcm: list[bytes] = []
         # a recording starts from the same cepstral-mean prior and dither noise every time, so
@@ -297,13 +321,13 @@ class Stream:
         self._open = False
         nbest: tuple[Hypothesis, ...] = ()
         if not levels.silent:
-            nbest = self._rec._nbest(self._decoder)
+            nbest = self._rec._nbest(self._decoder, self._first_search)
             if self._search == "both":
                 decoder = self._rec._activate("lm")
                 decoder.start_utt()
                 decoder.process_raw(b"".join(self._pcm), False, True)
                 decoder.end_utt()
-                nbest = merge_nbest(nbest, self._rec._nbest(decoder), n=self._rec.n_best)
+                nbest = merge_nbest(nbest, self._rec._nbest(decoder, "lm"), n=self._rec.n_best)
         self._decode_s += time.perf_counter() - t0
         self._decode_cpu_s += time.process_time() - c0
         message = ""
