@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -46,6 +47,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument("--limit", type=int, default=0,
                         help="use only the first N test utterances (0 = all)")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                        help="processes speaking and decoding in parallel (default: one per CPU)")
+    parser.add_argument("--seed", type=int, default=1,
+                        help="draw of the test speakers' speeds, pitches and noise, and of the "
+                             "unseen sentences (default 1, the figures in docs/speech.md)")
     parser.add_argument("--no-dither-table", action="store_true",
                         help="skip the dither measurement")
 
@@ -145,7 +151,6 @@ def _print_table(results, rtf, kinds, file=sys.stdout) -> None:
 def run(args: argparse.Namespace) -> int:
     """Build the test set, decode it, and print the tables."""
     from apprentice.dialogue.nlu import NLU
-    from apprentice.speech.asr import Recogniser
     from apprentice.speech.dataset import read_jsonl, record, test_items, write_jsonl
     from apprentice.speech.domain import DomainModels
     from apprentice.speech.pipeline import SpeechPipeline
@@ -154,10 +159,10 @@ def run(args: argparse.Namespace) -> int:
     if args.records:
         records = read_jsonl(args.records)
     else:
-        items = test_items()
+        items = test_items(seed=args.seed)
         if args.limit:
             items = items[: args.limit]
-        records = list(record(items, Recogniser(models), ("grammar", "lm"), seed=1))
+        records = list(record(items, ("grammar", "lm"), models, seed=args.seed, jobs=args.jobs))
         if args.save:
             write_jsonl(records, args.save)
     nlu = NLU()

@@ -14,8 +14,11 @@ from __future__ import annotations
 
 import json
 import logging
+import multiprocessing
 import os
 from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,6 +30,7 @@ from apprentice.speech.asr import Recogniser
 from apprentice.speech.domain import (
     N_GRAMMAR_VARIANTS,
     N_LM_VARIANTS,
+    DomainModels,
     corpus_sentences,
     operator_sentences,
     variant_sentences,
@@ -74,31 +78,68 @@ def test_items(n_variants: int = 30, seed: int = 1) -> list[Item]:
     ]
 
 
+#: Utterances per work unit of :func:`record`; unit ``k``'s room noise is seeded by
+#: ``(seed, k)``, so the records do not depend on how many processes make them.
+CHUNK = 20
+
+
 def record(
     items: Sequence[Item],
-    recogniser: Recogniser,
     searches: Sequence[str],
-    synth: Synthesiser | None = None,
+    models: DomainModels | None = None,
     seed: int = 0,
+    jobs: int = 1,
     progress: bool = True,
 ) -> Iterator[dict]:
-    """Speak and decode ``items``; yields one JSON-ready record per item.
+    """Speak and decode ``items``; yields one JSON-ready record per item, in order.
 
     Parameters
     ----------
     items : sequence of Item
-    recogniser : Recogniser
     searches : sequence of str
         Recogniser searches to decode every utterance with.
-    synth : Synthesiser, optional
+    models : DomainModels, optional
+        Defaults to :meth:`DomainModels.default`.
     seed : int
         Seed of the room noise.
+    jobs : int
+        Worker processes (each loads its own synthesiser and recogniser).
     progress : bool
         Show a tqdm progress bar.
     """
-    synth = synth or Synthesiser()
+    if not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs must be a positive int, got {jobs!r}")
+    models = models or DomainModels.default()
+    units = [
+        (models, tuple(searches), items[i : i + CHUNK], (seed, i // CHUNK))
+        for i in range(0, len(items), CHUNK)
+    ]
+    bar = tqdm(total=len(items), desc="speak+decode", unit="utt", disable=not progress)
+    with ExitStack() as stack:
+        if jobs == 1:
+            results = map(_record_unit, units)
+        else:
+            context = multiprocessing.get_context("spawn")
+            pool = stack.enter_context(ProcessPoolExecutor(jobs, mp_context=context))
+            results = pool.map(_record_unit, units)
+        for records in results:
+            bar.update(len(records))
+            yield from records
+    bar.close()
+
+
+_WORKERS: dict[Path, tuple[Synthesiser, Recogniser]] = {}
+
+
+def _record_unit(unit) -> list[dict]:
+    """Records of one work unit of :func:`record` (runs in a worker process)."""
+    models, searches, items, seed = unit
+    if models.directory not in _WORKERS:
+        _WORKERS[models.directory] = (Synthesiser(), Recogniser(models))
+    synth, recogniser = _WORKERS[models.directory]
     rng = np.random.default_rng(seed)
-    for item in tqdm(items, desc="speak+decode", unit="utt", disable=not progress):
+    out = []
+    for item in items:
         samples = render(item.reference, item.speaker, synth, rng)
         rec = {
             "reference": item.reference,
@@ -114,7 +155,8 @@ def record(
                 "decode_s": round(result.decode_s, 4),
                 "cpu_s": round(result.decode_cpu_s, 4),
             }
-        yield rec
+        out.append(rec)
+    return out
 
 
 def write_jsonl(records: Iterable[dict], path: str | os.PathLike) -> int:

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import time
 from pathlib import Path
 
-from apprentice.speech.asr import Recogniser, merge_nbest
+from apprentice.speech.asr import merge_nbest
 from apprentice.speech.correction import Corrector
 from apprentice.speech.dataset import read_jsonl, record, training_items, write_jsonl
 from apprentice.speech.domain import DATA_DIR, DomainModels
@@ -50,7 +51,8 @@ def train_correctors(records: list[dict], models: DomainModels, directory: Path 
     for search in CORRECTED_SEARCHES:
         t0 = time.perf_counter()
         examples = [(nbest_texts(r, search), r["reference"]) for r in records]
-        corrector = Corrector().fit(examples, lm)
+        voices = [r["speaker"].split("/", 1)[0] for r in records]
+        corrector = Corrector().fit(examples, lm, groups=voices)
         corrector.save(corrector_path(search, directory))
         log.info("corrector for %r: %d phrases, trained in %.1f s", search,
                  len(corrector.table_), time.perf_counter() - t0)  # fmt: skip
@@ -67,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--generate", action="store_true",
                         help="speak and decode the training utterances first (slow)")  # fmt: skip
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                        help="processes speaking and decoding in parallel (default: one per CPU)")
     parser.add_argument("--out", type=Path, default=DATA_DIR, help="output directory")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
@@ -74,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     data = args.out / "train_nbest.jsonl"
     if args.generate:
         items = training_items()
-        n = write_jsonl(record(items, Recogniser(models), RECORDED_SEARCHES), data)
+        n = write_jsonl(record(items, RECORDED_SEARCHES, models, jobs=args.jobs), data)
         log.info("wrote %d records to %s", n, data)
     records = read_jsonl(data)
     train_correctors(records, models, args.out)
