@@ -62,8 +62,34 @@ def test_corrector_round_trip(lm, tmp_path):
     corrector.save(tmp_path / "c.json")
     again = Corrector.load(tmp_path / "c.json")
     assert again.weights == corrector.weights
+    assert again.learn_nbest == corrector.learn_nbest
     for nbest, _ in _examples()[:7]:
         assert again.correct(nbest) == corrector.correct(nbest)
+
+
+def test_counting_only_the_best_entries_keeps_phrases_apart(lm):
+    # "stop" and "stop teaching" are each other's runner-up: counted from every entry, each
+    # looks like a mishearing of the other
+    examples = [(["stop", "stop teaching"], "stop"), (["stop teaching", "stop"], "stop teaching")]
+    examples *= 5
+    deep = Corrector(learn_nbest=2).fit(examples, lm, tune=False)
+    shallow = Corrector(learn_nbest=1).fit(examples, lm, tune=False)
+    assert set(deep.counts_[("stop",)]) == {("stop",), ("stop", "teaching")}
+    assert shallow.counts_[("stop",)] == {("stop",): 10}  # also inside "stop teaching"
+    assert shallow.correct(["stop"]).text == "stop"
+
+
+def test_tuning_holds_out_whole_voices(lm):
+    examples = _examples()
+    voices = [f"voice{k % 10}" for k in range(len(examples))]
+    held = Corrector()._held_out(len(examples), voices)
+    held_voices = {voices[i] for i in held}
+    assert len(held_voices) == 2  # a fifth of the ten voices
+    assert held == {i for i, v in enumerate(voices) if v in held_voices}
+    corrector = Corrector().fit(examples, lm, groups=voices)
+    assert corrector.correct(["glue the had"]).text == "glue the head"
+    with pytest.raises(ValueError, match="one label per example: 3 labels, 35 examples"):
+        Corrector().fit(examples, lm, groups=voices[:3])
 
 
 def test_corrector_needs_examples(lm):

@@ -19,9 +19,10 @@ n-best output against the reference sentences. This is that system, small:
 
    where :math:`P_{LM}` is the domain trigram model and :math:`k` the rank in the n-best list.
    The best-scoring output over the whole n-best list wins.
-5. **Tuning.** A pseudo-count towards leaving each phrase unchanged (an identity prior that a
-   rewrite must out-count) and then the weights are chosen by coordinate search on a held-out
-   part of the training utterances, minimising word errors.
+5. **Tuning.** How many n-best entries per utterance the phrase pairs are counted from, a
+   pseudo-count towards leaving each phrase unchanged (an identity prior that a rewrite must
+   out-count), and then the weights are chosen by coordinate search on a held-out part of the
+   training utterances (whole voices, when the voices are given), minimising word errors.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import math
 import os
 import random
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from dataclasses import asdict, dataclass, field
 
 import jellyfish
@@ -113,7 +114,12 @@ class Corrector:
     beam : int
         Partial hypotheses kept per source position.
     max_nbest : int
-        How many n-best entries are decoded (and learned from).
+        How many n-best entries are decoded.
+    learn_nbest : int
+        How many n-best entries of each training utterance the phrase pairs are counted from
+        (tuned: 1, 2 or ``max_nbest``). The lower entries are mostly wrong by construction, so
+        counting them all makes every phrase look confusable with every other ("hello" heard
+        for "no", "stop", "help"...).
     identity_prior : float
         Pseudo-count added to every source phrase's identity translation.
     seed : int
@@ -124,12 +130,19 @@ class Corrector:
     max_options: int = 6
     beam: int = 8
     max_nbest: int = 5
+    learn_nbest: int = 5
     identity_prior: float = 0.0
     seed: int = 0
     weights: Weights = field(default_factory=Weights)
 
     # ------------------------------------------------------------------ training
-    def fit(self, examples: Sequence[Example], lm: WittenBellLM, tune: bool = True) -> Corrector:
+    def fit(
+        self,
+        examples: Sequence[Example],
+        lm: WittenBellLM,
+        tune: bool = True,
+        groups: Sequence[Hashable] | None = None,
+    ) -> Corrector:
         """Learn the phrase table from ``examples`` and tune the weights; returns self.
 
         Parameters
@@ -140,25 +153,48 @@ class Corrector:
             The domain language model.
         tune : bool
             Tune :attr:`weights` on a held-out fifth of the examples.
+        groups : sequence, optional
+            One label per example (the speaker's voice). When given, the held-out fifth is
+            made of whole groups, so that the weights are tuned, as the corrector is used, on
+            voices its phrase table has not heard: tuned on held-out utterances of the training
+            voices, the corrector trusts rewrites that only those voices need.
         """
         if not examples:
             raise ValueError("Corrector.fit needs at least one (n-best, reference) example")
+        if groups is not None and len(groups) != len(examples):
+            raise ValueError(
+                f"groups must give one label per example: {len(groups)} labels, "
+                f"{len(examples)} examples"
+            )
         self.lm_ = lm
-        order = list(range(len(examples)))
-        random.Random(self.seed).shuffle(order)
-        n_held = len(examples) // 5 if tune and len(examples) >= 20 else 0
-        held = [examples[i] for i in order[:n_held]]
-        self._count([examples[i] for i in order[n_held:]])
+        held_out = self._held_out(len(examples), groups) if tune else set()
+        held = [examples[i] for i in sorted(held_out)]
+        train = [x for i, x in enumerate(examples) if i not in held_out]
+        self._count(train)
         if held:
-            self._tune(held)
+            self._tune(held, train)
         self._count(examples)  # final table from every example
         return self
+
+    def _held_out(self, n: int, groups: Sequence[Hashable] | None) -> set[int]:
+        """Indices of the tuning examples: a fifth of them, or of the groups (none below 20)."""
+        rng = random.Random(self.seed)
+        if groups is None:
+            order = list(range(n))
+            rng.shuffle(order)
+            return set(order[: n // 5]) if n >= 20 else set()
+        labels = sorted(set(groups), key=str)
+        if len(labels) < 2:
+            return set()
+        rng.shuffle(labels)
+        chosen = set(labels[: max(1, len(labels) // 5)])
+        return {i for i, g in enumerate(groups) if g in chosen}
 
     def _count(self, examples: Sequence[Example]) -> None:
         pair_counts: dict[tuple, dict[tuple, int]] = defaultdict(lambda: defaultdict(int))
         for nbest, ref in examples:
             r = ref.split()
-            for hyp in list(nbest)[: self.max_nbest]:
+            for hyp in list(nbest)[: self.learn_nbest]:
                 for src, tgt in phrase_pairs(hyp.split(), r, self.max_phrase):
                     pair_counts[src][tgt] += 1
         self._set_table(pair_counts)
@@ -188,7 +224,7 @@ class Corrector:
         for w in self.vocabulary_:
             self._phonetic[jellyfish.metaphone(w)].append(w)
 
-    def _tune(self, held: Sequence[Example]) -> None:
+    def _tune(self, held: Sequence[Example], train: Sequence[Example]) -> None:
         grid = {
             "lm": (0.25, 0.5, 1.0, 2.0),
             "inverse": (0.0, 0.5, 1.0),
@@ -196,7 +232,18 @@ class Corrector:
             "rank": (0.0, 0.5, 1.5, 4.0),
         }
         best = self._errors(held)
-        for prior in (3.0, 10.0):  # the identity prior first: it reshapes the phrase table
+        # the shape of the phrase table first: how deep it is counted, then the identity prior
+        for depth in sorted({1, 2, self.max_nbest} - {self.learn_nbest}):
+            old_depth = self.learn_nbest
+            self.learn_nbest = depth
+            self._count(train)
+            errors = self._errors(held)
+            if errors < best:
+                best = errors
+            else:
+                self.learn_nbest = old_depth
+        self._count(train)
+        for prior in (3.0, 10.0):
             old_prior = self.identity_prior
             self.identity_prior = prior
             self._set_table(self.counts_)
@@ -215,8 +262,9 @@ class Corrector:
                     best = errors
                 else:
                     setattr(self.weights, name, old)
-        log.info("corrector identity prior %g, weights %s: %d errors on %d held out",
-                 self.identity_prior, self.weights, best, len(held))  # fmt: skip
+        log.info("corrector counted from the %d best, identity prior %g, weights %s: "
+                 "%d errors on %d held out", self.learn_nbest, self.identity_prior,
+                 self.weights, best, len(held))  # fmt: skip
 
     def _errors(self, held: Sequence[Example]) -> int:
         return sum(word_errors(self.correct(nb).text.split(), ref.split()) for nb, ref in held)
@@ -283,7 +331,8 @@ class Corrector:
         """Write the trained corrector (phrase counts, weights, language model) as JSON."""
         data = {
             "config": {k: getattr(self, k) for k in ("max_phrase", "max_options", "beam",
-                                                     "max_nbest", "identity_prior", "seed")},
+                                                     "max_nbest", "learn_nbest",
+                                                     "identity_prior", "seed")},
             "weights": asdict(self.weights),
             "phrases": [[list(s), [[list(t), k] for t, k in o.items()]]
                         for s, o in self.counts_.items()],
