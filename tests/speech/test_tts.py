@@ -83,3 +83,13 @@ def test_play_without_device_says_what_is_missing(synth):
             synth.play("hello")
     else:
         pytest.skip("a sound device exists here")
+
+
+def test_training_and_test_voices_share_no_variant():
+    from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES
+
+    def variant(name):
+        return name.split("+", 1)[1].lower()
+
+    assert not {variant(v) for v in TRAIN_VOICES} & {variant(v) for v in TEST_VOICES}
+    assert len(set(TRAIN_VOICES)) == len(TRAIN_VOICES)

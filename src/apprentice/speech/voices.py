@@ -14,10 +14,15 @@ from scipy.signal import lfilter
 from apprentice.speech import audio
 from apprentice.speech.tts import Synthesiser, Voice
 
-#: Accent + voice variant of the training speakers (espeak-ng ``-v``).
+#: Accent + voice variant of the training speakers (espeak-ng ``-v``): seven accents (American,
+#: New York, British, Received Pronunciation, West Midlands, Scottish, Caribbean), sixteen
+#: variants. (With the first eight alone the corrector reached 95.8 % intent+slot accuracy on the
+#: test voices; see docs/speech.md.)
 TRAIN_VOICES: tuple[str, ...] = (
     "en-us+m1", "en-us+f1", "en-us+m4", "en-gb+m2", "en-gb+f3",
     "en-gb-x-rp+m5", "en-029+f4", "en-gb-scotland+m6",
+    "en-us+klatt", "en-us+Mike", "en-us-nyc+Annie", "en-gb+Alex",
+    "en-gb-x-rp+m8", "en-gb-x-gbcwmd+Andy", "en-gb-x-gbcwmd+f1", "en-gb-scotland+f5",
 )  # fmt: skip
 #: Speakers never used in training.
 TEST_VOICES: tuple[str, ...] = ("en-us+f2", "en-gb+m3", "en-gb-x-gbclan+m7")
