@@ -282,7 +282,7 @@ class SkillEvent(Message):
     Attributes
     ----------
     skill : str
-        ``"teach"``, ``"adapt"``, ``"execute"``, ``"load"``, ``"stop"``.
+        ``"record"``, ``"teach"``, ``"adapt"``, ``"execute"``, ``"load"``, ``"stop"``.
     event : {"started", "progress", "done", "failed", "stopped"}
         What happened.
     task : str or None

@@ -357,7 +357,7 @@ class SkillOutcome:
     ok : bool
         Whether the skill did what was asked.
     skill : str
-        ``"teach"``, ``"adapt"``, ``"execute"``, ``"load"``, ``"stop"``.
+        ``"record"``, ``"teach"``, ``"adapt"``, ``"execute"``, ``"load"``, ``"stop"``.
     task : str or None
     message : str
         What went wrong, when ``ok`` is false.
@@ -505,16 +505,26 @@ class SkillServer:
         return [t.name for t in self.kb.learned_tasks()]
 
     # -- skills
-    def record(self, label: str) -> Demonstration:
-        """A demonstration from the source (``"figurine_one"`` or ``"figurine_one/head"``).
+    def record(self, label: str) -> SkillOutcome:
+        """Take a demonstration from the source (``"figurine_one"`` or ``"figurine_one/head"``).
 
-        Raises
-        ------
-        KeyError
-            If the source has none for ``label``.
+        Like the other skills it reports through SkillEvents and may run in a worker thread: a
+        kinaesthetic demonstration lasts as long as the operator guides the arm, and the bus
+        (the watchdog's view of the robot among it) must not wait for it.
+
+        Returns
+        -------
+        SkillOutcome
+            ``details["demonstration"]`` is the :class:`Demonstration`, with ``"samples"`` and
+            ``"duration_s"``; the outcome fails (with the source's message) when the source has
+            no demonstration for ``label``.
         """
-        self._event("teach", "progress", label, message="recording")
-        return self.demonstrations.record(label)
+        def work() -> SkillOutcome:
+            demonstration = self.demonstrations.record(label)
+            return SkillOutcome(True, "record", label, details={
+                "demonstration": demonstration, "samples": demonstration.n_samples,
+                "duration_s": demonstration.duration})
+        return self._guarded("record", label, work)
 
     def teach(self, task: str, demonstration: Demonstration,
               params: TaskParameters | None = None) -> SkillOutcome:

@@ -295,11 +295,39 @@ def test_loading_takes_a_moment(make):
     assert t.state == "fill_part"
 
 
+def test_the_demonstration_is_taken_while_the_dialogue_goes_on(make):
+    # a kinaesthetic recording runs in a worker thread like the other skills: the manager
+    # waits in "recording" and answers meanwhile
+    runner = Deferred()
+    t = make(runner=runner)
+    t("teach you the bear")
+    t("stop teaching")
+    assert t.state == "recording" and [c[0] for c in runner.calls] == ["record"]
+    assert "still taking your demonstration" in t("glue the head") and t.state == "recording"
+    assert "taking the demonstration" in t("what are you doing")
+    said = " ".join(runner.release(t.dm))
+    assert "I have recorded" in said and t.state == "confirm_demonstration"
+
+
+def test_a_failed_recording_goes_back_to_teaching(make):
+    runner = Deferred()
+    t = make(runner=runner)
+    t("teach you the bear")
+    t("stop teaching")
+    skill, _, args = runner.calls.popleft()
+    failing = t.dm.skills.record(f"{args[0]}_nowhere")  # a label the source does not have
+    assert not failing.ok
+    said = " ".join(t.dm.handle(SkillEvent(skill=skill, event="failed", task=failing.task)))
+    assert "I could not record a demonstration" in said and "nowhere" in said
+    assert t.state == "teaching"
+
+
 def test_learning_finished_after_a_stop_is_reported(make):
     runner = Deferred()
     t = make(runner=runner)
     t("teach you the bear")
     t("stop teaching")
+    assert "Shall I learn it?" in " ".join(runner.release(t.dm))  # the recording
     t("yes")
     assert t.state == "learning"
     assert "still learning" in t("glue the outline at 20 mm/s") and t.state == "learning"
@@ -346,7 +374,8 @@ def test_an_action_choosing_a_state_outside_its_row_is_an_error(make, monkeypatc
 
 
 def test_table_is_consistent():
-    assert 13 <= len(STATES) <= 16
+    # "about 13 states" (issue 5), plus one waiting state per skill that takes time
+    assert 13 <= len(STATES) <= 17
     for row in TRANSITIONS:
         assert hasattr(DialogueManager, f"on_{row.action}"), row.action
     # every state can be left, and every state but the start is entered by some row
@@ -354,6 +383,7 @@ def test_table_is_consistent():
     assert set(STATES) <= targets
     assert lookup("executing", "stop").action == "stop"
     assert lookup("teaching", "teach_stop").action == "end_teaching"
+    assert lookup("recording", "record_done").targets == ("confirm_demonstration",)
     with pytest.raises(ValueError, match="unknown state"):
         Transition(("nowhere",), ("stop",), "stop", ("stopped",))
 

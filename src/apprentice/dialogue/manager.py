@@ -60,6 +60,7 @@ _EXPECTED = {
     "executing": ["'stop'"],
     "teaching": ["'stop teaching' when you are done"],
     "adapting": ["'stop teaching' when you are done"],
+    "recording": ["a moment of patience"],
     "confirm_demonstration": ["yes to learn it", "no to show it again"],
     "loading": ["a moment of patience"],
     "learning": ["a moment of patience"],
@@ -80,6 +81,7 @@ _DOING = {
     "confirm": "I am waiting for your go-ahead.",
     "teaching": "I am in teaching mode, recording your demonstration.",
     "adapting": "I am recording the part you are re-teaching.",
+    "recording": "I am taking the demonstration you have just given me.",
     "confirm_demonstration": "I am waiting to know whether to learn your demonstration.",
     "learning": "I am learning from your demonstration.",
     "loading": "I am loading a learned task.",
@@ -393,7 +395,8 @@ class DialogueManager:
             self._say(f"I will use {self.nlg.noted(changes).rstrip('.').lower()} next time.")
 
     def on_busy(self, _):
-        doing = {"learning": "I am still learning", "loading": "I am still loading the task"}
+        doing = {"learning": "I am still learning", "loading": "I am still loading the task",
+                 "recording": "I am still taking your demonstration"}
         self._say(doing.get(self.state, "I am gluing right now")
                   + ". Say 'stop' if you want me to stop.")
 
@@ -404,14 +407,19 @@ class DialogueManager:
         return self._record(f"{self.params.figurine}/{self.adapt_part}")
 
     def _record(self, label: str):
-        """Take the demonstration ``label`` and ask whether to keep it."""
-        try:
-            self.demo = self.skills.record(label)
-        except KeyError as exc:
-            self._say(f"I could not record a demonstration: {exc.args[0]}")
-            return STAY
+        """Have the skill server take the demonstration ``label`` (in a worker thread)."""
+        self.runner("record", self.skills.record, label)
+        return "recording"
+
+    def on_recorded(self, outcome: SkillOutcome):
+        """Ask whether to keep the demonstration just taken."""
+        self.demo = outcome.details["demonstration"]
         self._ask(self.nlg.demonstration_received(self.demo.n_samples, self.demo.duration))
         return "confirm_demonstration"
+
+    def on_recording_failed(self, outcome: SkillOutcome):
+        self._say(f"I could not record a demonstration: {outcome.message}")
+        return "adapting" if self.demo_kind == "partial" else "teaching"
 
     def on_cancel_teaching(self, _):
         self.demo = self.demo_kind = None

@@ -42,6 +42,7 @@ STATES: dict[str, str] = {
     "executing": "the robot is gluing; only a stop (or an alarm) interrupts",
     "teaching": "teaching mode: the operator guides the arm along the whole path",
     "adapting": "partial re-teaching: the operator guides the arm along one part only",
+    "recording": "taking the demonstration the operator has just given (the arm's measurements)",
     "confirm_demonstration": "a demonstration was recorded; asking whether to learn it",
     "learning": "learning (or re-learning a part of) a task from the demonstration",
     "loading": "loading a learned task's model from the knowledge base",
@@ -113,12 +114,12 @@ TRANSITIONS: tuple[Transition, ...] = (
     _t("executing", "ask_recommendation", "recommend", STAY),
     _t(("teaching", "adapting"), ("set_parameters", "correct"), "note_for_next_time", STAY),
     # --- teaching: the whole path, then a part of it
-    _t("teaching", ("teach_stop", "finish", "affirm"), "end_teaching",
-       ("confirm_demonstration", "teaching")),
+    _t("teaching", ("teach_stop", "finish", "affirm"), "end_teaching", "recording"),
     _t("teaching", ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
     _t("teaching", "teach_start", "already_teaching", STAY),
-    _t("adapting", ("teach_stop", "finish", "affirm"), "end_adapting",
-       ("confirm_demonstration", "adapting")),
+    _t("adapting", ("teach_stop", "finish", "affirm"), "end_adapting", "recording"),
+    _t("recording", "record_done", "recorded", "confirm_demonstration"),
+    _t("recording", "record_failed", "recording_failed", ("teaching", "adapting")),
     _t("adapting", ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
     _t("confirm_demonstration", ("affirm", "accept_recommendation"), "learn_demonstration",
        "learning"),
@@ -130,7 +131,7 @@ TRANSITIONS: tuple[Transition, ...] = (
     # --- loading a learned model
     _t("loading", "load_done", "loaded", CONFIGURE),
     _t("loading", "load_failed", "load_failed", "choose_task"),
-    _t(("learning", "loading"), _COMMANDS, "busy", STAY),
+    _t(("recording", "learning", "loading"), _COMMANDS, "busy", STAY),
     # --- proposals and their answers
     _t("confirm", ("affirm", "execute"), "confirmed", ("executing", "teaching", *CONFIGURE)),
     _t("confirm", "deny", "what_to_change", STAY),
@@ -161,8 +162,9 @@ TRANSITIONS: tuple[Transition, ...] = (
     _t("*", "execute_stopped", "execution_stopped", "stopped"),
     _t("*", "execute_failed", "execution_failed", ("stopped", *CONFIGURE)),
     _t("*", ("help", "say_again", "status", "list_tasks", "thanks"), "inform", STAY),
-    _t("*", ("teach_done", "adapt_done", "load_done", "execute_done", "teach_failed",
-             "adapt_failed", "load_failed"), "late_outcome", STAY),
+    _t("*", ("record_done", "teach_done", "adapt_done", "load_done", "execute_done",
+             "record_failed", "teach_failed", "adapt_failed", "load_failed"), "late_outcome",
+       STAY),
     _t("*", "*", "not_understood", STAY),
 )
 
