@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import time
 
 import pytest
 
@@ -14,6 +15,7 @@ from apprentice.dialogue.nlu import parse
 from apprentice.dialogue.session import Session, SessionConfig
 from apprentice.knowledge import KnowledgeBase
 from apprentice.messages import Alarm, topics
+from apprentice.skills import RecordedDemonstrations
 
 SCRIPT = """\
 # configure, validate, teach (recorded demonstration), adapt, execute, stop, restart
@@ -103,6 +105,35 @@ def test_a_stop_pre_empts_what_is_queued(tmp_path):
             assert s.dialogue.manager.params.glue_type == "continuous"
             said = [t for who, t in s.transcript if who == "robot"]
             assert any("The robot stopped after" in t for t in said)
+    _run(main())
+
+
+class _SlowHand:
+    """A demonstration source whose operator takes ``seconds`` to guide the arm."""
+
+    def __init__(self, seconds: float):
+        self.inner, self.seconds = RecordedDemonstrations.synthetic(), seconds
+
+    def record(self, label):
+        time.sleep(self.seconds)
+        return self.inner.record(label)
+
+
+def test_the_bus_is_heard_while_a_demonstration_is_taken(tmp_path):
+    async def main():
+        config = SessionConfig(models_dir=tmp_path, demonstrations=_SlowHand(1.0))
+        async with Session(config) as s:
+            await s.run_script(["teach you the bear"])
+            await s.say("stop teaching", wait_for_robot=False)
+            await asyncio.sleep(0.2)
+            assert s.state == "recording"
+            # the operator asks something while the arm's recording is still being taken
+            await s.say("what are you doing", wait_for_robot=False)
+            await asyncio.sleep(0.2)
+            said = [t for who, t in s.transcript if who == "robot"]
+            assert s.state == "recording" and "taking the demonstration" in said[-1]
+            await s.settle()
+            assert s.state == "confirm_demonstration"
     _run(main())
 
 
