@@ -35,7 +35,7 @@ NOTHING_HEARD = "I did not hear anything"
 
 #: Decoder settings that differ from pocketsphinx's defaults (beam 1e-48, wbeam 7e-29, pbeam
 #: 1e-48, wip 0.65). Chosen on a development set of the *training* voices (the 55 operator
-#: sentences by the 8 training voices, new speeds, pitches and noise; 440 utterances, grammar
+#: sentences by the first 8 training voices, new speeds, pitches and noise; 440 utterances, grammar
 #: search): the defaults prune the right sentence out of the lattice for 8 % of the utterances
 #: (n-best oracle 91.8 %); these beams give 95.2 % at 1.6x the decoding time (1e-80 everywhere
 #: gave 95.9 % at 8x), and the lower word insertion penalty raises the 1-best from 81.1 % to

@@ -114,8 +114,10 @@ def record(
         (models, tuple(searches), items[i : i + CHUNK], (seed, i // CHUNK))
         for i in range(0, len(items), CHUNK)
     ]
-    bar = tqdm(total=len(items), desc="speak+decode", unit="utt", disable=not progress)
     with ExitStack() as stack:
+        bar = stack.enter_context(
+            tqdm(total=len(items), desc="speak+decode", unit="utt", disable=not progress)
+        )
         if jobs == 1:
             results = map(_record_unit, units)
         else:
@@ -125,7 +127,6 @@ def record(
         for records in results:
             bar.update(len(records))
             yield from records
-    bar.close()
 
 
 _WORKERS: dict[Path, tuple[Synthesiser, Recogniser]] = {}
