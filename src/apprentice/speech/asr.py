@@ -34,12 +34,10 @@ SEARCHES = ("grammar", "lm", "both", "general")
 NOTHING_HEARD = "I did not hear anything"
 
 #: Decoder settings that differ from pocketsphinx's defaults (beam 1e-48, wbeam 7e-29, pbeam
-#: 1e-48, wip 0.65). Chosen on a development set of the *training* voices (the 55 operator
-#: sentences by the first 8 training voices, new speeds, pitches and noise; 440 utterances, grammar
-#: search): the defaults prune the right sentence out of the lattice for 8 % of the utterances
-#: (n-best oracle 91.8 %); these beams give 95.2 % at 1.6x the decoding time (1e-80 everywhere
-#: gave 95.9 % at 8x), and the lower word insertion penalty raises the 1-best from 81.1 % to
-#: 84.1 %.
+#: 1e-48, wip 0.65): wider beams keep the spoken sentence in the lattice (pocketsphinx's defaults
+#: prune it out of the n-best list of one command in twelve) and a lower word insertion penalty
+#: favours the short commands. Chosen on a development set of the *training* voices, measured by
+#: ``benchmarks/bench_decoder.py`` (figures in docs/speech.md).
 DECODER_SETTINGS = {"beam": 1e-60, "wbeam": 1e-40, "pbeam": 1e-60, "wip": 0.2}
 
 
@@ -132,6 +130,11 @@ class Recogniser:
         Refuse audio that is not 16 kHz mono instead of converting it.
     seed : int
         Seed of the dither noise (recognition is then reproducible).
+    decoder_settings : dict
+        pocketsphinx options (:data:`DECODER_SETTINGS` by default; ``{}`` for its own defaults).
+    grammar_first : bool
+        Put the sentences the command grammar accepts before the partial paths in the n-best
+        list of a grammar search (see :meth:`_nbest`).
     """
 
     models: DomainModels | None = None
@@ -140,6 +143,8 @@ class Recogniser:
     dither_dbfs: float | None = -60.0
     strict: bool = False
     seed: int = 0
+    decoder_settings: dict = field(default_factory=lambda: dict(DECODER_SETTINGS))
+    grammar_first: bool = True
     _decoder: object = field(default=None, init=False, repr=False)
     _searches: dict = field(default_factory=dict, init=False, repr=False)
     _accepted: frozenset = field(default=frozenset(), init=False, repr=False)
@@ -171,7 +176,7 @@ class Recogniser:
             # pocketsphinx 5 cannot start without a search (lm=None crashes), so the decoder starts
             # with its general model (memory-mapped, cheap) as the "general" search.
             self._decoder = Decoder(
-                hmm=hmm, samprate=audio.TARGET_RATE, loglevel="FATAL", **DECODER_SETTINGS
+                hmm=hmm, samprate=audio.TARGET_RATE, loglevel="FATAL", **self.decoder_settings
             )
             for word, phones in self.models.extra_words().items():
                 self._decoder.add_word(word, phones, False)
@@ -226,9 +231,8 @@ class Recogniser:
         """Distinct hypotheses, best first (pocketsphinx repeats a string for each alignment).
 
         pocketsphinx's n-best list of a grammar search also holds paths that stop inside the
-        grammar ("do" for "do it again"); the sentences the grammar accepts come first, in their
-        order, and the partial ones after them (on the development set of the training voices
-        this took the 1-best from 84.1 % to 89.5 % sentence accuracy).
+        grammar ("do" for "do it again"); with :attr:`grammar_first` the sentences the grammar
+        accepts come first, in their order, and the partial ones after them.
         """
         best: dict[str, float] = {}
         for k, hyp in enumerate(decoder.nbest()):
@@ -243,7 +247,7 @@ class Recogniser:
         if top is not None and top.hypstr and top.hypstr not in best:
             best = {top.hypstr: math.log(top.score) if top.score > 0 else -math.inf, **best}
         hypotheses = [Hypothesis(t, s) for t, s in best.items()][: self.n_best]
-        if search == "grammar":
+        if search == "grammar" and self.grammar_first:
             if not self._accepted:
                 self._accepted = frozenset(self.models.sentences("grammar"))
             hypotheses.sort(key=lambda h: h.text not in self._accepted)  # stable: keeps the order
