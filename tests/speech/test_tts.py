@@ -93,3 +93,11 @@ def test_training_and_test_voices_share_no_variant():
 
     assert not {variant(v) for v in TRAIN_VOICES} & {variant(v) for v in TEST_VOICES}
     assert len(set(TRAIN_VOICES)) == len(TRAIN_VOICES)
+
+
+def test_a_speaker_label_names_its_voice():
+    from apprentice.speech.voices import Speaker, voice_of
+
+    speaker = Speaker(Voice("en-gb-x-rp+m5", speed=150, pitch=60), snr_db=22.4, gain_db=-3.0)
+    assert speaker.label == "en-gb-x-rp+m5/s150/p60/snr22"
+    assert voice_of(speaker.label) == "en-gb-x-rp+m5"

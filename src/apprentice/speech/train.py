@@ -23,6 +23,7 @@ from apprentice.speech.correction import Corrector
 from apprentice.speech.dataset import read_jsonl, record, training_items, write_jsonl
 from apprentice.speech.domain import DATA_DIR, DomainModels
 from apprentice.speech.pipeline import corrector_path
+from apprentice.speech.voices import voice_of
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +52,7 @@ def train_correctors(records: list[dict], models: DomainModels, directory: Path 
     for search in CORRECTED_SEARCHES:
         t0 = time.perf_counter()
         examples = [(nbest_texts(r, search), r["reference"]) for r in records]
-        voices = [r["speaker"].split("/", 1)[0] for r in records]
+        voices = [voice_of(r["speaker"]) for r in records]
         corrector = Corrector().fit(examples, lm, groups=voices)
         corrector.save(corrector_path(search, directory))
         log.info("corrector for %r: %d phrases, trained in %.1f s", search,

@@ -52,6 +52,12 @@ class Speaker:
         return f"{self.voice.label}/snr{self.snr_db:.0f}"
 
 
+def voice_of(label: str) -> str:
+    """The espeak-ng voice of a :attr:`Speaker.label` (``"en-gb+f3/s150/p60/snr22"`` ->
+    ``"en-gb+f3"``), as the data sets record speakers."""
+    return label.split("/", 1)[0]
+
+
 def draw_speakers(voices: tuple[str, ...], repetitions: int, seed: int) -> list[Speaker]:
     """``repetitions`` renditions of every voice, with speed 140-190 wpm, pitch 30-70,
     SNR 15-30 dB and gain -10..0 dB drawn from a seeded generator."""
