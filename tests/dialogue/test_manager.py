@@ -50,9 +50,10 @@ class Deferred:
     def __call__(self, skill, function, *args):
         self.calls.append((skill, function, args))
 
-    def release(self, dm: DialogueManager) -> list[str]:
+    def release(self, dm: DialogueManager, *other_args) -> list[str]:
+        """Run the oldest held skill (with ``other_args`` instead of its own, if given)."""
         skill, function, args = self.calls.popleft()
-        outcome = function(*args)
+        outcome = function(*(other_args or args))
         return dm.handle(SkillEvent(skill=skill, event=outcome.event, task=outcome.task))
 
 
@@ -295,13 +296,20 @@ def test_loading_takes_a_moment(make):
     assert t.state == "fill_part"
 
 
-def test_the_demonstration_is_taken_while_the_dialogue_goes_on(make):
-    # a kinaesthetic recording runs in a worker thread like the other skills: the manager
-    # waits in "recording" and answers meanwhile
+def _teaching_just_ended(make) -> tuple[Talk, Deferred]:
+    """The operator has guided the arm around the bear and said 'stop teaching'; the recording
+    is held by the runner."""
     runner = Deferred()
     t = make(runner=runner)
     t("teach you the bear")
     t("stop teaching")
+    return t, runner
+
+
+def test_the_demonstration_is_taken_while_the_dialogue_goes_on(make):
+    # a kinaesthetic recording runs in a worker thread like the other skills: the manager
+    # waits in "recording" and answers meanwhile
+    t, runner = _teaching_just_ended(make)
     assert t.state == "recording" and [c[0] for c in runner.calls] == ["record"]
     assert "still taking your demonstration" in t("glue the head") and t.state == "recording"
     assert "taking the demonstration" in t("what are you doing")
@@ -310,23 +318,14 @@ def test_the_demonstration_is_taken_while_the_dialogue_goes_on(make):
 
 
 def test_a_failed_recording_goes_back_to_teaching(make):
-    runner = Deferred()
-    t = make(runner=runner)
-    t("teach you the bear")
-    t("stop teaching")
-    skill, _, args = runner.calls.popleft()
-    failing = t.dm.skills.record(f"{args[0]}_nowhere")  # a label the source does not have
-    assert not failing.ok
-    said = " ".join(t.dm.handle(SkillEvent(skill=skill, event="failed", task=failing.task)))
+    t, runner = _teaching_just_ended(make)
+    said = " ".join(runner.release(t.dm, "figurine_nowhere"))  # a label the source lacks
     assert "I could not record a demonstration" in said and "nowhere" in said
     assert t.state == "teaching"
 
 
 def test_learning_finished_after_a_stop_is_reported(make):
-    runner = Deferred()
-    t = make(runner=runner)
-    t("teach you the bear")
-    t("stop teaching")
+    t, runner = _teaching_just_ended(make)
     assert "Shall I learn it?" in " ".join(runner.release(t.dm))  # the recording
     t("yes")
     assert t.state == "learning"
