@@ -4,8 +4,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-# System libraries: espeak-ng (speech synthesis), OSMesa (offscreen MuJoCo rendering), sox (audio tools).
-APT_PACKAGES=(espeak-ng libosmesa6 sox)
+# System libraries: espeak-ng (speech synthesis), OSMesa (offscreen MuJoCo rendering), sox (audio
+# tools), and sphinxtrain, sphinxbase-utils and pocketsphinx (the tools of speaker enrolment).
+APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")

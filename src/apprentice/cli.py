@@ -27,6 +27,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "listen": ("apprentice.speech.listen", "recognise a WAV file: n-best, correction and frame"),
     "say": ("apprentice.speech.say", "speak a sentence to a WAV file"),
     "speech-bench": ("apprentice.speech.bench", "benchmark recognition and correction"),
+    "enrol": ("apprentice.speech.enrol_cli", "make an operator's speaker transform from readings"),
 }
 
 

@@ -31,6 +31,9 @@ from apprentice.speech.domain import DomainModels
 log = logging.getLogger(__name__)
 
 SEARCHES = ("grammar", "lm", "both", "general")
+#: Suffix naming a search decoded with the speaker's enrolment transform (``"grammar+mllr"``)
+#: in data sets and corrector files.
+ENROLLED = "+mllr"
 NOTHING_HEARD = "I did not hear anything"
 
 #: Decoder settings that differ from pocketsphinx's defaults (beam 1e-48, wbeam 7e-29, pbeam
@@ -135,6 +138,9 @@ class Recogniser:
     grammar_first : bool
         Put the sentences the command grammar accepts before the partial paths in the n-best
         list of a grammar search (see :meth:`_nbest`).
+    mllr : path, optional
+        The operator's speaker transform (:func:`apprentice.speech.enrol.enrol`), applied to
+        the acoustic model's means.
     """
 
     models: DomainModels | None = None
@@ -145,6 +151,7 @@ class Recogniser:
     seed: int = 0
     decoder_settings: dict = field(default_factory=lambda: dict(DECODER_SETTINGS))
     grammar_first: bool = True
+    mllr: str | os.PathLike | None = None
     _decoder: object = field(default=None, init=False, repr=False)
     _searches: dict = field(default_factory=dict, init=False, repr=False)
     _accepted: frozenset = field(default=frozenset(), init=False, repr=False)
@@ -153,6 +160,10 @@ class Recogniser:
         self._check_search(self.search)
         if not isinstance(self.n_best, int) or self.n_best < 1:
             raise ValueError(f"n_best must be a positive int, got {self.n_best!r}")
+        if self.mllr is not None and not os.path.isfile(self.mllr):
+            raise FileNotFoundError(
+                f"speaker transform {self.mllr} not found: make one with 'apprentice enrol'"
+            )
         self._rng = np.random.default_rng(self.seed)
 
     @staticmethod
@@ -175,9 +186,9 @@ class Recogniser:
             t0 = time.perf_counter()
             # pocketsphinx 5 cannot start without a search (lm=None crashes), so the decoder starts
             # with its general model (memory-mapped, cheap) as the "general" search.
-            self._decoder = Decoder(
-                hmm=hmm, samprate=audio.TARGET_RATE, loglevel="FATAL", **self.decoder_settings
-            )
+            speaker = {"mllr": str(self.mllr)} if self.mllr is not None else {}
+            self._decoder = Decoder(hmm=hmm, samprate=audio.TARGET_RATE, loglevel="FATAL",
+                                    **self.decoder_settings, **speaker)  # fmt: skip
             for word, phones in self.models.extra_words().items():
                 self._decoder.add_word(word, phones, False)
             self._searches = {"general": self._decoder.current_search()}

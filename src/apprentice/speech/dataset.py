@@ -16,7 +16,7 @@ import json
 import logging
 import multiprocessing
 import os
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack
 from dataclasses import dataclass
@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from apprentice.fileio import replacing
-from apprentice.speech.asr import Recogniser
+from apprentice.speech.asr import ENROLLED, Recogniser
 from apprentice.speech.domain import (
     N_GRAMMAR_VARIANTS,
     N_LM_VARIANTS,
@@ -36,7 +36,14 @@ from apprentice.speech.domain import (
     variant_sentences,
 )
 from apprentice.speech.tts import Synthesiser
-from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES, Speaker, draw_speakers, render
+from apprentice.speech.voices import (
+    TEST_VOICES,
+    TRAIN_VOICES,
+    Speaker,
+    draw_speakers,
+    render,
+    voice_of,
+)
 
 log = logging.getLogger(__name__)
 
@@ -90,6 +97,7 @@ def record(
     seed: int = 0,
     jobs: int = 1,
     progress: bool = True,
+    transforms: Mapping[str, str] | None = None,
 ) -> Iterator[dict]:
     """Speak and decode ``items``; yields one JSON-ready record per item, in order.
 
@@ -97,7 +105,8 @@ def record(
     ----------
     items : sequence of Item
     searches : sequence of str
-        Recogniser searches to decode every utterance with.
+        Recogniser searches to decode every utterance with; ``"<search>+mllr"`` (see
+        :data:`ENROLLED`) decodes it with the speaker transform of its voice.
     models : DomainModels, optional
         Defaults to :meth:`DomainModels.default`.
     seed : int
@@ -106,12 +115,20 @@ def record(
         Worker processes (each loads its own synthesiser and recogniser).
     progress : bool
         Show a tqdm progress bar.
+    transforms : mapping of str to path, optional
+        Speaker transforms by voice (:func:`apprentice.speech.enrol.enrol`), needed for every
+        voice of ``items`` when a search is an enrolled one.
     """
     if not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs must be a positive int, got {jobs!r}")
     models = models or DomainModels.default()
+    transforms = {voice: str(path) for voice, path in (transforms or {}).items()}
+    if any(s.endswith(ENROLLED) for s in searches):
+        missing = {voice_of(item.speaker.label) for item in items} - transforms.keys()
+        if missing:
+            raise ValueError(f"enrolled searches need a speaker transform for {sorted(missing)}")
     units = [
-        (models, tuple(searches), items[i : i + CHUNK], (seed, i // CHUNK))
+        (models, tuple(searches), items[i : i + CHUNK], (seed, i // CHUNK), transforms)
         for i in range(0, len(items), CHUNK)
     ]
     with ExitStack() as stack:
@@ -129,15 +146,21 @@ def record(
             yield from records
 
 
-_WORKERS: dict[Path, tuple[Synthesiser, Recogniser]] = {}
+_WORKERS: dict[tuple[Path, str | None], tuple[Synthesiser, Recogniser]] = {}
+
+
+def _worker(models: DomainModels, mllr: str | None = None) -> tuple[Synthesiser, Recogniser]:
+    """This process's synthesiser and recogniser for ``models`` (and a speaker transform)."""
+    key = (models.directory, mllr)
+    if key not in _WORKERS:
+        _WORKERS[key] = (Synthesiser(), Recogniser(models, mllr=mllr))
+    return _WORKERS[key]
 
 
 def _record_unit(unit) -> list[dict]:
     """Records of one work unit of :func:`record` (runs in a worker process)."""
-    models, searches, items, seed = unit
-    if models.directory not in _WORKERS:
-        _WORKERS[models.directory] = (Synthesiser(), Recogniser(models))
-    synth, recogniser = _WORKERS[models.directory]
+    models, searches, items, seed, transforms = unit
+    synth, recogniser = _worker(models)
     rng = np.random.default_rng(seed)
     out = []
     for item in items:
@@ -149,9 +172,13 @@ def _record_unit(unit) -> list[dict]:
             "duration_s": round(samples.size / 16000, 3),
             "searches": {},
         }
-        for search in searches:
-            result = recogniser.recognise(samples, 16000, search=search)
-            rec["searches"][search] = {
+        for name in searches:
+            search = name.removesuffix(ENROLLED)
+            decoder = recogniser
+            if search != name:
+                decoder = _worker(models, transforms[voice_of(item.speaker.label)])[1]
+            result = decoder.recognise(samples, 16000, search=search)
+            rec["searches"][name] = {
                 "nbest": [[h.text, round(h.score, 3)] for h in result.nbest],
                 "decode_s": round(result.decode_s, 4),
                 "cpu_s": round(result.decode_cpu_s, 4),
