@@ -122,3 +122,16 @@ def test_output_survives_a_missing_synthesiser(tmp_path, monkeypatch, capsys):
     sink = SpeechOutput(Synthesiser(), out_dir=tmp_path)
     sink.say("Hello.")  # logs the error, does not raise
     assert "robot: Hello." in capsys.readouterr().out
+
+
+def test_chat_takes_the_operator_speaker_transform_with_speech_only(tmp_path, capsys):
+    from apprentice.speech.chat_io import input_source
+
+    parser = argparse.ArgumentParser()
+    chat.add_arguments(parser)
+    transform = str(tmp_path / "anna.mllr")
+    assert chat.run(parser.parse_args(["--speaker", transform, "--memory"])) == 2
+    assert "add --speech" in capsys.readouterr().err
+    source = input_source(parser.parse_args(["--speech", "--speaker", transform]))
+    assert source.pipeline.speaker == transform
+    assert source.pipeline._corrector_name() == "grammar+mllr"

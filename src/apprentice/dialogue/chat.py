@@ -102,6 +102,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "and print the transcript")
     source.add_argument("--speech", action="store_true",
                         help="spoken input and output (needs apprentice.speech.chat_io)")
+    parser.add_argument("--speaker", metavar="FILE.mllr",
+                        help="with --speech: the operator's speaker transform "
+                             "(made by 'apprentice enrol')")
     parser.add_argument("--store", metavar="DIR",
                         help="knowledge-base directory (default: the persistent default store)")
     parser.add_argument("--memory", action="store_true",
@@ -166,6 +169,8 @@ async def _scripted(config, lines: list[str]) -> list[tuple[str, str]]:
 def run(args: argparse.Namespace) -> int:
     """Run the chat; returns the exit status."""
     try:
+        if args.speaker and not args.speech:
+            raise ValueError("--speaker is the speaker transform of spoken input: add --speech")
         config = _config(args)
         if args.script:
             transcript = asyncio.run(_scripted(config, read_script(args.script)))

@@ -162,8 +162,8 @@ class SpeechOutput:
 
 
 def input_source(args) -> SpeechInput:
-    """The input source ``apprentice chat --speech`` uses."""
-    return SpeechInput()
+    """The input source ``apprentice chat --speech`` uses (with ``--speaker``'s transform)."""
+    return SpeechInput(SpeechPipeline(speaker=args.speaker))
 
 
 def output_sink(args) -> SpeechOutput:

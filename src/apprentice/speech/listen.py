@@ -25,6 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-snap", action="store_true", help="skip snapping onto the domain")
     parser.add_argument("--strict", action="store_true",
                         help="refuse audio that is not 16 kHz mono instead of converting it")
+    parser.add_argument("--speaker", metavar="FILE.mllr",
+                        help="the operator's speaker transform (made by 'apprentice enrol')")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,7 +34,8 @@ def run(args: argparse.Namespace) -> int:
     from apprentice.speech.pipeline import SpeechPipeline
 
     pipeline = SpeechPipeline(search=args.search, correct=not args.no_correct,
-                              snap=not args.no_snap, strict=args.strict)  # fmt: skip
+                              snap=not args.no_snap, strict=args.strict,
+                              speaker=args.speaker)  # fmt: skip
     status = 0
     for path in args.files:
         try:

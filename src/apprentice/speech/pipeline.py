@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from apprentice.speech.asr import Recogniser, Recognition
+from apprentice.speech.asr import ENROLLED, Recogniser, Recognition
 from apprentice.speech.correction import Corrector
 from apprentice.speech.domain import DATA_DIR, DomainModels
 from apprentice.speech.snap import Snapper
@@ -102,6 +102,12 @@ class SpeechPipeline:
         restart; a missed one can hurt ("stop" is confused with "slow" by the recogniser).
     models : DomainModels, optional
         Defaults to :meth:`DomainModels.default`.
+    speaker : path, optional
+        The operator's speaker transform from ``apprentice enrol``.
+    corrector : str, optional
+        Which trained corrector (``data/speech/corrector-NAME.json``): by default the search's
+        own, and for the grammar search with a speaker transform the one trained on enrolled
+        voices (``"grammar+mllr"``).
     """
 
     search: str = DEFAULT_SEARCH
@@ -110,6 +116,8 @@ class SpeechPipeline:
     strict: bool = False
     safe_stop: bool = True
     models: DomainModels | None = None
+    speaker: str | os.PathLike | None = None
+    corrector: str | None = None
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
     def _part(self, name: str):
@@ -117,9 +125,12 @@ class SpeechPipeline:
             if self.models is None:
                 self.models = DomainModels.default()
             if name == "recogniser":
-                self._parts[name] = Recogniser(self.models, search=self.search, strict=self.strict)
+                self._parts[name] = Recogniser(self.models, search=self.search,
+                                               strict=self.strict, mllr=self.speaker)  # fmt: skip
             elif name == "corrector":
-                self._parts[name] = load_corrector(self.search)
+                self._parts[name] = load_corrector(self._corrector_name())
+            elif name == "accepted":
+                self._parts[name] = frozenset(self.models.sentences())
             elif name == "nlu":
                 from apprentice.dialogue.nlu import NLU
 
@@ -130,6 +141,13 @@ class SpeechPipeline:
                     self.models.sentences(), accepts=lambda t: nlu.parse(t).source == "rules"
                 )
         return self._parts[name]
+
+    def _corrector_name(self) -> str:
+        if self.corrector:
+            return self.corrector
+        if self.speaker is not None and self.search == "grammar":
+            return self.search + ENROLLED
+        return self.search
 
     def post_process(self, nbest: list[str]) -> tuple[str, str, bool]:
         """Correct and snap an n-best list (texts, best first).
@@ -157,7 +175,12 @@ class SpeechPipeline:
         return self._part("nlu").parse(text).intent == "stop"
 
     def _stop_order(self, hypotheses: list[str]) -> str | None:
-        """The first hypothesis that is a bare stop order, if any."""
+        """The first hypothesis that is a bare stop order, if any. Of a grammar search only
+        the sentences the grammar accepts count: its n-best list also holds paths that stop
+        inside the grammar, and "stop the" is the start of "stop the learning", not an order."""
+        if self.search == "grammar":
+            accepted = self._part("accepted")
+            hypotheses = [h for h in hypotheses if h in accepted]
         bare = (h for h in hypotheses if h and set(h.split()) <= STOP_WORDS)
         return next((h for h in bare if self._is_stop(h)), None)
 

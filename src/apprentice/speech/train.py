@@ -7,6 +7,11 @@ Run as ``python -m apprentice.speech.train``::
 
 Writes into ``data/speech/``: ``models/`` (grammar, language model, added pronunciations),
 ``train_nbest.jsonl`` (one record per training utterance) and ``corrector-{search}.json``.
+
+``--generate`` also enrols every training voice (:func:`apprentice.speech.enrol.
+enrol_synthetic_voices`: the prompts read once, with a speed, pitch and noise drawn apart from
+the training utterances') and decodes each utterance a third time, by the grammar search with
+its voice's transform (``grammar+mllr``), for the corrector of enrolled operators.
 """
 
 from __future__ import annotations
@@ -15,21 +20,27 @@ import argparse
 import logging
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-from apprentice.speech.asr import merge_nbest
+from apprentice.speech.asr import ENROLLED, merge_nbest
 from apprentice.speech.correction import Corrector
 from apprentice.speech.dataset import read_jsonl, record, training_items, write_jsonl
 from apprentice.speech.domain import DATA_DIR, DomainModels
+from apprentice.speech.enrol import enrol_synthetic_voices
 from apprentice.speech.pipeline import corrector_path
-from apprentice.speech.voices import voice_of
+from apprentice.speech.voices import TRAIN_VOICES, voice_of
 
 log = logging.getLogger(__name__)
 
-#: The searches each utterance is decoded with (``both`` is merged from these two).
-RECORDED_SEARCHES = ("grammar", "lm")
-CORRECTED_SEARCHES = ("grammar", "lm", "both")
+#: The searches ``both`` is merged from.
+MERGED_SEARCHES = ("grammar", "lm")
+#: The searches each utterance is decoded with, and those a corrector is trained for.
+RECORDED_SEARCHES = (*MERGED_SEARCHES, "grammar" + ENROLLED)
+CORRECTED_SEARCHES = ("grammar", "lm", "both", "grammar" + ENROLLED)
+#: Draw of the training voices' speed, pitch and noise when they read the enrolment prompts.
+ENROLMENT_DRAW = 500
 
 
 def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
@@ -39,7 +50,7 @@ def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
 
         lists = [
             tuple(Hypothesis(t, s) for t, s in rec["searches"][x]["nbest"])
-            for x in RECORDED_SEARCHES
+            for x in MERGED_SEARCHES
         ]
         return [h.text for h in merge_nbest(*lists, n=n)]
     return [t for t, _ in rec["searches"][search]["nbest"]][:n]
@@ -79,7 +90,11 @@ def main(argv: list[str] | None = None) -> int:
     data = args.out / "train_nbest.jsonl"
     if args.generate:
         items = training_items()
-        n = write_jsonl(record(items, RECORDED_SEARCHES, models, jobs=args.jobs), data)
+        with tempfile.TemporaryDirectory(prefix="apprentice-train-") as tmp:
+            transforms = enrol_synthetic_voices(TRAIN_VOICES, Path(tmp), ENROLMENT_DRAW)
+            records = record(items, RECORDED_SEARCHES, models, jobs=args.jobs,
+                             transforms=transforms)  # fmt: skip
+            n = write_jsonl(records, data)
         log.info("wrote %d records to %s", n, data)
     records = read_jsonl(data)
     train_correctors(records, models, args.out)
