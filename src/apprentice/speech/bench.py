@@ -24,6 +24,7 @@ import json
 import logging
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,8 @@ __all__ = ["add_arguments", "run"]
 log = logging.getLogger(__name__)
 
 STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
+#: The grammar search with the speaker's enrolment transform (``--enrol``).
+ENROLLED_SEARCH = "grammar+mllr"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -54,6 +57,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "unseen sentences (default 1, the figures in docs/speech.md)")
     parser.add_argument("--no-dither-table", action="store_true",
                         help="skip the dither measurement")
+    parser.add_argument("--enrol", action="store_true",
+                        help="also enrol every test voice (it reads the enrolment prompts once, "
+                             "at another speed, pitch and noise) and decode its utterances again "
+                             "with its speaker transform (needs sphinxtrain; about a minute more)")
 
 
 def _frame_key(nlu, text: str) -> tuple:
@@ -137,12 +144,16 @@ def dither_table(n: int = 20) -> dict[str, dict[str, float]]:
 
 
 def _print_table(results, rtf, kinds, file=sys.stdout) -> None:
-    print(f"\n{'search':8s} {'stage':18s} {'WER %':>7s} {'sent %':>7s} {'int+slot %':>10s}"
+    w = max(8, *(len(k) for k in results))
+    print(f"\n{'search':{w}s} {'stage':18s} {'WER %':>7s} {'sent %':>7s} {'int+slot %':>10s}"
           f"   (n = {kinds})", file=file)  # fmt: skip
     for search, stages in results.items():
         for stage, m in stages.items():
-            print(f"{search:8s} {stage:18s} {100 * m['wer']:7.2f} {100 * m['sentence_acc']:7.1f} "
-                  f"{100 * m['intent_slot_acc']:10.1f}", file=file)  # fmt: skip
+            print(f"{search:{w}s} {stage:18s} {100 * m['wer']:7.2f} "
+                  f"{100 * m['sentence_acc']:7.1f} {100 * m['intent_slot_acc']:10.1f}",
+                  file=file)  # fmt: skip
+    if not rtf:
+        return
     print("\nreal-time factor (decoding time / audio time)", file=file)
     for search, r in rtf.items():
         print(f"{search:8s} CPU {r['cpu']:.3f}   wall {r['wall']:.3f}", file=file)
@@ -153,7 +164,9 @@ def run(args: argparse.Namespace) -> int:
     from apprentice.dialogue.nlu import NLU
     from apprentice.speech.dataset import read_jsonl, record, test_items, write_jsonl
     from apprentice.speech.domain import DomainModels
+    from apprentice.speech.enrol import enrol_synthetic_voices
     from apprentice.speech.pipeline import SpeechPipeline
+    from apprentice.speech.voices import TEST_VOICES
 
     models = DomainModels.default()
     if args.records:
@@ -162,7 +175,14 @@ def run(args: argparse.Namespace) -> int:
         items = test_items(seed=args.seed)
         if args.limit:
             items = items[: args.limit]
-        records = list(record(items, ("grammar", "lm"), models, seed=args.seed, jobs=args.jobs))
+        searches, transforms = ("grammar", "lm"), {}
+        with tempfile.TemporaryDirectory(prefix="apprentice-bench-") as tmp:
+            if args.enrol:
+                # the prompts are read with a speed, pitch and noise drawn apart from the test's
+                transforms = enrol_synthetic_voices(TEST_VOICES, Path(tmp), args.seed + 500)
+                searches += (ENROLLED_SEARCH,)
+            records = list(record(items, searches, models, seed=args.seed, jobs=args.jobs,
+                                  transforms=transforms))  # fmt: skip
         if args.save:
             write_jsonl(records, args.save)
     nlu = NLU()
@@ -183,6 +203,16 @@ def run(args: argparse.Namespace) -> int:
             print(f"\n-- {kind} sentences only --")
             _print_table({s: by_kind[s][kind] for s in by_kind}, {}, {kind: kinds[kind]})
     figures = {"all": results, "by_kind": by_kind, "rtf": rtf, "n": kinds}
+    operator = [r for r in records if r["kind"] == "operator"]
+    if operator and all(ENROLLED_SEARCH in r["searches"] for r in operator):
+        figures["enrolled"] = {
+            "not enrolled": evaluate(operator, "grammar", SpeechPipeline(models=models), nlu),
+            "enrolled": evaluate(operator, ENROLLED_SEARCH,
+                                 SpeechPipeline(models=models, corrector=ENROLLED_SEARCH), nlu),
+        }  # fmt: skip
+        print("\n-- operator sentences, grammar search: the same audio without and with "
+              "the speaker's enrolment transform --")
+        _print_table(figures["enrolled"], {}, {"operator": len(operator)})
     if not args.no_dither_table:
         figures["dither"] = dither_table()
         print("\nfront-end dither on clean speech framed by digital silence (WER %)")
