@@ -9,7 +9,8 @@ def pipeline():
 
 
 def test_a_bare_stop_among_the_best_hypotheses_wins(pipeline):
-    for nbest in (["slower", "go", "stop"], ["faster", "stop the robot"], ["glue the head", "stop"]):
+    lists = (["slower", "go", "stop"], ["faster", "stop the robot"], ["glue the head", "stop"])
+    for nbest in lists:
         _, final, _ = pipeline.post_process(nbest)
         assert pipeline._part("nlu").parse(final).intent == "stop", nbest
 
