@@ -81,7 +81,7 @@ def test_sendump_becomes_float_mixture_weights(tmp_path):
 
 
 def test_enrolment_writes_a_transform_the_recogniser_applies(tmp_path, readings, synth):
-    out = tmp_path / "operator.mllr"
+    out = tmp_path / "speakers" / "operator.mllr"  # the folder is made
     done = enrol(readings, out)
     assert done.path == out and done.n_recordings == 14 and done.audio_s > 20
     (streams,) = _read_mllr(out)  # one class

@@ -227,64 +227,78 @@ def enrol(
             )
         texts.append(text)
     tools = {name: find_tool(name) for name in TOOLS}
-    rng = np.random.default_rng(0)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="apprentice-enrol-") as tmp:
         work = Path(tmp)
-        (work / "wav").mkdir()
-        (work / "mfc").mkdir()
-        (work / "acc").mkdir()
-        hmm = training_model(work / "hmm")
-        # bw forces any audio through any transcript (its likelihoods hardly differ), so each
-        # recording is checked first: decoded with a grammar of the sentences read, its own
-        # sentence must be among the 10 best. The grammar's models also pronounce the words
-        # the CMU dictionary lacks.
+        # the grammar's models also pronounce the words the CMU dictionary lacks
         models = DomainModels.build(work / "check", texts, texts)
-        check = Recogniser(models, search="grammar", dither_dbfs=dither_dbfs)
-        ids, used, rejected, audio_s = [], [], [], 0.0
-        for k, (samples, rate, text) in enumerate(recordings):
-            try:
-                mono = audio.to_mono_16k(samples, rate)
-            except ValueError as exc:
-                raise EnrolmentError(f"recording {k + 1}: {exc}") from exc
-            if audio.levels(mono).silent:
-                raise EnrolmentError(f"recording {k + 1} ({text!r}) is silent or too short")
-            heard = [h.text for h in check.recognise(mono, audio.TARGET_RATE).nbest]
-            if text not in heard:
-                log.warning("recording %d left out: %r was heard as %r", k + 1, text,
-                            heard[0] if heard else "nothing")  # fmt: skip
-                rejected.append(k + 1)
-                continue
-            dithered = audio.dither(mono, dither_dbfs, rng)
-            write_wav(work / "wav" / f"u{k:03d}.wav", dithered, audio.TARGET_RATE)
-            ids.append(f"u{k:03d}")
-            used.append(text)
-            audio_s += mono.size / audio.TARGET_RATE
-        if len(ids) < MIN_RECORDINGS:
+        kept, rejected = _matching(recordings, Recogniser(models, dither_dbfs=dither_dbfs))
+        if len(kept) < MIN_RECORDINGS:
             raise EnrolmentError(
-                f"only {len(ids)} of {len(recordings)} recordings sound like their sentences "
+                f"only {len(kept)} of {len(recordings)} recordings sound like their sentences "
                 f"(at least {MIN_RECORDINGS} are needed); left out: {rejected}"
             )
-        (work / "ids").write_text("".join(i + "\n" for i in ids))
-        (work / "transcripts").write_text(
-            "".join(f"<s> {t} </s> ({i})\n" for t, i in zip(used, ids, strict=True))
-        )
-        (work / "dict").write_text(dictionary(used, models))
-        _run([tools["sphinx_fe"], "-argfile", str(hmm / "feat.params"), "-samprate", "16000",
-              "-c", str(work / "ids"), "-di", str(work / "wav"), "-do", str(work / "mfc"),
-              "-ei", "wav", "-eo", "mfc", "-mswav", "yes"])  # fmt: skip
-        params = _feature_params(hmm / "feat.params")
-        _run([tools["bw"], "-hmmdir", str(hmm), "-moddeffn", str(hmm / "mdef.txt"),
-                       "-ts2cbfn", ".ptm.", *params, "-dictfn", str(work / "dict"),
-                       "-fdictfn", str(hmm / "noisedict"), "-ctlfn", str(work / "ids"),
-                       "-lsnfn", str(work / "transcripts"), "-cepdir", str(work / "mfc"),
-                       "-accumdir", str(work / "acc")])  # fmt: skip
-        with replacing(Path(out)) as tmp_out:
-            _run([tools["mllr_solve"], "-meanfn", str(hmm / "means"),
-                  "-varfn", str(hmm / "variances"), "-outmllrfn", str(tmp_out),
-                  "-accumdir", str(work / "acc")])  # fmt: skip
+        rng = np.random.default_rng(0)
+        (work / "wav").mkdir()
+        for k, (mono, _) in enumerate(kept):
+            write_wav(work / "wav" / f"u{k:03d}.wav", audio.dither(mono, dither_dbfs, rng),
+                      audio.TARGET_RATE)  # fmt: skip
+        _estimate([text for _, text in kept], models, work, tools, out)
+    audio_s = sum(mono.size for mono, _ in kept) / audio.TARGET_RATE
     log.info("enrolled from %d of %d recordings (%.0f s): %s",
-             len(ids), len(recordings), audio_s, out)  # fmt: skip
-    return Enrolment(Path(out), len(recordings), tuple(rejected), audio_s)
+             len(kept), len(recordings), audio_s, out)  # fmt: skip
+    return Enrolment(out, len(recordings), tuple(rejected), audio_s)
+
+
+def _matching(recordings, check) -> tuple[list[tuple[np.ndarray, str]], list[int]]:
+    """The recordings, as 16 kHz mono, whose sentence is in their 10-best list when decoded
+    with a grammar of the sentences read (``check``), and the numbers (from 1) of the others.
+    ``bw`` forces any audio through any transcript, with likelihoods that hardly differ, so a
+    misread or a wrong file must be caught before."""
+    kept, rejected = [], []
+    for k, (samples, rate, text) in enumerate(recordings):
+        try:
+            mono = audio.to_mono_16k(samples, rate)
+        except ValueError as exc:
+            raise EnrolmentError(f"recording {k + 1}: {exc}") from exc
+        if audio.levels(mono).silent:
+            raise EnrolmentError(f"recording {k + 1} ({text!r}) is silent or too short")
+        heard = [h.text for h in check.recognise(mono, audio.TARGET_RATE).nbest]
+        if text in heard:
+            kept.append((mono, text))
+        else:
+            log.warning("recording %d left out: %r was heard as %r", k + 1, text,
+                        heard[0] if heard else "nothing")  # fmt: skip
+            rejected.append(k + 1)
+    return kept, rejected
+
+
+def _estimate(texts: list[str], models: DomainModels, work: Path, tools: dict[str, str],
+              out: Path) -> None:  # fmt: skip
+    """Features, Baum-Welch statistics and the MLLR transform of ``work/wav/uNNN.wav`` (one
+    per sentence of ``texts``), written to ``out`` only when every step succeeded."""
+    hmm = training_model(work / "hmm")
+    ids = [f"u{k:03d}" for k in range(len(texts))]
+    (work / "mfc").mkdir()
+    (work / "acc").mkdir()
+    (work / "ids").write_text("".join(i + "\n" for i in ids))
+    (work / "transcripts").write_text(
+        "".join(f"<s> {t} </s> ({i})\n" for t, i in zip(texts, ids, strict=True))
+    )
+    (work / "dict").write_text(dictionary(texts, models))
+    _run([tools["sphinx_fe"], "-argfile", str(hmm / "feat.params"), "-samprate", "16000",
+          "-c", str(work / "ids"), "-di", str(work / "wav"), "-do", str(work / "mfc"),
+          "-ei", "wav", "-eo", "mfc", "-mswav", "yes"])  # fmt: skip
+    _run([tools["bw"], "-hmmdir", str(hmm), "-moddeffn", str(hmm / "mdef.txt"),
+          "-ts2cbfn", ".ptm.", *_feature_params(hmm / "feat.params"),
+          "-dictfn", str(work / "dict"), "-fdictfn", str(hmm / "noisedict"),
+          "-ctlfn", str(work / "ids"), "-lsnfn", str(work / "transcripts"),
+          "-cepdir", str(work / "mfc"), "-accumdir", str(work / "acc")])  # fmt: skip
+    with replacing(out) as tmp_out:
+        _run([tools["mllr_solve"], "-meanfn", str(hmm / "means"),
+              "-varfn", str(hmm / "variances"), "-outmllrfn", str(tmp_out),
+              "-accumdir", str(work / "acc")])  # fmt: skip
 
 
 def enrol_synthetic_voices(voices: Sequence[str], directory: Path, seed: int) -> dict[str, Path]:
