@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import multiprocessing
 import os
 import sys
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from apprentice.speech.asr import ENROLLED, merge_nbest
@@ -56,20 +58,34 @@ def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
     return [t for t, _ in rec["searches"][search]["nbest"]][:n]
 
 
-def train_correctors(records: list[dict], models: DomainModels, directory: Path = DATA_DIR):
-    """Fit and save one corrector per search of :data:`CORRECTED_SEARCHES`; returns them."""
-    lm = models.language_model()
-    out = {}
-    for search in CORRECTED_SEARCHES:
-        t0 = time.perf_counter()
-        examples = [(nbest_texts(r, search), r["reference"]) for r in records]
-        voices = [voice_of(r["speaker"]) for r in records]
-        corrector = Corrector().fit(examples, lm, groups=voices)
-        corrector.save(corrector_path(search, directory))
-        log.info("corrector for %r: %d phrases, trained in %.1f s", search,
-                 len(corrector.table_), time.perf_counter() - t0)  # fmt: skip
-        out[search] = corrector
-    return out
+def train_correctors(
+    records: list[dict], models: DomainModels, directory: Path = DATA_DIR, jobs: int = 1
+) -> dict[str, Path]:
+    """Fit and save one corrector per search of :data:`CORRECTED_SEARCHES`, in ``jobs``
+    processes; returns where each was written."""
+    voices = [voice_of(r["speaker"]) for r in records]
+    tasks = [
+        (search, [(nbest_texts(r, search), r["reference"]) for r in records], voices,
+         models, corrector_path(search, directory))
+        for search in CORRECTED_SEARCHES
+    ]  # fmt: skip
+    if jobs == 1:
+        return dict(map(_fit_corrector, tasks))
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=context) as pool:
+        return dict(pool.map(_fit_corrector, tasks))
+
+
+def _fit_corrector(task) -> tuple[str, Path]:
+    """Fit and save one corrector (runs in a worker process of :func:`train_correctors`)."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    search, examples, voices, models, path = task
+    t0 = time.perf_counter()
+    corrector = Corrector().fit(examples, models.language_model(), groups=voices)
+    corrector.save(path)
+    log.info("corrector for %r: %d phrases, trained in %.1f s", search,
+             len(corrector.table_), time.perf_counter() - t0)  # fmt: skip
+    return search, path
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -97,7 +113,9 @@ def main(argv: list[str] | None = None) -> int:
             n = write_jsonl(records, data)
         log.info("wrote %d records to %s", n, data)
     records = read_jsonl(data)
-    train_correctors(records, models, args.out)
+    t0 = time.perf_counter()
+    train_correctors(records, models, args.out, jobs=args.jobs)
+    log.info("%d correctors trained in %.0f s", len(CORRECTED_SEARCHES), time.perf_counter() - t0)
     return 0
 
 
