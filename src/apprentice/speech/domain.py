@@ -82,14 +82,14 @@ def corpus_sentences(n_variants: int = N_GRAMMAR_VARIANTS, seed: int = 0) -> lis
 
 def corpus_fingerprint() -> str:
     """SHA-256 of what the domain models are made from: the source of the NLU corpus, lexicon,
-    grammar and template modules, of the JSGF and n-gram writers, and the sample sizes. Cheap
-    to compute (generating the sentences takes seconds), it tells whether built models are
-    stale."""
+    grammar and template modules, of the JSGF and n-gram writers and of the pronunciations,
+    and the sample sizes. Cheap to compute (generating the sentences takes seconds), it tells
+    whether built models are stale."""
     import importlib
 
     h = hashlib.sha256(f"{N_GRAMMAR_VARIANTS} {N_LM_VARIANTS}".encode())
     for name in ("dialogue.corpus", "dialogue.lexicon", "dialogue.nlu.grammar",
-                 "dialogue.nlu.template", "speech.jsgf", "speech.ngram"):
+                 "dialogue.nlu.template", "speech.jsgf", "speech.ngram", "speech.g2p"):
         module = importlib.import_module(f"apprentice.{name}")
         h.update(Path(module.__file__).read_bytes())
     return h.hexdigest()

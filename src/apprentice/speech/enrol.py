@@ -36,6 +36,7 @@ import numpy as np
 from apprentice.fileio import replacing
 from apprentice.speech import audio
 from apprentice.speech.domain import DomainModels, operator_sentences, variant_sentences
+from apprentice.speech.g2p import cmu_pronunciations
 from apprentice.speech.tts import write_wav
 
 log = logging.getLogger(__name__)
@@ -166,22 +167,17 @@ def training_model(directory: Path) -> Path:
 def dictionary(sentences: Sequence[str], models: DomainModels) -> str:
     """Pronunciation dictionary of the words of ``sentences``: the CMU dictionary's (with its
     alternatives), else those ``models`` added; :class:`EnrolmentError` names a word without."""
-    from pocketsphinx import get_model_path
-
     wanted = {w for s in sentences for w in s.split()}
-    entries: dict[str, list[str]] = {}
-    with open(get_model_path("en-us/cmudict-en-us.dict"), encoding="utf-8") as fh:
-        for line in fh:
-            head, _, phones = line.partition(" ")
-            if head.split("(")[0] in wanted:
-                entries.setdefault(head.split("(")[0], []).append(f"{head} {phones.strip()}")
+    entries = cmu_pronunciations(wanted)
     for word, phones in models.extra_words().items():
         if word in wanted and word not in entries:
-            entries[word] = [f"{word} {phones}"]
+            entries[word] = [phones]
     missing = sorted(wanted - entries.keys())
     if missing:
         raise EnrolmentError(f"no pronunciation for {', '.join(map(repr, missing))}")
-    return "".join(line + "\n" for word in sorted(entries) for line in entries[word])
+    return "".join(f"{word}{f'({k + 1})' if k else ''} {phones}\n"
+                   for word in sorted(entries)
+                   for k, phones in enumerate(entries[word]))  # fmt: skip
 
 
 def enrol(

@@ -74,6 +74,23 @@ def espeak_pronunciation(word: str, binary: str | None = None) -> str:
     return ipa_to_arpabet(proc.stdout.strip())
 
 
+def cmu_pronunciations(words: Iterable[str]) -> dict[str, list[str]]:
+    """The CMU dictionary's pronunciations of those of ``words`` it has: word -> ARPAbet
+    strings, the main one first (the dictionary's ``word(2)`` alternatives after it)."""
+    wanted = set(words)
+    path = get_model_path("en-us/cmudict-en-us.dict")
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"{path} is missing: pip install --force-reinstall pocketsphinx")
+    found: dict[str, list[str]] = {}
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            head, _, phones = line.partition(" ")
+            word = head.split("(")[0]
+            if word in wanted:
+                found.setdefault(word, []).append(phones.strip())
+    return found
+
+
 def out_of_vocabulary(words: Iterable[str], binary: str | None = None) -> dict[str, str]:
     """Pronunciations from espeak-ng's rules for those of ``words`` the CMU dictionary lacks.
 
@@ -82,13 +99,8 @@ def out_of_vocabulary(words: Iterable[str], binary: str | None = None) -> dict[s
     dict
         word -> ARPAbet string, only for the words missing from the dictionary.
     """
-    missing = set(words)
-    path = get_model_path("en-us/cmudict-en-us.dict")
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"{path} is missing: pip install --force-reinstall pocketsphinx")
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            missing.discard(line.partition(" ")[0])
+    words = set(words)
+    missing = words - cmu_pronunciations(words).keys()
     oov = {}
     for word in sorted(missing):
         oov[word] = espeak_pronunciation(word, binary)
