@@ -108,3 +108,21 @@ def test_word_error_rate():
     with pytest.raises(ValueError):
         word_error_rate([([], [])])
     assert math.isclose(word_error_rate([(["a", "b"], [])] + [(["x"], ["x"])]), 2.0)
+
+
+def test_stale_shipped_models_are_rebuilt_in_the_per_user_directory(tmp_path, monkeypatch):
+    import shutil
+
+    from apprentice.speech import domain
+
+    shipped = tmp_path / "data"
+    shutil.copytree(domain.DATA_DIR / "models", shipped / "models")
+    manifest = shipped / "models" / "manifest.json"
+    manifest.write_text(manifest.read_text().replace('"fingerprint": "', '"fingerprint": "old'))
+    before = {p.name: p.read_bytes() for p in (shipped / "models").iterdir()}
+    monkeypatch.setattr(domain, "DATA_DIR", shipped)
+    monkeypatch.setenv("APPRENTICE_HOME", str(tmp_path / "home"))
+    models = domain.DomainModels.default()
+    assert models.directory == tmp_path / "home" / "speech-models" and models.is_fresh()
+    assert {p.name: p.read_bytes() for p in (shipped / "models").iterdir()} == before
+    assert models.sentences() == domain.DomainModels(domain.DATA_DIR / "models").sentences()

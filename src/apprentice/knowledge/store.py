@@ -29,6 +29,7 @@ from typing import Any
 
 import pyoxigraph as ox
 
+from apprentice.home import default_home
 from apprentice.knowledge.backends import Backend, LocalBackend, RemoteBackend, SparqlError
 from apprentice.messages import Message, TaskParameters
 
@@ -64,18 +65,6 @@ ROBOT, TOOL, SUPPLY = f"{AP}iiwa14", f"{AP}glue_head", f"{AP}glue_cartridge"
 GLUE_TYPES = {"continuous": f"{AP}Continuous", "point": f"{AP}Point"}
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]{0,127}$")
-
-
-def default_home() -> Path:
-    """The per-user directory of the apprentice's data.
-
-    ``$APPRENTICE_HOME`` if set, else ``$XDG_DATA_HOME/apprentice``, else
-    ``~/.local/share/apprentice``. Never inside the source tree.
-    """
-    if os.environ.get("APPRENTICE_HOME"):
-        return Path(os.environ["APPRENTICE_HOME"]).expanduser()
-    base = os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share"
-    return Path(base).expanduser() / "apprentice"
 
 
 def default_store_path() -> Path:

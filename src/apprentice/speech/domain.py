@@ -16,8 +16,9 @@ it is not used.) From them :meth:`DomainModels.build` writes into one directory:
     the two sets;
 ``manifest.json``
     pronunciations (from espeak-ng's rules) of the words the CMU dictionary lacks, and a
-    fingerprint of the NLU corpus (:func:`corpus_fingerprint`), so that
-    :meth:`DomainModels.default` rebuilds the models when the corpus changes.
+    fingerprint of the NLU corpus (:func:`corpus_fingerprint`), so that stale models are
+    noticed and rebuilt (:meth:`DomainModels.at`; :meth:`DomainModels.default` rebuilds them in
+    the per-user directory, never in the project's data).
 """
 
 from __future__ import annotations
@@ -167,21 +168,41 @@ class DomainModels:
                  len(sentences), len(vocabulary), len(oov), models.directory)  # fmt: skip
         return models
 
-    @classmethod
-    def default(cls) -> DomainModels:
-        """The project's models in ``data/speech/models``, rebuilt if the NLU corpus changed."""
-        models = cls(DATA_DIR / "models")
+    def is_fresh(self) -> bool:
+        """Whether the models here were built from the NLU corpus as it is now."""
         try:
-            fresh = models.manifest["fingerprint"] == corpus_fingerprint()
+            return self.manifest["fingerprint"] == corpus_fingerprint()
         except FileNotFoundError:
-            fresh = False
-        if not fresh:
-            log.info("NLU corpus changed or models missing: rebuilding %s", models.directory)
+            return False
+
+    @classmethod
+    def at(cls, directory: str | os.PathLike) -> DomainModels:
+        """The models in ``directory``, built there first if they are missing or stale."""
+        models = cls(Path(directory))
+        if not models.is_fresh():
+            log.info("NLU corpus changed or models missing: building %s", models.directory)
             models = cls.build(
                 models.directory,
                 corpus_sentences(N_GRAMMAR_VARIANTS),
                 corpus_sentences(N_LM_VARIANTS),
             )
         return models
+
+    @classmethod
+    def default(cls) -> DomainModels:
+        """The project's models in ``data/speech/models``; when the NLU corpus has changed
+        since they were built, models rebuilt in the per-user directory instead
+        (``$APPRENTICE_HOME/speech-models``): the program does not write into its own data.
+        ``python -m apprentice.speech.train`` rebuilds the shipped ones."""
+        shipped = cls(DATA_DIR / "models")
+        if shipped.is_fresh():
+            return shipped
+        from apprentice.home import default_home
+
+        log.warning("the speech models in %s are older than the NLU corpus: using models "
+                    "rebuilt in the per-user directory; the correctors were trained with the "
+                    "old ones (python -m apprentice.speech.train --generate retrains them)",
+                    shipped.directory)  # fmt: skip
+        return cls.at(default_home() / "speech-models")
 
 

@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=DATA_DIR, help="output directory")
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
-    models = DomainModels.default()
+    models = DomainModels.at(args.out / "models")
     data = args.out / "train_nbest.jsonl"
     if args.generate:
         items = training_items()
