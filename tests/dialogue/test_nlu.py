@@ -161,6 +161,17 @@ def test_jsgf_has_a_public_rule_per_grammar_rule():
     assert text.count("(") == text.count(")") and text.count("[") == text.count("]")
 
 
+def test_jsgf_loads_in_pocketsphinx_and_accepts_spoken_commands(tmp_path):
+    from pocketsphinx import Jsgf, LogMath
+
+    path = tmp_path / "apprentice.jsgf"
+    path.write_text(jsgf())
+    grammar = Jsgf(str(path))  # a token pocketsphinx cannot read ("=") failed here
+    fsg = grammar.build_fsg(grammar.get_rule("apprentice.set_to"), LogMath(), 7.5)
+    assert fsg.accept("set the speed to twenty millimetres per second")
+    assert fsg.accept("the speed twenty millimetres per second")  # typed "the speed = 20 mm/s"
+
+
 def test_grammar_is_large_enough_and_consistent():
     assert len(RULES) >= 42
     assert {r.intent for r in RULES} == set(INTENTS)

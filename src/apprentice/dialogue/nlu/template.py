@@ -141,7 +141,8 @@ def _count(node) -> int:
 
 def _jsgf(node) -> str:
     if isinstance(node, Word):
-        return node.text
+        # a typed symbol such as "=" is not spoken (apprentice.speech.text drops it too)
+        return node.text if node.text.replace("'", "").isalnum() else "<NULL>"
     if isinstance(node, Slot):
         return f"<{node.name}>"
     if isinstance(node, Seq):
