@@ -154,7 +154,6 @@ class Recogniser:
     mllr: str | os.PathLike | None = None
     _decoder: object = field(default=None, init=False, repr=False)
     _searches: dict = field(default_factory=dict, init=False, repr=False)
-    _accepted: frozenset = field(default=frozenset(), init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._check_search(self.search)
@@ -259,9 +258,8 @@ class Recogniser:
             best = {top.hypstr: math.log(top.score) if top.score > 0 else -math.inf, **best}
         hypotheses = [Hypothesis(t, s) for t, s in best.items()][: self.n_best]
         if search == "grammar" and self.grammar_first:
-            if not self._accepted:
-                self._accepted = frozenset(self.models.sentences("grammar"))
-            hypotheses.sort(key=lambda h: h.text not in self._accepted)  # stable: keeps the order
+            accepted = self.models.accepted
+            hypotheses.sort(key=lambda h: h.text not in accepted)  # stable: keeps the order
         return tuple(hypotheses)
 
 

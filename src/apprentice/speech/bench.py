@@ -34,8 +34,6 @@ __all__ = ["add_arguments", "run"]
 log = logging.getLogger(__name__)
 
 STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
-#: The grammar search with the speaker's enrolment transform (``--enrol``).
-ENROLLED_SEARCH = "grammar+mllr"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -162,12 +160,14 @@ def _print_table(results, rtf, kinds, file=sys.stdout) -> None:
 def run(args: argparse.Namespace) -> int:
     """Build the test set, decode it, and print the tables."""
     from apprentice.dialogue.nlu import NLU
+    from apprentice.speech.asr import ENROLLED
     from apprentice.speech.dataset import read_jsonl, record, test_items, write_jsonl
     from apprentice.speech.domain import DomainModels
     from apprentice.speech.enrol import enrol_synthetic_voices
     from apprentice.speech.pipeline import SpeechPipeline
     from apprentice.speech.voices import TEST_VOICES
 
+    enrolled_search = "grammar" + ENROLLED  # with each voice's speaker transform (--enrol)
     models = DomainModels.default()
     if args.records:
         records = read_jsonl(args.records)
@@ -180,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
             if args.enrol:
                 # the prompts are read with a speed, pitch and noise drawn apart from the test's
                 transforms = enrol_synthetic_voices(TEST_VOICES, Path(tmp), args.seed + 500)
-                searches += (ENROLLED_SEARCH,)
+                searches += (enrolled_search,)
             records = list(record(items, searches, models, seed=args.seed, jobs=args.jobs,
                                   transforms=transforms))  # fmt: skip
         if args.save:
@@ -204,11 +204,11 @@ def run(args: argparse.Namespace) -> int:
             _print_table({s: by_kind[s][kind] for s in by_kind}, {}, {kind: kinds[kind]})
     figures = {"all": results, "by_kind": by_kind, "rtf": rtf, "n": kinds}
     operator = [r for r in records if r["kind"] == "operator"]
-    if operator and all(ENROLLED_SEARCH in r["searches"] for r in operator):
+    if operator and all(enrolled_search in r["searches"] for r in operator):
         figures["enrolled"] = {
-            "not enrolled": evaluate(operator, "grammar", SpeechPipeline(models=models), nlu),
-            "enrolled": evaluate(operator, ENROLLED_SEARCH,
-                                 SpeechPipeline(models=models, corrector=ENROLLED_SEARCH), nlu),
+            "not enrolled": by_kind["grammar"]["operator"],  # the same records, evaluated above
+            "enrolled": evaluate(operator, enrolled_search,
+                                 SpeechPipeline(models=models, corrector=enrolled_search), nlu),
         }  # fmt: skip
         print("\n-- operator sentences, grammar search: the same audio without and with "
               "the speaker's enrolment transform --")

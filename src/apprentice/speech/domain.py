@@ -29,6 +29,7 @@ import logging
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 from apprentice.fileio import write_text_atomic as _write
@@ -131,6 +132,11 @@ class DomainModels:
     def language_model(self) -> WittenBellLM:
         """The domain trigram model, fitted again from the stored n-gram sentences."""
         return WittenBellLM(3).fit(s.split() for s in self.sentences("lm"))
+
+    @cached_property
+    def accepted(self) -> frozenset[str]:
+        """The sentences the command grammar accepts (read once)."""
+        return frozenset(self.sentences("grammar"))
 
     def sentences(self, which: str = "grammar") -> list[str]:
         """The sentences (spoken form) of the grammar (``"grammar"``) or the n-gram model

@@ -129,8 +129,6 @@ class SpeechPipeline:
                                                strict=self.strict, mllr=self.speaker)  # fmt: skip
             elif name == "corrector":
                 self._parts[name] = load_corrector(self._corrector_name())
-            elif name == "accepted":
-                self._parts[name] = frozenset(self.models.sentences())
             elif name == "nlu":
                 from apprentice.dialogue.nlu import NLU
 
@@ -178,9 +176,8 @@ class SpeechPipeline:
         """The first hypothesis that is a bare stop order, if any. Of a grammar search only
         the sentences the grammar accepts count: its n-best list also holds paths that stop
         inside the grammar, and "stop the" is the start of "stop the learning", not an order."""
-        if self.search == "grammar":
-            accepted = self._part("accepted")
-            hypotheses = [h for h in hypotheses if h in accepted]
+        if self.search == "grammar":  # (post_process has loaded the models with the snapper)
+            hypotheses = [h for h in hypotheses if h in self.models.accepted]
         bare = (h for h in hypotheses if h and set(h.split()) <= STOP_WORDS)
         return next((h for h in bare if self._is_stop(h)), None)
 

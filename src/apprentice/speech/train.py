@@ -72,13 +72,18 @@ def train_correctors(
     if jobs == 1:
         return dict(map(_fit_corrector, tasks))
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=context) as pool:
+    with ProcessPoolExecutor(min(jobs, len(tasks)), mp_context=context,
+                             initializer=_log_to_stderr) as pool:  # fmt: skip
         return dict(pool.map(_fit_corrector, tasks))
+
+
+def _log_to_stderr() -> None:
+    """How this command logs (in the main process, and in its workers, which start bare)."""
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
 
 
 def _fit_corrector(task) -> tuple[str, Path]:
     """Fit and save one corrector (runs in a worker process of :func:`train_correctors`)."""
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     search, examples, voices, models, path = task
     t0 = time.perf_counter()
     corrector = Corrector().fit(examples, models.language_model(), groups=voices)
@@ -101,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="processes speaking and decoding in parallel (default: one per CPU)")
     parser.add_argument("--out", type=Path, default=DATA_DIR, help="output directory")
     args = parser.parse_args(argv)
-    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    _log_to_stderr()
     models = DomainModels.at(args.out / "models")
     data = args.out / "train_nbest.jsonl"
     if args.generate:
