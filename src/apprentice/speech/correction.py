@@ -33,8 +33,9 @@ import math
 import os
 import random
 from collections import defaultdict
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import asdict, dataclass, field
+from functools import cache
 
 import jellyfish
 from rapidfuzz.distance import Levenshtein
@@ -267,7 +268,10 @@ class Corrector:
                  self.weights, best, len(held))  # fmt: skip
 
     def _errors(self, held: Sequence[Example]) -> int:
-        return sum(word_errors(self.correct(nb).text.split(), ref.split()) for nb, ref in held)
+        decode = cache(self._decode_text)  # the n-best lists of one sentence repeat hypotheses
+        return sum(
+            word_errors(self._best(nb, decode).text.split(), ref.split()) for nb, ref in held
+        )
 
     # ------------------------------------------------------------------ decoding
     def _candidates(self, src: tuple[str, ...]):
@@ -316,15 +320,23 @@ class Corrector:
         ]
         return max(final, key=lambda so: so[0]) if final else (-math.inf, [])
 
-    def correct(self, nbest: Sequence[str]) -> Correction:
-        """Correct an n-best list (texts, best first) into one sentence."""
+    def _decode_text(self, hyp: str) -> tuple[float, list[str]]:
+        return self._decode_one(hyp.split())
+
+    def _best(
+        self, nbest: Sequence[str], decode: Callable[[str], tuple[float, list[str]]]
+    ) -> Correction:
         best = Correction("", -1, -math.inf)
         for rank, hyp in enumerate(list(nbest)[: self.max_nbest]):
-            score, out = self._decode_one(hyp.split())
+            score, out = decode(hyp)
             score -= self.weights.rank * rank
             if score > best.score:
                 best = Correction(" ".join(out), rank, score)
         return best
+
+    def correct(self, nbest: Sequence[str]) -> Correction:
+        """Correct an n-best list (texts, best first) into one sentence."""
+        return self._best(nbest, self._decode_text)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | os.PathLike) -> None:
