@@ -5,8 +5,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # System libraries: espeak-ng (speech synthesis), OSMesa (offscreen MuJoCo rendering), sox (audio
-# tools), and sphinxtrain, sphinxbase-utils and pocketsphinx (the tools of speaker enrolment).
-APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx)
+# tools), sphinxtrain, sphinxbase-utils and pocketsphinx (the tools of speaker enrolment), and
+# PortAudio (microphone and loudspeaker, through ALSA).
+APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx libportaudio2)
 missing=()
 for pkg in "${APT_PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
@@ -31,7 +32,7 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
     # numpy are importable at build time, so install those first and build it without isolation.
     .venv/bin/python -m pip install -q "cython==3.3.2" "numpy==2.4.6" "setuptools>=68" wheel
     .venv/bin/python -m pip install -q --no-build-isolation "movement-primitives==0.9.1"
-    .venv/bin/python -m pip install -q -e ".[peers,server,dev]"
+    .venv/bin/python -m pip install -q -e ".[peers,server,dev,audio]"
     touch "$stamp"
 fi
 echo "setup: done"

@@ -124,14 +124,20 @@ def test_output_survives_a_missing_synthesiser(tmp_path, monkeypatch, capsys):
     assert "robot: Hello." in capsys.readouterr().out
 
 
-def test_chat_takes_the_operator_speaker_transform_with_speech_only(tmp_path, capsys):
-    from apprentice.speech.chat_io import input_source
+def test_chat_takes_the_spoken_input_options_with_speech_only(tmp_path, capsys):
+    from apprentice.speech.chat_io import speech_io
 
     parser = argparse.ArgumentParser()
     chat.add_arguments(parser)
     transform = str(tmp_path / "anna.mllr")
     assert chat.run(parser.parse_args(["--speaker", transform, "--memory"])) == 2
-    assert "add --speech" in capsys.readouterr().err
-    source = input_source(parser.parse_args(["--speech", "--speaker", transform]))
+    assert "--speaker is an option of spoken input: add --speech" in capsys.readouterr().err
+    assert chat.run(parser.parse_args(["--microphone", "--memory"])) == 2
+    assert "--microphone is an option of spoken input: add --speech" in capsys.readouterr().err
+    assert chat.run(parser.parse_args(["--speech", "--device", "2", "--memory"])) == 2
+    assert "--device is an option of the microphone: add --microphone" in capsys.readouterr().err
+    assert chat.run(parser.parse_args(["--speech", "--barge-in", "--memory"])) == 2
+    assert "--barge-in is an option of the microphone" in capsys.readouterr().err
+    source, _ = speech_io(parser.parse_args(["--speech", "--speaker", transform]))
     assert source.pipeline.speaker == transform
     assert source.pipeline._corrector_name() == "grammar+mllr"

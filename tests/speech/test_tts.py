@@ -7,7 +7,8 @@ import pytest
 import soundfile as sf
 
 from apprentice.speech import tts
-from apprentice.speech.tts import AudioDeviceError, Synthesiser, SynthesisError, Voice
+from apprentice.speech.device import AudioDeviceError
+from apprentice.speech.tts import Synthesiser, SynthesisError, Voice
 
 
 def test_synthesise_gives_speech(synth):

@@ -2,9 +2,8 @@
 
 The session's input source and output sink are pluggable (:class:`InputSource`,
 :class:`OutputSink`): typed lines and printed replies by default, a script file with
-``--script``, and spoken input and output with ``--speech`` once the speech part provides
-``apprentice.speech.chat_io`` with ``input_source(args) -> InputSource`` and
-``output_sink(args) -> OutputSink``.
+``--script``, and spoken input and output with ``--speech`` (from recordings or the microphone),
+which :func:`apprentice.speech.chat_io.speech_io` provides.
 """
 
 from __future__ import annotations
@@ -16,6 +15,8 @@ import sys
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Protocol, TextIO, runtime_checkable
+
+from apprentice.speech.device import add_device_argument
 
 __all__ = ["ConsoleInput", "InputSource", "OutputSink", "PrintSink", "add_arguments",
            "read_script", "run"]
@@ -41,6 +42,9 @@ class OutputSink(Protocol):
 
     def say(self, text: str) -> None:
         """Deliver one sentence (must not block for long: it runs on the bus loop)."""
+
+    def close(self) -> None:
+        """Finish delivering what was said (called once, when the session ends)."""
 
 
 class ConsoleInput:
@@ -72,6 +76,9 @@ class PrintSink:
 
     def say(self, text: str) -> None:
         print(f"robot: {text}", file=self.stream, flush=True)
+
+    def close(self) -> None:
+        """Nothing is pending: each sentence was printed when said."""
 
 
 def read_script(path: str | Path) -> list[str]:
@@ -105,6 +112,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speaker", metavar="FILE.mllr",
                         help="with --speech: the operator's speaker transform "
                              "(made by 'apprentice enrol')")
+    parser.add_argument("--microphone", action="store_true",
+                        help="with --speech: listen to the microphone (the default when stdin "
+                             "is a terminal and an input device exists; otherwise WAV paths are "
+                             "read from stdin); while the robot speaks, only a stop order is "
+                             "taken from it (the microphone hears the loudspeaker)")
+    parser.add_argument("--barge-in", action="store_true",
+                        help="with --microphone: take everything the operator says while the "
+                             "robot speaks (for a headset, or a microphone that does not hear "
+                             "the loudspeaker)")
+    add_device_argument(parser)
     parser.add_argument("--store", metavar="DIR",
                         help="knowledge-base directory (default: the persistent default store)")
     parser.add_argument("--memory", action="store_true",
@@ -143,7 +160,7 @@ def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
     except ImportError as exc:
         raise RuntimeError("spoken chat needs apprentice.speech.chat_io, which is not "
                            f"available here ({exc})") from exc
-    return module.input_source(args), module.output_sink(args)
+    return module.speech_io(args)
 
 
 async def _interactive(config, source: InputSource, sink: OutputSink) -> None:
@@ -151,12 +168,15 @@ async def _interactive(config, source: InputSource, sink: OutputSink) -> None:
 
     session = Session(config)
     session.listeners.append(sink.say)
-    async with session:
-        async for line in source.lines():
-            await session.say(line, wait_for_robot=source.wait_for_robot)
-            if session.state == "finished":
-                break
-        await session.settle()
+    try:
+        async with session:
+            async for line in source.lines():
+                await session.say(line, wait_for_robot=source.wait_for_robot)
+                if session.state == "finished":
+                    break
+            await session.settle()
+    finally:
+        sink.close()
 
 
 async def _scripted(config, lines: list[str]) -> list[tuple[str, str]]:
@@ -169,8 +189,13 @@ async def _scripted(config, lines: list[str]) -> list[tuple[str, str]]:
 def run(args: argparse.Namespace) -> int:
     """Run the chat; returns the exit status."""
     try:
-        if args.speaker and not args.speech:
-            raise ValueError("--speaker is the speaker transform of spoken input: add --speech")
+        for option, given in (("--speaker", args.speaker), ("--microphone", args.microphone),
+                              ("--device", args.device)):  # fmt: skip
+            if given and not args.speech:
+                raise ValueError(f"{option} is an option of spoken input: add --speech")
+        for option, given in (("--device", args.device), ("--barge-in", args.barge_in)):
+            if given and not args.microphone:
+                raise ValueError(f"{option} is an option of the microphone: add --microphone")
         config = _config(args)
         if args.script:
             transcript = asyncio.run(_scripted(config, read_script(args.script)))

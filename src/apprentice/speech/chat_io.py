@@ -1,8 +1,9 @@
 """Spoken input and output for ``apprentice chat --speech``.
 
 :class:`SpeechInput` turns recordings into operator lines: it reads WAV file paths, one per line,
-from stdin (``ls session/*.wav | apprentice chat --speech``), or records from the microphone when
-``sounddevice``, PortAudio and an input device exist. Each recording goes through
+from stdin (``ls session/*.wav | apprentice chat --speech``), or records from the microphone
+(:class:`~apprentice.speech.microphone.Microphone`) with ``--microphone``, or by default when
+stdin is a terminal and an input device exists. Each recording goes through
 :class:`~apprentice.speech.pipeline.SpeechPipeline` (recognise, correct, snap) and the final
 sentence is handed to the dialogue.
 
@@ -16,34 +17,25 @@ from __future__ import annotations
 import asyncio
 import logging
 import os
+import queue
 import sys
+import threading
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import TextIO
 
-import numpy as np
-
 from apprentice.speech.asr import NOTHING_HEARD
-from apprentice.speech.pipeline import SpeechPipeline
-from apprentice.speech.tts import AudioDeviceError, Synthesiser, Voice
+from apprentice.speech.device import AudioDeviceError, available, play
+from apprentice.speech.microphone import HalfDuplex, Microphone
+from apprentice.speech.pipeline import SpeechPipeline, Understanding
+from apprentice.speech.tts import Synthesiser, Voice
 
-__all__ = ["SpeechInput", "SpeechOutput", "input_source", "microphone_available", "output_sink"]
+__all__ = ["SpeechInput", "SpeechOutput", "speech_io"]
 
 log = logging.getLogger(__name__)
 
 #: Environment variable naming the directory the robot's speech is written to.
 OUT_ENV = "APPRENTICE_SPEECH_OUT"
-
-
-def microphone_available() -> bool:
-    """Whether ``sounddevice`` can open an input device here."""
-    try:
-        import sounddevice as sd
-
-        sd.query_devices(kind="input")
-    except Exception:  # ImportError, OSError (no PortAudio), PortAudioError (no device)
-        return False
-    return True
 
 
 class SpeechInput:
@@ -57,21 +49,28 @@ class SpeechInput:
         Where WAV paths are read from, one per line (default stdin).
     echo : TextIO, optional
         Where what was heard is printed (default stdout).
-    microphone : bool, optional
-        Record from the microphone; default: when one is available and ``paths`` is a terminal.
+    microphone : bool or Microphone, optional
+        Record from the microphone (``True``: the default input device); default: when one is
+        available and ``paths`` is a terminal.
+    floor : HalfDuplex, optional
+        Mutes the microphone while the robot speaks (shared with the :class:`SpeechOutput`).
     """
 
     def __init__(self, pipeline: SpeechPipeline | None = None, paths: TextIO | None = None,
-                 echo: TextIO | None = None, microphone: bool | None = None) -> None:  # fmt: skip
+                 echo: TextIO | None = None, microphone: bool | Microphone | None = None,
+                 floor: HalfDuplex | None = None) -> None:  # fmt: skip
         self.pipeline = pipeline or SpeechPipeline()
         self.paths = paths or sys.stdin
         self.echo = echo or sys.stdout
-        self.microphone = (
-            microphone_available() and self.paths.isatty() if microphone is None else microphone
-        )
+        if microphone is None:
+            microphone = available("input") and self.paths.isatty()
+        if microphone is True:
+            microphone = Microphone()
+        self.microphone: Microphone | None = microphone or None
         #: Recordings read from files are a script: the dialogue should let the robot finish
         #: before the next line (a live microphone speaks whenever the operator does).
-        self.wait_for_robot = not self.microphone
+        self.wait_for_robot = self.microphone is None
+        self.floor = floor
 
     def hear(self, path: str) -> str | None:
         """The sentence understood from one recording, or None (with a message) if none."""
@@ -80,6 +79,9 @@ class SpeechInput:
         except (FileNotFoundError, ValueError) as exc:
             print(f"(cannot listen to {path.strip()!r}: {exc})", file=self.echo, flush=True)
             return None
+        return self._heard(result)
+
+    def _heard(self, result: Understanding) -> str | None:
         if not result.text:
             print(f"({NOTHING_HEARD})", file=self.echo, flush=True)
             return None
@@ -87,9 +89,15 @@ class SpeechInput:
         return result.text
 
     async def lines(self) -> AsyncIterator[str]:
-        """Understood sentences, one per recording, until the input ends."""
-        if self.microphone:
-            async for text in self._microphone():
+        """Understood sentences, one per recording, until the input ends.
+
+        Raises
+        ------
+        AudioDeviceError
+            From the microphone: no input device, or it cannot record as the recogniser needs.
+        """
+        if self.microphone is not None:
+            async for text in self._microphone(self.microphone):
                 yield text
             return
         while True:
@@ -101,31 +109,42 @@ class SpeechInput:
                 if text:
                     yield text
 
-    async def _microphone(self) -> AsyncIterator[str]:
-        """Utterances cut from the microphone by pocketsphinx's endpointer."""
-        import sounddevice as sd
-        from pocketsphinx import Endpointer
+    async def _microphone(self, microphone: Microphone) -> AsyncIterator[str]:
+        loop = asyncio.get_running_loop()
+        heard: asyncio.Queue = asyncio.Queue()
 
-        ep = Endpointer(sample_rate=16000)
-        frames: list[np.ndarray] = []
-        with sd.RawInputStream(samplerate=16000, channels=1, dtype="int16",
-                               blocksize=ep.frame_bytes // 2) as stream:  # fmt: skip
+        def hand_over(item) -> None:  # runs in the microphone's thread
+            loop.call_soon_threadsafe(heard.put_nowait, item)
+
+        recording = microphone.listen(hand_over, self.floor)
+        print("(listening)", file=self.echo, flush=True)
+        try:
             while True:
-                buf, _ = await asyncio.to_thread(stream.read, ep.frame_bytes // 2)
-                speech = ep.process(bytes(buf))
-                if speech is not None:
-                    frames.append(np.frombuffer(speech, dtype=np.int16))
-                if frames and not ep.in_speech:
-                    samples = np.concatenate(frames)
-                    frames = []
-                    result = await asyncio.to_thread(self.pipeline.understand, samples, 16000)
-                    if result.text:
-                        print(f"operator (heard): {result.text}", file=self.echo, flush=True)
-                        yield result.text
+                item = await heard.get()
+                if isinstance(item, Exception):
+                    raise AudioDeviceError(f"the microphone failed: {item}") from item
+                result = await asyncio.to_thread(self.pipeline.understand, item.samples, item.rate)
+                if item.over_robot and not _is_stop_order(result):
+                    # most likely the robot's own voice from the loudspeaker; a stop order is
+                    # taken all the same
+                    log.info("not taken, heard while the robot spoke: %r", result.text)
+                    continue
+                text = self._heard(result)
+                if text:
+                    yield text
+        finally:
+            recording.stop()
+
+
+def _is_stop_order(result: Understanding) -> bool:
+    return result.frame is not None and result.frame.get("intent") == "stop"
 
 
 class SpeechOutput:
     """Speaks the robot's sentences (see the module docstring).
+
+    On the sound device the sentences are played one after the other by a thread of their own
+    (the dialogue goes on meanwhile); :meth:`close` waits until the last one has been played.
 
     Parameters
     ----------
@@ -134,38 +153,68 @@ class SpeechOutput:
         Where WAV files go when there is no sound device.
     echo : TextIO, optional
         Where the sentences are printed (default stdout).
+    floor : HalfDuplex, optional
+        Told how long each sentence on the sound device lasts, to mute the microphone.
     """
 
     def __init__(self, synth: Synthesiser | None = None, out_dir: str | os.PathLike | None = None,
-                 echo: TextIO | None = None) -> None:  # fmt: skip
+                 echo: TextIO | None = None, floor: HalfDuplex | None = None) -> None:  # fmt: skip
         self.synth = synth or Synthesiser(Voice("en-us", speed=160))
         self.out_dir = Path(out_dir or os.environ.get(OUT_ENV) or "speech-out")
         self.echo = echo or sys.stdout
+        self.floor = floor
         self.count = 0
-        self._device = True
+        self._device: bool | None = None  # unknown until the first sentence
+        self._playlist: queue.Queue = queue.Queue()
+        self._player: threading.Thread | None = None
 
     def say(self, text: str) -> None:
         """Speak one sentence; a failing synthesiser never stops the dialogue."""
         print(f"robot: {text}", file=self.echo, flush=True)
         self.count += 1
         try:
-            if self._device:
-                try:
-                    self.synth.play(text, blocking=False)
-                    return
-                except AudioDeviceError as exc:
-                    log.info("%s: writing WAV files to %s instead", exc, self.out_dir)
-                    self._device = False
-            self.synth.to_wav(text, self.out_dir / f"robot-{self.count:03d}.wav")
+            if self._on_device():
+                samples, rate = self.synth.synthesise(text)
+                if self.floor is not None:
+                    self.floor.robot_speaks(samples.size / rate)
+                self._playlist.put((samples, rate))
+            else:
+                self.synth.to_wav(text, self.out_dir / f"robot-{self.count:03d}.wav")
         except Exception as exc:  # the dialogue must go on without a voice
             log.error("could not speak %r: %s", text, exc)
 
+    def close(self) -> None:
+        """Wait until every sentence has been played."""
+        if self._player is not None:
+            self._playlist.put(None)
+            self._player.join()
+            self._player = None
 
-def input_source(args) -> SpeechInput:
-    """The input source ``apprentice chat --speech`` uses (with ``--speaker``'s transform)."""
-    return SpeechInput(SpeechPipeline(speaker=args.speaker))
+    def _on_device(self) -> bool:
+        if self._device is None:
+            self._device = available("output")
+            if self._device:
+                self._player = threading.Thread(target=self._play, name="loudspeaker",
+                                                daemon=True)  # fmt: skip
+                self._player.start()
+            else:
+                log.info("no sound device to speak on: writing WAV files to %s", self.out_dir)
+        return self._device
+
+    def _play(self) -> None:
+        while (item := self._playlist.get()) is not None:
+            try:
+                play(*item)
+            except AudioDeviceError as exc:
+                log.error("%s", exc)
 
 
-def output_sink(args) -> SpeechOutput:
-    """The output sink ``apprentice chat --speech`` uses."""
-    return SpeechOutput()
+def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
+    """Input and output of ``apprentice chat --speech``: recordings (or the microphone with
+    ``--microphone``), recognised with ``--speaker``'s transform; the robot's voice on the sound
+    device or in WAV files. While the robot speaks only a stop order is taken from the
+    microphone, unless ``--barge-in``."""
+    microphone = Microphone(args.device) if args.microphone else None
+    floor = None if args.barge_in else HalfDuplex()
+    source = SpeechInput(SpeechPipeline(speaker=args.speaker), microphone=microphone, floor=floor)
+    return source, SpeechOutput(floor=floor)

@@ -1,10 +1,17 @@
-"""``apprentice listen FILE.wav``: recognise, correct, and print the n-best and frame as JSON."""
+"""``apprentice listen``: recognise, correct, and print the n-best and frame as JSON.
+
+From WAV files (``apprentice listen FILE.wav ...``) or from the microphone
+(``apprentice listen --microphone``, one utterance by default).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
+from contextlib import closing
+
+from apprentice.speech.device import add_device_argument
 
 __all__ = ["add_arguments", "run"]
 
@@ -12,12 +19,21 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice listen``."""
     parser.description = (
-        "Recognise operator speech in WAV files with pocketsphinx and print, per file, one JSON "
-        "object: the n-best list with scores, the corrected sentence, the sentence after snapping "
-        "onto the domain, and the NLU frame. Audio at other rates or with several channels is "
-        "converted (--strict refuses it); silence gives 'I did not hear anything'."
+        "Recognise operator speech in WAV files, or from the microphone, with pocketsphinx and "
+        "print, per recording, one JSON object: the n-best list with scores, the corrected "
+        "sentence, the sentence after snapping onto the domain, and the NLU frame. Audio at "
+        "other rates or with several channels is converted (--strict refuses it); silence "
+        "gives 'I did not hear anything'."
     )
-    parser.add_argument("files", nargs="+", metavar="FILE.wav", help="recordings to recognise")
+    parser.add_argument("files", nargs="*", metavar="FILE.wav", help="recordings to recognise")
+    parser.add_argument("--microphone", action="store_true",
+                        help="listen to the microphone instead of files (needs sounddevice and "
+                             "PortAudio: pip install 'apprentice[audio]', apt-get install "
+                             "libportaudio2)")
+    add_device_argument(parser)
+    parser.add_argument("--count", type=int, default=1, metavar="N",
+                        help="with --microphone: stop after N utterances (default 1; "
+                             "0 = until interrupted)")
     parser.add_argument("--search", choices=("grammar", "lm", "both"), default="grammar",
                         help="grammar, domain n-gram model, or both with their n-best lists "
                              "merged (default grammar: see docs/speech.md)")
@@ -29,20 +45,57 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the operator's speaker transform (made by 'apprentice enrol')")
 
 
+def _print(source: dict, result) -> None:
+    print(json.dumps({**source, **result.to_dict()}, ensure_ascii=False), flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
-    """Print one JSON line per file; returns 2 if a file could not be read."""
+    """Print one JSON line per recording; returns 2 if a file or the microphone failed."""
+    if bool(args.files) == args.microphone:
+        print("apprentice listen: give WAV files or --microphone (one of the two)",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    if not args.microphone and (args.device is not None or args.count != 1):
+        print("apprentice listen: --device and --count go with --microphone", file=sys.stderr)
+        return 2
+    if args.count < 0:
+        print(f"apprentice listen: --count must be >= 0, got {args.count}", file=sys.stderr)
+        return 2
     from apprentice.speech.pipeline import SpeechPipeline
 
     pipeline = SpeechPipeline(search=args.search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
                               speaker=args.speaker)  # fmt: skip
+    if args.microphone:
+        return _listen_to_microphone(pipeline, args.device, args.count)
     status = 0
     for path in args.files:
         try:
-            result = pipeline.understand_file(path).to_dict()
+            result = pipeline.understand_file(path)
         except (FileNotFoundError, ValueError) as exc:
             print(f"apprentice listen: {path}: {exc}", file=sys.stderr)
             status = 2
             continue
-        print(json.dumps({"file": path, **result}, ensure_ascii=False), flush=True)
+        _print({"file": path}, result)
     return status
+
+
+def _listen_to_microphone(pipeline, device, count: int) -> int:
+    from apprentice.speech.device import AudioDeviceError
+    from apprentice.speech.microphone import Microphone
+
+    heard = 0
+    try:
+        with closing(Microphone(device).utterances()) as utterances:  # closes the stream
+            for utterance in utterances:
+                heard += 1
+                _print({"utterance": heard},
+                       pipeline.understand(utterance.samples, utterance.rate))  # fmt: skip
+                if heard == count:
+                    break
+    except AudioDeviceError as exc:
+        print(f"apprentice listen: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        pass
+    return 0

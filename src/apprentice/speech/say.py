@@ -29,7 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Speak; returns 0, or 2 with a message on stderr."""
-    from apprentice.speech.tts import AudioDeviceError, Synthesiser, SynthesisError, Voice
+    from apprentice.speech.device import AudioDeviceError
+    from apprentice.speech.tts import Synthesiser, SynthesisError, Voice
 
     text = " ".join(args.text)
     try:

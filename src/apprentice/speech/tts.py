@@ -5,9 +5,10 @@ The synthesiser calls Debian's ``espeak-ng`` binary (``apt-get install espeak-ng
 library (``espeakng-loader``) because it is already part of the machine set-up, needs no extra
 Python dependency, and a crash in the synthesiser cannot take the dialogue process with it.
 
-Playback on a sound device uses the optional ``sounddevice`` package; where it or PortAudio or a
-device is missing, :meth:`Synthesiser.play` raises :class:`AudioDeviceError` and callers fall back
-to writing WAV files.
+Playback on a sound device uses the optional ``sounddevice`` package
+(:mod:`apprentice.speech.device`); where it or PortAudio or a device is missing,
+:meth:`Synthesiser.play` raises :class:`AudioDeviceError` and callers fall back to writing WAV
+files.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 import soundfile as sf
 
 from apprentice.fileio import replacing
+from apprentice.speech.device import play
 
 log = logging.getLogger(__name__)
 
@@ -34,10 +36,6 @@ ESPEAK_ENV = "APPRENTICE_ESPEAK"
 
 class SynthesisError(RuntimeError):
     """espeak-ng is missing or failed; the message says what to install or what went wrong."""
-
-
-class AudioDeviceError(RuntimeError):
-    """No sound device can be used (``sounddevice``, PortAudio or a device is missing)."""
 
 
 @dataclass(frozen=True)
@@ -216,11 +214,7 @@ class Synthesiser:
             When ``sounddevice``, PortAudio or an output device is missing.
         """
         samples, rate = self.synthesise(text, voice)
-        sd = _sounddevice()
-        try:
-            sd.play(samples, rate, blocking=blocking)
-        except Exception as exc:  # PortAudioError has no stable import path
-            raise AudioDeviceError(f"cannot play on the sound device: {exc}") from exc
+        play(samples, rate, blocking=blocking)
 
 
 def write_wav(path: str | os.PathLike, samples: np.ndarray, rate: int) -> Path:
@@ -231,15 +225,3 @@ def write_wav(path: str | os.PathLike, samples: np.ndarray, rate: int) -> Path:
         sf.write(tmp, np.asarray(samples, dtype=np.float32), int(rate), subtype="PCM_16",
                  format="WAV")
     return path
-
-
-def _sounddevice():
-    """Import ``sounddevice`` or explain why a sound device cannot be used."""
-    try:
-        import sounddevice as sd
-    except (ImportError, OSError) as exc:
-        raise AudioDeviceError(
-            "no sound device: install 'sounddevice' (pip) and PortAudio "
-            f"('apt-get install libportaudio2') ({exc})"
-        ) from exc
-    return sd

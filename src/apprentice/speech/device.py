@@ -1,0 +1,68 @@
+"""The sound device, through the optional ``sounddevice`` package (PortAudio).
+
+Install it with ``pip install 'apprentice[audio]'`` and PortAudio with ``apt-get install
+libportaudio2``; without them speech goes to and from WAV files.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["AudioDeviceError", "add_device_argument", "available", "play", "sounddevice"]
+
+
+class AudioDeviceError(OSError):
+    """No sound device can be used: ``sounddevice``, PortAudio or the device is missing, or it
+    does not take the format asked for. The message says which."""
+
+
+def sounddevice():
+    """The ``sounddevice`` module, or :class:`AudioDeviceError` saying what to install."""
+    try:
+        import sounddevice as sd
+    except (ImportError, OSError) as exc:  # OSError: the module is there, PortAudio is not
+        raise AudioDeviceError(
+            "no sound device: install 'sounddevice' (pip install 'apprentice[audio]') and "
+            f"PortAudio (apt-get install libportaudio2) ({exc})"
+        ) from exc
+    return sd
+
+
+def available(kind: str) -> bool:
+    """Whether a device of ``kind`` (``"input"``: a microphone, ``"output"``: a loudspeaker)
+    can be opened here."""
+    try:
+        sounddevice().query_devices(kind=kind)
+    except Exception:  # AudioDeviceError, or PortAudioError: no such device
+        return False
+    return True
+
+
+def play(samples: np.ndarray, rate: int, blocking: bool = True) -> None:
+    """Play mono float samples, shape (n_samples,), on the default output device.
+
+    Raises
+    ------
+    AudioDeviceError
+        When ``sounddevice``, PortAudio or an output device is missing, or it fails.
+    """
+    sd = sounddevice()
+    try:
+        sd.play(samples, rate, blocking=blocking)
+    except Exception as exc:  # PortAudioError has no stable import path
+        raise AudioDeviceError(f"cannot play on the sound device: {exc}") from exc
+
+
+def add_device_argument(parser) -> None:
+    """The ``--device`` option of the commands that listen to a microphone."""
+    parser.add_argument("--device", metavar="N|NAME", type=device_argument,
+                        help="with --microphone: the input device, by PortAudio index or a "
+                             "part of its name (default: the system's default input)")
+
+
+def device_argument(text: str) -> int | str:
+    """A ``--device`` argument: a PortAudio device index, or a part of a device's name."""
+    text = text.strip()
+    if not text:
+        raise ValueError("a device is an index or a part of its name, not empty")
+    return int(text) if text.isdigit() else text

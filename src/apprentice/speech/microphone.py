@@ -1,0 +1,220 @@
+"""Utterances from a microphone, cut by pocketsphinx's endpointer.
+
+The input device is opened through ``sounddevice`` (:mod:`apprentice.speech.device`) as 16-bit
+mono, at 16 kHz when the device takes that rate, or else at its own default rate if the
+endpointer's voice activity detector handles it (8, 32 or 48 kHz); each utterance is then
+resampled to 16 kHz as a whole by the recogniser's front end, so no chunk edge is resampled. The
+endpointer decides where speech starts and ends (by default a 0.3 s window of which 90 % must be
+speech, or not speech, to switch).
+
+A thread reads the device all the time, also while an utterance is being recognised, so that
+the operator may go on speaking. The microphone also hears the robot's own voice from the
+loudspeaker; :class:`HalfDuplex` tracks the robot's turn, and an utterance recorded (partly)
+during it is marked :attr:`Utterance.over_robot`, for the listener to take only a stop order
+from it (an operator must be able to stop the robot while it talks). The turn is counted in
+recorded audio, not on the wall clock, so that audio waiting in the device's buffer is not
+mistaken for the robot's voice, nor the other way round, beyond a short tail.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from apprentice.speech.audio import TARGET_RATE
+from apprentice.speech.device import AudioDeviceError, sounddevice
+
+__all__ = ["ENDPOINTER_RATES", "HalfDuplex", "Microphone", "Recording", "Utterance"]
+
+log = logging.getLogger(__name__)
+
+#: Sample rates pocketsphinx's voice activity detector handles exactly.
+ENDPOINTER_RATES = (8000, 16000, 32000, 48000)
+
+
+@dataclass(frozen=True)
+class Utterance:
+    """What the endpointer cut from the recording.
+
+    Attributes
+    ----------
+    samples : ndarray of int16, shape (n_samples,)
+    rate : int
+        Sample rate, in Hz.
+    over_robot : bool
+        Whether it was recorded (partly) while the robot was speaking.
+    """
+
+    samples: np.ndarray
+    rate: int
+    over_robot: bool = False
+
+
+@dataclass
+class HalfDuplex:
+    """Who has the floor: the robot's turn, during which the microphone hears the robot.
+
+    Parameters
+    ----------
+    tail : float
+        Seconds the microphone stays muted after the robot's voice (room echo, buffering).
+    """
+
+    tail: float = 0.5
+    _left: float = field(default=0.0, init=False, repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, init=False, repr=False)
+
+    def robot_speaks(self, seconds: float) -> None:
+        """The robot starts saying something ``seconds`` long (after what it is still saying)."""
+        if not seconds >= 0:
+            raise ValueError(f"seconds must be >= 0, got {seconds!r}")
+        with self._lock:
+            self._left = max(self._left - self.tail, 0.0) + seconds + self.tail
+
+    def robot_turn(self, seconds: float) -> bool:
+        """Whether the next ``seconds`` of recorded audio fall in the robot's turn (counting
+        them off)."""
+        with self._lock:
+            if self._left <= 0.0:
+                return False
+            self._left -= seconds
+            return True
+
+
+@dataclass(frozen=True)
+class Recording:
+    """A microphone being read by its thread (:meth:`Microphone.listen`)."""
+
+    thread: threading.Thread
+    stopping: threading.Event
+
+    def stop(self, timeout: float = 2.0) -> None:
+        """Stop reading and close the device (waits up to ``timeout`` seconds)."""
+        self.stopping.set()
+        self.thread.join(timeout)
+
+
+@dataclass
+class Microphone:
+    """An input device, read one utterance at a time.
+
+    Parameters
+    ----------
+    device : int or str, optional
+        PortAudio input device (index, or a substring of its name); the default when omitted.
+    window : float
+        Endpointer decision window, in seconds.
+    """
+
+    device: int | str | None = None
+    window: float = 0.3
+
+    def rate(self) -> int:
+        """The sample rate the device is opened at (see the module docstring).
+
+        Raises
+        ------
+        AudioDeviceError
+            No such input device, or it takes none of :data:`ENDPOINTER_RATES`.
+        """
+        sd = sounddevice()
+        try:
+            info = sd.query_devices(self.device, kind="input")
+        except Exception as exc:  # PortAudioError, ValueError (no such device)
+            which = "" if self.device is None else f" {self.device!r}"
+            raise AudioDeviceError(f"no input device{which}: {exc}") from exc
+        native = int(info["default_samplerate"])
+        for rate in dict.fromkeys((TARGET_RATE, native)):
+            if rate in ENDPOINTER_RATES:
+                try:
+                    sd.check_input_settings(self.device, channels=1, dtype="int16",
+                                            samplerate=rate)  # fmt: skip
+                except Exception:  # PortAudioError: the device refuses the format
+                    continue
+                return rate
+        raise AudioDeviceError(
+            f"input device {info['name']!r} records 16-bit mono at neither {TARGET_RATE} Hz nor "
+            f"its default {native} Hz in {ENDPOINTER_RATES}: choose another device"
+        )
+
+    def listen(
+        self, on_utterance: Callable[[Utterance | Exception], None],
+        floor: HalfDuplex | None = None,
+    ) -> Recording:  # fmt: skip
+        """Start recording in a thread of its own; returns the :class:`Recording` to stop.
+
+        Parameters
+        ----------
+        on_utterance : callable
+            Called from the recording thread with each :class:`Utterance`, or once with the
+            exception that ended the recording (the device failed).
+        floor : HalfDuplex, optional
+            The robot's turn, to mark what is heard during it (:attr:`Utterance.over_robot`).
+
+        Raises
+        ------
+        AudioDeviceError
+            No such input device, or it takes no usable sample rate.
+        """
+        rate = self.rate()
+        stop = threading.Event()
+        thread = threading.Thread(target=self._record, args=(rate, floor, on_utterance, stop),
+                                  name="microphone", daemon=True)  # fmt: skip
+        thread.start()
+        return Recording(thread, stop)
+
+    def utterances(self, floor: HalfDuplex | None = None) -> Iterator[Utterance]:
+        """Record until the caller stops iterating (close the iterator to close the device).
+
+        Raises
+        ------
+        AudioDeviceError
+            The device cannot be opened or fails while recording.
+        """
+        heard: queue.Queue = queue.Queue()
+        recording = self.listen(heard.put, floor)
+        try:
+            while True:
+                item = heard.get()
+                if isinstance(item, Exception):
+                    raise AudioDeviceError(f"the microphone failed: {item}") from item
+                yield item
+        finally:
+            recording.stop()
+
+    def _record(self, rate: int, floor: HalfDuplex | None,
+                heard: Callable[[Utterance | Exception], None],
+                stop: threading.Event) -> None:  # fmt: skip
+        """Read the device until ``stop``; hand each utterance (or the error) to ``heard``."""
+        from pocketsphinx import Endpointer
+
+        endpointer = Endpointer(window=self.window, sample_rate=rate)
+        frame = endpointer.frame_bytes // 2  # samples per endpointer frame
+        speech: list[np.ndarray] = []
+        recorded = 0.0  # seconds read, the endpointer's clock
+        robot_until = -1.0  # when the robot's turn was last heard, on that clock
+        try:
+            with sounddevice().RawInputStream(samplerate=rate, channels=1, dtype="int16",
+                                              blocksize=frame, device=self.device) as stream:
+                log.info("listening on input device %s at %d Hz", stream.device, rate)
+                while not stop.is_set():
+                    buf, overflowed = stream.read(frame)
+                    if overflowed:
+                        log.warning("the microphone's buffer overflowed: some audio was lost")
+                    recorded += frame / rate
+                    if floor is not None and floor.robot_turn(frame / rate):
+                        robot_until = recorded
+                    out = endpointer.process(bytes(buf))
+                    if out is not None:
+                        speech.append(np.frombuffer(out, dtype=np.int16))
+                    if speech and not endpointer.in_speech:
+                        over_robot = robot_until > endpointer.speech_start
+                        heard(Utterance(np.concatenate(speech), rate, over_robot))
+                        speech = []
+        except Exception as exc:  # PortAudioError and the like: reported to the listener
+            heard(exc)

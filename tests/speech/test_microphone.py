@@ -1,0 +1,196 @@
+"""The microphone and loudspeaker path, through the real sounddevice, PortAudio and ALSA.
+
+These machines have no sound card, so each test runs ``apprentice`` in a process of its own
+whose ALSA configuration (``$HOME/.asoundrc``) makes the default device ALSA's ``file`` plugin:
+what is recorded is read from a raw file of synthesised speech, what is played is written to
+another. Everything above ALSA (PortAudio, sounddevice, the endpointer, the recogniser, the
+dialogue) is the code a robot cell runs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apprentice.speech.tts import Voice
+from apprentice.speech.voices import TEST_VOICES, Speaker, render
+
+#: The command-line entry point of the virtual environment the tests run in.
+APPRENTICE = str(Path(sys.executable).with_name("apprentice"))
+RATE = 16000
+
+
+def _room(seconds: float, rng: np.random.Generator) -> np.ndarray:
+    """A quiet room: noise at about -60 dBFS."""
+    return (rng.standard_normal(int(seconds * RATE)) * 1e-3).astype(np.float32)
+
+
+def _speech(lines, synth, lead: float = 1.0, seed: int = 3) -> tuple[np.ndarray, list[float]]:
+    """``lines`` spoken in turn by the unseen test voices after ``lead`` seconds of room, a
+    second of room between them, and a long quiet tail (ALSA's file plugin repeats stale audio
+    after the end of its file); and the time (s) each line starts."""
+    rng = np.random.default_rng(seed)
+    parts, starts = [_room(lead, rng)], []
+    for k, line in enumerate(lines):
+        speaker = Speaker(Voice(TEST_VOICES[k % len(TEST_VOICES)], speed=160), 30.0, -3.0)
+        starts.append(sum(x.size for x in parts) / RATE)
+        parts += [render(line, speaker, synth, rng), _room(1.0, rng)]
+    parts.append(_room(60.0, rng))
+    return np.concatenate(parts), starts
+
+
+def _sound_card(home: Path, recorded: np.ndarray | None) -> tuple[dict, Path]:
+    """An environment whose default ALSA device records ``recorded`` and plays into a file."""
+    home.mkdir(parents=True, exist_ok=True)
+    mic, played = home / "microphone.raw", home / "loudspeaker.raw"
+    if recorded is not None:
+        mic.write_bytes((np.clip(recorded, -1, 1) * 32767).astype("<i2").tobytes())
+    (home / ".asoundrc").write_text(
+        "pcm.!default {\n  type file\n  slave.pcm \"null\"\n"
+        f'  file "{played}"\n' + (f'  infile "{mic}"\n' if recorded is not None else "")
+        + '  format "raw"\n}\n'
+    )  # fmt: skip
+    env = {**os.environ, "HOME": str(home), "APPRENTICE_HOME": str(home / "apprentice")}
+    return env, played
+
+
+def _apprentice(args, env, timeout=300) -> subprocess.CompletedProcess:
+    return subprocess.run([APPRENTICE, *args], env=env, capture_output=True, text=True,
+                          timeout=timeout, check=False)  # fmt: skip
+
+
+def _python(code: str, env) -> list[str]:
+    """The lines ``python -c code`` prints in ``env`` (it must succeed)."""
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          timeout=120, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout.splitlines()
+
+
+def test_listen_to_the_microphone(tmp_path, synth):
+    env, _ = _sound_card(tmp_path / "home", _speech(["glue the head", "stop"], synth)[0])
+    proc = _apprentice(["listen", "--microphone", "--count", "2"], env)
+    assert proc.returncode == 0, proc.stderr
+    results = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert [r["utterance"] for r in results] == [1, 2]
+    assert [r["text"] for r in results] == ["glue the head", "stop"]
+    assert results[1]["frame"]["intent"] == "stop"
+    assert "listening on input device" in proc.stderr
+
+
+def test_what_is_heard_during_the_robots_turn_is_marked(tmp_path, synth):
+    """Half duplex on the real device: the robot's turn covers the first command, not the
+    second."""
+    recorded, starts = _speech(["glue the head", "stop"], synth)
+    env, _ = _sound_card(tmp_path / "home", recorded)
+    code = (
+        "from apprentice.speech.microphone import HalfDuplex, Microphone\n"
+        "from apprentice.speech.pipeline import SpeechPipeline\n"
+        "floor = HalfDuplex(tail=0.0)\n"
+        f"floor.robot_speaks({starts[1] - 0.5})\n"
+        "utterances = Microphone().utterances(floor)\n"
+        "for _ in range(2):\n"
+        "    heard = next(utterances)\n"
+        "    print(SpeechPipeline().understand(heard.samples, heard.rate).text, heard.over_robot)\n"
+        "utterances.close()\n"
+    )
+    assert _python(code, env) == ["glue the head True", "stop False"]
+
+
+def test_half_duplex_counts_the_robots_turn_in_recorded_audio():
+    from apprentice.speech.microphone import HalfDuplex
+
+    floor = HalfDuplex(tail=0.5)
+    assert not floor.robot_turn(0.03)  # nobody speaks yet
+    floor.robot_speaks(1.0)
+    floor.robot_speaks(0.5)  # a second sentence follows the first, with one tail after both
+    turn = [floor.robot_turn(0.25) for _ in range(10)]
+    assert turn == [True] * 8 + [False] * 2
+    with pytest.raises(ValueError, match="seconds must be >= 0"):
+        floor.robot_speaks(-1.0)
+
+
+def test_a_missing_microphone_is_named(tmp_path):
+    env, _ = _sound_card(tmp_path / "home", None)  # the device plays but records nothing
+    proc = _apprentice(["listen", "--microphone", "--device", "no such microphone"], env)
+    assert proc.returncode == 2
+    assert "no input device 'no such microphone'" in proc.stderr
+
+
+def test_say_plays_on_the_sound_device(tmp_path):
+    env, played = _sound_card(tmp_path / "home", None)
+    proc = _apprentice(["say", "the glue is ready"], env)
+    assert proc.returncode == 0, proc.stderr
+    samples = np.frombuffer(played.read_bytes(), dtype="<i2")
+    assert samples.size > 0.5 * 22050  # espeak-ng speaks at 22.05 kHz; over half a second
+    assert np.abs(samples).max() > 3000  # speech, not silence
+
+
+#: A gluing session, said into the microphone, up to the robot's learning.
+SESSION = ["hello", "take the bear", "glue the head", "use point glue",
+           "points five millimetres apart", "start teaching mode", "stop teaching", "yes"]
+
+
+@pytest.mark.slow
+def test_chat_from_the_microphone(tmp_path, synth):
+    """``apprentice chat --speech --microphone`` teaches the gluing task from what the
+    microphone hears, the robot's voice comes out of the loudspeaker, and Ctrl-C ends it.
+
+    ALSA's file plugin is not paced by a clock: the microphone's reader takes in the whole file
+    at once, so when the robot's turns fall is a race here; ``--barge-in`` takes every line
+    whenever it comes (the robot's turn is tested on its own above)."""
+    env, played = _sound_card(tmp_path / "home", _speech(SESSION, synth)[0])
+    proc = subprocess.Popen([APPRENTICE, "chat", "--speech", "--microphone", "--barge-in",
+                             "--memory", "--time-scale", "0", "--models", str(tmp_path / "models")],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)  # fmt: skip
+    out = []
+    timer = threading.Timer(120, proc.kill)  # a hung session fails the test, not the suite
+    timer.start()
+    try:
+        for line in proc.stdout:
+            out.append(line)
+            if line.startswith("robot: I have learned to glue the bear"):
+                proc.send_signal(signal.SIGINT)  # the operator presses Ctrl-C
+        proc.wait()
+    finally:
+        timer.cancel()
+    text = "".join(out)
+    assert proc.returncode == 130, text + proc.stderr.read()
+    heard = [line.split(": ", 1)[1].strip() for line in out
+             if line.startswith("operator (heard): ")]  # fmt: skip
+    assert heard == SESSION, text
+    position = 0
+    for step in ("Teaching mode is on", "Do you want me to keep this demonstration",
+                 "I have learned to glue the bear"):  # fmt: skip
+        found = text.find(step, position)
+        assert found >= 0, f"missing (in order): {step!r}\n{text}"
+        position = found
+    assert played.stat().st_size > 22050 * 2 * 5  # more than five seconds of the robot's voice
+
+
+def test_the_loudspeaker_tells_the_microphone_how_long_the_robot_speaks(tmp_path):
+    env, played = _sound_card(tmp_path / "home", None)
+    code = (
+        "from apprentice.speech.chat_io import SpeechOutput\n"
+        "from apprentice.speech.microphone import HalfDuplex\n"
+        "floor = HalfDuplex(tail=0.0)\n"
+        "out = SpeechOutput(floor=floor)\n"
+        "out.say('The glue is ready.')\n"
+        "out.say('Shall I start?')\n"
+        "out.close()\n"
+        "print(floor._left)\n"
+    )
+    turn = float(_python(code, env)[-1])
+    samples = np.frombuffer(played.read_bytes(), dtype="<i2")
+    # both sentences were played (each padded to whole device buffers), and counted
+    assert 1.5 < turn <= samples.size / 22050 < turn + 0.5
+    assert not list(tmp_path.glob("**/robot-*.wav"))  # spoken, not written
