@@ -336,6 +336,15 @@ def test_learning_finished_after_a_stop_is_reported(make):
     assert task_name("figurine_one") in t.dm.skills.learned_tasks()
 
 
+def test_a_recording_stopped_before_it_was_taken_is_not_kept_and_said_so(make):
+    t, runner = _teaching_just_ended(make)
+    t("stop")
+    assert t.state == "stopped"
+    said = " ".join(runner.release(t.dm))  # the recording's outcome arrives after the stop
+    assert "is not kept" in said and "start teaching" in said
+    assert t.state == "stopped" and t.dm.demo is None
+
+
 def test_questions_small_talk_and_misunderstanding(make):
     t = make(learned=True)
     t("the bear")

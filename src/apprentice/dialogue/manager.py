@@ -637,6 +637,12 @@ class DialogueManager:
             what = "learning" if outcome.skill == "teach" else "re-learning"
             self._say(f"By the way, I have finished {what} {task_phrase(outcome.task)}; "
                       "it is stored.")
+        elif outcome.ok and outcome.skill == "record":
+            # the stop came while the demonstration was being taken: it is not kept, say so
+            _, _, part = outcome.task.partition("/")  # "figurine_one/head" re-teaches a part
+            again = f"reteach the {part}" if part else "start teaching"
+            self._say("The demonstration I was taking when you said stop is not kept; "
+                      f"say '{again}' to show it again.")
 
     def on_inform(self, _):
         intent = self.frame.intent if self.frame is not None else "help"
