@@ -187,7 +187,7 @@ def test_the_loudspeaker_tells_the_microphone_how_long_the_robot_speaks(tmp_path
         "out.say('The glue is ready.')\n"
         "out.say('Shall I start?')\n"
         "out.close()\n"
-        "print(floor._left)\n"
+        "print(floor.left)\n"
     )
     turn = float(_python(code, env)[-1])
     samples = np.frombuffer(played.read_bytes(), dtype="<i2")

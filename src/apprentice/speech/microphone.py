@@ -62,7 +62,7 @@ class HalfDuplex:
     Parameters
     ----------
     tail : float
-        Seconds the microphone stays muted after the robot's voice (room echo, buffering).
+        Seconds the robot's turn lasts after its voice (room echo, buffering).
     """
 
     tail: float = 0.5
@@ -75,6 +75,12 @@ class HalfDuplex:
             raise ValueError(f"seconds must be >= 0, got {seconds!r}")
         with self._lock:
             self._left = max(self._left - self.tail, 0.0) + seconds + self.tail
+
+    @property
+    def left(self) -> float:
+        """Seconds of recorded audio the robot's turn still covers."""
+        with self._lock:
+            return max(self._left, 0.0)
 
     def robot_turn(self, seconds: float) -> bool:
         """Whether the next ``seconds`` of recorded audio fall in the robot's turn (counting
