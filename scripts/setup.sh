@@ -8,16 +8,26 @@ cd "$(dirname "$0")/.."
 # tools), sphinxtrain, sphinxbase-utils and pocketsphinx (the tools of speaker enrolment), and
 # PortAudio (microphone and loudspeaker, through ALSA).
 APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx libportaudio2)
-missing=()
-for pkg in "${APT_PACKAGES[@]}"; do
-    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
-done
-if [ ${#missing[@]} -gt 0 ]; then
+# For the tests only, without the packages they recommend (a session manager, realtime kit):
+# PulseAudio with ALSA's pulse plugin, the virtual room (a null sink as loudspeaker, its monitor
+# as microphone).
+TEST_APT_PACKAGES=(pulseaudio pulseaudio-utils libasound2-plugins)
+SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+updated=""
+
+install_missing() {  # install_missing [apt-get options...] -- packages...
+    local options=() missing=() pkg
+    while [ "$1" != "--" ]; do options+=("$1"); shift; done; shift
+    for pkg in "$@"; do
+        dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+    done
+    [ ${#missing[@]} -eq 0 ] && return 0
     echo "setup: installing system packages: ${missing[*]}"
-    SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
-fi
+    [ -n "$updated" ] || { $SUDO apt-get update -qq; updated=1; }
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${options[@]}" "${missing[@]}" >/dev/null
+}
+install_missing -- "${APT_PACKAGES[@]}"
+install_missing --no-install-recommends -- "${TEST_APT_PACKAGES[@]}"
 
 PYTHON=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then

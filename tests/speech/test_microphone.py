@@ -118,6 +118,20 @@ def test_half_duplex_counts_the_robots_turn_in_recorded_audio():
         floor.robot_speaks(-1.0)
 
 
+def test_an_utterance_running_on_past_the_robots_turn_is_cut_there():
+    from apprentice.speech.microphone import _split_at_turn
+
+    samples = np.arange(16000, dtype=np.int16)  # one second
+    (whole,) = _split_at_turn(samples, 16000, 0)  # heard after the turn
+    assert not whole.over_robot and whole.samples.size == 16000
+    (robot,) = _split_at_turn(samples, 16000, 12000)  # 0.25 s left: too short to be a command
+    assert robot.over_robot and robot.samples.size == 16000
+    robot, operator = _split_at_turn(samples, 16000, 4000)
+    assert robot.over_robot and not operator.over_robot
+    assert np.array_equal(np.concatenate([robot.samples, operator.samples]), samples)
+    assert operator.samples[0] == 4000
+
+
 def test_a_missing_microphone_is_named(tmp_path):
     env, _ = _sound_card(tmp_path / "home", None)  # the device plays but records nothing
     proc = _apprentice(["listen", "--microphone", "--device", "no such microphone"], env)

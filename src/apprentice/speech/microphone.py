@@ -11,9 +11,11 @@ A thread reads the device all the time, also while an utterance is being recogni
 the operator may go on speaking. The microphone also hears the robot's own voice from the
 loudspeaker; :class:`HalfDuplex` tracks the robot's turn, and an utterance recorded (partly)
 during it is marked :attr:`Utterance.over_robot`, for the listener to take only a stop order
-from it (an operator must be able to stop the robot while it talks). The turn is counted in
-recorded audio, not on the wall clock, so that audio waiting in the device's buffer is not
-mistaken for the robot's voice, nor the other way round, beyond a short tail.
+from it (an operator must be able to stop the robot while it talks); an utterance that goes on
+after the turn (the operator started as the robot's voice faded) is cut there, and the rest is
+the operator's. The turn is counted in recorded audio from the moment the robot starts
+speaking; the reader keeps the device's buffer nearly empty, so that is the turn on the wall
+clock to within the buffer's latency, which the turn's tail (0.5 s) covers with the room's echo.
 """
 
 from __future__ import annotations
@@ -219,8 +221,28 @@ class Microphone:
                     if out is not None:
                         speech.append(np.frombuffer(out, dtype=np.int16))
                     if speech and not endpointer.in_speech:
-                        over_robot = robot_until > endpointer.speech_start
-                        heard(Utterance(np.concatenate(speech), rate, over_robot))
+                        log.debug("utterance %.2f-%.2f s of the recording; the robot's turn "
+                                  "was last heard at %.2f s", endpointer.speech_start,
+                                  endpointer.speech_end, robot_until)  # fmt: skip
+                        split = round((robot_until - endpointer.speech_start) * rate)
+                        for part in _split_at_turn(np.concatenate(speech), rate, split):
+                            heard(part)
                         speech = []
         except Exception as exc:  # PortAudioError and the like: reported to the listener
             heard(exc)
+
+
+#: The shortest stretch of an utterance after the robot's turn heard as an utterance of its own.
+MIN_AFTER_TURN_S = 0.3
+
+
+def _split_at_turn(samples: np.ndarray, rate: int, split: int) -> list[Utterance]:
+    """One utterance, cut where the robot's turn ended (``split`` samples in; <= 0 if before):
+    the operator often starts speaking as the robot's voice fades, and the endpointer then
+    cuts both as one utterance."""
+    if split <= 0:
+        return [Utterance(samples, rate)]
+    if samples.size - split < MIN_AFTER_TURN_S * rate:
+        return [Utterance(samples, rate, over_robot=True)]
+    return [Utterance(samples[:split], rate, over_robot=True), Utterance(samples[split:], rate)]
+
