@@ -132,6 +132,19 @@ def test_an_utterance_running_on_past_the_robots_turn_is_cut_there():
     assert operator.samples[0] == 4000
 
 
+def test_during_the_robots_turn_only_a_stop_order_is_taken():
+    from apprentice.speech.chat_io import taken
+    from apprentice.speech.pipeline import Understanding
+
+    def heard(text, intent):
+        return Understanding(None, text, text, False, intent and {"intent": intent, "slots": {}})
+
+    stop, okay, nothing = heard("stop", "stop"), heard("okay", "affirm"), heard("", None)
+    assert taken(stop, over_robot=True) and taken(stop, over_robot=False)
+    assert taken(okay, over_robot=False) and not taken(okay, over_robot=True)
+    assert not taken(nothing, over_robot=True)
+
+
 def test_a_missing_microphone_is_named(tmp_path):
     env, _ = _sound_card(tmp_path / "home", None)  # the device plays but records nothing
     proc = _apprentice(["listen", "--microphone", "--device", "no such microphone"], env)

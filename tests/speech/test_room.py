@@ -1,16 +1,15 @@
 """The spoken chat in a room, in real time: the microphone hears the operator *and* the robot.
 
-A PulseAudio server with a null sink ("room", paced by the server's clock) is the sound card:
-the robot's voice is played into the room, the microphone records the room (the sink's
-monitor), and the operator's lines are played into the room by ``paplay`` when the robot has
-finished speaking. So the microphone hears the robot's own voice as a microphone beside a
-loudspeaker would, and the half duplex must keep the robot from taking its own words for the
-operator's, while the operator's are all taken.
+The sound card is :class:`~apprentice.speech.room.VirtualRoom` (a PulseAudio null sink, paced
+by the server's clock): the robot's voice is played into the room, the microphone records the
+room, and the operator's lines are played into it when the robot has finished speaking. So the
+microphone hears the robot's own voice as a microphone beside a loudspeaker would, and the half
+duplex must keep the robot from taking its own words for the operator's, while the operator's
+are all taken.
 """
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -21,54 +20,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from apprentice.speech.room import VirtualRoom
 from apprentice.speech.tts import Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
 
 #: The command-line entry point of the virtual environment the tests run in.
 APPRENTICE = str(Path(sys.executable).with_name("apprentice"))
 
-#: The room: one null sink, its monitor the default source (the microphone).
-ROOM_SCRIPT = """\
-load-module module-native-protocol-unix
-load-module module-null-sink sink_name=room rate=16000 channels=1
-set-default-sink room
-set-default-source room.monitor
-"""
-
-
 @pytest.fixture
 def room(tmp_path):
-    """The environment of a process whose default sound device is the room."""
-    home, run = tmp_path / "home", tmp_path / "run"
-    home.mkdir()
-    run.mkdir(mode=0o700)
-    (home / ".asoundrc").write_text("pcm.!default { type pulse }\nctl.!default { type pulse }\n")
-    (tmp_path / "room.pa").write_text(ROOM_SCRIPT)
-    env = {**os.environ, "HOME": str(home), "XDG_RUNTIME_DIR": str(run),
-           "APPRENTICE_HOME": str(home / "apprentice")}  # fmt: skip
-    subprocess.run(["pulseaudio", "--daemonize=yes", "--exit-idle-time=-1", "-n",
-                    "-F", str(tmp_path / "room.pa"), f"--log-target=file:{tmp_path / 'pulse.log'}"],
-                   env=env, check=True, timeout=30)  # fmt: skip
-    try:
-        yield env
-    finally:
-        subprocess.run(["pulseaudio", "--kill"], env=env, check=False, timeout=30)
-
-
-def _quiet(env, for_s: float = 1.0, timeout: float = 60.0) -> None:
-    """Wait until nothing has played into the room for ``for_s`` seconds."""
-    deadline, since = time.monotonic() + timeout, None
-    while time.monotonic() < deadline:
-        playing = subprocess.run(["pactl", "list", "short", "sink-inputs"], env=env,
-                                 capture_output=True, text=True, check=True).stdout.strip()
-        if playing:
-            since = None
-        elif since is None:
-            since = time.monotonic()
-        elif time.monotonic() - since >= for_s:
-            return
-        time.sleep(0.1)
-    raise TimeoutError("the room never fell quiet")
+    """The virtual room (a PulseAudio server of the test's own)."""
+    with VirtualRoom(tmp_path / "room") as room:
+        yield room
 
 
 #: The operator's side of a session up to the robot's learning.
@@ -86,7 +49,7 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     log_path = tmp_path / "chat.log"
     proc = subprocess.Popen([APPRENTICE, "-v", "chat", "--speech", "--microphone", "--memory",
                              "--time-scale", "0", "--models", str(tmp_path / "models")],
-                            env=room, stdout=subprocess.PIPE, stderr=log_path.open("w"),
+                            env=room.env, stdout=subprocess.PIPE, stderr=log_path.open("w"),
                             text=True)  # fmt: skip
     out: list[str] = []
     reader = threading.Thread(target=lambda: out.extend(proc.stdout), daemon=True)
@@ -101,13 +64,13 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
             ):  # the robot answers (or greets) first
                 assert proc.poll() is None, "".join(out) + log_path.read_text()
                 time.sleep(0.1)
-            _quiet(room)  # and finishes speaking, as an operator would wait
-            subprocess.run(["paplay", str(wav)], env=room, check=True, timeout=30)
+            room.wait_until_quiet()  # and finishes speaking, as an operator would wait
+            room.play(wav)
         deadline = time.monotonic() + 120
         while not any(line.startswith("robot: I have learned") for line in out):
             assert time.monotonic() < deadline, "".join(out) + log_path.read_text()
             time.sleep(0.2)
-        _quiet(room)
+        room.wait_until_quiet()
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
     finally:

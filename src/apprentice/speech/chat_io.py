@@ -30,7 +30,7 @@ from apprentice.speech.microphone import HalfDuplex, Microphone
 from apprentice.speech.pipeline import SpeechPipeline, Understanding
 from apprentice.speech.tts import Synthesiser, Voice
 
-__all__ = ["SpeechInput", "SpeechOutput", "speech_io"]
+__all__ = ["SpeechInput", "SpeechOutput", "is_stop_order", "speech_io", "taken"]
 
 log = logging.getLogger(__name__)
 
@@ -124,9 +124,7 @@ class SpeechInput:
                 if isinstance(item, Exception):
                     raise AudioDeviceError(f"the microphone failed: {item}") from item
                 result = await asyncio.to_thread(self.pipeline.understand, item.samples, item.rate)
-                if item.over_robot and not _is_stop_order(result):
-                    # most likely the robot's own voice from the loudspeaker; a stop order is
-                    # taken all the same
+                if not taken(result, item.over_robot):
                     log.info("not taken, heard while the robot spoke: %r", result.text)
                     continue
                 text = self._heard(result)
@@ -136,8 +134,16 @@ class SpeechInput:
             recording.stop()
 
 
-def _is_stop_order(result: Understanding) -> bool:
+def is_stop_order(result: Understanding) -> bool:
+    """Whether ``result`` is an order to stop."""
     return result.frame is not None and result.frame.get("intent") == "stop"
+
+
+def taken(result: Understanding, over_robot: bool) -> bool:
+    """Whether the chat takes what the microphone heard: all of it outside the robot's turn,
+    only a stop order during it (then it is most likely the robot's own voice, but the operator
+    must be able to stop the robot while it talks)."""
+    return not over_robot or is_stop_order(result)
 
 
 class SpeechOutput:
