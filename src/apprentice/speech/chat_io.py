@@ -53,7 +53,8 @@ class SpeechInput:
         Record from the microphone (``True``: the default input device); default: when one is
         available and ``paths`` is a terminal.
     floor : HalfDuplex, optional
-        Mutes the microphone while the robot speaks (shared with the :class:`SpeechOutput`).
+        The robot's turn (shared with the :class:`SpeechOutput`): from what the microphone hears
+        during it only a stop order is taken (:func:`taken`).
     """
 
     def __init__(self, pipeline: SpeechPipeline | None = None, paths: TextIO | None = None,
@@ -121,8 +122,8 @@ class SpeechInput:
         try:
             while True:
                 item = await heard.get()
-                if isinstance(item, Exception):
-                    raise AudioDeviceError(f"the microphone failed: {item}") from item
+                if isinstance(item, AudioDeviceError):
+                    raise item
                 result = await asyncio.to_thread(self.pipeline.understand, item.samples, item.rate)
                 if not taken(result, item.over_robot):
                     log.info("not taken, heard while the robot spoke: %r", result.text)
@@ -160,7 +161,7 @@ class SpeechOutput:
     echo : TextIO, optional
         Where the sentences are printed (default stdout).
     floor : HalfDuplex, optional
-        Told how long each sentence on the sound device lasts, to mute the microphone.
+        Told how long each sentence on the sound device lasts (the robot's turn).
     """
 
     def __init__(self, synth: Synthesiser | None = None, out_dir: str | os.PathLike | None = None,
@@ -197,14 +198,14 @@ class SpeechOutput:
             self._player = None
 
     def _on_device(self) -> bool:
+        """Whether to speak on the sound device (asked once), with the player started."""
         if self._device is None:
             self._device = available("output")
-            if self._device:
-                self._player = threading.Thread(target=self._play, name="loudspeaker",
-                                                daemon=True)  # fmt: skip
-                self._player.start()
-            else:
+            if not self._device:
                 log.info("no sound device to speak on: writing WAV files to %s", self.out_dir)
+        if self._device and self._player is None:
+            self._player = threading.Thread(target=self._play, name="loudspeaker", daemon=True)
+            self._player.start()
         return self._device
 
     def _play(self) -> None:

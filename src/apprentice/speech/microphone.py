@@ -151,7 +151,7 @@ class Microphone:
         )
 
     def listen(
-        self, on_utterance: Callable[[Utterance | Exception], None],
+        self, on_utterance: Callable[[Utterance | AudioDeviceError], None],
         floor: HalfDuplex | None = None,
     ) -> Recording:  # fmt: skip
         """Start recording in a thread of its own; returns the :class:`Recording` to stop.
@@ -160,7 +160,7 @@ class Microphone:
         ----------
         on_utterance : callable
             Called from the recording thread with each :class:`Utterance`, or once with the
-            exception that ended the recording (the device failed).
+            :class:`AudioDeviceError` that ended the recording (the device failed).
         floor : HalfDuplex, optional
             The robot's turn, to mark what is heard during it (:attr:`Utterance.over_robot`).
 
@@ -189,14 +189,14 @@ class Microphone:
         try:
             while True:
                 item = heard.get()
-                if isinstance(item, Exception):
-                    raise AudioDeviceError(f"the microphone failed: {item}") from item
+                if isinstance(item, AudioDeviceError):
+                    raise item
                 yield item
         finally:
             recording.stop()
 
     def _record(self, rate: int, floor: HalfDuplex | None,
-                heard: Callable[[Utterance | Exception], None],
+                heard: Callable[[Utterance | AudioDeviceError], None],
                 stop: threading.Event) -> None:  # fmt: skip
         """Read the device until ``stop``; hand each utterance (or the error) to ``heard``."""
         from pocketsphinx import Endpointer
@@ -229,7 +229,9 @@ class Microphone:
                             heard(part)
                         speech = []
         except Exception as exc:  # PortAudioError and the like: reported to the listener
-            heard(exc)
+            failure = AudioDeviceError(f"the microphone failed: {exc}")
+            failure.__cause__ = exc
+            heard(failure)
 
 
 #: The shortest stretch of an utterance after the robot's turn heard as an utterance of its own.
