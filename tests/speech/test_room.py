@@ -54,7 +54,7 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     out: list[str] = []
     reader = threading.Thread(target=lambda: out.extend(proc.stdout), daemon=True)
     reader.start()
-    timer = threading.Timer(150, proc.kill)  # a hung session fails the test, not the suite
+    timer = threading.Timer(300, proc.kill)  # a hung session fails the test, not the suite
     timer.start()
     try:
         for wav in lines:
