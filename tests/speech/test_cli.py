@@ -55,3 +55,15 @@ def test_listen_strict_refuses_other_rates(tmp_path, synth, capsys):
     synth.to_wav("stop", wav)  # espeak-ng writes 22050 Hz
     assert listen.run(_args(listen, [str(wav), "--strict"])) == 2
     assert "22050 Hz" in capsys.readouterr().err
+
+
+def test_listen_takes_files_or_the_microphone(tmp_path, capsys):
+    assert listen.run(_args(listen, [])) == 2
+    assert "give WAV files or --microphone" in capsys.readouterr().err
+    wav = str(tmp_path / "x.wav")
+    assert listen.run(_args(listen, ["--microphone", wav])) == 2
+    assert "one of the two" in capsys.readouterr().err
+    assert listen.run(_args(listen, ["--count", "2", wav])) == 2
+    assert "--device and --count go with --microphone" in capsys.readouterr().err
+    assert listen.run(_args(listen, ["--microphone", "--count", "-1"])) == 2
+    assert "--count must be >= 0" in capsys.readouterr().err
