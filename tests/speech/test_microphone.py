@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -23,8 +21,8 @@ import pytest
 from apprentice.speech.tts import Voice
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
 
-#: The command-line entry point of the virtual environment the tests run in.
-APPRENTICE = str(Path(sys.executable).with_name("apprentice"))
+from .chat_process import APPRENTICE, TEACHING_SESSION, ChatProcess, assert_in_order
+
 RATE = 16000
 
 
@@ -161,11 +159,6 @@ def test_say_plays_on_the_sound_device(tmp_path):
     assert np.abs(samples).max() > 3000  # speech, not silence
 
 
-#: A gluing session, said into the microphone, up to the robot's learning.
-SESSION = ["hello", "take the bear", "glue the head", "use point glue",
-           "points five millimetres apart", "start teaching mode", "stop teaching", "yes"]
-
-
 @pytest.mark.slow
 def test_chat_from_the_microphone(tmp_path, synth):
     """``apprentice chat --speech --microphone`` teaches the gluing task from what the
@@ -174,33 +167,16 @@ def test_chat_from_the_microphone(tmp_path, synth):
     ALSA's file plugin is not paced by a clock: the microphone's reader takes in the whole file
     at once, so when the robot's turns fall is a race here; ``--barge-in`` takes every line
     whenever it comes (the robot's turn is tested on its own above)."""
-    env, played = _sound_card(tmp_path / "home", _speech(SESSION, synth)[0])
-    proc = subprocess.Popen([APPRENTICE, "chat", "--speech", "--microphone", "--barge-in",
-                             "--memory", "--time-scale", "0", "--models", str(tmp_path / "models")],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)  # fmt: skip
-    out = []
-    timer = threading.Timer(120, proc.kill)  # a hung session fails the test, not the suite
-    timer.start()
-    try:
-        for line in proc.stdout:
-            out.append(line)
-            if line.startswith("robot: I have learned to glue the bear"):
-                proc.send_signal(signal.SIGINT)  # the operator presses Ctrl-C
-        proc.wait()
-    finally:
-        timer.cancel()
-    text = "".join(out)
-    assert proc.returncode == 130, text + proc.stderr.read()
-    heard = [line.split(": ", 1)[1].strip() for line in out
-             if line.startswith("operator (heard): ")]  # fmt: skip
-    assert heard == SESSION, text
-    position = 0
-    for step in ("Teaching mode is on", "Do you want me to keep this demonstration",
-                 "I have learned to glue the bear"):  # fmt: skip
-        found = text.find(step, position)
-        assert found >= 0, f"missing (in order): {step!r}\n{text}"
-        position = found
+    env, played = _sound_card(tmp_path / "home", _speech(TEACHING_SESSION, synth)[0])
+    chat = ChatProcess(["--speech", "--microphone", "--barge-in", "--memory", "--time-scale",
+                        "0", "--models", str(tmp_path / "models")], env, tmp_path / "chat.log",
+                       limit=120)  # fmt: skip
+    chat.wait_for("robot: I have learned to glue the bear")
+    assert chat.interrupt() == 130, chat.transcript  # the operator presses Ctrl-C
+    assert chat.heard() == TEACHING_SESSION, chat.transcript
+    assert_in_order("".join(chat.lines), ("Teaching mode is on",
+                                          "Do you want me to keep this demonstration",
+                                          "I have learned to glue the bear"))  # fmt: skip
     assert played.stat().st_size > 22050 * 2 * 5  # more than five seconds of the robot's voice
 
 

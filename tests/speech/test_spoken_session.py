@@ -16,6 +16,8 @@ from apprentice.speech.chat_io import OUT_ENV, SpeechInput, SpeechOutput
 from apprentice.speech.tts import Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
 
+from .chat_process import assert_in_order
+
 #: The operator's side of the session, in the words of the operator sentences.
 SPOKEN_SCRIPT = [
     "hello",
@@ -34,6 +36,11 @@ SPOKEN_SCRIPT = [
     "yes",
     "that is all",
 ]
+
+
+#: What the robot says on the way through the session, in this order.
+GLUING_STEPS = ("Teaching mode is on", "I have learned to glue the bear", "Show me the head again",
+                "I have re-learned the head", "Goodbye")
 
 
 @pytest.fixture(scope="module")
@@ -67,14 +74,7 @@ def test_spoken_gluing_session(recordings, tmp_path, capsys):
             return await session.run_script([h for h in heard if h])
 
     transcript = asyncio.run(main())
-    said = " ".join(t for who, t in transcript if who == "robot")
-    steps = ["Teaching mode is on", "I have learned to glue the bear", "Show me the head again",
-             "I have re-learned the head", "Goodbye"]  # fmt: skip
-    position = 0
-    for step in steps:
-        found = said.find(step, position)
-        assert found >= 0, f"missing (in order): {step!r}\n{transcript}"
-        position = found
+    assert_in_order(" ".join(t for who, t in transcript if who == "robot"), GLUING_STEPS)
     spoken = sorted((tmp_path / "robot").glob("robot-*.wav"))
     # every sentence after the greeting (said before the sink was attached) was spoken
     assert len(spoken) == sum(who == "robot" for who, _ in transcript) - 1 > 10
@@ -93,12 +93,7 @@ def test_chat_speech_command(recordings, tmp_path, monkeypatch, capsys):
     assert chat.run(args) == 0
     out = capsys.readouterr().out
     assert "operator (heard): hello" in out
-    position = 0
-    for step in ("Teaching mode is on", "I have learned to glue the bear",
-                 "Show me the head again", "I have re-learned the head", "Goodbye"):
-        found = out.find(step, position)
-        assert found >= 0, f"missing (in order): {step!r}\n{out}"
-        position = found
+    assert_in_order(out, GLUING_STEPS)
     assert len(list((tmp_path / "robot").glob("robot-*.wav"))) == out.count("robot: ")
 
 

@@ -268,7 +268,7 @@ class Corrector:
                  self.weights, best, len(held))  # fmt: skip
 
     def _errors(self, held: Sequence[Example]) -> int:
-        decode = cache(self._decode_text)  # the n-best lists of one sentence repeat hypotheses
+        decode = cache(self._decode_one)  # the n-best lists of one sentence repeat hypotheses
         return sum(
             word_errors(self._best(nb, decode).text.split(), ref.split()) for nb, ref in held
         )
@@ -289,8 +289,9 @@ class Corrector:
                 out += [((w,), math.log(0.1), math.log(0.1)) for w in words if w != word]
         return out
 
-    def _decode_one(self, words: list[str]) -> tuple[float, list[str]]:
-        """Best (score, output words) for one hypothesis, rank term excluded."""
+    def _decode_one(self, hyp: str) -> tuple[float, list[str]]:
+        """Best (score, output words) for one hypothesis text, rank term excluded."""
+        words = hyp.split()
         w = self.weights
         lm = self.lm_
         # position -> {lm context: (score, output)}
@@ -320,9 +321,6 @@ class Corrector:
         ]
         return max(final, key=lambda so: so[0]) if final else (-math.inf, [])
 
-    def _decode_text(self, hyp: str) -> tuple[float, list[str]]:
-        return self._decode_one(hyp.split())
-
     def _best(
         self, nbest: Sequence[str], decode: Callable[[str], tuple[float, list[str]]]
     ) -> Correction:
@@ -336,7 +334,7 @@ class Corrector:
 
     def correct(self, nbest: Sequence[str]) -> Correction:
         """Correct an n-best list (texts, best first) into one sentence."""
-        return self._best(nbest, self._decode_text)
+        return self._best(nbest, self._decode_one)
 
     # ------------------------------------------------------------------ persistence
     def save(self, path: str | os.PathLike) -> None:

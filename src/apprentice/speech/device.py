@@ -6,7 +6,10 @@ libportaudio2``; without them speech goes to and from WAV files.
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # numpy is not imported for the commands that only take --device
+    import numpy as np
 
 __all__ = ["AudioDeviceError", "add_device_argument", "available", "play", "sounddevice"]
 

@@ -37,6 +37,8 @@ log = logging.getLogger(__name__)
 
 #: Sample rates pocketsphinx's voice activity detector handles exactly.
 ENDPOINTER_RATES = (8000, 16000, 32000, 48000)
+#: The shortest stretch of an utterance after the robot's turn heard as an utterance of its own.
+MIN_AFTER_TURN_S = 0.3
 
 
 @dataclass(frozen=True)
@@ -232,10 +234,6 @@ class Microphone:
             failure = AudioDeviceError(f"the microphone failed: {exc}")
             failure.__cause__ = exc
             heard(failure)
-
-
-#: The shortest stretch of an utterance after the robot's turn heard as an utterance of its own.
-MIN_AFTER_TURN_S = 0.3
 
 
 def _split_at_turn(samples: np.ndarray, rate: int, split: int) -> list[Utterance]:

@@ -96,9 +96,6 @@ class VirtualRoom:
             time.sleep(0.1)
         raise TimeoutError(f"the room was not quiet for {for_s} s within {timeout} s")
 
-    def play(self, wav: str | os.PathLike, wait: bool = True) -> subprocess.Popen:
-        """Play a WAV file into the room (an operator speaking); ``wait`` until it has ended."""
-        proc = subprocess.Popen(["paplay", str(wav)], env=self.env)
-        if wait:
-            proc.wait(timeout=60)
-        return proc
+    def play(self, wav: str | os.PathLike) -> None:
+        """Play a WAV file into the room (an operator speaking), until it has ended."""
+        self._run("paplay", str(wav))
