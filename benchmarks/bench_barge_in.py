@@ -1,6 +1,6 @@
 """A stop order said over the robot's voice: is it taken? Measured in a virtual room, in real time.
 
-Run: ``.venv/bin/python benchmarks/bench_barge_in.py`` (about 2 minutes; needs PulseAudio, which
+Run: ``.venv/bin/python benchmarks/bench_barge_in.py`` (about 3 minutes; needs PulseAudio, which
 ``scripts/setup.sh`` installs for the tests).
 
 While the robot speaks, the spoken chat takes only a stop order from the microphone (the

@@ -142,8 +142,8 @@ def is_stop_order(result: Understanding) -> bool:
 
 def taken(result: Understanding, over_robot: bool) -> bool:
     """Whether the chat takes what the microphone heard: all of it outside the robot's turn,
-    only a stop order during it (then it is most likely the robot's own voice, but the operator
-    must be able to stop the robot while it talks)."""
+    only a stop order during it (then it is most likely the robot's own voice; a stop order is
+    taken, though one said over the robot's voice is rarely recognised, see docs/speech.md)."""
     return not over_robot or is_stop_order(result)
 
 

@@ -11,11 +11,13 @@ A thread reads the device all the time, also while an utterance is being recogni
 the operator may go on speaking. The microphone also hears the robot's own voice from the
 loudspeaker; :class:`HalfDuplex` tracks the robot's turn, and an utterance recorded (partly)
 during it is marked :attr:`Utterance.over_robot`, for the listener to take only a stop order
-from it (an operator must be able to stop the robot while it talks); an utterance that goes on
-after the turn (the operator started as the robot's voice faded) is cut there, and the rest is
-the operator's. The turn is counted in recorded audio from the moment the robot starts
-speaking; the reader keeps the device's buffer nearly empty, so that is the turn on the wall
-clock to within the buffer's latency, which the turn's tail (0.5 s) covers with the room's echo.
+from it (meant to let the operator stop the robot while it talks, which it does not yet do:
+a stop said over the robot's voice is decoded together with it; see docs/speech.md); an
+utterance that goes on after the turn (the operator started as the robot's voice faded) is cut
+there, and the rest is the operator's. The turn is counted in recorded audio from the moment
+the robot starts speaking; the reader keeps the device's buffer nearly empty, so that is the
+turn on the wall clock to within the buffer's latency, which the turn's tail (0.5 s) covers
+with the room's echo.
 """
 
 from __future__ import annotations
