@@ -178,22 +178,3 @@ def test_chat_from_the_microphone(tmp_path, synth):
                                           "Do you want me to keep this demonstration",
                                           "I have learned to glue the bear"))  # fmt: skip
     assert played.stat().st_size > 22050 * 2 * 5  # more than five seconds of the robot's voice
-
-
-def test_the_loudspeaker_tells_the_microphone_how_long_the_robot_speaks(tmp_path):
-    env, played = _sound_card(tmp_path / "home", None)
-    code = (
-        "from apprentice.speech.chat_io import SpeechOutput\n"
-        "from apprentice.speech.microphone import HalfDuplex\n"
-        "floor = HalfDuplex(tail=0.0)\n"
-        "out = SpeechOutput(floor=floor)\n"
-        "out.say('The glue is ready.')\n"
-        "out.say('Shall I start?')\n"
-        "out.close()\n"
-        "print(floor.left)\n"
-    )
-    turn = float(_python(code, env)[-1])
-    samples = np.frombuffer(played.read_bytes(), dtype="<i2")
-    # both sentences were played (each padded to whole device buffers), and counted
-    assert 1.5 < turn <= samples.size / 22050 < turn + 0.5
-    assert not list(tmp_path.glob("**/robot-*.wav"))  # spoken, not written

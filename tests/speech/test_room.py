@@ -10,6 +10,9 @@ are all taken.
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -48,3 +51,31 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     assert chat.heard() == TEACHING_SESSION, chat.transcript
     # the microphone did hear the robot's voice, and let none of it through
     assert "not taken, heard while the robot spoke" in chat.transcript, chat.transcript
+
+
+def test_the_loudspeaker_plays_every_sentence_and_tells_the_floor(room):
+    """Two sentences, the second after the player was closed once: the microphone hears both
+    in the room, and the floor was told both lengths. (Measured in the room: ALSA's file plugin
+    writes its buffer out again on close, so its file's length says little.)"""
+    code = (
+        "import time\n"
+        "from apprentice.speech.chat_io import SpeechOutput\n"
+        "from apprentice.speech.microphone import HalfDuplex, Microphone\n"
+        "floor, heard = HalfDuplex(tail=0.0), []\n"
+        "recording = Microphone().listen(heard.append)  # no floor: hear the robot\n"
+        "time.sleep(0.5)\n"
+        "out = SpeechOutput(floor=floor)\n"
+        "out.say('The glue is ready.')\n"
+        "out.close()\n"  # the player starts again for the next sentence
+        "out.say('Shall I start?')\n"
+        "out.close()\n"
+        "time.sleep(1.0)\n"
+        "recording.stop()\n"
+        "print(floor.left, sum(u.samples.size / u.rate for u in heard))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], env=room.env, capture_output=True,
+                          text=True, timeout=120, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    turn, heard_s = map(float, proc.stdout.split()[-2:])
+    assert 2.0 < turn < 3.0  # the two sentences' lengths (1.2 s each)
+    assert heard_s > 0.75 * turn  # both were played (one alone is under half)
