@@ -116,7 +116,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --speech: listen to the microphone (the default when stdin "
                              "is a terminal and an input device exists; otherwise WAV paths are "
                              "read from stdin); while the robot speaks, only a stop order is "
-                             "taken from it (the microphone hears the loudspeaker)")
+                             "taken from it (the microphone hears the loudspeaker), and a stop "
+                             "said over the robot's voice is not recognised: keep the stop "
+                             "button at hand")
     parser.add_argument("--barge-in", action="store_true",
                         help="with --microphone: take everything the operator says while the "
                              "robot speaks (for a headset, or a microphone that does not hear "
