@@ -115,14 +115,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--microphone", action="store_true",
                         help="with --speech: listen to the microphone (the default when stdin "
                              "is a terminal and an input device exists; otherwise WAV paths are "
-                             "read from stdin); while the robot speaks, only a stop order is "
-                             "taken from it (the microphone hears the loudspeaker), and a stop "
-                             "said over the robot's voice is not recognised: keep the stop "
-                             "button at hand")
+                             "read from stdin); the robot's echo is cancelled from it, and "
+                             "while the robot speaks only a stop order is taken from it; a stop "
+                             "said over the robot's voice is still missed about one time in "
+                             "three: keep the stop button at hand")
     parser.add_argument("--barge-in", action="store_true",
                         help="with --microphone: take everything the operator says while the "
                              "robot speaks (for a headset, or a microphone that does not hear "
                              "the loudspeaker)")
+    parser.add_argument("--no-echo-cancel", action="store_true",
+                        help="with --microphone: play the robot's voice on an output stream of "
+                             "its own and do not cancel its echo from the microphone (for "
+                             "devices that cannot play and record in one stream)")
     add_device_argument(parser)
     parser.add_argument("--store", metavar="DIR",
                         help="knowledge-base directory (default: the persistent default store)")
@@ -195,7 +199,8 @@ def run(args: argparse.Namespace) -> int:
                               ("--device", args.device)):  # fmt: skip
             if given and not args.speech:
                 raise ValueError(f"{option} is an option of spoken input: add --speech")
-        for option, given in (("--device", args.device), ("--barge-in", args.barge_in)):
+        for option, given in (("--device", args.device), ("--barge-in", args.barge_in),
+                              ("--no-echo-cancel", args.no_echo_cancel)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
         config = _config(args)

@@ -116,10 +116,17 @@ def to_mono_16k(samples: np.ndarray, rate: int, strict: bool = False) -> np.ndar
             raise ValueError(f"audio is sampled at {rate} Hz; the recogniser needs {TARGET_RATE}")
         if rate < 8000:
             raise ValueError(f"audio is sampled at {rate} Hz; below 8000 Hz speech is unusable")
-        g = gcd(int(rate), TARGET_RATE)
-        log.debug("resampling %d Hz -> %d Hz", rate, TARGET_RATE)
-        mono = resample_poly(mono, TARGET_RATE // g, int(rate) // g).astype(np.float32)
+        mono = resample(mono, int(rate), TARGET_RATE)
     return mono
+
+
+def resample(samples: np.ndarray, rate: int, target: int) -> np.ndarray:
+    """Mono samples, shape (n,), from ``rate`` to ``target`` Hz (polyphase), as float32."""
+    if rate == target:
+        return np.asarray(samples, dtype=np.float32)
+    g = gcd(rate, target)
+    log.debug("resampling %d Hz -> %d Hz", rate, target)
+    return resample_poly(samples, target // g, rate // g).astype(np.float32)
 
 
 def levels(samples: np.ndarray, rate: int = TARGET_RATE) -> LevelReport:

@@ -26,6 +26,7 @@ from typing import TextIO
 
 from apprentice.speech.asr import NOTHING_HEARD
 from apprentice.speech.device import AudioDeviceError, available, play
+from apprentice.speech.duplex import DUPLEX_LATENCY_S, DuplexAudio
 from apprentice.speech.microphone import HalfDuplex, Microphone
 from apprentice.speech.pipeline import SpeechPipeline, Understanding
 from apprentice.speech.tts import Synthesiser, Voice
@@ -162,14 +163,19 @@ class SpeechOutput:
         Where the sentences are printed (default stdout).
     floor : HalfDuplex, optional
         Told how long each sentence on the sound device lasts (the robot's turn).
+    duplex : DuplexAudio, optional
+        Play on the microphone's duplex stream, which cancels the robot's echo (instead of on
+        an output stream of its own).
     """
 
     def __init__(self, synth: Synthesiser | None = None, out_dir: str | os.PathLike | None = None,
-                 echo: TextIO | None = None, floor: HalfDuplex | None = None) -> None:  # fmt: skip
+                 echo: TextIO | None = None, floor: HalfDuplex | None = None,
+                 duplex: DuplexAudio | None = None) -> None:  # fmt: skip
         self.synth = synth or Synthesiser(Voice("en-us", speed=160))
         self.out_dir = Path(out_dir or os.environ.get(OUT_ENV) or "speech-out")
         self.echo = echo or sys.stdout
         self.floor = floor
+        self.duplex = duplex
         self.count = 0
         self._device: bool | None = None  # unknown until the first sentence
         self._playlist: queue.Queue = queue.Queue()
@@ -200,7 +206,7 @@ class SpeechOutput:
     def _on_device(self) -> bool:
         """Whether to speak on the sound device (asked once), with the player started."""
         if self._device is None:
-            self._device = available("output")
+            self._device = self.duplex is not None or available("output")
             if not self._device:
                 log.info("no sound device to speak on: writing WAV files to %s", self.out_dir)
         if self._device and self._player is None:
@@ -209,19 +215,26 @@ class SpeechOutput:
         return self._device
 
     def _play(self) -> None:
+        player = play if self.duplex is None else self.duplex.play
         while (item := self._playlist.get()) is not None:
             try:
-                play(*item)
+                player(*item)
             except AudioDeviceError as exc:
                 log.error("%s", exc)
 
 
 def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     """Input and output of ``apprentice chat --speech``: recordings (or the microphone with
-    ``--microphone``), recognised with ``--speaker``'s transform; the robot's voice on the sound
-    device or in WAV files. While the robot speaks only a stop order is taken from the
-    microphone, unless ``--barge-in``."""
-    microphone = Microphone(args.device) if args.microphone else None
-    floor = None if args.barge_in else HalfDuplex()
+    ``--microphone``, or when stdin is a terminal and an input device exists), recognised with
+    ``--speaker``'s transform; the robot's voice on the sound device or in WAV files. With the
+    microphone, the robot's voice and the room go through one duplex stream in a process of its
+    own that cancels the robot's echo, unless ``--no-echo-cancel``. While the robot speaks only
+    a stop order is taken from the microphone, unless ``--barge-in``."""
+    listening = args.microphone or (available("input") and sys.stdin.isatty())
+    duplex = DuplexAudio(args.device) if listening and not args.no_echo_cancel else None
+    microphone = Microphone(args.device, duplex=duplex) if listening else False
+    # the duplex stream's latency delays the robot's voice, and its echo, by about that much
+    tail = HalfDuplex.tail + (DUPLEX_LATENCY_S if duplex is not None else 0.0)
+    floor = None if args.barge_in else HalfDuplex(tail)
     source = SpeechInput(SpeechPipeline(speaker=args.speaker), microphone=microphone, floor=floor)
-    return source, SpeechOutput(floor=floor)
+    return source, SpeechOutput(floor=floor, duplex=duplex)

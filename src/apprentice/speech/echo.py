@@ -15,8 +15,8 @@ taken over the robot's voice (docs/speech.md). The filter adapts continuously, s
 should serve a whole session: from a cold start it removes only 3-7 dB of the echo in the first
 second, after a few of the robot's sentences 15-30 dB.
 
-Measured offline by ``benchmarks/bench_echo.py``; not yet used by the chat's microphone, whose
-streams do not yet keep the echo's delay fixed (docs/speech.md, "Echo cancellation").
+The chat runs it in the sound device's own process (:mod:`apprentice.speech.duplex`), where the
+echo's delay stays fixed; ``benchmarks/bench_echo.py`` measures it offline in simulated rooms.
 """
 
 from __future__ import annotations

@@ -8,16 +8,19 @@ endpointer decides where speech starts and ends (by default a 0.3 s window of wh
 speech, or not speech, to switch).
 
 A thread reads the device all the time, also while an utterance is being recognised, so that
-the operator may go on speaking. The microphone also hears the robot's own voice from the
-loudspeaker; :class:`HalfDuplex` tracks the robot's turn, and an utterance recorded (partly)
-during it is marked :attr:`Utterance.over_robot`, for the listener to take only a stop order
-from it (meant to let the operator stop the robot while it talks, which it does not yet do:
-a stop said over the robot's voice is decoded together with it; see docs/speech.md); an
-utterance that goes on after the turn (the operator started as the robot's voice faded) is cut
-there, and the rest is the operator's. The turn is counted in recorded audio from the moment
-the robot starts speaking; the reader keeps the device's buffer nearly empty, so that is the
-turn on the wall clock to within the buffer's latency, which the turn's tail (0.5 s) covers
-with the room's echo.
+the operator may go on speaking; or, with echo cancellation (the chat's default), the frames
+come from :class:`~apprentice.speech.duplex.DuplexAudio`, the device in a process of its own
+that also plays the robot's voice and takes its echo out of what is recorded. The microphone
+hears the robot's voice from the loudspeaker (without the canceller all of it, with it what the
+canceller leaves); :class:`HalfDuplex` tracks the robot's turn, and an utterance recorded
+(partly) during it is marked :attr:`Utterance.over_robot`, for the listener to take only a stop
+order from it, so that the operator can stop the robot while it talks (which needs the echo
+cancelled: a stop said over the robot's voice is otherwise decoded together with it; see
+docs/speech.md); an utterance that goes on after the turn (the operator started as the robot's
+voice faded) is cut there, and the rest is the operator's. The turn is counted in recorded audio
+from the moment the robot starts speaking; the reader keeps the device's buffer nearly empty, so
+that is the turn on the wall clock to within the buffer's latency, which the turn's tail (0.5 s,
+and the duplex stream's latency) covers with the room's echo.
 """
 
 from __future__ import annotations
@@ -26,12 +29,14 @@ import logging
 import queue
 import threading
 from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from apprentice.speech.audio import TARGET_RATE
 from apprentice.speech.device import AudioDeviceError, sounddevice
+from apprentice.speech.duplex import DuplexAudio
 
 __all__ = ["ENDPOINTER_RATES", "HalfDuplex", "Microphone", "Recording", "Utterance"]
 
@@ -121,10 +126,15 @@ class Microphone:
         PortAudio input device (index, or a substring of its name); the default when omitted.
     window : float
         Endpointer decision window, in seconds.
+    duplex : DuplexAudio, optional
+        Record through this duplex stream (which also plays the robot's voice, and cancels its
+        echo) instead of an input stream of this process; it is started by :meth:`listen` and
+        closed when the recording stops. ``device`` is then not used.
     """
 
     device: int | str | None = None
     window: float = 0.3
+    duplex: DuplexAudio | None = None
 
     def rate(self) -> int:
         """The sample rate the device is opened at (see the module docstring).
@@ -173,7 +183,12 @@ class Microphone:
         AudioDeviceError
             No such input device, or it takes no usable sample rate.
         """
-        rate = self.rate()
+        if self.duplex is not None:
+            log.info("listening on input device %s at %d Hz, the robot's echo cancelled",
+                     self.duplex.start(), TARGET_RATE)  # fmt: skip
+            rate = TARGET_RATE
+        else:
+            rate = self.rate()
         stop = threading.Event()
         thread = threading.Thread(target=self._record, args=(rate, floor, on_utterance, stop),
                                   name="microphone", daemon=True)  # fmt: skip
@@ -211,17 +226,15 @@ class Microphone:
         recorded = 0.0  # seconds read, the endpointer's clock
         robot_until = -1.0  # when the robot's turn was last heard, on that clock
         try:
-            with sounddevice().RawInputStream(samplerate=rate, channels=1, dtype="int16",
-                                              blocksize=frame, device=self.device) as stream:
-                log.info("listening on input device %s at %d Hz", stream.device, rate)
+            with self._frames(rate, frame) as read:
                 while not stop.is_set():
-                    buf, overflowed = stream.read(frame)
-                    if overflowed:
-                        log.warning("the microphone's buffer overflowed: some audio was lost")
+                    samples = read()
+                    if samples is None:
+                        continue
                     recorded += frame / rate
                     if floor is not None and floor.robot_turn(frame / rate):
                         robot_until = recorded
-                    out = endpointer.process(bytes(buf))
+                    out = endpointer.process(samples.tobytes())
                     if out is not None:
                         speech.append(np.frombuffer(out, dtype=np.int16))
                     if speech and not endpointer.in_speech:
@@ -236,6 +249,31 @@ class Microphone:
             failure = AudioDeviceError(f"the microphone failed: {exc}")
             failure.__cause__ = exc
             heard(failure)
+
+    @contextmanager
+    def _frames(self, rate: int, frame: int):
+        """A function returning the next recorded frame (int16, shape (frame,)), or None when
+        none came for a while: from :attr:`duplex`, or from an input stream opened here."""
+        if self.duplex is not None:
+            if self.duplex.frame != frame:
+                raise ValueError(f"the duplex stream's frames have {self.duplex.frame} samples, "
+                                 f"the endpointer's {frame}")  # fmt: skip
+            try:
+                yield lambda: self.duplex.read(timeout=0.2)
+            finally:
+                self.duplex.close()
+            return
+        with sounddevice().RawInputStream(samplerate=rate, channels=1, dtype="int16",
+                                          blocksize=frame, device=self.device) as stream:
+            log.info("listening on input device %s at %d Hz", stream.device, rate)
+
+            def read() -> np.ndarray:
+                buf, overflowed = stream.read(frame)
+                if overflowed:
+                    log.warning("the microphone's buffer overflowed: some audio was lost")
+                return np.frombuffer(buf, np.int16)
+
+            yield read
 
 
 def _split_at_turn(samples: np.ndarray, rate: int, split: int) -> list[Utterance]:
