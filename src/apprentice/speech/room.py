@@ -4,7 +4,8 @@ A PulseAudio server of its own (Debian's ``pulseaudio``, ``pulseaudio-utils`` an
 plugin ``libasound2-plugins``) with one null sink, the *room*, paced by the server's clock:
 whatever is played goes into the room, and the microphone (the default source, the sink's
 monitor) records the room. The robot's voice reaches the microphone as from a loudspeaker
-beside it; an operator is played into the room with :meth:`VirtualRoom.play`. Processes that
+beside it; an operator is played into the room with :meth:`VirtualRoom.play`, and the room
+listens to its monitor (``parec``) to tell when it is quiet. Processes that
 should use the room run with :attr:`VirtualRoom.env` (``HOME`` with an ``.asoundrc`` that makes
 PulseAudio ALSA's default device, and the server's ``XDG_RUNTIME_DIR``).
 
@@ -16,10 +17,18 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import threading
 import time
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["VirtualRoom"]
+
+#: Sample rate at which the room is listened to, to tell when it is quiet.
+EAR_RATE = 16000
+#: A room below this level (RMS of 50 ms, dBFS) is quiet.
+QUIET_DBFS = -70.0
 
 #: The server's configuration: one null sink, its monitor the default source.
 ROOM_SCRIPT = """\
@@ -38,11 +47,11 @@ class VirtualRoom:
     Raises
     ------
     FileNotFoundError
-        When ``pulseaudio`` or ``pactl`` is not installed (the message says what to install).
+        When ``pulseaudio``, ``parec`` or ``paplay`` is missing (the message says what to install).
     """
 
     def __init__(self, directory: str | os.PathLike) -> None:
-        for tool in ("pulseaudio", "pactl", "paplay"):
+        for tool in ("pulseaudio", "parec", "paplay"):
             if shutil.which(tool) is None:
                 raise FileNotFoundError(
                     f"{tool} not found: apt-get install --no-install-recommends pulseaudio "
@@ -64,36 +73,45 @@ class VirtualRoom:
         script.write_text(ROOM_SCRIPT)
         self._run("pulseaudio", "--daemonize=yes", "--exit-idle-time=-1", "-n", "-F", str(script),
                   f"--log-target=file:{self.directory / 'pulse.log'}")  # fmt: skip
+        self._last_sound = time.monotonic()
+        self._ear = subprocess.Popen(["parec", "--raw", "--format=s16le", "--channels=1",
+                                      f"--rate={EAR_RATE}", "--latency-msec=200", "-d",
+                                      "room.monitor"], env=self.env, stdout=subprocess.PIPE)
+        threading.Thread(target=self._listen, name="room-ear", daemon=True).start()
         return self
 
     def __exit__(self, *exc) -> None:
+        self._ear.kill()
+        self._ear.wait()
         subprocess.run(["pulseaudio", "--kill"], env=self.env, check=False, timeout=30)
 
     def _run(self, *cmd: str) -> str:
         return subprocess.run(cmd, env=self.env, capture_output=True, text=True, check=True,
                               timeout=60).stdout  # fmt: skip
 
-    def playing(self) -> bool:
-        """Whether anything is being played into the room now."""
-        return bool(self._run("pactl", "list", "short", "sink-inputs").strip())
+    def _listen(self) -> None:
+        """Note when the room was last loud (a 50 ms block above :data:`QUIET_DBFS`)."""
+        block = EAR_RATE // 20 * 2
+        while chunk := self._ear.stdout.read(block):
+            x = np.frombuffer(chunk[: len(chunk) // 2 * 2], "<i2").astype(np.float64) / 32768
+            if x.size and 20 * np.log10(np.sqrt(np.mean(x * x)) + 1e-12) > QUIET_DBFS:
+                self._last_sound = time.monotonic()
 
     def wait_until_quiet(self, for_s: float = 1.0, timeout: float = 60.0) -> None:
-        """Return once nothing has been played into the room for ``for_s`` seconds.
+        """Return once the room has been silent for ``for_s`` seconds from now on (by its level:
+        the chat's duplex stream plays silence between the robot's sentences).
 
         Raises
         ------
         TimeoutError
             If that did not happen within ``timeout`` seconds.
         """
-        deadline, since = time.monotonic() + timeout, None
+        start = time.monotonic()
+        deadline = start + timeout
         while time.monotonic() < deadline:
-            if self.playing():
-                since = None
-            elif since is None:
-                since = time.monotonic()
-            elif time.monotonic() - since >= for_s:
+            if time.monotonic() - max(self._last_sound, start) >= for_s:
                 return
-            time.sleep(0.1)
+            time.sleep(0.05)
         raise TimeoutError(f"the room was not quiet for {for_s} s within {timeout} s")
 
     def play(self, wav: str | os.PathLike) -> None:
