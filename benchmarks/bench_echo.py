@@ -22,7 +22,8 @@ order would be taken). Three front ends, side by side on the same recordings:
 
 False stops: the robot alone saying :data:`CONTROLS` (three of them contain "stop") in every
 room, through each front end. The canceller's CPU cost is printed as a real-time factor.
-This is offline: the chat's microphone does not cancel echo yet (docs/speech.md).
+Offline, with the canceller the chat runs (``benchmarks/bench_barge_in.py`` measures the chat's
+own audio path in real time, in a room without reverberation).
 """
 
 from __future__ import annotations
