@@ -117,8 +117,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "is a terminal and an input device exists; otherwise WAV paths are "
                              "read from stdin); the robot's echo is cancelled from it, and "
                              "while the robot speaks only a stop order is taken from it; a stop "
-                             "said over the robot's voice is still missed about one time in "
-                             "three: keep the stop button at hand")
+                             "said over the robot's voice is still missed about two times in "
+                             "five (benchmarks/bench_barge_in.py): keep the stop button at hand")
     parser.add_argument("--barge-in", action="store_true",
                         help="with --microphone: take everything the operator says while the "
                              "robot speaks (for a headset, or a microphone that does not hear "
