@@ -6,7 +6,7 @@ Run: ``.venv/bin/python benchmarks/bench_barge_in.py`` (about 7 minutes; needs P
 While the robot speaks, the spoken chat takes only a stop order from the microphone (the
 microphone hears the loudspeaker; see ``apprentice.speech.microphone``). That stop order is
 recognised from the operator's voice *mixed with the robot's*, unless the robot's echo is
-cancelled first (:mod:`apprentice.speech.duplex`, the chat's default). Here the robot speaks
+cancelled first (:mod:`apprentice.speech.duplex`, ``chat --echo-cancel``). Here the robot speaks
 into :class:`~apprentice.speech.room.VirtualRoom` through the chat's own ``SpeechOutput``, an
 operator (the unseen test voices) says "stop" into the room ``--offsets`` seconds after the
 robot began its opening sentence, at ``--levels`` dB relative to the robot's voice, and the
@@ -50,12 +50,12 @@ def _rms(x: np.ndarray) -> float:
 
 class Condition:
     """One recording through the chat's microphone and loudspeaker, as ``apprentice chat
-    --speech --microphone`` sets them up (with or without ``--no-echo-cancel``)."""
+    --speech --microphone`` sets them up (with or without ``--echo-cancel``)."""
 
     def __init__(self, echo_cancel: bool, synth: Synthesiser) -> None:
         from apprentice.speech.chat_io import speech_io
 
-        options = argparse.Namespace(microphone=True, no_echo_cancel=not echo_cancel,
+        options = argparse.Namespace(microphone=True, echo_cancel=echo_cancel,
                                      device=None, barge_in=False, speaker=None)  # fmt: skip
         source, self.sink = speech_io(options)
         self.sink.synth, self.sink.echo = synth, io.StringIO()

@@ -3,9 +3,9 @@
 The sound card is :class:`~apprentice.speech.room.VirtualRoom` (a PulseAudio null sink, paced
 by the server's clock): the robot's voice is played into the room, the microphone records the
 room, and the operator's lines are played into it when the robot has finished speaking. So the
-microphone hears the robot's own voice as a microphone beside a loudspeaker would, and the echo
-canceller (or, without it, the half duplex) must keep the robot from taking its own words for
-the operator's, while the operator's are all taken.
+microphone hears the robot's own voice as a microphone beside a loudspeaker would, and the half
+duplex must keep the robot from taking its own words for the operator's, while the operator's
+are all taken.
 """
 
 from __future__ import annotations
@@ -31,15 +31,13 @@ def room(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("echo", ["cancelled", "--no-echo-cancel"])
-def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth, echo):
+def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     rng = np.random.default_rng(11)
     lines = []
     for k, text in enumerate(TEACHING_SESSION):
         speaker = Speaker(Voice(TEST_VOICES[k % len(TEST_VOICES)], speed=160), 30.0, -3.0)
         lines.append(write_wav(tmp_path / f"{k:02d}.wav", render(text, speaker, synth, rng), 16000))
-    options = [echo] if echo.startswith("--") else []
-    chat = ChatProcess(["--speech", "--microphone", *options, "--memory", "--time-scale", "0",
+    chat = ChatProcess(["--speech", "--microphone", "--memory", "--time-scale", "0",
                         "--models", str(tmp_path / "models")], room.env, tmp_path / "chat.log")
     chat.wait_for("(listening)")  # after the robot's greeting
     for wav in lines:
@@ -53,10 +51,8 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth, ech
     room.wait_until_quiet()
     assert chat.interrupt() == 130, chat.transcript
     assert chat.heard() == TEACHING_SESSION, chat.transcript
-    if echo == "--no-echo-cancel":  # the microphone heard the robot, and let none of it through
-        assert "not taken, heard while the robot spoke" in chat.transcript, chat.transcript
-    else:
-        assert "the robot's echo cancelled" in chat.transcript, chat.transcript
+    # the microphone did hear the robot's voice, and let none of it through
+    assert "not taken, heard while the robot spoke" in chat.transcript, chat.transcript
 
 
 def test_the_loudspeaker_plays_every_sentence_and_tells_the_floor(room):

@@ -133,8 +133,8 @@ def test_chat_takes_the_spoken_input_options_with_speech_only(tmp_path, capsys):
     assert "--device is an option of the microphone: add --microphone" in capsys.readouterr().err
     assert chat.run(parser.parse_args(["--speech", "--barge-in", "--memory"])) == 2
     assert "--barge-in is an option of the microphone" in capsys.readouterr().err
-    assert chat.run(parser.parse_args(["--speech", "--no-echo-cancel", "--memory"])) == 2
-    assert "--no-echo-cancel is an option of the microphone" in capsys.readouterr().err
+    assert chat.run(parser.parse_args(["--speech", "--echo-cancel", "--memory"])) == 2
+    assert "--echo-cancel is an option of the microphone" in capsys.readouterr().err
     source, _ = speech_io(parser.parse_args(["--speech", "--speaker", transform]))
     assert source.pipeline.speaker == transform
     assert source.pipeline._corrector_name() == "grammar+mllr"

@@ -115,18 +115,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--microphone", action="store_true",
                         help="with --speech: listen to the microphone (the default when stdin "
                              "is a terminal and an input device exists; otherwise WAV paths are "
-                             "read from stdin); the robot's echo is cancelled from it, and "
-                             "while the robot speaks only a stop order is taken from it; a stop "
-                             "said over the robot's voice is still missed about two times in "
-                             "five (benchmarks/bench_barge_in.py): keep the stop button at hand")
+                             "read from stdin); while the robot speaks, only a stop order is "
+                             "taken from it (the microphone hears the loudspeaker), and a stop "
+                             "said over the robot's voice is not recognised unless "
+                             "--echo-cancel: keep the stop button at hand")
     parser.add_argument("--barge-in", action="store_true",
                         help="with --microphone: take everything the operator says while the "
                              "robot speaks (for a headset, or a microphone that does not hear "
                              "the loudspeaker)")
-    parser.add_argument("--no-echo-cancel", action="store_true",
-                        help="with --microphone: play the robot's voice on an output stream of "
-                             "its own and do not cancel its echo from the microphone (for "
-                             "devices that cannot play and record in one stream)")
+    parser.add_argument("--echo-cancel", action="store_true",
+                        help="with --microphone (experimental): play the robot's voice and "
+                             "record through one duplex stream in a process of its own that "
+                             "cancels the robot's echo, so that a stop said over its voice is "
+                             "heard (11 of 18, benchmarks/bench_barge_in.py); it needs a machine "
+                             "that is not busy: under load the cancelling failed")
     add_device_argument(parser)
     parser.add_argument("--store", metavar="DIR",
                         help="knowledge-base directory (default: the persistent default store)")
@@ -200,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
             if given and not args.speech:
                 raise ValueError(f"{option} is an option of spoken input: add --speech")
         for option, given in (("--device", args.device), ("--barge-in", args.barge_in),
-                              ("--no-echo-cancel", args.no_echo_cancel)):  # fmt: skip
+                              ("--echo-cancel", args.echo_cancel)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
         config = _config(args)

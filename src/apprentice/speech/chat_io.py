@@ -227,11 +227,11 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     """Input and output of ``apprentice chat --speech``: recordings (or the microphone with
     ``--microphone``, or when stdin is a terminal and an input device exists), recognised with
     ``--speaker``'s transform; the robot's voice on the sound device or in WAV files. With the
-    microphone, the robot's voice and the room go through one duplex stream in a process of its
-    own that cancels the robot's echo, unless ``--no-echo-cancel``. While the robot speaks only
-    a stop order is taken from the microphone, unless ``--barge-in``."""
+    microphone and ``--echo-cancel``, the robot's voice and the room go through one duplex
+    stream in a process of its own that cancels the robot's echo. While the robot speaks only a
+    stop order is taken from the microphone, unless ``--barge-in``."""
     listening = args.microphone or (available("input") and sys.stdin.isatty())
-    duplex = DuplexAudio(args.device) if listening and not args.no_echo_cancel else None
+    duplex = DuplexAudio(args.device) if listening and args.echo_cancel else None
     microphone = Microphone(args.device, duplex=duplex) if listening else False
     # the duplex stream's latency delays the robot's voice, and its echo, by about that much
     tail = HalfDuplex.tail + (DUPLEX_LATENCY_S if duplex is not None else 0.0)

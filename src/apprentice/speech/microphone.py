@@ -8,7 +8,7 @@ endpointer decides where speech starts and ends (by default a 0.3 s window of wh
 speech, or not speech, to switch).
 
 A thread reads the device all the time, also while an utterance is being recognised, so that
-the operator may go on speaking; or, with echo cancellation (the chat's default), the frames
+the operator may go on speaking; or, with echo cancellation (``chat --echo-cancel``), the frames
 come from :class:`~apprentice.speech.duplex.DuplexAudio`, the device in a process of its own
 that also plays the robot's voice and takes its echo out of what is recorded. The microphone
 hears the robot's voice from the loudspeaker (without the canceller all of it, with it what the
