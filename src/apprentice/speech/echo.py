@@ -15,8 +15,9 @@ taken over the robot's voice (docs/speech.md). The filter adapts continuously, s
 should serve a whole session: from a cold start it removes only 3-7 dB of the echo in the first
 second, after a few of the robot's sentences 15-30 dB.
 
-The chat runs it in the sound device's own process (:mod:`apprentice.speech.duplex`), where the
-echo's delay stays fixed; ``benchmarks/bench_echo.py`` measures it offline in simulated rooms.
+With ``--echo-cancel`` the chat runs it in the sound device's own process
+(:mod:`apprentice.speech.duplex`), where the echo's delay stays fixed while the machine is not
+busy (docs/speech.md); ``benchmarks/bench_echo.py`` measures it offline in simulated rooms.
 """
 
 from __future__ import annotations
