@@ -37,15 +37,11 @@ from apprentice.speech.room import VirtualRoom
 from apprentice.speech.tts import Synthesiser, Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
 from bench_echo import CONTROLS as ECHO_CONTROLS
-from bench_echo import ROBOT_SENTENCE
+from bench_echo import ROBOT_SENTENCE, _rms
 
 #: The robot alone, at the start of each condition: its opening sentence, then its sentences that
 #: say "stop" and two long ones.
 CONTROLS = (ROBOT_SENTENCE, *(text for text in ECHO_CONTROLS if text != ROBOT_SENTENCE))
-
-
-def _rms(x: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(np.square(x[np.abs(x) > 1e-3]))))
 
 
 class Condition:

@@ -70,9 +70,9 @@ def _level(frames) -> float:
 
 def test_it_plays_the_robot_and_records_the_room(room):
     """Sentences are played to the end, and the room comes back frame by frame. (How much of
-    the echo is cancelled is measured by benchmarks/bench_barge_in.py: 15-30 dB on an idle
-    machine, 7 dB in a CI run with the other tests beside it, which is why ``--echo-cancel`` is
-    not the default.)"""
+    the echo is cancelled depends on the machine's load: 15-30 dB idle, 7 dB in a CI run with
+    the other tests beside it, measured with scratch scripts (docs/speech.md); what it buys is
+    measured by benchmarks/bench_barge_in.py.)"""
     robot = Synthesiser(Voice("en-us", speed=160))
     samples, rate = robot.synthesise(ROBOT)
     duplex = DuplexAudio()

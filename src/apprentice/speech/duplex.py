@@ -21,8 +21,8 @@ from collections import deque
 
 import numpy as np
 
-from apprentice.speech.audio import TARGET_RATE, resample
-from apprentice.speech.device import AudioDeviceError
+from apprentice.speech.audio import TARGET_RATE, resample, to_pcm16
+from apprentice.speech.device import AudioDeviceError, sounddevice
 
 __all__ = ["DUPLEX_LATENCY_S", "FRAME", "DuplexAudio"]
 
@@ -101,15 +101,14 @@ class DuplexAudio:
             played.
         """
         self.start()
-        x = resample(np.asarray(samples, np.float32), int(rate), TARGET_RATE)
-        pcm = np.round(np.clip(x, -1, 1) * 32767).astype(np.int16)
+        pcm = to_pcm16(resample(np.asarray(samples, np.float32), int(rate), TARGET_RATE))
         with self._send_lock:
             if self._conn is None:
                 raise AudioDeviceError("cannot play: the sound device is not open")
             self._count += 1
             key, done = self._count, threading.Event()
             self._waiting[key] = done
-            self._conn.send(("play", key, pcm.tobytes()))
+            self._conn.send(("play", key, pcm))
         done.wait()
         if key not in self._played:
             raise AudioDeviceError("the sound device closed before the sentence was played")
@@ -204,8 +203,7 @@ class _Playlist:
 
 def _serve(conn, frame: int, device: int | str | None) -> None:
     """The device's process: a duplex stream, the echo canceller, and the pipe to the chat."""
-    from apprentice.speech.device import sounddevice
-    from apprentice.speech.echo import EchoCanceller
+    from apprentice.speech.echo import EchoCanceller  # the chat's process never loads it
 
     try:
         sd = sounddevice()

@@ -13,7 +13,7 @@ room's reverberation: :data:`TAIL_S` = 1.024 s, chosen on the *training* voices 
 rooms (RT60 0.2-0.6 s, 10-80 ms delay) among 0.128, 0.256, 0.512 and 1.024 s by the stop orders
 taken over the robot's voice (docs/speech.md). The filter adapts continuously, so one canceller
 should serve a whole session: from a cold start it removes only 3-7 dB of the echo in the first
-second, after a few of the robot's sentences 15-30 dB.
+second, after a few of the robot's sentences 15-30 dB (scratch measurements, docs/speech.md).
 
 With ``--echo-cancel`` the chat runs it in the sound device's own process
 (:mod:`apprentice.speech.duplex`), where the echo's delay stays fixed while the machine is not
