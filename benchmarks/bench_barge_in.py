@@ -85,10 +85,20 @@ class Condition:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--offsets", type=float, nargs="+", default=[0.5, 2.0, 3.5],
-                        help="seconds after the robot began that the operator says stop")
-    parser.add_argument("--levels", type=float, nargs="+", default=[0.0, 6.0],
-                        help="the operator's level relative to the robot's voice, in dB")
+    parser.add_argument(
+        "--offsets",
+        type=float,
+        nargs="+",
+        default=[0.5, 2.0, 3.5],
+        help="seconds after the robot began that the operator says stop",
+    )
+    parser.add_argument(
+        "--levels",
+        type=float,
+        nargs="+",
+        default=[0.0, 6.0],
+        help="the operator's level relative to the robot's voice, in dB",
+    )
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="apprentice-barge-in-") as tmp, \
             VirtualRoom(tmp) as room:  # fmt: skip
@@ -122,8 +132,10 @@ def main(argv: list[str] | None = None) -> int:
             summary[name] = (taken, total, false)
         print(f"\n{'':22s} {'stops taken':>16s} {'false stops':>12s}")
         for name, (taken, total, false) in summary.items():
-            print(f"{name:22s} {f'{taken} of {total}':>9s} ({100 * taken / total:3.0f} %) "
-                  f"{f'{false} in {len(CONTROLS)}':>12s}")
+            print(
+                f"{name:22s} {f'{taken} of {total}':>9s} ({100 * taken / total:3.0f} %) "
+                f"{f'{false} in {len(CONTROLS)}':>12s}"
+            )
     return 0
 
 

@@ -42,8 +42,9 @@ def development_set(every: int, seed: int) -> list[tuple[str, np.ndarray]]:
     synth = Synthesiser()
     rng = np.random.default_rng(seed)
     pairs = [(s, sp) for sp in draw_speakers(TRAIN_VOICES, 1, seed) for s in operator_sentences()]
-    return [(s, render(s, sp, synth, rng))
-            for s, sp in tqdm(pairs[::every], desc="speak", unit="utt")]
+    return [
+        (s, render(s, sp, synth, rng)) for s, sp in tqdm(pairs[::every], desc="speak", unit="utt")
+    ]
 
 
 def measure(recogniser: Recogniser, clips: list[tuple[str, np.ndarray]]) -> dict[str, float]:
@@ -62,8 +63,13 @@ def measure(recogniser: Recogniser, clips: list[tuple[str, np.ndarray]]) -> dict
             lm_pairs.append((result.text.split(), ref.split()))
             cpu["lm"] += result.decode_cpu_s
     n = len(clips)
-    return {"first": first / n, "oracle": oracle / n, "grammar_cpu_s": cpu["grammar"],
-            "lm_wer": word_error_rate(lm_pairs), "lm_cpu_s": cpu["lm"]}
+    return {
+        "first": first / n,
+        "oracle": oracle / n,
+        "grammar_cpu_s": cpu["grammar"],
+        "lm_wer": word_error_rate(lm_pairs),
+        "lm_cpu_s": cpu["lm"],
+    }
 
 
 def main() -> None:
@@ -74,14 +80,19 @@ def main() -> None:
     models = DomainModels.default()
     clips = development_set(args.every, args.seed)
     print(f"\n{len(clips)} utterances by {len(TRAIN_VOICES)} training voices (seed {args.seed})")
-    print(f"{'configuration':36s} {'1-best %':>8s} {'oracle %':>8s} {'CPU s':>7s}"
-          f"   {'lm WER %':>8s} {'CPU s':>6s}")
+    print(
+        f"{'configuration':36s} {'1-best %':>8s} {'oracle %':>8s} {'CPU s':>7s}"
+        f"   {'lm WER %':>8s} {'CPU s':>6s}"
+    )
     for name, (settings, grammar_first) in CONFIGS.items():
-        recogniser = Recogniser(models, decoder_settings=dict(settings),
-                                grammar_first=grammar_first)
+        recogniser = Recogniser(
+            models, decoder_settings=dict(settings), grammar_first=grammar_first
+        )
         m = measure(recogniser, clips)
-        print(f"{name:36s} {100 * m['first']:8.1f} {100 * m['oracle']:8.1f} "
-              f"{m['grammar_cpu_s']:7.1f}   {100 * m['lm_wer']:8.2f} {m['lm_cpu_s']:6.1f}")
+        print(
+            f"{name:36s} {100 * m['first']:8.1f} {100 * m['oracle']:8.1f} "
+            f"{m['grammar_cpu_s']:7.1f}   {100 * m['lm_wer']:8.2f} {m['lm_cpu_s']:6.1f}"
+        )
 
 
 if __name__ == "__main__":

@@ -124,10 +124,20 @@ def stop_orders(pipeline: SpeechPipeline, samples: np.ndarray) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--offsets", type=float, nargs="+", default=[0.5, 2.0, 3.5],
-                        help="seconds after the robot began that the operator says stop")
-    parser.add_argument("--levels", type=float, nargs="+", default=[0.0, 6.0],
-                        help="the operator's level relative to the robot's echo, in dB")
+    parser.add_argument(
+        "--offsets",
+        type=float,
+        nargs="+",
+        default=[0.5, 2.0, 3.5],
+        help="seconds after the robot began that the operator says stop",
+    )
+    parser.add_argument(
+        "--levels",
+        type=float,
+        nargs="+",
+        default=[0.0, 6.0],
+        help="the operator's level relative to the robot's echo, in dB",
+    )
     parser.add_argument("--seed", type=int, default=7, help="rooms and noise (default 7)")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
@@ -163,16 +173,22 @@ def main(argv: list[str] | None = None) -> int:
     per_level = len(TEST_VOICES) * len(args.offsets)
     rooms = len(args.levels) * len(TEST_VOICES)
     header = "".join(f"{f'at {level:+.0f} dB':>12s}" for level in args.levels)
-    print(f"\nstop orders taken over the robot's voice ({per_level} per level), and false stops "
-          f"(the robot alone, {len(CONTROLS)} sentences in each of {rooms} rooms):")
+    print(
+        f"\nstop orders taken over the robot's voice ({per_level} per level), and false stops "
+        f"(the robot alone, {len(CONTROLS)} sentences in each of {rooms} rooms):"
+    )
     print(f"{'front end':22s}{header}{'total':>12s}{'false stops':>14s}")
     for name in FRONT_ENDS:
         cells = "".join(f"{taken[name, level]:>12d}" for level in args.levels)
         total = sum(taken[name, level] for level in args.levels)
-        print(f"{name:22s}{cells}{f'{total} of {per_level * len(args.levels)}':>12s}"
-              f"{false[name]:>14d}")
-    print(f"\ncanceller CPU real-time factor: {cancel_cpu / audio_s:.3f} "
-          f"(tail {EchoCanceller(FRAME, RATE).tail_s} s)")
+        print(
+            f"{name:22s}{cells}{f'{total} of {per_level * len(args.levels)}':>12s}"
+            f"{false[name]:>14d}"
+        )
+    print(
+        f"\ncanceller CPU real-time factor: {cancel_cpu / audio_s:.3f} "
+        f"(tail {EchoCanceller(FRAME, RATE).tail_s} s)"
+    )
     return 0
 
 

@@ -23,8 +23,9 @@ from apprentice.skills import (
     task_name,
 )
 
-PARAMS = TaskParameters(figurine="figurine_one", part="outline", speed_mm_s=20.0,
-                        glue_type="continuous")
+PARAMS = TaskParameters(
+    figurine="figurine_one", part="outline", speed_mm_s=20.0, glue_type="continuous"
+)
 
 
 @pytest.fixture(scope="module")
@@ -49,8 +50,12 @@ def test_controllers_implement_the_protocol():
 
 
 def test_synthetic_demonstrations_are_closed_outlines(demos):
-    assert demos.labels == ["figurine_one", "figurine_one/head", "figurine_two",
-                            "figurine_two/head"]
+    assert demos.labels == [
+        "figurine_one",
+        "figurine_one/head",
+        "figurine_two",
+        "figurine_two/head",
+    ]
     outline = demos.record("figurine_one")
     assert np.allclose(outline.position[0], outline.position[-1], atol=1e-6)
     assert np.allclose(np.diff(outline.t), 1 / 50)
@@ -116,8 +121,9 @@ def test_execute_plays_at_the_requested_speed(server, demos):
 def test_execute_is_refused_when_validation_fails(server, demos):
     task = task_name("figurine_one")
     server.teach(task, demos.record("figurine_one"), PARAMS)
-    bad = PARAMS.model_copy(update={"glue_type": "point", "speed_mm_s": 80.0,
-                                    "point_spacing_mm": 5.0})
+    bad = PARAMS.model_copy(
+        update={"glue_type": "point", "speed_mm_s": 80.0, "point_spacing_mm": 5.0}
+    )
     outcome = server.execute(task, bad)
     assert not outcome.ok
     assert [v.code for v in outcome.report.violations] == ["speed_out_of_range"]
@@ -125,8 +131,9 @@ def test_execute_is_refused_when_validation_fails(server, demos):
 
 
 def test_unknown_task_fails_with_a_clear_message(server):
-    outcome = server.execute("glue_figurine_two", PARAMS.model_copy(
-        update={"figurine": "figurine_two"}))
+    outcome = server.execute(
+        "glue_figurine_two", PARAMS.model_copy(update={"figurine": "figurine_two"})
+    )
     assert not outcome.ok and "no learned task 'glue_figurine_two'" in outcome.message
     assert server.last_outcome("execute") is outcome
 
@@ -167,16 +174,22 @@ def test_skill_events_are_published(tmp_path, demos):
             events = []
             bus.subscribe(topics.SKILL_EVENTS, events.append, inline=True)
             with KnowledgeBase.open(tmp_path / "kb") as kb:
-                server = SkillServer(RecordedDemonstrationController(), kb, demos,
-                                     tmp_path / "models", bus=bus)
+                server = SkillServer(
+                    RecordedDemonstrationController(), kb, demos, tmp_path / "models", bus=bus
+                )
                 server.teach("glue_figurine_one", demos.record("figurine_one"), PARAMS)
                 server.load("glue_figurine_two")
             await asyncio.sleep(0)
             return events
+
     events = asyncio.run(main())
     assert all(isinstance(e, SkillEvent) for e in events)
     assert [(e.skill, e.event) for e in events] == [
-        ("teach", "started"), ("teach", "done"), ("load", "started"), ("load", "failed")]
+        ("teach", "started"),
+        ("teach", "done"),
+        ("load", "started"),
+        ("load", "failed"),
+    ]
 
 
 def test_constructor_errors(tmp_path, demos):

@@ -30,8 +30,9 @@ def replacing(path: str | os.PathLike) -> Iterator[Path]:
     ...     fig.savefig(tmp)
     """
     path = Path(path)
-    fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
-                                suffix=path.suffix or ".tmp")
+    fd, name = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix or ".tmp"
+    )
     os.close(fd)
     tmp = Path(name)
     try:

@@ -82,8 +82,9 @@ class RobotController(Protocol):
     def learn(self, demonstration: Demonstration, phi: float) -> dmpplus.DMPPlus:
         """A DMP+ model of a full demonstration (smallest kernel count with MSE < ``phi``)."""
 
-    def adapt(self, model: dmpplus.DMPPlus,
-              partial_demonstration: Demonstration) -> dmpplus.DMPPlus:
+    def adapt(
+        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
+    ) -> dmpplus.DMPPlus:
         """``model`` with the stretch that ``partial_demonstration`` re-teaches replaced."""
 
     def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> Any:
@@ -152,8 +153,12 @@ class RecordedDemonstrations:
         return cls(Demonstration.load_csv(f) for f in files)
 
     @classmethod
-    def synthetic(cls, speed_mm_s: float = 40.0, rate_hz: float = 50.0,
-                  heads_from: Mapping[str, str] | None = None) -> RecordedDemonstrations:
+    def synthetic(
+        cls,
+        speed_mm_s: float = 40.0,
+        rate_hz: float = 50.0,
+        heads_from: Mapping[str, str] | None = None,
+    ) -> RecordedDemonstrations:
         """Demonstrations traced along the figurines' outlines (``apprentice.robot.figurines``).
 
         For each figurine F: ``"F"``, the whole closed outline traced counter-clockwise from the
@@ -193,8 +198,9 @@ class RecordedDemonstrations:
         try:
             return self._by_label[label]
         except KeyError:
-            raise KeyError(f"no recorded demonstration {label!r}; recorded: {self.labels}") \
-                from None
+            raise KeyError(
+                f"no recorded demonstration {label!r}; recorded: {self.labels}"
+            ) from None
 
 
 # --------------------------------------------------------------------------- the controller
@@ -235,10 +241,15 @@ class PlaybackResult:
 
     def summary(self) -> dict:
         """JSON-friendly figures of the playback."""
-        return {"completed": self.completed, "samples": self.played,
-                "planned_samples": len(self.planned), "tau": round(self.tau, 4),
-                "speed_mm_s": self.speed_mm_s, "path_length_mm": round(self.path_length_mm, 1),
-                "duration_s": round(float(self.t[self.played - 1]) if self.played else 0.0, 3)}
+        return {
+            "completed": self.completed,
+            "samples": self.played,
+            "planned_samples": len(self.planned),
+            "tau": round(self.tau, 4),
+            "speed_mm_s": self.speed_mm_s,
+            "path_length_mm": round(self.path_length_mm, 1),
+            "duration_s": round(float(self.t[self.played - 1]) if self.played else 0.0, 3),
+        }
 
 
 class RecordedDemonstrationController:
@@ -270,11 +281,13 @@ class RecordedDemonstrationController:
 
     def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
         """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
-        return dmpplus.select_n_kernels(demonstration.t, demonstration.position, phi=phi,
-                                        decay="linear")
+        return dmpplus.select_n_kernels(
+            demonstration.t, demonstration.position, phi=phi, decay="linear"
+        )
 
-    def adapt(self, model: dmpplus.DMPPlus,
-              partial_demonstration: Demonstration) -> dmpplus.DMPPlus:
+    def adapt(
+        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
+    ) -> dmpplus.DMPPlus:
         """Insert the partial demonstration where its end points meet the learned path.
 
         Raises
@@ -285,14 +298,21 @@ class RecordedDemonstrationController:
         from apprentice.robot.locate import locate
 
         t_start, t_end, gap = locate(model, partial_demonstration)
-        new = dmpplus.insert(model, t_start, t_end, partial_demonstration.t,
-                             partial_demonstration.position)
-        log.info("adapted %r: replaced %.2f-%.2f s (end points %.2f mm off)",
-                 partial_demonstration.label, t_start, t_end, gap)
+        new = dmpplus.insert(
+            model, t_start, t_end, partial_demonstration.t, partial_demonstration.position
+        )
+        log.info(
+            "adapted %r: replaced %.2f-%.2f s (end points %.2f mm off)",
+            partial_demonstration.label,
+            t_start,
+            t_end,
+            gap,
+        )
         return new
 
-    def plan(self, model: dmpplus.DMPPlus, speed_mm_s: float) -> tuple[np.ndarray, np.ndarray,
-                                                                        float]:
+    def plan(
+        self, model: dmpplus.DMPPlus, speed_mm_s: float
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """Times (n,), positions (n, 3) and tau of the rollout at mean speed ``speed_mm_s``."""
         if not (isinstance(speed_mm_s, int | float) and speed_mm_s > 0):
             raise ValueError(f"speed_mm_s must be > 0, got {speed_mm_s!r}")
@@ -322,8 +342,14 @@ class RecordedDemonstrationController:
             self._progress = played / len(t)
         completed = played == len(t)
         self._set("idle" if completed else "stopped", self._progress)
-        return PlaybackResult(t=t, planned=planned, played=played, tau=tau,
-                              speed_mm_s=float(params.speed_mm_s), completed=completed)
+        return PlaybackResult(
+            t=t,
+            planned=planned,
+            played=played,
+            tau=tau,
+            speed_mm_s=float(params.speed_mm_s),
+            completed=completed,
+        )
 
     def stop(self, reason: str = "operator request") -> None:
         """Ask a running playback to stop at its next sample (any thread)."""
@@ -336,8 +362,11 @@ class RecordedDemonstrationController:
     def status(self) -> dict:
         """``{"state": "idle" | "executing" | "stopping" | "stopped", "progress": float}``."""
         with self._lock:
-            return {"state": self._state, "progress": round(self._progress, 4),
-                    "robot": "none (recorded demonstrations)"}
+            return {
+                "state": self._state,
+                "progress": round(self._progress, 4),
+                "robot": "none (recorded demonstrations)",
+            }
 
     def _set(self, state: str, progress: float) -> None:
         with self._lock:
@@ -413,15 +442,24 @@ class SkillServer:
     the loop meanwhile.
     """
 
-    def __init__(self, controller: RobotController, kb: KnowledgeBase,
-                 demonstrations: DemonstrationSource, models_dir: str | os.PathLike,
-                 bus: Bus | None = None, phi: float = DEFAULT_PHI):
+    def __init__(
+        self,
+        controller: RobotController,
+        kb: KnowledgeBase,
+        demonstrations: DemonstrationSource,
+        models_dir: str | os.PathLike,
+        bus: Bus | None = None,
+        phi: float = DEFAULT_PHI,
+    ):
         if not isinstance(controller, RobotController):
-            raise TypeError(f"controller must implement RobotController (learn, adapt, produce, "
-                            f"stop, status), got {type(controller).__name__}")
+            raise TypeError(
+                f"controller must implement RobotController (learn, adapt, produce, "
+                f"stop, status), got {type(controller).__name__}"
+            )
         if not isinstance(demonstrations, DemonstrationSource):
-            raise TypeError(f"demonstrations must have record(label), got "
-                            f"{type(demonstrations).__name__}")
+            raise TypeError(
+                f"demonstrations must have record(label), got {type(demonstrations).__name__}"
+            )
         if not phi > 0:
             raise ValueError(f"phi must be > 0, got {phi!r}")
         self.controller = controller
@@ -438,14 +476,23 @@ class SkillServer:
         self.loaded: str | None = None
 
     # -- events
-    def _event(self, skill: str, event: str, task: str | None = None, progress: float = 0.0,
-               message: str = "") -> None:
+    def _event(
+        self,
+        skill: str,
+        event: str,
+        task: str | None = None,
+        progress: float = 0.0,
+        message: str = "",
+    ) -> None:
         if self.bus is not None:
-            self.bus.publish(topics.SKILL_EVENTS, SkillEvent(
-                skill=skill, event=event, task=task, progress=progress, message=message))
+            self.bus.publish(
+                topics.SKILL_EVENTS,
+                SkillEvent(skill=skill, event=event, task=task, progress=progress, message=message),
+            )
 
-    def _guarded(self, skill: str, task: str | None, work: Callable[[], SkillOutcome]
-                 ) -> SkillOutcome:
+    def _guarded(
+        self, skill: str, task: str | None, work: Callable[[], SkillOutcome]
+    ) -> SkillOutcome:
         self._event(skill, "started", task)
         try:
             outcome = work()
@@ -463,8 +510,9 @@ class SkillServer:
             return outcome
         with self._lock:
             self._last[skill] = outcome  # before the event, so a listener can read it
-        self._event(skill, outcome.event, task, progress=1.0 if outcome.ok else 0.0,
-                    message=outcome.message)
+        self._event(
+            skill, outcome.event, task, progress=1.0 if outcome.ok else 0.0, message=outcome.message
+        )
         return outcome
 
     def last_outcome(self, skill: str) -> SkillOutcome | None:
@@ -519,16 +567,27 @@ class SkillServer:
             ``"duration_s"``; the outcome fails (with the source's message) when the source has
             no demonstration for ``label``.
         """
+
         def work() -> SkillOutcome:
             demonstration = self.demonstrations.record(label)
-            return SkillOutcome(True, "record", label, details={
-                "demonstration": demonstration, "samples": demonstration.n_samples,
-                "duration_s": demonstration.duration})
+            return SkillOutcome(
+                True,
+                "record",
+                label,
+                details={
+                    "demonstration": demonstration,
+                    "samples": demonstration.n_samples,
+                    "duration_s": demonstration.duration,
+                },
+            )
+
         return self._guarded("record", label, work)
 
-    def teach(self, task: str, demonstration: Demonstration,
-              params: TaskParameters | None = None) -> SkillOutcome:
+    def teach(
+        self, task: str, demonstration: Demonstration, params: TaskParameters | None = None
+    ) -> SkillOutcome:
         """Learn ``task`` from a full demonstration, save its model and register it."""
+
         def work() -> SkillOutcome:
             model = self.controller.learn(demonstration, self.phi)
             path = self._save(task, model)
@@ -536,45 +595,71 @@ class SkillServer:
             if hasattr(demonstration, "save_csv"):
                 demonstration.save_csv(demo_path)
             stored = (params or TaskParameters()).model_copy(update={"task": task})
-            self.kb.add_learned_task(task, path, stored, demonstration=demo_path,
-                                     n_kernels=int(model.n_kernels_))
+            self.kb.add_learned_task(
+                task, path, stored, demonstration=demo_path, n_kernels=int(model.n_kernels_)
+            )
             with self._lock:
                 self._models[task] = model
                 self.loaded = task
             mse = dmpplus.mse(demonstration.position, model.rollout())
-            return SkillOutcome(True, "teach", task, details={
-                "n_kernels": int(model.n_kernels_), "mse_mm2": mse, "model_path": str(path),
-                "samples": len(demonstration.t)})
+            return SkillOutcome(
+                True,
+                "teach",
+                task,
+                details={
+                    "n_kernels": int(model.n_kernels_),
+                    "mse_mm2": mse,
+                    "model_path": str(path),
+                    "samples": len(demonstration.t),
+                },
+            )
+
         return self._guarded("teach", task, work)
 
     def adapt(self, task: str, partial: Demonstration) -> SkillOutcome:
         """Re-teach the stretch of ``task`` that ``partial`` shows, save and re-register it."""
+
         def work() -> SkillOutcome:
             model = self._model(task)
             new = self.controller.adapt(model, partial)
             path = self._save(task, new)
             learned = self.kb.get_learned_task(task)
-            self.kb.add_learned_task(task, path, learned.parameters if learned else None,
-                                     demonstration=learned.demonstration if learned else None,
-                                     n_kernels=int(new.n_kernels_))
+            self.kb.add_learned_task(
+                task,
+                path,
+                learned.parameters if learned else None,
+                demonstration=learned.demonstration if learned else None,
+                n_kernels=int(new.n_kernels_),
+            )
             with self._lock:
                 self._models[task] = new
                 self.loaded = task
             relearned = [int(k) for k in np.atleast_1d(getattr(new, "relearned_kernels_", []))]
             fresh = [int(k) for k in np.atleast_1d(getattr(new, "new_kernels_", []))]
-            return SkillOutcome(True, "adapt", task, details={
-                "n_kernels": int(new.n_kernels_), "relearned_kernels": relearned,
-                "new_kernels": fresh,
-                "model_path": str(path), "previous_kernels": int(model.n_kernels_)})
+            return SkillOutcome(
+                True,
+                "adapt",
+                task,
+                details={
+                    "n_kernels": int(new.n_kernels_),
+                    "relearned_kernels": relearned,
+                    "new_kernels": fresh,
+                    "model_path": str(path),
+                    "previous_kernels": int(model.n_kernels_),
+                },
+            )
+
         return self._guarded("adapt", task, work)
 
     def load(self, task: str) -> SkillOutcome:
         """Load the learned model of ``task`` from the knowledge base's model file."""
+
         def work() -> SkillOutcome:
             model = self._model(task, reload=True)
             with self._lock:
                 self.loaded = task
             return SkillOutcome(True, "load", task, details={"n_kernels": int(model.n_kernels_)})
+
         return self._guarded("load", task, work)
 
     @property
@@ -583,8 +668,9 @@ class SkillServer:
         with self._lock:
             return self._stops
 
-    def execute(self, task: str, params: TaskParameters,
-                stops_seen: int | None = None) -> SkillOutcome:
+    def execute(
+        self, task: str, params: TaskParameters, stops_seen: int | None = None
+    ) -> SkillOutcome:
         """Validate ``params``, then produce the learned movement of ``task`` with them.
 
         Returns a failed outcome carrying the :class:`ValidationReport` if the knowledge base
@@ -599,22 +685,34 @@ class SkillServer:
             to a worker thread passes it, so that a stop ordered between the request and the
             start of the movement cancels it instead of being lost.
         """
+
         def work() -> SkillOutcome:
             report = self.validate(params)
             if not report.ok:
                 return SkillOutcome(False, "execute", task, report.violations[0].text, report)
             model = self._model(task)
             if stops_seen is not None and self.stops != stops_seen:
-                return SkillOutcome(False, "execute", task, "stopped before the start",
-                                    details={"stopped": True, "samples": 0})
+                return SkillOutcome(
+                    False,
+                    "execute",
+                    task,
+                    "stopped before the start",
+                    details={"stopped": True, "samples": 0},
+                )
             result = self.controller.produce(model, params)
             summary = result.summary() if hasattr(result, "summary") else {}
             completed = bool(getattr(result, "completed", True))
             self._spend_glue(result)
             if not completed:
-                return SkillOutcome(False, "execute", task, "stopped before the end",
-                                    details={"stopped": True, **summary})
+                return SkillOutcome(
+                    False,
+                    "execute",
+                    task,
+                    "stopped before the end",
+                    details={"stopped": True, **summary},
+                )
             return SkillOutcome(True, "execute", task, details=summary)
+
         return self._guarded("execute", task, work)
 
     def stop(self, reason: str = "operator request") -> SkillOutcome:
@@ -630,8 +728,11 @@ class SkillServer:
 
     def status(self) -> dict:
         """The controller's status, the loaded task and the learned tasks."""
-        return {"controller": _status_dict(self.controller.status()), "loaded": self.loaded,
-                "learned": self.learned_tasks()}
+        return {
+            "controller": _status_dict(self.controller.status()),
+            "loaded": self.loaded,
+            "learned": self.learned_tasks(),
+        }
 
     # -- helpers
     def _save(self, task: str, model: dmpplus.DMPPlus) -> Path:

@@ -37,8 +37,9 @@ def demos() -> RecordedDemonstrations:
     # a "head" of the rabbit demonstrated 60 mm above the workpiece: it cannot be located
     head = base.record("figurine_two/head")
     astray = Demonstration(t=head.t, position=head.position + [0, 0, 60], label=head.label)
-    return RecordedDemonstrations([*(base.record(x) for x in base.labels if x != head.label),
-                                   astray])
+    return RecordedDemonstrations(
+        [*(base.record(x) for x in base.labels if x != head.label), astray]
+    )
 
 
 class Deferred:
@@ -80,8 +81,11 @@ def make(tmp_path, demos, nlu):
     def factory(runner=None, learned=False):
         skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
         if learned:
-            skills.teach(task_name("figurine_one"), demos.record("figurine_one"),
-                         TaskParameters(figurine="figurine_one"))
+            skills.teach(
+                task_name("figurine_one"),
+                demos.record("figurine_one"),
+                TaskParameters(figurine="figurine_one"),
+            )
         dm = DialogueManager(skills, runner=runner)
         managers.append(dm)
         return Talk(dm, nlu)
@@ -133,8 +137,7 @@ def test_teach_then_execute_then_finish(make):
 
 def test_several_slots_correction_and_validation_failure(make):
     t = make(learned=True)
-    reply = t("glue the head of the bear at 80 millimetres per second, point mode, dots 5 mm "
-              "apart")
+    reply = t("glue the head of the bear at 80 millimetres per second, point mode, dots 5 mm apart")
     # the knowledge base refuses 80 mm/s for point gluing on wood; the manager says why and
     # offers the recommended value
     assert "outside the range for point gluing on wood" in reply
@@ -206,8 +209,13 @@ def test_watchdog_alarm_and_gui_stop_pre_empt(make):
     t("the head of the bear at 20 mm/s continuous")
     t("yes")
     assert t.state == "executing"
-    reply = " ".join(t.dm.handle(Alarm(source="watchdog", kind="glue_supply",
-                                       message="The glue cartridge is nearly empty.")))
+    reply = " ".join(
+        t.dm.handle(
+            Alarm(
+                source="watchdog", kind="glue_supply", message="The glue cartridge is nearly empty."
+            )
+        )
+    )
     assert "nearly empty" in reply and t.state == "stopped"
     runner.release(t.dm)
     assert "What shall I change" in t("no") and t.state == "stopped"
@@ -397,8 +405,9 @@ def test_table_is_consistent():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.one_of(st.sampled_from(operator_sentences()), st.text(max_size=40)),
-                max_size=12))
+@given(
+    st.lists(st.one_of(st.sampled_from(operator_sentences()), st.text(max_size=40)), max_size=12)
+)
 def test_fuzz_no_input_crashes_the_manager(fuzz_world, lines):
     dm, nlu = fuzz_world
     dm.reset()
@@ -410,10 +419,14 @@ def test_fuzz_no_input_crashes_the_manager(fuzz_world, lines):
 @pytest.fixture(scope="module")
 def fuzz_world(tmp_path_factory, demos, nlu):
     kb = KnowledgeBase.in_memory()
-    skills = SkillServer(RecordedDemonstrationController(), kb, demos,
-                         tmp_path_factory.mktemp("models"))
-    skills.teach(task_name("figurine_one"), demos.record("figurine_one"),
-                 TaskParameters(figurine="figurine_one"))
+    skills = SkillServer(
+        RecordedDemonstrationController(), kb, demos, tmp_path_factory.mktemp("models")
+    )
+    skills.teach(
+        task_name("figurine_one"),
+        demos.record("figurine_one"),
+        TaskParameters(figurine="figurine_one"),
+    )
     yield DialogueManager(skills), nlu
     kb.close()
 
@@ -423,9 +436,11 @@ def test_every_transition_row_was_taken():
     missing = []
     for row in TRANSITIONS:
         taken = any(
-            action == row.action and ("*" in row.source or state in row.source)
+            action == row.action
+            and ("*" in row.source or state in row.source)
             and ("*" in row.triggers or trigger in row.triggers)
-            for state, trigger, action, _ in HISTORY)
+            for state, trigger, action, _ in HISTORY
+        )
         if not taken:
             missing.append((row.source, row.triggers, row.action))
     assert not missing, missing
@@ -439,4 +454,3 @@ def test_greeting_back_repeats_only_the_question(make):
     assert said[0] == "Hello!"
     assert len(said) == 2 and not said[1].startswith("Hello")
     assert "bear or the rabbit" in said[1]
-

@@ -31,8 +31,11 @@ def nlu() -> NLU:
 @pytest.mark.parametrize(
     ("text", "intent", "slots"),
     [
-        ("glue the head at 30 millimetres per second, point mode", "execute",
-         {"part": "head", "speed_mm_s": 30.0, "glue_type": "point"}),
+        (
+            "glue the head at 30 millimetres per second, point mode",
+            "execute",
+            {"part": "head", "speed_mm_s": 30.0, "glue_type": "point"},
+        ),
         ("no, point gluing", "correct", {"glue_type": "point"}),
         ("3 cm/s, cont.", "set_parameters", {"speed_mm_s": 30.0, "glue_type": "continuous"}),
         ("thirty five millimeters a second", "set_parameters", {"speed_mm_s": 35.0}),
@@ -46,16 +49,21 @@ def nlu() -> NLU:
         ("stop, the speed is wrong, set it to 20 mm/s", "stop", {"speed_mm_s": 20.0}),
         ("yes, glue the outline", "execute", {"part": "outline"}),
         ("not continuous but point", "correct", {"glue_type": "point"}),
-        ("use points 5 mm apart", "set_parameters", {"glue_type": "point",
-                                                     "point_spacing_mm": 5.0}),
-        ("what speed do you recommend for point gluing", "ask_recommendation",
-         {"parameter": "speed_mm_s", "glue_type": "point"}),
+        (
+            "use points 5 mm apart",
+            "set_parameters",
+            {"glue_type": "point", "point_spacing_mm": 5.0},
+        ),
+        (
+            "what speed do you recommend for point gluing",
+            "ask_recommendation",
+            {"parameter": "speed_mm_s", "glue_type": "point"},
+        ),
         ("reteach the haed", "adapt", {"part": "head"}),
         ("glue teh outlin", "execute", {"part": "outline"}),
         ("whats the status", "status", {}),
         ("glue the rabbit's head", "execute", {"figurine": "figurine_two", "part": "head"}),
-        ("load the learned model for the teddy bear", "load_model",
-         {"figurine": "figurine_one"}),
+        ("load the learned model for the teddy bear", "load_model", {"figurine": "figurine_one"}),
         ("a bit faster", "set_parameters", {"adjust": "increase"}),
         ("thirty", "set_parameters", {"number": 30.0}),
     ],
@@ -90,11 +98,14 @@ def test_out_of_domain_is_unknown_or_low_confidence(nlu):
     assert frame.intent == "unknown" and frame.source == "none"
 
 
-@pytest.mark.parametrize(("text", "intent"), [
-    ("teaching is complete", "teach_stop"),
-    ("i am going to guide the arm", "teach_start"),
-    ("please proceed with the adhesive job", "execute"),
-])
+@pytest.mark.parametrize(
+    ("text", "intent"),
+    [
+        ("teaching is complete", "teach_stop"),
+        ("i am going to guide the arm", "teach_start"),
+        ("please proceed with the adhesive job", "execute"),
+    ],
+)
 def test_classifier_catches_what_the_rules_miss(nlu, text, intent):
     analysis = nlu.analyse(text)
     assert not analysis.matches  # no template covers these
@@ -177,8 +188,16 @@ def test_grammar_is_large_enough_and_consistent():
     assert {r.intent for r in RULES} == set(INTENTS)
     for rule in RULES:
         for t in rule.parsed:
-            assert t.slots <= {"speed_mm_s", "point_spacing_mm", "glue_type", "part",
-                               "figurine", "parameter", "number", "value"}, rule.name
+            assert t.slots <= {
+                "speed_mm_s",
+                "point_spacing_mm",
+                "glue_type",
+                "part",
+                "figurine",
+                "parameter",
+                "number",
+                "value",
+            }, rule.name
 
 
 @pytest.mark.parametrize("bad", ["(a | b", "a ]", "[ ]", "a | | b", "", "a {Bad} b"])
@@ -210,8 +229,9 @@ def test_fuzz_nlu_never_crashes(text):
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.lists(st.sampled_from([*sorted(vocabulary()), "30", "2.5", ",", "!", "mm/s"]),
-                max_size=15))
+@given(
+    st.lists(st.sampled_from([*sorted(vocabulary()), "30", "2.5", ",", "!", "mm/s"]), max_size=15)
+)
 def test_fuzz_domain_word_salad(words):
     frame = _FUZZ_NLU.parse(" ".join(words))
     assert frame.intent in INTENTS or frame.intent == "unknown"

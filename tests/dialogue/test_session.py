@@ -77,8 +77,10 @@ def test_scripted_session_configures_validates_teaches_adapts_and_executes(tmp_p
         position = found
     with KnowledgeBase.open(tmp_path / "kb") as kb:  # the learned task survived the session
         learned = kb.get_learned_task("glue_figurine_one")
-        assert learned is not None and (tmp_path / "models") in __import__("pathlib").Path(
-            learned.model_path).parents
+        assert (
+            learned is not None
+            and (tmp_path / "models") in __import__("pathlib").Path(learned.model_path).parents
+        )
 
 
 def _run(coro):
@@ -89,8 +91,14 @@ def test_a_stop_pre_empts_what_is_queued(tmp_path):
     async def main():
         config = SessionConfig(models_dir=tmp_path, time_scale=0.05)
         async with Session(config) as s:
-            await s.run_script(["the bear, the outline, continuous, 20 mm/s", "start teaching",
-                                "stop teaching", "yes"])
+            await s.run_script(
+                [
+                    "the bear, the outline, continuous, 20 mm/s",
+                    "start teaching",
+                    "stop teaching",
+                    "yes",
+                ]
+            )
             assert s.state == "confirm"
             await s.say("yes", wait_for_robot=False)
             assert s.state == "executing"
@@ -105,6 +113,7 @@ def test_a_stop_pre_empts_what_is_queued(tmp_path):
             assert s.dialogue.manager.params.glue_type == "continuous"
             said = [t for who, t in s.transcript if who == "robot"]
             assert any("The robot stopped after" in t for t in said)
+
     _run(main())
 
 
@@ -134,22 +143,32 @@ def test_the_bus_is_heard_while_a_demonstration_is_taken(tmp_path):
             assert s.state == "recording" and "taking the demonstration" in said[-1]
             await s.settle()
             assert s.state == "confirm_demonstration"
+
     _run(main())
 
 
 def test_a_watchdog_alarm_stops_the_execution(tmp_path):
     async def main():
         async with Session(SessionConfig(models_dir=tmp_path, time_scale=0.05)) as s:
-            await s.run_script(["teach you the rabbit", "stop teaching", "yes",
-                                "glue the outline continuous at 20 mm/s"])
+            await s.run_script(
+                [
+                    "teach you the rabbit",
+                    "stop teaching",
+                    "yes",
+                    "glue the outline continuous at 20 mm/s",
+                ]
+            )
             # the script above teaches and starts to glue; wait for the end, then go again
             assert s.state == "repeat_or_finish"
             await s.say("again", wait_for_robot=False)
-            s.bus.publish(topics.ALARM, Alarm(source="watchdog", kind="safety_break",
-                                              message="The safety break is open."))
+            s.bus.publish(
+                topics.ALARM,
+                Alarm(source="watchdog", kind="safety_break", message="The safety break is open."),
+            )
             await s.settle()
             assert s.state == "stopped"
             assert any("safety break is open" in t for who, t in s.transcript if who == "robot")
+
     _run(main())
 
 
@@ -186,7 +205,9 @@ def test_nlu_cli_prints_the_frame(capsys):
     nlu_cli.add_arguments(parser)
     assert nlu_cli.run(parser.parse_args(["glue the head at 30 mm/s,", "point mode"])) == 0
     assert json.loads(capsys.readouterr().out) == {
-        "intent": "execute", "slots": {"part": "head", "speed_mm_s": 30.0, "glue_type": "point"}}
+        "intent": "execute",
+        "slots": {"part": "head", "speed_mm_s": 30.0, "glue_type": "point"},
+    }
     assert nlu_cli.run(parser.parse_args(["--explain", "no, point gluing"])) == 0
     explained = json.loads(capsys.readouterr().out)
     assert explained["rule"] == "correct_no"

@@ -34,8 +34,9 @@ def fake(name, mse):
     m = METHODS[name]
     mse = np.asarray(mse, float)
     n = len(mse)
-    return accuracy.Measurement(m, 10, [f"c{i}" for i in range(n)], mse, np.full(n, 1e-3),
-                                np.full(n, 1e-3))
+    return accuracy.Measurement(
+        m, 10, [f"c{i}" for i in range(n)], mse, np.full(n, 1e-3), np.full(n, 1e-3)
+    )
 
 
 def test_verdicts_follow_the_numbers(tmp_path):
@@ -43,17 +44,25 @@ def test_verdicts_follow_the_numbers(tmp_path):
     base = 10 ** rng.uniform(-9, -7, size=60)
     # linear and exponential equal up to noise, both 10x better than classic: supported
     noise = rng.uniform(0.95, 1.05, 60)
-    same = [fake("dmpplus_linear", base), fake("dmpplus_exponential", base * noise),
-            fake("classic", base * 10)]
+    same = [
+        fake("dmpplus_linear", base),
+        fake("dmpplus_exponential", base * noise),
+        fake("classic", base * 10),
+    ]
     sec = accuracy.accuracy_section({100.0: same}, tmp_path)
     assert sec.numbers["per_rate"]["100Hz"]["verdict"] == {
-        "almost_identical": "supported", "linear_better_than_classic": True,
-        "exponential_better_than_classic": True}
+        "almost_identical": "supported",
+        "linear_better_than_classic": True,
+        "exponential_better_than_classic": True,
+    }
     assert sec.verdict.count("**supported**") == 3
     assert (tmp_path / "fig2_accuracy.png").stat().st_size > 1000
     # linear 3x worse than exponential and no better than classic: not supported
-    worse = [fake("dmpplus_linear", base * 3), fake("dmpplus_exponential", base),
-             fake("classic", base * 3 * rng.uniform(0.9, 1.1, 60))]
+    worse = [
+        fake("dmpplus_linear", base * 3),
+        fake("dmpplus_exponential", base),
+        fake("classic", base * 3 * rng.uniform(0.9, 1.1, 60)),
+    ]
     sec = accuracy.accuracy_section({100.0: worse}, tmp_path)
     v = sec.numbers["per_rate"]["100Hz"]["verdict"]
     assert v["almost_identical"] == "not supported"
@@ -64,19 +73,31 @@ def test_verdicts_follow_the_numbers(tmp_path):
 
 def test_rate_dependence_is_reported(tmp_path):
     base = np.linspace(1e-9, 1e-8, 30)
-    good = [fake("dmpplus_linear", base), fake("dmpplus_exponential", base * 1.01),
-            fake("classic", base * 10)]
-    bad = [fake("dmpplus_linear", base * 20), fake("dmpplus_exponential", base * 1.01),
-           fake("classic", base * 10)]
+    good = [
+        fake("dmpplus_linear", base),
+        fake("dmpplus_exponential", base * 1.01),
+        fake("classic", base * 10),
+    ]
+    bad = [
+        fake("dmpplus_linear", base * 20),
+        fake("dmpplus_exponential", base * 1.01),
+        fake("classic", base * 10),
+    ]
     sec = accuracy.accuracy_section({100.0: good, 50.0: good}, tmp_path)
     assert "do not depend on the assumed sampling rate" in sec.verdict
     sec = accuracy.accuracy_section({100.0: good, 50.0: bad}, tmp_path)
     assert "some verdicts change" in sec.verdict
 
 
-@pytest.mark.parametrize(("ratio_le", "ratio_lc", "grade"),
-                         [(1.0, 0.1, "supported"), (0.62, 0.1, "partly"),
-                          (0.62, 0.7, "not supported"), (0.3, 0.01, "not supported")])
+@pytest.mark.parametrize(
+    ("ratio_le", "ratio_lc", "grade"),
+    [
+        (1.0, 0.1, "supported"),
+        (0.62, 0.1, "partly"),
+        (0.62, 0.7, "not supported"),
+        (0.3, 0.01, "not supported"),
+    ],
+)
 def test_identical_grades(ratio_le, ratio_lc, grade):
     assert accuracy._identical(ratio_le, ratio_lc) == grade
 

@@ -56,12 +56,16 @@ def test_uji_cases(demos):
 def test_insert_case(reference):
 
     fig = insertion.figurine()
-    r = insertion.insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"], 30, 16,
-                              reference=reference)
+    r = insertion.insert_case(
+        fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"], 30, 16, reference=reference
+    )
     assert r["y_insert"].shape == r["y"].shape == r["y_batch"].shape
     assert len(r["y"]) == len(fig["y"]) - (fig["i2"] - fig["i1"] + 1) + len(fig["y_new"])
-    base = (dmpplus.DMPPlus(30).fit(fig["t"], fig["y"]).rollout() if reference == "learned"
-            else fig["y"])
+    base = (
+        dmpplus.DMPPlus(30).fit(fig["t"], fig["y"]).rollout()
+        if reference == "learned"
+        else fig["y"]
+    )
     np.testing.assert_allclose(r["y"][: fig["i1"]], base[: fig["i1"]])  # the edit keeps the rest
     np.testing.assert_allclose(r["y"][r["i2_new"]], base[fig["i2"]])
     # a sensible reproduction of a 8 cm outline: sub-millimetre RMS error

@@ -20,16 +20,22 @@ def test_choose_n_grows_as_phi_tightens(demos, tmp_path):
 def test_speed_ratios():
     def timed(name, fit, roll):
         n = 5
-        return Measurement(METHODS[name], 10, ["k"] * n, np.ones(n), np.full(n, fit),
-                           np.full(n, roll))
-    sec = speed.speed_section([timed("dmpplus_linear", 1e-4, 1e-4),
-                               timed("movement_primitives", 1e-3, 2e-3)], 100.0, ["pydmps"])
+        return Measurement(
+            METHODS[name], 10, ["k"] * n, np.ones(n), np.full(n, fit), np.full(n, roll)
+        )
+
+    sec = speed.speed_section(
+        [timed("dmpplus_linear", 1e-4, 1e-4), timed("movement_primitives", 1e-3, 2e-3)],
+        100.0,
+        ["pydmps"],
+    )
     mp = sec.numbers["methods"]["movement_primitives"]
     assert mp["ratio_to_dmpplus_linear"] == 15.0
     assert mp["total_ms"]["median"] == 3.0
     assert "**meets**" in sec.verdict and "pydmps" in sec.verdict
-    sec = speed.speed_section([timed("dmpplus_linear", 1e-3, 1e-3),
-                               timed("movement_primitives", 1e-3, 2e-3)], 100.0)
+    sec = speed.speed_section(
+        [timed("dmpplus_linear", 1e-3, 1e-3), timed("movement_primitives", 1e-3, 2e-3)], 100.0
+    )
     assert "**misses**" in sec.verdict
 
 

@@ -18,12 +18,12 @@ def curve(n=80, duration=0.8):
 
 
 def installed(name):
-    return pytest.mark.skipif(importlib.util.find_spec(name) is None,
-                              reason=f"{name} is not installed")
+    return pytest.mark.skipif(
+        importlib.util.find_spec(name) is None, reason=f"{name} is not installed"
+    )
 
 
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=installed(n)) for n in peers.PEERS])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=installed(n)) for n in peers.PEERS])
 def test_rollout_follows_a_simple_curve(name):
     t, y = curve()
     model = peers.make_peer(name, n_kernels=20).fit(t + 3.0, y)  # times need not start at 0
@@ -35,17 +35,14 @@ def test_rollout_follows_a_simple_curve(name):
     assert err < 0.05 * np.mean(np.sum((y - y.mean(axis=0)) ** 2, axis=1))
 
 
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=installed(n)) for n in peers.PEERS])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=installed(n)) for n in peers.PEERS])
 def test_more_kernels_fit_better(name):
     t, y = curve()
-    errs = [np.mean(np.sum((peers.fit_rollout(name, t, y, n) - y) ** 2, axis=1))
-            for n in (5, 30)]
+    errs = [np.mean(np.sum((peers.fit_rollout(name, t, y, n) - y) ** 2, axis=1)) for n in (5, 30)]
     assert errs[1] < errs[0]
 
 
-@pytest.mark.parametrize(
-    "name", [pytest.param(n, marks=installed(n)) for n in peers.PEERS])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=installed(n)) for n in peers.PEERS])
 def test_one_dimensional_input(name):
     t, y = curve()
     assert peers.fit_rollout(name, t, y[:, 0], 10).shape == (len(t), 1)
@@ -68,8 +65,12 @@ def test_missing_peer_is_reported(monkeypatch):
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"name": "matlab"}, "unknown peer"), ({"n_kernels": 1}, "n_kernels"),
-     ({"t": np.array([0.0, 1.0])}, "at least 3"), ({"t": np.array([0.0, 2.0, 1.0])}, "increasing")],
+    [
+        ({"name": "matlab"}, "unknown peer"),
+        ({"n_kernels": 1}, "n_kernels"),
+        ({"t": np.array([0.0, 1.0])}, "at least 3"),
+        ({"t": np.array([0.0, 2.0, 1.0])}, "increasing"),
+    ],
 )
 def test_bad_arguments(kwargs, match):
     t, y = curve(3)

@@ -10,8 +10,16 @@ from apprentice.experiments import report
 
 @pytest.mark.parametrize(
     ("value", "text"),
-    [(None, "-"), (float("nan"), "-"), (0, "0"), (3, "3"), (np.int64(7), "7"),
-     (1.23456, "1.23"), (2.5e-9, "2.50e-09"), (123456.0, "1.23e+05")],
+    [
+        (None, "-"),
+        (float("nan"), "-"),
+        (0, "0"),
+        (3, "3"),
+        (np.int64(7), "7"),
+        (1.23456, "1.23"),
+        (2.5e-9, "2.50e-09"),
+        (123456.0, "1.23e+05"),
+    ],
 )
 def test_fmt(value, text):
     assert report.fmt(value) == text
@@ -24,16 +32,31 @@ def test_md_table():
 
 def test_write_results_turns_nan_into_null_and_arrays_into_lists(tmp_path):
     path = tmp_path / "results.json"
-    report.write_results(path, {"a": np.array([1.0, np.nan]), "b": {1: np.float64(np.inf)},
-                                "c": (np.int32(2), np.bool_(True))})
+    report.write_results(
+        path,
+        {
+            "a": np.array([1.0, np.nan]),
+            "b": {1: np.float64(np.inf)},
+            "c": (np.int32(2), np.bool_(True)),
+        },
+    )
     assert json.loads(path.read_text()) == {"a": [1.0, None], "b": {"1": None}, "c": [2, True]}
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
 
 
 def test_render_report_contains_every_part():
-    s = report.Section("k", "Title", "The claim.", "The verdict.", ["| t |"], ["f.png"],
-                       {"x": 1}, ["A note."])
+    s = report.Section(
+        "k", "Title", "The claim.", "The verdict.", ["| t |"], ["f.png"], {"x": 1}, ["A note."]
+    )
     text = report.render_report("Report", ["Preamble."], [s])
-    for part in ("# Report", "Preamble.", "## 1. Title", "**Claim.** The claim.",
-                 "**Verdict.** The verdict.", "| t |", "![f](f.png)", "A note."):
+    for part in (
+        "# Report",
+        "Preamble.",
+        "## 1. Title",
+        "**Claim.** The claim.",
+        "**Verdict.** The verdict.",
+        "| t |",
+        "![f](f.png)",
+        "A note.",
+    ):
         assert part in text

@@ -18,24 +18,40 @@ def run(tmp_path, *extra):
 
 
 def test_missing_peers_are_reported_and_the_run_goes_on(tmp_path, monkeypatch):
-    monkeypatch.setattr(peers, "available_peers",
-                        lambda: {"movement_primitives": None, "pydmps": None})
-    rc, out = run(tmp_path, "--limit", "6", "--rates", "100", "--pairs", "4", "--cases", "4",
-                  "--sweep-chars", "2", "--phis", "1e-6")
+    monkeypatch.setattr(
+        peers, "available_peers", lambda: {"movement_primitives": None, "pydmps": None}
+    )
+    rc, out = run(
+        tmp_path,
+        "--limit",
+        "6",
+        "--rates",
+        "100",
+        "--pairs",
+        "4",
+        "--cases",
+        "4",
+        "--sweep-chars",
+        "2",
+        "--phis",
+        "1e-6",
+    )
     text = (out / "report.md").read_text()
     assert "Peers not installed (skipped): movement_primitives, pydmps." in text
     results = json.loads((out / "results.json").read_text())
     assert results["missing_peers"] == ["movement_primitives", "pydmps"]
     assert set(results["accuracy"]["per_rate"]["100Hz"]["methods"]) == {
-        "dmpplus_linear", "dmpplus_exponential", "classic"}
+        "dmpplus_linear",
+        "dmpplus_exponential",
+        "classic",
+    }
     assert "Not installed, so not measured: movement_primitives, pydmps." in text
     assert rc == (0 if SURGERY else 1)
 
 
 @pytest.mark.slow
 def test_reproduce_on_a_subset(tmp_path):
-    rc, out = run(tmp_path, "--limit", "30", "--pairs", "20", "--cases", "12",
-                  "--sweep-chars", "6")
+    rc, out = run(tmp_path, "--limit", "30", "--pairs", "20", "--cases", "12", "--sweep-chars", "6")
     results = json.loads((out / "results.json").read_text())
     text = (out / "report.md").read_text()
     for key in ("accuracy", "kernels_sweep", "joining", "insertion", "choosing_n", "speed"):

@@ -15,8 +15,10 @@ def exact_signed_rank_p(d):
     d = np.asarray(d, float)
     ranks = np.argsort(np.argsort(np.abs(d))) + 1
     t_obs = ranks[d > 0].sum()
-    totals = [sum(r for r, s in zip(ranks, signs, strict=True) if s)
-              for signs in itertools.product([0, 1], repeat=len(d))]
+    totals = [
+        sum(r for r, s in zip(ranks, signs, strict=True) if s)
+        for signs in itertools.product([0, 1], repeat=len(d))
+    ]
     totals = np.array(totals)
     lower = np.mean(totals <= t_obs)
     upper = np.mean(totals >= t_obs)
@@ -25,8 +27,7 @@ def exact_signed_rank_p(d):
 
 def test_summary_known_values():
     s = stats.summary([1, 2, 3, 4, 5, 6, 7, 8, 9])
-    assert s == {"n": 9, "median": 5.0, "q1": 3.0, "q3": 7.0, "mean": 5.0, "min": 1.0,
-                 "max": 9.0}
+    assert s == {"n": 9, "median": 5.0, "q1": 3.0, "q3": 7.0, "mean": 5.0, "min": 1.0, "max": 9.0}
     s = stats.summary([4, 1, 3, 2])
     assert s["median"] == 2.5 and s["q1"] == 1.75 and s["q3"] == 3.25
 
@@ -69,8 +70,7 @@ def test_paired_ratio():
 
 @pytest.mark.parametrize(
     ("a", "b", "match"),
-    [([], [], "non-empty"), ([1.0, np.nan], [1.0, 2.0], "index 1"),
-     ([1.0, 2.0], [1.0], "paired")],
+    [([], [], "non-empty"), ([1.0, np.nan], [1.0, 2.0], "index 1"), ([1.0, 2.0], [1.0], "paired")],
 )
 def test_bad_input(a, b, match):
     with pytest.raises(ValueError, match=match):

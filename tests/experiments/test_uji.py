@@ -78,7 +78,7 @@ def damage(line_no, new):
         (damage(12, ".DT soon"), 12, "malformed .DT"),
         (damage(12, ".PEN_TILT 3"), 12, "unknown directive"),
         (GOOD.rsplit(".PEN_UP", 1)[0], 22, "file ends inside the stroke opened"),
-        (".LEXICON \"a\"\n", 1, "no .SEGMENT"),
+        ('.LEXICON "a"\n', 1, "no .SEGMENT"),
         (damage(17, ".PEN_UP"), 17, "empty stroke"),
         (damage(20, ".PEN_UP"), 20, ".PEN_UP without a .PEN_DOWN"),
     ],
@@ -153,8 +153,12 @@ def test_to_demo_keeps_aspect_and_flips_y():
 
 @pytest.mark.parametrize(
     ("points", "kwargs", "match"),
-    [(np.zeros((5, 2)), {}, "do not move"), (np.zeros((2, 2)), {}, "n >= 3"),
-     (np.eye(3, 2), {"rate_hz": 0}, "rate_hz"), (np.eye(3, 2), {"size": -1}, "size")],
+    [
+        (np.zeros((5, 2)), {}, "do not move"),
+        (np.zeros((2, 2)), {}, "n >= 3"),
+        (np.eye(3, 2), {"rate_hz": 0}, "rate_hz"),
+        (np.eye(3, 2), {"size": -1}, "size"),
+    ],
 )
 def test_to_demo_bad_input(points, kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -165,9 +169,10 @@ def test_to_demo_bad_input(points, kwargs, match):
 
 LABELS = "abcXYZ019"
 strokes_st = st.lists(
-    st.lists(st.tuples(st.integers(-5000, 5000), st.integers(-5000, 5000)), min_size=1,
-             max_size=6),
-    min_size=1, max_size=3)
+    st.lists(st.tuples(st.integers(-5000, 5000), st.integers(-5000, 5000)), min_size=1, max_size=6),
+    min_size=1,
+    max_size=3,
+)
 file_st = st.lists(st.tuples(st.sampled_from(LABELS), strokes_st), min_size=1, max_size=5)
 
 
@@ -204,7 +209,8 @@ def test_round_trip(chars):
         assert [s.tolist() for s in c.strokes] == [[list(p) for p in s] for s in strokes]
         assert c.writer == 5 and c.class_name == label.upper()
     assert [c.session for c in parsed] == [
-        sum(1 for lab, _ in chars[: i + 1] if lab == label) for i, (label, _) in enumerate(chars)]
+        sum(1 for lab, _ in chars[: i + 1] if lab == label) for i, (label, _) in enumerate(chars)
+    ]
 
 
 @settings(max_examples=40, deadline=None)

@@ -34,8 +34,13 @@ class ChatProcess:
 
     def __init__(self, args, env, log_path: Path, limit: float = 300) -> None:
         self.log_path = log_path
-        self.proc = subprocess.Popen([APPRENTICE, "-v", "chat", *args], env=env, text=True,
-                                     stdout=subprocess.PIPE, stderr=log_path.open("w"))
+        self.proc = subprocess.Popen(
+            [APPRENTICE, "-v", "chat", *args],
+            env=env,
+            text=True,
+            stdout=subprocess.PIPE,
+            stderr=log_path.open("w"),
+        )
         self.lines: list[str] = []
         self._reader = threading.Thread(target=lambda: self.lines.extend(self.proc.stdout),
                                         daemon=True)  # fmt: skip

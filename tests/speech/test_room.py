@@ -37,8 +37,19 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     for k, text in enumerate(TEACHING_SESSION):
         speaker = Speaker(Voice(TEST_VOICES[k % len(TEST_VOICES)], speed=160), 30.0, -3.0)
         lines.append(write_wav(tmp_path / f"{k:02d}.wav", render(text, speaker, synth, rng), 16000))
-    chat = ChatProcess(["--speech", "--microphone", "--memory", "--time-scale", "0",
-                        "--models", str(tmp_path / "models")], room.env, tmp_path / "chat.log")
+    chat = ChatProcess(
+        [
+            "--speech",
+            "--microphone",
+            "--memory",
+            "--time-scale",
+            "0",
+            "--models",
+            str(tmp_path / "models"),
+        ],
+        room.env,
+        tmp_path / "chat.log",
+    )
     chat.wait_for("(listening)")  # after the robot's greeting
     for wav in lines:
         # the robot has finished speaking, as an operator would wait (its voice may begin a

@@ -39,8 +39,13 @@ SPOKEN_SCRIPT = [
 
 
 #: What the robot says on the way through the session, in this order.
-GLUING_STEPS = ("Teaching mode is on", "I have learned to glue the bear", "Show me the head again",
-                "I have re-learned the head", "Goodbye")
+GLUING_STEPS = (
+    "Teaching mode is on",
+    "I have learned to glue the bear",
+    "Show me the head again",
+    "I have re-learned the head",
+    "Goodbye",
+)
 
 
 @pytest.fixture(scope="module")

@@ -18,8 +18,15 @@ from typing import Protocol, TextIO, runtime_checkable
 
 from apprentice.speech.device import add_device_argument
 
-__all__ = ["ConsoleInput", "InputSource", "OutputSink", "PrintSink", "add_arguments",
-           "read_script", "run"]
+__all__ = [
+    "ConsoleInput",
+    "InputSource",
+    "OutputSink",
+    "PrintSink",
+    "add_arguments",
+    "read_script",
+    "run",
+]
 
 
 @runtime_checkable
@@ -102,46 +109,76 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "Talk to the robot apprentice. Type what you would say ('glue the head of the bear at "
         "20 mm/s in point mode', 'start teaching', 'stop'); 'help' lists what it understands. "
         "Without a robot attached, demonstrations are recorded paths and executions are "
-        "played back on a clock, with the real DMP+ learning and the real knowledge base.")
+        "played back on a clock, with the real DMP+ learning and the real knowledge base."
+    )
     source = parser.add_mutually_exclusive_group()
-    source.add_argument("--script", metavar="FILE",
-                        help="run a scripted session (one operator line per line, '#' comments) "
-                             "and print the transcript")
-    source.add_argument("--speech", action="store_true",
-                        help="spoken input and output (needs apprentice.speech.chat_io)")
-    parser.add_argument("--speaker", metavar="FILE.mllr",
-                        help="with --speech: the operator's speaker transform "
-                             "(made by 'apprentice enrol')")
-    parser.add_argument("--microphone", action="store_true",
-                        help="with --speech: listen to the microphone (the default when stdin "
-                             "is a terminal and an input device exists; otherwise WAV paths are "
-                             "read from stdin); while the robot speaks, only a stop order is "
-                             "taken from it (the microphone hears the loudspeaker), and a stop "
-                             "said over the robot's voice is not recognised unless "
-                             "--echo-cancel: keep the stop button at hand")
-    parser.add_argument("--barge-in", action="store_true",
-                        help="with --microphone: take everything the operator says while the "
-                             "robot speaks (for a headset, or a microphone that does not hear "
-                             "the loudspeaker)")
-    parser.add_argument("--echo-cancel", action="store_true",
-                        help="with --microphone (experimental): play the robot's voice and "
-                             "record through one duplex stream in a process of its own that "
-                             "cancels the robot's echo, so that a stop said over its voice is "
-                             "heard (11 of 18, benchmarks/bench_barge_in.py); it needs a machine "
-                             "that is not busy: under load the cancelling failed")
+    source.add_argument(
+        "--script",
+        metavar="FILE",
+        help="run a scripted session (one operator line per line, '#' comments) "
+        "and print the transcript",
+    )
+    source.add_argument(
+        "--speech",
+        action="store_true",
+        help="spoken input and output (needs apprentice.speech.chat_io)",
+    )
+    parser.add_argument(
+        "--speaker",
+        metavar="FILE.mllr",
+        help="with --speech: the operator's speaker transform (made by 'apprentice enrol')",
+    )
+    parser.add_argument(
+        "--microphone",
+        action="store_true",
+        help="with --speech: listen to the microphone (the default when stdin "
+        "is a terminal and an input device exists; otherwise WAV paths are "
+        "read from stdin); while the robot speaks, only a stop order is "
+        "taken from it (the microphone hears the loudspeaker), and a stop "
+        "said over the robot's voice is not recognised unless "
+        "--echo-cancel: keep the stop button at hand",
+    )
+    parser.add_argument(
+        "--barge-in",
+        action="store_true",
+        help="with --microphone: take everything the operator says while the "
+        "robot speaks (for a headset, or a microphone that does not hear "
+        "the loudspeaker)",
+    )
+    parser.add_argument(
+        "--echo-cancel",
+        action="store_true",
+        help="with --microphone (experimental): play the robot's voice and "
+        "record through one duplex stream in a process of its own that "
+        "cancels the robot's echo, so that a stop said over its voice is "
+        "heard (11 of 18, benchmarks/bench_barge_in.py); it needs a machine "
+        "that is not busy: under load the cancelling failed",
+    )
     add_device_argument(parser)
-    parser.add_argument("--store", metavar="DIR",
-                        help="knowledge-base directory (default: the persistent default store)")
-    parser.add_argument("--memory", action="store_true",
-                        help="use a throw-away in-memory knowledge base")
-    parser.add_argument("--models", metavar="DIR",
-                        help="where learned models are written (default: <home>/models)")
-    parser.add_argument("--demos", metavar="DIR",
-                        help="directory of recorded demonstration CSVs, labelled '<figurine>' or "
-                             "'<figurine>/<part>' (default: paths traced along the figurines)")
-    parser.add_argument("--time-scale", type=float, default=0.02, metavar="S",
-                        help="playback clock: wall seconds per second of robot path "
-                             "(default 0.02; 0 = instantly)")
+    parser.add_argument(
+        "--store",
+        metavar="DIR",
+        help="knowledge-base directory (default: the persistent default store)",
+    )
+    parser.add_argument(
+        "--memory", action="store_true", help="use a throw-away in-memory knowledge base"
+    )
+    parser.add_argument(
+        "--models", metavar="DIR", help="where learned models are written (default: <home>/models)"
+    )
+    parser.add_argument(
+        "--demos",
+        metavar="DIR",
+        help="directory of recorded demonstration CSVs, labelled '<figurine>' or "
+        "'<figurine>/<part>' (default: paths traced along the figurines)",
+    )
+    parser.add_argument(
+        "--time-scale",
+        type=float,
+        default=0.02,
+        metavar="S",
+        help="playback clock: wall seconds per second of robot path (default 0.02; 0 = instantly)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
 
 
@@ -166,8 +203,9 @@ def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
     try:
         module = importlib.import_module("apprentice.speech.chat_io")
     except ImportError as exc:
-        raise RuntimeError("spoken chat needs apprentice.speech.chat_io, which is not "
-                           f"available here ({exc})") from exc
+        raise RuntimeError(
+            f"spoken chat needs apprentice.speech.chat_io, which is not available here ({exc})"
+        ) from exc
     return module.speech_io(args)
 
 

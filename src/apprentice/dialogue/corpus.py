@@ -164,8 +164,19 @@ HAND_WRITTEN_VARIANTS: tuple[tuple[str, str], ...] = (
 
 _SPEEDS = (5, 8, 10, 12, 15, 20, 25, 30, 35, 40, 45, 50, 60, 70, 75, 80, 100, 120, 12.5, 22.5)
 _SPACINGS = (2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 2.5)
-_UNIT_WORDS = ("millimetres", "millimeters", "centimetres", "centimeters", "per", "second",
-               "a", "mm", "cm", "mm/s", "cm/s")
+_UNIT_WORDS = (
+    "millimetres",
+    "millimeters",
+    "centimetres",
+    "centimeters",
+    "per",
+    "second",
+    "a",
+    "mm",
+    "cm",
+    "mm/s",
+    "cm/s",
+)
 _ONES = {v: k for k, v in NUMBER_WORDS.items() if v < 20}
 _TENS = {v: k for k, v in NUMBER_WORDS.items() if v >= 20}
 
@@ -204,9 +215,11 @@ def _num(value: float, rng: random.Random, spoken: bool) -> str:
 def _speed_surface(value: float, rng: random.Random, spoken: bool) -> str:
     if value % 10 == 0 and rng.random() < 0.2:
         cm = value / 10
-        return (f"{_num(cm, rng, spoken)} "
-                + rng.choice(("centimetres per second", "centimeters per second")
-                             if spoken else ("cm/s", "centimetres per second", "cm per second")))
+        return f"{_num(cm, rng, spoken)} " + rng.choice(
+            ("centimetres per second", "centimeters per second")
+            if spoken
+            else ("cm/s", "centimetres per second", "cm per second")
+        )
     units = ("millimetres per second", "millimeters per second", "millimetres a second")
     if not spoken:
         units += ("mm/s", "mm/s", "mm per second", "mm/sec")
@@ -252,8 +265,9 @@ def _parameter_word(slot: str, rng: random.Random) -> str:
 def _realise(words: list[str], rng: random.Random, spoken: bool) -> tuple[str, dict]:
     """Fill the slot placeholders of a sampled template; returns text and gold slots."""
     has_parameter = "{parameter}" in words
-    value_slot = rng.choice(("speed_mm_s", "glue_type", "point_spacing_mm", "part")
-                            if has_parameter else VALUE_SLOTS)
+    value_slot = rng.choice(
+        ("speed_mm_s", "glue_type", "point_spacing_mm", "part") if has_parameter else VALUE_SLOTS
+    )
     out: list[str] = []
     slots: dict[str, object] = {}
     for k, w in enumerate(words):
@@ -367,16 +381,18 @@ def jsgf(name: str = "apprentice") -> str:
         "<speed_mm_s> = <number> <speed_unit>;",
         "<point_spacing_mm> = <number> ( millimetres | millimeters );",
     ]
-    for slot, table in (("glue_type", GLUE_TYPES), ("part", PARTS),
-                        ("parameter", PARAMETER_WORDS)):
+    for slot, table in (("glue_type", GLUE_TYPES), ("part", PARTS), ("parameter", PARAMETER_WORDS)):
         lines.append(f"<{slot}> = ( " + " | ".join(sorted(table)) + " );")
     nouns = " | ".join(FIGURINE_NOUNS)
     ordinals = " | ".join(ORDINALS)
     aliases = " | ".join(sorted(FIGURINE_ALIASES))
-    lines.append(f"<figurine> = ( {aliases} | ( {nouns} ) ( one | two | three )"
-                 f" | ( {ordinals} ) ( {nouns} ) );")
-    lines.append("<value> = ( <speed_mm_s> | <point_spacing_mm> | <glue_type> | <part>"
-                 " | <figurine> );")
+    lines.append(
+        f"<figurine> = ( {aliases} | ( {nouns} ) ( one | two | three )"
+        f" | ( {ordinals} ) ( {nouns} ) );"
+    )
+    lines.append(
+        "<value> = ( <speed_mm_s> | <point_spacing_mm> | <glue_type> | <part> | <figurine> );"
+    )
     lines.append("")
     for rule in RULES:
         body = " | ".join(f"( {t.jsgf()} )" for t in rule.parsed)

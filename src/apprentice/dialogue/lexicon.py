@@ -149,7 +149,8 @@ FILLERS: frozenset[str] = frozenset(
 
 #: common English words outside the grammar; spelling correction leaves them alone, so that
 #: "here" is not "corrected" into "hare" nor "bad" into "bead"
-COMMON_WORDS: frozenset[str] = frozenset("""
+COMMON_WORDS: frozenset[str] = frozenset(
+    """
 a about above after again against ago all almost alone along already also although always am
 among an and another any anybody anyone anything anyway are area around as ask asked at away
 back bad be because become been before began behind being below best better between big both
@@ -176,4 +177,5 @@ told too took top toward tried true try turn under until up upon us use usual ve
 walk wall want warm was watch water way we weather week well went were what whatever when where
 whether which while white who whole whom whose why wide will wind with within without woman
 wonder word work world would write wrong year yes yet you young your yours
-""".split())
+""".split()
+)

@@ -44,8 +44,13 @@ Runner = Callable[..., None]
 """``runner(skill, function, *args)`` runs a skill; its outcome comes back as a SkillEvent."""
 
 #: the state that asks for each slot
-_FILL_STATE = {"figurine": "choose_task", "part": "fill_part", "glue_type": "fill_glue_type",
-               "point_spacing_mm": "fill_spacing", "speed_mm_s": "fill_speed"}
+_FILL_STATE = {
+    "figurine": "choose_task",
+    "part": "fill_part",
+    "glue_type": "fill_glue_type",
+    "point_spacing_mm": "fill_spacing",
+    "speed_mm_s": "fill_speed",
+}
 _SLOT_OF_STATE = {v: k for k, v in _FILL_STATE.items()}
 _VALUE_SLOTS = tuple(_FILL_STATE)
 _ADJUST = {"increase": 1.25, "decrease": 0.8}
@@ -97,10 +102,13 @@ class TransitionError(RuntimeError):
 
 def run_now(manager: DialogueManager) -> Runner:
     """A runner that runs the skill at once and hands its outcome back as an event (no bus)."""
+
     def runner(skill: str, function: Callable[..., SkillOutcome], *args: Any) -> None:
         outcome = function(*args)
-        manager.handle(SkillEvent(skill=skill, event=outcome.event, task=outcome.task,
-                                  message=outcome.message))
+        manager.handle(
+            SkillEvent(skill=skill, event=outcome.event, task=outcome.task, message=outcome.message)
+        )
+
     return runner
 
 
@@ -129,8 +137,13 @@ class DialogueManager:
         Everything said, in order.
     """
 
-    def __init__(self, skills: SkillServer, nlg: NLG | None = None,
-                 runner: Runner | None = None, on_say: Callable[[str], None] | None = None):
+    def __init__(
+        self,
+        skills: SkillServer,
+        nlg: NLG | None = None,
+        runner: Runner | None = None,
+        on_say: Callable[[str], None] | None = None,
+    ):
         self.skills = skills
         self.nlg = nlg or NLG()
         self.runner = runner or run_now(self)
@@ -170,14 +183,19 @@ class DialogueManager:
         if isinstance(message, Frame):
             return self._dispatch(message.intent, message)
         if isinstance(message, GuiCommand):
-            frame = Frame(intent=message.command, slots=message.slots, text=f"[{message.command}]",
-                          urgent=message.urgent)
+            frame = Frame(
+                intent=message.command,
+                slots=message.slots,
+                text=f"[{message.command}]",
+                urgent=message.urgent,
+            )
             return self._dispatch(message.command, frame)
         if isinstance(message, SkillEvent):
             if message.event not in ("done", "failed", "stopped") or message.skill == "stop":
                 return []  # started / progress, and the stop it ordered itself: nothing to say
             outcome = self.skills.last_outcome(message.skill) or SkillOutcome(
-                message.event == "done", message.skill, message.task, message.message)
+                message.event == "done", message.skill, message.task, message.message
+            )
             return self._dispatch(f"{message.skill}_{message.event}", outcome)
         if isinstance(message, Alarm):
             return self._dispatch("alarm", message)
@@ -210,8 +228,9 @@ class DialogueManager:
             target = STAY
         allowed = target in row.targets or (target == state and STAY in row.targets)
         if not allowed:
-            raise TransitionError(f"{row.action} chose {target!r} from {state!r}; the "
-                                  f"table allows {row.targets}")
+            raise TransitionError(
+                f"{row.action} chose {target!r} from {state!r}; the table allows {row.targets}"
+            )
         new = state if target == STAY else target
         self.history.append((state, trigger, row.action, new))
         log.debug("%s --%s/%s--> %s", state, trigger, row.action, new)
@@ -261,12 +280,16 @@ class DialogueManager:
                 changes[which] = round(current * _ADJUST[adjust], 1)
         known = self.skills.figurines()
         if "figurine" in changes and changes["figurine"] not in known:
-            self._say(f"I do not know {figurine_name(changes.pop('figurine'))}. I know "
-                      + " and ".join(figurine_name(f) for f in known) + ".")
+            self._say(
+                f"I do not know {figurine_name(changes.pop('figurine'))}. I know "
+                + " and ".join(figurine_name(f) for f in known)
+                + "."
+            )
         for slot in ("speed_mm_s", "point_spacing_mm"):
             if slot in changes and not changes[slot] > 0:
-                self._say(f"The {'speed' if slot == 'speed_mm_s' else 'spacing'} must be more "
-                          "than zero.")
+                self._say(
+                    f"The {'speed' if slot == 'speed_mm_s' else 'spacing'} must be more than zero."
+                )
                 del changes[slot]
         changes = {k: v for k, v in changes.items() if getattr(self.params, k) != v}
         if changes:
@@ -318,8 +341,10 @@ class DialogueManager:
             return self._explain(report.violations)
         if not self._learned():
             self.proposal = "teach"
-            self._ask(f"I have not learned to glue {figurine_name(p.figurine)} yet. "
-                      "Shall we start teaching mode?")
+            self._ask(
+                f"I have not learned to glue {figurine_name(p.figurine)} yet. "
+                "Shall we start teaching mode?"
+            )
             return "confirm"
         if execute:
             return self._start_execution()
@@ -395,10 +420,14 @@ class DialogueManager:
             self._say(f"I will use {self.nlg.noted(changes).rstrip('.').lower()} next time.")
 
     def on_busy(self, _):
-        doing = {"learning": "I am still learning", "loading": "I am still loading the task",
-                 "recording": "I am still taking your demonstration"}
-        self._say(doing.get(self.state, "I am gluing right now")
-                  + ". Say 'stop' if you want me to stop.")
+        doing = {
+            "learning": "I am still learning",
+            "loading": "I am still loading the task",
+            "recording": "I am still taking your demonstration",
+        }
+        self._say(
+            doing.get(self.state, "I am gluing right now") + ". Say 'stop' if you want me to stop."
+        )
 
     def on_end_teaching(self, _):
         return self._record(self.params.figurine)
@@ -440,8 +469,9 @@ class DialogueManager:
 
     def on_reject_demonstration(self, _):
         self.demo = None
-        self._say("Okay, I have forgotten it. Show me again, and say 'stop teaching' when you "
-                  "are done.")
+        self._say(
+            "Okay, I have forgotten it. Show me again, and say 'stop teaching' when you are done."
+        )
         return "adapting" if self.demo_kind == "partial" else "teaching"
 
     def on_learned(self, outcome: SkillOutcome):
@@ -483,8 +513,9 @@ class DialogueManager:
         self._ask("What shall I change?")
 
     def on_accept_or_reask(self, payload):
-        if self.pending or (self.frame is not None
-                            and self.frame.intent == "accept_recommendation"):
+        if self.pending or (
+            self.frame is not None and self.frame.intent == "accept_recommendation"
+        ):
             return self.on_accept_recommendation(payload)
         changes = self._apply(self._slots())
         if changes:
@@ -542,8 +573,10 @@ class DialogueManager:
         glue = slots.get("glue_type") or self.params.glue_type
         parameter = slots.get("parameter")
         if glue is None:
-            texts = [self.nlg.recommendation(self._recommendations(g, parameter), offer=False)
-                     for g in ("continuous", "point")]
+            texts = [
+                self.nlg.recommendation(self._recommendations(g, parameter), offer=False)
+                for g in ("continuous", "point")
+            ]
             self._say(" ".join(texts) + " Which glue type do you want?")
             return STAY
         recs = self._recommendations(glue, parameter)
@@ -567,16 +600,21 @@ class DialogueManager:
         self._apply(self._slots())
         if self.params.figurine is None:
             self.after_choice = "teach"
-            self._ask("Which figurine will you teach me: "
-                      + " or ".join(figurine_name(f) for f in self.skills.figurines()) + "?")
+            self._ask(
+                "Which figurine will you teach me: "
+                + " or ".join(figurine_name(f) for f in self.skills.figurines())
+                + "?"
+            )
             return "choose_task"
         return self._begin_teaching()
 
     def on_start_adapting(self, _):
         self._apply(self._slots())
         if self.params.figurine is not None and not self._learned():
-            self._say(f"I have not learned to glue {figurine_name(self.params.figurine)} yet, "
-                      "so there is nothing to re-teach.")
+            self._say(
+                f"I have not learned to glue {figurine_name(self.params.figurine)} yet, "
+                "so there is nothing to re-teach."
+            )
             return self._advance()
         if self.params.part is None or self.params.figurine is None:
             self.after_choice = "adapt"
@@ -594,8 +632,9 @@ class DialogueManager:
     def on_greet(self, _):
         self._say("Hello!")
         # greet back, then repeat only the question (not the whole opening greeting)
-        question = self.question.split(". ", 1)[-1] if self.question.startswith("Hello") \
-            else self.question
+        question = (
+            self.question.split(". ", 1)[-1] if self.question.startswith("Hello") else self.question
+        )
         if question:
             self._ask(question)
 
@@ -631,18 +670,26 @@ class DialogueManager:
         return "stopped"
 
     def on_late_outcome(self, outcome: SkillOutcome):
-        log.info("%s outcome arrived in state %s: ok=%s %s", outcome.skill, self.state,
-                 outcome.ok, outcome.message)
+        log.info(
+            "%s outcome arrived in state %s: ok=%s %s",
+            outcome.skill,
+            self.state,
+            outcome.ok,
+            outcome.message,
+        )
         if outcome.ok and outcome.skill in ("teach", "adapt"):
             what = "learning" if outcome.skill == "teach" else "re-learning"
-            self._say(f"By the way, I have finished {what} {task_phrase(outcome.task)}; "
-                      "it is stored.")
+            self._say(
+                f"By the way, I have finished {what} {task_phrase(outcome.task)}; it is stored."
+            )
         elif outcome.ok and outcome.skill == "record":
             # the stop came while the demonstration was being taken: it is not kept, say so
             _, _, part = outcome.task.partition("/")  # "figurine_one/head" re-teaches a part
             again = f"reteach the {part}" if part else "start teaching"
-            self._say("The demonstration I was taking when you said stop is not kept; "
-                      f"say '{again}' to show it again.")
+            self._say(
+                "The demonstration I was taking when you said stop is not kept; "
+                f"say '{again}' to show it again."
+            )
 
     def on_inform(self, _):
         intent = self.frame.intent if self.frame is not None else "help"
@@ -668,8 +715,10 @@ class DialogueManager:
         else:
             doing = _DOING[self.state]
         learned = self.skills.status().get("learned") or []
-        return (f"{doing} {self.nlg.configuration(self.params)} I know {len(learned)} learned "
-                f"task{'s' if len(learned) != 1 else ''}.")
+        return (
+            f"{doing} {self.nlg.configuration(self.params)} I know {len(learned)} learned "
+            f"task{'s' if len(learned) != 1 else ''}."
+        )
 
     def on_not_understood(self, _):
         self._say(self.nlg.not_understood())

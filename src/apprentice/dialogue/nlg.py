@@ -44,23 +44,34 @@ VERBS: dict[str, tuple[str, str, str, str, str]] = {
     "use": ("use", "uses", "used", "used", "using"),
     "execute": ("execute", "executes", "executed", "executed", "executing"),
     "show": ("show", "shows", "showed", "shown", "showing"),
-    "demonstrate": ("demonstrate", "demonstrates", "demonstrated", "demonstrated",
-                    "demonstrating"),
+    "demonstrate": ("demonstrate", "demonstrates", "demonstrated", "demonstrated", "demonstrating"),
 }
 
 _BE = {"i": "am", "you": "are", "we": "are"}
 _HAVE = {"i": "have", "you": "have", "we": "have"}
-_PARAMETER_NAMES = {"speed_mm_s": "speed", "glue_type": "glue type", "part": "part",
-                    "figurine": "figurine", "point_spacing_mm": "distance between the glue points"}
+_PARAMETER_NAMES = {
+    "speed_mm_s": "speed",
+    "glue_type": "glue type",
+    "part": "part",
+    "figurine": "figurine",
+    "point_spacing_mm": "distance between the glue points",
+}
 
 
 def _third_person(subject: str) -> bool:
     return subject.lower() not in ("i", "you", "we", "they")
 
 
-def realise(verb: str, obj: str = "", *, subject: str = "I", tense: Tense = "future",
-            mood: Mood = "statement", complements: Sequence[str] = (),
-            negated: bool = False) -> str:
+def realise(
+    verb: str,
+    obj: str = "",
+    *,
+    subject: str = "I",
+    tense: Tense = "future",
+    mood: Mood = "statement",
+    complements: Sequence[str] = (),
+    negated: bool = False,
+) -> str:
     """One sentence about an action.
 
     Parameters
@@ -161,8 +172,11 @@ def describe_parameters(p: TaskParameters) -> tuple[str, list[str]]:
     if p.speed_mm_s is not None:
         complements.append(f"at {_number(p.speed_mm_s)} millimetres per second")
     if p.glue_type == "point":
-        spacing = (f" {_number(p.point_spacing_mm)} millimetres apart"
-                   if p.point_spacing_mm is not None else "")
+        spacing = (
+            f" {_number(p.point_spacing_mm)} millimetres apart"
+            if p.point_spacing_mm is not None
+            else ""
+        )
         complements.append(f"with glue points{spacing}")
     elif p.glue_type == "continuous":
         complements.append("with a continuous bead of glue")
@@ -194,9 +208,14 @@ class NLG:
     # -------------------------------------------------------------- social
     def greeting(self) -> str:
         """Opening line of a session."""
-        return self._pick("Hello! I am your gluing apprentice.", "Hello, I am ready to help.") \
-            + " " + self._pick("Which figurine shall we work on: the bear or the rabbit?",
-                               "Shall we glue the bear or the rabbit today?")
+        return (
+            self._pick("Hello! I am your gluing apprentice.", "Hello, I am ready to help.")
+            + " "
+            + self._pick(
+                "Which figurine shall we work on: the bear or the rabbit?",
+                "Shall we glue the bear or the rabbit today?",
+            )
+        )
 
     def acknowledge(self) -> str:
         """A short acknowledgement."""
@@ -208,21 +227,29 @@ class NLG:
 
     def goodbye(self) -> str:
         """Closing line of a session."""
-        return self._pick("Goodbye! I have saved everything I learned.",
-                          "Thank you, goodbye. What I learned is stored for next time.")
+        return self._pick(
+            "Goodbye! I have saved everything I learned.",
+            "Thank you, goodbye. What I learned is stored for next time.",
+        )
 
     def not_understood(self, text: str = "") -> str:
         """Reply to an utterance the NLU could not understand."""
-        return self._pick("Sorry, I did not understand that.",
-                          "I am afraid I did not get that.") + " " + self._pick(
-            "You can say 'help' to hear what I understand.", "Could you say it differently?")
+        return (
+            self._pick("Sorry, I did not understand that.", "I am afraid I did not get that.")
+            + " "
+            + self._pick(
+                "You can say 'help' to hear what I understand.", "Could you say it differently?"
+            )
+        )
 
     def help(self, expected: Iterable[str] = ()) -> str:
         """What the operator can say, with the replies the current state expects first."""
         hints = list(expected)
-        text = ("You can tell me what to glue and how, for example 'glue the head at 20 "
-                "millimetres per second in point mode', ask me for a recommendation, teach me a "
-                "new task, re-teach one part of it, or say 'stop' at any time.")
+        text = (
+            "You can tell me what to glue and how, for example 'glue the head at 20 "
+            "millimetres per second in point mode', ask me for a recommendation, teach me a "
+            "new task, re-teach one part of it, or say 'stop' at any time."
+        )
         return text if not hints else f"Right now I expect {_join(hints, 'or')}. " + text
 
     # -------------------------------------------------------------- slots and confirmation
@@ -236,14 +263,19 @@ class NLG:
         if slot == "part":
             return self._pick("Which part shall I glue", "What shall I glue") + f"{choice}?"
         if slot == "speed_mm_s":
-            return self._pick("At what speed shall I glue?", "How fast shall I glue?") + \
-                " You can also ask me for a recommendation."
+            return (
+                self._pick("At what speed shall I glue?", "How fast shall I glue?")
+                + " You can also ask me for a recommendation."
+            )
         if slot == "glue_type":
-            return self._pick("Continuous or point gluing?",
-                              "Shall I lay a continuous bead or glue points?")
+            return self._pick(
+                "Continuous or point gluing?", "Shall I lay a continuous bead or glue points?"
+            )
         if slot == "point_spacing_mm":
-            return self._pick("How far apart shall I put the glue points?",
-                              "What distance between the glue points?")
+            return self._pick(
+                "How far apart shall I put the glue points?",
+                "What distance between the glue points?",
+            )
         return f"What {_PARAMETER_NAMES.get(slot, slot)} shall I use?"
 
     def noted(self, changes: dict[str, object], corrected: bool = False) -> str:
@@ -289,12 +321,16 @@ class NLG:
         text = self.announce(p, "perfect")
         if summary and "glue_ml" in summary:
             text += f" I used {summary['glue_ml']:.2f} millilitres of glue."
-        return text + " " + self._pick("Shall I do another one, or are we finished?",
-                                       "Again, or is that all?")
+        return (
+            text
+            + " "
+            + self._pick("Shall I do another one, or are we finished?", "Again, or is that all?")
+        )
 
     # -------------------------------------------------------------- knowledge base
-    def violations(self, violations: Sequence[Violation],
-                   recommendations: Sequence[Recommendation] = ()) -> str:
+    def violations(
+        self, violations: Sequence[Violation], recommendations: Sequence[Recommendation] = ()
+    ) -> str:
         """Explain why a task cannot be executed, and what would be admissible."""
         if not violations:
             return ""
@@ -317,8 +353,11 @@ class NLG:
         for r in recs:
             unit = "millimetres per second" if r.unit == "mm/s" else "millimetres"
             value = f"{_number(r.value)} {unit}"
-            what = "a speed of " + value if r.parameter == "speed_mm_s" else (
-                f"glue points {value} apart" if r.parameter == "point_spacing_mm" else value)
+            what = (
+                "a speed of " + value
+                if r.parameter == "speed_mm_s"
+                else (f"glue points {value} apart" if r.parameter == "point_spacing_mm" else value)
+            )
             if r.minimum is not None and r.maximum is not None:
                 what += f" (between {_number(r.minimum)} and {_number(r.maximum)})"
             parts.append(what)
@@ -330,31 +369,44 @@ class NLG:
     # -------------------------------------------------------------- teaching and models
     def teaching_started(self) -> str:
         """Teaching mode has begun."""
-        return ("Teaching mode is on: I am compliant now. Guide my glue head along the path, "
-                "and say 'stop teaching' when you are done.")
+        return (
+            "Teaching mode is on: I am compliant now. Guide my glue head along the path, "
+            "and say 'stop teaching' when you are done."
+        )
 
     def demonstration_received(self, n_samples: int, duration_s: float) -> str:
         """Ask to confirm a recorded demonstration."""
-        return (f"I have recorded {n_samples} samples over {duration_s:.1f} seconds. "
-                + self._pick("Shall I learn it?", "Do you want me to keep this demonstration?"))
+        return f"I have recorded {n_samples} samples over {duration_s:.1f} seconds. " + self._pick(
+            "Shall I learn it?", "Do you want me to keep this demonstration?"
+        )
 
     def learned(self, task: str, n_kernels: int) -> str:
         """A task was learned from a demonstration."""
         what = task_phrase(task)
-        what = "to glue" + what[len("gluing"):] if what.startswith("gluing ") else what
-        return realise("learn", what, tense="perfect",
-                       complements=[f"with {n_kernels} kernels"]) + " It is stored."
+        what = "to glue" + what[len("gluing") :] if what.startswith("gluing ") else what
+        return (
+            realise("learn", what, tense="perfect", complements=[f"with {n_kernels} kernels"])
+            + " It is stored."
+        )
 
     def adapting(self, part: str) -> str:
         """Partial re-teaching of one part has begun."""
-        return (f"Show me {PART_NAMES.get(part, part)} again: guide my glue head along it only, "
-                "and say 'stop teaching' when you are done.")
+        return (
+            f"Show me {PART_NAMES.get(part, part)} again: guide my glue head along it only, "
+            "and say 'stop teaching' when you are done."
+        )
 
     def adapted(self, part: str, new: int, old: int, total: int) -> str:
         """A part was re-learned with ``new`` kernels, adjusting ``old`` kernels around it."""
-        return realise("relearn", PART_NAMES.get(part, part), tense="perfect",
-                       complements=[f"with {new} new kernels, adjusting {old} of the old ones "
-                                    f"where it joins ({total} kernels in all)"])
+        return realise(
+            "relearn",
+            PART_NAMES.get(part, part),
+            tense="perfect",
+            complements=[
+                f"with {new} new kernels, adjusting {old} of the old ones "
+                f"where it joins ({total} kernels in all)"
+            ],
+        )
 
     def loaded(self, task: str) -> str:
         """A learned model was loaded."""
@@ -372,9 +424,14 @@ class NLG:
         text = realise("stop", "", tense="perfect")
         if reason:
             text += f" {reason}"
-        return text + " " + self._pick("Say 'restart' to try again or 'reconfigure' to change "
-                                       "the task.", "Shall I restart, or do you want to change "
-                                                    "something?")
+        return (
+            text
+            + " "
+            + self._pick(
+                "Say 'restart' to try again or 'reconfigure' to change the task.",
+                "Shall I restart, or do you want to change something?",
+            )
+        )
 
     def error(self, message: str) -> str:
         """Explain a failure of a skill."""

@@ -16,11 +16,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         '{"intent": ..., "slots": {...}}. With no TEXT, read one utterance per line from stdin.'
     )
     parser.add_argument("text", nargs="*", help="the utterance (quote it, or give several words)")
-    parser.add_argument("--explain", action="store_true",
-                        help="also print the normalised tokens, the delexicalised text, the rule "
-                             "or classifier that decided, and the confidence")
-    parser.add_argument("--rules-only", action="store_true",
-                        help="do not fall back on the statistical classifier")
+    parser.add_argument(
+        "--explain",
+        action="store_true",
+        help="also print the normalised tokens, the delexicalised text, the rule "
+        "or classifier that decided, and the confidence",
+    )
+    parser.add_argument(
+        "--rules-only", action="store_true", help="do not fall back on the statistical classifier"
+    )
 
 
 def _frame_json(nlu, text: str, explain: bool) -> str:
@@ -28,8 +32,11 @@ def _frame_json(nlu, text: str, explain: bool) -> str:
         return json.dumps(nlu.parse(text).to_dict(), ensure_ascii=False)
     a = nlu.analyse(text)
     out = a.frame.to_dict() | {
-        "source": a.frame.source, "rule": a.frame.rule, "confidence": round(a.frame.confidence, 3),
-        "tokens": a.tokens, "delexicalised": " ".join(a.delexicalised),
+        "source": a.frame.source,
+        "rule": a.frame.rule,
+        "confidence": round(a.frame.confidence, 3),
+        "tokens": a.tokens,
+        "delexicalised": " ".join(a.delexicalised),
         "candidates": [[m.rule.name, m.covered] for m in a.matches[:5]],
     }
     return json.dumps(out, ensure_ascii=False)

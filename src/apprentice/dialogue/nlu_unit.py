@@ -40,7 +40,6 @@ class NLUUnit(Unit):
     def _on_utterance(self, utterance: Utterance) -> None:
         frame = self.nlu.parse(utterance.text)
         if utterance.confidence < 1.0:
-            frame = frame.model_copy(update={"confidence": frame.confidence
-                                             * utterance.confidence})
+            frame = frame.model_copy(update={"confidence": frame.confidence * utterance.confidence})
         self.log.debug("%r -> %s %s", utterance.text, frame.intent, frame.slots)
         self.bus.publish(FRAME_TOPIC, frame)

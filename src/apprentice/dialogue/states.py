@@ -56,13 +56,38 @@ STAY = "="
 
 #: the states a change of configuration may lead to (the next missing slot, the proposal, or an
 #: error the knowledge base reports that no slot can fix)
-CONFIGURE: tuple[str, ...] = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing",
-                              "fill_speed", "confirm", "teaching", "adapting", "stopped")
+CONFIGURE: tuple[str, ...] = (
+    "choose_task",
+    "fill_part",
+    "fill_glue_type",
+    "fill_spacing",
+    "fill_speed",
+    "confirm",
+    "teaching",
+    "adapting",
+    "stopped",
+)
 
 #: what an operator may ask for while the robot is busy (answered with "one moment")
-_COMMANDS = ("set_parameters", "correct", "execute", "restart", "repeat", "teach_start",
-             "teach_stop", "adapt", "load_model", "switch_task", "reconfigure", "finish",
-             "affirm", "deny", "greet", "ask_recommendation", "accept_recommendation")
+_COMMANDS = (
+    "set_parameters",
+    "correct",
+    "execute",
+    "restart",
+    "repeat",
+    "teach_start",
+    "teach_stop",
+    "adapt",
+    "load_model",
+    "switch_task",
+    "reconfigure",
+    "finish",
+    "affirm",
+    "deny",
+    "greet",
+    "ask_recommendation",
+    "accept_recommendation",
+)
 _FILLING = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing", "fill_speed")
 _READY = ("greeting", *_FILLING, "confirm", "repeat_or_finish", "stopped")
 
@@ -96,7 +121,8 @@ class Transition:
 
 def _t(source, triggers, action, targets) -> Transition:
     def as_tuple(v):
-        return ((v,) if isinstance(v, str) else tuple(v))
+        return (v,) if isinstance(v, str) else tuple(v)
+
     return Transition(as_tuple(source), as_tuple(triggers), action, as_tuple(targets))
 
 
@@ -108,9 +134,25 @@ TRANSITIONS: tuple[Transition, ...] = (
     # --- while the robot glues, only a stop, an alarm or the outcome matter
     _t("executing", "execute_done", "executed", "repeat_or_finish"),
     _t("executing", ("set_parameters", "correct"), "note_for_next_time", STAY),
-    _t("executing", ("execute", "restart", "repeat", "teach_start", "adapt", "load_model",
-                     "switch_task", "reconfigure", "finish", "greet", "affirm", "deny"), "busy",
-       STAY),
+    _t(
+        "executing",
+        (
+            "execute",
+            "restart",
+            "repeat",
+            "teach_start",
+            "adapt",
+            "load_model",
+            "switch_task",
+            "reconfigure",
+            "finish",
+            "greet",
+            "affirm",
+            "deny",
+        ),
+        "busy",
+        STAY,
+    ),
     _t("executing", "ask_recommendation", "recommend", STAY),
     _t(("teaching", "adapting"), ("set_parameters", "correct"), "note_for_next_time", STAY),
     # --- teaching: the whole path, then a part of it
@@ -121,13 +163,16 @@ TRANSITIONS: tuple[Transition, ...] = (
     _t("recording", "record_done", "recorded", "confirm_demonstration"),
     _t("recording", "record_failed", "recording_failed", ("teaching", "adapting")),
     _t("adapting", ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
-    _t("confirm_demonstration", ("affirm", "accept_recommendation"), "learn_demonstration",
-       "learning"),
+    _t(
+        "confirm_demonstration",
+        ("affirm", "accept_recommendation"),
+        "learn_demonstration",
+        "learning",
+    ),
     _t("confirm_demonstration", "deny", "reject_demonstration", ("teaching", "adapting")),
     _t("learning", "teach_done", "learned", CONFIGURE),
     _t("learning", "adapt_done", "adapted", CONFIGURE),
-    _t("learning", ("teach_failed", "adapt_failed"), "learning_failed",
-       ("teaching", "adapting")),
+    _t("learning", ("teach_failed", "adapt_failed"), "learning_failed", ("teaching", "adapting")),
     # --- loading a learned model
     _t("loading", "load_done", "loaded", CONFIGURE),
     _t("loading", "load_failed", "load_failed", "choose_task"),
@@ -138,11 +183,19 @@ TRANSITIONS: tuple[Transition, ...] = (
     _t(_FILLING, ("affirm", "accept_recommendation"), "accept_or_reask", CONFIGURE),
     _t(_FILLING, "deny", "reask", STAY),
     _t("greeting", ("affirm", "deny"), "ask_task", "choose_task"),
-    _t("repeat_or_finish", ("repeat", "affirm", "restart", "execute"), "execute_again",
-       ("executing", *CONFIGURE)),
+    _t(
+        "repeat_or_finish",
+        ("repeat", "affirm", "restart", "execute"),
+        "execute_again",
+        ("executing", *CONFIGURE),
+    ),
     _t("repeat_or_finish", ("deny", "finish"), "goodbye", "finished"),
-    _t("stopped", ("restart", "repeat", "affirm", "execute"), "execute_again",
-       ("executing", *CONFIGURE)),
+    _t(
+        "stopped",
+        ("restart", "repeat", "affirm", "execute"),
+        "execute_again",
+        ("executing", *CONFIGURE),
+    ),
     _t("stopped", "deny", "what_to_change", STAY),
     # --- configuring, from any state where the robot is ready
     _t(_READY, ("set_parameters", "correct"), "set_parameters", CONFIGURE),
@@ -162,9 +215,22 @@ TRANSITIONS: tuple[Transition, ...] = (
     _t("*", "execute_stopped", "execution_stopped", "stopped"),
     _t("*", "execute_failed", "execution_failed", ("stopped", *CONFIGURE)),
     _t("*", ("help", "say_again", "status", "list_tasks", "thanks"), "inform", STAY),
-    _t("*", ("record_done", "teach_done", "adapt_done", "load_done", "execute_done",
-             "record_failed", "teach_failed", "adapt_failed", "load_failed"), "late_outcome",
-       STAY),
+    _t(
+        "*",
+        (
+            "record_done",
+            "teach_done",
+            "adapt_done",
+            "load_done",
+            "execute_done",
+            "record_failed",
+            "teach_failed",
+            "adapt_failed",
+            "load_failed",
+        ),
+        "late_outcome",
+        STAY,
+    ),
     _t("*", "*", "not_understood", STAY),
 )
 

@@ -39,13 +39,15 @@ class DialogueUnit(Unit):
     nlg : NLG, optional
     """
 
-    def __init__(self, bus: Bus, skills: SkillServer, nlg: NLG | None = None,
-                 name: str = "dialogue"):
+    def __init__(
+        self, bus: Bus, skills: SkillServer, nlg: NLG | None = None, name: str = "dialogue"
+    ):
         if skills.bus is not bus:
             raise ValueError("the skill server must publish its events on the dialogue's bus")
         super().__init__(bus, name=name)
-        self.manager = DialogueManager(skills, nlg, runner=self._run_skill,
-                                       on_say=self._publish_prompt)
+        self.manager = DialogueManager(
+            skills, nlg, runner=self._run_skill, on_say=self._publish_prompt
+        )
         self.inbox = None
         self.inflight = 0
 
@@ -68,10 +70,15 @@ class DialogueUnit(Unit):
     async def on_start(self) -> None:
         # skill events are queued as urgent too: what the robot did is never dropped with the
         # operator's stale requests when a stop pre-empts them
-        self.inbox = self.subscribe({topics.ALARM: Priority.URGENT,
-                                     topics.SKILL_EVENTS: Priority.URGENT,
-                                     GUI_TOPIC: Priority.HIGH,
-                                     FRAME_TOPIC: Priority.NORMAL}, name="dialogue-inbox")
+        self.inbox = self.subscribe(
+            {
+                topics.ALARM: Priority.URGENT,
+                topics.SKILL_EVENTS: Priority.URGENT,
+                GUI_TOPIC: Priority.HIGH,
+                FRAME_TOPIC: Priority.NORMAL,
+            },
+            name="dialogue-inbox",
+        )
         self.spawn(self._consume(), name="inbox")
         self.manager.start()
 
@@ -80,8 +87,9 @@ class DialogueUnit(Unit):
             try:
                 self.manager.handle(delivery.message)
             except Exception:
-                self.log.exception("the dialogue manager failed on a %s message",
-                                   type(delivery.message).__name__)
+                self.log.exception(
+                    "the dialogue manager failed on a %s message", type(delivery.message).__name__
+                )
             if delivery.priority >= Priority.URGENT and self.manager.state == "stopped":
                 dropped = self.inbox.discard(Priority.URGENT)
                 if dropped:

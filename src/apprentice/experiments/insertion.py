@@ -39,9 +39,11 @@ __all__ = [
 #: the issue's target for the median MSE ratio insertion / batch
 INSERT_TARGET = 1.5
 #: what experiment 4 checks
-CLAIM = ("Replacing a segment of a learned primitive by a new demonstration of any length (here "
-         "almost twice as long) is as accurate as learning the edited trajectory at once, "
-         "re-learning only a constant number of kernels.")
+CLAIM = (
+    "Replacing a segment of a learned primitive by a new demonstration of any length (here "
+    "almost twice as long) is as accurate as learning the edited trajectory at once, "
+    "re-learning only a constant number of kernels."
+)
 #: lengths of the new segment relative to the one it replaces, for the UJI cases
 LENGTH_RATIOS = (0.5, 1.0, 1.5, 2.0)
 
@@ -67,13 +69,14 @@ def edit(t, y, i1: int, i2: int, y_new) -> tuple[np.ndarray, np.ndarray]:
     """
     if not 0 < i1 < i2 < len(y) - 1:
         raise ValueError(f"need 0 < i1 < i2 < {len(y) - 1}, got i1={i1}, i2={i2}")
-    y_edit = np.vstack([y[:i1], y_new, y[i2 + 1:]])
+    y_edit = np.vstack([y[:i1], y_new, y[i2 + 1 :]])
     t_edit = t[0] + np.arange(len(y_edit)) * (t[1] - t[0])
     return t_edit, y_edit
 
 
-def insert_case(t, y, i1: int, i2: int, piece, n_kernels: int, n_new: int,
-                reference: str = "learned") -> dict:
+def insert_case(
+    t, y, i1: int, i2: int, piece, n_kernels: int, n_new: int, reference: str = "learned"
+) -> dict:
     """Learn ``(t, y)``, insert a new segment over samples ``i1..i2``, batch-learn the edit.
 
     Parameters
@@ -110,18 +113,26 @@ def insert_case(t, y, i1: int, i2: int, piece, n_kernels: int, n_new: int,
     y_new = similarity_onto(np.asarray(piece, float), base[i1], base[i2])
     dt = float(t[1] - t[0])
     t_new = np.arange(len(y_new)) * dt
-    edited = dmpplus.insert(model, float(t[i1] - t[0]), float(t[i2] - t[0]), t_new, y_new,
-                            n_kernels=n_new)
+    edited = dmpplus.insert(
+        model, float(t[i1] - t[0]), float(t[i2] - t[0]), t_new, y_new, n_kernels=n_new
+    )
     t_edit, y_edit = edit(t, base, i1, i2, y_new)
     n = n_kernels_of(edited)
     batch = dmpplus.DMPPlus(n_kernels=n, decay="linear").fit(t_edit, y_edit)
     y_ins = edited.rollout(t=t_edit - t_edit[0])
     y_bat = batch.rollout()
-    return {"t": t_edit, "y": y_edit, "y_insert": y_ins, "y_batch": y_bat,
-            "mse_insert": float(dmpplus.mse(y_edit, y_ins)),
-            "mse_batch": float(dmpplus.mse(y_edit, y_bat)), "n_kernels": n,
-            "relearned": len(getattr(edited, "relearned_kernels_", [])),
-            "i1": i1, "i2_new": i1 + len(y_new) - 1}
+    return {
+        "t": t_edit,
+        "y": y_edit,
+        "y_insert": y_ins,
+        "y_batch": y_bat,
+        "mse_insert": float(dmpplus.mse(y_edit, y_ins)),
+        "mse_batch": float(dmpplus.mse(y_edit, y_bat)),
+        "n_kernels": n,
+        "relearned": len(getattr(edited, "relearned_kernels_", [])),
+        "i1": i1,
+        "i2_new": i1 + len(y_new) - 1,
+    }
 
 
 def _resample_by_arclength(points: np.ndarray, step: float) -> np.ndarray:
@@ -195,8 +206,14 @@ def figurine(
     y_new = _resample_by_arclength(seg(0.5 * (lo + hi)), step)
     y_new[0], y_new[-1] = y[i1], y[i2]
     t = np.arange(len(y)) / rate_hz
-    return {"t": t, "y": y, "i1": i1, "i2": i2, "y_new": y_new,
-            "ratio": length(y_new) / length(y[i1:i2 + 1])}
+    return {
+        "t": t,
+        "y": y,
+        "i1": i1,
+        "i2": i2,
+        "y_new": y_new,
+        "ratio": length(y_new) / length(y[i1 : i2 + 1]),
+    }
 
 
 def similarity_onto(segment: np.ndarray, start: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -223,8 +240,9 @@ def similarity_onto(segment: np.ndarray, start: np.ndarray, end: np.ndarray) -> 
     return out
 
 
-def uji_cases(demos: Sequence[Demo], n_cases: int, seed: int = 0,
-              ratios: Sequence[float] = LENGTH_RATIOS):
+def uji_cases(
+    demos: Sequence[Demo], n_cases: int, seed: int = 0, ratios: Sequence[float] = LENGTH_RATIOS
+):
     """Edits built from UJI characters: a middle segment of one replaced by a piece of another.
 
     The replaced segment runs from 30 % to 60 % of the character's samples; the new one is taken
@@ -252,19 +270,26 @@ def uji_cases(demos: Sequence[Demo], n_cases: int, seed: int = 0,
         if donor.key == target.key or len(donor.t) < m or m < 3 or i2 - i1 < 2:
             continue
         j = int(rng.integers(len(donor.t) - m + 1))
-        piece = donor.y[j:j + m]
+        piece = donor.y[j : j + m]
         chord_piece = np.linalg.norm(piece[-1] - piece[0])
         chord_target = np.linalg.norm(target.y[i2] - target.y[i1])
         if chord_piece == 0 or not 0.25 <= chord_target / chord_piece <= 4:
             continue
         made += 1
-        yield {"target": target, "donor": donor.key, "ratio": float(ratio), "i1": i1, "i2": i2,
-               "piece": piece}
+        yield {
+            "target": target,
+            "donor": donor.key,
+            "ratio": float(ratio),
+            "i1": i1,
+            "i2": i2,
+            "piece": piece,
+        }
 
 
 def fig6(result: dict, fig: dict, path: Path) -> None:
     """Fig. 6: the outline, its edit, insertion and batch learning."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -272,10 +297,16 @@ def fig6(result: dict, fig: dict, path: Path) -> None:
     ax = axes[0]
     ax.plot(fig["y"][:, 0] * 100, fig["y"][:, 1] * 100, color="0.6", lw=4, label="original")
     ax.plot(result["y"][:, 0] * 100, result["y"][:, 1] * 100, "k-", lw=2, label="edited")
-    ax.plot(result["y_insert"][:, 0] * 100, result["y_insert"][:, 1] * 100, "C3-", lw=1.2,
-            label="insertion (Alg. 4)")
-    ax.plot(result["y_batch"][:, 0] * 100, result["y_batch"][:, 1] * 100, "C0--", lw=1.2,
-            label="batch")
+    ax.plot(
+        result["y_insert"][:, 0] * 100,
+        result["y_insert"][:, 1] * 100,
+        "C3-",
+        lw=1.2,
+        label="insertion (Alg. 4)",
+    )
+    ax.plot(
+        result["y_batch"][:, 0] * 100, result["y_batch"][:, 1] * 100, "C0--", lw=1.2, label="batch"
+    )
     ax.set_aspect("equal")
     ax.set_xlabel("x [cm]")
     ax.set_ylabel("y [cm]")
@@ -324,8 +355,19 @@ def insertion_section(
     fig = figurine()
     p = len(fig["t"])
     n_fig_new = _new_kernels(figurine_kernels, p, len(fig["y_new"]))
-    fres = {ref: insert_case(fig["t"], fig["y"], fig["i1"], fig["i2"], fig["y_new"],
-                             figurine_kernels, n_fig_new, reference=ref) for ref in REFERENCES}
+    fres = {
+        ref: insert_case(
+            fig["t"],
+            fig["y"],
+            fig["i1"],
+            fig["i2"],
+            fig["y_new"],
+            figurine_kernels,
+            n_fig_new,
+            reference=ref,
+        )
+        for ref in REFERENCES
+    }
     fig6(fres["learned"], fig, out_dir / "fig6_insert.png")
 
     per_ratio: dict[float, dict[str, list]] = {}
@@ -334,14 +376,23 @@ def insertion_section(
         d = case["target"]
         n_new = _new_kernels(n_kernels, len(d.t), len(case["piece"]))
         try:
-            r = {ref: insert_case(d.t, d.y, case["i1"], case["i2"], case["piece"], n_kernels,
-                                  n_new, reference=ref) for ref in REFERENCES}
+            r = {
+                ref: insert_case(
+                    d.t, d.y, case["i1"], case["i2"], case["piece"], n_kernels, n_new, reference=ref
+                )
+                for ref in REFERENCES
+            }
         except Exception as exc:  # reported in the section, not fatal
             failures.append((d.key, case["donor"], case["ratio"], f"{type(exc).__name__}: {exc}"))
         else:
-            rows = per_ratio.setdefault(case["ratio"], {
-                **{f"{k}_{ref}": [] for k in ("insert", "batch") for ref in REFERENCES},
-                "relearned": [], "cases": []})
+            rows = per_ratio.setdefault(
+                case["ratio"],
+                {
+                    **{f"{k}_{ref}": [] for k in ("insert", "batch") for ref in REFERENCES},
+                    "relearned": [],
+                    "cases": [],
+                },
+            )
             for ref in REFERENCES:
                 rows[f"insert_{ref}"].append(r[ref]["mse_insert"])
                 rows[f"batch_{ref}"].append(r[ref]["mse_batch"])
@@ -355,27 +406,60 @@ def insertion_section(
     def pooled(key: str) -> list[float]:
         return [v for rows in per_ratio.values() for v in rows[key]]
 
-    overall = {ref: paired_ratio(pooled(f"insert_{ref}"), pooled(f"batch_{ref}"))
-               for ref in REFERENCES}
-    test = {ref: wilcoxon_paired(pooled(f"insert_{ref}"), pooled(f"batch_{ref}"))
-            for ref in REFERENCES}
-    by_ratio = {f"{k:g}": {"n": len(v["relearned"]),
-                           **{f"mse_ratio_{ref}": paired_ratio(v[f"insert_{ref}"],
-                                                               v[f"batch_{ref}"])
-                              for ref in REFERENCES},
-                           "relearned": summary(v["relearned"])}
-                for k, v in sorted(per_ratio.items())}
+    overall = {
+        ref: paired_ratio(pooled(f"insert_{ref}"), pooled(f"batch_{ref}")) for ref in REFERENCES
+    }
+    test = {
+        ref: wilcoxon_paired(pooled(f"insert_{ref}"), pooled(f"batch_{ref}")) for ref in REFERENCES
+    }
+    by_ratio = {
+        f"{k:g}": {
+            "n": len(v["relearned"]),
+            **{
+                f"mse_ratio_{ref}": paired_ratio(v[f"insert_{ref}"], v[f"batch_{ref}"])
+                for ref in REFERENCES
+            },
+            "relearned": summary(v["relearned"]),
+        }
+        for k, v in sorted(per_ratio.items())
+    }
     relearned = summary(pooled("relearned"))
     main, demo = overall["learned"], overall["demonstration"]
     meets = main["median"] <= INSERT_TARGET
     table = md_table(
-        ["new / replaced length", "cases", "median MSE ratio insert/batch (learned edit)", "Q1",
-         "Q3", "median ratio (demonstration edit)", "re-learned kernels (median)"],
-        [[k, v["n"], v["mse_ratio_learned"]["median"], v["mse_ratio_learned"]["q1"],
-          v["mse_ratio_learned"]["q3"], v["mse_ratio_demonstration"]["median"],
-          v["relearned"]["median"]] for k, v in by_ratio.items()]
-        + [["all", main["n"], main["median"], main["q1"], main["q3"], demo["median"],
-            relearned["median"]]])
+        [
+            "new / replaced length",
+            "cases",
+            "median MSE ratio insert/batch (learned edit)",
+            "Q1",
+            "Q3",
+            "median ratio (demonstration edit)",
+            "re-learned kernels (median)",
+        ],
+        [
+            [
+                k,
+                v["n"],
+                v["mse_ratio_learned"]["median"],
+                v["mse_ratio_learned"]["q1"],
+                v["mse_ratio_learned"]["q3"],
+                v["mse_ratio_demonstration"]["median"],
+                v["relearned"]["median"],
+            ]
+            for k, v in by_ratio.items()
+        ]
+        + [
+            [
+                "all",
+                main["n"],
+                main["median"],
+                main["q1"],
+                main["q3"],
+                demo["median"],
+                relearned["median"],
+            ]
+        ],
+    )
     worst = max(by_ratio.items(), key=lambda kv: kv[1]["mse_ratio_learned"]["median"])
     fl, fd = fres["learned"], fres["demonstration"]
     t_main = test["learned"]
@@ -387,37 +471,67 @@ def insertion_section(
         f"{main['n']} UJI edits the median per-case ratio insert/batch is {fmt(main['median'])} "
         f"(IQR {fmt(main['q1'])}–{fmt(main['q3'])}; insertion better on {t_main['n_a_less']} of "
         f"{t_main['n']}, Wilcoxon p = {fmt(t_main['p_value'], 2)}): "
-        + (f"**supported** — comparable to batch learning (target ≤ {INSERT_TARGET})" if meets
-           else f"**not supported** — insertion is less accurate than batch learning beyond "
-                f"the target ratio {INSERT_TARGET}")
+        + (
+            f"**supported** — comparable to batch learning (target ≤ {INSERT_TARGET})"
+            if meets
+            else f"**not supported** — insertion is less accurate than batch learning beyond "
+            f"the target ratio {INSERT_TARGET}"
+        )
         + f"; the worst length ratio is {worst[0]} (median "
         f"{fmt(worst[1]['mse_ratio_learned']['median'])}). Measured against the edited "
         f"demonstration instead (insertion keeps the original model's error outside the "
         f"segment, batch learning does not), the median ratio is {fmt(demo['median'])} (figurine "
         f"{fmt(fd['mse_insert'] / fd['mse_batch'])})."
         + f" Kernels re-learned per insertion: median {fmt(relearned['median'])} (range "
-        f"{fmt(relearned['min'])}–{fmt(relearned['max'])}).")
-    numbers = {"figurine": {"n_samples": p, "n_kernels": figurine_kernels,
-                            "new_segment_kernels": n_fig_new, "length_ratio": fig["ratio"],
-                            **{ref: {"edited_kernels": fres[ref]["n_kernels"],
-                                     "mse_insert": fres[ref]["mse_insert"],
-                                     "mse_batch": fres[ref]["mse_batch"],
-                                     "relearned": fres[ref]["relearned"]}
-                               for ref in REFERENCES}},
-               "n_cases": main["n"], "n_kernels": n_kernels, "seed": seed,
-               "mse_ratio": overall, "wilcoxon": test, "by_length_ratio": by_ratio,
-               "relearned": relearned, "supported": bool(meets),
-               "n_failed": len(failures), "failures": failures[:20],
-               "per_case": {f"{k:g}": v for k, v in sorted(per_ratio.items())}}
-    notes = [f"UJI edits: each target character learned with N = {n_kernels}; samples 30 %–60 % "
-             "replaced by a piece of another character, 0.5–2× as many samples, mapped by a "
-             "similarity onto the reference's points at the ends of the replaced stretch; the "
-             "new segment gets kernels at the original density (at least 3); batch learning "
-             "uses the edited model's number of kernels. The learned edit is the original "
-             "model's reproduction with the new segment in place of the stretch (what "
-             "Algorithm 4 is asked to produce); the demonstration edit uses the original "
-             "demonstration instead. Fig. 6 shows the learned edit."]
+        f"{fmt(relearned['min'])}–{fmt(relearned['max'])})."
+    )
+    numbers = {
+        "figurine": {
+            "n_samples": p,
+            "n_kernels": figurine_kernels,
+            "new_segment_kernels": n_fig_new,
+            "length_ratio": fig["ratio"],
+            **{
+                ref: {
+                    "edited_kernels": fres[ref]["n_kernels"],
+                    "mse_insert": fres[ref]["mse_insert"],
+                    "mse_batch": fres[ref]["mse_batch"],
+                    "relearned": fres[ref]["relearned"],
+                }
+                for ref in REFERENCES
+            },
+        },
+        "n_cases": main["n"],
+        "n_kernels": n_kernels,
+        "seed": seed,
+        "mse_ratio": overall,
+        "wilcoxon": test,
+        "by_length_ratio": by_ratio,
+        "relearned": relearned,
+        "supported": bool(meets),
+        "n_failed": len(failures),
+        "failures": failures[:20],
+        "per_case": {f"{k:g}": v for k, v in sorted(per_ratio.items())},
+    }
+    notes = [
+        f"UJI edits: each target character learned with N = {n_kernels}; samples 30 %–60 % "
+        "replaced by a piece of another character, 0.5–2× as many samples, mapped by a "
+        "similarity onto the reference's points at the ends of the replaced stretch; the "
+        "new segment gets kernels at the original density (at least 3); batch learning "
+        "uses the edited model's number of kernels. The learned edit is the original "
+        "model's reproduction with the new segment in place of the stretch (what "
+        "Algorithm 4 is asked to produce); the demonstration edit uses the original "
+        "demonstration instead. Fig. 6 shows the learned edit."
+    ]
     if failures:
         notes.append(f"{len(failures)} insertions failed, e.g. {failures[0]}.")
-    return Section("insertion", "Fig. 6 — insertion of any length (Algorithm 4) against batch "
-                   "learning", CLAIM, verdict, [table], ["fig6_insert.png"], numbers, notes)
+    return Section(
+        "insertion",
+        "Fig. 6 — insertion of any length (Algorithm 4) against batch learning",
+        CLAIM,
+        verdict,
+        [table],
+        ["fig6_insert.png"],
+        numbers,
+        notes,
+    )

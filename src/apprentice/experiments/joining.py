@@ -32,9 +32,11 @@ __all__ = [
 #: the issue's target for the median MSE ratio join / batch
 JOIN_TARGET = 1.5
 #: what experiment 3 checks
-CLAIM = ("Joining two learned primitives is as accurate as learning the whole trajectory at once "
-         "with the same number of kernels, and smooth in position, velocity and acceleration at "
-         "the junction, re-learning only a constant number of kernels.")
+CLAIM = (
+    "Joining two learned primitives is as accurate as learning the whole trajectory at once "
+    "with the same number of kernels, and smooth in position, velocity and acceleration at "
+    "the junction, re-learning only a constant number of kernels."
+)
 #: kernels per character at which the re-learned count of the "a"+"b" join is checked
 RELEARN_NS = (10, 100, 1000)
 #: samples either side of the junction in which smoothness is measured
@@ -91,12 +93,13 @@ def junction_roughness(y: np.ndarray, dt: float, index: int) -> dict[str, float]
     acc = np.gradient(np.gradient(y, dt, axis=0), dt, axis=0)
     lo, hi = max(index - WINDOW, 0), min(index + WINDOW + 1, len(y))
     a = acc[lo:hi]
-    return {"peak_acc": float(np.abs(a).max()),
-            "peak_jump": float(np.abs(np.diff(a, axis=0)).max()) if len(a) > 1 else 0.0}
+    return {
+        "peak_acc": float(np.abs(a).max()),
+        "peak_jump": float(np.abs(np.diff(a, axis=0)).max()) if len(a) > 1 else 0.0,
+    }
 
 
-def join_pair(first: Demo, second: Demo, n_kernels: int = 10,
-              models: tuple | None = None) -> dict:
+def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | None = None) -> dict:
     """Join two characters and batch-learn their concatenation.
 
     Parameters
@@ -116,8 +119,10 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10,
         :func:`junction_roughness` of both rollouts.
     """
     if models is None:
-        models = tuple(dmpplus.DMPPlus(n_kernels=n_kernels, decay="linear").fit(d.t, d.y)
-                       for d in (first, second))
+        models = tuple(
+            dmpplus.DMPPlus(n_kernels=n_kernels, decay="linear").fit(d.t, d.y)
+            for d in (first, second)
+        )
     joined = dmpplus.join(*models)
     t, y = concatenate(first.t, first.y, second.t, second.y)
     n = n_kernels_of(joined)
@@ -126,11 +131,19 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10,
     y_batch = batch.rollout()
     dt = float(t[1] - t[0])
     k = len(first.t) - 1
-    return {"t": t, "y": y, "y_join": y_join, "y_batch": y_batch,
-            "mse_join": float(dmpplus.mse(y, y_join)), "mse_batch": float(dmpplus.mse(y, y_batch)),
-            "n_kernels": n, "relearned": len(getattr(joined, "relearned_kernels_", [])),
-            "junction": k, "rough_join": junction_roughness(y_join, dt, k),
-            "rough_batch": junction_roughness(y_batch, dt, k)}
+    return {
+        "t": t,
+        "y": y,
+        "y_join": y_join,
+        "y_batch": y_batch,
+        "mse_join": float(dmpplus.mse(y, y_join)),
+        "mse_batch": float(dmpplus.mse(y, y_batch)),
+        "n_kernels": n,
+        "relearned": len(getattr(joined, "relearned_kernels_", [])),
+        "junction": k,
+        "rough_join": junction_roughness(y_join, dt, k),
+        "rough_batch": junction_roughness(y_batch, dt, k),
+    }
 
 
 def random_pairs(n_chars: int, n_pairs: int, seed: int = 0) -> np.ndarray:
@@ -149,14 +162,18 @@ def random_pairs(n_chars: int, n_pairs: int, seed: int = 0) -> np.ndarray:
 def fig3(result: dict, first: Demo, second: Demo, path: Path) -> None:
     """Fig. 3: the path, and x position, velocity and acceleration over time."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     t, y = result["t"], result["y"]
     dt = float(t[1] - t[0])
     tj = t[result["junction"]]
-    curves = {"demonstration": (y, "k-", 2.5), "join (Alg. 3)": (result["y_join"], "C3-", 1.3),
-              "batch": (result["y_batch"], "C0--", 1.3)}
+    curves = {
+        "demonstration": (y, "k-", 2.5),
+        "join (Alg. 3)": (result["y_join"], "C3-", 1.3),
+        "batch": (result["y_batch"], "C0--", 1.3),
+    }
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
     ax = axes[0][0]
     for name, (yy, style, lw) in curves.items():
@@ -166,8 +183,11 @@ def fig3(result: dict, first: Demo, second: Demo, path: Path) -> None:
     ax.set_ylabel("y [cm]")
     ax.set_title(f'"{first.label}" ({first.key}) joined with "{second.label}" ({second.key})')
     ax.legend(fontsize=8)
-    panels = [(axes[0][1], 0, "x [cm]", 100), (axes[1][0], 1, "ẋ [cm/s]", 100),
-              (axes[1][1], 2, "ẍ [m/s²]", 1)]
+    panels = [
+        (axes[0][1], 0, "x [cm]", 100),
+        (axes[1][0], 1, "ẋ [cm/s]", 100),
+        (axes[1][1], 2, "ẍ [m/s²]", 1),
+    ]
     for ax, order, ylabel, scale in panels:
         for name, (yy, style, lw) in curves.items():
             v = yy[:, 0]
@@ -195,8 +215,7 @@ def pick_pair(demos: Sequence[Demo], first: str = "a", second: str = "b") -> tup
     a = next((d for d in demos if d.label == first), None)
     b = next((d for d in demos if d.label == second), None)
     if a is None or b is None:
-        raise ValueError(f"no single-stroke {first!r} and {second!r} among {len(demos)} "
-                         "characters")
+        raise ValueError(f"no single-stroke {first!r} and {second!r} among {len(demos)} characters")
     return a, b
 
 
@@ -219,8 +238,12 @@ def joining_section(
     by_n = {}
     for n in RELEARN_NS:
         r = join_pair(a, b, n)
-        by_n[n] = {"relearned": r["relearned"], "n_kernels": r["n_kernels"],
-                   "mse_join": r["mse_join"], "mse_batch": r["mse_batch"]}
+        by_n[n] = {
+            "relearned": r["relearned"],
+            "n_kernels": r["n_kernels"],
+            "mse_join": r["mse_join"],
+            "mse_batch": r["mse_batch"],
+        }
 
     models = []
     for d in demos:
@@ -228,8 +251,18 @@ def joining_section(
         if tick:
             tick()
     pairs = random_pairs(len(demos), n_pairs, seed)
-    rows = {k: [] for k in ("mse_join", "mse_batch", "relearned", "acc_join", "acc_batch",
-                            "jump_join", "jump_batch")}
+    rows = {
+        k: []
+        for k in (
+            "mse_join",
+            "mse_batch",
+            "relearned",
+            "acc_join",
+            "acc_batch",
+            "jump_join",
+            "jump_batch",
+        )
+    }
     failures = []
     for i, j in pairs:
         try:
@@ -256,54 +289,115 @@ def joining_section(
     smooth = acc_ratio["median"] <= JOIN_TARGET and jump_ratio["median"] <= JOIN_TARGET
     verdict = (
         f'For "a"+"b" ({a.key}, {b.key}; {fig_result["n_kernels"]} kernels) the join has MSE '
-        f'{fmt(fig_result["mse_join"])} m² against {fmt(fig_result["mse_batch"])} m² for batch '
+        f"{fmt(fig_result['mse_join'])} m² against {fmt(fig_result['mse_batch'])} m² for batch "
         f"learning. Over {n_ok} random pairs the median per-pair ratio join/batch is "
         f"{fmt(mse_ratio['median'])} (IQR {fmt(mse_ratio['q1'])}–{fmt(mse_ratio['q3'])}; "
         f"join better on {test['n_a_less']} of {test['n']}, Wilcoxon p = "
         f"{fmt(test['p_value'], 2)}): "
-        + (f"**supported** — comparable to batch learning (target ≤ {JOIN_TARGET})" if meets
-           else f"**not supported** — the join is less accurate than batch learning beyond the "
-                f"target ratio {JOIN_TARGET}")
-        + (", although batch learning is still significantly more accurate on most pairs."
-           if meets and test["p_value"] < 0.05 and test["n_a_less"] < test["n"] / 2 else ".")
+        + (
+            f"**supported** — comparable to batch learning (target ≤ {JOIN_TARGET})"
+            if meets
+            else f"**not supported** — the join is less accurate than batch learning beyond the "
+            f"target ratio {JOIN_TARGET}"
+        )
+        + (
+            ", although batch learning is still significantly more accurate on most pairs."
+            if meets and test["p_value"] < 0.05 and test["n_a_less"] < test["n"] / 2
+            else "."
+        )
         + f" Around the junction (±{WINDOW} samples) the median ratio join/batch of peak "
         f"acceleration is {fmt(acc_ratio['median'])} and of the peak change of acceleration "
         f"{fmt(jump_ratio['median'])}: "
-        + ("no roughness beyond what the batch model shows." if smooth else
-           "**the join is rougher at the junction than the batch model.**")
+        + (
+            "no roughness beyond what the batch model shows."
+            if smooth
+            else "**the join is rougher at the junction than the batch model.**"
+        )
         + f" Kernels re-learned per join: median {fmt(relearned['median'])} (range "
         f"{fmt(relearned['min'])}–{fmt(relearned['max'])}) of {fig_result['n_kernels']}; for "
-        f'"a"+"b" with N = ' + ", ".join(str(n) for n in RELEARN_NS) + " kernels each: "
+        f'"a"+"b" with N = '
+        + ", ".join(str(n) for n in RELEARN_NS)
+        + " kernels each: "
         + ", ".join(str(v["relearned"]) for v in by_n.values())
-        + (" — constant, whatever N." if len({v["relearned"] for v in by_n.values()}) == 1
-           else " — **it grows with N**."))
+        + (
+            " — constant, whatever N."
+            if len({v["relearned"] for v in by_n.values()}) == 1
+            else " — **it grows with N**."
+        )
+    )
     table = md_table(
         ["quantity (join / batch)", "median", "Q1", "Q3"],
-        [["MSE ratio", mse_ratio["median"], mse_ratio["q1"], mse_ratio["q3"]],
-         ["peak |acceleration| ratio near junction", acc_ratio["median"], acc_ratio["q1"],
-          acc_ratio["q3"]],
-         ["peak |Δ acceleration| ratio near junction", jump_ratio["median"], jump_ratio["q1"],
-          jump_ratio["q3"]],
-         ["MSE join [m²]", summary(rows["mse_join"])["median"], summary(rows["mse_join"])["q1"],
-          summary(rows["mse_join"])["q3"]],
-         ["MSE batch [m²]", summary(rows["mse_batch"])["median"],
-          summary(rows["mse_batch"])["q1"], summary(rows["mse_batch"])["q3"]]])
-    numbers = {"fig3": {"first": a.key, "second": b.key, "n_kernels": fig_result["n_kernels"],
-                        "mse_join": fig_result["mse_join"], "mse_batch": fig_result["mse_batch"],
-                        "relearned": fig_result["relearned"],
-                        "rough_join": fig_result["rough_join"],
-                        "rough_batch": fig_result["rough_batch"], "by_n_kernels": by_n},
-               "n_pairs": n_ok, "n_kernels_each": n_kernels, "seed": seed,
-               "mse_ratio": mse_ratio, "wilcoxon": test, "peak_acc_ratio": acc_ratio,
-               "peak_jump_ratio": jump_ratio, "relearned": relearned,
-               "supported": bool(meets), "smooth": bool(smooth),
-               "failures": failures[:20], "n_failed": len(failures),
-               "per_pair": {"pairs": [[demos[i].key, demos[j].key] for i, j in pairs],
-                            **{k: v for k, v in rows.items()}}}
-    notes = [f"Each character is learned with N = {n_kernels} (DMP+ linear); the batch model "
-             "has the joined model's number of kernels. Accelerations are finite differences of "
-             "the rollouts."]
+        [
+            ["MSE ratio", mse_ratio["median"], mse_ratio["q1"], mse_ratio["q3"]],
+            [
+                "peak |acceleration| ratio near junction",
+                acc_ratio["median"],
+                acc_ratio["q1"],
+                acc_ratio["q3"],
+            ],
+            [
+                "peak |Δ acceleration| ratio near junction",
+                jump_ratio["median"],
+                jump_ratio["q1"],
+                jump_ratio["q3"],
+            ],
+            [
+                "MSE join [m²]",
+                summary(rows["mse_join"])["median"],
+                summary(rows["mse_join"])["q1"],
+                summary(rows["mse_join"])["q3"],
+            ],
+            [
+                "MSE batch [m²]",
+                summary(rows["mse_batch"])["median"],
+                summary(rows["mse_batch"])["q1"],
+                summary(rows["mse_batch"])["q3"],
+            ],
+        ],
+    )
+    numbers = {
+        "fig3": {
+            "first": a.key,
+            "second": b.key,
+            "n_kernels": fig_result["n_kernels"],
+            "mse_join": fig_result["mse_join"],
+            "mse_batch": fig_result["mse_batch"],
+            "relearned": fig_result["relearned"],
+            "rough_join": fig_result["rough_join"],
+            "rough_batch": fig_result["rough_batch"],
+            "by_n_kernels": by_n,
+        },
+        "n_pairs": n_ok,
+        "n_kernels_each": n_kernels,
+        "seed": seed,
+        "mse_ratio": mse_ratio,
+        "wilcoxon": test,
+        "peak_acc_ratio": acc_ratio,
+        "peak_jump_ratio": jump_ratio,
+        "relearned": relearned,
+        "supported": bool(meets),
+        "smooth": bool(smooth),
+        "failures": failures[:20],
+        "n_failed": len(failures),
+        "per_pair": {
+            "pairs": [[demos[i].key, demos[j].key] for i, j in pairs],
+            **{k: v for k, v in rows.items()},
+        },
+    }
+    notes = [
+        f"Each character is learned with N = {n_kernels} (DMP+ linear); the batch model "
+        "has the joined model's number of kernels. Accelerations are finite differences of "
+        "the rollouts."
+    ]
     if failures:
         notes.append(f"{len(failures)} joins failed, e.g. {failures[0]}.")
-    return Section("joining", "Fig. 3 — joining (Algorithm 3) against batch learning", CLAIM,
-                   verdict, [table], ["fig3_join.png"], numbers, notes)
+    return Section(
+        "joining",
+        "Fig. 3 — joining (Algorithm 3) against batch learning",
+        CLAIM,
+        verdict,
+        [table],
+        ["fig3_join.png"],
+        numbers,
+        notes,
+    )

@@ -41,6 +41,7 @@ class Method:
 def _dmpplus(decay: str) -> Callable[[int], object]:
     def make(n_kernels: int):
         return dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay)
+
     return make
 
 
@@ -51,17 +52,20 @@ def _classic(n_kernels: int):
 def _peer(name: str) -> Callable[[int], object]:
     def make(n_kernels: int):
         return peers.make_peer(name, n_kernels)
+
     return make
 
 
 #: every method, in the order of the tables
 METHODS: dict[str, Method] = {
     "dmpplus_linear": Method("dmpplus_linear", "DMP+ linear", _dmpplus("linear"), True),
-    "dmpplus_exponential": Method("dmpplus_exponential", "DMP+ exponential",
-                                  _dmpplus("exponential"), True),
+    "dmpplus_exponential": Method(
+        "dmpplus_exponential", "DMP+ exponential", _dmpplus("exponential"), True
+    ),
     "classic": Method("classic", "original DMP", _classic, True),
-    "movement_primitives": Method("movement_primitives", "movement_primitives DMP",
-                                  _peer("movement_primitives"), False),
+    "movement_primitives": Method(
+        "movement_primitives", "movement_primitives DMP", _peer("movement_primitives"), False
+    ),
     "pydmps": Method("pydmps", "pydmps DMPs_discrete", _peer("pydmps"), False),
 }
 

@@ -48,8 +48,9 @@ def _as_demo(t, y) -> tuple[np.ndarray, np.ndarray]:
     if y.ndim == 1:
         y = y[:, None]
     if t.ndim != 1 or y.ndim != 2 or len(t) != len(y):
-        raise ValueError(f"t must have shape (P,) and y (P, D) with the same P, got {t.shape} "
-                         f"and {y.shape}")
+        raise ValueError(
+            f"t must have shape (P,) and y (P, D) with the same P, got {t.shape} and {y.shape}"
+        )
     if len(t) < 3:
         raise ValueError(f"need at least 3 samples, got {len(t)}")
     if np.any(np.diff(t) <= 0):
@@ -85,8 +86,12 @@ class MovementPrimitivesDMP:
         n = _check_kernels(self.n_kernels)
         self.t_ = t
         times = t - t[0]
-        self.dmp_ = DMP(n_dims=y.shape[1], execution_time=float(times[-1]),
-                        dt=float(times[1] - times[0]), n_weights_per_dim=n)
+        self.dmp_ = DMP(
+            n_dims=y.shape[1],
+            execution_time=float(times[-1]),
+            dt=float(times[1] - times[0]),
+            n_weights_per_dim=n,
+        )
         self.dmp_.imitate(times, y)
         return self
 
@@ -185,7 +190,8 @@ def make_peer(name: str, n_kernels: int = 20):
         importlib.import_module(name)
     except ImportError as exc:
         raise PeerNotInstalledError(
-            f"peer {name!r} is not installed (pip install 'apprentice[peers]')") from exc
+            f"peer {name!r} is not installed (pip install 'apprentice[peers]')"
+        ) from exc
     return cls(n_kernels=n_kernels)
 
 

@@ -72,8 +72,10 @@ def fmt(x, digits: int = 3) -> str:
 
 def md_table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
     """A markdown table; numbers are formatted with :func:`fmt`."""
+
     def cell(v):
         return v if isinstance(v, str) else fmt(v)
+
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
     return "\n".join(lines)
@@ -106,8 +108,14 @@ def render_report(title: str, preamble: Sequence[str], sections: Sequence[Sectio
     out = [f"# {title}", ""]
     out += [p + "\n" for p in preamble]
     for i, s in enumerate(sections, start=1):
-        out += [f"## {i}. {s.title}", "", f"**Claim.** {s.claim}", "", f"**Verdict.** {s.verdict}",
-                ""]
+        out += [
+            f"## {i}. {s.title}",
+            "",
+            f"**Claim.** {s.claim}",
+            "",
+            f"**Verdict.** {s.verdict}",
+            "",
+        ]
         for t in s.tables:
             out += [t, ""]
         for f in s.figures:

@@ -39,8 +39,13 @@ __all__ = ["add_arguments", "run"]
 log = logging.getLogger(__name__)
 
 #: kernels per method in the accuracy comparison (the paper's Fig. 2; peers as the original DMP)
-ACCURACY_KERNELS = {"dmpplus_linear": 10, "dmpplus_exponential": 10, "classic": 20,
-                    "movement_primitives": 20, "pydmps": 20}
+ACCURACY_KERNELS = {
+    "dmpplus_linear": 10,
+    "dmpplus_exponential": 10,
+    "classic": 20,
+    "movement_primitives": 20,
+    "pydmps": 20,
+}
 #: numbers of kernels of the MSE-vs-N sweep
 SWEEP_KERNELS = (4, 6, 10, 15, 20, 30, 40)
 #: the sweep's N at which the speed experiment also compares every method
@@ -73,25 +78,51 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "Reproduce the DMP+ paper's experiments (Fig. 2 accuracy, Fig. 3 joining, Fig. 6 "
         "insertion, choosing N) on the UJI Pen Characters, beside the peer libraries "
         "movement_primitives and pydmps when installed, and time them all. Writes "
-        "OUT/report.md, OUT/results.json and PNG figures.")
+        "OUT/report.md, OUT/results.json and PNG figures."
+    )
     parser.add_argument("--out", type=Path, required=True, help="output directory (created)")
-    parser.add_argument("--data", type=Path, default=None,
-                        help="directory of the UJIpenchars-wNN files (default: data/uji/v1)")
-    parser.add_argument("--rates", type=_positive_float, nargs="+", default=[DEFAULT_RATE_HZ, 50.0],
-                        metavar="HZ",
-                        help="sampling rates assumed for the characters; the first is the main "
-                             "one, the others repeat the accuracy comparison (default: 100 50)")
-    parser.add_argument("--limit", type=_positive_int, default=None, metavar="N",
-                        help="use only N characters spread over all writers (quick runs)")
-    parser.add_argument("--pairs", type=_positive_int, default=500,
-                        help="random pairs joined (500)")
-    parser.add_argument("--cases", type=_positive_int, default=400,
-                        help="UJI insertion cases (400)")
-    parser.add_argument("--sweep-chars", type=_positive_int, default=100,
-                        help="characters in the MSE-vs-N sweep (100)")
-    parser.add_argument("--phis", type=_positive_float, nargs="+",
-                        default=list(kernels.DEFAULT_PHIS), metavar="PHI",
-                        help="MSE thresholds for choosing N, m² (1e-7 1e-8 1e-9)")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=None,
+        help="directory of the UJIpenchars-wNN files (default: data/uji/v1)",
+    )
+    parser.add_argument(
+        "--rates",
+        type=_positive_float,
+        nargs="+",
+        default=[DEFAULT_RATE_HZ, 50.0],
+        metavar="HZ",
+        help="sampling rates assumed for the characters; the first is the main "
+        "one, the others repeat the accuracy comparison (default: 100 50)",
+    )
+    parser.add_argument(
+        "--limit",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="use only N characters spread over all writers (quick runs)",
+    )
+    parser.add_argument(
+        "--pairs", type=_positive_int, default=500, help="random pairs joined (500)"
+    )
+    parser.add_argument(
+        "--cases", type=_positive_int, default=400, help="UJI insertion cases (400)"
+    )
+    parser.add_argument(
+        "--sweep-chars",
+        type=_positive_int,
+        default=100,
+        help="characters in the MSE-vs-N sweep (100)",
+    )
+    parser.add_argument(
+        "--phis",
+        type=_positive_float,
+        nargs="+",
+        default=list(kernels.DEFAULT_PHIS),
+        metavar="PHI",
+        help="MSE thresholds for choosing N, m² (1e-7 1e-8 1e-9)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the random pairs and cases")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -113,9 +144,13 @@ def _guarded(key: str, title: str, claim: str, work: Callable[[], Section]) -> S
         section = work()
     except Exception as exc:  # one experiment's failure must not lose the others
         log.exception("experiment %s failed", key)
-        section = Section(key, title, claim,
-                          f"**Could not be run here**: {type(exc).__name__}: {exc}",
-                          numbers={"error": f"{type(exc).__name__}: {exc}"})
+        section = Section(
+            key,
+            title,
+            claim,
+            f"**Could not be run here**: {type(exc).__name__}: {exc}",
+            numbers={"error": f"{type(exc).__name__}: {exc}"},
+        )
     section.numbers["elapsed_s"] = time.perf_counter() - started
     log.info("experiment %s took %.1f s", key, section.numbers["elapsed_s"])
     return section
@@ -154,13 +189,28 @@ def run(args: argparse.Namespace) -> int:
     specs = [(m, ACCURACY_KERNELS[m.name]) for m in methods]
     n_pairs = args.pairs
     n_cases = args.cases
-    total = (len(demos) * len(specs) * len(args.rates)
-             + len(sweep_demos) * len(methods) * len(SWEEP_KERNELS)
-             + len(demos) + n_pairs + n_cases + len(demos) * len(args.phis))
-    log.info("%d single-stroke characters at %s Hz; methods: %s", len(demos),
-             " and ".join(f"{r:g}" for r in args.rates), ", ".join(m.name for m in methods))
-    bar = tqdm(total=total, desc="reproduce", unit="fit", disable=args.no_progress,
-               file=sys.stderr, smoothing=0.05)
+    total = (
+        len(demos) * len(specs) * len(args.rates)
+        + len(sweep_demos) * len(methods) * len(SWEEP_KERNELS)
+        + len(demos)
+        + n_pairs
+        + n_cases
+        + len(demos) * len(args.phis)
+    )
+    log.info(
+        "%d single-stroke characters at %s Hz; methods: %s",
+        len(demos),
+        " and ".join(f"{r:g}" for r in args.rates),
+        ", ".join(m.name for m in methods),
+    )
+    bar = tqdm(
+        total=total,
+        desc="reproduce",
+        unit="fit",
+        disable=args.no_progress,
+        file=sys.stderr,
+        smoothing=0.05,
+    )
     sections: list[Section] = []
     measured: dict[float, list[accuracy.Measurement]] = {}
 
@@ -178,29 +228,58 @@ def run(args: argparse.Namespace) -> int:
     swept: dict[str, dict[int, accuracy.Measurement]] = {}
 
     def run_sweep() -> Section:
-        swept.update(accuracy.sweep_kernels(sweep_demos, methods, SWEEP_KERNELS,
-                                            step("MSE vs N")))
+        swept.update(accuracy.sweep_kernels(sweep_demos, methods, SWEEP_KERNELS, step("MSE vs N")))
         return accuracy.kernels_sweep_section(swept, methods, len(sweep_demos), out)
 
     sections.append(_guarded("kernels_sweep", "MSE as N grows", accuracy.SWEEP_CLAIM, run_sweep))
-    sections.append(_guarded(
-        "joining", "Fig. 3 — joining", joining.CLAIM,
-        lambda: joining.joining_section(demos, out, n_pairs=n_pairs, seed=args.seed,
-                                        tick=step("joining"),
-                                        pair=joining.pick_pair(every[main_rate]))))
-    sections.append(_guarded(
-        "insertion", "Fig. 6 — insertion", insertion.CLAIM,
-        lambda: insertion.insertion_section(demos, out, n_cases=n_cases, seed=args.seed,
-                                            tick=step("insertion"))))
-    sections.append(_guarded(
-        "choosing_n", "Choosing N", kernels.CLAIM,
-        lambda: kernels.choosing_n_section(
-            kernels.choose_n(demos, args.phis, tick=step("choosing N")), out)))
-    sections.append(_guarded(
-        "speed", "Speed", speed.CLAIM,
-        lambda: speed.speed_section(
-            measured[main_rate], main_rate, missing,
-            {name: per_n[EQUAL_N] for name, per_n in swept.items() if EQUAL_N in per_n})))
+    sections.append(
+        _guarded(
+            "joining",
+            "Fig. 3 — joining",
+            joining.CLAIM,
+            lambda: joining.joining_section(
+                demos,
+                out,
+                n_pairs=n_pairs,
+                seed=args.seed,
+                tick=step("joining"),
+                pair=joining.pick_pair(every[main_rate]),
+            ),
+        )
+    )
+    sections.append(
+        _guarded(
+            "insertion",
+            "Fig. 6 — insertion",
+            insertion.CLAIM,
+            lambda: insertion.insertion_section(
+                demos, out, n_cases=n_cases, seed=args.seed, tick=step("insertion")
+            ),
+        )
+    )
+    sections.append(
+        _guarded(
+            "choosing_n",
+            "Choosing N",
+            kernels.CLAIM,
+            lambda: kernels.choosing_n_section(
+                kernels.choose_n(demos, args.phis, tick=step("choosing N")), out
+            ),
+        )
+    )
+    sections.append(
+        _guarded(
+            "speed",
+            "Speed",
+            speed.CLAIM,
+            lambda: speed.speed_section(
+                measured[main_rate],
+                main_rate,
+                missing,
+                {name: per_n[EQUAL_N] for name, per_n in swept.items() if EQUAL_N in per_n},
+            ),
+        )
+    )
     bar.close()
 
     elapsed = time.perf_counter() - started
@@ -211,34 +290,61 @@ def run(args: argparse.Namespace) -> int:
         f"{' '.join(sys.argv[2:]) if sys.argv[1:2] == ['reproduce'] else '--out ' + str(out)}`"
         f" in **{elapsed:.0f} s** ({'within' if elapsed <= budget else 'over'} the "
         f"{budget:.0f} s budget) on {os.cpu_count()} cores ({platform.machine()}, shared); "
-        "per experiment: " + ", ".join(f"{s.key} {s.numbers['elapsed_s']:.0f} s"
-                                       for s in sections) + ".",
+        "per experiment: "
+        + ", ".join(f"{s.key} {s.numbers['elapsed_s']:.0f} s" for s in sections)
+        + ".",
         f"Data: UJI Pen Characters v1, {len(demos)} single-stroke characters"
-        + (f" (a --limit subset of {sum(len(c.strokes) == 1 for c in characters)})"
-           if args.limit else "")
+        + (
+            f" (a --limit subset of {sum(len(c.strokes) == 1 for c in characters)})"
+            if args.limit
+            else ""
+        )
         + f", each scaled to fit 1 cm × 1 cm (metres), points taken as sampled at "
         f"{main_rate:g} Hz"
-        + (" (accuracy repeated at " + ", ".join(f"{r:g}" for r in args.rates[1:]) + " Hz)"
-           if len(args.rates) > 1 else "")
+        + (
+            " (accuracy repeated at " + ", ".join(f"{r:g}" for r in args.rates[1:]) + " Hz)"
+            if len(args.rates) > 1
+            else ""
+        )
         + ". MSE is eq. (7) in m².",
         "Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items()) + ".",
-        ("Peers not installed (skipped): " + ", ".join(missing) + "." if missing else
-         "Both peer libraries are installed and measured."),
+        (
+            "Peers not installed (skipped): " + ", ".join(missing) + "."
+            if missing
+            else "Both peer libraries are installed and measured."
+        ),
     ]
-    results = {"generated_utc": datetime.now(UTC).isoformat(timespec="seconds"),
-               "elapsed_s": elapsed, "budget_s": budget, "within_budget": elapsed <= budget,
-               "cpu_count": os.cpu_count(), "versions": versions, "missing_peers": missing,
-               "n_characters": len(demos), "rates_hz": args.rates, "limit": args.limit,
-               "seed": args.seed,
-               "methods": {m.name: {"label": m.label, "n_kernels": ACCURACY_KERNELS[m.name],
-                                    "ours": m.ours} for m in METHODS.values()},
-               **{s.key: {"title": s.title, "claim": s.claim, "verdict": s.verdict, **s.numbers}
-                  for s in sections}}
+    results = {
+        "generated_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+        "elapsed_s": elapsed,
+        "budget_s": budget,
+        "within_budget": elapsed <= budget,
+        "cpu_count": os.cpu_count(),
+        "versions": versions,
+        "missing_peers": missing,
+        "n_characters": len(demos),
+        "rates_hz": args.rates,
+        "limit": args.limit,
+        "seed": args.seed,
+        "methods": {
+            m.name: {"label": m.label, "n_kernels": ACCURACY_KERNELS[m.name], "ours": m.ours}
+            for m in METHODS.values()
+        },
+        **{
+            s.key: {"title": s.title, "claim": s.claim, "verdict": s.verdict, **s.numbers}
+            for s in sections
+        },
+    }
     write_results(out / "results.json", results)
-    write_text_atomic(out / "report.md",
-                 render_report("Reproducing DMP+ with linear decay on the UJI Pen Characters",
-                               preamble, sections))
+    write_text_atomic(
+        out / "report.md",
+        render_report(
+            "Reproducing DMP+ with linear decay on the UJI Pen Characters", preamble, sections
+        ),
+    )
     failed = [s.key for s in sections if "error" in s.numbers]
-    print(f"apprentice reproduce: wrote {out / 'report.md'} and {out / 'results.json'} in "
-          f"{elapsed:.1f} s" + (f"; experiments that could not run: {failed}" if failed else ""))
+    print(
+        f"apprentice reproduce: wrote {out / 'report.md'} and {out / 'results.json'} in "
+        f"{elapsed:.1f} s" + (f"; experiments that could not run: {failed}" if failed else "")
+    )
     return 1 if failed else 0

@@ -46,8 +46,15 @@ def summary(values: Sequence[float]) -> dict[str, float]:
     """
     x = _vector("values", values)
     q1, med, q3 = np.percentile(x, [25, 50, 75])
-    return {"n": int(x.size), "median": float(med), "q1": float(q1), "q3": float(q3),
-            "mean": float(x.mean()), "min": float(x.min()), "max": float(x.max())}
+    return {
+        "n": int(x.size),
+        "median": float(med),
+        "q1": float(q1),
+        "q3": float(q3),
+        "mean": float(x.mean()),
+        "min": float(x.min()),
+        "max": float(x.max()),
+    }
 
 
 def wilcoxon_paired(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
@@ -74,8 +81,14 @@ def wilcoxon_paired(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
     else:
         res = _stats.wilcoxon(x, y, zero_method="wilcox", alternative="two-sided")
         statistic, p_value = float(res.statistic), float(res.pvalue)
-    return {"statistic": statistic, "p_value": p_value, "n": int(d.size), "n_nonzero": nonzero,
-            "n_a_less": int(np.count_nonzero(d < 0)), "median_difference": float(np.median(d))}
+    return {
+        "statistic": statistic,
+        "p_value": p_value,
+        "n": int(d.size),
+        "n_nonzero": nonzero,
+        "n_a_less": int(np.count_nonzero(d < 0)),
+        "median_difference": float(np.median(d)),
+    }
 
 
 def paired_ratio(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
@@ -102,5 +115,9 @@ def paired_ratio(a: Sequence[float], b: Sequence[float]) -> dict[str, float]:
 
 def compare_paired(a: Sequence[float], b: Sequence[float]) -> dict[str, dict[str, float]]:
     """Everything the report says about a paired comparison: both summaries, ratio, test."""
-    return {"a": summary(a), "b": summary(b), "ratio": paired_ratio(a, b),
-            "wilcoxon": wilcoxon_paired(a, b)}
+    return {
+        "a": summary(a),
+        "b": summary(b),
+        "ratio": paired_ratio(a, b),
+        "wilcoxon": wilcoxon_paired(a, b),
+    }

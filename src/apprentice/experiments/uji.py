@@ -226,8 +226,9 @@ def parse_uji(lines: Iterable[str], source: str = "<string>") -> list[Character]
             continue
         directive = text.split(maxsplit=1)[0]
         if stroke is not None and directive != ".PEN_UP":
-            raise fail(f"{directive} inside a stroke (the .PEN_DOWN of line {stroke_line} "
-                       "has no .PEN_UP)")
+            raise fail(
+                f"{directive} inside a stroke (the .PEN_DOWN of line {stroke_line} has no .PEN_UP)"
+            )
         if directive == ".LEXICON":
             lexicon = set(_LEXICON_ITEM.findall(text))
             if not lexicon:
@@ -243,23 +244,35 @@ def parse_uji(lines: Iterable[str], source: str = "<string>") -> list[Character]
             close_character()
             seg = _SEGMENT.match(text)
             if seg is None:
-                raise fail(f'malformed .SEGMENT line {text!r} '
-                           '(expected \'.SEGMENT CHARACTER n[-m] ? "c"\')')
+                raise fail(
+                    f"malformed .SEGMENT line {text!r} "
+                    "(expected '.SEGMENT CHARACTER n[-m] ? \"c\"')"
+                )
             first = int(seg.group(1))
             last = int(seg.group(2)) if seg.group(2) else first
             label = seg.group(3)
             if first != next_stroke or last < first:
-                raise fail(f"stroke indices {first}-{last} do not follow on from the previous "
-                           f"character (expected to start at {next_stroke})")
+                raise fail(
+                    f"stroke indices {first}-{last} do not follow on from the previous "
+                    f"character (expected to start at {next_stroke})"
+                )
             if lexicon is not None and label not in lexicon:
                 raise fail(f"label {label!r} is not in the .LEXICON")
             seen[label] += 1
             if seen[label] > 2:
-                raise fail(f"label {label!r} occurs {seen[label]} times (at most 2: one per "
-                           "session)")
+                raise fail(
+                    f"label {label!r} occurs {seen[label]} times (at most 2: one per session)"
+                )
             next_stroke = last + 1
-            current = {"label": label, "session": seen[label], "class_name": "",
-                       "first": first, "last": last, "strokes": [], "line": lineno}
+            current = {
+                "label": label,
+                "session": seen[label],
+                "class_name": "",
+                "first": first,
+                "last": last,
+                "strokes": [],
+                "line": lineno,
+            }
         elif directive == ".PEN_DOWN":
             if current is None:
                 raise fail(".PEN_DOWN before any .SEGMENT")
@@ -401,6 +414,15 @@ def single_stroke_demos(
         if len(c.strokes) != 1:
             continue
         t, y = to_demo(c.strokes[0], rate_hz=rate_hz, size=size)
-        demos.append(Demo(key=c.key, label=c.label, writer=c.writer, session=c.session,
-                          t=t, y=y, rate_hz=float(rate_hz)))
+        demos.append(
+            Demo(
+                key=c.key,
+                label=c.label,
+                writer=c.writer,
+                session=c.session,
+                t=t,
+                y=y,
+                rate_hz=float(rate_hz),
+            )
+        )
     return demos

@@ -350,6 +350,4 @@ class Stream:
             pct = 100 * levels.clipped_fraction
             message = f"the recording is clipped ({pct:.1f} % of the samples at full scale)"
             log.warning("%s; recognition may suffer", message)
-        return Recognition(
-            nbest, self._search, levels, self._decode_s, self._decode_cpu_s, message
-        )
+        return Recognition(nbest, self._search, levels, self._decode_s, self._decode_cpu_s, message)

@@ -42,23 +42,39 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         " Prints the table of every stage; goals: intent+slot accuracy >= 97 %, WER < 5 %, "
         "real-time factor < 0.3."
     )
-    parser.add_argument("--records", metavar="FILE.jsonl",
-                        help="reuse decoded test records instead of speaking and decoding anew")
+    parser.add_argument(
+        "--records",
+        metavar="FILE.jsonl",
+        help="reuse decoded test records instead of speaking and decoding anew",
+    )
     parser.add_argument("--save", metavar="FILE.jsonl", help="save the decoded test records")
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    parser.add_argument("--limit", type=int, default=0,
-                        help="use only the first N test utterances (0 = all)")
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                        help="processes speaking and decoding in parallel (default: one per CPU)")
-    parser.add_argument("--seed", type=int, default=1,
-                        help="draw of the test speakers' speeds, pitches and noise, and of the "
-                             "unseen sentences (default 1, the figures in docs/speech.md)")
-    parser.add_argument("--no-dither-table", action="store_true",
-                        help="skip the dither measurement")
-    parser.add_argument("--enrol", action="store_true",
-                        help="also enrol every test voice (it reads the enrolment prompts once, "
-                             "at another speed, pitch and noise) and decode its utterances again "
-                             "with its speaker transform (needs sphinxtrain; about a minute more)")
+    parser.add_argument(
+        "--limit", type=int, default=0, help="use only the first N test utterances (0 = all)"
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="processes speaking and decoding in parallel (default: one per CPU)",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=1,
+        help="draw of the test speakers' speeds, pitches and noise, and of the "
+        "unseen sentences (default 1, the figures in docs/speech.md)",
+    )
+    parser.add_argument(
+        "--no-dither-table", action="store_true", help="skip the dither measurement"
+    )
+    parser.add_argument(
+        "--enrol",
+        action="store_true",
+        help="also enrol every test voice (it reads the enrolment prompts once, "
+        "at another speed, pitch and noise) and decode its utterances again "
+        "with its speaker transform (needs sphinxtrain; about a minute more)",
+    )
 
 
 def _frame_key(nlu, text: str) -> tuple:
@@ -210,8 +226,10 @@ def run(args: argparse.Namespace) -> int:
             "enrolled": evaluate(operator, enrolled_search,
                                  SpeechPipeline(models=models, corrector=enrolled_search), nlu),
         }  # fmt: skip
-        print("\n-- operator sentences, grammar search: the same audio without and with "
-              "the speaker's enrolment transform --")
+        print(
+            "\n-- operator sentences, grammar search: the same audio without and with "
+            "the speaker's enrolment transform --"
+        )
         _print_table(figures["enrolled"], {}, {"operator": len(operator)})
     if not args.no_dither_table:
         figures["dither"] = dither_table()

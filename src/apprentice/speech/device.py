@@ -58,9 +58,13 @@ def play(samples: np.ndarray, rate: int, blocking: bool = True) -> None:
 
 def add_device_argument(parser) -> None:
     """The ``--device`` option of the commands that listen to a microphone."""
-    parser.add_argument("--device", metavar="N|NAME", type=device_argument,
-                        help="with --microphone: the input device, by PortAudio index or a "
-                             "part of its name (default: the system's default input)")
+    parser.add_argument(
+        "--device",
+        metavar="N|NAME",
+        type=device_argument,
+        help="with --microphone: the input device, by PortAudio index or a "
+        "part of its name (default: the system's default input)",
+    )
 
 
 def device_argument(text: str) -> int | str:

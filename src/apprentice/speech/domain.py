@@ -90,8 +90,15 @@ def corpus_fingerprint() -> str:
     import importlib
 
     h = hashlib.sha256(f"{N_GRAMMAR_VARIANTS} {N_LM_VARIANTS}".encode())
-    for name in ("dialogue.corpus", "dialogue.lexicon", "dialogue.nlu.grammar",
-                 "dialogue.nlu.template", "speech.jsgf", "speech.ngram", "speech.g2p"):
+    for name in (
+        "dialogue.corpus",
+        "dialogue.lexicon",
+        "dialogue.nlu.grammar",
+        "dialogue.nlu.template",
+        "speech.jsgf",
+        "speech.ngram",
+        "speech.g2p",
+    ):
         module = importlib.import_module(f"apprentice.{name}")
         h.update(Path(module.__file__).read_bytes())
     return h.hexdigest()
@@ -210,5 +217,3 @@ class DomainModels:
                     "old ones (python -m apprentice.speech.train --generate retrains them)",
                     shipped.directory)  # fmt: skip
         return cls.at(default_home() / "speech-models")
-
-

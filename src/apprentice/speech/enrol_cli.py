@@ -26,12 +26,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("-o", "--out", metavar="FILE.mllr",
                         help="where to write the speaker transform (needed unless "
                              "--write-prompts)")  # fmt: skip
-    parser.add_argument("--write-prompts", action="store_true",
-                        help="write DIR/prompts.txt with the enrolment sentences and stop")
-    parser.add_argument("-n", "--prompts", type=int, default=None, metavar="N",
-                        help="with --write-prompts: how many sentences (default 30)")
-    parser.add_argument("--speak", metavar="VOICE",
-                        help="synthesise the missing recordings with this espeak-ng voice")
+    parser.add_argument(
+        "--write-prompts",
+        action="store_true",
+        help="write DIR/prompts.txt with the enrolment sentences and stop",
+    )
+    parser.add_argument(
+        "-n",
+        "--prompts",
+        type=int,
+        default=None,
+        metavar="N",
+        help="with --write-prompts: how many sentences (default 30)",
+    )
+    parser.add_argument(
+        "--speak",
+        metavar="VOICE",
+        help="synthesise the missing recordings with this espeak-ng voice",
+    )
 
 
 def _read_prompts(path: Path) -> list[tuple[str, str]]:
@@ -58,10 +70,13 @@ def run(args: argparse.Namespace) -> int:
     if args.write_prompts:
         directory.mkdir(parents=True, exist_ok=True)
         sentences = prompts(args.prompts or N_PROMPTS)
-        write_text_atomic(prompts_file, "".join(f"{k:02d}\t{s}\n"
-                                                for k, s in enumerate(sentences, 1)))
-        print(f"{prompts_file}: {len(sentences)} sentences; record each as "
-              f"{directory}/NN.wav, then run: apprentice enrol {directory} -o FILE.mllr")
+        write_text_atomic(
+            prompts_file, "".join(f"{k:02d}\t{s}\n" for k, s in enumerate(sentences, 1))
+        )
+        print(
+            f"{prompts_file}: {len(sentences)} sentences; record each as "
+            f"{directory}/NN.wav, then run: apprentice enrol {directory} -o FILE.mllr"
+        )
         return 0
     if not args.out:
         print("apprentice enrol: -o FILE.mllr is needed (or --write-prompts)", file=sys.stderr)
@@ -93,6 +108,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"apprentice enrol: {exc}", file=sys.stderr)
         return 2
     left_out = f", left out {list(done.rejected)}" if done.rejected else ""
-    print(f"{done.path}: speaker transform from {done.n_recordings - len(done.rejected)} "
-          f"recordings ({done.audio_s:.0f} s){left_out}")
+    print(
+        f"{done.path}: speaker transform from {done.n_recordings - len(done.rejected)} "
+        f"recordings ({done.audio_s:.0f} s){left_out}"
+    )
     return 0

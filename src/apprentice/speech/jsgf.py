@@ -100,6 +100,4 @@ def sentences_to_jsgf(sentences: Iterable[Sequence[str]], name: str = "domain") 
         return names[id(node)]
 
     top = expand(root)
-    return "\n".join(
-        ["#JSGF V1.0;", f"grammar {name};", f"public <command> = {top};", *rules, ""]
-    )
+    return "\n".join(["#JSGF V1.0;", f"grammar {name};", f"public <command> = {top};", *rules, ""])

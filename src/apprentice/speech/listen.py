@@ -26,23 +26,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "gives 'I did not hear anything'."
     )
     parser.add_argument("files", nargs="*", metavar="FILE.wav", help="recordings to recognise")
-    parser.add_argument("--microphone", action="store_true",
-                        help="listen to the microphone instead of files (needs sounddevice and "
-                             "PortAudio: pip install 'apprentice[audio]', apt-get install "
-                             "libportaudio2)")
+    parser.add_argument(
+        "--microphone",
+        action="store_true",
+        help="listen to the microphone instead of files (needs sounddevice and "
+        "PortAudio: pip install 'apprentice[audio]', apt-get install "
+        "libportaudio2)",
+    )
     add_device_argument(parser)
-    parser.add_argument("--count", type=int, default=1, metavar="N",
-                        help="with --microphone: stop after N utterances (default 1; "
-                             "0 = until interrupted)")
-    parser.add_argument("--search", choices=("grammar", "lm", "both"), default="grammar",
-                        help="grammar, domain n-gram model, or both with their n-best lists "
-                             "merged (default grammar: see docs/speech.md)")
+    parser.add_argument(
+        "--count",
+        type=int,
+        default=1,
+        metavar="N",
+        help="with --microphone: stop after N utterances (default 1; 0 = until interrupted)",
+    )
+    parser.add_argument(
+        "--search",
+        choices=("grammar", "lm", "both"),
+        default="grammar",
+        help="grammar, domain n-gram model, or both with their n-best lists "
+        "merged (default grammar: see docs/speech.md)",
+    )
     parser.add_argument("--no-correct", action="store_true", help="skip the statistical corrector")
     parser.add_argument("--no-snap", action="store_true", help="skip snapping onto the domain")
-    parser.add_argument("--strict", action="store_true",
-                        help="refuse audio that is not 16 kHz mono instead of converting it")
-    parser.add_argument("--speaker", metavar="FILE.mllr",
-                        help="the operator's speaker transform (made by 'apprentice enrol')")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse audio that is not 16 kHz mono instead of converting it",
+    )
+    parser.add_argument(
+        "--speaker",
+        metavar="FILE.mllr",
+        help="the operator's speaker transform (made by 'apprentice enrol')",
+    )
 
 
 def _print(source: dict, result) -> None:

@@ -263,8 +263,9 @@ class Microphone:
             finally:
                 self.duplex.close()
             return
-        with sounddevice().RawInputStream(samplerate=rate, channels=1, dtype="int16",
-                                          blocksize=frame, device=self.device) as stream:
+        with sounddevice().RawInputStream(
+            samplerate=rate, channels=1, dtype="int16", blocksize=frame, device=self.device
+        ) as stream:
             log.info("listening on input device %s at %d Hz", stream.device, rate)
 
             def read() -> np.ndarray:
@@ -285,4 +286,3 @@ def _split_at_turn(samples: np.ndarray, rate: int, split: int) -> list[Utterance
     if samples.size - split < MIN_AFTER_TURN_S * rate:
         return [Utterance(samples, rate, over_robot=True)]
     return [Utterance(samples[:split], rate, over_robot=True), Utterance(samples[split:], rate)]
-

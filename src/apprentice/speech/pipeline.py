@@ -26,8 +26,21 @@ DEFAULT_SEARCH = "grammar"
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
 STOP_WINDOW = 3
 #: Words a bare stop order is made of ("stop", "stop the robot now", "halt").
-STOP_WORDS = frozenset({"stop", "halt", "emergency", "the", "robot", "arm", "now", "please",
-                        "everything", "it", "immediately"})
+STOP_WORDS = frozenset(
+    {
+        "stop",
+        "halt",
+        "emergency",
+        "the",
+        "robot",
+        "arm",
+        "now",
+        "please",
+        "everything",
+        "it",
+        "immediately",
+    }
+)
 
 
 def corrector_path(search: str, directory: Path = DATA_DIR) -> Path:

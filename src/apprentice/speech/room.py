@@ -74,9 +74,20 @@ class VirtualRoom:
         self._run("pulseaudio", "--daemonize=yes", "--exit-idle-time=-1", "-n", "-F", str(script),
                   f"--log-target=file:{self.directory / 'pulse.log'}")  # fmt: skip
         self._last_sound = time.monotonic()
-        self._ear = subprocess.Popen(["parec", "--raw", "--format=s16le", "--channels=1",
-                                      f"--rate={EAR_RATE}", "--latency-msec=200", "-d",
-                                      "room.monitor"], env=self.env, stdout=subprocess.PIPE)
+        self._ear = subprocess.Popen(
+            [
+                "parec",
+                "--raw",
+                "--format=s16le",
+                "--channels=1",
+                f"--rate={EAR_RATE}",
+                "--latency-msec=200",
+                "-d",
+                "room.monitor",
+            ],
+            env=self.env,
+            stdout=subprocess.PIPE,
+        )
         threading.Thread(target=self._listen, name="room-ear", daemon=True).start()
         return self
 

@@ -20,8 +20,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("text", nargs="+", help="what to say (quote it, or give several words)")
     parser.add_argument("--out", metavar="FILE.wav", help="write the speech to this WAV file")
-    parser.add_argument("--voice", default="en-us",
-                        help="espeak-ng voice with optional variant, e.g. en-gb+f2 (default en-us)")
+    parser.add_argument(
+        "--voice",
+        default="en-us",
+        help="espeak-ng voice with optional variant, e.g. en-gb+f2 (default en-us)",
+    )
     parser.add_argument("--speed", type=int, default=165, help="words per minute (default 165)")
     parser.add_argument("--pitch", type=int, default=50, help="pitch 0-99 (default 50)")
     parser.add_argument("--amplitude", type=int, default=100, help="amplitude 0-200 (default 100)")

@@ -51,8 +51,7 @@ def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
         from apprentice.speech.asr import Hypothesis
 
         lists = [
-            tuple(Hypothesis(t, s) for t, s in rec["searches"][x]["nbest"])
-            for x in MERGED_SEARCHES
+            tuple(Hypothesis(t, s) for t, s in rec["searches"][x]["nbest"]) for x in MERGED_SEARCHES
         ]
         return [h.text for h in merge_nbest(*lists, n=n)]
     return [t for t, _ in rec["searches"][search]["nbest"]][:n]
@@ -102,8 +101,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--generate", action="store_true",
                         help="speak and decode the training utterances first (slow)")  # fmt: skip
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
-                        help="processes speaking and decoding in parallel (default: one per CPU)")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="processes speaking and decoding in parallel (default: one per CPU)",
+    )
     parser.add_argument("--out", type=Path, default=DATA_DIR, help="output directory")
     args = parser.parse_args(argv)
     _log_to_stderr()

@@ -222,6 +222,7 @@ def write_wav(path: str | os.PathLike, samples: np.ndarray, rate: int) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with replacing(path) as tmp:
-        sf.write(tmp, np.asarray(samples, dtype=np.float32), int(rate), subtype="PCM_16",
-                 format="WAV")
+        sf.write(
+            tmp, np.asarray(samples, dtype=np.float32), int(rate), subtype="PCM_16", format="WAV"
+        )
     return path

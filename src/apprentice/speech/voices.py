@@ -78,9 +78,7 @@ def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
     return (x / np.sqrt(np.mean(x * x))).astype(np.float32)
 
 
-def render(
-    text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Generator
-) -> np.ndarray:
+def render(text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Generator) -> np.ndarray:
     """Speak ``text`` as ``speaker`` would into a microphone.
 
     Returns

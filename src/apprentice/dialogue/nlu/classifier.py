@@ -35,7 +35,7 @@ def features(tokens: Sequence[str]) -> list[str]:
     for w in tokens:
         if not w.startswith("<") and len(w) > 3:
             padded = f"#{w}#"
-            feats += [f"c:{padded[i:i + 3]}" for i in range(len(padded) - 2)]
+            feats += [f"c:{padded[i : i + 3]}" for i in range(len(padded) - 2)]
     return feats
 
 

@@ -44,18 +44,55 @@ VALUE_SLOTS: tuple[str, ...] = ("speed_mm_s", "point_spacing_mm", "glue_type", "
 
 _SPEED_UNIT_TOKENS = {f"{u}/s": f for u, f in SPEED_UNITS.items()} | {"mm/min": 1.0 / 60.0}
 _SPEED_WORDS = frozenset({"speed", "velocity", "pace", "at", "fast", "feed"})
-_SPACING_WORDS = frozenset({"spacing", "every", "apart", "distance", "gap", "gaps", "interval",
-                            "intervals", "spaced", "between", "pitch", "separation"})
-_CONNECTORS = frozenset({"of", "to", "at", "is", "be", "should", "equal", "set", "by", "around",
-                         "about", "with", "a", "the", "rate", "=", "on"})
+_SPACING_WORDS = frozenset(
+    {
+        "spacing",
+        "every",
+        "apart",
+        "distance",
+        "gap",
+        "gaps",
+        "interval",
+        "intervals",
+        "spaced",
+        "between",
+        "pitch",
+        "separation",
+    }
+)
+_CONNECTORS = frozenset(
+    {
+        "of",
+        "to",
+        "at",
+        "is",
+        "be",
+        "should",
+        "equal",
+        "set",
+        "by",
+        "around",
+        "about",
+        "with",
+        "a",
+        "the",
+        "rate",
+        "=",
+        "on",
+    }
+)
 _NEGATIONS = frozenset({"not", "never", "except", "without"})
 _NEGATING_PAIRS = frozenset({("instead", "of"), ("rather", "than")})
 _NEG_SKIP = frozenset({"the", "a", "at", "in", "use", "using", "with", "glue"})
 
 # multi-word phrase table: tuple of words -> (slot, value); longest phrases are tried first
 _PHRASES: dict[tuple[str, ...], tuple[str, str]] = {}
-for _table, _slot in ((GLUE_TYPES, "glue_type"), (PARTS, "part"),
-                      (FIGURINE_ALIASES, "figurine"), (PARAMETER_WORDS, "parameter")):
+for _table, _slot in (
+    (GLUE_TYPES, "glue_type"),
+    (PARTS, "part"),
+    (FIGURINE_ALIASES, "figurine"),
+    (PARAMETER_WORDS, "parameter"),
+):
     for _phrase, _value in _table.items():
         _PHRASES[tuple(_phrase.split())] = (_slot, _value)
 _MAX_PHRASE = max(len(p) for p in _PHRASES)
@@ -73,7 +110,7 @@ def _negated(tokens: list[str], i: int) -> bool:
     j = i - 1
     while j >= 0 and tokens[j] in _NEG_SKIP and i - j <= 3:
         j -= 1
-    return j >= 0 and (tokens[j] in _NEGATIONS or tuple(tokens[j - 1:j + 1]) in _NEGATING_PAIRS)
+    return j >= 0 and (tokens[j] in _NEGATIONS or tuple(tokens[j - 1 : j + 1]) in _NEGATING_PAIRS)
 
 
 def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, object, int]:
@@ -81,9 +118,9 @@ def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, object, 
     nxt = tokens[i + 1] if i + 1 < len(tokens) else None
     if nxt in _SPEED_UNIT_TOKENS:
         return "speed_mm_s", value * _SPEED_UNIT_TOKENS[nxt], 2
-    before = set(tokens[max(0, i - 3):i])
+    before = set(tokens[max(0, i - 3) : i])
     if nxt in LENGTH_UNITS:
-        after = set(tokens[i + 2:i + 4])
+        after = set(tokens[i + 2 : i + 4])
         if after & _SPACING_WORDS or before & _SPACING_WORDS or not before & _SPEED_WORDS:
             return "point_spacing_mm", value * LENGTH_UNITS[nxt], 2
         return "speed_mm_s", value * LENGTH_UNITS[nxt], 2
@@ -128,7 +165,7 @@ def extract(tokens: list[str]) -> tuple[list[str], dict[str, object]]:
             slot, value, span = "figurine", figurine_value(ORDINALS[tok]), 2
         if slot is None:
             for length in range(min(_MAX_PHRASE, n - i), 0, -1):
-                hit = _PHRASES.get(tuple(tokens[i:i + length]))
+                hit = _PHRASES.get(tuple(tokens[i : i + length]))
                 if hit is not None:
                     (slot, value), span = hit, length
                     break

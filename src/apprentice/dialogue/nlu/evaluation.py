@@ -54,8 +54,12 @@ def load_labelled(path: str | Path) -> list[dict]:
             row = json.loads(line)
         except json.JSONDecodeError as exc:
             raise ValueError(f"{path}:{k}: not JSON ({exc.msg})") from exc
-        if not (isinstance(row, dict) and isinstance(row.get("text"), str)
-                and isinstance(row.get("intent"), str) and isinstance(row.get("slots"), dict)):
+        if not (
+            isinstance(row, dict)
+            and isinstance(row.get("text"), str)
+            and isinstance(row.get("intent"), str)
+            and isinstance(row.get("slots"), dict)
+        ):
             raise ValueError(f"{path}:{k}: need text (str), intent (str) and slots (object)")
         rows.append(row)
     return rows
@@ -78,8 +82,13 @@ def evaluate(nlu: NLU, rows: Iterable[dict]) -> Score:
         n_pred += len(pred)
         n_gold += len(gold)
         if frame.intent != row["intent"] or gold != pred:
-            errors.append({"text": row["text"], "gold": [row["intent"], row["slots"]],
-                           "predicted": [frame.intent, frame.slots]})
+            errors.append(
+                {
+                    "text": row["text"],
+                    "gold": [row["intent"], row["slots"]],
+                    "predicted": [frame.intent, frame.slots],
+                }
+            )
     precision = tp / n_pred if n_pred else 1.0
     recall = tp / n_gold if n_gold else 1.0
     f1 = 2 * precision * recall / (precision + recall) if precision + recall else 0.0

@@ -31,7 +31,7 @@ INTENTS: dict[str, str] = {
     "thanks": "thanks",
     "affirm": "yes / confirm what the robot proposed",
     "deny": "no / reject what the robot proposed",
-    "correct": "a correction of a value just given (\"no, point gluing\")",
+    "correct": 'a correction of a value just given ("no, point gluing")',
     "set_parameters": "set one or several task parameters (speed, glue type, part, spacing)",
     "execute": "execute the configured gluing task (optionally with parameters)",
     "restart": "restart or resume an execution that was stopped",
@@ -102,248 +102,496 @@ _WHO = "(i | we)"
 
 RULES: tuple[Rule, ...] = (
     # ---------------------------------------------------------------- social
-    Rule("greet_hello", "greet", (
-        "(hello | hi | hey | hiya | howdy | greetings"
-        " | good (morning | afternoon | evening | day))",
-    ), priority=0),
-    Rule("greet_how", "greet", (
-        "how are you [doing] [today]", "(nice | good | glad) to (meet | see) you",
-        "how is it going",
-    ), priority=0),
-    Rule("thanks", "thanks", (
-        "(thank you | thanks | cheers | much appreciated) [very much | a lot | so much]",
-        "(good | nice | great) (job | work)", "well done",
-    ), priority=0),
-    Rule("affirm_word", "affirm", (
-        "(yes | yeah | yep | yup | yes sir | sure | okay | ok | alright | all right | correct"
-        " | right | exactly | affirmative | indeed | of course | certainly | absolutely | fine"
-        " | perfect | great | good | agreed | definitely | aye)",
-    ), priority=0),
-    Rule("affirm_phrase", "affirm", (
-        "that is (right | correct | fine | good | it | ok | okay | perfect | what i want)",
-        "(sounds | looks) (good | fine | right | great)", "go ahead", "(do it | do that)",
-        "please do", "[yes] (i | we) confirm", "confirmed", "that works", "why not",
-        "(i | we) agree", "(yes | okay) (please | go | do it)",
-    ), priority=0),
-    Rule("deny_word", "deny", (
-        "(no | nope | nah | negative | wrong | incorrect | never mind | not really | no way"
-        " | not at all | not yet)",
-    ), priority=0),
-    Rule("deny_phrase", "deny", (
-        "(that is | it is) (wrong | not right | incorrect | not correct | not it"
-        " | not what i want)",
-        "do not (do that | do it | bother)", "cancel [that | it | this]",
-        "(i | we) do not (want | think so | agree)", "(i | we) (changed | change) my mind",
-        "not like that", "(no | not) (thanks | thank you)",
-    ), priority=0),
+    Rule(
+        "greet_hello",
+        "greet",
+        (
+            "(hello | hi | hey | hiya | howdy | greetings"
+            " | good (morning | afternoon | evening | day))",
+        ),
+        priority=0,
+    ),
+    Rule(
+        "greet_how",
+        "greet",
+        (
+            "how are you [doing] [today]",
+            "(nice | good | glad) to (meet | see) you",
+            "how is it going",
+        ),
+        priority=0,
+    ),
+    Rule(
+        "thanks",
+        "thanks",
+        (
+            "(thank you | thanks | cheers | much appreciated) [very much | a lot | so much]",
+            "(good | nice | great) (job | work)",
+            "well done",
+        ),
+        priority=0,
+    ),
+    Rule(
+        "affirm_word",
+        "affirm",
+        (
+            "(yes | yeah | yep | yup | yes sir | sure | okay | ok | alright | all right | correct"
+            " | right | exactly | affirmative | indeed | of course | certainly | absolutely | fine"
+            " | perfect | great | good | agreed | definitely | aye)",
+        ),
+        priority=0,
+    ),
+    Rule(
+        "affirm_phrase",
+        "affirm",
+        (
+            "that is (right | correct | fine | good | it | ok | okay | perfect | what i want)",
+            "(sounds | looks) (good | fine | right | great)",
+            "go ahead",
+            "(do it | do that)",
+            "please do",
+            "[yes] (i | we) confirm",
+            "confirmed",
+            "that works",
+            "why not",
+            "(i | we) agree",
+            "(yes | okay) (please | go | do it)",
+        ),
+        priority=0,
+    ),
+    Rule(
+        "deny_word",
+        "deny",
+        (
+            "(no | nope | nah | negative | wrong | incorrect | never mind | not really | no way"
+            " | not at all | not yet)",
+        ),
+        priority=0,
+    ),
+    Rule(
+        "deny_phrase",
+        "deny",
+        (
+            "(that is | it is) (wrong | not right | incorrect | not correct | not it"
+            " | not what i want)",
+            "do not (do that | do it | bother)",
+            "cancel [that | it | this]",
+            "(i | we) do not (want | think so | agree)",
+            "(i | we) (changed | change) my mind",
+            "not like that",
+            "(no | not) (thanks | thank you)",
+        ),
+        priority=0,
+    ),
     # ---------------------------------------------------------------- corrections
-    Rule("correct_no", "correct", (
-        "(no | nope | wrong | not) [i (said | meant | mean | wanted)] [the] {value}",
-        "no [it should be | make it | i want | use] [the] {value}",
-    ), priority=1),
-    Rule("correct_meant", "correct", (
-        "i (meant | said | mean | wanted | asked for) [the] {value}",
-        "(actually | rather | instead | sorry | correction) [make it | use | the] {value}",
-        "{value} (instead | rather) [of {value}]",
-        "not {value} but [the] {value}", "make that {value}", "{value} not {value}",
-    ), priority=1),
+    Rule(
+        "correct_no",
+        "correct",
+        (
+            "(no | nope | wrong | not) [i (said | meant | mean | wanted)] [the] {value}",
+            "no [it should be | make it | i want | use] [the] {value}",
+        ),
+        priority=1,
+    ),
+    Rule(
+        "correct_meant",
+        "correct",
+        (
+            "i (meant | said | mean | wanted | asked for) [the] {value}",
+            "(actually | rather | instead | sorry | correction) [make it | use | the] {value}",
+            "{value} (instead | rather) [of {value}]",
+            "not {value} but [the] {value}",
+            "make that {value}",
+            "{value} not {value}",
+        ),
+        priority=1,
+    ),
     # ---------------------------------------------------------------- parameters
-    Rule("set_to", "set_parameters", (
-        "(set | change | make | put | adjust | switch | fix | update) [the] {parameter}"
-        " (to | at | as | on) [the] {value}",
-        "[the] {parameter} (is | should be | must be | to | =) [the] {value}",
-        "[with] [a | the] {parameter} of {value}",
-    ), priority=1),
-    Rule("set_use", "set_parameters", (
-        "(use | using | with | apply | choose | select | prefer | go with | make it | set"
-        " | let us use | we need | i want) [the | a] {value}",
-        "(at | with) [a] {speed_mm_s}", "[at] {speed_mm_s} [please]",
-    ), priority=1),
-    Rule("set_mode", "set_parameters", (
-        "{glue_type} (mode | gluing | glue | application | dispensing | pattern | style)",
-        "(in | with) {glue_type} [mode]", "(switch | change | go) to {glue_type} [mode]",
-        "(every | each) {point_spacing_mm}",
-        "{point_spacing_mm} (apart | between [the] (points | dots) | spacing | intervals)",
-        "[glue] only [the] {part}", "(on | for | along) the {part}",
-    ), priority=1),
-    Rule("increase", "set_parameters", (
-        "[a] [bit | little] faster", "speed [it] up", "(increase | raise) the {parameter}",
-        "(more | higher | bigger | larger) {parameter}", "(too | very) slow",
-    ), priority=1, slots={"adjust": "increase"}),
-    Rule("decrease", "set_parameters", (
-        "[a] [bit | little] slower", "slow [it] down",
-        "(decrease | reduce | lower) the {parameter}",
-        "(less | lower | smaller) {parameter}", "(too | very) fast",
-    ), priority=1, slots={"adjust": "decrease"}),
+    Rule(
+        "set_to",
+        "set_parameters",
+        (
+            "(set | change | make | put | adjust | switch | fix | update) [the] {parameter}"
+            " (to | at | as | on) [the] {value}",
+            "[the] {parameter} (is | should be | must be | to | =) [the] {value}",
+            "[with] [a | the] {parameter} of {value}",
+        ),
+        priority=1,
+    ),
+    Rule(
+        "set_use",
+        "set_parameters",
+        (
+            "(use | using | with | apply | choose | select | prefer | go with | make it | set"
+            " | let us use | we need | i want) [the | a] {value}",
+            "(at | with) [a] {speed_mm_s}",
+            "[at] {speed_mm_s} [please]",
+        ),
+        priority=1,
+    ),
+    Rule(
+        "set_mode",
+        "set_parameters",
+        (
+            "{glue_type} (mode | gluing | glue | application | dispensing | pattern | style)",
+            "(in | with) {glue_type} [mode]",
+            "(switch | change | go) to {glue_type} [mode]",
+            "(every | each) {point_spacing_mm}",
+            "{point_spacing_mm} (apart | between [the] (points | dots) | spacing | intervals)",
+            "[glue] only [the] {part}",
+            "(on | for | along) the {part}",
+        ),
+        priority=1,
+    ),
+    Rule(
+        "increase",
+        "set_parameters",
+        (
+            "[a] [bit | little] faster",
+            "speed [it] up",
+            "(increase | raise) the {parameter}",
+            "(more | higher | bigger | larger) {parameter}",
+            "(too | very) slow",
+        ),
+        priority=1,
+        slots={"adjust": "increase"},
+    ),
+    Rule(
+        "decrease",
+        "set_parameters",
+        (
+            "[a] [bit | little] slower",
+            "slow [it] down",
+            "(decrease | reduce | lower) the {parameter}",
+            "(less | lower | smaller) {parameter}",
+            "(too | very) fast",
+        ),
+        priority=1,
+        slots={"adjust": "decrease"},
+    ),
     # ---------------------------------------------------------------- execution
-    Rule("execute_glue", "execute", (
-        "(glue | apply glue (to | on | along) | put glue (on | along) | dispense glue (on | along))"
-        " [the] ({part} | {figurine} | it | this | that | one)", "do the ({part} | {figurine})",
-        "(start | begin) (to glue | gluing)",
-    )),
-    Rule("execute_start", "execute", (
-        "(start | begin | commence | launch) [the] " + _TASK_NOUN,
-        "(execute | run | perform | carry out) [the | this | that | it] [" + _TASK_NOUN + "]",
-    )),
-    Rule("execute_go", "execute", (
-        "(you can | you may | let us) (start | begin | go | glue)",
-        "(start | glue | begin)", "(go | let us go | off you go | go for it)",
-    )),
-    Rule("restart", "restart", (
-        "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
-        "start (again | over | from the (beginning | start))", "(try | start) [it] again",
-    )),
-    Rule("resume", "restart", (
-        "(resume | continue) [the] [" + _TASK_NOUN + "]", "(carry on | keep going | go on)",
-    )),
-    Rule("repeat", "repeat", (
-        "(repeat | redo) [it | the (task | gluing | job | last task | same | execution)]",
-        "(do | glue) (it | that | the same) again",
-    )),
-    Rule("repeat_again", "repeat", (
-        "[once | one] more (time | round)", "again", "(same | the same) (again | thing)",
-        "another (one | round | run | time)", "(do | make) another [one]",
-    )),
-    Rule("reconfigure", "reconfigure", (
-        "(reconfigure | re configure | reset | change | modify | redo | edit) [the] (parameters"
-        " | settings | configuration | setup | config)",
-        "(new | different | other) (parameters | settings | configuration)",
-        "[re] configure [the] [task | parameters | gluing]", "reconfigure [the] [task | it]",
-        "(i | we) (want | would like | need) to change (something | the settings | a parameter"
-        " | the parameters)", "change something",
-    )),
+    Rule(
+        "execute_glue",
+        "execute",
+        (
+            "(glue | apply glue (to | on | along) | put glue (on | along)"
+            " | dispense glue (on | along))"
+            " [the] ({part} | {figurine} | it | this | that | one)",
+            "do the ({part} | {figurine})",
+            "(start | begin) (to glue | gluing)",
+        ),
+    ),
+    Rule(
+        "execute_start",
+        "execute",
+        (
+            "(start | begin | commence | launch) [the] " + _TASK_NOUN,
+            "(execute | run | perform | carry out) [the | this | that | it] [" + _TASK_NOUN + "]",
+        ),
+    ),
+    Rule(
+        "execute_go",
+        "execute",
+        (
+            "(you can | you may | let us) (start | begin | go | glue)",
+            "(start | glue | begin)",
+            "(go | let us go | off you go | go for it)",
+        ),
+    ),
+    Rule(
+        "restart",
+        "restart",
+        (
+            "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
+            "start (again | over | from the (beginning | start))",
+            "(try | start) [it] again",
+        ),
+    ),
+    Rule(
+        "resume",
+        "restart",
+        (
+            "(resume | continue) [the] [" + _TASK_NOUN + "]",
+            "(carry on | keep going | go on)",
+        ),
+    ),
+    Rule(
+        "repeat",
+        "repeat",
+        (
+            "(repeat | redo) [it | the (task | gluing | job | last task | same | execution)]",
+            "(do | glue) (it | that | the same) again",
+        ),
+    ),
+    Rule(
+        "repeat_again",
+        "repeat",
+        (
+            "[once | one] more (time | round)",
+            "again",
+            "(same | the same) (again | thing)",
+            "another (one | round | run | time)",
+            "(do | make) another [one]",
+        ),
+    ),
+    Rule(
+        "reconfigure",
+        "reconfigure",
+        (
+            "(reconfigure | re configure | reset | change | modify | redo | edit) [the] (parameters"
+            " | settings | configuration | setup | config)",
+            "(new | different | other) (parameters | settings | configuration)",
+            "[re] configure [the] [task | parameters | gluing]",
+            "reconfigure [the] [task | it]",
+            "(i | we) (want | would like | need) to change (something | the settings | a parameter"
+            " | the parameters)",
+            "change something",
+        ),
+    ),
     # ---------------------------------------------------------------- teaching
-    Rule("teach_mode", "teach_start", (
-        "(start | begin | enter | switch to | go to | activate | turn on) [the | a] [new] "
-        + _TEACH_NOUN + " [mode]", _TEACH_NOUN + " mode",
-    )),
-    Rule("teach_show", "teach_start", (
-        "(teach | show) you [a | the | this] [new] [task | path | way | movement | how]",
-        "(let me | i will | i want to | i am going to | i would like to) (show | teach"
-        " | demonstrate) [you]",
-        "(learn | record) [a | the | this] [new] (task | path | movement | demonstration"
-        " | trajectory)", "watch (me | this | how)", "(i will | let me) guide you",
-        "new demonstration",
-    )),
-    Rule("teach_stop", "teach_stop", (
-        "(stop | end | finish | exit | leave | quit | turn off | close | done | finished) [the] "
-        + _TEACH_NOUN + " [mode]",
-        _WHO + " (am | are) (done | finished) (teaching | showing | demonstrating | with the"
-        " demonstration)",
-        "[the] (demonstration | recording) is (done | finished | complete | over)",
-        "end of [the] (demonstration | recording)",
-        "that is the (demonstration | path | whole path | movement)",
-        "(done | finished) (showing | demonstrating)",
-    ), priority=3),
-    Rule("adapt", "adapt", (
-        "(redo | reteach | re teach | relearn | re learn | correct | fix | adjust | adapt | improve"
-        " | change | modify | update | repair) [the] [path | movement | trajectory] [of | for]"
-        " [the] {part}",
-        "(teach | show) [you] [the] {part} again",
-        "[the] {part} (is | was | looks | went) (wrong | bad | not good | off | not right | crooked"
-        " | incorrect | ugly)",
-        "(let me | i will | i want to) (redo | reteach | show you | teach you) [the] {part}",
-        "[the] {part} needs (to be (taught | shown | done | redone) again | another"
-        " (demonstration | try) | fixing | redoing)",
-        "(partial | partly) (reteaching | re teaching | teaching | demonstration)",
-        "(reteach | re teach) [a | one] (part | segment)",
-    )),
+    Rule(
+        "teach_mode",
+        "teach_start",
+        (
+            "(start | begin | enter | switch to | go to | activate | turn on) [the | a] [new] "
+            + _TEACH_NOUN
+            + " [mode]",
+            _TEACH_NOUN + " mode",
+        ),
+    ),
+    Rule(
+        "teach_show",
+        "teach_start",
+        (
+            "(teach | show) you [a | the | this] [new] [task | path | way | movement | how]",
+            "(let me | i will | i want to | i am going to | i would like to) (show | teach"
+            " | demonstrate) [you]",
+            "(learn | record) [a | the | this] [new] (task | path | movement | demonstration"
+            " | trajectory)",
+            "watch (me | this | how)",
+            "(i will | let me) guide you",
+            "new demonstration",
+        ),
+    ),
+    Rule(
+        "teach_stop",
+        "teach_stop",
+        (
+            "(stop | end | finish | exit | leave | quit | turn off | close | done | finished)"
+            " [the] " + _TEACH_NOUN + " [mode]",
+            _WHO + " (am | are) (done | finished) (teaching | showing | demonstrating | with the"
+            " demonstration)",
+            "[the] (demonstration | recording) is (done | finished | complete | over)",
+            "end of [the] (demonstration | recording)",
+            "that is the (demonstration | path | whole path | movement)",
+            "(done | finished) (showing | demonstrating)",
+        ),
+        priority=3,
+    ),
+    Rule(
+        "adapt",
+        "adapt",
+        (
+            "(redo | reteach | re teach | relearn | re learn | correct | fix | adjust | adapt"
+            " | improve"
+            " | change | modify | update | repair) [the] [path | movement | trajectory] [of | for]"
+            " [the] {part}",
+            "(teach | show) [you] [the] {part} again",
+            "[the] {part} (is | was | looks | went)"
+            " (wrong | bad | not good | off | not right | crooked"
+            " | incorrect | ugly)",
+            "(let me | i will | i want to) (redo | reteach | show you | teach you) [the] {part}",
+            "[the] {part} needs (to be (taught | shown | done | redone) again | another"
+            " (demonstration | try) | fixing | redoing)",
+            "(partial | partly) (reteaching | re teaching | teaching | demonstration)",
+            "(reteach | re teach) [a | one] (part | segment)",
+        ),
+    ),
     # ---------------------------------------------------------------- stop (pre-empts)
-    Rule("stop", "stop", (
-        "(stop | halt | freeze | abort | emergency | brake)",
-        "stop [the] " + _ROBOT_NOUN, "(emergency | e) stop", "stop [right] (now | there)",
-        "(do not | never) move",
-    ), priority=3),
-    Rule("stop_wait", "stop", (
-        "(wait | hold on | hold it | pause | careful | watch out | look out)",
-    ), anchored=True),
+    Rule(
+        "stop",
+        "stop",
+        (
+            "(stop | halt | freeze | abort | emergency | brake)",
+            "stop [the] " + _ROBOT_NOUN,
+            "(emergency | e) stop",
+            "stop [right] (now | there)",
+            "(do not | never) move",
+        ),
+        priority=3,
+    ),
+    Rule(
+        "stop_wait",
+        "stop",
+        ("(wait | hold on | hold it | pause | careful | watch out | look out)",),
+        anchored=True,
+    ),
     # ---------------------------------------------------------------- tasks and models
-    Rule("switch_task", "switch_task", (
-        "(switch | change | go | move | turn) (to | over to) [the] {figurine}",
-        "(take | work on | let us do | let us try | next [is] | now) [the] {figurine}",
-        "(switch | change) [the] " + _FIG_NOUN,
-        "(next | another | different | other | new) " + _FIG_NOUN,
-        "[the] {figurine} (now | next | please)",
-    )),
-    Rule("load_model", "load_model", (
-        "load [the] [" + _MODEL_ADJ + "] " + _MODEL_NOUN + " [for | of] [the] [{figurine}]",
-        "load [the] {figurine} [" + _MODEL_NOUN + "]",
-    )),
-    Rule("load_known", "load_model", (
-        "(use | take | recall | open | retrieve | get | restore) [the] " + _MODEL_ADJ + " "
-        + _MODEL_NOUN, "(use | do | load) what you (learned | learnt) [before | last time]",
-        "you (already | have already) (know | learned | learnt) (this | that | it)",
-    )),
-    Rule("list_tasks", "list_tasks", (
-        "(what | which) (tasks | figurines | models | skills) (do you know | have you learned"
-        " | are there | can you do | do you have)",
-        "(list | show) [me] [the] [learned] (tasks | figurines | models | skills)",
-        "what (can you glue | have you learned | do you know)",
-    )),
+    Rule(
+        "switch_task",
+        "switch_task",
+        (
+            "(switch | change | go | move | turn) (to | over to) [the] {figurine}",
+            "(take | work on | let us do | let us try | next [is] | now) [the] {figurine}",
+            "(switch | change) [the] " + _FIG_NOUN,
+            "(next | another | different | other | new) " + _FIG_NOUN,
+            "[the] {figurine} (now | next | please)",
+        ),
+    ),
+    Rule(
+        "load_model",
+        "load_model",
+        (
+            "load [the] [" + _MODEL_ADJ + "] " + _MODEL_NOUN + " [for | of] [the] [{figurine}]",
+            "load [the] {figurine} [" + _MODEL_NOUN + "]",
+        ),
+    ),
+    Rule(
+        "load_known",
+        "load_model",
+        (
+            "(use | take | recall | open | retrieve | get | restore) [the] "
+            + _MODEL_ADJ
+            + " "
+            + _MODEL_NOUN,
+            "(use | do | load) what you (learned | learnt) [before | last time]",
+            "you (already | have already) (know | learned | learnt) (this | that | it)",
+        ),
+    ),
+    Rule(
+        "list_tasks",
+        "list_tasks",
+        (
+            "(what | which) (tasks | figurines | models | skills) (do you know | have you learned"
+            " | are there | can you do | do you have)",
+            "(list | show) [me] [the] [learned] (tasks | figurines | models | skills)",
+            "what (can you glue | have you learned | do you know)",
+        ),
+    ),
     # ---------------------------------------------------------------- questions
-    Rule("ask_value", "ask_recommendation", (
-        "(what | which) {parameter} (do | would | can | could) you (recommend | suggest"
-        " | propose | advise)",
-        "(recommend | suggest | propose) [me] [a | the | some] [good] {parameter}",
-        "what (is | would be) [the | a] (best | good | recommended | right | optimal | ideal"
-        " | default | usual | standard | proper | suitable) {parameter}",
-        "(what | which) {parameter} should " + _WHO + " (use | take | choose | set)",
-    )),
-    Rule("ask_advice", "ask_recommendation", (
-        "(any | your) (recommendation | suggestion | advice | recommendations | suggestions)",
-        "what (do | would) you (recommend | suggest | propose | advise)",
-        "(help me | can you help me) (choose | decide | pick)", "what should " + _WHO + " use",
-        "(give me | i need | i want) [a] (recommendation | suggestion)",
-        "(recommend | suggest) (something | a value)",
-    )),
-    Rule("ask_speed", "ask_recommendation", (
-        "how fast should (i | we | you) (go | glue | move)",
-    ), slots={"parameter": "speed_mm_s"}),
-    Rule("accept_recommendation", "accept_recommendation", (
-        "(use | take | accept | apply | go with | i will take | keep | set) [the | your | that]"
-        " (recommendation | suggestion | recommended (value | values | {parameter} | settings"
-        " | parameters) | default | defaults | default values | suggested value | suggested"
-        " {parameter})",
-        "as you (recommend | suggest | said | recommended | suggested)",
-        "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
-        "(i will | we will) (take | use) (that | it | those | your advice)",
-        "(use | take) (that | it | those) [value | values]",
-    )),
-    Rule("status", "status", (
-        "what are you doing", "(what is | tell me) [the | your] (status | state | progress)",
-        "status [report]", "where are (we | you)", "are you (done | ready | finished)",
-    )),
-    Rule("status_glue", "status", (
-        "how much glue [is left | do you have | is there]", "(is there | do you have) enough glue",
-        "[what is the] glue level",
-    )),
-    Rule("status_configuration", "status", (
-        "(what | which) (are | is) the [current] (parameters | settings | configuration)",
-        "what (task | figurine) (is | are) (loaded | selected | active)",
-    )),
-    Rule("help", "help", (
-        "help [me]", "what can (i | you) (say | do | tell you)", _WHO + " (need | want) help",
-        "how does (this | it) work", "(what are | list) [the] (options | commands)",
-        "i do not know what to (say | do)", "(options | commands)",
-    )),
-    Rule("say_again", "say_again", (
-        "what did you (say | ask | mean)", "(say | repeat) (that | it) again",
-        "repeat (that | what you said | the question | yourself)", "come again",
-        "(i did not | i can not) (hear | understand | catch) [you | that | it]",
-        "(pardon | excuse me | sorry) [what]",
-    )),
+    Rule(
+        "ask_value",
+        "ask_recommendation",
+        (
+            "(what | which) {parameter} (do | would | can | could) you (recommend | suggest"
+            " | propose | advise)",
+            "(recommend | suggest | propose) [me] [a | the | some] [good] {parameter}",
+            "what (is | would be) [the | a] (best | good | recommended | right | optimal | ideal"
+            " | default | usual | standard | proper | suitable) {parameter}",
+            "(what | which) {parameter} should " + _WHO + " (use | take | choose | set)",
+        ),
+    ),
+    Rule(
+        "ask_advice",
+        "ask_recommendation",
+        (
+            "(any | your) (recommendation | suggestion | advice | recommendations | suggestions)",
+            "what (do | would) you (recommend | suggest | propose | advise)",
+            "(help me | can you help me) (choose | decide | pick)",
+            "what should " + _WHO + " use",
+            "(give me | i need | i want) [a] (recommendation | suggestion)",
+            "(recommend | suggest) (something | a value)",
+        ),
+    ),
+    Rule(
+        "ask_speed",
+        "ask_recommendation",
+        ("how fast should (i | we | you) (go | glue | move)",),
+        slots={"parameter": "speed_mm_s"},
+    ),
+    Rule(
+        "accept_recommendation",
+        "accept_recommendation",
+        (
+            "(use | take | accept | apply | go with | i will take | keep | set) [the | your | that]"
+            " (recommendation | suggestion | recommended (value | values | {parameter} | settings"
+            " | parameters) | default | defaults | default values | suggested value | suggested"
+            " {parameter})",
+            "as you (recommend | suggest | said | recommended | suggested)",
+            "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
+            "(i will | we will) (take | use) (that | it | those | your advice)",
+            "(use | take) (that | it | those) [value | values]",
+        ),
+    ),
+    Rule(
+        "status",
+        "status",
+        (
+            "what are you doing",
+            "(what is | tell me) [the | your] (status | state | progress)",
+            "status [report]",
+            "where are (we | you)",
+            "are you (done | ready | finished)",
+        ),
+    ),
+    Rule(
+        "status_glue",
+        "status",
+        (
+            "how much glue [is left | do you have | is there]",
+            "(is there | do you have) enough glue",
+            "[what is the] glue level",
+        ),
+    ),
+    Rule(
+        "status_configuration",
+        "status",
+        (
+            "(what | which) (are | is) the [current] (parameters | settings | configuration)",
+            "what (task | figurine) (is | are) (loaded | selected | active)",
+        ),
+    ),
+    Rule(
+        "help",
+        "help",
+        (
+            "help [me]",
+            "what can (i | you) (say | do | tell you)",
+            _WHO + " (need | want) help",
+            "how does (this | it) work",
+            "(what are | list) [the] (options | commands)",
+            "i do not know what to (say | do)",
+            "(options | commands)",
+        ),
+    ),
+    Rule(
+        "say_again",
+        "say_again",
+        (
+            "what did you (say | ask | mean)",
+            "(say | repeat) (that | it) again",
+            "repeat (that | what you said | the question | yourself)",
+            "come again",
+            "(i did not | i can not) (hear | understand | catch) [you | that | it]",
+            "(pardon | excuse me | sorry) [what]",
+        ),
+    ),
     # ---------------------------------------------------------------- the end
-    Rule("finish", "finish", (
-        "(finish | quit | exit | goodbye | good bye | bye | farewell | see you [later])",
-    )),
-    Rule("finish_done", "finish", (
-        "(that is | that will be) all", "(no | nothing) more [tasks | work | gluing | for today]",
-        _WHO + " (am | are) (done | finished | through) [for (today | now)]", "(done | finished)",
-        "(that is | it is) enough [for (today | now)]", "enough [for (today | now)]",
-        "call it a day",
-    )),
-    Rule("finish_session", "finish", (
-        "(stop | end | close | finish | quit) [the] (session | conversation | dialogue | work"
-        " for today)",
-    ), priority=3),
+    Rule(
+        "finish",
+        "finish",
+        ("(finish | quit | exit | goodbye | good bye | bye | farewell | see you [later])",),
+    ),
+    Rule(
+        "finish_done",
+        "finish",
+        (
+            "(that is | that will be) all",
+            "(no | nothing) more [tasks | work | gluing | for today]",
+            _WHO + " (am | are) (done | finished | through) [for (today | now)]",
+            "(done | finished)",
+            "(that is | it is) enough [for (today | now)]",
+            "enough [for (today | now)]",
+            "call it a day",
+        ),
+    ),
+    Rule(
+        "finish_session",
+        "finish",
+        (
+            "(stop | end | close | finish | quit) [the] (session | conversation | dialogue | work"
+            " for today)",
+        ),
+        priority=3,
+    ),
 )

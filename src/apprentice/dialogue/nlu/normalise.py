@@ -138,16 +138,24 @@ def _words_to_numbers(tokens: list[str]) -> list[str]:
                     total, current = total + current, 0
             elif w == "a" and j == i:
                 current = 1
-            elif w == "and" and j > i and tokens[j - 1] in _SCALES and j + 1 < n \
-                    and tokens[j + 1] in NUMBER_WORDS:
+            elif (
+                w == "and"
+                and j > i
+                and tokens[j - 1] in _SCALES
+                and j + 1 < n
+                and tokens[j + 1] in NUMBER_WORDS
+            ):
                 pass
             else:
                 break
             j += 1
         value: float = total + current
         # decimals: "twelve point five", "twelve point two five"
-        if j + 1 < n and tokens[j] == "point" and (tokens[j + 1] in NUMBER_WORDS
-                                                  and NUMBER_WORDS[tokens[j + 1]] < 10):
+        if (
+            j + 1 < n
+            and tokens[j] == "point"
+            and (tokens[j + 1] in NUMBER_WORDS and NUMBER_WORDS[tokens[j + 1]] < 10)
+        ):
             digits = ""
             k = j + 1
             while k < n and tokens[k] in NUMBER_WORDS and NUMBER_WORDS[tokens[k]] < 10:
@@ -156,8 +164,9 @@ def _words_to_numbers(tokens: list[str]) -> list[str]:
             value = float(f"{int(value)}.{digits}")
             j = k
         lone_one = j == i + 1 and tok == "one"
-        if lone_one and not ((out and out[-1] in _ONE_CONTEXT)
-                             or (j < n and tokens[j] in _UNIT_TOKENS)):
+        if lone_one and not (
+            (out and out[-1] in _ONE_CONTEXT) or (j < n and tokens[j] in _UNIT_TOKENS)
+        ):
             out.append(tok)
         else:
             out.append(_format(value))
@@ -170,8 +179,12 @@ def _digit_decimals(tokens: list[str]) -> list[str]:
     out: list[str] = []
     i = 0
     while i < len(tokens):
-        if (i + 2 < len(tokens) and tokens[i + 1] == "point" and tokens[i].isdigit()
-                and tokens[i + 2].isdigit()):
+        if (
+            i + 2 < len(tokens)
+            and tokens[i + 1] == "point"
+            and tokens[i].isdigit()
+            and tokens[i + 2].isdigit()
+        ):
             out.append(f"{tokens[i]}.{tokens[i + 2]}")
             i += 3
         else:

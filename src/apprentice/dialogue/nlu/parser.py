@@ -49,8 +49,7 @@ class NLU:
         hand-written variants). Training happens on the first miss, not at construction.
     """
 
-    def __init__(self, use_classifier: bool = True, threshold: float = 0.6,
-                 n_training: int = 4000):
+    def __init__(self, use_classifier: bool = True, threshold: float = 0.6, n_training: int = 4000):
         if not 0.0 <= threshold <= 1.0:
             raise ValueError(f"threshold must be in [0, 1], got {threshold!r}")
         from apprentice.dialogue.corpus import vocabulary
@@ -102,15 +101,23 @@ class NLU:
             best = a.matches[0]
             intent = best.rule.intent
             slots.update(best.rule.slots)
-            if has_value and intent in ("deny", "affirm", "set_parameters") and (
-                    intent == "deny" or (a.tokens and a.tokens[0] in _DENIALS)):
+            if (
+                has_value
+                and intent in ("deny", "affirm", "set_parameters")
+                and (intent == "deny" or (a.tokens and a.tokens[0] in _DENIALS))
+            ):
                 intent = "correct"
             elif has_value and intent == "affirm":
                 intent = "set_parameters"
             if intent == "set_parameters" and _only_figurine(slots):
                 intent = "switch_task"
-            return Frame(intent=intent, slots=slots, text=a.text, rule=best.rule.name,
-                         urgent=intent == "stop")
+            return Frame(
+                intent=intent,
+                slots=slots,
+                text=a.text,
+                rule=best.rule.name,
+                urgent=intent == "stop",
+            )
         if has_value or "number" in slots:
             intent = "correct" if a.tokens and a.tokens[0] in _DENIALS else "set_parameters"
             if intent == "set_parameters" and _only_figurine(slots):
@@ -120,8 +127,14 @@ class NLU:
             intent, p = self.classifier.predict(a.delexicalised)
             a.classifier = (intent, p)
             if p >= self.threshold:
-                return Frame(intent=intent, slots=slots, text=a.text, source="classifier",
-                             confidence=p, urgent=intent == "stop")
+                return Frame(
+                    intent=intent,
+                    slots=slots,
+                    text=a.text,
+                    source="classifier",
+                    confidence=p,
+                    urgent=intent == "stop",
+                )
         return Frame(intent="unknown", slots=slots, text=a.text, source="none", confidence=0.0)
 
 
