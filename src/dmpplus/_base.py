@@ -1,21 +1,20 @@
-"""What every formulation shares: fitting a demonstration and reproducing it with Euler steps."""
+"""What every formulation shares: fitting demonstrations and reproducing them in continuous time."""
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
 
-from ._validation import as_time_grid, as_trajectory, check_positive, check_vector
-from .transformation import (
-    Gains,
-    Integrator,
-    Trajectory,
-    check_sampling,
-    initial_velocity,
-    integrate,
-    target_forcing,
-)
+from ._validation import as_demonstrations, as_time_grid, check_positive, check_vector
+from .transformation import Gains, Integrator, Trajectory, integrate, refine, target_forcing
+
+#: Samples of the continuous target per demonstration step (or per kernel, if more).
+TARGET_DENSITY = 4
+
+#: Steps of the forcing's first-order hold per standard deviation of the narrowest kernel.
+FORCING_RESOLUTION = 8.0
 
 
 def mse(y, y_hat) -> float:
@@ -90,33 +89,77 @@ class MovementPrimitive(ABC):
         return Gains(alpha_z, beta_z)
 
     def fit(self, t, y):
-        """Learn the primitive from one demonstration.
+        """Learn the primitive from one demonstration or from several.
+
+        Each demonstration is a curve in time (eq. 1b of :mod:`dmpplus.transformation`):
+        its samples may be unevenly spaced (a recording at 50 Hz with jitter). Several
+        demonstrations, of any lengths and durations, are learned together by phase-normalised
+        locally weighted regression: demonstration ``j`` of duration ``T_j`` is read at the
+        temporal scaling ``tau_j = T_j / T``, ``T`` the mean duration, so that its target
+        forcing (in canonical time, with its own goal) is pooled with the others' at the same
+        phases. The model's start, goal, duration and starting velocity are then the
+        demonstrations' means.
 
         Parameters
         ----------
-        t : array-like, shape (n_samples,)
-            Sample times in seconds, strictly increasing and uniformly spaced, at least 3.
-        y : array-like, shape (n_samples,) or (n_samples, n_dims)
-            Demonstrated positions.
+        t : array-like, shape (n_samples,), or a list of them
+            Sample times in seconds, strictly increasing, at least 3.
+        y : array-like, shape (n_samples,) or (n_samples, n_dims), or a list of them
+            Demonstrated positions, one array per array of times.
 
         Returns
         -------
         self
         """
         self._check_params()
-        t, y = as_trajectory(t, y)
-        self.dt_ = float((t[-1] - t[0]) / (t.shape[0] - 1))
-        self.n_samples_ = int(t.shape[0])
-        self.n_dims_ = int(y.shape[1])
-        check_sampling(self.dt_, self.gains)
-        self.y0_ = y[0].copy()
-        self.goal_ = y[-1].copy()
-        self.yd0_ = initial_velocity(y, self.dt_)
+        demos = as_demonstrations(t, y)
+        self._check_demonstrations(len(demos))
+        durations = np.array([ti[-1] - ti[0] for ti, _ in demos])
+        sizes = np.array([ti.shape[0] for ti, _ in demos])
+        self.n_samples_ = round(float(sizes.mean()))
+        self.dt_ = float(durations.mean() / (self.n_samples_ - 1))
+        self.n_dims_ = int(demos[0][1].shape[1])
+        self.y0_ = np.mean([yi[0] for _, yi in demos], axis=0)
+        self.goal_ = np.mean([yi[-1] for _, yi in demos], axis=0)
         self._start_learning()
-        rel = t - t[0]
-        f = target_forcing(y, self.dt_, self.goal_, self.gains)
-        self._learn(self._phase(rel[:-1], 1.0), f, y)
+        phases, targets, u0 = [], [], []
+        for (ti, yi), tau in zip(demos, durations / durations.mean(), strict=True):
+            s = (ti - ti[0]) / tau  # canonical time
+            dense = np.linspace(0.0, s[-1], self._target_samples(s.shape[0]))
+            f, v0 = target_forcing(s, yi, yi[-1], self.gains, at=dense)
+            phases.append(self._phase(dense, 1.0))
+            targets.append(f)
+            u0.append(v0)
+        self.yd0_ = np.mean(u0, axis=0)
+        x, f = np.concatenate(phases), np.concatenate(targets)
+        order = np.argsort(-x, kind="stable")
+        self._learn(x[order], f[order], np.concatenate([yi for _, yi in demos]))
         return self
+
+    def _target_samples(self, n_samples: int) -> int:
+        """How many samples of the continuous target (1b) the regression sees.
+
+        The target is a curve: it is sampled at least :data:`TARGET_DENSITY` times per
+        demonstration step and per kernel, so that the kernels are fitted to it between the
+        demonstration's samples too, where a finer rollout will read them.
+        """
+        return TARGET_DENSITY * max(n_samples - 1, self.n_kernels) + 1
+
+    def _check_demonstrations(self, n_demos: int) -> None:  # noqa: B027 -- any number, here
+        """Refuse a number of demonstrations the formulation cannot learn."""
+
+    def _forcing_step(self, tau: float) -> float:
+        """The longest step over which the forcing is held linear, s (at scaling ``tau``).
+
+        A :data:`FORCING_RESOLUTION`-th of the narrowest kernel's standard deviation in time,
+        so that a coarse grid samples the same curve as a fine one: :meth:`simulate` runs
+        substeps where the grid asked for is coarser.
+        """
+        return tau * self._kernel_time_scale() / FORCING_RESOLUTION
+
+    @abstractmethod
+    def _kernel_time_scale(self) -> float:
+        """The narrowest kernel's standard deviation in time at ``tau = 1``, s."""
 
     @abstractmethod
     def _start_learning(self) -> None:
@@ -133,13 +176,17 @@ class MovementPrimitive(ABC):
         return tau * self.dt_ * np.arange(self.n_samples_)
 
     def simulate(self, t=None, y0=None, goal=None, tau: float = 1.0, yd0=None) -> Trajectory:
-        """Reproduce the movement with Euler steps of the sampling of ``t``.
+        """Reproduce the movement at times ``t``: the exact solution of eq. (1), eq. (1a).
+
+        The model is a curve in time: any grid, fine or coarse, even or uneven, samples the
+        same curve (to the first-order hold of the forcing between samples, O(step^2)).
 
         Parameters
         ----------
         t : array-like, shape (n_samples,), optional
-            Uniformly spaced times; only their spacing and number count (the movement starts
-            at ``t[0]``). Default: the demonstration's times stretched by ``tau``.
+            Strictly increasing times, any spacing; the movement starts at ``t[0]`` and
+            times past ``tau * duration_`` show the system settling on its goal. Default: the
+            demonstration's times stretched by ``tau``.
         y0, goal : array-like, shape (n_dims,) or scalar, optional
             New start and goal (default: the demonstration's).
         tau : float
@@ -155,10 +202,11 @@ class MovementPrimitive(ABC):
         tau, y0, goal, yd0 = self._start(tau, y0, goal, yd0)
         t = self.default_times(tau) if t is None else as_time_grid(t, name="t")
         rel = t - t[0]
-        h = float(rel[-1] / (rel.shape[0] - 1))
-        f = self.forcing_term(self._phase(rel, tau), y0, goal)
-        y, yd, ydd = integrate(f, h, tau, y0, yd0, goal, self.gains)
-        return Trajectory(t, y, yd, ydd)
+        m = max(1, math.ceil(float(np.diff(rel).max()) / self._forcing_step(tau) - 1e-9))
+        fine = refine(rel, m)
+        f = self.forcing_term(self._phase(fine, tau), y0, goal)
+        y, yd, ydd = integrate(fine, f, tau, y0, yd0, goal, self.gains)
+        return Trajectory(t, y[::m], yd[::m], ydd[::m])
 
     def rollout(self, t=None, y0=None, goal=None, tau: float = 1.0, yd0=None) -> np.ndarray:
         """Reproduced positions, shape (n_samples, n_dims); arguments as :meth:`simulate`."""
@@ -170,16 +218,34 @@ class MovementPrimitive(ABC):
         Returns
         -------
         integrator : Integrator
+            Started at ``y0`` with the forcing at ``t = 0``; advance it with
+            ``integrator.step(forcing(t + h), h)``: the forcing *at the end* of the step.
         forcing : callable
             ``forcing(t) -> ndarray (n_dims,)``, the forcing term at time ``t`` (seconds from
             the start) for this start, goal and ``tau``.
+
+        Examples
+        --------
+        >>> import numpy as np, dmpplus
+        >>> t = np.linspace(0, 1, 101)
+        >>> m = dmpplus.DMPPlus(10).fit(t, np.c_[np.sin(np.pi * t), t ** 2])
+        >>> stepper, forcing = m.integrator()
+        >>> for k in range(100):
+        ...     y = stepper.step(forcing((k + 1) * 0.01), 0.01)
+        >>> bool(np.allclose(y, m.rollout()[-1]))
+        True
         """
         tau, y0, goal, yd0 = self._start(tau, y0, goal, yd0)
+        forcing = self._forcing_at(tau, y0, goal)
+        return Integrator(y0, yd0, goal, self.gains, tau, f0=forcing(0.0)), forcing
+
+    def _forcing_at(self, tau: float, y0: np.ndarray, goal: np.ndarray):
+        """``forcing(t) -> (n_dims,)`` at one time; formulations may provide a faster one."""
 
         def forcing(t: float) -> np.ndarray:
             return self.forcing_term(self._phase(np.array([float(t)]), tau), y0, goal)[0]
 
-        return Integrator(y0, yd0, goal, self.gains, tau), forcing
+        return forcing
 
     def _start(self, tau, y0, goal, yd0) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Validated ``tau`` and start, goal and starting velocity, defaulted from the fit."""

@@ -8,9 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Relative tolerance on the spacing of a time grid for it to count as uniform.
-UNIFORM_RTOL = 1e-6
-
 
 def as_trajectory(t, y, *, min_samples: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Validate a demonstration and return it as float arrays.
@@ -18,7 +15,7 @@ def as_trajectory(t, y, *, min_samples: int = 3) -> tuple[np.ndarray, np.ndarray
     Parameters
     ----------
     t : array-like, shape (n_samples,)
-        Sample times in seconds, strictly increasing and uniformly spaced.
+        Sample times in seconds, strictly increasing (any spacing).
     y : array-like, shape (n_samples,) or (n_samples, n_dims)
         Positions.
     min_samples : int
@@ -46,7 +43,7 @@ def as_trajectory(t, y, *, min_samples: int = 3) -> tuple[np.ndarray, np.ndarray
 
 
 def as_time_grid(t, *, name: str = "t", min_samples: int = 2) -> np.ndarray:
-    """Validate a strictly increasing, uniformly spaced time grid.
+    """Validate a strictly increasing time grid (any spacing).
 
     Parameters
     ----------
@@ -76,15 +73,34 @@ def as_time_grid(t, *, name: str = "t", min_samples: int = 2) -> np.ndarray:
             f"{name} must be strictly increasing: {name}[{i}]={t[i]!r} is followed by "
             f"{name}[{i + 1}]={t[i + 1]!r}"
         )
-    dt = (t[-1] - t[0]) / (t.shape[0] - 1)
-    worst = int(np.argmax(np.abs(steps - dt)))
-    if abs(steps[worst] - dt) > UNIFORM_RTOL * dt:
-        raise ValueError(
-            f"{name} must be uniformly sampled (Euler integration at the demonstration's step): "
-            f"step {worst} is {steps[worst]!r} s but the mean step is {dt!r} s; resample the "
-            "demonstration first, e.g. with numpy.interp"
-        )
     return t
+
+
+def as_demonstrations(t, y) -> list[tuple[np.ndarray, np.ndarray]]:
+    """One demonstration ``(t, y)`` or a list of them, validated, as a list of float arrays.
+
+    Every demonstration must have the same number of dimensions; their lengths and durations
+    may differ.
+    """
+    several = isinstance(t, list | tuple) and len(t) > 0 and np.ndim(t[0]) > 0
+    if not several:
+        return [as_trajectory(t, y)]
+    if not isinstance(y, list | tuple) or len(y) != len(t):
+        raise ValueError(
+            f"with a list of {len(t)} time arrays, y must be a list of as many position arrays"
+        )
+    demos = []
+    for j, (tj, yj) in enumerate(zip(t, y, strict=True)):
+        try:
+            demos.append(as_trajectory(tj, yj))
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"demonstration {j}: {exc}") from None
+        if demos[j][1].shape[1] != demos[0][1].shape[1]:
+            raise ValueError(
+                f"demonstration {j} has {demos[j][1].shape[1]} dimensions, "
+                f"demonstration 0 has {demos[0][1].shape[1]}"
+            )
+    return demos
 
 
 def check_finite(a: np.ndarray, name: str) -> None:

@@ -94,6 +94,17 @@ class ClassicDMP(MovementPrimitive):
         widths[-1] = widths[-2]
         self.widths_ = widths
 
+    def _check_demonstrations(self, n_demos: int) -> None:
+        if n_demos != 1:
+            raise ValueError(
+                f"ClassicDMP learns from one demonstration, got {n_demos}: its forcing is "
+                "scaled by each demonstration's g - y0; use DMPPlus for several"
+            )
+
+    def _kernel_time_scale(self) -> float:
+        sigma = 1.0 / np.sqrt(2.0 * self.widths_)  # psi = exp(-h (x - c)^2)
+        return float((sigma / (self.alpha_x_ * self.centers_)).min()) * self.duration_
+
     def _phase(self, t: np.ndarray, tau: float) -> np.ndarray:
         return ExponentialPhase(self.duration_, self.alpha_x_).analytical_solution(t, tau)
 

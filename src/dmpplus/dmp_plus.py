@@ -10,6 +10,8 @@ from ._base import MovementPrimitive
 from ._validation import check_n_kernels, check_positive
 from .canonical import ExponentialPhase, LinearPhase
 from .kernels import Kernels, exponential_layout, fit_local_lines, forcing, linear_layout
+from .stop import Stop
+from .transformation import integrate
 
 DECAYS = ("linear", "exponential")
 
@@ -141,12 +143,54 @@ class DMPPlus(MovementPrimitive):
             k = exponential_layout(n, p, q, self.alpha_x_)
         self.centers_, self.widths_, self.radii_ = k.centers, k.widths, k.radii
 
+    def _kernel_time_scale(self) -> float:
+        sigma = 1.0 / np.sqrt(self.widths_)  # in phase
+        if self.decay == "linear":
+            return float(sigma.min()) * self.phase_period_
+        rate = self.alpha_x_ * np.abs(self.centers_)  # |dx/dt| T at each centre
+        return float((sigma / np.maximum(rate, 1e-300)).min()) * self.phase_period_
+
     def _phase(self, t: np.ndarray, tau: float) -> np.ndarray:
         return self.phase_system.analytical_solution(t, tau)
 
     def _learn(self, x: np.ndarray, f: np.ndarray, y: np.ndarray) -> None:
         self.weights_, self.biases_ = fit_local_lines(x, f, self.kernels_)
 
+    @property
+    def end_phase_(self) -> float:
+        """The phase at the end of the movement, ``T`` seconds after its start (``tau = 1``)."""
+        if self.decay == "linear":
+            return 0.0
+        return self.phase_start_ * math.exp(-self.alpha_x_)
+
     def forcing_term(self, x: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """Eq. (2) at phases ``x`` (n,), shape (n, n_dims); independent of start and goal."""
-        return forcing(x, self.kernels_, self.weights_, self.biases_)
+        """Eq. (2) at phases ``x`` (n,) up to the end, then a stop, eq. (2a); (n, n_dims).
+
+        After the end (phase below :attr:`end_phase_`) the forcing brings the system to rest
+        on the goal and then vanishes: see :class:`dmpplus.stop.Stop`. Up to the end it is
+        independent of start and goal.
+        """
+        moving = int(np.searchsorted(-x, -self.end_phase_, side="right"))  # x non-increasing
+        if moving == x.shape[0]:
+            return forcing(x, self.kernels_, self.weights_, self.biases_)
+        f = np.empty((x.shape[0], self.n_dims_))
+        f[:moving] = forcing(x[:moving], self.kernels_, self.weights_, self.biases_)
+        s = self._time_past_end(x[moving:]) * self.phase_period_
+        f[moving:] = self.stop(y0, goal).forcing(s)
+        return f
+
+    def stop(self, y0: np.ndarray, goal: np.ndarray) -> Stop:
+        """How the movement from ``y0`` to ``goal`` comes to rest after its end, eq. (2a)."""
+        t = self.default_times(1.0)
+        x = np.maximum(self._phase(t, 1.0), self.end_phase_)
+        f = forcing(x, self.kernels_, self.weights_, self.biases_)
+        y, yd, ydd = integrate(t, f, 1.0, y0, self.yd0_, goal, self.gains)
+        return Stop.plan(
+            y[-1] - goal, yd[-1], ydd[-1], float(np.linalg.norm(ydd, axis=1).max()), self.gains
+        )
+
+    def _time_past_end(self, x: np.ndarray) -> np.ndarray:
+        """Time past the end at phases ``x`` below :attr:`end_phase_`, in units of ``tau T``."""
+        if self.decay == "linear":
+            return self.end_phase_ - x
+        return np.log(self.end_phase_ / np.maximum(x, 1e-300)) / self.alpha_x_

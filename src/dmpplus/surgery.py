@@ -48,12 +48,15 @@ from scipy.interpolate import CubicSpline
 
 from ._validation import as_trajectory, check_n_kernels, check_positive
 from .dmp_plus import DMPPlus
-from .kernels import Kernels, fit_local_lines
+from .relearning import fit_through_integrator
 from .selection import select_n_kernels
-from .transformation import target_forcing
 
 #: Default tolerance for the ends of an inserted segment, as a fraction of the movement's extent.
 END_TOLERANCE = 0.10
+
+#: Kernels re-learned around a junction: those whose support, widened by this many kernel
+#: spacings, reaches it.
+JUNCTION_MARGIN = 0.0
 
 _KERNEL_ARRAYS = ("centers_", "widths_", "radii_", "weights_", "biases_")
 
@@ -163,10 +166,15 @@ def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
     }
     n_right = right.centers_.shape[0]
     parts["biases_"][n_right:] -= gains.alpha_z * gains.beta_z * delta  # the goal shift
-    y = np.vstack([first.rollout(), second.rollout()[1:] + (first.goal_ - second.y0_)])
+    t_first, t_second = first.default_times(), second.default_times()
+    t = np.concatenate([t_first, t1 + t_second[1:]])
+    y = np.vstack(
+        [first.rollout(t=t_first), second.rollout(t=t_second)[1:] + (goal - second.goal_)]
+    )
     return _relearn(
         first,
         parts,
+        t=t,
         y=y,
         goal=goal,
         junctions=(junction,),
@@ -277,6 +285,7 @@ def insert(
     return _relearn(
         model,
         parts,
+        t=dt * np.arange(y.shape[0]),
         y=y,
         goal=model.goal_,
         junctions=(junction_b, junction_a),
@@ -302,41 +311,47 @@ def insert_phase(model: DMPPlus, x1: float, x2: float, t_new, y_new, **kwargs) -
 def _relearn(
     template: DMPPlus,
     parts: dict,
+    t: np.ndarray,
     y: np.ndarray,
     goal: np.ndarray,
     junctions: tuple[float, ...],
     extra: dict,
     always: np.ndarray | None = None,
 ) -> DMPPlus:
-    """Assemble a model on ``y`` (n, n_dims) and re-learn the kernels around ``junctions``."""
-    dt = template.dt_
-    length = (y.shape[0] - 1) * dt
+    """Assemble a model that should follow ``y`` (n, n_dims) at times ``t`` (n,), and re-learn
+    the kernels around ``junctions`` (and ``always``) by least squares on position, eq. (10).
+
+    The re-learned kernels are those whose support, widened by :data:`JUNCTION_MARGIN`
+    spacings, reaches a junction: a number that does not depend on the model's size.
+    """
+    length = float(t[-1] - t[0])
     c, theta = parts["centers_"], parts["radii_"]
+    spacing = theta * template.p / template.q
     reaches = np.zeros(c.shape[0], dtype=bool)
     for x_j in junctions:
-        reaches |= np.abs(c - x_j) <= theta
+        reaches |= np.abs(c - x_j) <= theta + JUNCTION_MARGIN * spacing
     if always is not None:
         reaches[always] = True
     which = np.flatnonzero(reaches)
     order = np.argsort(c, kind="stable")
-    f = target_forcing(y, dt, goal, template.gains)
-    x = 1.0 - dt * np.arange(y.shape[0] - 1) / length
-    kernels = Kernels(c[which], parts["widths_"][which], theta[which])
-    w, b = fit_local_lines(x, f, kernels)
-    parts["weights_"][which], parts["biases_"][which] = w, b
     rank = np.empty_like(order)
     rank[order] = np.arange(order.shape[0])
+    parts["weights_"][which], parts["biases_"][which] = 0.0, 0.0
     fitted = {name: value[order] for name, value in parts.items()}
     result = _with(
         template,
         **fitted,
         **extra,
         goal_=np.asarray(goal, dtype=float).copy(),
+        dt_=length / (t.shape[0] - 1),
         phase_period_=length,
         phase_start_=1.0,
-        n_samples_=int(y.shape[0]),
+        n_samples_=int(t.shape[0]),
     )
-    result.relearned_kernels_ = np.sort(rank[which])
+    free = np.sort(rank[which])
+    w, b = fit_through_integrator(result, free, t - t[0], y)
+    result.weights_[free], result.biases_[free] = w, b
+    result.relearned_kernels_ = free
     if always is not None:
         result.new_kernels_ = np.sort(rank[always])
     return result
@@ -454,10 +469,6 @@ def _check_compatible(first: DMPPlus, second: DMPPlus) -> None:
         )
     if first.gains != second.gains:
         raise ValueError(f"cannot join models with different gains: {first.gains}, {second.gains}")
-    if abs(first.dt_ - second.dt_) > 1e-9 * first.dt_:
-        raise ValueError(
-            f"cannot join models sampled at different steps: {first.dt_} s and {second.dt_} s"
-        )
 
 
 def _check_ratio(r) -> float:

@@ -1,45 +1,56 @@
-"""The transformation system, eq. (1), its discrete target and its reproduction.
+"""The transformation system, eq. (1), in continuous time: its target and its exact solution.
 
 .. math:: \\tau^2 \\ddot y = \\alpha_z \\left(\\beta_z (g - y) - \\tau \\dot y\\right) + f
    \\qquad (1)
 
-Integration is semi-implicit (symplectic) Euler with step ``h``, in the scaled velocity
-``u = tau * yd`` and the canonical step ``delta = h / tau``:
+**A linear system driven by time.** In canonical time ``s = t / tau``, with the error
+``e = y - g`` and the scaled velocity ``u = tau * yd``, eq. (1) is the linear system
 
-.. math::
+.. math:: \\frac{d}{ds} \\begin{pmatrix} e \\\\ u \\end{pmatrix} = A
+   \\begin{pmatrix} e \\\\ u \\end{pmatrix} + B f(s), \\qquad
+   A = \\begin{pmatrix} 0 & 1 \\\\ -\\alpha_z \\beta_z & -\\alpha_z \\end{pmatrix}, \\quad
+   B = \\begin{pmatrix} 0 \\\\ 1 \\end{pmatrix}
 
-    u_{k+1} = u_k + \\delta \\left(\\alpha_z (\\beta_z (g - y_k) - u_k) + f_k\\right), \\qquad
-    y_{k+1} = y_k + \\delta\\, u_{k+1}
+whose forcing depends on time only. Between two samples ``s_k`` and ``s_{k+1} = s_k + delta``
+the forcing is taken linear (first-order hold), and the system is then solved exactly:
 
-**A target consistent with the integrator.** Learning inverts exactly this recurrence: from the
-demonstration samples ``y_k`` the velocities are backward differences
-``u_k = (y_k - y_{k-1}) / delta`` (``u_0`` the first forward difference, the starting velocity
-of the reproduction) and the target is
+.. math:: z_{k+1} = \\Phi z_k + \\Gamma_0 f_k + \\Gamma_1 f_{k+1}, \\qquad
+   \\exp\\begin{pmatrix} A\\delta & B\\delta & 0 \\\\ 0 & 0 & 1 \\\\ 0 & 0 & 0 \\end{pmatrix}
+   = \\begin{pmatrix} \\Phi & E_1 & E_2 \\\\ 0 & 1 & 1 \\\\ 0 & 0 & 1 \\end{pmatrix},
+   \\quad \\Gamma_0 = E_1 - E_2, \\; \\Gamma_1 = E_2  \\qquad (1a)
 
-.. math:: f_k = \\frac{u_{k+1} - u_k}{\\delta} - \\alpha_z (\\beta_z (g - y_k) - u_k),
-   \\qquad k = 0, \\dots, P-2.
+(Van Loan's block exponential). No step is too large: the recurrence is the exact flow of a
+stable system, and a model reproduces the same curve on any grid, up to how well a
+piecewise-linear forcing approximates the smooth one between samples (O(delta^2)).
 
-Driven by these ``f_k``, the integrator returns every demonstration sample to rounding error, so
-what remains of the reproduction error is the kernels' approximation of ``f``: there is no floor
-from a mismatch between numerical differentiation and Euler integration.
+**A target in continuous time.** Learning inverts eq. (1) on a curve rather than on a
+recurrence: the demonstration is interpolated by a cubic spline ``y(t)`` through its samples
+(any spacing), and the target is
 
-**Reproduction as a linear filter.** With ``e = y - g`` the recurrence is the second-order
-linear filter
+.. math:: f(t) = \\ddot y(t) - \\alpha_z (\\beta_z (g - y(t)) - \\dot y(t)) \\qquad (1b)
 
-.. math:: e_{k+1} = A_1 e_k + A_2 e_{k-1} + \\delta^2 f_k, \\quad
-   A_1 = 2 - \\alpha_z \\delta - \\alpha_z \\beta_z \\delta^2, \\quad A_2 = \\alpha_z \\delta - 1
+evaluated exactly from the spline's derivatives. Driven by ``f(t)`` the continuous system
+returns the spline, so what remains of the reproduction error is the kernels' approximation
+of ``f`` and not a property of a step.
 
-driven by a forcing term that depends on time only, which :func:`scipy.signal.lfilter` runs at
-C speed. :class:`Integrator` keeps the same scheme step by step for online coupling.
+**Reproduction on a uniform grid as a linear filter.** With a constant step, (1a) has constant
+coefficients; each output (position or velocity) is then a second-order filter of ``f`` that
+:func:`scipy.signal.lfilter` runs at C speed, its initial state carrying the start. A grid of
+any other spacing runs (1a) step by step with each step's own matrices. :class:`Integrator`
+runs (1a) step by step for online coupling.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.linalg import expm
 from scipy.signal import lfilter
+
+#: Relative spread of the steps below which a grid counts as uniform (the filter path).
+UNIFORM_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -52,7 +63,7 @@ class Gains:
 
 @dataclass(frozen=True)
 class Trajectory:
-    """Positions and their time derivatives at uniformly spaced times.
+    """Positions and their time derivatives at the requested times.
 
     Attributes
     ----------
@@ -67,84 +78,93 @@ class Trajectory:
     ydd: np.ndarray
 
 
-def target_forcing(y: np.ndarray, dt: float, goal: np.ndarray, gains: Gains) -> np.ndarray:
-    """Forcing term that makes the Euler recurrence reproduce ``y`` exactly.
+def discretise(delta, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The exact first-order-hold recurrence (1a) for canonical steps ``delta``.
 
     Parameters
     ----------
-    y : ndarray, shape (n_samples, n_dims)
-        Demonstration at uniform step ``dt``.
-    dt : float
-    goal : ndarray, shape (n_dims,)
+    delta : float or ndarray, shape (n_steps,)
+        Canonical steps ``h / tau``, > 0.
     gains : Gains
 
     Returns
     -------
-    f : ndarray, shape (n_samples - 1, n_dims)
-        Target at samples ``0 .. n_samples-2`` (the last sample needs no forcing).
+    phi : ndarray, shape (..., 2, 2)
+    gamma0, gamma1 : ndarray, shape (..., 2)
+        ``z_{k+1} = phi z_k + gamma0 f_k + gamma1 f_{k+1}`` for ``z = (e, u)``.
     """
-    u = np.empty_like(y)
-    u[1:] = (y[1:] - y[:-1]) / dt
-    u[0] = u[1]
-    return (u[1:] - u[:-1]) / dt - gains.alpha_z * (gains.beta_z * (goal - y[:-1]) - u[:-1])
+    delta = np.asarray(delta, dtype=float)
+    m = np.zeros((*delta.shape, 4, 4))
+    m[..., 0, 1] = delta
+    m[..., 1, 0] = -gains.alpha_z * gains.beta_z * delta
+    m[..., 1, 1] = -gains.alpha_z * delta
+    m[..., 1, 2] = delta
+    m[..., 2, 3] = 1.0
+    e = expm(m)
+    return e[..., :2, :2], e[..., :2, 2] - e[..., :2, 3], e[..., :2, 3]
 
 
-def initial_velocity(y: np.ndarray, dt: float) -> np.ndarray:
-    """The reproduction's starting velocity: the demonstration's first difference, (n_dims,)."""
-    return (y[1] - y[0]) / dt
+def target_forcing(
+    t: np.ndarray, y: np.ndarray, goal: np.ndarray, gains: Gains, at: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The continuous target (1b) at times ``at``, and its starting velocity.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_samples,)
+        Strictly increasing times, any spacing.
+    y : ndarray, shape (n_samples, n_dims)
+    goal : ndarray, shape (n_dims,)
+    gains : Gains
+    at : ndarray, shape (n_at,), optional
+        Where to evaluate the target, within ``[t[0], t[-1]]``; default ``t``.
+
+    Returns
+    -------
+    f : ndarray, shape (n_at, n_dims)
+        Eq. (1b) at ``at`` (``tau = 1``).
+    yd0 : ndarray, shape (n_dims,)
+        The spline's velocity at ``t[0]``.
+    """
+    spline = CubicSpline(t, y, axis=0)
+    at = t if at is None else at
+    ys, yd, ydd = spline(at), spline(at, 1), spline(at, 2)
+    return ydd - gains.alpha_z * (gains.beta_z * (goal - ys) - yd), spline(t[0], 1)
 
 
-def check_step(delta: float, gains: Gains) -> None:
-    """Refuse a canonical step for which the Euler recurrence is unstable."""
-    a1, a2 = filter_coefficients(delta, gains)
-    # roots of z^2 - a1 z - a2: complex pair of modulus sqrt(-a2), or two real roots
-    disc = a1 * a1 + 4.0 * a2
-    if disc < 0:
-        radius = math.sqrt(-a2)
-    else:
-        radius = (abs(a1) + math.sqrt(disc)) / 2.0
-    if radius >= 1.0:
-        raise ValueError(
-            f"the time step is too large for alpha_z={gains.alpha_z}, beta_z={gains.beta_z}: "
-            f"Euler integration with a canonical step of {delta:g} s is unstable "
-            f"(spectral radius {radius:.3f}); use a smaller step or a larger tau"
-        )
+def is_uniform(t: np.ndarray) -> bool:
+    """Whether the steps of ``t`` (n,) agree to :data:`UNIFORM_RTOL`."""
+    steps = np.diff(t)
+    return bool(np.ptp(steps) <= UNIFORM_RTOL * abs(steps.mean())) if steps.size else True
 
 
-def filter_coefficients(delta: float, gains: Gains) -> tuple[float, float]:
-    """``A1, A2`` of the recurrence :math:`e_{k+1} = A_1 e_k + A_2 e_{k-1} + \\delta^2 f_k`."""
-    az, bz = gains.alpha_z, gains.beta_z
-    return 2.0 - az * delta - az * bz * delta * delta, az * delta - 1.0
-
-
-def check_sampling(dt: float, gains: Gains) -> None:
-    """Refuse a demonstration sampled too coarsely for Euler integration at its own step."""
-    try:
-        check_step(dt, gains)
-    except ValueError:
-        raise ValueError(
-            f"the demonstration is sampled too coarsely ({dt:g} s between samples) for Euler "
-            f"integration with alpha_z={gains.alpha_z}: resample it more finely"
-        ) from None
+def refine(t: np.ndarray, m: int) -> np.ndarray:
+    """``t`` (n,) with every step cut into ``m`` equal substeps, shape ((n - 1) m + 1,)."""
+    if m == 1:
+        return t
+    if is_uniform(t):
+        return np.linspace(t[0], t[-1], (t.shape[0] - 1) * m + 1)
+    sub = t[:-1, None] + np.diff(t)[:, None] * (np.arange(m) / m)
+    return np.append(sub.ravel(), t[-1])
 
 
 def integrate(
+    t: np.ndarray,
     f: np.ndarray,
-    h: float,
     tau: float,
     y0: np.ndarray,
     yd0: np.ndarray,
     goal: np.ndarray,
     gains: Gains,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Run the Euler recurrence of eq. (1) for a forcing term known in advance.
+    """Solve eq. (1) exactly for a forcing term held linear between the samples, eq. (1a).
 
     Parameters
     ----------
+    t : ndarray, shape (n_samples,)
+        Strictly increasing times in seconds, any spacing; the movement starts at ``t[0]``.
     f : ndarray, shape (n_samples, n_dims)
-        Forcing term at each sample time (the last row only enters the last acceleration).
-    h : float
-        Time step in seconds.
+        Forcing term at each time.
     tau : float
         Temporal scaling.
     y0, yd0, goal : ndarray, shape (n_dims,)
@@ -155,55 +175,100 @@ def integrate(
     -------
     y, yd, ydd : ndarray, shape (n_samples, n_dims)
     """
-    delta = h / tau
-    check_step(delta, gains)
-    a1, a2 = filter_coefficients(delta, gains)
-    e0 = y0 - goal
-    u0 = tau * yd0
-    e_prev = e0 - delta * u0
-    n = f.shape[0]
-    e = np.empty_like(f)
-    e[0] = e0
-    if n > 1:
-        zi = np.array([a1 * e0 + a2 * e_prev, a2 * e0])
-        e[1:], _ = lfilter([delta * delta], [1.0, -a1, -a2], f[:-1], axis=0, zi=zi)
-    u = np.empty_like(f)
-    u[0] = u0
-    u[1:] = (e[1:] - e[:-1]) / delta
+    z = np.empty((f.shape[0], 2, f.shape[1]))
+    z[0, 0], z[0, 1] = y0 - goal, tau * yd0
+    if f.shape[0] > 1:
+        if is_uniform(t):
+            _run_filter(z, f, (t[-1] - t[0]) / (t.shape[0] - 1) / tau, gains)
+        else:
+            phi, g0, g1 = discretise(np.diff(t) / tau, gains)
+            for k in range(f.shape[0] - 1):
+                z[k + 1] = phi[k] @ z[k] + np.outer(g0[k], f[k]) + np.outer(g1[k], f[k + 1])
+    e, u = z[:, 0], z[:, 1]
     udot = gains.alpha_z * (-gains.beta_z * e - u) + f
     return e + goal, u / tau, udot / tau**2
 
 
-class Integrator:
-    """Step-by-step Euler integration of eq. (1), for online coupling terms.
+def _run_filter(z: np.ndarray, f: np.ndarray, delta: float, gains: Gains) -> None:
+    """Fill ``z[1:]`` (n, 2, n_dims) from ``z[0]`` under ``f`` (n, n_dims): (1a) as a filter.
 
-    Same scheme as :func:`integrate`; at each step the caller may add a coupling term to the
-    acceleration (obstacle avoidance, force feedback, a perturbation).
+    With ``w_k = z_k - Gamma_1 f_k`` the recurrence is ``w_{k+1} = Phi w_k + H f_k``,
+    ``H = Phi Gamma_1 + Gamma_0``, and each output ``c z_k = c w_k + (c Gamma_1) f_k`` is the
+    filter ``(D + (n_1 z + n_0) / (z^2 - a_1 z - a_2))`` of ``f``; the free response of
+    ``w_0`` enters through the filter's initial state.
+    """
+    phi, g0, g1 = discretise(delta, gains)
+    h = phi @ g1 + g0
+    a1, a2 = np.trace(phi), -np.linalg.det(phi)
+    adj0 = np.array([[-phi[1, 1], phi[0, 1]], [phi[1, 0], -phi[0, 0]]])
+    w0 = z[0] - np.outer(g1, f[0])  # (2, n_dims)
+    w1 = phi @ w0
+    den = [1.0, -a1, -a2]
+    for row in (0, 1):
+        d, n1, n0 = g1[row], h[row], (adj0 @ h)[row]
+        num = [d, n1 - a1 * d, n0 - a2 * d]
+        zi = np.array([w0[row], w1[row] - a1 * w0[row]])
+        z[:, row], _ = lfilter(num, den, f, axis=0, zi=zi)
+
+
+class Integrator:
+    """Step-by-step exact integration of eq. (1), eq. (1a), for online coupling terms.
+
+    The same scheme as :func:`integrate`: over each step the forcing runs linearly from its
+    value at the start (the previous step's ``f``) to the ``f`` given for the end; a coupling
+    term (obstacle avoidance, force feedback, a perturbation) is held constant over the step.
+    The step's matrices are computed once per distinct step length.
 
     Parameters
     ----------
     y0, yd0, goal : ndarray, shape (n_dims,)
     gains : Gains
     tau : float
+    f0 : ndarray, shape (n_dims,), optional
+        Forcing term at the start (zero by default).
     """
 
-    def __init__(self, y0, yd0, goal, gains: Gains, tau: float = 1.0):
-        self.y = np.array(y0, dtype=float)
-        self.u = tau * np.array(yd0, dtype=float)
+    def __init__(self, y0, yd0, goal, gains: Gains, tau: float = 1.0, f0=None):
+        y0 = np.asarray(y0, dtype=float)
         self.goal = np.array(goal, dtype=float)
         self.gains = gains
         self.tau = tau
+        # rows: e, u, f at the start of the step, f at its end (written by step)
+        self._state = np.zeros((4, y0.shape[0]))
+        self._state[0] = y0 - self.goal
+        self._state[1] = tau * np.asarray(yd0, dtype=float)
+        if f0 is not None:
+            self._state[2] = f0
+        self._h = None
+        self._step_matrix = np.zeros((2, 4))
+
+    @property
+    def y(self) -> np.ndarray:
+        """Current position, shape (n_dims,)."""
+        return self._state[0] + self.goal
 
     @property
     def yd(self) -> np.ndarray:
         """Current velocity (real time), shape (n_dims,)."""
-        return self.u / self.tau
+        return self._state[1] / self.tau
 
     def step(self, f: np.ndarray, h: float, coupling: np.ndarray | float = 0.0) -> np.ndarray:
-        """Advance by ``h`` seconds under forcing ``f`` (n_dims,); return the new position."""
-        delta = h / self.tau
-        g = self.gains
-        udot = g.alpha_z * (g.beta_z * (self.goal - self.y) - self.u) + f + coupling
-        self.u = self.u + delta * udot
-        self.y = self.y + delta * self.u
-        return self.y.copy()
+        """Advance by ``h`` seconds, the forcing reaching ``f`` (n_dims,) at the step's end.
+
+        Returns
+        -------
+        ndarray, shape (n_dims,)
+            The new position.
+        """
+        state = self._state
+        if h != self._h:
+            phi, g0, g1 = discretise(h / self.tau, self.gains)
+            self._step_matrix = np.hstack([phi, g0[:, None], g1[:, None]])
+            self._gamma = (g0 + g1)[:, None]
+            self._h = h
+        state[3] = f
+        state[:2] = self._step_matrix @ state
+        if np.any(coupling):
+            state[:2] += self._gamma * coupling
+        state[2] = f
+        return state[0] + self.goal

@@ -17,9 +17,10 @@ T, Y = smooth_curve(n_samples=21)
         (T[:2], Y[:2], "at least 3 samples"),
         (T[::-1], Y, "strictly increasing"),
         (np.r_[T[:5], T[4], T[6:]], Y, r"t\[4\]=.* is followed by t\[5\]"),
-        (T**2, Y, "uniformly sampled"),
         (T, Y[:-1], "disagree on the number of samples"),
-        (np.linspace(0, 2, 21), Y, "sampled too coarsely"),
+        ([T, T], [Y], "a list of as many position arrays"),
+        ([T, T], [Y, Y[:, :1]], "demonstration 1 has 1 dimensions"),
+        ([T, T[::-1]], [Y, Y], "demonstration 1: t must be strictly increasing"),
         (T, Y[:, :, None], "must have shape"),
         (T[:, None], Y, "one-dimensional"),
         ("0 1 2", Y, "array of times"),
@@ -51,6 +52,8 @@ def test_bad_hyper_parameters_are_named_at_fit(kwargs, message):
 def test_classic_dmp_checks_too():
     with pytest.raises(ValueError, match="n_kernels must be at least 2"):
         dmpplus.ClassicDMP(n_kernels=0).fit(T, Y)
+    with pytest.raises(ValueError, match="learns from one demonstration, got 2"):
+        dmpplus.ClassicDMP(5).fit([T, T], [Y, Y])
 
 
 @pytest.mark.parametrize(
@@ -59,7 +62,7 @@ def test_classic_dmp_checks_too():
         ({"tau": 0}, "tau must be a finite number > 0"),
         ({"goal": [1, 2, 3]}, r"goal must have shape \(2,\)"),
         ({"y0": [np.nan, 0]}, r"y0 must be finite: y0\[0\] is nan"),
-        ({"t": [0, 1, 1.5]}, "uniformly sampled"),
+        ({"t": [0, 1, 0.5]}, "strictly increasing"),
     ],
 )
 def test_bad_rollout_arguments_are_named(kwargs, message):

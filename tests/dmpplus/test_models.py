@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from scipy.interpolate import CubicSpline
 
 import dmpplus
 from dmpplus.kernels import EPSILON
@@ -41,16 +42,77 @@ def test_dmp_plus_beats_the_classic_dmp_with_twice_the_kernels(curve):
     assert plus < classic
 
 
-def test_linear_phase_model_converges_to_goal_after_T(curve):
-    t, y = curve
-    m = dmpplus.DMPPlus(10).fit(t, y)
-    t_long = np.arange(0, 4.0, m.dt_)
+@pytest.mark.parametrize("decay", ["linear", "exponential"])
+def test_after_the_end_the_model_stops_on_its_goal_without_a_jolt(curve, decay):
+    """Eq. (2a): a quintic stop, then no forcing at all; the acceleration has no step."""
+    t, y = curve  # ends while moving
+    m = dmpplus.DMPPlus(10, decay=decay).fit(t, y)
+    t_long = np.arange(0, 4.0, m.dt_ / 4)
     sim = m.simulate(t=t_long)
-    x = m.phase_system.analytical_solution(t_long - t_long[0])
-    gone = x < -m.radii_.max()  # every kernel truncated away
+    stop = m.stop(m.y0_, m.goal_)
+    x = m._phase(t_long, 1.0)
+    gone = t_long > m.duration_ + stop.length + 1e-9
     np.testing.assert_array_equal(m.forcing_term(x[gone], m.y0_, m.goal_), 0.0)
     np.testing.assert_allclose(sim.y[-1], m.goal_, atol=1e-6)
     np.testing.assert_allclose(sim.yd[-1], 0.0, atol=1e-5)
+    during = t_long <= m.duration_
+    # less than half the overshoot of eq. (1) left to itself, |v| / (e omega)
+    speed = np.linalg.norm(sim.yd[during][-1])
+    free_overshoot = speed / (np.e * np.sqrt(m.gains.alpha_z * m.gains.beta_z))
+    assert np.linalg.norm(sim.y[~during] - m.goal_, axis=1).max() < free_overshoot / 2
+    acc = np.linalg.norm(sim.ydd, axis=1)
+    gentle = max(acc[during].max(), m.gains.alpha_z * speed)  # see dmpplus.stop
+    assert acc[~during].max() <= 3.0 * gentle * (1 + 1e-6)
+    # no step: across the end, the acceleration's change per sample halves with the step
+    # (a step would not shrink)
+    finer = m.simulate(t=np.arange(0, 4.0, m.dt_ / 8)).ydd
+    k = int(np.argmax(~during))
+    jump = np.abs(np.diff(sim.ydd[k - 2 : k + 2], axis=0)).max()
+    jump_finer = np.abs(np.diff(finer[2 * k - 4 : 2 * k + 4], axis=0)).max()
+    assert jump_finer < 0.6 * jump
+
+
+def test_a_model_is_a_curve_in_time(curve):
+    """Rollouts on grids 4x finer, 0.85x and uneven sample one curve, to a small fraction of
+    the model's own error."""
+    t, y = curve
+    m = dmpplus.DMPPlus(20).fit(t, y)
+    reference = m.rollout(t=t)
+    error = np.sqrt(dmpplus.mse(y, reference))
+    fine = m.rollout(t=np.linspace(0, 1, 4 * 200 + 1))[::4]
+    np.testing.assert_allclose(fine, reference, atol=0.1 * error)
+    coarse_t = np.arange(0, 1 + 1e-12, 0.85 * m.dt_)
+    spline = CubicSpline(t, reference, axis=0)
+    np.testing.assert_allclose(m.rollout(t=coarse_t), spline(coarse_t), atol=0.05 * error)
+
+
+def test_uneven_timestamps_are_a_curve_too(curve):
+    """A recording at 50 Hz with jitter learns the model its even twin learns."""
+    t, y = curve
+    rng = np.random.default_rng(1)
+    t50 = np.arange(51) * 0.02
+    jitter = t50 + np.r_[0, rng.uniform(-0.004, 0.004, 49), 0]
+    spline = CubicSpline(t, y, axis=0)
+    even = dmpplus.DMPPlus(10).fit(t50, spline(t50))
+    uneven = dmpplus.DMPPlus(10).fit(jitter, spline(jitter))
+    assert (
+        dmpplus.mse(spline(jitter), uneven.rollout(t=jitter))
+        < 2 * dmpplus.mse(spline(t50), even.rollout(t=t50)) + 1e-12
+    )
+    np.testing.assert_allclose(uneven.rollout(), even.rollout(), atol=2e-3 * np.ptp(y))
+
+
+def test_several_demonstrations_of_different_lengths_make_one_model(curve):
+    t, y = curve
+    demos_t = [t, np.linspace(0, 1.5, 151), np.linspace(0, 0.8, 61)]
+    spline = CubicSpline(t, y, axis=0)
+    demos_y = [spline(dt / dt[-1]) for dt in demos_t]  # one shape at three speeds
+    m = dmpplus.DMPPlus(15).fit(demos_t, demos_y)
+    assert m.duration_ == pytest.approx(np.mean([d[-1] for d in demos_t]))
+    for dt, dy in zip(demos_t, demos_y, strict=True):
+        rep = m.rollout(t=dt, tau=dt[-1] / m.duration_)
+        single = dmpplus.DMPPlus(15).fit(dt, dy).rollout(t=dt)
+        assert dmpplus.mse(dy, rep) < 5 * dmpplus.mse(dy, single) + 1e-10
 
 
 def test_exponential_model_forcing_vanishes_too(curve):
@@ -162,7 +224,7 @@ def test_step_by_step_integrator_matches_rollout(curve):
     m = dmpplus.DMPPlus(10).fit(t, y)
     stepper, forcing = m.integrator()
     ys = [m.y0_]
-    for k in range(t.size - 1):
+    for k in range(1, t.size):
         ys.append(stepper.step(forcing(t[k]), m.dt_))
     np.testing.assert_allclose(ys, m.rollout(), atol=1e-10)
 
