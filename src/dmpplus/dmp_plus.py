@@ -31,7 +31,8 @@ class DMPPlus(MovementPrimitive):
     decay : {"linear", "exponential"}
         The canonical system: ``"linear"``, eq. (6), the paper's contribution, with kernels
         laid out by eq. (8); or ``"exponential"``, eq. (4), the earlier DMP+, with kernels
-        evenly spaced in time (see :func:`dmpplus.kernels.exponential_layout`).
+        that have the same support in time as the linear layout's (eq. 8' of
+        :func:`dmpplus.kernels.exponential_layout`).
     p, q : float
         Kernel width and truncation of eq. (8), ``0 < p < q``: a kernel's standard deviation is
         a ``p``-th of the spacing and it is truncated at ``q`` standard deviations.
@@ -41,11 +42,9 @@ class DMPPlus(MovementPrimitive):
         Gain of eq. (1), ``alpha_z / 4`` by default (critical damping).
     alpha_x : float, optional
         Exponential decay only: the phase at the end of the demonstration is
-        ``exp(-alpha_x)``. Default ``min(ln 100, p (N-1) / (2 q))``: the phase falls to 0.01
-        at the end, unless that would leave the last kernel's support reaching zero phase
-        (``alpha_x >= p (N-1) / q``), when the forcing term would never vanish; the cap keeps
-        the last kernel's support above half its centre, so that the system still reaches its
-        goal with no forcing, as the linear decay does.
+        ``exp(-alpha_x)``; ``ln 100`` by default (0.01 at the end). Any value works: after the
+        end the forcing is a stop (:mod:`dmpplus.stop`), so no kernel needs to switch off
+        before it (an earlier cap, ``alpha_x <= p (N-1) / (2 q)``, ensured that).
 
     Attributes
     ----------
@@ -110,9 +109,7 @@ class DMPPlus(MovementPrimitive):
     @property
     def alpha_x_(self) -> float:
         """Decay rate of the exponential phase in use (see ``alpha_x``)."""
-        if self.alpha_x is not None:
-            return float(self.alpha_x)
-        return min(math.log(100.0), self.p * (self.n_kernels - 1) / (2.0 * self.q))
+        return math.log(100.0) if self.alpha_x is None else float(self.alpha_x)
 
     @property
     def kernels_(self) -> Kernels:

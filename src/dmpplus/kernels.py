@@ -27,6 +27,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,21 +82,28 @@ def linear_layout(n_kernels: int, p: float, q: float) -> Kernels:
 
 
 def exponential_layout(n_kernels: int, p: float, q: float, alpha_x: float) -> Kernels:
-    """Kernels evenly spaced in time for the exponential phase ``x = exp(-alpha_x t / T)``.
+    """Kernels with the same support *in time* as eq. (8)'s, for ``x = exp(-alpha_x t / T)``.
 
-    The centres are the phases at the times ``(i-1)/(N-1) T``,
-    ``c_i = exp(-alpha_x (i-1)/(N-1))``. Each kernel is given the width, in phase, that the
-    kernels of eq. (8) have in time: a time standard deviation of ``T / (p (N-1))`` maps through
-    the phase's rate ``|dx/dt| = alpha_x x / T`` at the centre to
+    Kernel ``i`` of the linear layout covers the times ``t_i +- q s`` with
+    ``t_i = (i-1)/(N-1) T`` and ``s = T / (p (N-1))``. Through the exponential phase those
+    times are the phases ``exp(-alpha_x t_i / T) e^{-+a}``, ``a = alpha_x q / (p (N-1))``: an
+    interval that is not symmetric about the phase at ``t_i``. The kernel is centred on its
+    middle and truncated at its ends,
 
-    .. math:: \\sigma_i = \\frac{\\alpha_x c_i}{p (N-1)}, \\quad h_i = \\sigma_i^{-2},
-              \\quad \\theta_i = q \\sigma_i
+    .. math:: c_i = \\cosh(a)\\, e^{-\\alpha_x (i-1)/(N-1)}, \\quad
+              \\theta_i = c_i \\tanh(a), \\quad \\sigma_i = \\theta_i / q, \\quad
+              h_i = \\sigma_i^{-2}   \\qquad (8')
 
-    so that every kernel covers the same stretch of the movement, as in the linear case.
+    so that it is switched on and off at the same moments as its linear counterpart and is
+    ``q`` standard deviations wide, as there. (An earlier rule, ``c_i`` at the phase of ``t_i``
+    and ``sigma_i = alpha_x c_i / (p (N-1))``, the linear width mapped through the phase's
+    rate at the centre, made every kernel about 6 % wider in time and shifted it later; DMP+
+    exponential was then 1.6x less accurate than linear on UJI.)
     """
-    centers = np.exp(-alpha_x * np.linspace(0.0, 1.0, n_kernels))
-    sigma = alpha_x * centers / (p * (n_kernels - 1))
-    return Kernels(centers, sigma**-2.0, q * sigma)
+    a = alpha_x * q / (p * (n_kernels - 1))
+    centers = math.cosh(a) * np.exp(-alpha_x * np.linspace(0.0, 1.0, n_kernels))
+    radii = centers * math.tanh(a)
+    return Kernels(centers, (radii / q) ** -2.0, radii)
 
 
 def _supports(ascending: np.ndarray, kernels: Kernels) -> tuple[np.ndarray, np.ndarray]:

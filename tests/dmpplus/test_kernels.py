@@ -37,14 +37,18 @@ def test_linear_layout_is_eq_8():
     np.testing.assert_allclose(k.radii, 3.0 / 8.0)
 
 
-def test_exponential_layout_is_even_in_time():
-    alpha = 3.0
-    k = exponential_layout(6, p=2.0, q=3.0, alpha_x=alpha)
-    times = -np.log(k.centers) / alpha
-    np.testing.assert_allclose(np.diff(times), 0.2)
-    # the time-width of every kernel is the same as in the linear layout
-    sigma_t = (1 / np.sqrt(k.widths)) / (alpha * k.centers)
-    np.testing.assert_allclose(sigma_t, 1 / (2.0 * 5))
+@given(st.integers(3, 60), st.floats(0.5, 6.0), st.floats(1.0, 3.0))
+def test_exponential_layout_has_the_linear_supports_in_time(n, alpha, p):
+    """Eq. (8'): each kernel switches on and off when its linear counterpart does."""
+    q = p + 1.0
+    k = exponential_layout(n, p=p, q=q, alpha_x=alpha)
+    lin = linear_layout(n, p=p, q=q)
+    time = lambda x: -np.log(x) / alpha  # noqa: E731 -- the phase's inverse, T = 1
+    on, off = time(k.centers + k.radii), time(k.centers - k.radii)
+    times = lin.centers  # the linear layout spaces its kernels by (i-1)/(N-1) in time too
+    np.testing.assert_allclose(on, times - lin.radii, atol=1e-9)
+    np.testing.assert_allclose(off, times + lin.radii, atol=1e-9)
+    np.testing.assert_allclose(k.radii * np.sqrt(k.widths), q)  # q standard deviations
 
 
 def test_truncation_switches_kernels_off_beyond_theta():
