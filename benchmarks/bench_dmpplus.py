@@ -10,7 +10,22 @@ Prints, all measured in this one run on the same trajectories:
 2. rollout throughput on a long trajectory, in sample-dimensions per second (target >= 5e6);
 3. fit time for 100k samples at N = 10 and N = 1000 (target: within 3x, learning is O(samples));
 4. reproduction MSE beside each peer on the same curve and on UJI characters, and how the MSE of
-   each formulation falls as N grows.
+   each formulation falls as N grows;
+5. the step-by-step API (``integrator()`` / ``step`` with its forcing), 7-D, N = 50: median
+   microseconds per step beside movement_primitives' ``DMP.step`` (target <= 10 us);
+6. a model is a curve in time: median MSE of rollouts at dt/4 and 0.85 dt (against the
+   demonstration's cubic spline on that grid) over the MSE at the training step, N = 10 and 50
+   (target <= 1.2), beside movement_primitives rolled out at the same steps;
+7. nothing after the end: characters cut at 80 % of their duration (so they end moving),
+   largest distance from the goal after T over the extent and largest acceleration after T over
+   the largest before it, medians (targets <= 0.05 and <= 4);
+8. several demonstrations: six demonstrations of a character (six writers) predict a seventh
+   (its own start, goal and duration) against one demonstration, median MSE (target: lower);
+9. DMP+ exponential against linear (the layout of eq. 8'), median MSE ratio.
+
+Sections 6-9 print two figures: UJI writers 1-8 (the set every constant was tuned on) and
+writers 9-11 (held apart, never tuned on). Timings on a shared machine are noisy: compare the
+columns of one run, not runs.
 """
 
 from __future__ import annotations
@@ -123,6 +138,165 @@ def accuracy_beside_peers() -> None:
     print(table(rows, ("N", "DMP+ linear", "DMP+ exponential", "original DMP")))
 
 
+#: UJI writers whose characters tuned the constants; the others are held apart.
+TUNING_WRITERS = range(1, 9)
+
+
+def uji_sets(every: int = 1) -> dict:
+    """The single-stroke UJI characters split into the tuning and the held-apart writers."""
+    from apprentice.experiments.uji import single_stroke_demos
+
+    demos = single_stroke_demos()
+    return {
+        "writers 1-8 (tuning)": [d for d in demos if d.writer in TUNING_WRITERS][::every],
+        "writers 9-11 (held apart)": [d for d in demos if d.writer not in TUNING_WRITERS][::every],
+    }
+
+
+def step_speed(repeats: int) -> None:
+    t = np.linspace(0.0, 2.0, 401)
+    y = np.column_stack([np.sin((j + 1) * t) + 0.1 * j for j in range(7)])
+    model = dmpplus.DMPPlus(50).fit(t, y)
+    h, n = 0.001, 500
+
+    def ours() -> None:
+        stepper, forcing = model.integrator()
+        for k in range(1, n + 1):
+            stepper.step(forcing(k * h), h)
+
+    rows = [("dmpplus integrator().step + forcing", median_seconds(ours, repeats) / n)]
+    if available_peers().get("movement_primitives"):
+        from movement_primitives.dmp import DMP
+
+        peer = DMP(n_dims=7, execution_time=2.0, dt=h, n_weights_per_dim=50)
+        peer.imitate(t, y)
+
+        def theirs() -> None:
+            peer.reset()
+            yk, ydk = peer.start_y.copy(), peer.start_yd.copy()
+            for _ in range(n):
+                yk, ydk = peer.step(yk, ydk)
+
+        rows.append(("movement_primitives DMP.step", median_seconds(theirs, repeats) / n))
+    print("5. one step of the step-by-step API, 7-D, N = 50, 1 kHz (median of loops of 500)")
+    print(table([(name, f"{sec * 1e6:.1f}") for name, sec in rows], ("API", "us per step")))
+    print("   target: <= 10 us per step\n")
+
+
+def _spline_mse(model, d, fraction: float, rollout) -> float:
+    from scipy.interpolate import CubicSpline
+
+    step = (d.t[-1] - d.t[0]) / (len(d.t) - 1) * fraction
+    grid = np.arange(0.0, d.t[-1] - d.t[0] + 1e-9 * step, step)
+    return dmpplus.mse(CubicSpline(d.t - d.t[0], d.y, axis=0)(grid), rollout(model, grid))
+
+
+def step_invariance() -> None:
+    def ours(m, grid):
+        return m.rollout(t=grid)
+
+    def peer(m, grid):
+        m.dmp_.dt_ = float(grid[1] - grid[0])
+        times, yy = m.dmp_.open_loop(run_t=float(grid[-1]))
+        return np.column_stack([np.interp(grid, times, yy[:, j]) for j in range(yy.shape[1])])
+
+    makers = {"DMP+ linear": (lambda n: dmpplus.DMPPlus(n), ours)}
+    if available_peers().get("movement_primitives"):
+        makers["movement_primitives"] = (lambda n: make_peer("movement_primitives", n), peer)
+    rows = []
+    for name, demos in uji_sets(every=4).items():
+        for n in (10, 50):
+            for label, (make, roll) in makers.items():
+                ratios = {f: [] for f in (0.25, 0.85)}
+                for d in demos:
+                    m = make(n).fit(d.t, d.y)
+                    base = _spline_mse(m, d, 1.0, roll)
+                    for f in ratios:
+                        ratios[f].append(_spline_mse(m, d, f, roll) / base)
+                rows.append((name, n, label, *(f"{np.median(v):.2f}" for v in ratios.values())))
+    print("6. the same curve at any step: median MSE(step) / MSE(training step) on UJI")
+    print(table(rows, ("characters", "N", "formulation", "dt / 4", "0.85 dt")))
+    print("   target: <= 1.2 at both steps, N = 10 and 50 (held-apart writers)\n")
+
+
+def end_behaviour() -> None:
+    rows = []
+    for name, demos in uji_sets(every=2).items():
+        for n in (10, 20, 50):
+            distance, acceleration = [], []
+            for d in demos:
+                k = int(0.8 * len(d.t))
+                t, y = d.t[:k] - d.t[0], d.y[:k]
+                if np.linalg.norm(y[-1] - y[-2]) == 0:
+                    continue  # at rest at the cut
+                m = dmpplus.DMPPlus(n).fit(t, y)
+                grid = np.linspace(0.0, 3 * t[-1], 12 * (k - 1) + 1)
+                sim = m.simulate(t=grid)
+                after = grid > t[-1]
+                distance.append(
+                    np.linalg.norm(sim.y[after] - m.goal_, axis=1).max() / np.ptp(y, axis=0).max()
+                )
+                acc = np.linalg.norm(sim.ydd, axis=1)
+                acceleration.append(acc[after].max() / acc[~after].max())
+            rows.append(
+                (
+                    name,
+                    n,
+                    len(distance),
+                    f"{np.median(distance):.3f}",
+                    f"{np.median(acceleration):.2f}",
+                )
+            )
+    print("7. after the end: UJI characters cut at 80 % of their duration (medians)")
+    print(table(rows, ("characters", "N", "cut", "distance / extent", "acc after / before")))
+    print("   targets: distance <= 0.05 x extent, acceleration <= 4x\n")
+
+
+def several_demonstrations() -> None:
+    rows = []
+    for name, demos in uji_sets().items():
+        by_label: dict[str, list] = {}
+        for d in demos:
+            by_label.setdefault(d.label, []).append(d)
+        for n in (10, 20):
+            one, many = [], []
+            for group in by_label.values():
+                if len(group) < 4:
+                    continue
+                for test in group[:7]:  # each left out in turn
+                    train = [d for d in group[:7] if d is not test]
+                    grid = test.t - test.t[0]
+
+                    def predict(m, test=test, grid=grid):
+                        tau = grid[-1] / m.duration_
+                        return m.rollout(t=grid, tau=tau, y0=test.y[0], goal=test.y[-1])
+
+                    joint = dmpplus.DMPPlus(n).fit([d.t for d in train], [d.y for d in train])
+                    many.append(dmpplus.mse(test.y, predict(joint)))
+                    singles = [dmpplus.DMPPlus(n).fit(d.t, d.y) for d in train]
+                    one.append(np.median([dmpplus.mse(test.y, predict(m)) for m in singles]))
+            rows.append((name, n, len(many), f"{np.median(one):.3e}", f"{np.median(many):.3e}"))
+    print("8. predicting a left-out demonstration of a character from the others of its label")
+    print("   (6 others among writers 1-8, 5 among writers 9-11; median MSE, m^2)")
+    print(table(rows, ("characters", "N", "cases", "from one (median)", "from all others")))
+    print("   target: from all others < from one\n")
+
+
+def exponential_against_linear() -> None:
+    rows = []
+    for name, demos in uji_sets(every=3).items():
+        for n in (10, 20, 50):
+            ratios = [
+                dmpplus.mse(d.y, dmpplus.DMPPlus(n, decay="exponential").fit(d.t, d.y).rollout())
+                / dmpplus.mse(d.y, dmpplus.DMPPlus(n).fit(d.t, d.y).rollout())
+                for d in demos
+            ]
+            rows.append((name, n, f"{np.median(ratios):.3f}"))
+    print("9. DMP+ exponential (eq. 8') against linear, median MSE ratio on UJI")
+    print(table(rows, ("characters", "N", "exponential / linear")))
+    print("   the paper: 'almost identical'\n")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
@@ -132,6 +306,12 @@ def main() -> None:
     rollout_throughput()
     fit_cost_against_kernels()
     accuracy_beside_peers()
+    print()
+    step_speed(repeats=20 if args.quick else 100)
+    step_invariance()
+    end_behaviour()
+    several_demonstrations()
+    exponential_against_linear()
 
 
 if __name__ == "__main__":

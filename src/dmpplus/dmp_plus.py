@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -9,7 +10,15 @@ import numpy as np
 from ._base import MovementPrimitive
 from ._validation import check_n_kernels, check_positive
 from .canonical import ExponentialPhase, LinearPhase
-from .kernels import Kernels, exponential_layout, fit_local_lines, forcing, linear_layout
+from .kernels import (
+    EPSILON,
+    TRUNCATION_SLACK,
+    Kernels,
+    exponential_layout,
+    fit_local_lines,
+    forcing,
+    linear_layout,
+)
 from .stop import Stop
 from .transformation import integrate
 
@@ -185,6 +194,50 @@ class DMPPlus(MovementPrimitive):
         return Stop.plan(
             y[-1] - goal, yd[-1], ydd[-1], float(np.linalg.norm(ydd, axis=1).max()), self.gains
         )
+
+    def _forcing_at(self, tau: float, y0: np.ndarray, goal: np.ndarray):
+        """``forcing(t)`` for real-time loops: a few microseconds a call (see ``integrator``).
+
+        The kernels active at one phase are a run of consecutive kernels wherever both ends
+        of the supports grow with the centres (every layout and surgery of this library); the
+        run is found by bisection and only its kernels are evaluated.
+        """
+        order = np.argsort(self.centers_, kind="stable")
+        c, h = self.centers_[order], self.widths_[order]
+        reach = self.radii_[order] * (1.0 + TRUNCATION_SLACK)
+        lo, hi = c - reach, c + reach
+        if np.any(np.diff(lo) < 0) or np.any(np.diff(hi) < 0):
+            return super()._forcing_at(tau, y0, goal)
+        w, b = self.weights_[order], self.biases_[order]
+        lo_list, hi_list = lo.tolist(), hi.tolist()
+        c_list, nh_list = c.tolist(), (-0.5 * h).tolist()
+        x_end, start, rate = self.end_phase_, self.phase_start_, 1.0 / (tau * self.phase_period_)
+        linear = self.decay == "linear"
+        alpha = self.alpha_x_
+        zero = np.zeros(self.n_dims_)
+        stacked: dict[tuple[int, int], np.ndarray] = {}  # [w_i..w_j; b_i..b_j] of each run
+        stop: list[Stop] = []
+        exp = math.exp
+
+        def forcing(t: float) -> np.ndarray:
+            x = start - t * rate if linear else start * math.exp(-alpha * t * rate)
+            if x < x_end:
+                if not stop:
+                    stop.append(self.stop(y0, goal))
+                past = self._time_past_end(np.array([x])) * self.phase_period_
+                return stop[0].forcing(past)[0]
+            i, j = bisect.bisect_left(hi_list, x), bisect.bisect_right(lo_list, x)
+            if i >= j:
+                return zero.copy()
+            psi = [exp(nh_list[k] * (x - c_list[k]) ** 2) for k in range(i, j)]
+            scale = 1.0 / (sum(psi) + EPSILON)
+            xs = x * scale
+            run = stacked.get((i, j))
+            if run is None:
+                run = stacked[(i, j)] = np.vstack([w[i:j], b[i:j]])
+            return np.dot([p * xs for p in psi] + [p * scale for p in psi], run)
+
+        return forcing
 
     def _time_past_end(self, x: np.ndarray) -> np.ndarray:
         """Time past the end at phases ``x`` below :attr:`end_phase_`, in units of ``tau T``."""

@@ -233,12 +233,14 @@ class Integrator:
         self.goal = np.array(goal, dtype=float)
         self.gains = gains
         self.tau = tau
-        # rows: e, u, f at the start of the step, f at its end (written by step)
+        # rows: e, u, f at the start of the step, f at its end; two buffers, swapped each step
         self._state = np.zeros((4, y0.shape[0]))
         self._state[0] = y0 - self.goal
         self._state[1] = tau * np.asarray(yd0, dtype=float)
         if f0 is not None:
             self._state[2] = f0
+        self._next = np.zeros_like(self._state)
+        self._heads = {id(b): b[:2] for b in (self._state, self._next)}  # (e, u) views
         self._h = None
         self._step_matrix = np.zeros((2, 4))
 
@@ -252,23 +254,29 @@ class Integrator:
         """Current velocity (real time), shape (n_dims,)."""
         return self._state[1] / self.tau
 
-    def step(self, f: np.ndarray, h: float, coupling: np.ndarray | float = 0.0) -> np.ndarray:
+    def step(
+        self, f: np.ndarray, h: float, coupling: np.ndarray | float | None = None
+    ) -> np.ndarray:
         """Advance by ``h`` seconds, the forcing reaching ``f`` (n_dims,) at the step's end.
+
+        ``coupling`` (n_dims,) is added to the forcing over the whole step.
 
         Returns
         -------
         ndarray, shape (n_dims,)
             The new position.
         """
-        state = self._state
         if h != self._h:
             phi, g0, g1 = discretise(h / self.tau, self.gains)
             self._step_matrix = np.hstack([phi, g0[:, None], g1[:, None]])
             self._gamma = (g0 + g1)[:, None]
             self._h = h
+        state, new = self._state, self._next
         state[3] = f
-        state[:2] = self._step_matrix @ state
-        if np.any(coupling):
-            state[:2] += self._gamma * coupling
-        state[2] = f
-        return state[0] + self.goal
+        head = self._heads[id(new)]
+        np.dot(self._step_matrix, state, out=head)
+        if coupling is not None:
+            head += self._gamma * coupling
+        new[2] = f
+        self._state, self._next = new, state
+        return new[0] + self.goal
