@@ -23,11 +23,11 @@ import tempfile
 import time
 from pathlib import Path
 
+from apprentice.app.session import Session, SessionConfig
 from apprentice.dialogue.manager import DialogueManager
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.nlu.entities import extract
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled, novel
-from apprentice.dialogue.session import Session, SessionConfig
 from apprentice.knowledge import KnowledgeBase
 from apprentice.messages import TaskParameters, Utterance, topics
 from apprentice.skills import (

@@ -5,7 +5,7 @@ import json
 import pytest
 
 import dmpplus
-from apprentice import cli
+from apprentice.app import cli
 from apprentice.experiments import peers
 
 SURGERY = hasattr(dmpplus, "join") and hasattr(dmpplus, "insert")

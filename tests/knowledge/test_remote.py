@@ -137,7 +137,7 @@ def test_remote_errors(server):
 
 @pytest.mark.slow
 def test_cli_against_the_server(server, capsys):
-    from apprentice.cli import main
+    from apprentice.app.cli import main
 
     assert main(["kb", "--endpoint", server.query_url, "set", "x", "--figurine", "bear"]) == 0
     assert main(["kb", "--endpoint", server.query_url, "tasks"]) == 0

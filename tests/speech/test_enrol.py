@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pocketsphinx import get_model_path
 
-from apprentice.speech import enrol_cli
+from apprentice.app.commands import enrol as enrol_cli
 from apprentice.speech.asr import Recogniser
 from apprentice.speech.domain import operator_sentences
 from apprentice.speech.enrol import (

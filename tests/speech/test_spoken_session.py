@@ -10,8 +10,8 @@ import io
 import numpy as np
 import pytest
 
-from apprentice.dialogue import chat
-from apprentice.dialogue.session import Session, SessionConfig
+from apprentice.app.commands import chat as chat_command
+from apprentice.app.session import Session, SessionConfig
 from apprentice.speech.chat_io import OUT_ENV, SpeechInput, SpeechOutput
 from apprentice.speech.tts import Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
@@ -92,10 +92,10 @@ def test_chat_speech_command(recordings, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr("sys.stdin", io.StringIO("".join(f"{p}\n" for p in recordings)))
     monkeypatch.setenv(OUT_ENV, str(tmp_path / "robot"))
     parser = argparse.ArgumentParser()
-    chat.add_arguments(parser)
+    chat_command.add_arguments(parser)
     args = parser.parse_args(["--speech", "--memory", "--models", str(tmp_path / "models"),
                               "--time-scale", "0"])  # fmt: skip
-    assert chat.run(args) == 0
+    assert chat_command.run(args) == 0
     out = capsys.readouterr().out
     assert "operator (heard): hello" in out
     assert_in_order(out, GLUING_STEPS)
@@ -128,17 +128,17 @@ def test_chat_takes_the_spoken_input_options_with_speech_only(tmp_path, capsys):
     from apprentice.speech.chat_io import speech_io
 
     parser = argparse.ArgumentParser()
-    chat.add_arguments(parser)
+    chat_command.add_arguments(parser)
     transform = str(tmp_path / "anna.mllr")
-    assert chat.run(parser.parse_args(["--speaker", transform, "--memory"])) == 2
+    assert chat_command.run(parser.parse_args(["--speaker", transform, "--memory"])) == 2
     assert "--speaker is an option of spoken input: add --speech" in capsys.readouterr().err
-    assert chat.run(parser.parse_args(["--microphone", "--memory"])) == 2
+    assert chat_command.run(parser.parse_args(["--microphone", "--memory"])) == 2
     assert "--microphone is an option of spoken input: add --speech" in capsys.readouterr().err
-    assert chat.run(parser.parse_args(["--speech", "--device", "2", "--memory"])) == 2
+    assert chat_command.run(parser.parse_args(["--speech", "--device", "2", "--memory"])) == 2
     assert "--device is an option of the microphone: add --microphone" in capsys.readouterr().err
-    assert chat.run(parser.parse_args(["--speech", "--barge-in", "--memory"])) == 2
+    assert chat_command.run(parser.parse_args(["--speech", "--barge-in", "--memory"])) == 2
     assert "--barge-in is an option of the microphone" in capsys.readouterr().err
-    assert chat.run(parser.parse_args(["--speech", "--echo-cancel", "--memory"])) == 2
+    assert chat_command.run(parser.parse_args(["--speech", "--echo-cancel", "--memory"])) == 2
     assert "--echo-cancel is an option of the microphone" in capsys.readouterr().err
     source, _ = speech_io(parser.parse_args(["--speech", "--speaker", transform]))
     assert source.pipeline.speaker == transform

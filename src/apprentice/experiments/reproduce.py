@@ -1,4 +1,4 @@
-"""``apprentice reproduce --out DIR``: the paper's experiments on the UJI Pen Characters.
+"""The paper's experiments on the UJI Pen Characters, all in one run (``apprentice reproduce``).
 
 Runs, on the 925 single-stroke characters (each scaled into 1 cm x 1 cm, sampled at 100 Hz):
 
@@ -11,18 +11,19 @@ Runs, on the 925 single-stroke characters (each scaled into 1 cm x 1 cm, sampled
 6. speed of every formulation and peer, timed side by side.
 
 Writes ``DIR/report.md`` (tables, PNG figures, one verdict paragraph per experiment, generated
-from the numbers) and ``DIR/results.json`` (every number of the report).
+from the numbers) and ``DIR/results.json`` (every number of the report). The command's arguments
+are read by :mod:`apprentice.app.commands.reproduce`.
 """
 
 from __future__ import annotations
 
-import argparse
 import logging
 import os
 import platform
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -34,7 +35,7 @@ from apprentice.experiments.report import Section, render_report, write_results
 from apprentice.experiments.uji import DEFAULT_RATE_HZ, load_uji, single_stroke_demos
 from apprentice.fileio import write_text_atomic
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["ACCURACY_KERNELS", "EQUAL_N", "SWEEP_KERNELS", "Reproduction", "reproduce"]
 
 log = logging.getLogger(__name__)
 
@@ -52,79 +53,24 @@ SWEEP_KERNELS = (4, 6, 10, 15, 20, 30, 40)
 EQUAL_N = 20
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+@dataclass(frozen=True)
+class Reproduction:
+    """What one run of :func:`reproduce` wrote.
 
+    Attributes
+    ----------
+    report, results : Path
+        ``report.md`` and ``results.json``.
+    elapsed_s : float
+        Wall seconds of the whole run.
+    failed : list of str
+        Keys of the experiments that could not run (their sections say why).
+    """
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not value > 0 or not np.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text}")
-    return value
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``apprentice reproduce``."""
-    parser.description = (
-        "Reproduce the DMP+ paper's experiments (Fig. 2 accuracy, Fig. 3 joining, Fig. 6 "
-        "insertion, choosing N) on the UJI Pen Characters, beside the peer libraries "
-        "movement_primitives and pydmps when installed, and time them all. Writes "
-        "OUT/report.md, OUT/results.json and PNG figures."
-    )
-    parser.add_argument("--out", type=Path, required=True, help="output directory (created)")
-    parser.add_argument(
-        "--data",
-        type=Path,
-        default=None,
-        help="directory of the UJIpenchars-wNN files (default: data/uji/v1)",
-    )
-    parser.add_argument(
-        "--rates",
-        type=_positive_float,
-        nargs="+",
-        default=[DEFAULT_RATE_HZ, 50.0],
-        metavar="HZ",
-        help="sampling rates assumed for the characters; the first is the main "
-        "one, the others repeat the accuracy comparison (default: 100 50)",
-    )
-    parser.add_argument(
-        "--limit",
-        type=_positive_int,
-        default=None,
-        metavar="N",
-        help="use only N characters spread over all writers (quick runs)",
-    )
-    parser.add_argument(
-        "--pairs", type=_positive_int, default=500, help="random pairs joined (500)"
-    )
-    parser.add_argument(
-        "--cases", type=_positive_int, default=400, help="UJI insertion cases (400)"
-    )
-    parser.add_argument(
-        "--sweep-chars",
-        type=_positive_int,
-        default=100,
-        help="characters in the MSE-vs-N sweep (100)",
-    )
-    parser.add_argument(
-        "--phis",
-        type=_positive_float,
-        nargs="+",
-        default=list(kernels.DEFAULT_PHIS),
-        metavar="PHI",
-        help="MSE thresholds for choosing N, m² (1e-7 1e-8 1e-9)",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the random pairs and cases")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    report: Path
+    results: Path
+    elapsed_s: float
+    failed: list[str] = field(default_factory=list)
 
 
 def _spread(items: list, limit: int | None) -> list:
@@ -168,46 +114,82 @@ def _versions(missing: list[str]) -> dict[str, str]:
     return out
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run every experiment and write the report; returns the exit status."""
+def reproduce(
+    out: Path,
+    *,
+    data: Path | None = None,
+    rates: Sequence[float] = (DEFAULT_RATE_HZ, 50.0),
+    limit: int | None = None,
+    pairs: int = 500,
+    cases: int = 400,
+    sweep_chars: int = 100,
+    phis: Sequence[float] = kernels.DEFAULT_PHIS,
+    seed: int = 0,
+    progress: bool = True,
+    command: str | None = None,
+) -> Reproduction:
+    """Run every experiment and write ``out/report.md`` and ``out/results.json``.
+
+    Parameters
+    ----------
+    out : Path
+        Output directory (created).
+    data : Path, optional
+        Directory of the UJIpenchars-wNN files (default: ``data/uji/v1``).
+    rates : sequence of float
+        Sampling rates assumed for the characters, Hz; the first is the main one, the others
+        repeat the accuracy comparison. Must differ from each other.
+    limit : int, optional
+        Use only ``limit`` characters spread over all writers.
+    pairs, cases, sweep_chars : int
+        Random pairs joined, UJI insertion cases, characters of the MSE-vs-N sweep.
+    phis : sequence of float
+        MSE thresholds for choosing N, m².
+    seed : int
+        Seed of the random pairs and cases.
+    progress : bool
+        Show a progress bar on stderr.
+    command : str, optional
+        The command line, for the report's preamble.
+    """
     from tqdm import tqdm
 
     started = time.perf_counter()
-    out: Path = args.out
+    rates = list(rates)
     out.mkdir(parents=True, exist_ok=True)
-    if len(set(args.rates)) != len(args.rates):
-        raise ValueError(f"--rates must be different from each other, got {args.rates}")
-    characters = load_uji(args.data)
-    every = {r: single_stroke_demos(characters, rate_hz=r) for r in args.rates}
-    per_rate = {r: _spread(every[r], args.limit) for r in args.rates}
-    main_rate = args.rates[0]
+    if len(set(rates)) != len(rates):
+        raise ValueError(f"--rates must be different from each other, got {rates}")
+    characters = load_uji(data)
+    every = {r: single_stroke_demos(characters, rate_hz=r) for r in rates}
+    per_rate = {r: _spread(every[r], limit) for r in rates}
+    main_rate = rates[0]
     demos = per_rate[main_rate]
     methods, missing = available_methods()
     for name in missing:
         log.warning("peer %s is not installed: the report goes on without it", name)
-    sweep_demos = _spread(demos, args.sweep_chars)
+    sweep_demos = _spread(demos, sweep_chars)
     specs = [(m, ACCURACY_KERNELS[m.name]) for m in methods]
-    n_pairs = args.pairs
-    n_cases = args.cases
+    n_pairs = pairs
+    n_cases = cases
     total = (
-        len(demos) * len(specs) * len(args.rates)
+        len(demos) * len(specs) * len(rates)
         + len(sweep_demos) * len(methods) * len(SWEEP_KERNELS)
         + len(demos)
         + n_pairs
         + n_cases
-        + len(demos) * len(args.phis)
+        + len(demos) * len(phis)
     )
     log.info(
         "%d single-stroke characters at %s Hz; methods: %s",
         len(demos),
-        " and ".join(f"{r:g}" for r in args.rates),
+        " and ".join(f"{r:g}" for r in rates),
         ", ".join(m.name for m in methods),
     )
     bar = tqdm(
         total=total,
         desc="reproduce",
         unit="fit",
-        disable=args.no_progress,
+        disable=not progress,
         file=sys.stderr,
         smoothing=0.05,
     )
@@ -219,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
         return bar.update
 
     def run_accuracy() -> Section:
-        for rate in args.rates:
+        for rate in rates:
             measured[rate] = accuracy.measure(per_rate[rate], specs, step(f"accuracy {rate:g} Hz"))
         return accuracy.accuracy_section(measured, out)
 
@@ -241,7 +223,7 @@ def run(args: argparse.Namespace) -> int:
                 demos,
                 out,
                 n_pairs=n_pairs,
-                seed=args.seed,
+                seed=seed,
                 tick=step("joining"),
                 pair=joining.pick_pair(every[main_rate]),
             ),
@@ -253,7 +235,7 @@ def run(args: argparse.Namespace) -> int:
             "Fig. 6 — insertion",
             insertion.CLAIM,
             lambda: insertion.insertion_section(
-                demos, out, n_cases=n_cases, seed=args.seed, tick=step("insertion")
+                demos, out, n_cases=n_cases, seed=seed, tick=step("insertion")
             ),
         )
     )
@@ -263,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
             "Choosing N",
             kernels.CLAIM,
             lambda: kernels.choosing_n_section(
-                kernels.choose_n(demos, args.phis, tick=step("choosing N")), out
+                kernels.choose_n(demos, phis, tick=step("choosing N")), out
             ),
         )
     )
@@ -286,8 +268,8 @@ def run(args: argparse.Namespace) -> int:
     budget = 180.0
     versions = _versions(missing)
     preamble = [
-        f"Generated {datetime.now(UTC):%Y-%m-%d %H:%M} UTC by `apprentice reproduce "
-        f"{' '.join(sys.argv[2:]) if sys.argv[1:2] == ['reproduce'] else '--out ' + str(out)}`"
+        f"Generated {datetime.now(UTC):%Y-%m-%d %H:%M} UTC by "
+        f"`{command or 'apprentice reproduce --out ' + str(out)}`"
         f" in **{elapsed:.0f} s** ({'within' if elapsed <= budget else 'over'} the "
         f"{budget:.0f} s budget) on {os.cpu_count()} cores ({platform.machine()}, shared); "
         "per experiment: "
@@ -296,14 +278,14 @@ def run(args: argparse.Namespace) -> int:
         f"Data: UJI Pen Characters v1, {len(demos)} single-stroke characters"
         + (
             f" (a --limit subset of {sum(len(c.strokes) == 1 for c in characters)})"
-            if args.limit
+            if limit
             else ""
         )
         + f", each scaled to fit 1 cm × 1 cm (metres), points taken as sampled at "
         f"{main_rate:g} Hz"
         + (
-            " (accuracy repeated at " + ", ".join(f"{r:g}" for r in args.rates[1:]) + " Hz)"
-            if len(args.rates) > 1
+            " (accuracy repeated at " + ", ".join(f"{r:g}" for r in rates[1:]) + " Hz)"
+            if len(rates) > 1
             else ""
         )
         + ". MSE is eq. (7) in m².",
@@ -323,9 +305,9 @@ def run(args: argparse.Namespace) -> int:
         "versions": versions,
         "missing_peers": missing,
         "n_characters": len(demos),
-        "rates_hz": args.rates,
-        "limit": args.limit,
-        "seed": args.seed,
+        "rates_hz": rates,
+        "limit": limit,
+        "seed": seed,
         "methods": {
             m.name: {"label": m.label, "n_kernels": ACCURACY_KERNELS[m.name], "ours": m.ours}
             for m in METHODS.values()
@@ -343,8 +325,4 @@ def run(args: argparse.Namespace) -> int:
         ),
     )
     failed = [s.key for s in sections if "error" in s.numbers]
-    print(
-        f"apprentice reproduce: wrote {out / 'report.md'} and {out / 'results.json'} in "
-        f"{elapsed:.1f} s" + (f"; experiments that could not run: {failed}" if failed else "")
-    )
-    return 1 if failed else 0
+    return Reproduction(out / "report.md", out / "results.json", elapsed, failed)

@@ -1,80 +1,17 @@
-"""``apprentice speech-bench``: recognition and correction on voices never used for training.
+"""The figures of ``apprentice speech-bench`` (:mod:`apprentice.app.commands.speech_bench`).
 
-Builds the test set (:func:`apprentice.speech.dataset.test_items`: every operator sentence and
-30 grammar sentences unseen by the models, each spoken by the three
-:data:`~apprentice.speech.voices.TEST_VOICES` with a noise floor), decodes it with the grammar
-and the domain n-gram model, and prints for every search the word error rate, the sentence
-accuracy and the intent+slot accuracy of
-
-* ``raw 1-best``         the recogniser's first hypothesis;
-* ``oracle n-best``      the hypothesis closest to the reference (what a perfect chooser would get);
-* ``corrected``          the statistical corrector's output;
-* ``corrected+snapped``  after snapping onto the domain sentences;
-
-and the real-time factor (decoding time / audio duration; CPU time and wall time, the machine
-being shared). Intent+slot accuracy compares the NLU frame of the final sentence with the NLU
-frame of the reference sentence. A second table measures the front end's dither on clean
-synthesised speech framed by digital silence (exact zeros).
+Word error rate, sentence accuracy and intent+slot accuracy of every recognition stage over
+decoded test records (:func:`evaluate`), the real-time factor (:func:`real_time_factors`), and
+the front end's dither on clean speech framed by digital silence (:func:`dither_table`).
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import logging
-import os
-import sys
-import tempfile
-from pathlib import Path
-
 import numpy as np
 
-__all__ = ["add_arguments", "run"]
-
-log = logging.getLogger(__name__)
+__all__ = ["STAGES", "dither_table", "evaluate", "real_time_factors"]
 
 STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``apprentice speech-bench``."""
-    parser.description = __doc__.split("\n\n")[0] + (
-        " Prints the table of every stage; goals: intent+slot accuracy >= 97 %, WER < 5 %, "
-        "real-time factor < 0.3."
-    )
-    parser.add_argument(
-        "--records",
-        metavar="FILE.jsonl",
-        help="reuse decoded test records instead of speaking and decoding anew",
-    )
-    parser.add_argument("--save", metavar="FILE.jsonl", help="save the decoded test records")
-    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    parser.add_argument(
-        "--limit", type=int, default=0, help="use only the first N test utterances (0 = all)"
-    )
-    parser.add_argument(
-        "--jobs",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="processes speaking and decoding in parallel (default: one per CPU)",
-    )
-    parser.add_argument(
-        "--seed",
-        type=int,
-        default=1,
-        help="draw of the test speakers' speeds, pitches and noise, and of the "
-        "unseen sentences (default 1, the figures in docs/speech.md)",
-    )
-    parser.add_argument(
-        "--no-dither-table", action="store_true", help="skip the dither measurement"
-    )
-    parser.add_argument(
-        "--enrol",
-        action="store_true",
-        help="also enrol every test voice (it reads the enrolment prompts once, "
-        "at another speed, pitch and noise) and decode its utterances again "
-        "with its speaker transform (needs sphinxtrain; about a minute more)",
-    )
 
 
 def _frame_key(nlu, text: str) -> tuple:
@@ -155,87 +92,3 @@ def dither_table(n: int = 20) -> dict[str, dict[str, float]]:
             pairs = [(rec.recognise(x, 16000, search).text.split(), s.split()) for s, x in clips]
             out[label][search] = word_error_rate(pairs)
     return out
-
-
-def _print_table(results, rtf, kinds, file=sys.stdout) -> None:
-    w = max(8, *(len(k) for k in results))
-    print(f"\n{'search':{w}s} {'stage':18s} {'WER %':>7s} {'sent %':>7s} {'int+slot %':>10s}"
-          f"   (n = {kinds})", file=file)  # fmt: skip
-    for search, stages in results.items():
-        for stage, m in stages.items():
-            print(f"{search:{w}s} {stage:18s} {100 * m['wer']:7.2f} "
-                  f"{100 * m['sentence_acc']:7.1f} {100 * m['intent_slot_acc']:10.1f}",
-                  file=file)  # fmt: skip
-    if not rtf:
-        return
-    print("\nreal-time factor (decoding time / audio time)", file=file)
-    for search, r in rtf.items():
-        print(f"{search:8s} CPU {r['cpu']:.3f}   wall {r['wall']:.3f}", file=file)
-
-
-def run(args: argparse.Namespace) -> int:
-    """Build the test set, decode it, and print the tables."""
-    from apprentice.dialogue.nlu import NLU
-    from apprentice.speech.asr import ENROLLED
-    from apprentice.speech.dataset import read_jsonl, record, test_items, write_jsonl
-    from apprentice.speech.domain import DomainModels
-    from apprentice.speech.enrol import enrol_synthetic_voices
-    from apprentice.speech.pipeline import SpeechPipeline
-    from apprentice.speech.voices import TEST_VOICES
-
-    enrolled_search = "grammar" + ENROLLED  # with each voice's speaker transform (--enrol)
-    models = DomainModels.default()
-    if args.records:
-        records = read_jsonl(args.records)
-    else:
-        items = test_items(seed=args.seed)
-        if args.limit:
-            items = items[: args.limit]
-        searches, transforms = ("grammar", "lm"), {}
-        with tempfile.TemporaryDirectory(prefix="apprentice-bench-") as tmp:
-            if args.enrol:
-                # the prompts are read with a speed, pitch and noise drawn apart from the test's
-                transforms = enrol_synthetic_voices(TEST_VOICES, Path(tmp), args.seed + 500)
-                searches += (enrolled_search,)
-            records = list(record(items, searches, models, seed=args.seed, jobs=args.jobs,
-                                  transforms=transforms))  # fmt: skip
-        if args.save:
-            write_jsonl(records, args.save)
-    nlu = NLU()
-    results = {}
-    kinds = {k: sum(r["kind"] == k for r in records) for k in ("operator", "unseen")}
-    by_kind: dict[str, dict] = {}
-    for search in ("grammar", "lm", "both"):
-        pipeline = SpeechPipeline(search=search, models=models)
-        results[search] = evaluate(records, search, pipeline, nlu)
-        by_kind[search] = {
-            kind: evaluate([r for r in records if r["kind"] == kind], search, pipeline, nlu)
-            for kind in kinds if kinds[kind]
-        }  # fmt: skip
-    rtf = real_time_factors(records)
-    _print_table(results, rtf, kinds)
-    for kind in kinds:
-        if kinds[kind]:
-            print(f"\n-- {kind} sentences only --")
-            _print_table({s: by_kind[s][kind] for s in by_kind}, {}, {kind: kinds[kind]})
-    figures = {"all": results, "by_kind": by_kind, "rtf": rtf, "n": kinds}
-    operator = [r for r in records if r["kind"] == "operator"]
-    if operator and all(enrolled_search in r["searches"] for r in operator):
-        figures["enrolled"] = {
-            "not enrolled": by_kind["grammar"]["operator"],  # the same records, evaluated above
-            "enrolled": evaluate(operator, enrolled_search,
-                                 SpeechPipeline(models=models, corrector=enrolled_search), nlu),
-        }  # fmt: skip
-        print(
-            "\n-- operator sentences, grammar search: the same audio without and with "
-            "the speaker's enrolment transform --"
-        )
-        _print_table(figures["enrolled"], {}, {"operator": len(operator)})
-    if not args.no_dither_table:
-        figures["dither"] = dither_table()
-        print("\nfront-end dither on clean speech framed by digital silence (WER %)")
-        for label, d in figures["dither"].items():
-            print(f"{label:16s} grammar {100 * d['grammar']:6.2f}   lm {100 * d['lm']:6.2f}")
-    if args.json:
-        Path(args.json).write_text(json.dumps(figures, indent=1) + "\n", encoding="utf-8")
-    return 0

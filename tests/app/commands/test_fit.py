@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import dmpplus
-from apprentice.cli import main
-from apprentice.commands.fit import read_demonstration_csv
+from apprentice.app.cli import main
+from apprentice.app.commands.fit import read_demonstration_csv
 
 
 def _write(path, t, y, header="t,x,y"):

@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from apprentice.cli import main
+from apprentice.app.cli import main
 from apprentice.robot.demonstration import Demonstration
 
 

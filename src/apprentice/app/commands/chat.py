@@ -1,7 +1,7 @@
-"""``apprentice chat``: talk to the robot apprentice, typed or from a script.
+"""``apprentice chat``: talk to the robot apprentice, typed, from a script, or spoken.
 
-The session's input source and output sink are pluggable (:class:`InputSource`,
-:class:`OutputSink`): typed lines and printed replies by default, a script file with
+The chat itself is :mod:`apprentice.app.chat`; this module reads the arguments and chooses its
+input source and output sink: typed lines and printed replies by default, a script file with
 ``--script``, and spoken input and output with ``--speech`` (from recordings or the microphone),
 which :func:`apprentice.speech.chat_io.speech_io` provides.
 """
@@ -12,95 +12,15 @@ import argparse
 import asyncio
 import importlib
 import sys
-from collections.abc import AsyncIterator
-from pathlib import Path
-from typing import Protocol, TextIO, runtime_checkable
+from typing import TYPE_CHECKING
 
 from apprentice.speech.device import add_device_argument
 
-__all__ = [
-    "ConsoleInput",
-    "InputSource",
-    "OutputSink",
-    "PrintSink",
-    "add_arguments",
-    "read_script",
-    "run",
-]
+if TYPE_CHECKING:
+    from apprentice.app.chat import InputSource, OutputSink
+    from apprentice.app.session import SessionConfig
 
-
-@runtime_checkable
-class InputSource(Protocol):
-    """Where the operator's lines come from.
-
-    ``wait_for_robot``: whether each line waits for the robot's answer before the next is read
-    (lines from files do; a live operator may talk over the robot).
-    """
-
-    wait_for_robot: bool
-
-    def lines(self) -> AsyncIterator[str]:
-        """The operator's utterances, as they come (ends when the operator is done)."""
-
-
-@runtime_checkable
-class OutputSink(Protocol):
-    """Where the robot's sentences go."""
-
-    def say(self, text: str) -> None:
-        """Deliver one sentence (must not block for long: it runs on the bus loop)."""
-
-    def close(self) -> None:
-        """Finish delivering what was said (called once, when the session ends)."""
-
-
-class ConsoleInput:
-    """Lines typed on a terminal (or piped into stdin)."""
-
-    wait_for_robot = False  # a person at the keyboard may talk over the robot
-
-    def __init__(self, stream: TextIO | None = None, prompt: str = "> "):
-        self.stream = stream or sys.stdin
-        self.prompt = prompt
-
-    async def lines(self) -> AsyncIterator[str]:
-        interactive = self.stream.isatty()
-        while True:
-            if interactive:
-                print(self.prompt, end="", flush=True)
-            line = await asyncio.to_thread(self.stream.readline)
-            if not line:
-                return
-            if line.strip():
-                yield line.strip()
-
-
-class PrintSink:
-    """Prints the robot's sentences as ``robot: ...``."""
-
-    def __init__(self, stream: TextIO | None = None):
-        self.stream = stream or sys.stdout
-
-    def say(self, text: str) -> None:
-        print(f"robot: {text}", file=self.stream, flush=True)
-
-    def close(self) -> None:
-        """Nothing is pending: each sentence was printed when said."""
-
-
-def read_script(path: str | Path) -> list[str]:
-    """The operator lines of a script: one per line; blank lines and ``#`` comments skipped.
-
-    Raises
-    ------
-    FileNotFoundError, ValueError
-        If the file is missing or holds no line.
-    """
-    lines = [line.strip() for line in Path(path).read_text(encoding="utf-8").splitlines()]
-    lines = [line for line in lines if line and not line.startswith("#")]
-    if not lines:
-        raise ValueError(f"{path}: the script has no operator line")
-    return lines
+__all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -182,8 +102,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
 
 
-def _config(args: argparse.Namespace):
-    from apprentice.dialogue.session import SessionConfig
+def _config(args: argparse.Namespace) -> SessionConfig:
+    from apprentice.app.session import SessionConfig
     from apprentice.knowledge import default_home, default_store_path
     from apprentice.skills import RecordedDemonstrations
 
@@ -209,31 +129,17 @@ def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
     return module.speech_io(args)
 
 
-async def _interactive(config, source: InputSource, sink: OutputSink) -> None:
-    from apprentice.dialogue.session import Session
-
-    session = Session(config)
-    session.listeners.append(sink.say)
-    try:
-        async with session:
-            async for line in source.lines():
-                await session.say(line, wait_for_robot=source.wait_for_robot)
-                if session.state == "finished":
-                    break
-            await session.settle()
-    finally:
-        sink.close()
-
-
-async def _scripted(config, lines: list[str]) -> list[tuple[str, str]]:
-    from apprentice.dialogue.session import Session
-
-    async with Session(config) as session:
-        return await session.run_script(lines)
-
-
 def run(args: argparse.Namespace) -> int:
     """Run the chat; returns the exit status."""
+    # imported here: ``apprentice chat --help`` does not load the dialogue system
+    from apprentice.app.chat import (
+        ConsoleInput,
+        PrintSink,
+        read_script,
+        run_interactive,
+        run_scripted,
+    )
+
     try:
         for option, given in (("--speaker", args.speaker), ("--microphone", args.microphone),
                               ("--device", args.device)):  # fmt: skip
@@ -245,12 +151,12 @@ def run(args: argparse.Namespace) -> int:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
         config = _config(args)
         if args.script:
-            transcript = asyncio.run(_scripted(config, read_script(args.script)))
+            transcript = asyncio.run(run_scripted(config, read_script(args.script)))
             for who, text in transcript:
                 print(f"{who}: {text}")
             return 0
         source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
-        asyncio.run(_interactive(config, source, sink))
+        asyncio.run(run_interactive(config, source, sink))
         return 0
     except (ValueError, OSError, RuntimeError) as exc:  # OSError: missing files, timeouts
         print(f"apprentice chat: {exc}", file=sys.stderr)

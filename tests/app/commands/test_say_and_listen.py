@@ -8,7 +8,7 @@ import json
 import numpy as np
 import soundfile as sf
 
-from apprentice.speech import listen, say
+from apprentice.app.commands import listen, say
 from apprentice.speech.tts import ESPEAK_ENV
 
 

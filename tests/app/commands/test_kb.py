@@ -9,9 +9,8 @@ import sys
 import httpx
 import pytest
 
-from apprentice.cli import main
-
-from .netutil import free_port, stop, wait_until_up
+from apprentice.app.cli import main
+from tests.knowledge.netutil import free_port, stop, wait_until_up
 
 
 @pytest.fixture
@@ -106,7 +105,7 @@ def test_serve_answers_http(tmp_path):
         [
             sys.executable,
             "-m",
-            "apprentice.cli",
+            "apprentice.app.cli",
             "kb",
             "--store",
             str(tmp_path / "kb"),

@@ -1,7 +1,7 @@
-"""``apprentice demo --out DIR``: the gluing demonstration end to end.
+"""The gluing demonstration end to end (``apprentice demo --out DIR``).
 
 A scripted operator talks to the real dialogue system (NLU, dialogue manager, knowledge base,
-skill server; :class:`apprentice.dialogue.session.Session`) in text. The skill server drives the
+skill server; :class:`apprentice.app.session.Session`) in text. The skill server drives the
 LAP controller of the simulated iiwa, and demonstrations are taught kinaesthetically by a virtual
 operator (:class:`~apprentice.robot.kinaesthetic.KinaestheticDemonstrations`); the robot and the
 system's watchdog are on the same bus. The script:
@@ -15,15 +15,12 @@ system's watchdog are on the same bus. The script:
 
 Then it writes ``DIR/report.md`` with the figures (PNG) and an animation (GIF): the figurine
 outlines, demonstrations against learned and executed paths, insertion against batch learning,
-glue on the workpiece, the transcript and the timing.
+glue on the workpiece, the transcript and the timing (:mod:`apprentice.app.demo_report`).
 """
 
 from __future__ import annotations
 
-import argparse
-import asyncio
 import logging
-import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,12 +28,16 @@ from pathlib import Path
 from tqdm import tqdm
 
 import dmpplus
+from apprentice.app.session import Session, SessionConfig
 from apprentice.messages import TaskParameters
 from apprentice.robot.controller import LAPController
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
 from apprentice.robot.simulation import SimulatedIiwa
+from apprentice.robot.unit import RobotUnit
+from apprentice.skills import task_name
+from apprentice.watchdog import Watchdog, WatchdogConfig
 
-__all__ = ["PART_ONE", "PART_TWO", "DemoRun", "add_arguments", "run", "run_dialogue"]
+__all__ = ["PART_ONE", "PART_TWO", "DemoRun", "run_dialogue"]
 
 logger = logging.getLogger(__name__)
 
@@ -104,15 +105,13 @@ class DemoRun:
     heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
 
 
-def _derive_task(session, out: Path) -> str:
+def _derive_task(session: Session, out: Path) -> str:
     """Register the rabbit's task as a copy of the bear's learned model (same body, new head).
 
     The dialogue has no words for "like the bear, but with another head" yet, so the demo does
     this step itself through the knowledge base's API; re-teaching the head then goes through
     the dialogue as usual.
     """
-    from apprentice.skills import task_name
-
     kb = session.skills.kb
     bear = kb.get_learned_task(task_name(FIRST))
     if bear is None:
@@ -138,11 +137,6 @@ def _derive_task(session, out: Path) -> str:
 
 async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
     """Run the scripted session; learned models and the knowledge base go under ``out``."""
-    from apprentice.dialogue.session import Session, SessionConfig
-    from apprentice.robot.unit import RobotUnit
-    from apprentice.skills import task_name
-    from apprentice.watchdog import Watchdog, WatchdogConfig
-
     controller = LAPController(SimulatedIiwa())
     source = KinaestheticDemonstrations(controller, seed=seed)
     config = SessionConfig(
@@ -181,46 +175,3 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
         result.alarms = [f"{a.kind}: {a.message}" for a in watchdog.alarms]
         result.transcript = list(session.transcript)
     return result
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Arguments of ``apprentice demo``."""
-    parser.description = (
-        "Run the gluing demonstration end to end: a scripted operator talks to the dialogue "
-        "system, teaches the bear figurine kinaesthetically on the simulated KUKA iiwa, has it "
-        "glued, switches to the rabbit, re-teaches only its head and has it glued. Writes "
-        "DIR/report.md with figures (PNG), an animation (GIF), the transcript and timings. "
-        "DIR/knowledge and DIR/models are recreated on every run."
-    )
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="report directory")
-    parser.add_argument(
-        "--render",
-        choices=("auto", "mujoco", "matplotlib"),
-        default="auto",
-        help="picture backend: MuJoCo offscreen (OSMesa/EGL), matplotlib, or auto (default)",
-    )
-    parser.add_argument(
-        "--frames", type=int, default=40, help="frames of the execution animation (default 40)"
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the operator's tremor")
-
-
-def run(args: argparse.Namespace) -> int:
-    """Run the demonstration and write the report; 0 on success."""
-    from apprentice.robot.demo_report import write_report
-
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
-    for sub in ("knowledge", "models"):
-        shutil.rmtree(out / sub, ignore_errors=True)
-    start = time.perf_counter()
-    demo = asyncio.run(run_dialogue(out, seed=args.seed))
-    dialogue_s = time.perf_counter() - start
-    report = write_report(demo, out, backend=args.render, frames=args.frames, dialogue_s=dialogue_s)
-    print(f"report: {report}")
-    ok = len(demo.controller.executions) == 2 and all(
-        e.completed for e in demo.controller.executions
-    )
-    if not ok:
-        logger.error("the demonstration did not glue both figurines; see %s", report)
-    return 0 if ok else 1

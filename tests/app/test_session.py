@@ -9,10 +9,12 @@ import time
 
 import pytest
 
-from apprentice.dialogue import chat, nlu_cli
+from apprentice.app import chat
+from apprentice.app.commands import chat as chat_command
+from apprentice.app.commands import nlu as nlu_command
+from apprentice.app.session import Session, SessionConfig
 from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import parse
-from apprentice.dialogue.session import Session, SessionConfig
 from apprentice.knowledge import KnowledgeBase
 from apprentice.messages import Alarm, topics
 from apprentice.skills import RecordedDemonstrations
@@ -39,7 +41,7 @@ that's all
 
 def _args(tmp_path, **kw) -> argparse.Namespace:
     parser = argparse.ArgumentParser()
-    chat.add_arguments(parser)
+    chat_command.add_arguments(parser)
     argv = ["--store", str(tmp_path / "kb"), "--models", str(tmp_path / "models")]
     for key, value in kw.items():
         argv += [f"--{key.replace('_', '-')}", str(value)]
@@ -49,7 +51,7 @@ def _args(tmp_path, **kw) -> argparse.Namespace:
 def test_scripted_session_configures_validates_teaches_adapts_and_executes(tmp_path, capsys):
     script = tmp_path / "session.txt"
     script.write_text(SCRIPT)
-    assert chat.run(_args(tmp_path, script=script, time_scale=0.05)) == 0
+    assert chat_command.run(_args(tmp_path, script=script, time_scale=0.05)) == 0
     out = capsys.readouterr().out
     lines = out.splitlines()
     assert "did not get" not in out and "did not understand" not in out
@@ -177,9 +179,9 @@ def test_chat_reads_scripts_and_reports_errors(tmp_path, capsys):
     empty.write_text("# nothing\n\n")
     with pytest.raises(ValueError, match="no operator line"):
         chat.read_script(empty)
-    assert chat.run(_args(tmp_path, script=empty)) == 2
+    assert chat_command.run(_args(tmp_path, script=empty)) == 2
     assert "no operator line" in capsys.readouterr().err
-    assert chat.run(_args(tmp_path, script=tmp_path / "missing.txt")) == 2
+    assert chat_command.run(_args(tmp_path, script=tmp_path / "missing.txt")) == 2
 
 
 def test_speech_hook_says_what_is_missing(tmp_path, capsys, monkeypatch):
@@ -194,21 +196,21 @@ def test_speech_hook_says_what_is_missing(tmp_path, capsys, monkeypatch):
 
     monkeypatch.setattr(importlib, "import_module", fake)
     parser = argparse.ArgumentParser()
-    chat.add_arguments(parser)
+    chat_command.add_arguments(parser)
     args = parser.parse_args(["--speech", "--memory"])
-    assert chat.run(args) == 2
+    assert chat_command.run(args) == 2
     assert "apprentice.speech.chat_io" in capsys.readouterr().err
 
 
 def test_nlu_cli_prints_the_frame(capsys):
     parser = argparse.ArgumentParser()
-    nlu_cli.add_arguments(parser)
-    assert nlu_cli.run(parser.parse_args(["glue the head at 30 mm/s,", "point mode"])) == 0
+    nlu_command.add_arguments(parser)
+    assert nlu_command.run(parser.parse_args(["glue the head at 30 mm/s,", "point mode"])) == 0
     assert json.loads(capsys.readouterr().out) == {
         "intent": "execute",
         "slots": {"part": "head", "speed_mm_s": 30.0, "glue_type": "point"},
     }
-    assert nlu_cli.run(parser.parse_args(["--explain", "no, point gluing"])) == 0
+    assert nlu_command.run(parser.parse_args(["--explain", "no, point gluing"])) == 0
     explained = json.loads(capsys.readouterr().out)
     assert explained["rule"] == "correct_no"
     assert explained["delexicalised"] == "no <glue_type> gluing"

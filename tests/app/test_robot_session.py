@@ -6,7 +6,7 @@ import asyncio
 
 import pytest
 
-from apprentice.dialogue.session import Session, SessionConfig
+from apprentice.app.session import Session, SessionConfig
 from apprentice.robot.controller import LAPController
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.unit import RobotUnit

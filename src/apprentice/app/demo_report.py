@@ -209,7 +209,7 @@ def write_report(
     Parameters
     ----------
     demo : DemoRun
-        What :func:`apprentice.robot.demo.run_dialogue` returned.
+        What :func:`apprentice.app.demo.run_dialogue` returned.
     out : Path
         The report directory.
     backend : {"auto", "mujoco", "matplotlib"}

@@ -1,0 +1,1 @@
+"""The sub-commands of ``apprentice``: each has ``add_arguments(parser)`` and ``run(args)``."""
