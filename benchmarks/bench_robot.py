@@ -20,11 +20,12 @@ import statistics
 import time
 
 from apprentice.messages import TaskParameters
-from apprentice.robot.controller import DEFAULT_PHI, LAPController
+from apprentice.robot.controller import LAPController
 from apprentice.robot.evaluation import insertion_vs_batch
 from apprentice.robot.figurines import figurine
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
 from apprentice.robot.kinematics import REST_POSTURE, Kinematics
+from apprentice.robot.learning import DEFAULT_PHI
 from apprentice.robot.simulation import SimulatedIiwa
 
 

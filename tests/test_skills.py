@@ -41,12 +41,38 @@ def server(tmp_path, demos):
     kb.close()
 
 
-def test_controllers_implement_the_protocol():
-    assert isinstance(RecordedDemonstrationController(), RobotController)
+def _lap_controller():
     from apprentice.robot.controller import LAPController  # the robot side's implementation
+    from apprentice.robot.simulation import SimulatedIiwa
 
-    for method in ("learn", "adapt", "produce", "stop", "status"):
-        assert callable(getattr(LAPController, method))
+    return LAPController(SimulatedIiwa())
+
+
+@pytest.mark.parametrize(
+    "make", [RecordedDemonstrationController, _lap_controller], ids=["playback", "lap"]
+)
+def test_the_server_drives_each_controller_through_the_whole_protocol(tmp_path, demos, make):
+    # real calls of every protocol method: a controller whose stop() took no reason, or whose
+    # produce() returned no completed/glue_used_ml/summary(), fails here
+    controller = make()
+    assert isinstance(controller, RobotController)
+    kb = KnowledgeBase.open(tmp_path / "kb")
+    try:
+        server = SkillServer(controller, kb, demos, tmp_path / "models")
+        task = "glue_the_head_alone"
+        taught = server.teach(task, demos.record("figurine_one/head"), PARAMS)
+        assert taught.ok, taught.message
+        glue_before = kb.glue_level_ml()
+        done = server.execute(task, PARAMS.model_copy(update={"task": task}))
+        assert done.ok, done.message
+        assert done.details["completed"] is True and done.details["samples"] > 1
+        laid = done.details.get("glue_ml", 0.0)
+        assert kb.glue_level_ml() == pytest.approx(max(0.0, glue_before - laid), abs=1e-3)
+        assert (laid > 0) == (make is _lap_controller)  # the playback has no glue head
+        assert server.stop("the test is over").ok
+        assert server.status()["controller"]["state"] in ("idle", "stopped")
+    finally:
+        kb.close()
 
 
 def test_synthetic_demonstrations_are_closed_outlines(demos):

@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from apprentice.robot.controller import LAPController, locate
+from apprentice.robot.controller import LAPController
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.evaluation import combined_demonstration, insertion_vs_batch
 from apprentice.robot.figurines import figurine
+from apprentice.robot.locate import locate
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.teaching import VirtualOperator, distance_to_polyline
 

@@ -7,8 +7,9 @@ import pytest
 
 from apprentice.bus import Bus
 from apprentice.messages import RobotState, StopRequest, TaskParameters, services, topics
-from apprentice.robot.controller import TRACKING_TOLERANCE_MM, LAPController
+from apprentice.robot.controller import LAPController
 from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.execution import TRACKING_TOLERANCE_MM
 from apprentice.robot.figurines import figurine
 from apprentice.robot.kinematics import REST_POSTURE
 from apprentice.robot.safety import SafetyLimits

@@ -8,7 +8,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from apprentice.robot.controller import ExecutionResult
+from apprentice.robot.execution import ExecutionResult
 from apprentice.robot.glue import deposit
 from apprentice.robot.kinematics import REST_POSTURE, Kinematics
 from apprentice.robot.render import SceneRenderer

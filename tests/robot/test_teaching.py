@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from apprentice.robot.figurines import figurine
+from apprentice.robot.profiles import minimum_jerk
 from apprentice.robot.simulation import SimulatedIiwa
-from apprentice.robot.teaching import VirtualOperator, distance_to_polyline, minimum_jerk, teach
+from apprentice.robot.teaching import VirtualOperator, distance_to_polyline, teach
 
 #: Stated tolerance: recorded tip within this distance of the intended path (mm).
 PATH_TOLERANCE_MM = 2.0

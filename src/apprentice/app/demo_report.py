@@ -11,8 +11,8 @@ from matplotlib.figure import Figure
 
 import dmpplus
 from apprentice.fileio import save_figure, write_text_atomic
-from apprentice.robot.controller import TRACKING_TOLERANCE_MM, ExecutionResult
 from apprentice.robot.evaluation import InsertionComparison, insertion_vs_batch
+from apprentice.robot.execution import TRACKING_TOLERANCE_MM, ExecutionResult
 from apprentice.robot.figurines import FIGURINES, figurine
 from apprentice.robot.glue import deposit
 from apprentice.robot.render import SceneRenderer

@@ -18,7 +18,7 @@ from typing import Literal
 import mujoco
 import numpy as np
 
-from apprentice.robot.controller import ExecutionResult
+from apprentice.robot.execution import ExecutionResult
 from apprentice.robot.glue import BEAD_WIDTH_MM, GlueDeposit, deposit
 from apprentice.robot.kinematics import Kinematics
 from apprentice.robot.model import ROBOT_GROUP, build_model

@@ -36,6 +36,7 @@ import numpy as np
 from apprentice.robot.interface import CONTROL_PERIOD, JointState, Mode
 from apprentice.robot.kinematics import REST_POSTURE, Kinematics
 from apprentice.robot.model import NOZZLE_SITE, build_model
+from apprentice.robot.profiles import PEAK_SPEED_FACTOR, minimum_jerk
 
 __all__ = ["VELOCITY_LIMIT", "SimulatedIiwa", "WrenchFunction"]
 
@@ -260,11 +261,10 @@ class SimulatedIiwa:
         self.set_mode("position")
         q_start = self.data.qpos[:7].copy()
         distance = float(np.abs(np.asarray(q_goal) - q_start).max())
-        duration = max(1.875 * distance / speed, 2 * self.control_period)  # peak of min-jerk
+        duration = max(PEAK_SPEED_FACTOR * distance / speed, 2 * self.control_period)
         n = int(np.ceil(duration / self.control_period))
         for k in range(1, n + 1):
-            s = k / n
-            self.command_joints(q_start + (10 * s**3 - 15 * s**4 + 6 * s**5) * (q_goal - q_start))
+            self.command_joints(q_start + minimum_jerk(k / n) * (q_goal - q_start))
             state = self.wait_cycle()
         for _ in range(5):  # settle
             state = self.wait_cycle()

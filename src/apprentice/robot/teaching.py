@@ -23,17 +23,12 @@ import numpy as np
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.interface import JointState
 from apprentice.robot.kinematics import cross3
+from apprentice.robot.profiles import minimum_jerk
 from apprentice.robot.simulation import SimulatedIiwa
 
-__all__ = ["TeachingResult", "VirtualOperator", "minimum_jerk", "teach"]
+__all__ = ["TeachingResult", "VirtualOperator", "distance_to_polyline", "teach"]
 
 logger = logging.getLogger(__name__)
-
-
-def minimum_jerk(tau: np.ndarray) -> np.ndarray:
-    """Minimum-jerk position profile :math:`10\\tau^3 - 15\\tau^4 + 6\\tau^5` on [0, 1]."""
-    tau = np.clip(tau, 0.0, 1.0)
-    return tau**3 * (10 - 15 * tau + 6 * tau**2)
 
 
 @dataclass

@@ -1,0 +1,92 @@
+"""Learn and Adapt, the model-building steps of the LAP controller, free of MuJoCo.
+
+* **Learn** -- a full demonstration becomes a DMP+ with linear decay; the number of kernels is the
+  smallest whose reproduction MSE is below ``phi`` (:func:`dmpplus.select_n_kernels`).
+* **Adapt** -- a partial demonstration (only a new segment, e.g. a new head) is located on the
+  learned path by matching its first and last points to the learned trajectory
+  (:func:`~apprentice.robot.locate.locate`), and inserted there with :func:`dmpplus.insert`,
+  which re-learns only the kernels around the two junctions.
+
+Both robot-side controllers use them: :class:`~apprentice.robot.controller.LAPController` on the
+simulated iiwa and the skill server's playback controller without a robot.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+import dmpplus
+from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.locate import locate
+
+__all__ = ["DEFAULT_PHI", "adapt", "learn"]
+
+logger = logging.getLogger(__name__)
+
+#: Default MSE threshold of Learn, mm^2 (an RMS reproduction error of about 0.2 mm).
+DEFAULT_PHI = 0.05
+
+
+def learn(demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+    """A linear-decay DMP+ of the tool path, with the fewest kernels that reach ``phi``.
+
+    Parameters
+    ----------
+    demonstration : Demonstration
+        A full demonstration (uniformly sampled, e.g. at 50 Hz).
+    phi : float
+        MSE threshold, mm^2.
+    """
+    model = dmpplus.select_n_kernels(
+        demonstration.t, demonstration.position, phi=phi, decay="linear"
+    )
+    logger.info(
+        "learned %r: %d kernels, MSE %.4f mm^2 (phi %.4g)",
+        demonstration.label,
+        model.n_kernels_,
+        model.mse_,
+        phi,
+    )
+    return model
+
+
+def adapt(
+    model: dmpplus.DMPPlus, partial_demonstration: Demonstration, phi: float | None = None
+) -> dmpplus.DMPPlus:
+    """Replace the stretch of ``model`` that ``partial_demonstration`` re-teaches.
+
+    The stretch is found by :func:`~apprentice.robot.locate.locate`; :func:`dmpplus.insert`
+    replaces it, re-learning only the kernels near the two junctions besides the new segment's
+    own, whose number is chosen with the threshold ``phi`` (``dmpplus.insert``'s default when
+    None); ``relearned_kernels_`` on the result lists them.
+
+    Raises
+    ------
+    ValueError
+        If the partial demonstration does not start and end on the learned path.
+    """
+    t_start, t_end, gap = locate(model, partial_demonstration)
+    new = dmpplus.insert(
+        model,
+        t_start,
+        t_end,
+        partial_demonstration.t,
+        partial_demonstration.position,
+        phi=phi,
+    )
+    relearned = np.asarray(new.relearned_kernels_)
+    logger.info(
+        "adapted with %r: replaced %.2f-%.2f s (end points %.2f mm off); re-learned %d of %d "
+        "kernels (%d to %d)",
+        partial_demonstration.label,
+        t_start,
+        t_end,
+        gap,
+        len(relearned),
+        new.n_kernels_,
+        relearned.min(),
+        relearned.max(),
+    )
+    return new

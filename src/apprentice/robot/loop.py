@@ -1,0 +1,118 @@
+"""The control loop: joint targets streamed one per cycle, every measured state checked.
+
+Every cycle, the measured state is checked against :class:`~.safety.SafetyLimits` and against a
+pending stop request before the next command goes out: a fault or a stop holds the arm in the
+cycle it is seen. Each measured state is handed to ``on_state`` (the controller publishes it).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+
+import numpy as np
+
+from apprentice.robot.interface import JointState, RobotInterface
+from apprentice.robot.safety import Fault, SafetyLimits
+
+__all__ = ["ControlLoop"]
+
+logger = logging.getLogger(__name__)
+
+
+class ControlLoop:
+    """Streams targets to an arm and watches it; a stop may be requested from any thread.
+
+    Parameters
+    ----------
+    robot : RobotInterface
+    limits : SafetyLimits
+    on_state : callable
+        ``on_state(state, executing)`` for every measured state; ``executing`` is false once a
+        fault is seen.
+    """
+
+    def __init__(
+        self,
+        robot: RobotInterface,
+        limits: SafetyLimits,
+        on_state: Callable[[JointState, bool], None],
+    ) -> None:
+        self.robot = robot
+        self.limits = limits
+        self.on_state = on_state
+        self._stop = threading.Event()
+        self._stop_reason = ""
+
+    # -- stop requests
+    def request_stop(self, reason: str) -> None:
+        """Ask the loop to hold the arm at its next cycle (thread-safe)."""
+        self._stop_reason = reason
+        self._stop.set()
+
+    def clear_stop(self) -> None:
+        """Forget an earlier stop request (a new skill begins)."""
+        self._stop.clear()
+
+    @property
+    def stop_requested(self) -> bool:
+        """Whether a stop request is pending."""
+        return self._stop.is_set()
+
+    def stop_fault(self, stamp: float) -> Fault:
+        """The :class:`Fault` that a pending stop request becomes."""
+        return Fault("stop_request", f"Stopped: {self._stop_reason}.", stamp)
+
+    # -- the loop
+    def check(self, state: JointState, previous: JointState) -> Fault | None:
+        """The fault of one measured state: a broken limit, else a pending stop, else None."""
+        fault = self.limits.check(state, previous)
+        if fault is None and self._stop.is_set():
+            fault = self.stop_fault(state.stamp)
+        return fault
+
+    def run(
+        self,
+        targets: np.ndarray,
+        executing: bool,
+        records: list[JointState] | None = None,
+        on_progress: Callable[[float], None] | None = None,
+    ) -> Fault | None:
+        """Stream joint targets, one per cycle, checking every measured state.
+
+        Parameters
+        ----------
+        targets : array, shape (n, 7)
+            Joint angles, rad.
+        executing : bool
+            Whether these cycles are gluing (passed on to ``on_state``).
+        records : list, optional
+            Every measured state is appended to it.
+        on_progress : callable, optional
+            Called with the fraction done every 25 cycles.
+
+        Returns
+        -------
+        Fault or None
+            What ended the loop early (the arm is then held), or None when every target was sent.
+        """
+        previous = self.robot.read_state()
+        for k, q in enumerate(targets):
+            if self._stop.is_set():
+                self.robot.hold()
+                return self.stop_fault(previous.stamp)
+            self.robot.command_joints(q)
+            state = self.robot.wait_cycle()
+            if records is not None:
+                records.append(state)
+            fault = self.limits.check(state, previous)
+            self.on_state(state, executing and fault is None)
+            if fault is not None:
+                self.robot.hold()
+                logger.warning("fault at t=%.3f s: %s -- arm stopped", state.stamp, fault.message)
+                return fault
+            if on_progress is not None and k % 25 == 0:
+                on_progress(k / len(targets))
+            previous = state
+        return None
