@@ -1,7 +1,7 @@
 """The dialogue manager: a finite-state, multi-slot frame manager over the skill server.
 
-:class:`DialogueManager` is the synchronous core. It holds the current state (one of
-:data:`~apprentice.dialogue.states.STATES`) and the task frame (a
+:class:`DialogueManager` is the synchronous core. It holds the current state (a
+:class:`~apprentice.dialogue.states.State`) and the task frame (a
 :class:`~apprentice.messages.TaskParameters` being filled), and reacts to four kinds of input:
 
 * NLU frames (:class:`~apprentice.dialogue.frame.Frame`) and GUI buttons
@@ -11,7 +11,8 @@
 * watchdog alarms (:class:`~apprentice.messages.Alarm`): the ``alarm`` trigger.
 
 Every reaction is a row of :data:`~apprentice.dialogue.states.TRANSITIONS`: the row's action
-(``on_<action>`` below) speaks through the NLG and returns the next state, which must be one of
+(``on_<action>`` below) speaks through the NLG (every sentence is
+:class:`~apprentice.dialogue.nlg.NLG`'s) and returns the next state, which must be one of
 the row's targets. The manager asks for missing slots one at a time, accepts several at once and
 corrections at any point, validates the complete task with the knowledge base (through the skill
 server) before proposing it, explains violations with the recommended values, and offers those
@@ -31,8 +32,8 @@ from pydantic import ValidationError
 
 from apprentice.dialogue.frame import Frame, GuiCommand
 from apprentice.dialogue.lexicon import figurine_value
-from apprentice.dialogue.nlg import NLG, figurine_name, task_phrase
-from apprentice.dialogue.states import START, STAY, lookup
+from apprentice.dialogue.nlg import NLG
+from apprentice.dialogue.states import START, STAY, State, lookup
 from apprentice.messages import Alarm, Recommendation, SkillEvent, TaskParameters
 from apprentice.skills import SkillOutcome, SkillServer, task_name
 
@@ -45,55 +46,15 @@ Runner = Callable[..., None]
 
 #: the state that asks for each slot
 _FILL_STATE = {
-    "figurine": "choose_task",
-    "part": "fill_part",
-    "glue_type": "fill_glue_type",
-    "point_spacing_mm": "fill_spacing",
-    "speed_mm_s": "fill_speed",
+    "figurine": State.CHOOSE_TASK,
+    "part": State.FILL_PART,
+    "glue_type": State.FILL_GLUE_TYPE,
+    "point_spacing_mm": State.FILL_SPACING,
+    "speed_mm_s": State.FILL_SPEED,
 }
 _SLOT_OF_STATE = {v: k for k, v in _FILL_STATE.items()}
 _VALUE_SLOTS = tuple(_FILL_STATE)
 _ADJUST = {"increase": 1.25, "decrease": 0.8}
-_EXPECTED = {
-    "greeting": ["a figurine to work on"],
-    "choose_task": ["a figurine: the bear or the rabbit"],
-    "fill_part": ["a part: the outline, the head or the body"],
-    "fill_glue_type": ["continuous or point gluing"],
-    "fill_spacing": ["the distance between glue points, in millimetres"],
-    "fill_speed": ["a speed in millimetres per second", "'what do you recommend'"],
-    "confirm": ["yes", "no", "a change"],
-    "executing": ["'stop'"],
-    "teaching": ["'stop teaching' when you are done"],
-    "adapting": ["'stop teaching' when you are done"],
-    "recording": ["a moment of patience"],
-    "confirm_demonstration": ["yes to learn it", "no to show it again"],
-    "loading": ["a moment of patience"],
-    "learning": ["a moment of patience"],
-    "repeat_or_finish": ["'again'", "'that is all'", "a new task"],
-    "stopped": ["'restart'", "'reconfigure'", "a new task"],
-    "finished": ["'hello' to start again"],
-}
-
-
-#: what the manager is doing in each state, for "what are you doing?"
-_DOING = {
-    "greeting": "We have just started.",
-    "choose_task": "I am waiting for you to choose a figurine.",
-    "fill_part": "I am waiting to hear which part to glue.",
-    "fill_glue_type": "I am waiting to hear whether to glue continuously or in points.",
-    "fill_spacing": "I am waiting to hear how far apart the glue points go.",
-    "fill_speed": "I am waiting to hear the gluing speed.",
-    "confirm": "I am waiting for your go-ahead.",
-    "teaching": "I am in teaching mode, recording your demonstration.",
-    "adapting": "I am recording the part you are re-teaching.",
-    "recording": "I am taking the demonstration you have just given me.",
-    "confirm_demonstration": "I am waiting to know whether to learn your demonstration.",
-    "learning": "I am learning from your demonstration.",
-    "loading": "I am loading a learned task.",
-    "repeat_or_finish": "I have finished the task and wait to know whether to repeat it.",
-    "stopped": "I am stopped.",
-    "finished": "The session is over.",
-}
 
 
 class TransitionError(RuntimeError):
@@ -128,7 +89,7 @@ class DialogueManager:
 
     Attributes
     ----------
-    state : str
+    state : State
     params : TaskParameters
         The task frame being filled.
     history : list of tuple
@@ -148,7 +109,7 @@ class DialogueManager:
         self.nlg = nlg or NLG()
         self.runner = runner or run_now(self)
         self.on_say = on_say
-        self.history: list[tuple[str, str, str, str]] = []
+        self.history: list[tuple[State, str, str, State]] = []
         self.said: list[str] = []
         self._events: deque[tuple[str, Any]] = deque()
         self._dispatching = False
@@ -156,7 +117,7 @@ class DialogueManager:
 
     def reset(self) -> None:
         """Back to the greeting with an empty frame."""
-        self.state = START
+        self.state: State = START
         self.params = TaskParameters()
         self.pending: list[Recommendation] = []
         self.after_choice: str | None = None
@@ -263,7 +224,8 @@ class DialogueManager:
         changes = {k: slots[k] for k in _VALUE_SLOTS if k in slots}
         number = slots.get("number")
         if number is not None and not changes:
-            slot = _SLOT_OF_STATE.get(self.state, "speed_mm_s" if self.state == "confirm" else None)
+            default = "speed_mm_s" if self.state == State.CONFIRM else None
+            slot = _SLOT_OF_STATE.get(self.state, default)
             if slot in ("speed_mm_s", "point_spacing_mm"):
                 changes[slot] = float(number)
             elif slot == "figurine" and figurine_value(number):
@@ -275,28 +237,22 @@ class DialogueManager:
                 which = "speed_mm_s"
             current = getattr(self.params, which)
             if current is None:
-                self._say(f"There is no {'speed' if which == 'speed_mm_s' else 'spacing'} set yet.")
+                self._say(self.nlg.nothing_to_adjust(which))
             else:
                 changes[which] = round(current * _ADJUST[adjust], 1)
         known = self.skills.figurines()
         if "figurine" in changes and changes["figurine"] not in known:
-            self._say(
-                f"I do not know {figurine_name(changes.pop('figurine'))}. I know "
-                + " and ".join(figurine_name(f) for f in known)
-                + "."
-            )
+            self._say(self.nlg.unknown_figurine(changes.pop("figurine"), known))
         for slot in ("speed_mm_s", "point_spacing_mm"):
             if slot in changes and not changes[slot] > 0:
-                self._say(
-                    f"The {'speed' if slot == 'speed_mm_s' else 'spacing'} must be more than zero."
-                )
+                self._say(self.nlg.not_positive(slot))
                 del changes[slot]
         changes = {k: v for k, v in changes.items() if getattr(self.params, k) != v}
         if changes:
             try:
                 self.params = TaskParameters(**{**self.params.model_dump(), **changes})
             except ValidationError as exc:
-                self._say(f"I cannot use that: {exc.errors()[0]['msg']}.")
+                self._say(self.nlg.cannot_use(exc.errors()[0]["msg"]))
                 return {}
         return changes
 
@@ -317,40 +273,37 @@ class DialogueManager:
         known = self.skills.figurines()
         if p.figurine is None:
             self._ask(self.nlg.ask_for("figurine", list(known)))
-            return "choose_task"
+            return State.CHOOSE_TASK
         if self.after_choice == "teach":
             self.after_choice = None
             return self._begin_teaching()
         if p.part is None:
             self._ask(self.nlg.ask_for("part", known.get(p.figurine, [])))
-            return "fill_part"
+            return State.FILL_PART
         if self.after_choice == "adapt":
             self.after_choice = None
             return self._begin_adapting(p.part)
         if p.glue_type is None:
             self._ask(self.nlg.ask_for("glue_type"))
-            return "fill_glue_type"
+            return State.FILL_GLUE_TYPE
         if p.glue_type == "point" and p.point_spacing_mm is None:
             self._ask(self.nlg.ask_for("point_spacing_mm"))
-            return "fill_spacing"
+            return State.FILL_SPACING
         if p.speed_mm_s is None:
             self._ask(self.nlg.ask_for("speed_mm_s"))
-            return "fill_speed"
+            return State.FILL_SPEED
         report = self.skills.validate(p)
         if not report.ok:
             return self._explain(report.violations)
         if not self._learned():
             self.proposal = "teach"
-            self._ask(
-                f"I have not learned to glue {figurine_name(p.figurine)} yet. "
-                "Shall we start teaching mode?"
-            )
-            return "confirm"
+            self._ask(self.nlg.not_learned(p.figurine))
+            return State.CONFIRM
         if execute:
             return self._start_execution()
         self.proposal = "execute"
         self._ask(self.nlg.propose(p))
-        return "confirm"
+        return State.CONFIRM
 
     def _explain(self, violations) -> str:
         """Say why the task is refused and go where the first faulty value is asked again."""
@@ -366,22 +319,22 @@ class DialogueManager:
                 self._clear("point_spacing_mm")
             self.question = self.nlg.ask_for(slot)
             return _FILL_STATE[slot]
-        return "stopped"
+        return State.STOPPED
 
     def _start_execution(self) -> str:
         self._say(self.nlg.announce(self.params, "progressive"))
         self.runner("execute", self.skills.execute, self._task(), self.params, self.skills.stops)
-        return "executing"
+        return State.EXECUTING
 
     def _begin_teaching(self) -> str:
         self.demo_kind, self.demo = "full", None
         self._ask(self.nlg.teaching_started())
-        return "teaching"
+        return State.TEACHING
 
     def _begin_adapting(self, part: str) -> str:
         self.demo_kind, self.demo, self.adapt_part = "partial", None, part
         self._ask(self.nlg.adapting(part))
-        return "adapting"
+        return State.ADAPTING
 
     def _recommendations(self, glue: str | None, parameter: str | None) -> list[Recommendation]:
         recs = self.skills.recommend(glue, self.params.figurine) if glue else []
@@ -405,29 +358,22 @@ class DialogueManager:
     def on_restart_session(self, _):
         self.reset()
         self._ask(self.nlg.greeting())
-        return "greeting"
+        return State.GREETING
 
     def on_session_over(self, _):
-        self._say("The session is over. Say hello to start a new one.")
+        self._say(self.nlg.session_over())
 
     def on_executed(self, outcome: SkillOutcome):
         self._ask(self.nlg.executed(self.params, outcome.details))
-        return "repeat_or_finish"
+        return State.REPEAT_OR_FINISH
 
     def on_note_for_next_time(self, _):
         changes = self._apply(self._slots())
         if changes:
-            self._say(f"I will use {self.nlg.noted(changes).rstrip('.').lower()} next time.")
+            self._say(self.nlg.next_time(changes))
 
     def on_busy(self, _):
-        doing = {
-            "learning": "I am still learning",
-            "loading": "I am still loading the task",
-            "recording": "I am still taking your demonstration",
-        }
-        self._say(
-            doing.get(self.state, "I am gluing right now") + ". Say 'stop' if you want me to stop."
-        )
+        self._say(self.nlg.busy(self.state))
 
     def on_end_teaching(self, _):
         return self._record(self.params.figurine)
@@ -438,41 +384,39 @@ class DialogueManager:
     def _record(self, label: str):
         """Have the skill server take the demonstration ``label`` (in a worker thread)."""
         self.runner("record", self.skills.record, label)
-        return "recording"
+        return State.RECORDING
 
     def on_recorded(self, outcome: SkillOutcome):
         """Ask whether to keep the demonstration just taken."""
         self.demo = outcome.details["demonstration"]
         self._ask(self.nlg.demonstration_received(self.demo.n_samples, self.demo.duration))
-        return "confirm_demonstration"
+        return State.CONFIRM_DEMONSTRATION
 
     def on_recording_failed(self, outcome: SkillOutcome):
-        self._say(f"I could not record a demonstration: {outcome.message}")
-        return "adapting" if self.demo_kind == "partial" else "teaching"
+        self._say(self.nlg.recording_failed(outcome.message))
+        return State.ADAPTING if self.demo_kind == "partial" else State.TEACHING
 
     def on_cancel_teaching(self, _):
         self.demo = self.demo_kind = None
-        self._say("Okay, no teaching then.")
+        self._say(self.nlg.no_teaching())
         return self._advance()
 
     def on_already_teaching(self, _):
-        self._say("We are in teaching mode already. Guide my glue head, then say 'stop teaching'.")
+        self._say(self.nlg.already_teaching())
 
     def on_learn_demonstration(self, _):
-        self._say("Learning it now.")
+        self._say(self.nlg.learning_now())
         if self.demo_kind == "partial":
             self.runner("adapt", self.skills.adapt, self._task(), self.demo)
         else:
             params = self.params.model_copy(update={"task": self._task()})
             self.runner("teach", self.skills.teach, self._task(), self.demo, params)
-        return "learning"
+        return State.LEARNING
 
     def on_reject_demonstration(self, _):
         self.demo = None
-        self._say(
-            "Okay, I have forgotten it. Show me again, and say 'stop teaching' when you are done."
-        )
-        return "adapting" if self.demo_kind == "partial" else "teaching"
+        self._say(self.nlg.demonstration_forgotten())
+        return State.ADAPTING if self.demo_kind == "partial" else State.TEACHING
 
     def on_learned(self, outcome: SkillOutcome):
         self.demo = self.demo_kind = None
@@ -488,18 +432,18 @@ class DialogueManager:
         return self._advance()
 
     def on_learning_failed(self, outcome: SkillOutcome):
-        self._say(self.nlg.error(outcome.message) + " Please show me again.")
-        return "adapting" if outcome.skill == "adapt" else "teaching"
+        self._say(self.nlg.show_again(outcome.message))
+        return State.ADAPTING if outcome.skill == "adapt" else State.TEACHING
 
     def on_loaded(self, outcome: SkillOutcome):
         self._say(self.nlg.loaded(outcome.task))
         return self._advance()
 
     def on_load_failed(self, outcome: SkillOutcome):
-        self._say(f"I cannot load that task: {outcome.message}")
+        self._say(self.nlg.cannot_load(outcome.message))
         self._clear("figurine")
         self._ask(self.nlg.ask_for("figurine", list(self.skills.figurines())))
-        return "choose_task"
+        return State.CHOOSE_TASK
 
     def on_confirmed(self, _):
         if self._apply(self._slots()):
@@ -510,7 +454,7 @@ class DialogueManager:
 
     def on_what_to_change(self, _):
         self.proposal = None
-        self._ask("What shall I change?")
+        self._ask(self.nlg.what_to_change())
 
     def on_accept_or_reask(self, payload):
         if self.pending or (
@@ -524,11 +468,11 @@ class DialogueManager:
 
     def on_reask(self, _):
         self.pending = []  # a "no" declines what was recommended
-        self._ask(self.question or self.nlg.help(_EXPECTED.get(self.state, ())))
+        self._ask(self.question or self.nlg.expected(self.state))
 
     def on_ask_task(self, _):
         self._ask(self.nlg.ask_for("figurine", list(self.skills.figurines())))
-        return "choose_task"
+        return State.CHOOSE_TASK
 
     def on_execute_again(self, _):
         self._apply(self._slots())
@@ -536,7 +480,7 @@ class DialogueManager:
 
     def on_goodbye(self, _):
         self._say(self.nlg.goodbye())
-        return "finished"
+        return State.FINISHED
 
     def on_set_parameters(self, _):
         slots = self._slots()
@@ -556,13 +500,13 @@ class DialogueManager:
             self._clear("figurine")
         changes = self._apply(slots)
         if changes.get("figurine"):
-            self._say(f"Okay, {figurine_name(changes['figurine'])}.")
+            self._say(self.nlg.switched(changes["figurine"]))
         return self._advance()
 
     def on_reconfigure(self, _):
         self._clear("part", "glue_type", "point_spacing_mm", "speed_mm_s")
         self.pending = []
-        self._say("Okay, let us configure the task again.")
+        self._say(self.nlg.reconfiguring())
         changes = self._apply(self._slots())
         if changes:
             self._say(self.nlg.noted(changes))
@@ -577,7 +521,7 @@ class DialogueManager:
                 self.nlg.recommendation(self._recommendations(g, parameter), offer=False)
                 for g in ("continuous", "point")
             ]
-            self._say(" ".join(texts) + " Which glue type do you want?")
+            self._say(self.nlg.which_glue_type(texts))
             return STAY
         recs = self._recommendations(glue, parameter)
         self.pending = recs
@@ -587,8 +531,8 @@ class DialogueManager:
         if not self.pending:
             glue = self._slots().get("glue_type") or self.params.glue_type
             if glue is None:
-                self._ask("For which glue type: continuous or point?")
-                return "fill_glue_type"
+                self._ask(self.nlg.which_glue_type())
+                return State.FILL_GLUE_TYPE
             self.pending = self._recommendations(glue, self._slots().get("parameter"))
         return self._accept()
 
@@ -600,21 +544,14 @@ class DialogueManager:
         self._apply(self._slots())
         if self.params.figurine is None:
             self.after_choice = "teach"
-            self._ask(
-                "Which figurine will you teach me: "
-                + " or ".join(figurine_name(f) for f in self.skills.figurines())
-                + "?"
-            )
-            return "choose_task"
+            self._ask(self.nlg.which_figurine_to_teach(self.skills.figurines()))
+            return State.CHOOSE_TASK
         return self._begin_teaching()
 
     def on_start_adapting(self, _):
         self._apply(self._slots())
         if self.params.figurine is not None and not self._learned():
-            self._say(
-                f"I have not learned to glue {figurine_name(self.params.figurine)} yet, "
-                "so there is nothing to re-teach."
-            )
+            self._say(self.nlg.not_learned(self.params.figurine, reteach=True))
             return self._advance()
         if self.params.part is None or self.params.figurine is None:
             self.after_choice = "adapt"
@@ -625,12 +562,12 @@ class DialogueManager:
         self._apply(self._slots())
         if self.params.figurine is None:
             self._ask(self.nlg.ask_for("figurine", list(self.skills.figurines())))
-            return "choose_task"
+            return State.CHOOSE_TASK
         self.runner("load", self.skills.load, self._task())
-        return "loading"
+        return State.LOADING
 
     def on_greet(self, _):
-        self._say("Hello!")
+        self._say(self.nlg.hello())
         # greet back, then repeat only the question (not the whole opening greeting)
         question = (
             self.question.split(". ", 1)[-1] if self.question.startswith("Hello") else self.question
@@ -644,30 +581,30 @@ class DialogueManager:
         was = self.state
         self.demo = self.demo_kind = None
         self.after_choice = None
-        if was == "finished":
-            return "finished"
+        if was == State.FINISHED:
+            return State.FINISHED
         self._ask(self.nlg.stopped())
-        return "stopped"
+        return State.STOPPED
 
     def on_alarm(self, alarm: Alarm):
         self.skills.stop(f"alarm: {alarm.kind}")
         self.demo = self.demo_kind = None
-        self._ask(f"Alarm from the {alarm.source}: {alarm.message} " + self.nlg.stopped())
-        return "stopped"
+        self._ask(self.nlg.alarm(alarm.source, alarm.message))
+        return State.STOPPED
 
     def on_execution_stopped(self, outcome: SkillOutcome):
         done, planned = outcome.details.get("samples"), outcome.details.get("planned_samples")
         if done == 0:
-            self._say("The robot had not started to move yet.")
+            self._say(self.nlg.stopped_before_moving())
         elif done and planned:
-            self._say(f"The robot stopped after {100 * done / planned:.0f} percent of the path.")
-        return "stopped"
+            self._say(self.nlg.stopped_after(done / planned))
+        return State.STOPPED
 
     def on_execution_failed(self, outcome: SkillOutcome):
         if outcome.report is not None and outcome.report.violations:
             return self._explain(outcome.report.violations)
         self._ask(self.nlg.error(outcome.message) + " " + self.nlg.stopped())
-        return "stopped"
+        return State.STOPPED
 
     def on_late_outcome(self, outcome: SkillOutcome):
         log.info(
@@ -678,25 +615,18 @@ class DialogueManager:
             outcome.message,
         )
         if outcome.ok and outcome.skill in ("teach", "adapt"):
-            what = "learning" if outcome.skill == "teach" else "re-learning"
-            self._say(
-                f"By the way, I have finished {what} {task_phrase(outcome.task)}; it is stored."
-            )
+            self._say(self.nlg.learned_late(outcome.skill, outcome.task))
         elif outcome.ok and outcome.skill == "record":
             # the stop came while the demonstration was being taken: it is not kept, say so
             _, _, part = outcome.task.partition("/")  # "figurine_one/head" re-teaches a part
-            again = f"reteach the {part}" if part else "start teaching"
-            self._say(
-                "The demonstration I was taking when you said stop is not kept; "
-                f"say '{again}' to show it again."
-            )
+            self._say(self.nlg.demonstration_not_kept(part))
 
     def on_inform(self, _):
         intent = self.frame.intent if self.frame is not None else "help"
         if intent == "help":
-            self._say(self.nlg.help(_EXPECTED.get(self.state, ())))
+            self._say(self.nlg.expected(self.state))
         elif intent == "say_again":
-            self._say(self.question or self.nlg.help(_EXPECTED.get(self.state, ())))
+            self._say(self.question or self.nlg.expected(self.state))
         elif intent == "list_tasks":
             self._say(self.nlg.list_tasks(self.skills.learned_tasks()))
         elif intent == "thanks":
@@ -707,18 +637,11 @@ class DialogueManager:
     def _status_sentence(self) -> str:
         rule = self.frame.rule if self.frame is not None else None
         if rule == "status_glue":
-            return f"There are {self.skills.glue_level_ml():.1f} millilitres of glue left."
+            return self.nlg.glue_left(self.skills.glue_level_ml())
         if rule == "status_configuration":
             return self.nlg.configuration(self.params)
-        if self.state == "executing":
-            doing = self.nlg.announce(self.params, "progressive")
-        else:
-            doing = _DOING[self.state]
         learned = self.skills.status().get("learned") or []
-        return (
-            f"{doing} {self.nlg.configuration(self.params)} I know {len(learned)} learned "
-            f"task{'s' if len(learned) != 1 else ''}."
-        )
+        return self.nlg.status(self.state, self.params, len(learned))
 
     def on_not_understood(self, _):
         self._say(self.nlg.not_understood())

@@ -25,9 +25,19 @@ from collections.abc import Iterable, Sequence
 from typing import Literal
 
 from apprentice.dialogue.lexicon import FIGURINE_NAMES, PART_NAMES
+from apprentice.dialogue.states import State
 from apprentice.messages import Recommendation, TaskParameters, Violation
 
-__all__ = ["NLG", "VERBS", "describe_parameters", "figurine_name", "realise", "task_phrase"]
+__all__ = [
+    "DOING",
+    "EXPECTED",
+    "NLG",
+    "VERBS",
+    "describe_parameters",
+    "figurine_name",
+    "realise",
+    "task_phrase",
+]
 
 Tense = Literal["present", "future", "perfect", "past", "progressive"]
 Mood = Literal["statement", "question", "command"]
@@ -56,6 +66,59 @@ _PARAMETER_NAMES = {
     "figurine": "figurine",
     "point_spacing_mm": "distance between the glue points",
 }
+
+
+#: what the operator may say in each state (the first hints of "help")
+EXPECTED: dict[State, tuple[str, ...]] = {
+    State.GREETING: ("a figurine to work on",),
+    State.CHOOSE_TASK: ("a figurine: the bear or the rabbit",),
+    State.FILL_PART: ("a part: the outline, the head or the body",),
+    State.FILL_GLUE_TYPE: ("continuous or point gluing",),
+    State.FILL_SPACING: ("the distance between glue points, in millimetres",),
+    State.FILL_SPEED: ("a speed in millimetres per second", "'what do you recommend'"),
+    State.CONFIRM: ("yes", "no", "a change"),
+    State.EXECUTING: ("'stop'",),
+    State.TEACHING: ("'stop teaching' when you are done",),
+    State.ADAPTING: ("'stop teaching' when you are done",),
+    State.RECORDING: ("a moment of patience",),
+    State.CONFIRM_DEMONSTRATION: ("yes to learn it", "no to show it again"),
+    State.LOADING: ("a moment of patience",),
+    State.LEARNING: ("a moment of patience",),
+    State.REPEAT_OR_FINISH: ("'again'", "'that is all'", "a new task"),
+    State.STOPPED: ("'restart'", "'reconfigure'", "a new task"),
+    State.FINISHED: ("'hello' to start again",),
+}
+
+#: what the manager is doing in each state, for "what are you doing?"
+DOING: dict[State, str] = {
+    State.GREETING: "We have just started.",
+    State.CHOOSE_TASK: "I am waiting for you to choose a figurine.",
+    State.FILL_PART: "I am waiting to hear which part to glue.",
+    State.FILL_GLUE_TYPE: "I am waiting to hear whether to glue continuously or in points.",
+    State.FILL_SPACING: "I am waiting to hear how far apart the glue points go.",
+    State.FILL_SPEED: "I am waiting to hear the gluing speed.",
+    State.CONFIRM: "I am waiting for your go-ahead.",
+    State.TEACHING: "I am in teaching mode, recording your demonstration.",
+    State.ADAPTING: "I am recording the part you are re-teaching.",
+    State.RECORDING: "I am taking the demonstration you have just given me.",
+    State.CONFIRM_DEMONSTRATION: "I am waiting to know whether to learn your demonstration.",
+    State.LEARNING: "I am learning from your demonstration.",
+    State.LOADING: "I am loading a learned task.",
+    State.REPEAT_OR_FINISH: "I have finished the task and wait to know whether to repeat it.",
+    State.STOPPED: "I am stopped.",
+    State.FINISHED: "The session is over.",
+}
+
+#: what the robot is busy with in the states where it cannot take a command
+_BUSY = {
+    State.LEARNING: "I am still learning",
+    State.LOADING: "I am still loading the task",
+    State.RECORDING: "I am still taking your demonstration",
+}
+
+
+def _slot_word(slot: str) -> str:
+    return "speed" if slot == "speed_mm_s" else "spacing"
 
 
 def _third_person(subject: str) -> bool:
@@ -418,6 +481,138 @@ class NLG:
             return "I have not learned any task yet. You can teach me one."
         return "I know " + _join([task_phrase(n) for n in names]) + "."
 
+    # -------------------------------------------------------------- the session's course
+    def session_over(self) -> str:
+        """Reply to anything but a greeting once the session has finished."""
+        return "The session is over. Say hello to start a new one."
+
+    def hello(self) -> str:
+        """Greeting back (the question asked before follows it)."""
+        return "Hello!"
+
+    def expected(self, state: State) -> str:
+        """Help with what ``state`` expects first."""
+        return self.help(EXPECTED.get(state, ()))
+
+    def busy(self, state: State) -> str:
+        """Reply to a command while the robot is busy in ``state``."""
+        return _BUSY.get(state, "I am gluing right now") + ". Say 'stop' if you want me to stop."
+
+    def status(self, state: State, p: TaskParameters, n_learned: int) -> str:
+        """What the robot is doing, the task's configuration and how many tasks it knows."""
+        doing = self.announce(p, "progressive") if state == State.EXECUTING else DOING[state]
+        return (
+            f"{doing} {self.configuration(p)} I know {n_learned} learned "
+            f"task{'s' if n_learned != 1 else ''}."
+        )
+
+    def glue_left(self, volume_ml: float) -> str:
+        """How much glue is left."""
+        return f"There are {volume_ml:.1f} millilitres of glue left."
+
+    # -------------------------------------------------------------- values that cannot be used
+    def nothing_to_adjust(self, slot: str) -> str:
+        """Reply to "faster" (or "wider") when no speed (or spacing) is set."""
+        return f"There is no {_slot_word(slot)} set yet."
+
+    def unknown_figurine(self, figurine: str, known: Iterable[str]) -> str:
+        """A figurine the knowledge base does not know, and those it does."""
+        names = " and ".join(figurine_name(f) for f in known)
+        return f"I do not know {figurine_name(figurine)}. I know {names}."
+
+    def not_positive(self, slot: str) -> str:
+        """A speed or spacing of zero or less."""
+        return f"The {_slot_word(slot)} must be more than zero."
+
+    def cannot_use(self, reason: str) -> str:
+        """A value the task parameters refuse, with the reason."""
+        return f"I cannot use that: {reason}."
+
+    def next_time(self, changes: dict[str, object]) -> str:
+        """Changes said while the robot works, kept for the next run."""
+        return f"I will use {self.noted(changes).rstrip('.').lower()} next time."
+
+    # -------------------------------------------------------------- configuring
+    def what_to_change(self) -> str:
+        """After a "no" to a proposal."""
+        return "What shall I change?"
+
+    def switched(self, figurine: str) -> str:
+        """The task switched to another figurine."""
+        return f"Okay, {figurine_name(figurine)}."
+
+    def reconfiguring(self) -> str:
+        """The task's parameters are cleared to be asked again."""
+        return "Okay, let us configure the task again."
+
+    def which_glue_type(self, recommendations: Sequence[str] = ()) -> str:
+        """Ask for the glue type, after the recommendations for each (if given)."""
+        if recommendations:
+            return " ".join(recommendations) + " Which glue type do you want?"
+        return "For which glue type: continuous or point?"
+
+    # -------------------------------------------------------------- teaching
+    def not_learned(self, figurine: str, reteach: bool = False) -> str:
+        """A task not learned yet: offer teaching mode, or (``reteach``) say there is nothing to
+        re-teach."""
+        if reteach:
+            return (
+                f"I have not learned to glue {figurine_name(figurine)} yet, "
+                "so there is nothing to re-teach."
+            )
+        return (
+            f"I have not learned to glue {figurine_name(figurine)} yet. "
+            "Shall we start teaching mode?"
+        )
+
+    def which_figurine_to_teach(self, figurines: Iterable[str]) -> str:
+        """Ask which figurine the operator will teach."""
+        names = " or ".join(figurine_name(f) for f in figurines)
+        return f"Which figurine will you teach me: {names}?"
+
+    def no_teaching(self) -> str:
+        """Teaching mode cancelled."""
+        return "Okay, no teaching then."
+
+    def already_teaching(self) -> str:
+        """Reply to "start teaching" in teaching mode."""
+        return "We are in teaching mode already. Guide my glue head, then say 'stop teaching'."
+
+    def recording_failed(self, message: str) -> str:
+        """The demonstration could not be taken."""
+        return f"I could not record a demonstration: {message}"
+
+    def learning_now(self) -> str:
+        """The demonstration is being learned."""
+        return "Learning it now."
+
+    def demonstration_forgotten(self) -> str:
+        """The operator did not want the demonstration."""
+        return (
+            "Okay, I have forgotten it. Show me again, and say 'stop teaching' when you are done."
+        )
+
+    def show_again(self, message: str) -> str:
+        """Learning failed: why, and ask for the demonstration again."""
+        return self.error(message) + " Please show me again."
+
+    def learned_late(self, skill: str, task: str) -> str:
+        """A learning that finished after a stop: it is stored all the same."""
+        what = "learning" if skill == "teach" else "re-learning"
+        return f"By the way, I have finished {what} {task_phrase(task)}; it is stored."
+
+    def demonstration_not_kept(self, part: str = "") -> str:
+        """A demonstration taken while the operator said stop is dropped."""
+        again = f"reteach the {part}" if part else "start teaching"
+        return (
+            "The demonstration I was taking when you said stop is not kept; "
+            f"say '{again}' to show it again."
+        )
+
+    def cannot_load(self, message: str) -> str:
+        """A learned task could not be loaded."""
+        return f"I cannot load that task: {message}"
+
     # -------------------------------------------------------------- stop and errors
     def stopped(self, reason: str = "") -> str:
         """The robot has been stopped."""
@@ -432,6 +627,18 @@ class NLG:
                 "Shall I restart, or do you want to change something?",
             )
         )
+
+    def alarm(self, source: str, message: str) -> str:
+        """A watchdog alarm stopped the robot."""
+        return f"Alarm from the {source}: {message} " + self.stopped()
+
+    def stopped_before_moving(self) -> str:
+        """A stop that came before the robot began to move."""
+        return "The robot had not started to move yet."
+
+    def stopped_after(self, fraction: float) -> str:
+        """How much of the path was done when the robot stopped."""
+        return f"The robot stopped after {100 * fraction:.0f} percent of the path."
 
     def error(self, message: str) -> str:
         """Explain a failure of a skill."""

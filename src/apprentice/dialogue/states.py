@@ -18,6 +18,7 @@ Lookup order: the first row listing the current state explicitly, then the ``"*"
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 __all__ = [
     "CONFIGURE",
@@ -25,47 +26,73 @@ __all__ = [
     "STATES",
     "STAY",
     "TRANSITIONS",
+    "State",
     "Transition",
     "lookup",
     "triggers",
 ]
 
+
+class State(StrEnum):
+    """The dialogue manager's states (a :class:`str`, so a state compares equal to its name)."""
+
+    GREETING = "greeting"
+    CHOOSE_TASK = "choose_task"
+    FILL_PART = "fill_part"
+    FILL_GLUE_TYPE = "fill_glue_type"
+    FILL_SPACING = "fill_spacing"
+    FILL_SPEED = "fill_speed"
+    CONFIRM = "confirm"
+    EXECUTING = "executing"
+    TEACHING = "teaching"
+    ADAPTING = "adapting"
+    RECORDING = "recording"
+    CONFIRM_DEMONSTRATION = "confirm_demonstration"
+    LEARNING = "learning"
+    LOADING = "loading"
+    REPEAT_OR_FINISH = "repeat_or_finish"
+    STOPPED = "stopped"
+    FINISHED = "finished"
+
+
 #: state -> what the manager is doing there (documentation and the diagram's tooltips)
-STATES: dict[str, str] = {
-    "greeting": "the session has begun; waiting for the operator's first words",
-    "choose_task": "asking which figurine (task) to work on",
-    "fill_part": "asking which part of the figurine to glue",
-    "fill_glue_type": "asking for continuous or point gluing",
-    "fill_spacing": "asking for the distance between glue points (point mode)",
-    "fill_speed": "asking for the gluing speed",
-    "confirm": "all parameters valid; asking whether to execute (or to teach a new task)",
-    "executing": "the robot is gluing; only a stop (or an alarm) interrupts",
-    "teaching": "teaching mode: the operator guides the arm along the whole path",
-    "adapting": "partial re-teaching: the operator guides the arm along one part only",
-    "recording": "taking the demonstration the operator has just given (the arm's measurements)",
-    "confirm_demonstration": "a demonstration was recorded; asking whether to learn it",
-    "learning": "learning (or re-learning a part of) a task from the demonstration",
-    "loading": "loading a learned task's model from the knowledge base",
-    "repeat_or_finish": "the task is done; asking whether to repeat it or finish",
-    "stopped": "the robot was stopped (operator, alarm or error); waiting for what next",
-    "finished": "the session is over",
+STATES: dict[State, str] = {
+    State.GREETING: "the session has begun; waiting for the operator's first words",
+    State.CHOOSE_TASK: "asking which figurine (task) to work on",
+    State.FILL_PART: "asking which part of the figurine to glue",
+    State.FILL_GLUE_TYPE: "asking for continuous or point gluing",
+    State.FILL_SPACING: "asking for the distance between glue points (point mode)",
+    State.FILL_SPEED: "asking for the gluing speed",
+    State.CONFIRM: "all parameters valid; asking whether to execute (or to teach a new task)",
+    State.EXECUTING: "the robot is gluing; only a stop (or an alarm) interrupts",
+    State.TEACHING: "teaching mode: the operator guides the arm along the whole path",
+    State.ADAPTING: "partial re-teaching: the operator guides the arm along one part only",
+    State.RECORDING: (
+        "taking the demonstration the operator has just given (the arm's measurements)"
+    ),
+    State.CONFIRM_DEMONSTRATION: "a demonstration was recorded; asking whether to learn it",
+    State.LEARNING: "learning (or re-learning a part of) a task from the demonstration",
+    State.LOADING: "loading a learned task's model from the knowledge base",
+    State.REPEAT_OR_FINISH: "the task is done; asking whether to repeat it or finish",
+    State.STOPPED: "the robot was stopped (operator, alarm or error); waiting for what next",
+    State.FINISHED: "the session is over",
 }
 
-START = "greeting"
+START = State.GREETING
 STAY = "="
 
 #: the states a change of configuration may lead to (the next missing slot, the proposal, or an
 #: error the knowledge base reports that no slot can fix)
-CONFIGURE: tuple[str, ...] = (
-    "choose_task",
-    "fill_part",
-    "fill_glue_type",
-    "fill_spacing",
-    "fill_speed",
-    "confirm",
-    "teaching",
-    "adapting",
-    "stopped",
+CONFIGURE: tuple[State, ...] = (
+    State.CHOOSE_TASK,
+    State.FILL_PART,
+    State.FILL_GLUE_TYPE,
+    State.FILL_SPACING,
+    State.FILL_SPEED,
+    State.CONFIRM,
+    State.TEACHING,
+    State.ADAPTING,
+    State.STOPPED,
 )
 
 #: what an operator may ask for while the robot is busy (answered with "one moment")
@@ -88,8 +115,14 @@ _COMMANDS = (
     "ask_recommendation",
     "accept_recommendation",
 )
-_FILLING = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing", "fill_speed")
-_READY = ("greeting", *_FILLING, "confirm", "repeat_or_finish", "stopped")
+_FILLING = (
+    State.CHOOSE_TASK,
+    State.FILL_PART,
+    State.FILL_GLUE_TYPE,
+    State.FILL_SPACING,
+    State.FILL_SPEED,
+)
+_READY = (State.GREETING, *_FILLING, State.CONFIRM, State.REPEAT_OR_FINISH, State.STOPPED)
 
 
 @dataclass(frozen=True)
@@ -128,14 +161,14 @@ def _t(source, triggers, action, targets) -> Transition:
 
 TRANSITIONS: tuple[Transition, ...] = (
     # --- the session's end is final
-    _t("finished", "greet", "restart_session", "greeting"),
-    _t("finished", ("stop", "alarm"), "stop", "finished"),
-    _t("finished", "*", "session_over", STAY),
+    _t(State.FINISHED, "greet", "restart_session", State.GREETING),
+    _t(State.FINISHED, ("stop", "alarm"), "stop", State.FINISHED),
+    _t(State.FINISHED, "*", "session_over", STAY),
     # --- while the robot glues, only a stop, an alarm or the outcome matter
-    _t("executing", "execute_done", "executed", "repeat_or_finish"),
-    _t("executing", ("set_parameters", "correct"), "note_for_next_time", STAY),
+    _t(State.EXECUTING, "execute_done", "executed", State.REPEAT_OR_FINISH),
+    _t(State.EXECUTING, ("set_parameters", "correct"), "note_for_next_time", STAY),
     _t(
-        "executing",
+        State.EXECUTING,
         (
             "execute",
             "restart",
@@ -153,67 +186,82 @@ TRANSITIONS: tuple[Transition, ...] = (
         "busy",
         STAY,
     ),
-    _t("executing", "ask_recommendation", "recommend", STAY),
-    _t(("teaching", "adapting"), ("set_parameters", "correct"), "note_for_next_time", STAY),
+    _t(State.EXECUTING, "ask_recommendation", "recommend", STAY),
+    _t((State.TEACHING, State.ADAPTING), ("set_parameters", "correct"), "note_for_next_time", STAY),
     # --- teaching: the whole path, then a part of it
-    _t("teaching", ("teach_stop", "finish", "affirm"), "end_teaching", "recording"),
-    _t("teaching", ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
-    _t("teaching", "teach_start", "already_teaching", STAY),
-    _t("adapting", ("teach_stop", "finish", "affirm"), "end_adapting", "recording"),
-    _t("recording", "record_done", "recorded", "confirm_demonstration"),
-    _t("recording", "record_failed", "recording_failed", ("teaching", "adapting")),
-    _t("adapting", ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
+    _t(State.TEACHING, ("teach_stop", "finish", "affirm"), "end_teaching", State.RECORDING),
+    _t(State.TEACHING, ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
+    _t(State.TEACHING, "teach_start", "already_teaching", STAY),
+    _t(State.ADAPTING, ("teach_stop", "finish", "affirm"), "end_adapting", State.RECORDING),
+    _t(State.RECORDING, "record_done", "recorded", State.CONFIRM_DEMONSTRATION),
+    _t(State.RECORDING, "record_failed", "recording_failed", (State.TEACHING, State.ADAPTING)),
+    _t(State.ADAPTING, ("deny", "reconfigure"), "cancel_teaching", CONFIGURE),
     _t(
-        "confirm_demonstration",
+        State.CONFIRM_DEMONSTRATION,
         ("affirm", "accept_recommendation"),
         "learn_demonstration",
-        "learning",
+        State.LEARNING,
     ),
-    _t("confirm_demonstration", "deny", "reject_demonstration", ("teaching", "adapting")),
-    _t("learning", "teach_done", "learned", CONFIGURE),
-    _t("learning", "adapt_done", "adapted", CONFIGURE),
-    _t("learning", ("teach_failed", "adapt_failed"), "learning_failed", ("teaching", "adapting")),
+    _t(
+        State.CONFIRM_DEMONSTRATION,
+        "deny",
+        "reject_demonstration",
+        (State.TEACHING, State.ADAPTING),
+    ),
+    _t(State.LEARNING, "teach_done", "learned", CONFIGURE),
+    _t(State.LEARNING, "adapt_done", "adapted", CONFIGURE),
+    _t(
+        State.LEARNING,
+        ("teach_failed", "adapt_failed"),
+        "learning_failed",
+        (State.TEACHING, State.ADAPTING),
+    ),
     # --- loading a learned model
-    _t("loading", "load_done", "loaded", CONFIGURE),
-    _t("loading", "load_failed", "load_failed", "choose_task"),
-    _t(("recording", "learning", "loading"), _COMMANDS, "busy", STAY),
+    _t(State.LOADING, "load_done", "loaded", CONFIGURE),
+    _t(State.LOADING, "load_failed", "load_failed", State.CHOOSE_TASK),
+    _t((State.RECORDING, State.LEARNING, State.LOADING), _COMMANDS, "busy", STAY),
     # --- proposals and their answers
-    _t("confirm", ("affirm", "execute"), "confirmed", ("executing", "teaching", *CONFIGURE)),
-    _t("confirm", "deny", "what_to_change", STAY),
+    _t(
+        State.CONFIRM,
+        ("affirm", "execute"),
+        "confirmed",
+        (State.EXECUTING, State.TEACHING, *CONFIGURE),
+    ),
+    _t(State.CONFIRM, "deny", "what_to_change", STAY),
     _t(_FILLING, ("affirm", "accept_recommendation"), "accept_or_reask", CONFIGURE),
     _t(_FILLING, "deny", "reask", STAY),
-    _t("greeting", ("affirm", "deny"), "ask_task", "choose_task"),
+    _t(State.GREETING, ("affirm", "deny"), "ask_task", State.CHOOSE_TASK),
     _t(
-        "repeat_or_finish",
+        State.REPEAT_OR_FINISH,
         ("repeat", "affirm", "restart", "execute"),
         "execute_again",
-        ("executing", *CONFIGURE),
+        (State.EXECUTING, *CONFIGURE),
     ),
-    _t("repeat_or_finish", ("deny", "finish"), "goodbye", "finished"),
+    _t(State.REPEAT_OR_FINISH, ("deny", "finish"), "goodbye", State.FINISHED),
     _t(
-        "stopped",
+        State.STOPPED,
         ("restart", "repeat", "affirm", "execute"),
         "execute_again",
-        ("executing", *CONFIGURE),
+        (State.EXECUTING, *CONFIGURE),
     ),
-    _t("stopped", "deny", "what_to_change", STAY),
+    _t(State.STOPPED, "deny", "what_to_change", STAY),
     # --- configuring, from any state where the robot is ready
     _t(_READY, ("set_parameters", "correct"), "set_parameters", CONFIGURE),
     _t(_READY, "switch_task", "switch_task", CONFIGURE),
     _t(_READY, "reconfigure", "reconfigure", CONFIGURE),
     _t(_READY, "ask_recommendation", "recommend", STAY),
     _t(_READY, "accept_recommendation", "accept_recommendation", CONFIGURE),
-    _t(_READY, ("execute", "restart", "repeat"), "execute", ("executing", *CONFIGURE)),
-    _t(_READY, "teach_start", "start_teaching", ("teaching", "choose_task")),
-    _t(_READY, "adapt", "start_adapting", ("adapting", *CONFIGURE)),
-    _t(_READY, "load_model", "load_model", ("loading", "choose_task")),
-    _t(_READY, "finish", "goodbye", "finished"),
+    _t(_READY, ("execute", "restart", "repeat"), "execute", (State.EXECUTING, *CONFIGURE)),
+    _t(_READY, "teach_start", "start_teaching", (State.TEACHING, State.CHOOSE_TASK)),
+    _t(_READY, "adapt", "start_adapting", (State.ADAPTING, *CONFIGURE)),
+    _t(_READY, "load_model", "load_model", (State.LOADING, State.CHOOSE_TASK)),
+    _t(_READY, "finish", "goodbye", State.FINISHED),
     _t(_READY, "greet", "greet", STAY),
     # --- anywhere
-    _t("*", "stop", "stop", "stopped"),
-    _t("*", "alarm", "alarm", "stopped"),
-    _t("*", "execute_stopped", "execution_stopped", "stopped"),
-    _t("*", "execute_failed", "execution_failed", ("stopped", *CONFIGURE)),
+    _t("*", "stop", "stop", State.STOPPED),
+    _t("*", "alarm", "alarm", State.STOPPED),
+    _t("*", "execute_stopped", "execution_stopped", State.STOPPED),
+    _t("*", "execute_failed", "execution_failed", (State.STOPPED, *CONFIGURE)),
     _t("*", ("help", "say_again", "status", "list_tasks", "thanks"), "inform", STAY),
     _t(
         "*",
@@ -235,7 +283,7 @@ TRANSITIONS: tuple[Transition, ...] = (
 )
 
 
-def lookup(state: str, trigger: str) -> Transition:
+def lookup(state: State, trigger: str) -> Transition:
     """The transition that ``trigger`` fires in ``state`` (there always is one: the last row)."""
     for wildcard in (False, True):
         for row in TRANSITIONS:
