@@ -8,10 +8,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apprentice.dialogue.corpus import operator_sentences
 from apprentice.dialogue.frame import GuiCommand
 from apprentice.dialogue.manager import DialogueManager, TransitionError
 from apprentice.dialogue.nlu import NLU
+from apprentice.dialogue.nlu.corpus import operator_sentences
 from apprentice.dialogue.states import STATES, STAY, TRANSITIONS, Transition, lookup
 from apprentice.knowledge import KnowledgeBase
 from apprentice.messages import Alarm, SkillEvent, TaskParameters

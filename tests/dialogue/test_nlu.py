@@ -9,14 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apprentice.dialogue.corpus import (
+from apprentice.dialogue.nlu import INTENTS, NLU, RULES
+from apprentice.dialogue.nlu.corpus import (
     generate_utterances,
     jsgf,
     number_to_words,
     operator_sentences,
     vocabulary,
 )
-from apprentice.dialogue.nlu import INTENTS, NLU, RULES
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled, novel
 from apprentice.dialogue.nlu.template import Template
 

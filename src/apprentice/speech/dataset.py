@@ -4,8 +4,8 @@ Each record of a data set is one utterance: the reference sentence, the speaker,
 for every search of the recogniser the n-best list and the decoding time. Records are stored as
 JSON lines (``data/speech/train_nbest.jsonl``).
 
-Sentences: the operator sentences of :func:`apprentice.dialogue.corpus.operator_sentences`, and
-*variants* drawn from the NLU grammar (:func:`apprentice.dialogue.corpus.generate_utterances`,
+Sentences: the operator sentences of :func:`apprentice.dialogue.nlu.corpus.operator_sentences`, and
+*variants* drawn from the NLU grammar (:func:`apprentice.dialogue.nlu.corpus.generate_utterances`,
 spoken form). Training uses :data:`~apprentice.speech.voices.TRAIN_VOICES` only, the test set
 :data:`~apprentice.speech.voices.TEST_VOICES` only.
 """

@@ -1,10 +1,10 @@
 """The recogniser's domain models, generated from the NLU's corpus (never written by hand).
 
 :func:`corpus_sentences` takes the operator sentences and a sample of the sentences the NLU grammar
-generates (:mod:`apprentice.dialogue.corpus`), in spoken form: a narrow set (operator sentences
+generates (:mod:`apprentice.dialogue.nlu.corpus`), in spoken form: a narrow set (operator sentences
 and :data:`N_GRAMMAR_VARIANTS` variants) for the command grammar and a broad one
 (:data:`N_LM_VARIANTS` variants) for the n-gram model. (The corpus also offers the whole template
-grammar as JSGF, :func:`apprentice.dialogue.corpus.jsgf`; measured on 30 operator sentences it
+grammar as JSGF, :func:`apprentice.dialogue.nlu.corpus.jsgf`; measured on 30 operator sentences it
 gave 33 % WER at a CPU real-time factor of 3.3, against 5 % and 0.3 for a sentence grammar, so
 it is not used.) From them :meth:`DomainModels.build` writes into one directory:
 
@@ -54,7 +54,7 @@ N_LM_VARIANTS = 3000
 
 def operator_sentences() -> list[str]:
     """The NLU's operator sentences in spoken form, without duplicates."""
-    from apprentice.dialogue import corpus
+    from apprentice.dialogue.nlu import corpus
 
     return list(dict.fromkeys(spoken(s) for s in corpus.operator_sentences()))
 
@@ -62,7 +62,7 @@ def operator_sentences() -> list[str]:
 def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[str]:
     """``n`` distinct sentences (spoken form, at most 14 words) generated from the NLU grammar,
     none of them in ``exclude``."""
-    from apprentice.dialogue import corpus
+    from apprentice.dialogue.nlu import corpus
 
     banned = set(exclude)
     out: dict[str, None] = {}
@@ -91,7 +91,7 @@ def corpus_fingerprint() -> str:
 
     h = hashlib.sha256(f"{N_GRAMMAR_VARIANTS} {N_LM_VARIANTS}".encode())
     for name in (
-        "dialogue.corpus",
+        "dialogue.nlu.corpus",
         "dialogue.lexicon",
         "dialogue.nlu.grammar",
         "dialogue.nlu.template",

@@ -5,7 +5,7 @@ utterance is known to it (``min_known``). Its features are those of the delexica
 (slot values already replaced by ``<slot>``): word unigrams and bigrams with sentence boundaries,
 and character trigrams inside words (so that an unseen inflection or a typo the spelling
 corrector left alone still shares evidence with known words). It is trained on the utterances the
-grammar generates plus hand-written variants (:mod:`apprentice.dialogue.corpus`).
+grammar generates plus hand-written variants (:mod:`apprentice.dialogue.nlu.corpus`).
 
 .. math::
 

@@ -104,7 +104,7 @@ def novel(rows: Iterable[dict], n_generated: int = 20000) -> list[dict]:
     """The rows whose text the grammar does not generate verbatim (case and punctuation aside)
     among ``n_generated`` random expansions: the part of a test set that measures
     generalisation rather than coverage of the grammar's own sentences."""
-    from apprentice.dialogue.corpus import generate_utterances
+    from apprentice.dialogue.nlu.corpus import generate_utterances
 
     generated = {_key(t) for t, _ in generate_utterances(n_generated, seed=0)}
     return [r for r in rows if _key(r["text"]) not in generated]

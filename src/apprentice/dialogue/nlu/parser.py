@@ -52,7 +52,7 @@ class NLU:
     def __init__(self, use_classifier: bool = True, threshold: float = 0.6, n_training: int = 4000):
         if not 0.0 <= threshold <= 1.0:
             raise ValueError(f"threshold must be in [0, 1], got {threshold!r}")
-        from apprentice.dialogue.corpus import vocabulary
+        from apprentice.dialogue.nlu.corpus import vocabulary
 
         self.normalise = Normaliser(vocabulary())
         self.matcher = RuleMatcher(RULES)
@@ -65,7 +65,7 @@ class NLU:
     def classifier(self) -> NaiveBayesIntentClassifier:
         """The fallback classifier, trained on first use."""
         if self._classifier is None:
-            from apprentice.dialogue.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
+            from apprentice.dialogue.nlu.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
 
             data = [(t, f.intent) for t, f in generate_utterances(self.n_training, seed=0)]
             data += list(HAND_WRITTEN_VARIANTS) * 3
