@@ -23,20 +23,26 @@ from pydantic import BaseModel, ConfigDict, Field
 __all__ = [
     "SERVICE_TYPES",
     "TOPIC_TYPES",
+    "ActiveTask",
     "Alarm",
     "GlueType",
     "Message",
+    "PartInfo",
     "Prompt",
     "Recommendation",
     "RobotState",
     "SkillEvent",
     "StopRequest",
     "StopResponse",
-    "TaskParameterSnapshot",
+    "TaskChanges",
+    "TaskPage",
     "TaskParameters",
+    "TaskQuery",
     "Utterance",
     "ValidationReport",
     "Violation",
+    "WorkpieceInfo",
+    "Workpieces",
     "register_service",
     "register_topic",
     "services",
@@ -120,22 +126,130 @@ class TaskParameters(Message):
         return self.model_copy(update=other.model_dump(exclude_none=True))
 
 
-class TaskParameterSnapshot(Message):
-    """Every task's parameters in the knowledge base at one instant (the state publisher's beat).
+class ActiveTask(Message):
+    """The task the cell is working on, with its parameters (the state publisher's beat).
 
     Attributes
     ----------
     stamp : float
-        Wall-clock time of the snapshot, seconds since the epoch.
+        Wall-clock time of the beat, seconds since the epoch.
     seq : int
-        Sequence number, counting from 0 at the publisher's start.
-    tasks : tuple of TaskParameters
-        One entry per task known to the knowledge base, sorted by task name.
+        Beat number, counting from 0 at the publisher's start.
+    task : str or None
+        Name of the active task (the last one taught, adapted, loaded or executed), if any.
+    parameters : TaskParameters or None
+        Its parameters as stored now (None if there is no active task or it was deleted).
+    revision : int
+        The knowledge base's write count the beat reflects (see :class:`TaskChanges`).
     """
 
     stamp: float
     seq: int = Field(ge=0)
+    task: str | None = None
+    parameters: TaskParameters | None = None
+    revision: int = Field(default=0, ge=0)
+
+
+class TaskChanges(Message):
+    """The tasks written since the previous :class:`TaskChanges` (sent only when there are some).
+
+    A subscriber that keeps a copy of the repertoire applies ``changed`` and ``deleted``; one that
+    sees a gap in ``seq`` (or starts late) asks the ``knowledge/tasks`` service instead.
+
+    Attributes
+    ----------
+    stamp : float
+        Wall-clock time, seconds since the epoch.
+    seq : int
+        Counts the change messages from 0 at the publisher's start.
+    changed : tuple of TaskParameters
+        Tasks added or changed, sorted by name, as stored now.
+    deleted : tuple of str
+        Names of the tasks removed.
+    revision : int
+        The knowledge base's write count these changes bring the subscriber to.
+    total : int
+        How many tasks the knowledge base holds now.
+    """
+
+    stamp: float
+    seq: int = Field(ge=0)
+    changed: tuple[TaskParameters, ...] = ()
+    deleted: tuple[str, ...] = ()
+    revision: int = Field(default=0, ge=0)
+    total: int = Field(default=0, ge=0)
+
+
+class TaskQuery(Message):
+    """A request to the ``knowledge/tasks`` service: one task by name, or a page of them.
+
+    Attributes
+    ----------
+    name : str or None
+        The task wanted; if given, the other fields are ignored.
+    figurine : str or None
+        Only tasks on this figurine (name or alias).
+    offset : int
+        Tasks to skip (sorted by name).
+    limit : int
+        At most this many tasks in the answer (1 to 1000).
+    """
+
+    name: str | None = None
+    figurine: str | None = None
+    offset: int = Field(default=0, ge=0)
+    limit: int = Field(default=100, ge=1, le=1000)
+
+
+class TaskPage(Message):
+    """The answer of the ``knowledge/tasks`` service.
+
+    Attributes
+    ----------
+    tasks : tuple of TaskParameters
+        The task asked for (empty if there is none of that name) or the page.
+    total : int
+        How many tasks match (the figurine's, or all), whatever the page.
+    """
+
     tasks: tuple[TaskParameters, ...] = ()
+    total: int = Field(default=0, ge=0)
+
+
+class PartInfo(Message):
+    """A part of a workpiece: its name and the length of its gluing path (mm, if known)."""
+
+    name: str
+    path_length_mm: float | None = None
+
+
+class WorkpieceInfo(Message):
+    """One workpiece as the dialogue and the recogniser need it.
+
+    Attributes
+    ----------
+    name : str
+        Its identifier (``"figurine_one"``, ``"cat"``).
+    label : str or None
+        Its human-readable name.
+    material : str or None
+    aliases : tuple of str
+        Other words the operator may call it by.
+    parts : tuple of PartInfo
+    """
+
+    name: str
+    label: str | None = None
+    material: str | None = None
+    aliases: tuple[str, ...] = ()
+    parts: tuple[PartInfo, ...] = ()
+
+
+class Workpieces(Message):
+    """Every workpiece the knowledge base knows (sent at the start and when one changes)."""
+
+    stamp: float
+    workpieces: tuple[WorkpieceInfo, ...] = ()
 
 
 class Violation(Message):
@@ -343,8 +457,13 @@ class topics:
     """:class:`Alarm` from the watchdog (urgent)."""
     SKILL_EVENTS = "skills/events"
     """:class:`SkillEvent` from the skill server."""
-    TASK_PARAMETERS = "knowledge/task_parameters"
-    """:class:`TaskParameterSnapshot` once a second, from the state publisher."""
+    ACTIVE_TASK = "knowledge/active_task"
+    """:class:`ActiveTask` once a second, from the state publisher."""
+    TASK_CHANGES = "knowledge/task_changes"
+    """:class:`TaskChanges` on the beat after tasks were written, from the state publisher."""
+    WORKPIECES = "knowledge/workpieces"
+    """:class:`Workpieces` at the start and when a workpiece changes, from the state publisher
+    (the NLU reloads its vocabulary from it)."""
     UTTERANCE = "operator/utterance"
     """:class:`Utterance` typed or recognised operator input."""
     PROMPT = "dialogue/prompt"
@@ -356,6 +475,8 @@ class services:
 
     ROBOT_STOP = "robot/stop"
     """:class:`StopRequest` -> :class:`StopResponse`, served by the robot controller."""
+    TASKS = "knowledge/tasks"
+    """:class:`TaskQuery` -> :class:`TaskPage`, served by the state publisher."""
 
 
 #: topic name -> message type it carries
@@ -363,7 +484,9 @@ TOPIC_TYPES: dict[str, type[Message]] = {
     topics.ROBOT_STATE: RobotState,
     topics.ALARM: Alarm,
     topics.SKILL_EVENTS: SkillEvent,
-    topics.TASK_PARAMETERS: TaskParameterSnapshot,
+    topics.ACTIVE_TASK: ActiveTask,
+    topics.TASK_CHANGES: TaskChanges,
+    topics.WORKPIECES: Workpieces,
     topics.UTTERANCE: Utterance,
     topics.PROMPT: Prompt,
 }
@@ -371,6 +494,7 @@ TOPIC_TYPES: dict[str, type[Message]] = {
 #: service name -> (request type, response type)
 SERVICE_TYPES: dict[str, tuple[type[Message], type[Message]]] = {
     services.ROBOT_STOP: (StopRequest, StopResponse),
+    services.TASKS: (TaskQuery, TaskPage),
 }
 
 

@@ -548,9 +548,17 @@ class SkillServer:
         """Glue left in the cartridge, ml, as the knowledge base records it."""
         return self.kb.glue_level_ml()
 
-    def learned_tasks(self) -> list[str]:
-        """Names of the learned tasks in the knowledge base."""
-        return [t.name for t in self.kb.learned_tasks()]
+    def learned_tasks(self, limit: int | None = None) -> list[str]:
+        """Names of the learned tasks in the knowledge base (the first ``limit``, by name)."""
+        return [t.name for t in self.kb.learned_tasks(limit=limit)]
+
+    def is_learned(self, task: str) -> bool:
+        """Whether ``task`` is a learned task (one look-up, whatever the size of the repertoire)."""
+        return self.kb.get_learned_task(task) is not None
+
+    def count_learned(self) -> int:
+        """How many learned tasks the knowledge base holds."""
+        return self.kb.count_tasks(learned=True)
 
     # -- skills
     def record(self, label: str) -> SkillOutcome:
@@ -727,11 +735,11 @@ class SkillServer:
         return SkillOutcome(True, "stop", message=reason)
 
     def status(self) -> dict:
-        """The controller's status, the loaded task and the learned tasks."""
+        """The controller's status, the loaded task and how many tasks are learned."""
         return {
             "controller": _status_dict(self.controller.status()),
             "loaded": self.loaded,
-            "learned": self.learned_tasks(),
+            "learned_count": self.count_learned(),
         }
 
     # -- helpers
@@ -748,7 +756,7 @@ class SkillServer:
                 return self._models[task]
         learned = self.kb.get_learned_task(task)
         if learned is None:
-            raise KeyError(f"no learned task {task!r}; learned: {self.learned_tasks()}")
+            raise KeyError(f"no learned task {task!r}; learned: {self.learned_tasks(limit=10)}")
         model = dmpplus.load(learned.model_path)
         with self._lock:
             self._models[task] = model

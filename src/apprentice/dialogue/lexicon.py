@@ -22,6 +22,7 @@ __all__ = [
     "PARTS",
     "PART_NAMES",
     "SPEED_UNITS",
+    "figurine_number_table",
     "figurine_value",
 ]
 
@@ -48,6 +49,11 @@ FIGURINE_ALIASES: dict[str, str] = {
 FIGURINE_NOUNS: tuple[str, ...] = ("figurine", "figure", "workpiece", "piece", "statuette")
 
 _NUMBER_TO_FIGURINE = {1: "figurine_one", 2: "figurine_two", 3: "figurine_three"}
+
+
+def figurine_number_table() -> dict[int, str]:
+    """A copy of the table of figurine numbers (1 -> ``"figurine_one"`` ...)."""
+    return dict(_NUMBER_TO_FIGURINE)
 
 
 def figurine_value(number: float) -> str | None:

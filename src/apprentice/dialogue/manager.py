@@ -54,6 +54,8 @@ _FILL_STATE = {
 _SLOT_OF_STATE = {v: k for k, v in _FILL_STATE.items()}
 _VALUE_SLOTS = tuple(_FILL_STATE)
 _ADJUST = {"increase": 1.25, "decrease": 0.8}
+#: at most this many learned tasks are named when the operator asks which there are
+_LISTED_TASKS = 5
 _EXPECTED = {
     "greeting": ["a figurine to work on"],
     "choose_task": ["a figurine: the bear or the rabbit"],
@@ -308,7 +310,7 @@ class DialogueManager:
 
     def _learned(self) -> bool:
         task = self._task()
-        return task is not None and task in self.skills.learned_tasks()
+        return task is not None and self.skills.is_learned(task)
 
     # ------------------------------------------------------------------ the next step
     def _advance(self, execute: bool = False) -> str:
@@ -698,7 +700,8 @@ class DialogueManager:
         elif intent == "say_again":
             self._say(self.question or self.nlg.help(_EXPECTED.get(self.state, ())))
         elif intent == "list_tasks":
-            self._say(self.nlg.list_tasks(self.skills.learned_tasks()))
+            names = self.skills.learned_tasks(limit=_LISTED_TASKS)
+            self._say(self.nlg.list_tasks(names, total=self.skills.count_learned()))
         elif intent == "thanks":
             self._say(self.nlg.welcome())
         else:
@@ -714,10 +717,10 @@ class DialogueManager:
             doing = self.nlg.announce(self.params, "progressive")
         else:
             doing = _DOING[self.state]
-        learned = self.skills.status().get("learned") or []
+        learned = self.skills.count_learned()
         return (
-            f"{doing} {self.nlg.configuration(self.params)} I know {len(learned)} learned "
-            f"task{'s' if len(learned) != 1 else ''}."
+            f"{doing} {self.nlg.configuration(self.params)} I know {learned} learned "
+            f"task{'s' if learned != 1 else ''}."
         )
 
     def on_not_understood(self, _):

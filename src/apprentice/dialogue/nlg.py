@@ -139,15 +139,15 @@ def _number(value: float) -> str:
 
 
 def figurine_name(figurine: str | None) -> str:
-    """How to name a figurine in a sentence ("the bear"); the raw name if unknown."""
+    """How to name a figurine in a sentence ("the bear"; "the cat" for a workpiece ``cat``)."""
     if figurine is None:
         return "the figurine"
-    return FIGURINE_NAMES.get(figurine, figurine.replace("_", " "))
+    return FIGURINE_NAMES.get(figurine) or "the " + figurine.replace("_", " ")
 
 
 def task_phrase(task: str) -> str:
     """How to name a learned task ("glue_figurine_one" -> "gluing the bear")."""
-    if task.startswith("glue_") and task[5:] in FIGURINE_NAMES:
+    if task.startswith("glue_") and len(task) > 5:
         return f"gluing {figurine_name(task[5:])}"
     return task.replace("_", " ")
 
@@ -412,11 +412,15 @@ class NLG:
         """A learned model was loaded."""
         return realise("load", f"what I learned about {task_phrase(task)}", tense="perfect")
 
-    def list_tasks(self, names: Sequence[str]) -> str:
-        """Which tasks are learned."""
+    def list_tasks(self, names: Sequence[str], total: int | None = None) -> str:
+        """Which tasks are learned: ``names``, the first of ``total`` (default: all of them)."""
+        total = len(names) if total is None else total
         if not names:
             return "I have not learned any task yet. You can teach me one."
-        return "I know " + _join([task_phrase(n) for n in names]) + "."
+        phrases = [task_phrase(n) for n in names]
+        if total > len(names):
+            return f"I know {total} tasks, among them " + _join(phrases) + "."
+        return "I know " + _join(phrases) + "."
 
     # -------------------------------------------------------------- stop and errors
     def stopped(self, reason: str = "") -> str:

@@ -22,6 +22,7 @@ import datetime as dt
 import logging
 import os
 import re
+from collections.abc import Iterable, Mapping
 from decimal import Decimal
 from importlib import resources
 from pathlib import Path
@@ -31,6 +32,7 @@ import pyoxigraph as ox
 
 from apprentice.home import default_home
 from apprentice.knowledge.backends import Backend, LocalBackend, RemoteBackend, SparqlError
+from apprentice.knowledge.changes import ChangeLog
 from apprentice.messages import Message, TaskParameters
 
 __all__ = [
@@ -206,6 +208,8 @@ class KnowledgeBase:
 
     def __init__(self, backend: Backend) -> None:
         self.backend = backend
+        #: the journal of this object's writes (what the state publisher re-reads)
+        self.changes = ChangeLog()
         self._ensure_ontology()
 
     # -- constructors
@@ -275,8 +279,12 @@ class KnowledgeBase:
         return bool(result["boolean"])
 
     def update(self, sparql: str) -> None:
-        """Run a SPARQL update atomically (the standard prefixes are declared for you)."""
+        """Run a SPARQL update atomically (the standard prefixes are declared for you).
+
+        Any task or workpiece may have changed: :attr:`changes` notes it so.
+        """
         self.backend.update(sparql, PREFIXES)
+        self.changes.note(tasks=None, workpieces=True)
 
     # -- ontology
 
@@ -307,38 +315,130 @@ class KnowledgeBase:
     # -- domain: figurines and parts
 
     def figurines(self) -> list[dict[str, Any]]:
-        """Every figurine: ``{"name", "label", "material", "aliases", "parts"}``, sorted by name."""
-        found: dict[str, dict[str, Any]] = {}
-        for r in self.select(
-            "SELECT ?name ?label ?material ?alias ?part WHERE { ?f a ap:Figurine ; ap:name ?name . "
-            "OPTIONAL { ?f rdfs:label ?label } OPTIONAL { ?f ap:madeOf/ap:name ?material } "
-            "OPTIONAL { ?f ap:alias ?alias } OPTIONAL { ?f ap:hasSegment/ap:name ?part } }"
-        ):
-            f = found.setdefault(
-                r["name"],
-                {
-                    "name": r["name"],
-                    "label": r.get("label"),
-                    "material": r.get("material"),
-                    "aliases": set(),
-                    "parts": set(),
-                },
+        """Every figurine: ``{"name", "label", "material", "aliases", "parts", "lengths"}``.
+
+        ``parts`` is the sorted list of part names, ``lengths`` maps each to its path length in mm
+        (None where unknown). Sorted by name. (Three small queries: one joining aliases and parts
+        would multiply them.)
+        """
+        found = {
+            r["name"]: {
+                "name": r["name"],
+                "label": r.get("label"),
+                "material": r.get("material"),
+                "aliases": [],
+                "lengths": {},
+            }
+            for r in self.select(
+                "SELECT ?name ?label ?material WHERE { ?f a ap:Figurine ; ap:name ?name . "
+                "OPTIONAL { ?f rdfs:label ?label } OPTIONAL { ?f ap:madeOf/ap:name ?material } }"
             )
-            f["aliases"].update([r["alias"]] if "alias" in r else [])
-            f["parts"].update([r["part"]] if "part" in r else [])
+        }
+        for r in self.select(
+            "SELECT ?name ?alias WHERE { ?f a ap:Figurine ; ap:name ?name ; ap:alias ?alias }"
+        ):
+            found[r["name"]]["aliases"].append(r["alias"])
+        for r in self.select(
+            "SELECT ?name ?part ?len WHERE { ?f a ap:Figurine ; ap:name ?name ; "
+            "ap:hasSegment ?seg . ?seg ap:name ?part OPTIONAL { ?seg ap:pathLengthMm ?len } }"
+        ):
+            found[r["name"]]["lengths"][r["part"]] = r.get("len")
         return [
-            {**f, "aliases": sorted(f["aliases"]), "parts": sorted(f["parts"])}
+            {
+                **f,
+                "aliases": sorted(set(f["aliases"])),
+                "parts": sorted(f["lengths"]),
+                "lengths": dict(sorted(f["lengths"].items())),
+            }
             for _, f in sorted(found.items())
         ]
 
     def resolve_figurine(self, name: str) -> str | None:
         """The figurine called ``name``, by name, label or alias ("the bear"), case-insensitive."""
         wanted = name.strip().lower()
-        for f in self.figurines():
-            words = {f["name"], f["label"] or "", *f["aliases"]}
-            if wanted in {w.lower() for w in words} or wanted.replace(" ", "_") == f["name"]:
-                return f["name"]
-        return None
+        if _NAME.match(name) and self.ask(f"ASK {{ {node(iri(name))} a ap:Figurine }}"):
+            return name  # the common case, one look-up
+        found = self.select(
+            "SELECT ?name WHERE { ?f a ap:Figurine ; ap:name ?name . "
+            "{ ?f ap:name ?w } UNION { ?f rdfs:label ?w } UNION { ?f ap:alias ?w } "
+            f"FILTER(LCASE(STR(?w)) IN ({term(wanted)}, {term(wanted.replace(' ', '_'))})) }} "
+            "ORDER BY ?name LIMIT 1"
+        )
+        return found[0]["name"] if found else None
+
+    def add_figurine(
+        self,
+        name: str,
+        parts: Mapping[str, float],
+        *,
+        material: str,
+        label: str | None = None,
+        aliases: Iterable[str] = (),
+        geometry: str | None = None,
+    ) -> None:
+        """Add a workpiece (or replace the one of that name), in one transaction.
+
+        Parameters
+        ----------
+        name : str
+            Its identifier (``"cat"``); also what the dialogue calls it unless ``label`` is given.
+        parts : mapping of str to float
+            Part name -> length of its gluing path, mm (> 0).
+        material : str
+            Name of its material; a material the store does not know yet is added.
+        label : str, optional
+            Its human-readable name (default: ``name`` with spaces for underscores).
+        aliases : iterable of str
+            Further words the operator may call it by ("kitty").
+        geometry : str, optional
+            Its outline for the robot, as the JSON text of an outline description (see
+            ``apprentice.robot.figurines.Figurine.from_description``); stored as given.
+
+        Raises
+        ------
+        ValueError
+            If a name is not an identifier, there is no part, or a length is not positive.
+        """
+        check_name(name, "name")
+        check_name(material, "material")
+        if not parts:
+            raise ValueError(f"figurine {name!r} needs at least one part")
+        f, mat = node(iri(name)), node(iri(f"material_{material}"))
+        facts = [
+            f"{f} a ap:Figurine , owl:NamedIndividual ; ap:name {term(name)} ; "
+            f"rdfs:label {term(label or name.replace('_', ' '))} ; ap:madeOf ?m"
+        ]
+        facts += [f"{f} ap:alias {term(str(a))}" for a in aliases]
+        if geometry is not None:
+            facts.append(f"{f} ap:outlineGeometry {term(geometry)}")
+        for part, length in parts.items():
+            if not (isinstance(length, int | float) and length > 0):
+                raise ValueError(f"part {part!r}: the path length must be > 0 mm, got {length!r}")
+            seg = node(_segment(name, part))
+            facts.append(
+                f"{f} ap:hasSegment {seg} . {seg} a ap:Segment , owl:NamedIndividual ; "
+                f"ap:name {term(part)} ; rdfs:label {term(f'{part} of {name}')} ; "
+                f"ap:pathLengthMm {term(float(length))}"
+            )
+        self._write(
+            f"DELETE {{ ?seg ?p ?o }} WHERE {{ {f} ap:hasSegment ?seg . ?seg ?p ?o }} ;\n"
+            f"DELETE WHERE {{ {f} ?p ?o }} ;\n"
+            # the material: the one of that name if there is one, else a new individual
+            f"INSERT {{ {mat} a ap:Material , owl:NamedIndividual ; ap:name {term(material)} ; "
+            f"rdfs:label {term(material)} }} WHERE {{ FILTER NOT EXISTS {{ ?any a ap:Material ; "
+            f"ap:name {term(material)} }} }} ;\n"
+            f"INSERT {{ {' . '.join(facts)} }} WHERE {{ ?m a ap:Material ; "
+            f"ap:name {term(material)} }}",
+            workpieces=True,
+        )
+
+    def figurine_geometry(self, figurine: str) -> str | None:
+        """The outline description stored with ``figurine`` (JSON text), or None."""
+        found = self.select(
+            f"SELECT ?g WHERE {{ {node(iri(check_name(figurine, 'figurine')))} "
+            "ap:outlineGeometry ?g }"
+        )
+        return found[0]["g"] if found else None
 
     def parts(self, figurine: str) -> list[str]:
         """Names of the segments of ``figurine`` (empty if the figurine is unknown)."""
@@ -377,7 +477,10 @@ class KnowledgeBase:
             raise ValueError(f"length_mm must be > 0, got {length_mm!r}")
         if part not in self.parts(figurine):
             raise ValueError(f"part {part!r} is not a segment of {figurine!r}")
-        self._replace(_segment(figurine, part), {"pathLengthMm": float(length_mm)})
+        self._write(
+            _replace_update(_segment(figurine, part), {"pathLengthMm": float(length_mm)}),
+            workpieces=True,
+        )
 
     # -- domain: supplies
 
@@ -396,7 +499,7 @@ class KnowledgeBase:
         capacity = self.select(f"SELECT ?c WHERE {{ {node(SUPPLY)} ap:capacityMl ?c }}")[0]["c"]
         if not 0 <= level_ml <= capacity:
             raise ValueError(f"level_ml must be within [0, {capacity}] ml, got {level_ml!r}")
-        self._replace(SUPPLY, {"glueLevelMl": float(level_ml)})
+        self._write(_replace_update(SUPPLY, {"glueLevelMl": float(level_ml)}))
 
     # -- tasks and their parameters
 
@@ -411,23 +514,71 @@ class KnowledgeBase:
         ValueError
             If ``name``, the figurine or the part is not a valid identifier.
         """
-        self.update(self._task_update(name, parameters))
+        self._write(self._task_update(name, parameters), tasks={name})
 
     def get_task_parameters(self, name: str) -> TaskParameters | None:
-        """The stored parameters of task ``name``, or None if there is no such task."""
-        found = self._tasks(f"FILTER(?t = {node(_task(name))})")
+        """The stored parameters of task ``name``, or None if there is no such task.
+
+        One query with the task's IRI bound: its cost does not grow with the repertoire.
+        """
+        found = self._tasks(node(_task(name)))
         return found[0] if found else None
 
-    def all_task_parameters(self) -> list[TaskParameters]:
-        """The parameters of every task in the store, sorted by task name."""
-        return self._tasks("")
+    def all_task_parameters(
+        self, *, figurine: str | None = None, limit: int | None = None, offset: int = 0
+    ) -> list[TaskParameters]:
+        """The parameters of the tasks in the store, sorted by task name.
+
+        Parameters
+        ----------
+        figurine : str, optional
+            Only the tasks on this figurine (name or alias).
+        limit : int, optional
+            At most this many (a page); all by default.
+        offset : int
+            Skip this many first (the start of the page).
+        """
+        return self._tasks(*self._selection(figurine, limit, offset))
+
+    def count_tasks(self, *, figurine: str | None = None, learned: bool = False) -> int:
+        """How many tasks there are (on ``figurine``, if given; learned ones only if
+        ``learned``)."""
+        skill = "?t ap:hasSkill ?s ." if learned else ""
+        found = self.select(
+            f"SELECT (COUNT(DISTINCT ?t) AS ?n) WHERE {{ {self._figurine_filter(figurine)} "
+            f"{skill} ?t a ap:GluingTask }}"
+        )
+        return int(found[0]["n"])
 
     def delete_task(self, name: str) -> None:
         """Remove task ``name`` and its learned skill (nothing happens if it does not exist)."""
         t, s = node(_task(name)), node(_skill(name))
-        self.update(
+        self._write(
             f"DELETE WHERE {{ {s} ?p ?o }} ; DELETE WHERE {{ {t} ?p ?o }} ; "
-            f"DELETE WHERE {{ ?x ap:adaptedFrom {s} }}"
+            f"DELETE WHERE {{ ?x ap:adaptedFrom {s} }}",
+            tasks={name},
+        )
+
+    def _figurine_filter(self, figurine: str | None) -> str:
+        """A triple restricting ``?t`` to the tasks on ``figurine`` ('' for None)."""
+        if figurine is None:
+            return ""
+        resolved = self.resolve_figurine(figurine) or check_name(figurine, "figurine")
+        return f"?t ap:onWorkpiece {node(iri(resolved))} ."
+
+    def _selection(
+        self, figurine: str | None, limit: int | None, offset: int, learned: bool = False
+    ) -> tuple[str, str]:
+        """Subject and pattern selecting the tasks of a listing. A page is chosen first, in a
+        sub-query on the names alone, so that only its tasks' parameters are read."""
+        where = self._figurine_filter(figurine)
+        page = _page(limit, offset)
+        if not page:
+            return "?t", where
+        skill = "?t ap:hasSkill ?any ." if learned else ""
+        return "?t", (
+            f"{{ SELECT ?t WHERE {{ {where} {skill} ?t a ap:GluingTask ; ap:name ?n }} "
+            f"ORDER BY ?n {page} }}"
         )
 
     def _task_update(self, name: str, p: TaskParameters) -> str:
@@ -456,32 +607,16 @@ class KnowledgeBase:
         )
         return " ;\n".join(filter(None, [f"INSERT DATA {{ {fixed} }}", _replace_update(t, values)]))
 
-    def _tasks(self, where: str) -> list[TaskParameters]:
-        found = self.select(
-            "SELECT ?t ?name ?fig ?seg ?glue ?speed ?spacing WHERE { ?t a ap:GluingTask ; "
-            "ap:name ?name . OPTIONAL { ?t ap:onWorkpiece ?fig } OPTIONAL { ?t ap:onSegment ?seg }"
-            " OPTIONAL { ?t ap:glueType/ap:name ?glue } OPTIONAL { ?t ap:speedMmS ?speed }"
-            f" OPTIONAL {{ ?t ap:pointSpacingMm ?spacing }} {where} }} ORDER BY ?name"
-        )
-        out = []
-        for r in found:
-            figurine = local_name(r["fig"]) if "fig" in r else None
-            part = None
-            if "seg" in r:
-                part = local_name(r["seg"])
-                if figurine and part.startswith(figurine + "_"):
-                    part = part[len(figurine) + 1 :]
-            out.append(
-                TaskParameters(
-                    task=r["name"],
-                    figurine=figurine,
-                    part=part,
-                    speed_mm_s=r.get("speed"),
-                    glue_type=r.get("glue"),
-                    point_spacing_mm=r.get("spacing"),
-                )
+    def _tasks(self, subject: str, where: str = "") -> list[TaskParameters]:
+        """Task parameters; ``subject`` is ``?t`` (every task) or one task's IRI (bound), and
+        ``where`` a pattern that comes first and narrows ``?t`` (see :meth:`_selection`)."""
+        return [
+            _parameters(r)
+            for r in self.select(
+                f"SELECT ?name ?fig ?seg ?glue ?speed ?spacing WHERE {{ {where} "
+                f"{_params_pattern(subject)} }} ORDER BY ?name"
             )
-        return out
+        ]
 
     # -- learned tasks
 
@@ -498,7 +633,8 @@ class KnowledgeBase:
         """Store a learned task: its skill (the DMP+ model file) and its parameters, atomically.
 
         Re-adding a name replaces its skill (the model file, kernel count, demonstration) and
-        updates the parameters ``parameters`` sets.
+        updates the parameters ``parameters`` sets. Every query and update involved names the
+        task's own IRIs, so the cost does not grow with the repertoire.
 
         Parameters
         ----------
@@ -526,8 +662,55 @@ class KnowledgeBase:
             If a name is not a valid identifier, or ``adapted_from`` is not a learned task.
         """
         check_name(name, "name")
-        if adapted_from is not None and self.get_learned_task(adapted_from) is None:
+        if adapted_from is not None and not self.ask(
+            f"ASK {{ {node(_task(check_name(adapted_from, 'adapted_from')))} ap:hasSkill ?s }}"
+        ):
             raise ValueError(f"adapted_from={adapted_from!r} is not a learned task")
+        self._write(
+            self._learned_update(
+                name, model_path, parameters, demonstration, n_kernels, adapted_from
+            ),
+            tasks={name},
+        )
+        stored = self.get_learned_task(name)
+        assert stored is not None
+        return stored
+
+    def add_learned_tasks(
+        self, tasks: Iterable[tuple[str, str | Path, TaskParameters | None]], *, batch: int = 500
+    ) -> int:
+        """Store many learned tasks (``(name, model_path, parameters)`` each), ``batch`` to a
+        transaction; for importing a repertoire. Returns how many were stored.
+
+        Raises
+        ------
+        ValueError
+            If a name is not a valid identifier (the batches before it are stored).
+        """
+        pending: list[str] = []
+        names: set[str] = set()
+        count = 0
+        for name, model_path, parameters in tasks:
+            pending.append(self._learned_update(check_name(name, "name"), model_path, parameters))
+            names.add(name)
+            count += 1
+            if len(pending) == batch:
+                self._write(" ;\n".join(pending), tasks=names)
+                pending, names = [], set()
+        if pending:
+            self._write(" ;\n".join(pending), tasks=names)
+        return count
+
+    def _learned_update(
+        self,
+        name: str,
+        model_path: str | Path,
+        parameters: TaskParameters | None,
+        demonstration: str | Path | None = None,
+        n_kernels: int | None = None,
+        adapted_from: str | None = None,
+    ) -> str:
+        """The update storing one learned task (see :meth:`add_learned_task`)."""
         skill = _skill(name)
         now = dt.datetime.now(dt.UTC).replace(microsecond=0).isoformat().replace("+00:00", "Z")
         facts = [
@@ -543,38 +726,43 @@ class KnowledgeBase:
             facts.append(f"{node(skill)} ap:kernelCount {term(int(n_kernels))}")
         if adapted_from is not None:
             facts.append(f"{node(skill)} ap:adaptedFrom {node(_skill(adapted_from))}")
-        self.update(
+        return (
             f"DELETE WHERE {{ {node(skill)} ?p ?o }} ;\n"
             + self._task_update(name, parameters or TaskParameters())
             + f" ;\nINSERT DATA {{ {' . '.join(facts)} }}"
         )
-        stored = self.get_learned_task(name)
-        assert stored is not None
-        return stored
 
     def get_learned_task(self, name: str) -> LearnedTask | None:
-        """The learned task ``name``, or None if no skill is stored under that name."""
-        found = self._learned(f"FILTER(?t = {node(_task(check_name(name, 'name')))})")
+        """The learned task ``name``, or None if no skill is stored under that name.
+
+        One query with the task's IRI bound: its cost does not grow with the repertoire.
+        """
+        found = self._learned(node(_task(check_name(name, "name"))))
         return found[0] if found else None
 
-    def learned_tasks(self) -> list[LearnedTask]:
-        """Every learned task, sorted by name."""
-        return self._learned("")
+    def learned_tasks(
+        self, *, figurine: str | None = None, limit: int | None = None, offset: int = 0
+    ) -> list[LearnedTask]:
+        """The learned tasks, sorted by name (on ``figurine`` only, and a page, if given; see
+        :meth:`all_task_parameters`)."""
+        return self._learned(*self._selection(figurine, limit, offset, learned=True))
 
-    def _learned(self, where: str) -> list[LearnedTask]:
+    def _learned(self, subject: str, where: str = "") -> list[LearnedTask]:
+        """Learned tasks with their parameters in one query (``subject`` and ``where`` as in
+        :meth:`_tasks`)."""
         found = self.select(
-            "SELECT ?t ?name ?model ?demo ?k ?from ?at WHERE { ?t ap:hasSkill ?s ; ap:name ?name ."
-            " ?s ap:modelFile ?model . OPTIONAL { ?s ap:demonstrationFile ?demo }"
-            " OPTIONAL { ?s ap:kernelCount ?k } OPTIONAL { ?s ap:learnedAt ?at }"
-            " OPTIONAL { ?s ap:adaptedFrom/^ap:hasSkill/ap:name ?from }"
-            f" {where} }} ORDER BY ?name"
+            "SELECT ?name ?model ?demo ?k ?from ?at ?fig ?seg ?glue ?speed ?spacing WHERE { "
+            f"{where} {subject} ap:hasSkill ?s . ?s ap:modelFile ?model . "
+            f"{_params_pattern(subject)}"
+            " OPTIONAL { ?s ap:demonstrationFile ?demo } OPTIONAL { ?s ap:kernelCount ?k }"
+            " OPTIONAL { ?s ap:learnedAt ?at }"
+            " OPTIONAL { ?s ap:adaptedFrom/^ap:hasSkill/ap:name ?from } } ORDER BY ?name"
         )
-        params = {p.task: p for p in self.all_task_parameters()}
         return [
             LearnedTask(
                 name=r["name"],
                 model_path=r["model"],
-                parameters=params.get(r["name"], TaskParameters(task=r["name"])),
+                parameters=_parameters(r),
                 demonstration=r.get("demo"),
                 n_kernels=r.get("k"),
                 adapted_from=r.get("from"),
@@ -585,8 +773,49 @@ class KnowledgeBase:
 
     # -- helpers
 
-    def _replace(self, subject: str, values: dict[str, Any]) -> None:
-        self.update(_replace_update(subject, values))
+    def _write(self, sparql: str, tasks: Iterable[str] = (), workpieces: bool = False) -> None:
+        """Run one of this API's updates and note in :attr:`changes` what it touched."""
+        self.backend.update(sparql, PREFIXES)
+        self.changes.note(tasks=tasks, workpieces=workpieces)
+
+
+def _page(limit: int | None, offset: int) -> str:
+    """``LIMIT``/``OFFSET`` clauses for a page (checked: numbers >= 0)."""
+    if limit is not None and not (isinstance(limit, int) and limit >= 0):
+        raise ValueError(f"limit must be an integer >= 0, got {limit!r}")
+    if not (isinstance(offset, int) and offset >= 0):
+        raise ValueError(f"offset must be an integer >= 0, got {offset!r}")
+    return (f"LIMIT {limit} " if limit is not None else "") + (f"OFFSET {offset}" if offset else "")
+
+
+def _params_pattern(subject: str) -> str:
+    """The graph pattern binding a task's name and parameters (``subject``: ``?t`` or an IRI)."""
+    return (
+        f"{subject} a ap:GluingTask ; ap:name ?name . "
+        f"OPTIONAL {{ {subject} ap:onWorkpiece ?fig }} OPTIONAL {{ {subject} ap:onSegment ?seg }}"
+        f" OPTIONAL {{ {subject} ap:glueType/ap:name ?glue }}"
+        f" OPTIONAL {{ {subject} ap:speedMmS ?speed }}"
+        f" OPTIONAL {{ {subject} ap:pointSpacingMm ?spacing }}"
+    )
+
+
+def _parameters(r: dict[str, Any]) -> TaskParameters:
+    """A row of :func:`_params_pattern` as TaskParameters (the part is the segment's local name
+    less the figurine's)."""
+    figurine = local_name(r["fig"]) if "fig" in r else None
+    part = None
+    if "seg" in r:
+        part = local_name(r["seg"])
+        if figurine and part.startswith(figurine + "_"):
+            part = part[len(figurine) + 1 :]
+    return TaskParameters(
+        task=r["name"],
+        figurine=figurine,
+        part=part,
+        speed_mm_s=r.get("speed"),
+        glue_type=r.get("glue"),
+        point_spacing_mm=r.get("spacing"),
+    )
 
 
 def _task(name: str) -> str:

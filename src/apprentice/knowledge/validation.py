@@ -59,12 +59,14 @@ SHAPES_NS = "https://w3id.org/apprentice/gluing/shapes#"
 _CANDIDATE = "urn:apprentice:candidate-task"
 _CACHE_SIZE = 256
 
-#: the facts validation needs: every individual of the domain classes, not tasks or skills
+#: the facts validation needs: every individual of the domain classes, not tasks or skills, nor
+#: the outlines of the workpieces
 _DOMAIN_QUERY = """
 CONSTRUCT { ?s ?p ?o } WHERE {
   VALUES ?class { ap:Figurine ap:Segment ap:Material ap:GlueType ap:ProcessProfile ap:Robot
                   ap:GlueHead ap:GlueCartridge ap:Capability }
   ?s a ?class ; ?p ?o .
+  FILTER(?p != ap:outlineGeometry)
 }
 """
 

@@ -12,7 +12,8 @@ slot               value
 ``point_spacing_mm`` float, mm (``5 mm apart``, ``every 5 mm``, ``spacing of 5``)
 ``glue_type``      ``"continuous"`` or ``"point"``
 ``part``           ``"outline"``, ``"head"``, ``"body"``
-``figurine``       ``"figurine_one"`` ... (``figurine 2``, ``the second figurine``, ``the bear``)
+``figurine``       ``"figurine_one"`` ... (``figurine 2``, ``the second figurine``, ``the bear``,
+                   and every workpiece of the :class:`~apprentice.dialogue.vocabulary.Vocabulary`)
 ``parameter``      the parameter a question is about (``speed_mm_s``, ``glue_type``, ...)
 ``number``         a bare number no other slot claims (the answer to "what speed?")
 ================== ==============================================================
@@ -24,18 +25,11 @@ of the slots, and when a slot is given twice the later value wins: "not continuo
 
 from __future__ import annotations
 
-from apprentice.dialogue.lexicon import (
-    FIGURINE_ALIASES,
-    FIGURINE_NOUNS,
-    GLUE_TYPES,
-    LENGTH_UNITS,
-    ORDINALS,
-    PARAMETER_WORDS,
-    PARTS,
-    SPEED_UNITS,
-    figurine_value,
-)
+from functools import cache
+
+from apprentice.dialogue.lexicon import FIGURINE_NOUNS, LENGTH_UNITS, ORDINALS, SPEED_UNITS
 from apprentice.dialogue.nlu.normalise import number_value
+from apprentice.dialogue.vocabulary import Vocabulary
 
 __all__ = ["VALUE_SLOTS", "extract"]
 
@@ -85,17 +79,10 @@ _NEGATIONS = frozenset({"not", "never", "except", "without"})
 _NEGATING_PAIRS = frozenset({("instead", "of"), ("rather", "than")})
 _NEG_SKIP = frozenset({"the", "a", "at", "in", "use", "using", "with", "glue"})
 
-# multi-word phrase table: tuple of words -> (slot, value); longest phrases are tried first
-_PHRASES: dict[tuple[str, ...], tuple[str, str]] = {}
-for _table, _slot in (
-    (GLUE_TYPES, "glue_type"),
-    (PARTS, "part"),
-    (FIGURINE_ALIASES, "figurine"),
-    (PARAMETER_WORDS, "parameter"),
-):
-    for _phrase, _value in _table.items():
-        _PHRASES[tuple(_phrase.split())] = (_slot, _value)
-_MAX_PHRASE = max(len(p) for p in _PHRASES)
+
+@cache
+def _default_vocabulary() -> Vocabulary:
+    return Vocabulary.default()
 
 
 def _previous_word(tokens: list[str], i: int) -> str | None:
@@ -132,13 +119,17 @@ def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, object, 
     return "number", value, 1
 
 
-def extract(tokens: list[str]) -> tuple[list[str], dict[str, object]]:
+def extract(
+    tokens: list[str], vocabulary: Vocabulary | None = None
+) -> tuple[list[str], dict[str, object]]:
     """Find the slot values in ``tokens``.
 
     Parameters
     ----------
     tokens : list of str
         Output of :class:`apprentice.dialogue.nlu.normalise.Normaliser`.
+    vocabulary : Vocabulary, optional
+        The slot phrases and figurine numbers (:meth:`Vocabulary.default` if not given).
 
     Returns
     -------
@@ -147,6 +138,8 @@ def extract(tokens: list[str]) -> tuple[list[str], dict[str, object]]:
     slots : dict
         Slot name -> canonical value (floats rounded to 0.01).
     """
+    vocab = vocabulary or _default_vocabulary()
+    phrases, longest, figurine_value = vocab.phrases, vocab.longest_phrase, vocab.figurine_value
     out: list[str] = []
     slots: dict[str, object] = {}
     i, n = 0, len(tokens)
@@ -164,8 +157,8 @@ def extract(tokens: list[str]) -> tuple[list[str], dict[str, object]]:
         elif tok in ORDINALS and i + 1 < n and tokens[i + 1] in FIGURINE_NOUNS:
             slot, value, span = "figurine", figurine_value(ORDINALS[tok]), 2
         if slot is None:
-            for length in range(min(_MAX_PHRASE, n - i), 0, -1):
-                hit = _PHRASES.get(tuple(tokens[i : i + length]))
+            for length in range(min(longest, n - i), 0, -1):
+                hit = phrases.get(tuple(tokens[i : i + length]))
                 if hit is not None:
                     (slot, value), span = hit, length
                     break

@@ -12,6 +12,7 @@ from apprentice.dialogue.nlu.entities import VALUE_SLOTS, extract
 from apprentice.dialogue.nlu.grammar import RULES
 from apprentice.dialogue.nlu.normalise import Normaliser
 from apprentice.dialogue.nlu.rules import Match, RuleMatcher
+from apprentice.dialogue.vocabulary import Vocabulary
 
 __all__ = ["NLU", "Analysis", "default_nlu", "parse"]
 
@@ -47,19 +48,32 @@ class NLU:
     n_training : int
         Number of grammar-generated utterances the classifier is trained on (with the
         hand-written variants). Training happens on the first miss, not at construction.
+    vocabulary : Vocabulary, optional
+        The domain's slot words (the lexicon's by default); :meth:`reload` replaces it.
     """
 
-    def __init__(self, use_classifier: bool = True, threshold: float = 0.6, n_training: int = 4000):
+    def __init__(
+        self,
+        use_classifier: bool = True,
+        threshold: float = 0.6,
+        n_training: int = 4000,
+        vocabulary: Vocabulary | None = None,
+    ):
         if not 0.0 <= threshold <= 1.0:
             raise ValueError(f"threshold must be in [0, 1], got {threshold!r}")
-        from apprentice.dialogue.corpus import vocabulary
-
-        self.normalise = Normaliser(vocabulary())
+        self.reload(vocabulary or Vocabulary.default())
         self.matcher = RuleMatcher(RULES)
         self.use_classifier = use_classifier
         self.threshold = threshold
         self.n_training = n_training
         self._classifier: NaiveBayesIntentClassifier | None = None
+
+    def reload(self, vocabulary: Vocabulary) -> None:
+        """Understand the words of ``vocabulary`` from now on (a workpiece added as data)."""
+        from apprentice.dialogue.corpus import vocabulary as grammar_words
+
+        self.vocabulary = vocabulary
+        self.normalise = Normaliser(grammar_words() | vocabulary.words)
 
     @property
     def classifier(self) -> NaiveBayesIntentClassifier:
@@ -69,7 +83,7 @@ class NLU:
 
             data = [(t, f.intent) for t, f in generate_utterances(self.n_training, seed=0)]
             data += list(HAND_WRITTEN_VARIANTS) * 3
-            X = [extract(self.normalise(t))[0] for t, _ in data]
+            X = [extract(self.normalise(t), self.vocabulary)[0] for t, _ in data]
             self._classifier = NaiveBayesIntentClassifier().fit(X, [i for _, i in data])
             log.debug("trained the NLU fallback classifier on %d utterances", len(data))
         return self._classifier
@@ -85,7 +99,7 @@ class NLU:
         if not isinstance(text, str):
             raise TypeError(f"text must be a str, got {type(text).__name__}")
         tokens = self.normalise(text[:_MAX_CHARS])
-        delex, slots = extract(tokens)
+        delex, slots = extract(tokens, self.vocabulary)
         analysis = Analysis(text, tokens, delex, slots, self.matcher.matches(delex))
         analysis.frame = self._decide(analysis)
         return analysis
