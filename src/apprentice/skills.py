@@ -25,6 +25,7 @@ Each skill reports its progress as :class:`~apprentice.messages.SkillEvent` on
 from __future__ import annotations
 
 import inspect
+import json
 import logging
 import os
 import threading
@@ -49,6 +50,7 @@ if TYPE_CHECKING:
     from apprentice.bus import Bus
     from apprentice.knowledge import KnowledgeBase
     from apprentice.robot.demonstration import Demonstration
+    from apprentice.robot.figurines import Figurine
 
 __all__ = [
     "DEFAULT_PHI",
@@ -59,7 +61,9 @@ __all__ = [
     "RobotController",
     "SkillOutcome",
     "SkillServer",
+    "TracedDemonstrations",
     "task_name",
+    "workpiece_outline",
 ]
 
 log = logging.getLogger(__name__)
@@ -167,19 +171,14 @@ class RecordedDemonstrations:
         another whose head its ``"F/head"`` demonstration shows instead (the bear re-taught with
         the rabbit's long ears, say), so that adaptation visibly changes a learned task.
         """
-        from apprentice.robot.demonstration import Demonstration
         from apprentice.robot.figurines import FIGURINES, figurine
 
         heads_from = dict(heads_from or {})
         demos = []
         for name in FIGURINES:
-            for label, path in (
-                (name, figurine(name).path_3d("outline")),
-                (f"{name}/head", figurine(heads_from.get(name, name)).path_3d("head")),
-            ):
-                position = _minimum_jerk_times(path, speed_mm_s, rate_hz)
-                t = np.arange(len(position)) / rate_hz
-                demos.append(Demonstration(t=t, position=position, label=label))
+            demos.append(_traced(figurine(name).path_3d("outline"), name, speed_mm_s, rate_hz))
+            head = figurine(heads_from.get(name, name)).path_3d("head")
+            demos.append(_traced(head, f"{name}/head", speed_mm_s, rate_hz))
         return cls(demos)
 
     @property
@@ -201,6 +200,75 @@ class RecordedDemonstrations:
             raise KeyError(
                 f"no recorded demonstration {label!r}; recorded: {self.labels}"
             ) from None
+
+
+def _traced(path: np.ndarray, label: str, speed_mm_s: float, rate_hz: float) -> Demonstration:
+    """A demonstration along ``path`` (mm, shape (n, 3)) as an operator's hand would trace it."""
+    from apprentice.robot.demonstration import Demonstration
+
+    position = _minimum_jerk_times(path, speed_mm_s, rate_hz)
+    return Demonstration(t=np.arange(len(position)) / rate_hz, position=position, label=label)
+
+
+def workpiece_outline(kb: KnowledgeBase, name: str) -> Figurine:
+    """The outline of workpiece ``name``: a shipped figurine's from code, any other's from the
+    outline description stored with it in the knowledge base.
+
+    Raises
+    ------
+    KeyError
+        If the workpiece has no outline (unknown, or stored without one).
+    """
+    from apprentice.robot.figurines import FIGURINES, Figurine, figurine
+
+    if name in FIGURINES:
+        return figurine(name)
+    text = kb.figurine_geometry(name)
+    if text is None:
+        raise KeyError(f"workpiece {name!r} has no outline in the knowledge base")
+    return Figurine.from_description(name, json.loads(text))
+
+
+class TracedDemonstrations:
+    """A :class:`DemonstrationSource` tracing any workpiece's outline on demand.
+
+    ``record("cat")`` traces the whole outline of ``outline("cat")``, ``record("cat/head")`` its
+    head alone, with minimum-jerk timing at ``speed_mm_s`` mean speed sampled at ``rate_hz``
+    (as :meth:`RecordedDemonstrations.synthetic`, for workpieces added as data).
+
+    Parameters
+    ----------
+    outline : callable
+        Workpiece name -> its :class:`~apprentice.robot.figurines.Figurine` (raising KeyError
+        if there is none), e.g. ``functools.partial(workpiece_outline, kb)``.
+    speed_mm_s, rate_hz : float
+    """
+
+    def __init__(
+        self,
+        outline: Callable[[str], Figurine],
+        speed_mm_s: float = 40.0,
+        rate_hz: float = 50.0,
+    ):
+        self.outline = outline
+        self.speed_mm_s = speed_mm_s
+        self.rate_hz = rate_hz
+
+    def record(self, label: str) -> Demonstration:
+        """The traced demonstration of ``"<workpiece>"`` or ``"<workpiece>/<part>"``.
+
+        Raises
+        ------
+        KeyError
+            If the workpiece has no outline or the part is not a single path of it.
+        """
+        name, _, part = label.partition("/")
+        shape = self.outline(name)
+        try:
+            path = shape.path_3d(part or "outline")
+        except ValueError as exc:
+            raise KeyError(str(exc)) from None
+        return _traced(path, label, self.speed_mm_s, self.rate_hz)
 
 
 # --------------------------------------------------------------------------- the controller

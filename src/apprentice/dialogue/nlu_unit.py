@@ -5,7 +5,8 @@ from __future__ import annotations
 from apprentice.bus import Bus, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import NLU
-from apprentice.messages import Utterance, topics
+from apprentice.dialogue.vocabulary import Vocabulary
+from apprentice.messages import Utterance, Workpieces, topics
 
 __all__ = ["NLUUnit"]
 
@@ -13,24 +14,43 @@ __all__ = ["NLUUnit"]
 class NLUUnit(Unit):
     """Parses every :class:`~apprentice.messages.Utterance` on ``topics.UTTERANCE`` and
     publishes its :class:`~apprentice.dialogue.frame.Frame` on ``FRAME_TOPIC`` (a stop order as
-    an urgent frame). A recogniser's confidence below 1 is carried into the frame's.
+    an urgent frame). A recogniser's confidence below 1 is carried into the frame's. Each
+    :class:`~apprentice.messages.Workpieces` on ``topics.WORKPIECES`` reloads the NLU's
+    vocabulary, so that a workpiece added to the knowledge base is understood from then on.
 
     Parameters
     ----------
     bus : Bus
     nlu : NLU, optional
         The parser (a default one is built, and its classifier trained, at start).
+    vocabulary : Vocabulary, optional
+        The vocabulary to start with (the NLU's own if not given).
     """
 
-    def __init__(self, bus: Bus, nlu: NLU | None = None, name: str = "nlu"):
+    def __init__(
+        self,
+        bus: Bus,
+        nlu: NLU | None = None,
+        name: str = "nlu",
+        vocabulary: Vocabulary | None = None,
+    ):
         super().__init__(bus, name=name)
         self.nlu = nlu
+        self.vocabulary = vocabulary
         self.subscription = None
 
     async def on_start(self) -> None:
         if self.nlu is None:
             self.nlu = NLU()
+        if self.vocabulary is not None:
+            self.nlu.reload(self.vocabulary)
         self.subscription = self.subscribe(topics.UTTERANCE, self._on_utterance)
+        self.subscribe(topics.WORKPIECES, self._on_workpieces, inline=True)
+
+    def _on_workpieces(self, message: Workpieces) -> None:
+        self.vocabulary = Vocabulary.from_workpieces(message.workpieces)
+        self.nlu.reload(self.vocabulary)
+        self.log.info("vocabulary reloaded: %d workpieces", len(message.workpieces))
 
     @property
     def pending(self) -> int:

@@ -9,6 +9,7 @@ dialogue manager -> skill server -> controller, with skill events and prompts ba
 from __future__ import annotations
 
 import asyncio
+import functools
 import logging
 import os
 from dataclasses import dataclass, field
@@ -19,13 +20,15 @@ from apprentice.dialogue.nlg import NLG
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.nlu_unit import NLUUnit
 from apprentice.dialogue.unit import DialogueUnit
+from apprentice.dialogue.vocabulary import Vocabulary
 from apprentice.messages import Prompt, Utterance, topics
 from apprentice.skills import (
     DemonstrationSource,
     RecordedDemonstrationController,
-    RecordedDemonstrations,
     RobotController,
     SkillServer,
+    TracedDemonstrations,
+    workpiece_outline,
 )
 
 __all__ = ["Session", "SessionConfig"]
@@ -44,7 +47,8 @@ class SessionConfig:
     models_dir : path-like
         Where learned models are written.
     demonstrations : DemonstrationSource or None
-        Source of demonstrations; by default traced along the figurines' outlines.
+        Source of demonstrations; by default traced along the workpieces' outlines (the
+        shipped figurines' and those stored with workpieces added to the knowledge base).
     controller : RobotController or None
         The robot controller; by default :class:`RecordedDemonstrationController`.
     time_scale : float
@@ -92,11 +96,12 @@ class Session:
         self.skills = SkillServer(
             cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale),
             self.kb,
-            cfg.demonstrations or RecordedDemonstrations.synthetic(),
+            cfg.demonstrations
+            or TracedDemonstrations(functools.partial(workpiece_outline, self.kb)),
             Path(cfg.models_dir),
             bus=self.bus,
         )
-        self.nlu_unit = NLUUnit(self.bus, self._nlu)
+        self.nlu_unit = NLUUnit(self.bus, self._nlu, vocabulary=self.vocabulary())
         self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
         self.units = [self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
@@ -113,6 +118,19 @@ class Session:
             await unit.stop()
         await self.bus.stop()
         self.kb.close()
+
+    def vocabulary(self) -> Vocabulary:
+        """The domain vocabulary with the knowledge base's workpieces as they are now."""
+        from apprentice.knowledge.publisher import workpieces
+
+        return Vocabulary.from_workpieces(workpieces(self.kb).workpieces)
+
+    def reload_vocabulary(self) -> None:
+        """Publish the knowledge base's workpieces, so that the NLU (and any recogniser
+        listening on ``knowledge/workpieces``) understands those added since the start."""
+        from apprentice.knowledge.publisher import workpieces
+
+        self.bus.publish(topics.WORKPIECES, workpieces(self.kb))
 
     def _on_prompt(self, prompt: Prompt) -> None:
         self.transcript.append(("robot", prompt.text))

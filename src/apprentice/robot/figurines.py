@@ -25,7 +25,8 @@ The nozzle tip follows the outline at :data:`GLUE_HEIGHT_MM` above the workpiece
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from functools import cache
 
 import numpy as np
@@ -38,6 +39,7 @@ __all__ = [
     "PARTS",
     "Figurine",
     "Segment",
+    "describe",
     "figurine",
 ]
 
@@ -109,6 +111,9 @@ class Figurine:
         Arc length at each point, mm.
     segments : tuple of Segment
         The named segments, in tracing order.
+    parts : mapping of str to tuple of str
+        Part name -> the segments it is made of, in tracing order (:data:`PARTS` for the
+        shipped figurines).
     """
 
     name: str
@@ -116,6 +121,65 @@ class Figurine:
     points: np.ndarray
     arc_length: np.ndarray
     segments: tuple[Segment, ...]
+    parts: Mapping[str, tuple[str, ...]] = field(default_factory=lambda: dict(PARTS))
+
+    @classmethod
+    def from_description(cls, name: str, description: Mapping) -> Figurine:
+        """A workpiece's outline from its description (what the knowledge base stores).
+
+        Parameters
+        ----------
+        name : str
+        description : mapping
+            ``{"segments": [{"name": str, "points": [[x, y], ...]}, ...], "parts": {part:
+            [segment, ...]}}``: the segments of one closed path in tracing order, mm in the
+            workpiece plane, each starting where the one before ends (within 1 mm) and the last
+            ending where the first starts; ``parts`` names the parts (``"outline"``, all the
+            segments, is added if missing). Resampled every 0.5 mm like the shipped figurines.
+
+        Raises
+        ------
+        ValueError
+            If the description is not of that form, the path is not closed, or a part names an
+            unknown segment.
+        """
+        try:
+            pieces = [
+                (str(seg["name"]), np.asarray(seg["points"], float))
+                for seg in description["segments"]
+            ]
+            parts = {
+                str(k): tuple(str(x) for x in v) for k, v in description.get("parts", {}).items()
+            }
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(
+                f"{name}: an outline description needs 'segments' of 'name' and 'points' ({exc})"
+            ) from None
+        if not pieces or any(p.ndim != 2 or p.shape[1] != 2 or len(p) < 2 for _, p in pieces):
+            raise ValueError(f"{name}: every segment needs at least two points [x, y]")
+        if not np.all([np.isfinite(p).all() for _, p in pieces]):
+            raise ValueError(f"{name}: the outline has a point that is not a finite number")
+        ends = [p[-1] for _, p in pieces]
+        starts = [p[0] for _, p in pieces[1:]] + [pieces[0][1][0]]
+        for (seg_name, _), end, start in zip(pieces, ends, starts, strict=True):
+            if np.linalg.norm(end - start) > 1.0:
+                raise ValueError(
+                    f"{name}: segment {seg_name!r} does not end where the next one starts "
+                    "(the path must be closed)"
+                )
+        names = [n for n, _ in pieces]
+        parts.setdefault("outline", tuple(names))
+        for part, segs in parts.items():
+            unknown = sorted(set(segs) - set(names))
+            if unknown or not segs:
+                raise ValueError(
+                    f"{name}: part {part!r} names unknown segments {unknown}; segments: {names}"
+                )
+        return _assemble(name, str(description.get("description", name)), pieces, parts)
+
+    def part_lengths(self) -> dict[str, float]:
+        """Part name -> length of its gluing path, mm."""
+        return {p: sum(self.segment(s).length for s in segs) for p, segs in self.parts.items()}
 
     @property
     def length(self) -> float:
@@ -145,12 +209,12 @@ class Figurine:
         Raises
         ------
         KeyError
-            If ``name`` is not in :data:`PARTS`.
+            If ``name`` is not one of :attr:`parts`.
         """
-        if name not in PARTS:
-            raise KeyError(f"unknown part {name!r}; known parts: {sorted(PARTS)}")
+        if name not in self.parts:
+            raise KeyError(f"unknown part {name!r}; known parts: {sorted(self.parts)}")
         pieces: list[list[int]] = []
-        for seg_name in PARTS[name]:
+        for seg_name in self.parts[name]:
             seg = self.segment(seg_name)
             if pieces and pieces[-1][1] == seg.start:
                 pieces[-1][1] = seg.stop
@@ -238,11 +302,21 @@ def figurine(name: str) -> Figurine:
         "head": _head(height, half_width),
         "body_left": _ellipse(np.linspace(np.pi - theta_neck, 1.5 * np.pi, _DENSE)),
     }
+    return _assemble(name, description, [(n, pieces[n]) for n in PARTS["outline"]], dict(PARTS))
+
+
+def _assemble(
+    name: str,
+    description: str,
+    pieces: list[tuple[str, np.ndarray]],
+    parts: Mapping[str, tuple[str, ...]],
+) -> Figurine:
+    """Resample the segments every 0.5 mm and join them into one outline."""
     chunks = []
     bounds: list[tuple[str, int, int]] = []
     n = 0
-    for seg_name in PARTS["outline"]:
-        seg_points = _resample(pieces[seg_name], _SPACING_MM)
+    for seg_name, seg_dense in pieces:
+        seg_points = _resample(seg_dense, _SPACING_MM)
         if chunks:  # the junction sample belongs to both neighbouring segments
             seg_points = seg_points[1:]
             bounds.append((seg_name, n - 1, n - 1 + len(seg_points)))
@@ -255,4 +329,20 @@ def figurine(name: str) -> Figurine:
     segments = tuple(Segment(nm, a, b, float(arc[a]), float(arc[b])) for nm, a, b in bounds)
     all_points.setflags(write=False)
     arc.setflags(write=False)
-    return Figurine(name, description, all_points, arc, segments)
+    return Figurine(name, description, all_points, arc, segments, dict(parts))
+
+
+def describe(shape: Figurine) -> dict:
+    """The outline description of ``shape`` (the inverse of :meth:`Figurine.from_description`,
+    up to resampling): what to store in the knowledge base for a workpiece."""
+    return {
+        "description": shape.description,
+        "segments": [
+            {
+                "name": seg.name,
+                "points": np.round(shape.points[seg.start : seg.stop + 1], 3).tolist(),
+            }
+            for seg in shape.segments
+        ],
+        "parts": {p: list(segs) for p, segs in shape.parts.items()},
+    }
