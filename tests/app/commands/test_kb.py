@@ -123,3 +123,33 @@ def test_serve_answers_http(tmp_path):
         assert r.status_code == 200 and r.json()[0]["value"] == 25.0
     finally:
         stop(proc)
+
+
+def test_add_figurine_then_tasks_pages_and_filters(kb_args, tmp_path, capsys):
+    from apprentice.knowledge import KnowledgeBase
+    from tests.app.test_new_workpiece import cat_outline
+
+    outline = tmp_path / "cat.json"
+    outline.write_text(json.dumps(cat_outline()))
+    add = [*kb_args, "add-figurine", "cat", "--outline", str(outline), "--material", "wood"]
+    assert main([*add, "--alias", "kitty"]) == 0
+    assert "added cat (wood; body 350 mm, head" in capsys.readouterr().out
+    for i in range(12):
+        figurine = "kitty" if i % 3 == 0 else "bear"
+        assert main([*kb_args, "set", f"t{i:02d}", "--figurine", figurine, "--speed", "20"]) == 0
+    capsys.readouterr()
+    assert main([*kb_args, "tasks", "--figurine", "cat", "--limit", "2", "--offset", "1"]) == 0
+    captured = capsys.readouterr()
+    assert [line.split()[0] for line in captured.out.splitlines()[1:-1]] == ["t03", "t06"]
+    assert "tasks 2-3 of 4; --offset 3 for more" in captured.err
+    with KnowledgeBase.open(tmp_path / "kb") as kb:
+        assert kb.resolve_figurine("kitty") == "cat" and kb.figurine_geometry("cat")
+
+
+def test_add_figurine_with_a_bad_outline_says_why_in_one_line(kb_args, tmp_path, capsys):
+    outline = tmp_path / "open.json"
+    outline.write_text(json.dumps({"segments": [{"name": "a", "points": [[0, 0], [50, 0]]}]}))
+    add = [*kb_args, "add-figurine", "blob", "--outline", str(outline), "--material", "wood"]
+    assert main(add) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "closed" in err

@@ -5,7 +5,8 @@ Examples::
     apprentice kb query "SELECT ?name WHERE { ?f a ap:Figurine ; ap:name ?name }"
     apprentice kb validate --figurine bear --part head --speed 30 --glue point --spacing 8
     apprentice kb recommend --glue point --figurine "figurine two"
-    apprentice kb tasks
+    apprentice kb tasks --figurine bear --limit 20 --offset 40
+    apprentice kb add-figurine cat --outline cat.json --material wood --alias kitty
     apprentice kb serve --port 8765
     apprentice kb --endpoint http://127.0.0.1:7878/query tasks     # a remote SPARQL server
 
@@ -61,9 +62,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     u = sub.add_parser("update", help="run a SPARQL update")
     u.add_argument("sparql", help="the update text (or - to read it from standard input)")
 
-    sub.add_parser("tasks", help="list every task's parameters")
-    sub.add_parser("learned", help="list the learned tasks and their model files")
+    for action, what in (("tasks", "the tasks' parameters"), ("learned", "the learned tasks")):
+        listing = sub.add_parser(action, help=f"list {what}, a page at a time")
+        listing.add_argument("--figurine", help="only those on this figurine (name or alias)")
+        listing.add_argument(
+            "--limit", type=_count, default=50, help="at most this many (default 50; 0: all)"
+        )
+        listing.add_argument("--offset", type=_count, default=0, help="skip this many first")
     sub.add_parser("figurines", help="list the figurines, their parts and aliases")
+
+    f = sub.add_parser(
+        "add-figurine",
+        help="add a workpiece (or replace one) from its outline description",
+        description=(
+            "Add a workpiece to the knowledge base: its name, aliases, material and outline. "
+            'The outline is a JSON file {"segments": [{"name": ..., "points": [[x, y], '
+            '...]}, ...], "parts": {"head": ["head"], ...}} in mm (see docs/knowledge.md); '
+            "the parts' path lengths are measured on it. A running session understands the new "
+            "workpiece once it reloads its vocabulary."
+        ),
+    )
+    f.add_argument("name", help="its identifier, e.g. cat")
+    f.add_argument("--outline", required=True, metavar="FILE.json", help="outline description")
+    f.add_argument("--material", required=True, help="wood, plastic or a new material")
+    f.add_argument("--label", help="human-readable name (default: the name)")
+    f.add_argument("--alias", action="append", default=[], help="another word for it (repeatable)")
 
     v = sub.add_parser(
         "validate", help="check task parameters against the SHACL shapes and explain"
@@ -167,15 +190,58 @@ def _update(kb: KnowledgeBase, args: argparse.Namespace) -> int:
     return 0
 
 
+def _count(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _page(kb: KnowledgeBase, args: argparse.Namespace, learned: bool) -> dict[str, Any]:
+    page = {"figurine": args.figurine, "limit": args.limit or None, "offset": args.offset}
+    total = kb.count_tasks(figurine=args.figurine, learned=learned)
+    if args.limit and total > args.offset + args.limit:
+        print(
+            f"(tasks {args.offset + 1}-{args.offset + args.limit} of {total}; "
+            f"--offset {args.offset + args.limit} for more)",
+            file=sys.stderr,
+        )
+    return page
+
+
 def _tasks(kb: KnowledgeBase, args: argparse.Namespace) -> int:
     fields = ["task", "figurine", "part", "speed_mm_s", "glue_type", "point_spacing_mm"]
-    _table(fields, [t.model_dump() for t in kb.all_task_parameters()])
+    page = _page(kb, args, learned=False)
+    _table(fields, [t.model_dump() for t in kb.all_task_parameters(**page)])
     return 0
 
 
 def _learned(kb: KnowledgeBase, args: argparse.Namespace) -> int:
     fields = ["name", "model_path", "n_kernels", "adapted_from", "learned_at"]
-    _table(fields, [t.model_dump() for t in kb.learned_tasks()])
+    page = _page(kb, args, learned=True)
+    _table(fields, [t.model_dump() for t in kb.learned_tasks(**page)])
+    return 0
+
+
+def _add_figurine(kb: KnowledgeBase, args: argparse.Namespace) -> int:
+    from apprentice.robot.figurines import Figurine, describe
+
+    try:
+        description = json.loads(open(args.outline, encoding="utf-8").read())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"--outline {args.outline}: {exc}") from None
+    shape = Figurine.from_description(args.name, description)
+    lengths = shape.part_lengths()
+    kb.add_figurine(
+        args.name,
+        lengths,
+        material=args.material,
+        label=args.label,
+        aliases=args.alias,
+        geometry=json.dumps(describe(shape)),
+    )
+    parts = ", ".join(f"{p} {n:.0f} mm" for p, n in sorted(lengths.items()))
+    print(f"added {args.name} ({args.material}; {parts})")
     return 0
 
 
@@ -254,6 +320,7 @@ _ACTIONS = {
     "tasks": _tasks,
     "learned": _learned,
     "figurines": _figurines,
+    "add-figurine": _add_figurine,
     "validate": _validate,
     "set": _set,
     "recommend": _recommend,

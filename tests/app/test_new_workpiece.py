@@ -9,8 +9,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from apprentice.app.session import Session, SessionConfig
 from apprentice.dialogue.nlu import NLU
-from apprentice.dialogue.session import Session, SessionConfig
 from apprentice.dialogue.vocabulary import Vocabulary
 from apprentice.knowledge import KnowledgeBase
 from apprentice.knowledge.publisher import workpieces
