@@ -31,12 +31,16 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from apprentice.fileio import write_text_atomic as _write
 from apprentice.speech.g2p import out_of_vocabulary
 from apprentice.speech.jsgf import sentences_to_jsgf
 from apprentice.speech.ngram import WittenBellLM
 from apprentice.speech.text import spoken
+
+if TYPE_CHECKING:
+    from apprentice.dialogue.vocabulary import Vocabulary
 
 log = logging.getLogger(__name__)
 
@@ -75,11 +79,15 @@ def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[st
     return list(out)
 
 
-def corpus_sentences(n_variants: int = N_GRAMMAR_VARIANTS, seed: int = 0) -> list[str]:
+def corpus_sentences(
+    n_variants: int = N_GRAMMAR_VARIANTS, seed: int = 0, vocabulary: Vocabulary | None = None
+) -> list[str]:
     """The domain's sentences: the operator sentences, then ``n_variants`` grammar variants
-    (the first of a larger sample are those of a smaller one)."""
+    (the first of a larger sample are those of a smaller one), then, if a ``vocabulary`` is
+    given, its sentences naming every workpiece (those added to the knowledge base too)."""
     ops = operator_sentences()
-    return ops + variant_sentences(n_variants, seed, exclude=ops)
+    extra = [spoken(s) for s in vocabulary.sentences()] if vocabulary is not None else []
+    return ops + variant_sentences(n_variants, seed, exclude=ops) + extra
 
 
 def corpus_fingerprint() -> str:
