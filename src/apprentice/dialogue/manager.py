@@ -55,6 +55,8 @@ _FILL_STATE = {
 _SLOT_OF_STATE = {v: k for k, v in _FILL_STATE.items()}
 _VALUE_SLOTS = tuple(_FILL_STATE)
 _ADJUST = {"increase": 1.25, "decrease": 0.8}
+#: at most this many learned tasks are named when the operator asks which there are
+_LISTED_TASKS = 5
 
 
 class TransitionError(RuntimeError):
@@ -264,7 +266,7 @@ class DialogueManager:
 
     def _learned(self) -> bool:
         task = self._task()
-        return task is not None and task in self.skills.learned_tasks()
+        return task is not None and self.skills.is_learned(task)
 
     # ------------------------------------------------------------------ the next step
     def _advance(self, execute: bool = False) -> str:
@@ -628,7 +630,8 @@ class DialogueManager:
         elif intent == "say_again":
             self._say(self.question or self.nlg.expected(self.state))
         elif intent == "list_tasks":
-            self._say(self.nlg.list_tasks(self.skills.learned_tasks()))
+            names = self.skills.learned_tasks(limit=_LISTED_TASKS)
+            self._say(self.nlg.list_tasks(names, total=self.skills.count_learned()))
         elif intent == "thanks":
             self._say(self.nlg.welcome())
         else:
@@ -640,8 +643,7 @@ class DialogueManager:
             return self.nlg.glue_left(self.skills.glue_level_ml())
         if rule == "status_configuration":
             return self.nlg.configuration(self.params)
-        learned = self.skills.status().get("learned") or []
-        return self.nlg.status(self.state, self.params, len(learned))
+        return self.nlg.status(self.state, self.params, self.skills.count_learned())
 
     def on_not_understood(self, _):
         self._say(self.nlg.not_understood())

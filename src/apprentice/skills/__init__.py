@@ -27,13 +27,17 @@ The package's modules, one job each:
 ``protocols``  :class:`RobotController`, :class:`ExecutionReport`, :class:`DemonstrationSource`
 ``server``     :class:`SkillServer`, :class:`SkillOutcome`, :func:`task_name`
 ``playback``   :class:`RecordedDemonstrationController` and its :class:`PlaybackResult`
-``recorded``   :class:`RecordedDemonstrations`
+``recorded``   :class:`RecordedDemonstrations`, :class:`TracedDemonstrations`
 """
 
 from apprentice.robot.learning import DEFAULT_PHI
 from apprentice.skills.playback import PlaybackResult, RecordedDemonstrationController
 from apprentice.skills.protocols import DemonstrationSource, ExecutionReport, RobotController
-from apprentice.skills.recorded import RecordedDemonstrations
+from apprentice.skills.recorded import (
+    RecordedDemonstrations,
+    TracedDemonstrations,
+    workpiece_outline,
+)
 from apprentice.skills.server import SkillOutcome, SkillServer, task_name
 
 __all__ = [
@@ -46,5 +50,7 @@ __all__ = [
     "RobotController",
     "SkillOutcome",
     "SkillServer",
+    "TracedDemonstrations",
     "task_name",
+    "workpiece_outline",
 ]
