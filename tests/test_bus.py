@@ -401,3 +401,53 @@ def test_property_inbox_order_is_priority_then_fifo(items):
         key=lambda i: (-(100 if items[i][1] else prio[items[i][0]]), i),
     )
     assert [int(d.message.text) for d in out] == expected
+
+
+def test_a_full_inbox_never_drops_an_urgent_message_for_a_less_urgent_one():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe(topics.PROMPT, maxsize=2)
+            bus.publish(topics.PROMPT, Prompt(text="stop1", urgent=True))
+            bus.publish(topics.PROMPT, Prompt(text="stop2", urgent=True))
+            bus.publish(topics.PROMPT, Prompt(text="chatter"))
+            return [inbox.get_nowait().message.text for _ in range(inbox.pending)], inbox.dropped
+
+    texts, dropped = run(main())
+    assert texts == ["stop1", "stop2"] and dropped == 1
+
+
+def test_a_full_inbox_keeps_every_urgent_message_and_the_newest_normal_ones():
+    async def main():
+        async with Bus() as bus:
+            inbox = bus.subscribe(topics.PROMPT, maxsize=2)
+            for text in ("a", "b", "stop1", "c", "stop2", "stop3"):
+                bus.publish(topics.PROMPT, Prompt(text=text, urgent=text.startswith("stop")))
+            return [inbox.get_nowait().message.text for _ in range(inbox.pending)]
+
+    # urgent messages are never dropped (they may exceed the bound); normal ones give way to them
+    assert run(main()) == ["stop1", "stop2", "stop3"]
+
+
+def test_an_inline_handler_has_run_when_publish_returns_in_any_thread():
+    async def main():
+        seen: list[int] = []
+        late = 0
+        async with Bus() as bus:
+            bus.subscribe(
+                topics.ROBOT_STATE, lambda m: seen.append(threading.get_ident()), inline=True
+            )
+
+            def publish_from_worker() -> int:
+                missed = 0
+                for i in range(200):
+                    before = len(seen)
+                    bus.publish(topics.ROBOT_STATE, state(stamp=float(i)))
+                    missed += len(seen) == before
+                return missed
+
+            late = await asyncio.to_thread(publish_from_worker)
+        return late, set(seen)
+
+    late, threads = run(main())
+    assert late == 0
+    assert threading.get_ident() not in threads  # it ran in the publishing worker's thread

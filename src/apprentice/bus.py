@@ -19,7 +19,13 @@ A subscription is consumed in one of three ways:
   each message, in priority order. A handler that raises is logged and counted
   (:attr:`Subscription.errors`); the worker and the bus carry on.
 * inline (``inline=True``, sync handler): the handler runs inside :meth:`Bus.publish`, in the
-  publisher's call stack -- for checks that must act within the same control cycle (the watchdog).
+  publisher's thread and call stack, whichever thread that is -- for checks that must act within
+  the same control cycle (the watchdog). What "inline" guarantees: for a message published **in
+  this process**, the handler has returned when ``publish`` returns. For a message that comes
+  from **another process**, it runs in the transport's receiving thread as soon as the message
+  arrives -- nothing more can be promised across a network, so a check that must be synchronous
+  with a control cycle lives in the process of the robot (``apprentice serve --units
+  robot,watchdog``). An inline handler must be quick and thread-safe.
 * without a handler: an *inbox* the owner pulls from (``await sub.get()``, ``async for``), possibly
   merging several topics with different priorities (the dialogue manager).
   :meth:`Subscription.discard` drops pending messages below a priority, for pre-emption.
@@ -114,7 +120,9 @@ class Subscription:
         Each subscribed topic and the priority its messages are queued at.
     maxsize : int
         Bound on pending messages (0: unbounded). When full, the oldest message of the lowest
-        pending priority is dropped (a slow consumer of 50 Hz robot states keeps the newest ones).
+        pending priority is dropped (a slow consumer of 50 Hz robot states keeps the newest ones),
+        or the newcomer if it is less urgent than everything pending; an urgent message is never
+        dropped, the queue grows past its bound for it instead.
     dropped : int
         Messages dropped because the queue was full.
     errors : int
@@ -161,25 +169,55 @@ class Subscription:
     # -- feeding (the transport calls this, on the loop thread)
 
     def deliver(self, topic: str, message: Message) -> None:
-        """Queue ``message`` of ``topic`` (or run the inline handler). Never raises."""
+        """Run the inline handler on ``message`` of ``topic``, or queue it. Never raises.
+
+        Safe from any thread: an inline handler runs at once in the calling thread; a message
+        for the queue is handed to the bus loop when it arrives from another thread.
+        """
         if self._closed:
             return
         if self.inline:
             self._call_inline(message, topic)
             return
-        priority = Priority.URGENT if getattr(message, "urgent", False) else self.topics[topic]
-        if self.maxsize and self._count >= self.maxsize:
-            lowest = min(p for p, q in self._queues.items() if q)
-            self._queues[lowest].popleft()
-            self._count -= 1
-            self.dropped += 1
-            if self.dropped == 1 or self.dropped % 1000 == 0:
-                log.warning("%s: queue full, dropped %d message(s) so far", self.name, self.dropped)
-        self._queues.setdefault(int(priority), deque()).append(
-            Delivery(topic, message, int(priority))
-        )
+        loop = self._bus._loop
+        if loop is not None and threading.get_ident() != self._bus._thread:
+            try:
+                loop.call_soon_threadsafe(self._enqueue, topic, message)
+            except RuntimeError:  # the loop has closed under a publishing thread
+                log.warning("%s: bus loop closed; dropped a message on %s", self.name, topic)
+            return
+        self._enqueue(topic, message)
+
+    def _enqueue(self, topic: str, message: Message) -> None:
+        if self._closed:
+            return
+        priority = int(Priority.URGENT if getattr(message, "urgent", False) else self.topics[topic])
+        if self.maxsize and self._count >= self.maxsize and not self._make_room(priority):
+            return
+        self._queues.setdefault(priority, deque()).append(Delivery(topic, message, priority))
         self._count += 1
         self._wake_one()
+
+    def _make_room(self, priority: int) -> bool:
+        """Drop one message to stay within ``maxsize``; False if the newcomer is the one dropped.
+
+        The victim is the oldest message of the lowest pending priority, unless the newcomer is
+        less urgent than everything pending (then it is dropped itself). Urgent messages are
+        never dropped: with only urgent ones pending, the queue grows past its bound.
+        """
+        lowest = min(p for p, q in self._queues.items() if q)
+        if priority < lowest:
+            victim_is_newcomer = True
+        elif lowest >= Priority.URGENT:
+            return True
+        else:
+            self._queues[lowest].popleft()
+            self._count -= 1
+            victim_is_newcomer = False
+        self.dropped += 1
+        if self.dropped == 1 or self.dropped % 1000 == 0:
+            log.warning("%s: queue full, dropped %d message(s) so far", self.name, self.dropped)
+        return not victim_is_newcomer
 
     def _call_inline(self, message: Message, topic: str) -> None:
         try:
@@ -430,8 +468,9 @@ class Bus:
     Notes
     -----
     The bus belongs to the asyncio loop it is started on (:meth:`start`, or ``async with``).
-    :meth:`publish` may be called from any thread: from another thread it hands the message to
-    the loop (``call_soon_threadsafe``), so a simulation stepping in its own thread can publish.
+    :meth:`publish` may be called from any thread, so a simulation stepping in its own thread
+    can publish: inline handlers run in the publishing thread, and a message for a queued
+    subscription is handed to the loop (``call_soon_threadsafe``).
     """
 
     def __init__(self, transport: Transport | None = None) -> None:
@@ -553,13 +592,7 @@ class Bus:
             in :data:`apprentice.messages.TOPIC_TYPES`.
         """
         _check_type(message, TOPIC_TYPES.get(topic), f"topic {topic!r}")
-        if self._loop is not None and threading.get_ident() != self._thread:
-            try:
-                self._loop.call_soon_threadsafe(self.transport.publish, topic, message)
-            except RuntimeError:  # the loop has closed under a publishing thread
-                log.warning("bus loop closed; dropped a message on %s", topic)
-        else:
-            self.transport.publish(topic, message)
+        self.transport.publish(topic, message)
 
     # -- services
 

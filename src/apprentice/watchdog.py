@@ -2,7 +2,9 @@
 
 The watchdog watches :class:`~apprentice.messages.RobotState` on :data:`topics.ROBOT_STATE` and
 checks every state as it is published (an *inline* subscription: the check runs inside the
-robot's ``publish`` call, so a fault is acted on within the same 50 Hz control cycle):
+robot's ``publish`` call, in the robot's control thread, so a fault is acted on within the same
+50 Hz control cycle -- when the watchdog runs in the robot's process, as ``apprentice serve
+--units robot,watchdog`` places it; from another process it checks each state on arrival):
 
 * **heartbeat** -- the controller's heartbeat lags the state's stamp by more than
   ``heartbeat_timeout_s`` (both on the robot's clock), or, checked on a timer, no state at all
@@ -24,6 +26,7 @@ state, for a controller that wants to call it itself.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -122,6 +125,8 @@ class Watchdog(Unit):
         self.stop_requests = 0
         self._latched: set[str] = set()
         self._last_received: float | None = None
+        # on_state runs in the robot's thread, check_liveness on the loop
+        self._lock = threading.Lock()
 
     async def on_start(self) -> None:
         self._latched.clear()
@@ -214,23 +219,28 @@ class Watchdog(Unit):
         Called inline for every state on :data:`topics.ROBOT_STATE`; a controller not on the bus
         may call it directly each cycle.
         """
-        self._last_received = self.clock()
         alarms = self.check(state)
         kinds = {a.kind for a in alarms}
-        # a fault that has cleared is re-armed (the liveness latch is cleared by any state)
-        self._latched &= kinds
-        return self._raise([a for a in alarms if a.kind not in self._latched])
+        with self._lock:
+            self._last_received = self.clock()
+            # a fault that has cleared is re-armed (the liveness latch is cleared by any state)
+            self._latched &= kinds
+            new = [a for a in alarms if a.kind not in self._latched]
+            self._latched |= {a.kind for a in new}
+        return self._raise(new)
 
     def check_liveness(self) -> Alarm | None:
         """The timer check: alarm if no state has arrived for ``heartbeat_timeout_s``.
 
         Nothing is checked before the first state arrives.
         """
-        if self._last_received is None or "heartbeat" in self._latched:
-            return None
-        gap = self.clock() - self._last_received
-        if gap <= self.config.heartbeat_timeout_s:
-            return None
+        with self._lock:
+            if self._last_received is None or "heartbeat" in self._latched:
+                return None
+            gap = self.clock() - self._last_received
+            if gap <= self.config.heartbeat_timeout_s:
+                return None
+            self._latched.add("heartbeat")
         alarm = self._alarm(
             "heartbeat",
             f"No robot state for {gap:.3f} s (limit {self.config.heartbeat_timeout_s:.3f} s).",
@@ -246,7 +256,6 @@ class Watchdog(Unit):
         if not alarms:
             return alarms
         for alarm in alarms:
-            self._latched.add(alarm.kind)
             self.alarms.append(alarm)
             self.log.warning("%s: %s", alarm.kind, alarm.message)
             self.bus.publish(topics.ALARM, alarm)
