@@ -39,6 +39,7 @@ __all__ = [
     "Violation",
     "register_service",
     "register_topic",
+    "registered_type",
     "services",
     "topics",
 ]
@@ -69,6 +70,11 @@ class Message(BaseModel):
             If ``text`` is not valid JSON for this type (the error names the bad field).
         """
         return cls.model_validate_json(text)
+
+    @classmethod
+    def schema_name(cls) -> str:
+        """The name of this type on the wire (``"apprentice.messages.RobotState"``)."""
+        return f"{cls.__module__}.{cls.__qualname__}"
 
 
 # --------------------------------------------------------------------------- task parameters
@@ -372,6 +378,19 @@ TOPIC_TYPES: dict[str, type[Message]] = {
 SERVICE_TYPES: dict[str, tuple[type[Message], type[Message]]] = {
     services.ROBOT_STOP: (StopRequest, StopResponse),
 }
+
+
+def registered_type(schema: str) -> type[Message] | None:
+    """The message type of a registered topic or service whose :meth:`Message.schema_name` is
+    ``schema``; None if no registered topic or service carries it."""
+    for t in TOPIC_TYPES.values():
+        if t.schema_name() == schema:
+            return t
+    for pair in SERVICE_TYPES.values():
+        for t in pair:
+            if t.schema_name() == schema:
+                return t
+    return None
 
 
 def register_topic(name: str, message_type: type[Message]) -> None:
