@@ -32,9 +32,15 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from apprentice.bus import Bus, Unit
-from apprentice.messages import Alarm, RobotState, StopRequest, services, topics
+from apprentice.messages import Alarm, Prompt, RobotState, StopRequest, services, topics
 
-__all__ = ["IIWA14_JOINT_LIMITS", "IIWA14_VELOCITY_LIMITS", "Watchdog", "WatchdogConfig"]
+__all__ = [
+    "IIWA14_JOINT_LIMITS",
+    "IIWA14_VELOCITY_LIMITS",
+    "RobotLink",
+    "Watchdog",
+    "WatchdogConfig",
+]
 
 #: KUKA LBR iiwa 14 R820 joint ranges, rad (data sheet: +-170, 120, 170, 120, 170, 120, 175 deg)
 IIWA14_JOINT_LIMITS: tuple[tuple[float, float], ...] = tuple(
@@ -282,3 +288,86 @@ class Watchdog(Unit):
 
     def _alarm(self, kind: str, message: str, **details: float) -> Alarm:
         return Alarm(source=self.name, kind=kind, message=message, urgent=True, details=details)
+
+
+class RobotLink(Unit):
+    """Watches, from another process, that the robot's process is alive (its 50 Hz state stream).
+
+    The :class:`Watchdog` runs beside the robot and dies with it; this unit runs where the
+    dialogue is. When no state has arrived for ``timeout_s`` it publishes an urgent
+    :class:`~apprentice.messages.Alarm` of kind ``"robot_lost"`` (the dialogue stops what it was
+    doing and tells the operator); when states come again -- a restarted robot process has
+    rejoined -- it tells the operator on :data:`topics.PROMPT`.
+
+    Parameters
+    ----------
+    bus : Bus
+    timeout_s : float
+        Longest silence of the robot taken as normal, s.
+    period_s : float
+        How often the silence is checked, s.
+    clock : callable, optional
+    name : str
+
+    Attributes
+    ----------
+    connected : bool
+        Whether states arrive.
+    losses : int
+        How many times the robot was lost.
+    """
+
+    def __init__(
+        self,
+        bus: Bus,
+        timeout_s: float = 0.3,
+        period_s: float = 0.05,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        name: str = "robot link",
+    ) -> None:
+        super().__init__(bus, name=name)
+        if not (timeout_s > 0 and period_s > 0):
+            raise ValueError(f"timeout_s and period_s must be > 0, got {timeout_s}, {period_s}")
+        self.timeout_s = float(timeout_s)
+        self.period_s = float(period_s)
+        self.clock = clock
+        self.connected = False
+        self.losses = 0
+        self._last: float | None = None
+        self._lock = threading.Lock()
+
+    async def on_start(self) -> None:
+        self.subscribe(topics.ROBOT_STATE, self._on_state, inline=True)
+        self.every(self.period_s, self.check, name="robot-link")
+
+    def _on_state(self, _state: RobotState) -> None:
+        with self._lock:
+            self._last = self.clock()
+            back = not self.connected and self.losses > 0
+            self.connected = True
+        if back:
+            self.log.info("the robot's process is back")
+            self.bus.publish(
+                topics.PROMPT, Prompt(text="The robot is connected again; it is at rest.")
+            )
+
+    def check(self) -> Alarm | None:
+        """Alarm once if the robot has been silent for more than ``timeout_s``."""
+        with self._lock:
+            if not self.connected or self._last is None:
+                return None
+            silence = self.clock() - self._last
+            if silence <= self.timeout_s:
+                return None
+            self.connected = False
+            self.losses += 1
+        alarm = Alarm(
+            source=self.name,
+            kind="robot_lost",
+            message=f"The robot's process has not been heard for {silence:.2f} s.",
+            details={"silence_s": silence, "timeout_s": self.timeout_s},
+        )
+        self.log.warning("%s", alarm.message)
+        self.bus.publish(topics.ALARM, alarm)
+        return alarm

@@ -349,6 +349,8 @@ class ZenohTransport(InProcessTransport):
         return lambda request: self._remote_call(service, request)
 
     async def _remote_call(self, service: str, request: Message) -> Message:
+        if self.session is None:
+            raise ServiceError(f"no unit serves {service!r}: the transport is closed")
         loop = asyncio.get_running_loop()
         future: asyncio.Future = loop.create_future()
         replies: list[zenoh.Reply] = []
