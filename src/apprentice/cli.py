@@ -28,6 +28,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "say": ("apprentice.speech.say", "speak a sentence to a WAV file"),
     "speech-bench": ("apprentice.speech.bench", "benchmark recognition and correction"),
     "enrol": ("apprentice.speech.enrol_cli", "make an operator's speaker transform from readings"),
+    "serve": (
+        "apprentice.app.serve",
+        "run some units in this process, talking to others over Zenoh",
+    ),
 }
 
 

@@ -37,6 +37,34 @@ that's all
 """
 
 
+#: what the robot says in the scripted session, in order
+STEPS = [
+    "outside the range for point gluing on wood",  # validation explained
+    "recommend a speed of 15 millimetres per second",
+    "Okay, 15 millimetres per second.",  # ... and accepted
+    "Teaching mode is on",
+    "I have recorded 751 samples",
+    "I have learned to glue the bear",
+    "I have glued the head of the bear at 15 millimetres per second",
+    "Show me the head again",
+    "I have re-learned the head",
+    "I am gluing the head of the bear",
+    "I have stopped",  # the stop in the middle of the execution
+    "The robot stopped after",
+    "I have glued the head of the bear",  # the restart
+    "goodbye",
+]
+
+
+def assert_in_order(out: str, steps: list[str]) -> None:
+    """Every step is found in ``out`` (case-insensitive), each after the one before."""
+    position = 0
+    for step in steps:
+        found = out.lower().find(step.lower(), position)
+        assert found >= 0, f"missing (in order): {step!r}"
+        position = found
+
+
 def _args(tmp_path, **kw) -> argparse.Namespace:
     parser = argparse.ArgumentParser()
     chat.add_arguments(parser)
@@ -54,27 +82,7 @@ def test_scripted_session_configures_validates_teaches_adapts_and_executes(tmp_p
     lines = out.splitlines()
     assert "did not get" not in out and "did not understand" not in out
     assert lines[0].startswith("robot: ") and "operator: hello" in lines
-    steps = [
-        "outside the range for point gluing on wood",  # validation explained
-        "recommend a speed of 15 millimetres per second",
-        "Okay, 15 millimetres per second.",  # ... and accepted
-        "Teaching mode is on",
-        "I have recorded 751 samples",
-        "I have learned to glue the bear",
-        "I have glued the head of the bear at 15 millimetres per second",
-        "Show me the head again",
-        "I have re-learned the head",
-        "I am gluing the head of the bear",
-        "I have stopped",  # the stop in the middle of the execution
-        "The robot stopped after",
-        "I have glued the head of the bear",  # the restart
-        "goodbye",
-    ]
-    position = 0
-    for step in steps:
-        found = out.lower().find(step.lower(), position)
-        assert found >= 0, f"missing (in order): {step!r}"
-        position = found
+    assert_in_order(out, STEPS)
     with KnowledgeBase.open(tmp_path / "kb") as kb:  # the learned task survived the session
         learned = kb.get_learned_task("glue_figurine_one")
         assert (

@@ -180,6 +180,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="playback clock: wall seconds per second of robot path (default 0.02; 0 = instantly)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="talk to a system running in other processes ('apprentice serve --units "
+        "knowledge,skills,dialogue'), e.g. tcp/127.0.0.1:7447; typed or with --script",
+    )
 
 
 def _config(args: argparse.Namespace):
@@ -243,6 +251,13 @@ def run(args: argparse.Namespace) -> int:
                               ("--echo-cancel", args.echo_cancel)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
+        if args.connect:
+            from apprentice.app.remote_chat import run_remote
+
+            if args.speech:
+                raise ValueError("--speech is not available with --connect yet")
+            lines = read_script(args.script) if args.script else None
+            return run_remote(args, lines, ConsoleInput(), PrintSink())
         config = _config(args)
         if args.script:
             transcript = asyncio.run(_scripted(config, read_script(args.script)))
@@ -252,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
         source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
         asyncio.run(_interactive(config, source, sink))
         return 0
-    except (ValueError, OSError, RuntimeError) as exc:  # OSError: missing files, timeouts
+    except (ValueError, OSError, RuntimeError, TimeoutError) as exc:  # OSError: missing files
         print(f"apprentice chat: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

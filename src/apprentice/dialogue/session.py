@@ -67,17 +67,26 @@ class SessionConfig:
 class Session:
     """The running dialogue system (use ``async with Session(config) as s``).
 
+    Parameters
+    ----------
+    config : SessionConfig
+    nlu : NLU, optional
+    bus : Bus, optional
+        A started bus to put the units on (one whose transport reaches other processes); by
+        default the session makes an in-process bus of its own.
+
     Attributes
     ----------
     transcript : list of (str, str)
         ``("operator" | "robot", text)`` in order.
     """
 
-    def __init__(self, config: SessionConfig, nlu: NLU | None = None):
+    def __init__(self, config: SessionConfig, nlu: NLU | None = None, bus: Bus | None = None):
         self.config = config
         self._nlu = nlu
         self.transcript: list[tuple[str, str]] = []
-        self.bus: Bus | None = None
+        self.bus: Bus | None = bus
+        self._own_bus = bus is None
         self.units: list[Unit] = []
         self.listeners: list = []
 
@@ -86,8 +95,9 @@ class Session:
 
         cfg = self.config
         self.kb = KnowledgeBase.open(cfg.store) if cfg.store else KnowledgeBase.in_memory()
-        self.bus = Bus()
-        await self.bus.start()
+        if self._own_bus:
+            self.bus = Bus()
+            await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
         self.skills = SkillServer(
             cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale),
@@ -111,7 +121,8 @@ class Session:
     async def __aexit__(self, *exc) -> None:
         for unit in reversed(self.units):
             await unit.stop()
-        await self.bus.stop()
+        if self._own_bus:
+            await self.bus.stop()
         self.kb.close()
 
     def _on_prompt(self, prompt: Prompt) -> None:

@@ -72,7 +72,7 @@ class RobotUnit(Unit):
         if context.cancelled.is_set():
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")
         result = self.controller.produce(model, goal.params)
-        summary = result.summary()
+        summary = {**result.summary(), "planned_samples": len(result.planned)}
         if result.completed:
             return ActionResult(goal_id=goal.goal_id, status="succeeded", details=summary)
         stopped = result.fault is not None and result.fault.kind == "stop_request"

@@ -1,0 +1,292 @@
+"""``apprentice serve``: run some of the system's units in this process, on a Zenoh network.
+
+A robot cell runs its parts on several computers. Each ``apprentice serve`` process runs the
+units named by ``--units`` on a bus whose transport is :class:`~apprentice.zenoh_transport.
+ZenohTransport`; the processes find each other through ``--listen`` and ``--connect``
+endpoints::
+
+    apprentice serve --units robot,watchdog --listen tcp/127.0.0.1:7447
+    apprentice serve --units knowledge,skills,dialogue --connect tcp/127.0.0.1:7447
+    apprentice chat --connect tcp/127.0.0.1:7447 --script session.txt
+
+The units:
+
+``robot``      the simulated iiwa and its LAP controller (:class:`~apprentice.robot.unit.
+               RobotUnit`): robot state at 50 Hz, ``robot/stop``, Produce as the action
+               ``robot/execute``
+``watchdog``   the per-cycle health checks; beside ``robot`` they run in the robot's control
+               thread (see :mod:`apprentice.bus` on what "inline" guarantees)
+``knowledge``  the knowledge base: this process owns the store (opens and locks it)
+``skills``     the skill server; without ``robot`` here it drives the remote one
+               (:class:`~apprentice.robot.remote.RemoteRobotController`)
+``dialogue``   NLU and dialogue manager, the ``session/say`` service of remote chats, and the
+               :class:`~apprentice.watchdog.RobotLink` that tells the operator when the robot's
+               process is lost and back
+
+``knowledge``, ``skills`` and ``dialogue`` go together: the skill server holds the knowledge
+base, and the dialogue the skill server.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import logging
+import signal
+import sys
+from pathlib import Path
+
+from apprentice.bus import Bus, Unit
+from apprentice.messages import Message, register_service
+
+__all__ = [
+    "SAY_SERVICE",
+    "UNITS",
+    "SayReply",
+    "SayRequest",
+    "add_arguments",
+    "add_network_arguments",
+    "parse_units",
+    "run",
+]
+
+log = logging.getLogger(__name__)
+
+#: every unit ``--units`` knows, in the order they start
+UNITS = ("robot", "watchdog", "knowledge", "skills", "dialogue")
+_SESSION = frozenset({"knowledge", "skills", "dialogue"})
+
+SAY_SERVICE = "session/say"
+"""One operator line to the dialogue of a serving process; the reply is what the robot said."""
+
+
+class SayRequest(Message):
+    """Request on :data:`SAY_SERVICE`.
+
+    Attributes
+    ----------
+    text : str
+        The operator's line.
+    next_line : str
+        The line that follows in a script: when it is a stop order, the reply comes as soon as
+        the robot moves, so that the stop interrupts it (as :meth:`Session.run_script` does).
+    wait_for_robot : bool
+        Whether to wait until the robot has finished what the line started.
+    """
+
+    text: str
+    next_line: str = ""
+    wait_for_robot: bool = True
+
+
+class SayReply(Message):
+    """Reply on :data:`SAY_SERVICE`: the robot's sentences, and the dialogue's state after."""
+
+    replies: tuple[str, ...] = ()
+    state: str = ""
+
+
+register_service(SAY_SERVICE, SayRequest, SayReply)
+
+
+def parse_units(text: str) -> list[str]:
+    """The units named in ``text`` (comma-separated), in start order.
+
+    Raises
+    ------
+    ValueError
+        Naming the unknown unit, or the incomplete knowledge/skills/dialogue group.
+    """
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise ValueError("--units: no unit given")
+    unknown = [n for n in names if n not in UNITS]
+    if unknown:
+        raise ValueError(f"--units: unknown unit {unknown[0]!r}; units: {', '.join(UNITS)}")
+    chosen = set(names)
+    if chosen & _SESSION and not _SESSION <= chosen:
+        missing = sorted(_SESSION - chosen)
+        raise ValueError(
+            f"--units: knowledge, skills and dialogue run in one process (the skill server holds "
+            f"the knowledge base); add {', '.join(missing)}"
+        )
+    return [n for n in UNITS if n in chosen]
+
+
+def _units_argument(text: str) -> list[str]:
+    try:
+        return parse_units(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--units: ")) from None
+
+
+def add_network_arguments(parser: argparse.ArgumentParser, *, listen: bool = True) -> None:
+    """``--listen`` / ``--connect``: the Zenoh endpoints of this process."""
+    if listen:
+        parser.add_argument(
+            "--listen",
+            action="append",
+            default=[],
+            metavar="ENDPOINT",
+            help="accept connections of the other processes here, e.g. tcp/127.0.0.1:7447 "
+            "(repeatable)",
+        )
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="connect to a process that listens there, e.g. tcp/127.0.0.1:7447 (repeatable; "
+        "retried until it answers, and again after it restarts)",
+    )
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``apprentice serve``."""
+    parser.description = (
+        "Run some of the apprentice's units in this process; the processes talk over Zenoh. "
+        "For instance 'serve --units robot,watchdog --listen tcp/127.0.0.1:7447' next to the "
+        "arm and 'serve --units knowledge,skills,dialogue --connect tcp/127.0.0.1:7447' on a "
+        "server, then 'apprentice chat --connect tcp/127.0.0.1:7447'. Runs until interrupted "
+        "(Ctrl-C or SIGTERM)."
+    )
+    parser.add_argument(
+        "--units",
+        required=True,
+        type=_units_argument,
+        metavar="LIST",
+        help=f"comma-separated units to run here, of: {', '.join(UNITS)} (knowledge, skills "
+        "and dialogue together)",
+    )
+    add_network_arguments(parser)
+    parser.add_argument("--name", help="this process's name on the network (default: its units)")
+    robot = parser.add_argument_group("robot and watchdog")
+    robot.add_argument(
+        "--time-scale",
+        type=float,
+        default=1.0,
+        metavar="S",
+        help="wall seconds per simulated second of the arm (default 1: real time; 0: as fast "
+        "as the computer allows)",
+    )
+    robot.add_argument(
+        "--heartbeat-timeout",
+        type=float,
+        default=0.5,
+        metavar="S",
+        help="the watchdog's heartbeat timeout, and how long the dialogue's process waits "
+        "for a robot state before it takes the robot as lost (default 0.5 s)",
+    )
+    session = parser.add_argument_group("knowledge, skills and dialogue")
+    where = session.add_mutually_exclusive_group()
+    where.add_argument(
+        "--store", metavar="DIR", help="knowledge-base directory (this process owns it)"
+    )
+    where.add_argument(
+        "--memory", action="store_true", help="a throw-away in-memory knowledge base"
+    )
+    session.add_argument("--models", metavar="DIR", help="where learned models are written")
+    session.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
+
+
+async def serve(args: argparse.Namespace, stop: asyncio.Event) -> None:
+    """Run the units of ``args`` until ``stop`` is set."""
+    from apprentice.zenoh_transport import ZenohTransport
+
+    units: list[str] = args.units
+    name = args.name or "+".join(units)
+    bus = Bus(ZenohTransport(listen=args.listen, connect=args.connect, name=name))
+    await bus.start()
+    started: list[Unit] = []
+    try:
+        async with contextlib.AsyncExitStack() as stack:
+            for unit in _robot_units(bus, args):
+                await unit.start()
+                started.append(unit)
+            if "dialogue" in units:
+                await stack.enter_async_context(_session(bus, args))
+            print(f"apprentice serve: {name} ready ({', '.join(units)})", flush=True)
+            await stop.wait()
+            log.info("stopping %s", name)
+    finally:
+        for unit in reversed(started):
+            await unit.stop()
+        await bus.stop()
+
+
+def _robot_units(bus: Bus, args: argparse.Namespace) -> list[Unit]:
+    units: list[Unit] = []
+    if "robot" in args.units:
+        from apprentice.robot.controller import LAPController
+        from apprentice.robot.simulation import SimulatedIiwa
+        from apprentice.robot.unit import RobotUnit
+
+        if args.time_scale < 0:
+            raise ValueError(f"--time-scale must be >= 0, got {args.time_scale}")
+        units.append(RobotUnit(bus, LAPController(SimulatedIiwa(time_scale=args.time_scale))))
+    if "watchdog" in args.units:
+        from apprentice.watchdog import Watchdog, WatchdogConfig
+
+        units.append(Watchdog(bus, WatchdogConfig(heartbeat_timeout_s=args.heartbeat_timeout)))
+    return units
+
+
+@contextlib.asynccontextmanager
+async def _session(bus: Bus, args: argparse.Namespace):
+    """The knowledge base, skill server and dialogue on ``bus``, with ``session/say``."""
+    from apprentice.dialogue.session import Session, SessionConfig
+    from apprentice.knowledge import default_home, default_store_path
+    from apprentice.watchdog import RobotLink
+
+    extra: list[Unit] = [RobotLink(bus, timeout_s=args.heartbeat_timeout)]
+    controller = None
+    if "robot" not in args.units:
+        from apprentice.robot.remote import RemoteRobotController
+
+        controller = RemoteRobotController(bus, lost_after_s=max(1.0, 2 * args.heartbeat_timeout))
+        extra.insert(0, controller.client)
+    config = SessionConfig(
+        store=None if args.memory else Path(args.store or default_store_path()),
+        models_dir=Path(args.models) if args.models else default_home() / "models",
+        controller=controller,
+        seed=args.seed,
+        extra_units=extra,
+    )
+    session = Session(config, bus=bus)
+    async with session:
+
+        async def say(request: SayRequest) -> SayReply:
+            interrupt = bool(request.next_line) and (
+                session.nlu_unit.nlu.parse(request.next_line).intent == "stop"
+            )
+            replies = await session.say(
+                request.text, wait_for_robot=request.wait_for_robot and not interrupt
+            )
+            if interrupt:
+                await session.until_moving()
+            return SayReply(replies=tuple(replies), state=session.state)
+
+        bus.advertise(SAY_SERVICE, say)
+        try:
+            yield session
+        finally:
+            bus.unadvertise(SAY_SERVICE)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Serve until interrupted; 0 on a clean stop, 2 on a bad argument or a failed start."""
+    try:
+        return asyncio.run(_main(args))
+    except (ValueError, OSError, RuntimeError) as exc:
+        print(f"apprentice serve: {exc}", file=sys.stderr)
+        return 2
+
+
+async def _main(args: argparse.Namespace) -> int:
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    await serve(args, stop)
+    return 0
