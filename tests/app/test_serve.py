@@ -29,7 +29,7 @@ def _session(endpoint: str, tmp_path) -> Process:
             str(tmp_path / "kb"),
             "--models",
             str(tmp_path / "models"),
-        ]  # fmt: skip
+        ]
     )
 
 
