@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from tests.app.processes import Process
-from tests.dialogue.test_session import SCRIPT, STEPS, assert_in_order
+from tests.app.test_session import SCRIPT, STEPS, assert_in_order
 from tests.knowledge.netutil import free_port
 
 pytestmark = pytest.mark.slow
