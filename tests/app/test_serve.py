@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import asyncio
+import time
+
 import pytest
 
 from tests.app.processes import Process
@@ -53,3 +56,76 @@ def test_the_scripted_gluing_session_completes_across_three_processes(tmp_path):
     finally:
         session.stop()
         robot.stop()
+
+
+def test_a_killed_robot_process_is_noticed_told_and_rejoins(tmp_path):
+    """kill -9 of the robot: the dialogue's process notices within 0.5 s and tells the operator;
+    what was learned stays; a new robot process on the same endpoint is used without restarting
+    the others."""
+    from apprentice.app.serve import SAY_SERVICE, SayRequest
+    from apprentice.bus import Bus
+    from apprentice.messages import topics
+    from apprentice.zenoh_transport import ZenohTransport
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    robot, session = _robot(endpoint), _session(endpoint, tmp_path)
+    heard: list[tuple[float, str, str]] = []  # (monotonic time, kind, text)
+
+    async def scenario():
+        async with Bus(ZenohTransport(connect=[endpoint], service_timeout_s=300)) as bus:
+            bus.subscribe(
+                topics.ALARM,
+                lambda a: heard.append((time.monotonic(), a.kind, a.message)),
+                inline=True,
+            )
+            bus.subscribe(
+                topics.PROMPT,
+                lambda p: heard.append((time.monotonic(), "prompt", p.text)),
+                inline=True,
+            )
+            await bus.transport.wait_for_service(SAY_SERVICE, timeout=60)
+
+            async def say(text: str) -> str:
+                reply = await bus.call(SAY_SERVICE, SayRequest(text=text))
+                return " ".join(reply.replies)
+
+            for line in ("hello", "I want to glue the bear",
+                         "the head, point mode, dots 5 mm apart, 15 mm/s", "start teaching",
+                         "stop teaching", "yes"):  # fmt: skip
+                await say(line)
+            assert "I have learned to glue the bear" in " ".join(t for *_, t in heard)
+            killed = time.monotonic()
+            await asyncio.to_thread(robot.kill)
+            async with asyncio.timeout(10):
+                while not any(kind == "robot_lost" for _, kind, _ in heard):
+                    await asyncio.sleep(0.01)
+            noticed = next(t for t, kind, _ in heard if kind == "robot_lost") - killed
+            told = next(t for t, kind, text in heard if kind == "prompt" and "Alarm" in text)
+            known = await say("which tasks do you know?")
+            restarted = _robot(endpoint)
+            await asyncio.to_thread(restarted.wait_for, "ready")
+            async with asyncio.timeout(30):
+                while not any("connected again" in text for *_, text in heard):
+                    await asyncio.sleep(0.05)
+            glued = await say("glue the head of the bear")
+            if "yes" in glued.lower() or "?" in glued:
+                glued += " " + await say("yes")
+            return noticed, told - killed, known, glued, restarted
+
+    restarted = None
+    try:
+        robot.wait_for("ready")
+        session.wait_for("ready")
+        noticed, told, known, glued, restarted = asyncio.run(scenario())
+        print(f"robot loss noticed after {noticed:.3f} s, operator told after {told:.3f} s")
+        assert noticed < 0.5, f"the robot's loss was noticed after {noticed:.3f} s"
+        assert told < 1.0
+        assert "bear" in known.lower()  # nothing learned was lost
+        assert "I have glued the head of the bear" in glued, glued
+        assert any("produced" in line for line in restarted.lines)  # by the new robot process
+        assert session.proc.poll() is None  # the dialogue's process never restarted
+    finally:
+        session.stop()
+        robot.stop()
+        if restarted is not None:
+            restarted.stop()

@@ -159,12 +159,12 @@ async def _session(bus: Bus, args: argparse.Namespace):
     from apprentice.knowledge import default_home, default_store_path
     from apprentice.watchdog import RobotLink
 
-    extra: list[Unit] = [RobotLink(bus, timeout_s=args.heartbeat_timeout)]
+    extra: list[Unit] = [RobotLink(bus, timeout_s=args.link_timeout)]
     controller = None
     if "robot" not in args.units:
         from apprentice.robot.remote import RemoteRobotController
 
-        controller = RemoteRobotController(bus, lost_after_s=max(1.0, 2 * args.heartbeat_timeout))
+        controller = RemoteRobotController(bus, lost_after_s=max(1.0, 3 * args.link_timeout))
         extra.insert(0, controller.client)
     config = SessionConfig(
         store=None if args.memory else Path(args.store or default_store_path()),

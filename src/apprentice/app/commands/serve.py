@@ -73,8 +73,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=0.5,
         metavar="S",
-        help="the watchdog's heartbeat timeout, and how long the dialogue's process waits "
-        "for a robot state before it takes the robot as lost (default 0.5 s)",
+        help="the watchdog's heartbeat timeout beside the robot (default 0.5 s)",
+    )
+    robot.add_argument(
+        "--link-timeout",
+        type=float,
+        default=0.3,
+        metavar="S",
+        help="how long the dialogue's process waits for a robot state before it takes the "
+        "robot's process as lost and tells the operator (default 0.3 s)",
     )
     session = parser.add_argument_group("knowledge, skills and dialogue")
     where = session.add_mutually_exclusive_group()
