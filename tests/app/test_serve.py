@@ -53,6 +53,14 @@ def test_the_scripted_gluing_session_completes_across_three_processes(tmp_path):
         assert "Alarm" not in out
         executions = [line for line in robot.lines if "produced" in line]
         assert len(executions) == 3  # the robot's process glued: twice whole, once stopped
+        # while the session runs, its store is locked; apprentice kb reads it through the unit
+        locked = Process(["kb", "--store", str(tmp_path / "kb"), "learned"])
+        assert locked.stop_after(60) == 2 and "--connect" in locked.output
+        through = Process(["kb", "--connect", endpoint, "learned"])
+        assert through.stop_after(60) == 0, through.output
+        assert "glue_figurine_one" in through.output
+        refused = Process(["kb", "--connect", endpoint, "update", "CLEAR ALL"])
+        assert refused.stop_after(60) == 2 and "read-only" in refused.output
     finally:
         session.stop()
         robot.stop()

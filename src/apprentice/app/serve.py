@@ -16,7 +16,9 @@ The units:
                ``robot/execute``
 ``watchdog``   the per-cycle health checks; beside ``robot`` they run in the robot's control
                thread (see :mod:`apprentice.bus` on what "inline" guarantees)
-``knowledge``  the knowledge base: this process owns the store (opens and locks it)
+``knowledge``  the knowledge base: this process owns the store (opens and locks it) and
+               answers the others' queries (``knowledge/query``, read by ``apprentice kb
+               --connect``; :mod:`apprentice.knowledge.service`)
 ``skills``     the skill server; without ``robot`` here it drives the remote one
                (:class:`~apprentice.robot.remote.RemoteRobotController`)
 ``dialogue``   NLU and dialogue manager, the ``session/say`` service of remote chats, and the
@@ -157,6 +159,7 @@ async def _session(bus: Bus, args: argparse.Namespace):
     """The knowledge base, skill server and dialogue on ``bus``, with ``session/say``."""
     from apprentice.app.session import Session, SessionConfig
     from apprentice.knowledge import default_home, default_store_path
+    from apprentice.knowledge.service import KnowledgeService
     from apprentice.watchdog import RobotLink
 
     extra: list[Unit] = [RobotLink(bus, timeout_s=args.link_timeout)]
@@ -188,7 +191,8 @@ async def _session(bus: Bus, args: argparse.Namespace):
             return SayReply(replies=tuple(replies), state=session.state)
 
         bus.advertise(SAY_SERVICE, say)
-        try:
-            yield session
-        finally:
-            bus.unadvertise(SAY_SERVICE)
+        async with KnowledgeService(bus, session.kb):
+            try:
+                yield session
+            finally:
+                bus.unadvertise(SAY_SERVICE)

@@ -8,6 +8,7 @@ Examples::
     apprentice kb tasks
     apprentice kb serve --port 8765
     apprentice kb --endpoint http://127.0.0.1:7878/query tasks     # a remote SPARQL server
+    apprentice kb --connect tcp/127.0.0.1:7447 learned             # a running system's
 
 The store is ``$APPRENTICE_KB``, else ``$APPRENTICE_HOME/kb``, else
 ``~/.local/share/apprentice/kb`` (``--store`` overrides). Exit status: 0 on success, 1 when
@@ -48,6 +49,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--endpoint",
         metavar="URL",
         help="use a remote SPARQL 1.1 query endpoint instead (e.g. http://host:7878/query)",
+    )
+    where.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help="read the knowledge base of a running system through its knowledge unit "
+        "('apprentice serve', e.g. tcp/127.0.0.1:7447); read-only: the store stays with the "
+        "process that owns it",
     )
     parser.add_argument(
         "--update-endpoint", metavar="URL", help="its update endpoint (default: .../update)"
@@ -111,7 +120,17 @@ def _parameters(args: argparse.Namespace) -> TaskParameters:
 def _open(args: argparse.Namespace) -> KnowledgeBase:
     if args.endpoint:
         return KnowledgeBase.remote(args.endpoint, args.update_endpoint)
-    return KnowledgeBase.open(args.store)
+    if args.connect:
+        from apprentice.knowledge.service import BusBackend
+
+        return KnowledgeBase(BusBackend(args.connect))
+    try:
+        return KnowledgeBase.open(args.store)
+    except StoreUnavailable as exc:
+        raise StoreUnavailable(
+            f"{exc} (a running session owns it? read it with --connect ENDPOINT of its "
+            "'apprentice serve' process)"
+        ) from exc
 
 
 def run(args: argparse.Namespace) -> int:
