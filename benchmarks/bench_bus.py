@@ -227,7 +227,7 @@ def main() -> int:
                 "states recv/sent",
                 "states lost",
                 "stops lost",
-            ),  # fmt: skip
+            ),
         )
     )
     if len(results) == 2:
