@@ -9,6 +9,11 @@ cd "$(dirname "$0")/.."
 # PortAudio (microphone and loudspeaker, through ALSA) and speexdsp (the echo canceller).
 APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx libportaudio2
               libspeexdsp1)
+# ROS 1 for the ROS bridge (apprentice ros-bridge) and its tests: the master, rospy and the
+# message packages for Debian's Python, the command-line tools the tests use as the client, and
+# venv to make .venv-ros (below).
+APT_PACKAGES+=(ros-core python3-rospy python3-std-msgs python3-sensor-msgs python3-std-srvs
+               python3-rostopic python3-rosservice python3-venv)
 # For the tests only, without the packages they recommend (a session manager, realtime kit):
 # PulseAudio with ALSA's pulse plugin, the virtual room (a null sink as loudspeaker, its monitor
 # as microphone).
@@ -46,4 +51,12 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
     .venv/bin/python -m pip install -q -e ".[peers,server,dev,audio]"
     touch "$stamp"
 fi
+# The ROS bridge runs on Debian's Python (rospy is packaged for it only): .venv-ros sees the
+# system's site packages and adds eclipse-zenoh, the one thing the bridge needs from PyPI.
+if [ ! -x .venv-ros/bin/python ]; then
+    echo "setup: creating .venv-ros from /usr/bin/python3 (system site packages: rospy)"
+    /usr/bin/python3 -m venv --system-site-packages .venv-ros
+fi
+.venv-ros/bin/python -c "import zenoh" 2>/dev/null \
+    || .venv-ros/bin/python -m pip install -q "eclipse-zenoh==1.10.2"
 echo "setup: done"

@@ -20,6 +20,9 @@ carries before parsing it. A service's error reply is ``{"error": "<sentence>"}`
 
 from __future__ import annotations
 
+import json
+from collections.abc import Sequence
+
 __all__ = [
     "DEFAULT_NAMESPACE",
     "ERROR_SCHEMA",
@@ -30,6 +33,7 @@ __all__ = [
     "service_key",
     "topic_key",
     "topic_of",
+    "zenoh_settings",
 ]
 
 DEFAULT_NAMESPACE = "apprentice"
@@ -80,3 +84,40 @@ def schema_of(encoding: str) -> str | None:
     """The schema named by an encoding string, or None if it is not schema-tagged JSON."""
     mime, _, schema = str(encoding).partition(";")
     return schema or None if mime == JSON else None
+
+
+def zenoh_settings(
+    listen: Sequence[str] = (), connect: Sequence[str] = (), *, mode: str = "peer"
+) -> list[tuple[str, str]]:
+    """The Zenoh configuration of a process of the system, as (key, JSON5 value) pairs.
+
+    Multicast scouting is off so that processes meet only through the endpoints given: two
+    systems on one machine (two test runs, say) never join each other's network by accident.
+    Gossip is on: a process learns from the one it connects to where the others listen, and
+    connects to them directly, so that the processes form a mesh and the loss of one (the
+    robot's) does not part the others. A process given no ``listen`` endpoint listens on a free
+    port (of the loopback interface if it connects over loopback). A process that connects keeps
+    retrying, every 50 to 200 ms, so a restarted listener is joined again.
+
+    >>> dict(zenoh_settings(connect=["tcp/127.0.0.1:7447"]))["listen/endpoints"]
+    '["tcp/127.0.0.1:0"]'
+    """
+    settings = [
+        ("mode", json.dumps(mode)),
+        ("scouting/multicast/enabled", "false"),
+        ("scouting/gossip/enabled", "true"),
+    ]
+    if not listen and mode == "peer":
+        loopback = all("/127.0.0.1:" in e or "/localhost:" in e for e in connect)
+        listen = ["tcp/127.0.0.1:0" if loopback else "tcp/[::]:0"]
+    if listen:
+        settings.append(("listen/endpoints", json.dumps(list(listen))))
+    if connect:
+        retry = {"period_init_ms": 50, "period_max_ms": 200, "period_increase_factor": 1.5}
+        settings += [
+            ("connect/endpoints", json.dumps(list(connect))),
+            ("connect/timeout_ms", "-1"),
+            ("connect/exit_on_failure", "false"),
+            ("connect/retry", json.dumps(retry)),
+        ]
+    return settings

@@ -55,34 +55,10 @@ log = logging.getLogger(__name__)
 def zenoh_config(
     listen: Sequence[str] = (), connect: Sequence[str] = (), *, mode: str = "peer"
 ) -> zenoh.Config:
-    """A Zenoh configuration: ``mode`` (peer or client), endpoints, no multicast scouting.
-
-    Multicast scouting is off so that processes meet only through the endpoints given: two
-    systems on one machine (two test runs, say) never join each other's network by accident.
-    Gossip is on: a process learns from the one it connects to where the others listen, and
-    connects to them directly, so that the processes form a mesh and the loss of one (the robot's)
-    does not part the others. A process given no ``listen`` endpoint listens on a free port (of
-    the loopback interface if it connects over loopback). A process that connects keeps
-    retrying, so a restarted listener is joined again.
-    """
+    """A Zenoh configuration made of :func:`apprentice.wire.zenoh_settings`."""
     config = zenoh.Config()
-    config.insert_json5("mode", json.dumps(mode))
-    config.insert_json5("scouting/multicast/enabled", "false")
-    config.insert_json5("scouting/gossip/enabled", "true")
-    if not listen and mode == "peer":
-        loopback = all("/127.0.0.1:" in e or "/localhost:" in e for e in connect)
-        listen = ["tcp/127.0.0.1:0" if loopback else "tcp/[::]:0"]
-    if listen:
-        config.insert_json5("listen/endpoints", json.dumps(list(listen)))
-    if connect:
-        config.insert_json5("connect/endpoints", json.dumps(list(connect)))
-        # keep trying at start and after a lost link (a restarted robot process), every 100 ms
-        config.insert_json5("connect/timeout_ms", "-1")
-        config.insert_json5("connect/exit_on_failure", "false")
-        config.insert_json5(
-            "connect/retry",
-            json.dumps({"period_init_ms": 50, "period_max_ms": 200, "period_increase_factor": 1.5}),
-        )
+    for key, value in wire.zenoh_settings(listen, connect, mode=mode):
+        config.insert_json5(key, value)
     return config
 
 

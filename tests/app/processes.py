@@ -22,13 +22,17 @@ class Process:
         The sub-command and its arguments.
     env : dict, optional
         Extra environment variables.
+    program : str or None
+        The program; None if ``args`` starts with it (``roscore``, ``rostopic`` ...).
     """
 
-    def __init__(self, args: list[str], env: dict[str, str] | None = None) -> None:
+    def __init__(
+        self, args: list[str], env: dict[str, str] | None = None, program: str | None = APPRENTICE
+    ) -> None:
         self.args = args
         self.lines: list[str] = []
         self.proc = subprocess.Popen(
-            [APPRENTICE, *args],
+            [program, *args] if program else args,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,

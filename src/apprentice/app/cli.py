@@ -27,6 +27,7 @@ SUBCOMMANDS: dict[str, str] = {
     "speech-bench": "benchmark recognition and correction",
     "enrol": "make an operator's speaker transform from readings",
     "serve": "run some units in this process, talking to the others over Zenoh",
+    "ros-bridge": "the system's topics and stop service on a ROS 1 master",
 }
 
 

@@ -18,7 +18,8 @@ The units:
                thread (see :mod:`apprentice.bus` on what "inline" guarantees)
 ``knowledge``  the knowledge base: this process owns the store (opens and locks it) and
                answers the others' queries (``knowledge/query``, read by ``apprentice kb
-               --connect``; :mod:`apprentice.knowledge.service`)
+               --connect``; :mod:`apprentice.knowledge.service`); its state publisher sends
+               every task's parameters once a second
 ``skills``     the skill server; without ``robot`` here it drives the remote one
                (:class:`~apprentice.robot.remote.RemoteRobotController`)
 ``dialogue``   NLU and dialogue manager, the ``session/say`` service of remote chats, and the
@@ -159,6 +160,7 @@ async def _session(bus: Bus, args: argparse.Namespace):
     """The knowledge base, skill server and dialogue on ``bus``, with ``session/say``."""
     from apprentice.app.session import Session, SessionConfig
     from apprentice.knowledge import default_home, default_store_path
+    from apprentice.knowledge.publisher import StatePublisher
     from apprentice.knowledge.service import KnowledgeService
     from apprentice.watchdog import RobotLink
 
@@ -191,7 +193,7 @@ async def _session(bus: Bus, args: argparse.Namespace):
             return SayReply(replies=tuple(replies), state=session.state)
 
         bus.advertise(SAY_SERVICE, say)
-        async with KnowledgeService(bus, session.kb):
+        async with KnowledgeService(bus, session.kb), StatePublisher(bus, session.kb):
             try:
                 yield session
             finally:
