@@ -64,7 +64,7 @@ def test_produce_runs_on_the_remote_arm_and_reports_progress():
     result, progress, executions = asyncio.run(asyncio.wait_for(main(), 120))
     assert result.completed and len(executions) == 1 and executions[0].completed
     assert result.summary()["samples"] == len(executions[0].executed)
-    assert result.glue.volume_ml == pytest.approx(executions[0].glue.volume_ml, abs=1e-3)
+    assert result.glue_used_ml == pytest.approx(executions[0].glue_used_ml, abs=1e-3)
     assert any(0 < p < 1 for p in progress)  # feedback streamed while it executed
 
 

@@ -59,21 +59,16 @@ class ExecuteGoal(Message):
 
 
 @dataclass(frozen=True)
-class _Glue:
-    volume_ml: float
-
-
-@dataclass(frozen=True)
 class RemoteExecution:
-    """What a Produce on the remote robot did, as the skill server reads a result."""
+    """What a Produce on the remote robot did: an :class:`~apprentice.skills.ExecutionReport`."""
 
     completed: bool
     details: dict = field(default_factory=dict)
 
     @property
-    def glue(self) -> _Glue:
-        """The glue laid (``volume_ml``)."""
-        return _Glue(float(self.details.get("glue_ml", 0.0)))
+    def glue_used_ml(self) -> float:
+        """Glue laid by the execution, ml (as the robot reported it)."""
+        return float(self.details.get("glue_ml", 0.0))
 
     def summary(self) -> dict:
         """The execution's figures, as the robot reported them."""
