@@ -21,7 +21,8 @@ The units:
                --connect``; :mod:`apprentice.knowledge.service`); its state publisher sends
                every task's parameters once a second
 ``skills``     the skill server; without ``robot`` here it drives the remote one
-               (:class:`~apprentice.robot.remote.RemoteRobotController`)
+               (:class:`~apprentice.robot.remote.RemoteRobotController`); its executions are
+               also the action ``skills/execute`` (:mod:`apprentice.skills.actions`)
 ``dialogue``   NLU and dialogue manager, the ``session/say`` service of remote chats, and the
                :class:`~apprentice.watchdog.RobotLink` that tells the operator when the robot's
                process is lost and back
@@ -162,6 +163,7 @@ async def _session(bus: Bus, args: argparse.Namespace):
     from apprentice.knowledge import default_home, default_store_path
     from apprentice.knowledge.publisher import StatePublisher
     from apprentice.knowledge.service import KnowledgeService
+    from apprentice.skills.actions import SkillActions
     from apprentice.watchdog import RobotLink
 
     extra: list[Unit] = [RobotLink(bus, timeout_s=args.link_timeout)]
@@ -193,7 +195,11 @@ async def _session(bus: Bus, args: argparse.Namespace):
             return SayReply(replies=tuple(replies), state=session.state)
 
         bus.advertise(SAY_SERVICE, say)
-        async with KnowledgeService(bus, session.kb), StatePublisher(bus, session.kb):
+        async with (
+            KnowledgeService(bus, session.kb),
+            StatePublisher(bus, session.kb),
+            SkillActions(bus, session.skills),
+        ):
             try:
                 yield session
             finally:
