@@ -42,6 +42,16 @@ async def _close(robot_bus, skills_bus, robot, remote):
     await robot_bus.stop()
 
 
+async def _executing(remote: RemoteRobotController, fraction: float) -> asyncio.Future:
+    """Start a Produce of the head in a worker thread; return once ``fraction`` of it is done."""
+    model = remote.learn(_head_model_demo(), phi=0.05)
+    job = asyncio.ensure_future(asyncio.to_thread(remote.produce, model, PARAMS))
+    async with asyncio.timeout(60):
+        while remote.status()["progress"] < fraction:
+            await asyncio.sleep(0.01)
+    return job
+
+
 def test_produce_runs_on_the_remote_arm_and_reports_progress():
     async def main():
         robot_bus, skills_bus, robot, remote, controller = await _robot_and_client()
@@ -72,11 +82,7 @@ def test_stop_cancels_the_remote_execution_half_way():
     async def main():
         robot_bus, skills_bus, robot, remote, controller = await _robot_and_client(0.25)
         try:
-            model = remote.learn(_head_model_demo(), phi=0.05)
-            job = asyncio.ensure_future(asyncio.to_thread(remote.produce, model, PARAMS))
-            async with asyncio.timeout(60):
-                while remote.status()["progress"] < 0.2:
-                    await asyncio.sleep(0.01)
+            job = await _executing(remote, 0.2)
             remote.stop("test stop")
             return await job, controller.executions
         finally:
@@ -91,11 +97,7 @@ def test_a_robot_that_falls_silent_fails_the_execution():
     async def main():
         robot_bus, skills_bus, robot, remote, _ = await _robot_and_client(0.25)
         try:
-            model = remote.learn(_head_model_demo(), phi=0.05)
-            job = asyncio.ensure_future(asyncio.to_thread(remote.produce, model, PARAMS))
-            async with asyncio.timeout(60):
-                while remote.status()["progress"] < 0.1:
-                    await asyncio.sleep(0.01)
+            job = await _executing(remote, 0.1)
             await robot_bus.transport.stop()  # the robot's process leaves the network
             with pytest.raises(RuntimeError, match="stopped answering"):
                 await job

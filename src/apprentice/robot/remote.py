@@ -6,8 +6,7 @@ elsewhere and drives it through :class:`RemoteRobotController`, a
 :class:`~apprentice.skills.RobotController`:
 
 * Learn and Adapt are computations on a demonstration (``dmpplus``), done where the skill server
-  is, by the same rules as the LAP controller (:class:`~apprentice.skills.
-  RecordedDemonstrationController`'s);
+  is, by the LAP controller's own rules (:mod:`apprentice.robot.learning`);
 * Produce sends the model (``dmpplus`` JSON) and the task parameters as an :class:`ExecuteGoal`,
   follows the feedback (the progress that :meth:`RemoteRobotController.status` reports) and
   returns the result; if the robot's process falls silent the goal is *lost* and Produce fails;
@@ -29,8 +28,9 @@ import dmpplus
 from apprentice.actions import ActionClient, ActionResult, GoalHandle, new_goal_id
 from apprentice.bus import Bus, ServiceError
 from apprentice.messages import Message, StopRequest, TaskParameters, services
+from apprentice.robot import learning
 from apprentice.robot.demonstration import Demonstration
-from apprentice.skills import DEFAULT_PHI, RecordedDemonstrationController
+from apprentice.robot.learning import DEFAULT_PHI
 from dmpplus.serialization import to_dict
 
 __all__ = ["EXECUTE_ACTION", "ExecuteGoal", "RemoteExecution", "RemoteRobotController"]
@@ -94,7 +94,6 @@ class RemoteRobotController:
     def __init__(self, bus: Bus, lost_after_s: float = 1.0) -> None:
         self.bus = bus
         self.client = ActionClient(bus, EXECUTE_ACTION, ExecuteGoal, lost_after_s=lost_after_s)
-        self._learning = RecordedDemonstrationController()
         self._lock = threading.Lock()
         self._handle: GoalHandle | None = None
         self._state = "idle"
@@ -102,13 +101,13 @@ class RemoteRobotController:
 
     def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
         """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
-        return self._learning.learn(demonstration, phi)
+        return learning.learn(demonstration, phi)
 
     def adapt(
         self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
     ) -> dmpplus.DMPPlus:
         """Insert the partial demonstration where its end points meet the learned path."""
-        return self._learning.adapt(model, partial_demonstration)
+        return learning.adapt(model, partial_demonstration, DEFAULT_PHI)
 
     def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> RemoteExecution:
         """Execute ``model`` on the remote arm; blocks until the result.
