@@ -183,70 +183,39 @@ def step_speed(repeats: int) -> None:
     print("   target: <= 10 us per step\n")
 
 
-def _spline_mse(model, d, fraction: float, rollout) -> float:
-    from scipy.interpolate import CubicSpline
-
-    step = (d.t[-1] - d.t[0]) / (len(d.t) - 1) * fraction
-    grid = np.arange(0.0, d.t[-1] - d.t[0] + 1e-9 * step, step)
-    return dmpplus.mse(CubicSpline(d.t - d.t[0], d.y, axis=0)(grid), rollout(model, grid))
-
-
 def step_invariance() -> None:
-    def ours(m, grid):
-        return m.rollout(t=grid)
+    from apprentice.experiments.continuous import FRACTIONS, step_ratios
 
-    def peer(m, grid):
+    def peer_rollout(m, grid):
         m.dmp_.dt_ = float(grid[1] - grid[0])
         times, yy = m.dmp_.open_loop(run_t=float(grid[-1]))
         return np.column_stack([np.interp(grid, times, yy[:, j]) for j in range(yy.shape[1])])
 
-    makers = {"DMP+ linear": (lambda n: dmpplus.DMPPlus(n), ours)}
-    if available_peers().get("movement_primitives"):
-        makers["movement_primitives"] = (lambda n: make_peer("movement_primitives", n), peer)
     rows = []
     for name, demos in uji_sets(every=4).items():
         for n in (10, 50):
-            for label, (make, roll) in makers.items():
-                ratios = {f: [] for f in (0.25, 0.85)}
-                for d in demos:
-                    m = make(n).fit(d.t, d.y)
-                    base = _spline_mse(m, d, 1.0, roll)
-                    for f in ratios:
-                        ratios[f].append(_spline_mse(m, d, f, roll) / base)
-                rows.append((name, n, label, *(f"{np.median(v):.2f}" for v in ratios.values())))
+            ratios = step_ratios(demos, n)
+            rows.append((name, n, "DMP+ linear", *(f"{ratios[f]:.2f}" for f in FRACTIONS)))
+            if available_peers().get("movement_primitives"):
+                ratios = step_ratios(
+                    demos, n, lambda k: make_peer("movement_primitives", k), peer_rollout
+                )
+                rows.append(
+                    (name, n, "movement_primitives", *(f"{ratios[f]:.2f}" for f in FRACTIONS))
+                )
     print("6. the same curve at any step: median MSE(step) / MSE(training step) on UJI")
     print(table(rows, ("characters", "N", "formulation", "dt / 4", "0.85 dt")))
     print("   target: <= 1.2 at both steps, N = 10 and 50 (held-apart writers)\n")
 
 
 def end_behaviour() -> None:
+    from apprentice.experiments.continuous import end_figures
+
     rows = []
     for name, demos in uji_sets(every=2).items():
         for n in (10, 20, 50):
-            distance, acceleration = [], []
-            for d in demos:
-                k = int(0.8 * len(d.t))
-                t, y = d.t[:k] - d.t[0], d.y[:k]
-                if np.linalg.norm(y[-1] - y[-2]) == 0:
-                    continue  # at rest at the cut
-                m = dmpplus.DMPPlus(n).fit(t, y)
-                grid = np.linspace(0.0, 3 * t[-1], 12 * (k - 1) + 1)
-                sim = m.simulate(t=grid)
-                after = grid > t[-1]
-                distance.append(
-                    np.linalg.norm(sim.y[after] - m.goal_, axis=1).max() / np.ptp(y, axis=0).max()
-                )
-                acc = np.linalg.norm(sim.ydd, axis=1)
-                acceleration.append(acc[after].max() / acc[~after].max())
-            rows.append(
-                (
-                    name,
-                    n,
-                    len(distance),
-                    f"{np.median(distance):.3f}",
-                    f"{np.median(acceleration):.2f}",
-                )
-            )
+            e = end_figures(demos, n)
+            rows.append((name, n, e["cut"], f"{e['distance']:.3f}", f"{e['acceleration']:.2f}"))
     print("7. after the end: UJI characters cut at 80 % of their duration (medians)")
     print(table(rows, ("characters", "N", "cut", "distance / extent", "acc after / before")))
     print("   targets: distance <= 0.05 x extent, acceleration <= 4x\n")

@@ -1,16 +1,22 @@
-"""Cost of join and insert as the number of kernels grows from 10 to 1000.
+"""Accuracy of join and insert against batch learning, and their cost as N grows.
 
-Run: ``.venv/bin/python benchmarks/bench_surgery.py``
+Run: ``.venv/bin/python benchmarks/bench_surgery.py`` (``--quick`` for fewer UJI cases)
 
-On fixed trajectories (20,001 samples each, 2-D), prints for N = 10, 100, 1000: the median time
-of ``join`` and ``insert`` as a whole, the part of it spent re-learning kernels (locally
-weighted regression of the kernels that reach a junction), and how many kernels were
-re-learned. The re-learning must stay flat in N; what grows is the copy of the untouched
-kernels and the reproductions of the inputs, which are O(n_samples + N).
+1. On UJI characters, at N = 10, 20 and 50: the median MSE ratio of join / batch learning
+   (pairs of characters) and insert / batch learning (a middle segment replaced by a piece of
+   another character, 0.5 to 2 times as long), and the median ratio of the junction's peak
+   acceleration, join / batch (targets: <= 1.0, <= 1.0, <= 1.3). Two figures each: writers 1-8,
+   on which the constants were tuned, and writers 9-11, held apart.
+2. On fixed trajectories (20,001 samples each, 2-D), for N = 10, 100, 1000: the median time of
+   ``join`` and ``insert`` as a whole, the part of it spent re-learning kernels (least squares
+   on position through the integrator, eq. 10 of ``dmpplus.relearning``), and how many kernels
+   were re-learned. The re-learning must stay flat in N; what grows is the copy of the
+   untouched kernels and the reproductions of the inputs, which are O(n_samples + N).
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 import time
 from pathlib import Path
@@ -25,11 +31,11 @@ from dmpplus import surgery
 
 
 class RelearnTimer:
-    """Wraps the surgery module's LWR call to time the re-learning part alone."""
+    """Wraps the surgery module's re-learning call to time that part alone."""
 
     def __init__(self):
         self.seconds = 0.0
-        self._fit = surgery.fit_local_lines
+        self._fit = surgery.fit_through_integrator
 
     def __enter__(self):
         def timed(*args, **kwargs):
@@ -38,14 +44,63 @@ class RelearnTimer:
             self.seconds += time.perf_counter() - start
             return out
 
-        surgery.fit_local_lines = timed
+        surgery.fit_through_integrator = timed
         return self
 
     def __exit__(self, *exc):
-        surgery.fit_local_lines = self._fit
+        surgery.fit_through_integrator = self._fit
+
+
+def accuracy_against_batch(n_pairs: int) -> None:
+    from apprentice.experiments.insertion import insert_case, uji_cases
+    from apprentice.experiments.joining import join_pair, random_pairs
+    from apprentice.experiments.uji import single_stroke_demos
+
+    demos = single_stroke_demos()
+    sets = {
+        "writers 1-8 (tuning)": [d for d in demos if d.writer <= 8],
+        "writers 9-11 (held apart)": [d for d in demos if d.writer > 8],
+    }
+    rows = []
+    for name, chars in sets.items():
+        pairs = random_pairs(len(chars), n_pairs, seed=1)
+        cases = list(uji_cases(chars, n_pairs, seed=1))
+        for n in (10, 20, 50):
+            join, acc, ins = [], [], []
+            for i, j in pairs:
+                r = join_pair(chars[i], chars[j], n_kernels=n)
+                join.append(r["mse_join"] / r["mse_batch"])
+                acc.append(r["rough_join"]["peak_acc"] / r["rough_batch"]["peak_acc"])
+            for c in cases:
+                d = c["target"]
+                n_new = max(3, round(n * len(c["piece"]) / len(d.t)))  # as dense as the old
+                r = insert_case(d.t, d.y, c["i1"], c["i2"], c["piece"], n, n_new)
+                ins.append(r["mse_insert"] / r["mse_batch"])
+            rows.append(
+                (
+                    name,
+                    n,
+                    f"{np.median(join):.3f}",
+                    f"{np.median(ins):.3f}",
+                    f"{np.median(acc):.2f}",
+                )
+            )
+    print(f"1. against batch learning on UJI ({n_pairs} pairs and {n_pairs} insertions per set)")
+    print(
+        table(rows, ("characters", "N", "join / batch MSE", "insert / batch MSE", "junction acc"))
+    )
+    print("   targets: <= 1.0, <= 1.0 and <= 1.3 (held-apart writers)\n")
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="fewer UJI cases")
+    args = parser.parse_args()
+    accuracy_against_batch(40 if args.quick else 200)
+    cost_against_kernels()
+
+
+def cost_against_kernels() -> None:
     t = np.linspace(0.0, 20.0, 20_001)
     y1 = np.c_[np.sin(t), np.cos(0.7 * t)]
     y2 = np.c_[np.cos(0.5 * t), np.sin(0.3 * t) ** 2]
@@ -75,7 +130,7 @@ def main() -> None:
                     len(result.relearned_kernels_),
                 )
             )
-    print("join and insert on 2-D trajectories of 20,001 samples (median of 7)")
+    print("2. join and insert on 2-D trajectories of 20,001 samples (median of 7)")
     print(table(rows, ("operation", "N", "total ms", "re-learning ms", "kernels re-learned")))
     print("insert re-learns the 10 new kernels plus the old ones reaching a junction")
 

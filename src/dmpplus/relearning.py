@@ -27,11 +27,15 @@ import math
 
 import numpy as np
 
-from .kernels import EPSILON, support_pairs
+from .kernels import EPSILON, forcing, support_pairs
 from .transformation import integrate, refine
 
 #: Weight of the junction's jerk against its position error in eq. (10).
 SMOOTHING = 0.1
+
+#: How long after the free kernels stop their responses are followed, in time constants
+#: ``1 / sqrt(alpha_z beta_z)`` (the response has then fallen below 1e-7 of its size).
+TAIL = 20.0
 
 #: Relative ridge on the normal equations of eq. (10), for kernels the target barely excites.
 RIDGE = 1e-10
@@ -62,43 +66,43 @@ def fit_through_integrator(
     m = max(1, math.ceil(float(np.diff(t).max()) / model._forcing_step(1.0) - 1e-9))
     fine = refine(t, m)
     x = model._phase(fine, 1.0)
-    samples, k, psi = support_pairs(x, model.kernels_)
-    denominator = np.bincount(samples, weights=psi, minlength=x.shape[0]) + EPSILON
-    phi = psi / denominator[samples]
-    # fixed part: every other kernel's lines
-    fixed = weights.take(k, axis=0) * x.take(samples)[:, None] + biases.take(k, axis=0)
-    f_fixed = np.zeros((x.shape[0], y.shape[1]))
-    np.add.at(f_fixed, samples, phi[:, None] * fixed)
+    kernels = model.kernels_
+    f_fixed = forcing(x, kernels, weights, biases)  # every other kernel's lines
     y_fixed, _, a_fixed = integrate(
         fine, f_fixed, 1.0, model.y0_, model.yd0_, model.goal_, model.gains
     )
+    # the window: from the last sample before the first free kernel acts (responses are zero
+    # up to there) to TAIL time constants after the last one stops (they have died out)
+    c, theta = kernels.centers[free], kernels.radii[free]
+    span = np.searchsorted(-x, [-(c + theta).max(), -(c - theta).min()], side="right")
+    tail = TAIL / math.sqrt(model.gains.alpha_z * model.gains.beta_z)
+    lo = max(int(span[0]) - 1, 0)
+    lo -= lo % m
+    hi = int(np.searchsorted(fine, fine[min(span[1], fine.shape[0] - 1)] + tail, side="right"))
+    hi = min(fine.shape[0], hi + (-hi) % m + 1)
+    window = slice(lo, hi)
+    xw = x[window]
+    samples, k, psi = support_pairs(xw, kernels)
+    phi = psi / (np.bincount(samples, weights=psi, minlength=xw.shape[0]) + EPSILON)[samples]
     # basis: one column per free kernel and coefficient (slope, intercept)
-    column = np.full(model.centers_.shape[0], -1)
+    column = np.full(kernels.centers.shape[0], -1)
     column[free] = np.arange(free.shape[0])
     mine = column[k] >= 0
-    basis = np.zeros((x.shape[0], 2 * free.shape[0]))
-    s, j, p = samples[mine], column[k[mine]], phi[mine]
-    basis[s, 2 * j] = p * (x[s] - model.centers_[free][j])  # lines about their centres:
-    basis[s, 2 * j + 1] = p  # slope and intercept are then nearly orthogonal columns
-    # responses are zero up to the last sample before the first free kernel acts
-    start = max(int(s.min()) - 1, 0) if s.size else x.shape[0] - 1
-    window = slice(start - start % m, None)
+    basis = np.zeros((xw.shape[0], 2 * free.shape[0]))
+    s_, j, p = samples[mine], column[k[mine]], phi[mine]
+    basis[s_, 2 * j] = p * (xw[s_] - c[j])  # lines about their centres: slope and intercept
+    basis[s_, 2 * j + 1] = p  # are then nearly orthogonal columns
     zero = np.zeros(basis.shape[1])
-    response = np.zeros_like(basis)
-    accel = np.zeros_like(basis)
-    response[window], _, accel[window] = integrate(
-        fine[window], basis[window], 1.0, zero, zero, zero, model.gains
-    )
-    a = response[::m][window.start // m :]
-    r = (y - y_fixed[::m])[window.start // m :]
+    response, _, accel = integrate(fine[window], basis, 1.0, zero, zero, zero, model.gains)
+    a = response[::m]
+    r = (y - y_fixed[::m])[lo // m : lo // m + a.shape[0]]
     if SMOOTHING > 0:
         # jerk rows: the change of acceleration between fine samples, weighted so that a
         # kernel-wide wiggle costs as much in acceleration as in position
         w = SMOOTHING * model._kernel_time_scale() ** 3 / math.sqrt(m)
-        jerk = np.diff(accel[window], axis=0) / np.diff(fine[window])[:, None]
-        jerk_fixed = np.diff(a_fixed[window], axis=0) / np.diff(fine[window])[:, None]
-        a = np.vstack([a, w * jerk])
-        r = np.vstack([r, -w * jerk_fixed])
+        steps = np.diff(fine[window])[:, None]
+        a = np.vstack([a, w * np.diff(accel, axis=0) / steps])
+        r = np.vstack([r, -w * np.diff(a_fixed[window], axis=0) / steps])
     scale = np.sqrt((a * a).sum(axis=0)) + np.finfo(float).tiny
     a = a / scale
     normal = a.T @ a

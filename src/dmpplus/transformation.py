@@ -42,11 +42,11 @@ runs (1a) step by step for online coupling.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.linalg import expm
 from scipy.signal import lfilter
 
 #: Relative spread of the steps below which a grid counts as uniform (the filter path).
@@ -99,9 +99,32 @@ def discretise(delta, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     m[..., 1, 0] = -gains.alpha_z * gains.beta_z * delta
     m[..., 1, 1] = -gains.alpha_z * delta
     m[..., 1, 2] = delta
-    m[..., 2, 3] = 1.0
-    e = expm(m)
-    return e[..., :2, :2], e[..., :2, 2] - e[..., :2, 3], e[..., :2, 3]
+    m[..., 2, 3] = delta  # the hold's slope in units of f per second: E_2 / delta below
+    e = _expm(m)
+    d = delta[..., None]
+    return e[..., :2, :2], e[..., :2, 2] - e[..., :2, 3] / d, e[..., :2, 3] / d
+
+
+def _expm(m: np.ndarray) -> np.ndarray:
+    """Matrix exponential of a stack (..., n, n): scaling and squaring around a Taylor series.
+
+    The series is summed to :data:`_TAYLOR_TERMS` terms after halving the matrices until
+    their norm is below 1/4 (truncation below 1e-17); vectorised over the stack.
+    (``scipy.linalg.expm`` takes milliseconds on these nearly nilpotent 4 x 4 matrices.)
+    """
+    norm = float(np.abs(m).sum(axis=-1).max()) if m.size else 0.0
+    squarings = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0
+    x = m / 2.0**squarings
+    eye = np.broadcast_to(np.eye(m.shape[-1]), m.shape)
+    e = eye.copy()
+    for k in range(_TAYLOR_TERMS, 0, -1):  # Horner: I + x/1 (I + x/2 (I + ...))
+        e = eye + (x @ e) / k
+    for _ in range(squarings):
+        e = e @ e
+    return e
+
+
+_TAYLOR_TERMS = 12
 
 
 def target_forcing(

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from apprentice.experiments import accuracy, insertion, joining, kernels, speed
+from apprentice.experiments import accuracy, continuous, insertion, joining, kernels, speed
 from apprentice.experiments.methods import METHODS, available_methods
 from apprentice.experiments.report import Section, render_report, write_results
 from apprentice.experiments.uji import DEFAULT_RATE_HZ, load_uji, single_stroke_demos
@@ -178,6 +178,7 @@ def reproduce(
         + n_pairs
         + n_cases
         + len(demos) * len(phis)
+        + 5
     )
     log.info(
         "%d single-stroke characters at %s Hz; methods: %s",
@@ -237,6 +238,14 @@ def reproduce(
             lambda: insertion.insertion_section(
                 demos, out, n_cases=n_cases, seed=seed, tick=step("insertion")
             ),
+        )
+    )
+    sections.append(
+        _guarded(
+            "continuous",
+            "A curve in time, and nothing after the end",
+            continuous.CLAIM,
+            lambda: continuous.continuous_section(demos, tick=step("continuous time")),
         )
     )
     sections.append(

@@ -13,8 +13,9 @@ def plan(model: dmpplus.DMPPlus, speed_mm_s: float, period: float) -> tuple[np.n
     """The Cartesian rollout on the control grid at a mean tool speed.
 
     Temporal scaling :math:`\\tau = v_{demo} / v` (the mean speed of the learned path over the
-    requested one); Euler steps are no coarser than the demonstration's in phase, so each
-    control cycle is integrated in ``k`` sub-steps.
+    requested one). The model is a curve in time (``dmpplus`` solves eq. (1) exactly at any
+    step), so sampling it once per control cycle executes the very curve that was learned and
+    evaluated, whatever the control period.
 
     Parameters
     ----------
@@ -38,6 +39,4 @@ def plan(model: dmpplus.DMPPlus, speed_mm_s: float, period: float) -> tuple[np.n
     length = float(np.linalg.norm(np.diff(demo_path, axis=0), axis=1).sum())
     tau = (length / model.duration_) / speed_mm_s
     n = round(tau * model.duration_ / period) + 1
-    k = max(1, int(np.ceil(period / (model.dt_ * tau) - 1e-9)))
-    fine = model.rollout(t=np.arange((n - 1) * k + 1) * (period / k), tau=tau)
-    return fine[::k], tau
+    return model.rollout(t=np.arange(n) * period, tau=tau), tau
