@@ -24,10 +24,16 @@ class Process:
         Extra environment variables.
     program : str or None
         The program; None if ``args`` starts with it (``roscore``, ``rostopic`` ...).
+    stdin : str, optional
+        Text for its standard input (closed after it); none by default.
     """
 
     def __init__(
-        self, args: list[str], env: dict[str, str] | None = None, program: str | None = APPRENTICE
+        self,
+        args: list[str],
+        env: dict[str, str] | None = None,
+        program: str | None = APPRENTICE,
+        stdin: str | None = None,
     ) -> None:
         self.args = args
         self.lines: list[str] = []
@@ -35,9 +41,13 @@ class Process:
             [program, *args] if program else args,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL if stdin is None else subprocess.PIPE,
             text=True,
             env={**os.environ, **(env or {})},
         )
+        if stdin is not None:
+            self.proc.stdin.write(stdin)
+            self.proc.stdin.close()
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
 

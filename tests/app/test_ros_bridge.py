@@ -11,7 +11,7 @@ import pytest
 
 from apprentice.app import ros_bridge
 from apprentice.app.commands.ros_bridge import ros_python
-from apprentice.messages import StopRequest, StopResponse, Utterance
+from apprentice.messages import ActiveTask, StopRequest, StopResponse, Utterance, services, topics
 from apprentice.robot.demonstration import JOINT_NAMES
 from tests.app.processes import Process
 from tests.knowledge.netutil import free_port
@@ -22,6 +22,10 @@ def test_the_bridge_speaks_the_units_wire_format():
     assert ros_bridge.UTTERANCE_SCHEMA == Utterance.schema_name()
     assert ros_bridge.STOP_REQUEST_SCHEMA == StopRequest.schema_name()
     assert ros_bridge.STOP_RESPONSE_SCHEMA == StopResponse.schema_name()
+    assert ros_bridge.ACTIVE_TASK == topics.ACTIVE_TASK
+    assert ros_bridge.ROBOT_STATE == topics.ROBOT_STATE and ros_bridge.PROMPT == topics.PROMPT
+    assert ros_bridge.UTTERANCE == topics.UTTERANCE and ros_bridge.ROBOT_STOP == services.ROBOT_STOP
+    assert "apprentice.messages.ActiveTask" == ActiveTask.schema_name()
     # what the bridge sends parses as the units' types
     Utterance.model_validate({"text": "hello", "source": "ros", "confidence": 1.0})
     StopRequest.model_validate({"reason": "r", "source": "ros-bridge", "urgent": True})
@@ -96,7 +100,7 @@ def test_ros_tools_see_the_robot_the_dialogue_and_stop_it(tmp_path):
         tasks = ros("rostopic", "echo", "-n", "1", "/apprentice/task_state")
         assert tasks.stop_after(60) == 0, tasks.output
         snapshot = json.loads(re.search(r'data: "(.*)"', tasks.output).group(1).replace('\\"', '"'))
-        assert "tasks" in snapshot and snapshot["seq"] >= 0
+        assert snapshot["seq"] >= 0 and "task" in snapshot and "parameters" in snapshot
 
         prompt = ros("rostopic", "echo", "-n", "1", "/apprentice/dialogue/prompt")
         _wait_subscribed(ros, "/apprentice/dialogue/prompt")

@@ -53,6 +53,9 @@ def test_the_scripted_gluing_session_completes_across_three_processes(tmp_path):
         assert "Alarm" not in out
         executions = [line for line in robot.lines if "produced" in line]
         assert len(executions) == 3  # the robot's process glued: twice whole, once stopped
+        typed = Process(["chat", "--connect", endpoint], stdin="which tasks do you know?\n")
+        assert typed.stop_after(60) == 0, typed.output
+        assert "robot: I know" in typed.output and "bear" in typed.output
         # while the session runs, its store is locked; apprentice kb reads it through the unit
         locked = Process(["kb", "--store", str(tmp_path / "kb"), "learned"])
         assert locked.stop_after(60) == 2 and "--connect" in locked.output

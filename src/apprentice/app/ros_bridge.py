@@ -8,8 +8,8 @@ other process and a ROS master (``ROS_MASTER_URI``) as the node ``/apprentice_br
 ROS name                            ROS type                    bus
 ==================================  ==========================  ===============================
 ``/joint_states`` (published)       sensor_msgs/JointState      ``robot/state`` (50 Hz)
-``/apprentice/task_state`` (pub.)   std_msgs/String (JSON)      ``knowledge/task_parameters``
-                                                                (1 Hz)
+``/apprentice/task_state`` (pub.)   std_msgs/String (JSON)      ``knowledge/active_task``
+                                                                (the state publisher, 1 Hz)
 ``/apprentice/dialogue/prompt``     std_msgs/String             ``dialogue/prompt``
 (published)
 ``/apprentice/operator/utterance``  std_msgs/String             ``operator/utterance``
@@ -46,7 +46,7 @@ UTTERANCE_SCHEMA = "apprentice.messages.Utterance"
 STOP_REQUEST_SCHEMA = "apprentice.messages.StopRequest"
 STOP_RESPONSE_SCHEMA = "apprentice.messages.StopResponse"
 
-ROBOT_STATE, TASK_PARAMETERS = "robot/state", "knowledge/task_parameters"
+ROBOT_STATE, ACTIVE_TASK = "robot/state", "knowledge/active_task"
 PROMPT, UTTERANCE, ROBOT_STOP = "dialogue/prompt", "operator/utterance", "robot/stop"
 
 
@@ -76,7 +76,7 @@ class Bridge:
         self.namespace = namespace
         self.stop_timeout_s = float(stop_timeout_s)
         self._JointState, self._String = JointState, String
-        self.forwarded = {ROBOT_STATE: 0, TASK_PARAMETERS: 0, PROMPT: 0, UTTERANCE: 0}
+        self.forwarded = {ROBOT_STATE: 0, ACTIVE_TASK: 0, PROMPT: 0, UTTERANCE: 0}
         self.dropped = 0
         config = zenoh.Config()
         for key, value in wire.zenoh_settings(connect=connect):
@@ -93,9 +93,7 @@ class Bridge:
         self._utterance_key = wire.topic_key(UTTERANCE, namespace)
         self._subscribers = [
             self._subscribe(ROBOT_STATE, "apprentice.messages.RobotState", self._joint_state),
-            self._subscribe(
-                TASK_PARAMETERS, "apprentice.messages.TaskParameterSnapshot", self._task_state
-            ),
+            self._subscribe(ACTIVE_TASK, "apprentice.messages.ActiveTask", self._task_state),
             self._subscribe(PROMPT, "apprentice.messages.Prompt", self._prompt),
         ]
         rospy.Subscriber("/apprentice/operator/utterance", String, self._utterance)
@@ -127,8 +125,8 @@ class Bridge:
             raise ValueError(f"{len(msg.position)} joint positions, {len(JOINT_NAMES)} expected")
         self.joint_states.publish(msg)
 
-    def _task_state(self, snapshot: dict) -> None:
-        self.task_state.publish(self._String(data=json.dumps(snapshot, sort_keys=True)))
+    def _task_state(self, beat: dict) -> None:
+        self.task_state.publish(self._String(data=json.dumps(beat, sort_keys=True)))
 
     def _prompt(self, prompt: dict) -> None:
         self.prompts.publish(self._String(data=str(prompt["text"])))
