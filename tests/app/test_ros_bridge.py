@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import re
 import shutil
 import time
@@ -99,8 +98,9 @@ def test_ros_tools_see_the_robot_the_dialogue_and_stop_it(tmp_path):
 
         tasks = ros("rostopic", "echo", "-n", "1", "/apprentice/task_state")
         assert tasks.stop_after(60) == 0, tasks.output
-        snapshot = json.loads(re.search(r'data: "(.*)"', tasks.output).group(1).replace('\\"', '"'))
-        assert snapshot["seq"] >= 0 and "task" in snapshot and "parameters" in snapshot
+        # the beat's JSON, as rostopic prints a long string (escaped and folded)
+        for field in ("seq", "stamp", "task", "parameters", "revision"):
+            assert f'\\"{field}\\":' in tasks.output, tasks.output
 
         prompt = ros("rostopic", "echo", "-n", "1", "/apprentice/dialogue/prompt")
         _wait_subscribed(ros, "/apprentice/dialogue/prompt")

@@ -53,7 +53,7 @@ def test_the_scripted_gluing_session_completes_across_three_processes(tmp_path):
         assert "Alarm" not in out
         executions = [line for line in robot.lines if "produced" in line]
         assert len(executions) == 3  # the robot's process glued: twice whole, once stopped
-        typed = Process(["chat", "--connect", endpoint], stdin="which tasks do you know?\n")
+        typed = Process(["chat", "--connect", endpoint], stdin="hello\nwhich tasks do you know?\n")
         assert typed.stop_after(60) == 0, typed.output
         assert "robot: I know" in typed.output and "bear" in typed.output
         # while the session runs, its store is locked; apprentice kb reads it through the unit
