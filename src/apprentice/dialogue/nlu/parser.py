@@ -70,7 +70,7 @@ class NLU:
 
     def reload(self, vocabulary: Vocabulary) -> None:
         """Understand the words of ``vocabulary`` from now on (a workpiece added as data)."""
-        from apprentice.dialogue.corpus import vocabulary as grammar_words
+        from apprentice.dialogue.nlu.corpus import vocabulary as grammar_words
 
         self.vocabulary = vocabulary
         self.normalise = Normaliser(grammar_words() | vocabulary.words)
@@ -79,7 +79,7 @@ class NLU:
     def classifier(self) -> NaiveBayesIntentClassifier:
         """The fallback classifier, trained on first use."""
         if self._classifier is None:
-            from apprentice.dialogue.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
+            from apprentice.dialogue.nlu.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
 
             data = [(t, f.intent) for t, f in generate_utterances(self.n_training, seed=0)]
             data += list(HAND_WRITTEN_VARIANTS) * 3
