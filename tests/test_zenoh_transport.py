@@ -52,7 +52,7 @@ class Pair:
         await self.a.stop()
 
 
-def test_topics_cross_with_their_types_and_stay_in_order():
+def test_topics_cross_with_their_types_and_stay_in_order_within_a_topic():
     async def main():
         async with Pair() as p:
             inbox = p.b.subscribe({topics.PROMPT: Priority.NORMAL, topics.ROBOT_STATE: 0})
@@ -69,9 +69,11 @@ def test_topics_cross_with_their_types_and_stay_in_order():
 
     sent, got, mine = run(main())
     assert mine is sent  # within the process: the very object, as in-process
-    assert got[0] == sent and got[0] is not sent  # across: an equal copy, parsed with its type
-    assert [m.stamp for m in got[1:]] == [float(i) for i in range(20)]
-    assert all(isinstance(m, RobotState) for m in got[1:])
+    prompts = [m for m in got if isinstance(m, Prompt)]
+    states = [m for m in got if isinstance(m, RobotState)]
+    assert prompts == [sent] and prompts[0] is not sent  # across: an equal copy, of its type
+    # in order within a topic (two topics' messages may interleave in either order)
+    assert [m.stamp for m in states] == [float(i) for i in range(20)]
 
 
 def test_an_urgent_message_overtakes_queued_ones_across_processes():
