@@ -4,6 +4,11 @@ Each sub-command lives in the module of the part it belongs to; that module prov
 ``add_arguments(parser)`` and ``run(args) -> int``. Modules are imported only when their
 sub-command runs, so ``apprentice --help`` stays fast and one part's heavy dependencies
 (MuJoCo, pocketsphinx, ...) are loaded only when needed.
+
+Errors: :func:`main` is the one handler of the command. Whatever a sub-command raises becomes one
+line on standard error, ``apprentice: error: MESSAGE`` (the message names the file and line where
+there is one), and exit status 2 -- the status argparse gives a bad option. ``--debug`` shows the
+traceback instead.
 """
 
 from __future__ import annotations
@@ -12,6 +17,9 @@ import argparse
 import importlib
 import logging
 import sys
+from typing import NoReturn
+
+from apprentice.errors import one_line
 
 #: sub-command name -> (module providing add_arguments/run, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -36,30 +44,64 @@ def _load(name: str):
     return importlib.import_module(module_name)
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, like every other error."""
+
+    def error(self, message: str) -> NoReturn:
+        where = self.prog.removeprefix("apprentice").strip()
+        self.exit(
+            2,
+            f"apprentice: error: {where + ': ' if where else ''}{message} "
+            f"(see {self.prog} --help)\n",
+        )
+
+
 def build_parser(argv: list[str]) -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="apprentice",
         description="Teach a robot arm by talking to it and guiding it by hand.",
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
+    # also accepted after the sub-command; SUPPRESS keeps the sub-parser from resetting it
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     wanted = next((a for a in argv if a in SUBCOMMANDS), None)
     for name, (_, help_text) in SUBCOMMANDS.items():
-        sp = sub.add_parser(name, help=help_text, description=help_text)
+        sp = sub.add_parser(name, help=help_text, description=help_text, parents=[common])
         # Only the chosen sub-command's module is imported (for its own arguments).
         if name == wanted:
             _load(name).add_arguments(sp)
     return parser
 
 
+_DEBUG_HELP = "on an error, show the Python traceback instead of the one-line message"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run the ``apprentice`` command; returns its exit status.
+
+    0 on success, what the sub-command returns otherwise (1: "found a problem", e.g. validation
+    violations), 2 on a usage error or any error raised by the sub-command (one line on standard
+    error, or the traceback with ``--debug``), 130 on Ctrl-C.
+    """
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser(argv).parse_args(argv)
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
     )
-    return int(_load(args.command).run(args) or 0)
+    try:
+        return int(_load(args.command).run(args) or 0)
+    except KeyboardInterrupt:
+        print("apprentice: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        print(f"apprentice: error: {one_line(exc)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ from typing import Any
 
 import pyoxigraph as ox
 
+from apprentice.errors import UserError
+
 __all__ = ["Backend", "LocalBackend", "RemoteBackend", "SparqlError", "StoreUnavailable"]
 
 log = logging.getLogger(__name__)
@@ -25,7 +27,7 @@ class SparqlError(ValueError):
     """A SPARQL query or update was rejected (syntax error, bad IRI ...); the message says why."""
 
 
-class StoreUnavailable(RuntimeError):
+class StoreUnavailable(UserError, RuntimeError):
     """The store could not be opened or reached (locked by another process, server down ...)."""
 
 

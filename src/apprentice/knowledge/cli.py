@@ -22,7 +22,6 @@ import logging
 import sys
 from typing import Any
 
-from apprentice.knowledge.backends import SparqlError, StoreUnavailable
 from apprentice.knowledge.store import KnowledgeBase, default_store_path, rows
 from apprentice.messages import TaskParameters
 
@@ -115,13 +114,13 @@ def _open(args: argparse.Namespace) -> KnowledgeBase:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the ``kb`` sub-command chosen in ``args``; returns the exit status."""
-    try:
-        with _open(args) as kb:
-            return _ACTIONS[args.kb_command](kb, args)
-    except (SparqlError, StoreUnavailable, ValueError) as exc:
-        print(f"apprentice kb {args.kb_command}: {exc}", file=sys.stderr)
-        return 2
+    """Run the ``kb`` sub-command chosen in ``args``; returns the exit status.
+
+    Errors (SPARQL, store, bad values) are raised to the ``apprentice`` command's handler, which
+    says them in one line and exits with 2.
+    """
+    with _open(args) as kb:
+        return _ACTIONS[args.kb_command](kb, args)
 
 
 def _text(value: str) -> str:
