@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -117,6 +118,7 @@ def test_serve_answers_http(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        env={**os.environ, "APPRENTICE_HOME": str(tmp_path / "home")},  # its token goes there
     )
     try:
         wait_until_up(f"http://127.0.0.1:{port}/health", proc)

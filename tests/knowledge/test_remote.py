@@ -114,7 +114,9 @@ def test_validation_recommendation_and_rest_over_the_remote_store(server):
         report = validator.validate(good.model_copy(update={"speed_mm_s": 70}))
         assert [v.code for v in report.violations] == ["speed_out_of_range"]
         assert recommend(kb, "point", figurine="rabbit")[1].value == 6.0
-        with TestClient(create_app(kb, validator)) as client:
+        app = create_app(kb, validator, token="remote-test-token-0123")
+        headers = {"Authorization": "Bearer remote-test-token-0123"}
+        with TestClient(app, base_url="http://127.0.0.1", headers=headers) as client:
             assert client.put("/tasks/t", json={"figurine": "bear"}).status_code == 200
             r = client.get("/sparql", params={"query": "SELECT ?t WHERE { ?t a ap:GluingTask }"})
             assert len(r.json()["results"]["bindings"]) == 1

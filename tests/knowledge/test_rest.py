@@ -5,12 +5,16 @@ from __future__ import annotations
 import pytest
 from fastapi.testclient import TestClient
 
+from apprentice.auth import auth_header
 from apprentice.knowledge.rest import create_app
+
+TOKEN = "test-token-0123456789abcdef"
 
 
 @pytest.fixture
 def client(kb):
-    with TestClient(create_app(kb)) as c:
+    app = create_app(kb, token=TOKEN)
+    with TestClient(app, base_url="http://127.0.0.1:8765", headers=auth_header(TOKEN)) as c:
         yield c
 
 
@@ -40,7 +44,8 @@ def test_sparql_errors_are_400_with_reason(client):
     bad = client.get("/sparql", params={"query": "SELECT WHERE"})
     assert bad.status_code == 400 and "invalid SPARQL query" in bad.json()["detail"]
     assert client.post("/sparql").status_code == 400
-    assert client.post("/update", data={"update": "DROP NONSENSE"}).status_code == 400
+    bad_update = {"Content-Type": "application/sparql-update"}
+    assert client.post("/update", content="DROP NONSENSE", headers=bad_update).status_code == 400
 
 
 def test_update_then_query(client, kb):

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import json
 import logging
+import time
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +20,15 @@ import pyoxigraph as ox
 
 from apprentice.errors import UserError
 
-__all__ = ["Backend", "LocalBackend", "RemoteBackend", "SparqlError", "StoreUnavailable"]
+__all__ = [
+    "Backend",
+    "LocalBackend",
+    "QueryLimitExceeded",
+    "QueryLimits",
+    "RemoteBackend",
+    "SparqlError",
+    "StoreUnavailable",
+]
 
 log = logging.getLogger(__name__)
 
@@ -31,6 +41,26 @@ class StoreUnavailable(UserError, RuntimeError):
     """The store could not be opened or reached (locked by another process, server down ...)."""
 
 
+class QueryLimitExceeded(SparqlError):
+    """A query was stopped because it ran too long or returned too many results."""
+
+
+@dataclass(frozen=True)
+class QueryLimits:
+    """Bounds on one query's work, for queries from outside (the REST face).
+
+    Attributes
+    ----------
+    seconds : float
+        Wall-clock time the query may take to produce its results.
+    rows : int
+        Most solutions (SELECT) or triples (CONSTRUCT, DESCRIBE) returned.
+    """
+
+    seconds: float = 10.0
+    rows: int = 100_000
+
+
 class Backend(ABC):
     """A SPARQL 1.1 dataset: query, update, close."""
 
@@ -38,8 +68,15 @@ class Backend(ABC):
     location: str
 
     @abstractmethod
-    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
+    def query(
+        self,
+        sparql: str,
+        prefixes: dict[str, str] | None = None,
+        limits: QueryLimits | None = None,
+    ) -> dict[str, Any] | str:
         """Run a SPARQL query; ``prefixes`` (name -> IRI) are predeclared.
+
+        ``limits``, if given, bounds the query's time and result size.
 
         Returns
         -------
@@ -51,6 +88,8 @@ class Backend(ABC):
         ------
         SparqlError
             If the query is invalid.
+        QueryLimitExceeded
+            If it exceeds ``limits``.
         """
 
     @abstractmethod
@@ -96,9 +135,23 @@ class LocalBackend(Backend):
         except OSError as exc:
             raise StoreUnavailable(f"cannot open the store at {self.location}: {exc}") from exc
 
-    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
+    def query(
+        self,
+        sparql: str,
+        prefixes: dict[str, str] | None = None,
+        limits: QueryLimits | None = None,
+    ) -> dict[str, Any] | str:
+        """See :meth:`Backend.query`.
+
+        With ``limits``, results are taken one at a time (Oxigraph evaluates lazily) and the query
+        is dropped, which stops it, when the time or the row count is exceeded. A query that
+        spends its time before its first result (a sort or a count over a huge join) is only
+        stopped at that first result.
+        """
         try:
             result = self._store.query(sparql, prefixes=prefixes)
+            if limits is not None and not isinstance(result, ox.QueryBoolean):
+                return _bounded(result, limits)
             if isinstance(result, ox.QueryTriples):
                 return result.serialize(format=ox.RdfFormat.N_TRIPLES).decode()
             return json.loads(result.serialize(format=ox.QueryResultsFormat.JSON))
@@ -132,28 +185,49 @@ class RemoteBackend(Backend):
     query_url : str
         The query endpoint (``http://host:7878/query`` for Oxigraph).
     update_url : str, optional
-        The update endpoint. By default, ``query_url`` with a trailing ``/query`` replaced by
-        ``/update``, or ``query_url`` itself (the protocol allows one URL for both).
+        The update endpoint. By default, ``query_url`` with a trailing ``/query`` (Oxigraph) or
+        ``/sparql`` (``apprentice kb serve``) replaced by ``/update``, or ``query_url`` itself
+        (the protocol allows one URL for both).
     timeout : float
         Seconds to wait for an answer.
+    token : str, optional
+        Sent as ``Authorization: Bearer TOKEN`` with every request: the REST face of
+        ``apprentice kb serve`` accepts writes only with the user's token
+        (:func:`apprentice.auth.load_or_create_token`).
     """
 
-    def __init__(self, query_url: str, update_url: str | None = None, *, timeout: float = 10.0):
+    def __init__(
+        self,
+        query_url: str,
+        update_url: str | None = None,
+        *,
+        timeout: float = 10.0,
+        token: str | None = None,
+    ):
         import httpx  # imported here: only the remote mode needs an HTTP client
+
+        from apprentice.auth import auth_header
 
         if not query_url.startswith(("http://", "https://")):
             raise ValueError(f"query_url must be an http(s) URL, got {query_url!r}")
         if update_url is None:
-            update_url = (
-                query_url[: -len("query")] + "update" if query_url.endswith("/query") else query_url
-            )
+            base, _, last = query_url.rpartition("/")
+            update_url = base + "/update" if last in ("query", "sparql") else query_url
         self.location = query_url
         self.query_url = query_url
         self.update_url = update_url
         self._httpx = httpx
-        self._client = httpx.Client(timeout=timeout)
+        self._client = httpx.Client(
+            timeout=timeout, headers=auth_header(token) if token is not None else None
+        )
 
-    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
+    def query(
+        self,
+        sparql: str,
+        prefixes: dict[str, str] | None = None,
+        limits: QueryLimits | None = None,
+    ) -> dict[str, Any] | str:
+        """See :meth:`Backend.query`; ``limits`` is left to the server."""
         response = self._post(
             self.query_url,
             _prologue(prefixes) + sparql,
@@ -178,7 +252,7 @@ class RemoteBackend(Backend):
             )
         except self._httpx.HTTPError as exc:
             raise StoreUnavailable(f"SPARQL endpoint {url} unreachable: {exc}") from exc
-        if response.status_code == 400:
+        if response.status_code in (400, 413, 422):
             raise SparqlError(f"{url} rejected the request: {response.text.strip()}")
         if response.status_code >= 300:
             raise StoreUnavailable(
@@ -193,3 +267,47 @@ class RemoteBackend(Backend):
 def _prologue(prefixes: dict[str, str] | None) -> str:
     """PREFIX declarations on one line, so that error line numbers still match the caller's text."""
     return "".join(f"PREFIX {p}: <{iri}> " for p, iri in (prefixes or {}).items())
+
+
+def _bounded(result: ox.QuerySolutions | ox.QueryTriples, limits: QueryLimits) -> dict | str:
+    """Take the results of a lazy query within ``limits``; SPARQL JSON or N-Triples text."""
+    deadline = time.monotonic() + limits.seconds
+    taken = []
+    for k, item in enumerate(result):
+        if k >= limits.rows:
+            raise QueryLimitExceeded(
+                f"the query returns more than {limits.rows} results; narrow it or add a LIMIT"
+            )
+        if k % 256 == 0 and time.monotonic() > deadline:
+            raise QueryLimitExceeded(
+                f"the query ran longer than {limits.seconds:g} s and was stopped; narrow it"
+            )
+        taken.append(item)
+    if time.monotonic() > deadline:
+        raise QueryLimitExceeded(
+            f"the query ran longer than {limits.seconds:g} s and was stopped; narrow it"
+        )
+    if isinstance(result, ox.QueryTriples):
+        return ox.serialize(taken, format=ox.RdfFormat.N_TRIPLES).decode()
+    names = [v.value for v in result.variables]
+    bindings = [{name: _json_term(s[name]) for name in names if s[name] is not None} for s in taken]
+    return {"head": {"vars": names}, "results": {"bindings": bindings}}
+
+
+def _json_term(t: Any) -> dict[str, Any]:
+    """An RDF term in the SPARQL 1.1 JSON results format."""
+    if isinstance(t, ox.NamedNode):
+        return {"type": "uri", "value": t.value}
+    if isinstance(t, ox.BlankNode):
+        return {"type": "bnode", "value": t.value}
+    if isinstance(t, ox.Literal):
+        out: dict[str, Any] = {"type": "literal", "value": t.value}
+        if t.language:
+            out["xml:lang"] = t.language
+        elif t.datatype.value != "http://www.w3.org/2001/XMLSchema#string":
+            out["datatype"] = t.datatype.value
+        return out
+    return {  # an RDF-star quoted triple
+        "type": "triple",
+        "value": {k: _json_term(getattr(t, k)) for k in ("subject", "predicate", "object")},
+    }

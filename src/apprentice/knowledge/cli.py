@@ -8,6 +8,7 @@ Examples::
     apprentice kb tasks
     apprentice kb serve --port 8765
     apprentice kb --endpoint http://127.0.0.1:7878/query tasks     # a remote SPARQL server
+    apprentice kb --endpoint http://127.0.0.1:8765/sparql --send-token set t --speed 20
 
 The store is ``$APPRENTICE_KB``, else ``$APPRENTICE_HOME/kb``, else
 ``~/.local/share/apprentice/kb`` (``--store`` overrides). Exit status: 0 on success, 1 when
@@ -51,6 +52,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--update-endpoint", metavar="URL", help="its update endpoint (default: .../update)"
     )
+    parser.add_argument(
+        "--send-token",
+        action="store_true",
+        help="send this user's token ($APPRENTICE_HOME/token) to the endpoint: an 'apprentice kb "
+        "serve' endpoint accepts writes only with it",
+    )
     sub = parser.add_subparsers(dest="kb_command", metavar="ACTION", required=True)
 
     q = sub.add_parser("query", help="run a SPARQL query and print the result")
@@ -84,9 +91,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     r.add_argument("--material", help="the material, if no figurine is given")
     r.add_argument("--json", action="store_true", help="print JSON")
 
-    srv = sub.add_parser("serve", help="serve the REST face (FastAPI + uvicorn)")
+    srv = sub.add_parser(
+        "serve",
+        help="serve the REST face (FastAPI + uvicorn)",
+        description="Serve the REST face. Writes (PUT/DELETE /tasks, POST /update) need the "
+        "header 'Authorization: Bearer TOKEN' with the token made at the first start in "
+        "$APPRENTICE_HOME/token (mode 0600). Requests whose Host is not one of the allowed "
+        "names, or whose Origin is another site's, are refused.",
+    )
     srv.add_argument("--host", default="127.0.0.1", help="interface (default 127.0.0.1)")
     srv.add_argument("--port", type=int, default=8765, help="port (default 8765)")
+    srv.add_argument(
+        "--allow-host",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a host name clients may use besides 127.0.0.1, localhost and ::1 (repeatable; "
+        "needed when serving on another interface)",
+    )
+    srv.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="URL",
+        help="an origin (http://host:port) whose web pages may call the server (repeatable)",
+    )
 
 
 def _parameter_options(p: argparse.ArgumentParser) -> None:
@@ -109,7 +138,12 @@ def _parameters(args: argparse.Namespace) -> TaskParameters:
 
 def _open(args: argparse.Namespace) -> KnowledgeBase:
     if args.endpoint:
-        return KnowledgeBase.remote(args.endpoint, args.update_endpoint)
+        token = None
+        if args.send_token:
+            from apprentice.auth import load_or_create_token
+
+            token = load_or_create_token()
+        return KnowledgeBase.remote(args.endpoint, args.update_endpoint, token=token)
     return KnowledgeBase.open(args.store)
 
 
@@ -240,10 +274,24 @@ def _recommend(kb: KnowledgeBase, args: argparse.Namespace) -> int:
 def _serve(kb: KnowledgeBase, args: argparse.Namespace) -> int:
     import uvicorn
 
-    from apprentice.knowledge.rest import create_app
+    from apprentice.auth import load_or_create_token, token_path
+    from apprentice.knowledge.rest import LOOPBACK_HOSTS, create_app
 
-    log.info("serving %s on http://%s:%d (OpenAPI at /docs)", kb.location, args.host, args.port)
-    uvicorn.run(create_app(kb), host=args.host, port=args.port, log_level="info")
+    app = create_app(
+        kb,
+        token=load_or_create_token(),
+        allowed_hosts=[*LOOPBACK_HOSTS, args.host, *args.allow_host],
+        allowed_origins=args.allow_origin,
+    )
+    log.info(
+        "serving %s on http://%s:%d (OpenAPI at /docs); writes need the token in %s",
+        kb.location,
+        args.host,
+        args.port,
+        token_path(),
+    )
+    # A query that cannot be stopped must not hold up SIGTERM: 2 s for open requests, then out.
+    uvicorn.run(app, host=args.host, port=args.port, log_level="info", timeout_graceful_shutdown=2)
     return 0
 
 

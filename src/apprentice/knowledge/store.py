@@ -30,7 +30,13 @@ from typing import Any
 import pyoxigraph as ox
 
 from apprentice.home import default_home
-from apprentice.knowledge.backends import Backend, LocalBackend, RemoteBackend, SparqlError
+from apprentice.knowledge.backends import (
+    Backend,
+    LocalBackend,
+    QueryLimits,
+    RemoteBackend,
+    SparqlError,
+)
 from apprentice.messages import Message, TaskParameters
 
 __all__ = [
@@ -63,6 +69,9 @@ PREFIXES = {
 #: the single robot, tool and supply of the cell (individuals of the ontology)
 ROBOT, TOOL, SUPPLY = f"{AP}iiwa14", f"{AP}glue_head", f"{AP}glue_cartridge"
 GLUE_TYPES = {"continuous": f"{AP}Continuous", "point": f"{AP}Point"}
+
+#: largest magnitude stored as ``xsd:decimal`` (Oxigraph's decimal holds about 1.7e20)
+MAX_DECIMAL = 1e17
 
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]{0,127}$")
 
@@ -125,7 +134,8 @@ def local_name(full: str) -> str:
 def term(value: Any) -> str:
     """A Python value as a SPARQL term: str -> string literal, bool, int, float -> typed literal.
 
-    Floats become ``xsd:decimal`` (the ontology's numeric type), written without an exponent.
+    Floats become ``xsd:decimal`` (the ontology's numeric type), written without an exponent;
+    one beyond :data:`MAX_DECIMAL` in magnitude is refused (Oxigraph could not compare it).
     """
     if isinstance(value, bool):
         return str(ox.Literal(str(value).lower(), datatype=ox.NamedNode(XSD + "boolean")))
@@ -134,6 +144,8 @@ def term(value: Any) -> str:
     if isinstance(value, float):
         if value != value or value in (float("inf"), float("-inf")):
             raise ValueError(f"cannot store the non-finite number {value!r}")
+        if abs(value) > MAX_DECIMAL:
+            raise ValueError(f"cannot store {value!r}: numbers beyond {MAX_DECIMAL:g} are refused")
         text = format(Decimal(repr(value)), "f")
         return str(ox.Literal(text, datatype=ox.NamedNode(XSD + "decimal")))
     if isinstance(value, str):
@@ -224,9 +236,12 @@ class KnowledgeBase:
         return cls(LocalBackend(None))
 
     @classmethod
-    def remote(cls, query_url: str, update_url: str | None = None) -> KnowledgeBase:
-        """A knowledge base on a SPARQL 1.1 endpoint (``oxigraph serve`` ...); see RemoteBackend."""
-        return cls(RemoteBackend(query_url, update_url))
+    def remote(
+        cls, query_url: str, update_url: str | None = None, *, token: str | None = None
+    ) -> KnowledgeBase:
+        """A knowledge base on a SPARQL 1.1 endpoint (``oxigraph serve``, ``apprentice kb serve``
+        with its ``token`` ...); see :class:`RemoteBackend`."""
+        return cls(RemoteBackend(query_url, update_url, token=token))
 
     def close(self) -> None:
         """Release the store (flushes and unlocks a local one)."""
@@ -245,8 +260,10 @@ class KnowledgeBase:
 
     # -- raw SPARQL
 
-    def query(self, sparql: str) -> dict[str, Any] | str:
+    def query(self, sparql: str, limits: QueryLimits | None = None) -> dict[str, Any] | str:
         """Run a SPARQL query (the standard prefixes are declared for you).
+
+        ``limits`` bounds its time and result size (queries from outside).
 
         Returns
         -------
@@ -258,7 +275,7 @@ class KnowledgeBase:
         SparqlError
             If the query is invalid.
         """
-        return self.backend.query(sparql, PREFIXES)
+        return self.backend.query(sparql, PREFIXES, limits)
 
     def select(self, sparql: str) -> list[dict[str, Any]]:
         """Run a SELECT query and return its rows as Python values (see :func:`rows`)."""

@@ -39,6 +39,7 @@ from apprentice.knowledge.recommend import profile
 from apprentice.knowledge.store import (
     AP,
     GLUE_TYPES,
+    MAX_DECIMAL,
     ROBOT,
     SUPPLY,
     TOOL,
@@ -146,6 +147,43 @@ class Validator:
                 self._cache.popitem(last=False)
             return report
 
+    def check_stored(self, kb: KnowledgeBase | None = None) -> dict[str, ValidationReport]:
+        """Check every task stored in ``kb`` as it is stored (values as written, not as read).
+
+        A raw SPARQL update can write what no :class:`TaskParameters` can hold (two speeds, the
+        speed ``true``); each task node is checked with its own triples against the same shapes,
+        missing parameters allowed (``complete=False``).
+
+        Parameters
+        ----------
+        kb : KnowledgeBase, optional
+            The store to check (e.g. a scratch copy with an update applied); ``self.kb`` by
+            default. The violations' sentences take their figures from ``self.kb``.
+
+        Returns
+        -------
+        dict
+            Task IRI -> its report, for the tasks that are not valid only.
+        """
+        kb = kb or self.kb
+        domain = kb.query(_DOMAIN_QUERY)
+        tasks: dict[str, list[str]] = {}
+        for t in ox.parse(kb.query(_TASKS_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES):
+            tasks.setdefault(t.subject.value, []).append(f"{t.predicate} {t.object}")
+        found = {}
+        for task, facts in sorted(tasks.items()):
+            data = domain + "\n" + "".join(f"<{_CANDIDATE}> {f} .\n" for f in facts)
+            with self._lock:
+                conforms, results, _ = self._run(data)
+                if conforms:
+                    continue
+                parameters = _stored_parameters(kb, task)
+                figurine = _resolve(self.kb, parameters.figurine)
+                report = self._report(results, parameters, figurine, complete=False)
+            if not report.ok:
+                found[task] = report
+        return found
+
     def _run(self, data: str):
         """Run pyshacl on the data graph given as N-Triples (caller holds the lock).
 
@@ -216,6 +254,9 @@ class Validator:
                 min_mm=prof.get("minSpacing"),
                 max_mm=prof.get("maxSpacing"),
             )
+        elif p.speed_mm_s is not None:
+            (bounds,) = self.kb.select(_SPEED_BOUNDS)
+            ctx.update(min_mm_s=bounds.get("lowest"), max_mm_s=bounds.get("highest"))
         if figurine and p.part and p.part in ctx["known_parts"]:
             ctx["path_length_mm"] = self.kb.path_length_mm(figurine, p.part)
         return ctx
@@ -232,6 +273,14 @@ class Validator:
         }
 
 
+_SPEED_BOUNDS = (
+    "SELECT (MIN(?min) AS ?lowest) (MAX(?max) AS ?highest) "
+    "WHERE { ?profile ap:minSpeedMmS ?min ; ap:maxSpeedMmS ?max }"
+)
+
+#: every stored task's own facts, for checking what a raw SPARQL update left
+_TASKS_QUERY = "CONSTRUCT { ?t ?p ?o } WHERE { ?t a ap:GluingTask ; ?p ?o }"
+
 _ORDER = {"figurine": 0, "part": 1, "glue_type": 2, "speed_mm_s": 3, "point_spacing_mm": 4}
 
 
@@ -239,6 +288,16 @@ def _resolve(kb: KnowledgeBase, figurine: str | None) -> str | None:
     if figurine is None:
         return None
     return kb.resolve_figurine(figurine)
+
+
+def _stored_parameters(kb: KnowledgeBase, task: str) -> TaskParameters:
+    """The parameters of stored task ``task`` as far as they read as TaskParameters (for the
+    violations' sentences; what does not read is left unset)."""
+    name = local_name(task).removeprefix("task_")
+    try:
+        return kb.get_task_parameters(name) or TaskParameters(task=name)
+    except ValueError:  # a name or value no TaskParameters holds
+        return TaskParameters()
 
 
 def _candidate_ntriples(p: TaskParameters, figurine: str | None) -> str:
@@ -259,10 +318,19 @@ def _candidate_ntriples(p: TaskParameters, figurine: str | None) -> str:
     if p.glue_type is not None:
         lines.append(f"{s} {node(AP + 'glueType')} {node(GLUE_TYPES[p.glue_type])}")
     if p.speed_mm_s is not None:
-        lines.append(f"{s} {node(AP + 'speedMmS')} {term(float(p.speed_mm_s))}")
+        lines.append(f"{s} {node(AP + 'speedMmS')} {term(_decimal_range(p.speed_mm_s))}")
     if p.point_spacing_mm is not None:
-        lines.append(f"{s} {node(AP + 'pointSpacingMm')} {term(float(p.point_spacing_mm))}")
+        lines.append(
+            f"{s} {node(AP + 'pointSpacingMm')} {term(_decimal_range(p.point_spacing_mm))}"
+        )
     return "\n" + " .\n".join(lines) + " .\n"
+
+
+def _decimal_range(value: float) -> float:
+    """``value``, or +-1e17 where it is larger: Oxigraph's ``xsd:decimal`` holds about 1.7e20 at
+    most, and a literal beyond that compares as nothing, so 1e308 would pass every range. The
+    sentence still names the value as given."""
+    return max(min(float(value), MAX_DECIMAL), -MAX_DECIMAL)
 
 
 def _segment_iri(figurine_iri: str, part: str) -> str:
