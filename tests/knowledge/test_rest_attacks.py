@@ -39,7 +39,7 @@ class Served:
         env = {**os.environ, "APPRENTICE_HOME": str(home)}
         env.pop("APPRENTICE_KB", None)
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "apprentice.cli", "kb", "serve", "--port", str(self.port)],
+            [sys.executable, "-m", "apprentice.app.cli", "kb", "serve", "--port", str(self.port)],
             env=env,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,

@@ -1,10 +1,10 @@
 """The recogniser's domain models, generated from the NLU's corpus (never written by hand).
 
 :func:`corpus_sentences` takes the operator sentences and a sample of the sentences the NLU grammar
-generates (:mod:`apprentice.dialogue.corpus`), in spoken form: a narrow set (operator sentences
+generates (:mod:`apprentice.dialogue.nlu.corpus`), in spoken form: a narrow set (operator sentences
 and :data:`N_GRAMMAR_VARIANTS` variants) for the command grammar and a broad one
 (:data:`N_LM_VARIANTS` variants) for the n-gram model. (The corpus also offers the whole template
-grammar as JSGF, :func:`apprentice.dialogue.corpus.jsgf`; measured on 30 operator sentences it
+grammar as JSGF, :func:`apprentice.dialogue.nlu.corpus.jsgf`; measured on 30 operator sentences it
 gave 33 % WER at a CPU real-time factor of 3.3, against 5 % and 0.3 for a sentence grammar, so
 it is not used.) From them :meth:`DomainModels.build` writes into one directory:
 
@@ -31,12 +31,16 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from apprentice.fileio import write_text_atomic as _write
 from apprentice.speech.g2p import out_of_vocabulary
 from apprentice.speech.jsgf import sentences_to_jsgf
 from apprentice.speech.ngram import WittenBellLM
 from apprentice.speech.text import spoken
+
+if TYPE_CHECKING:
+    from apprentice.dialogue.vocabulary import Vocabulary
 
 log = logging.getLogger(__name__)
 
@@ -54,7 +58,7 @@ N_LM_VARIANTS = 3000
 
 def operator_sentences() -> list[str]:
     """The NLU's operator sentences in spoken form, without duplicates."""
-    from apprentice.dialogue import corpus
+    from apprentice.dialogue.nlu import corpus
 
     return list(dict.fromkeys(spoken(s) for s in corpus.operator_sentences()))
 
@@ -62,7 +66,7 @@ def operator_sentences() -> list[str]:
 def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[str]:
     """``n`` distinct sentences (spoken form, at most 14 words) generated from the NLU grammar,
     none of them in ``exclude``."""
-    from apprentice.dialogue import corpus
+    from apprentice.dialogue.nlu import corpus
 
     banned = set(exclude)
     out: dict[str, None] = {}
@@ -75,11 +79,15 @@ def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[st
     return list(out)
 
 
-def corpus_sentences(n_variants: int = N_GRAMMAR_VARIANTS, seed: int = 0) -> list[str]:
+def corpus_sentences(
+    n_variants: int = N_GRAMMAR_VARIANTS, seed: int = 0, vocabulary: Vocabulary | None = None
+) -> list[str]:
     """The domain's sentences: the operator sentences, then ``n_variants`` grammar variants
-    (the first of a larger sample are those of a smaller one)."""
+    (the first of a larger sample are those of a smaller one), then, if a ``vocabulary`` is
+    given, its sentences naming every workpiece (those added to the knowledge base too)."""
     ops = operator_sentences()
-    return ops + variant_sentences(n_variants, seed, exclude=ops)
+    extra = [spoken(s) for s in vocabulary.sentences()] if vocabulary is not None else []
+    return ops + variant_sentences(n_variants, seed, exclude=ops) + extra
 
 
 def corpus_fingerprint() -> str:
@@ -91,7 +99,7 @@ def corpus_fingerprint() -> str:
 
     h = hashlib.sha256(f"{N_GRAMMAR_VARIANTS} {N_LM_VARIANTS}".encode())
     for name in (
-        "dialogue.corpus",
+        "dialogue.nlu.corpus",
         "dialogue.lexicon",
         "dialogue.nlu.grammar",
         "dialogue.nlu.template",

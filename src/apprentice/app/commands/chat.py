@@ -1,0 +1,180 @@
+"""``apprentice chat``: talk to the robot apprentice, typed, from a script, or spoken.
+
+The chat itself is :mod:`apprentice.app.chat`; this module reads the arguments and chooses its
+input source and output sink: typed lines and printed replies by default, a script file with
+``--script``, and spoken input and output with ``--speech`` (from recordings or the microphone),
+which :func:`apprentice.speech.chat_io.speech_io` provides.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import importlib
+import sys
+from typing import TYPE_CHECKING
+
+from apprentice.speech.device import add_device_argument
+
+if TYPE_CHECKING:
+    from apprentice.app.chat import InputSource, OutputSink
+    from apprentice.app.session import SessionConfig
+
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Arguments of ``apprentice chat``."""
+    parser.description = (
+        "Talk to the robot apprentice. Type what you would say ('glue the head of the bear at "
+        "20 mm/s in point mode', 'start teaching', 'stop'); 'help' lists what it understands. "
+        "Without a robot attached, demonstrations are recorded paths and executions are "
+        "played back on a clock, with the real DMP+ learning and the real knowledge base."
+    )
+    source = parser.add_mutually_exclusive_group()
+    source.add_argument(
+        "--script",
+        metavar="FILE",
+        help="run a scripted session (one operator line per line, '#' comments) "
+        "and print the transcript",
+    )
+    source.add_argument(
+        "--speech",
+        action="store_true",
+        help="spoken input and output (needs apprentice.speech.chat_io)",
+    )
+    parser.add_argument(
+        "--speaker",
+        metavar="FILE.mllr",
+        help="with --speech: the operator's speaker transform (made by 'apprentice enrol')",
+    )
+    parser.add_argument(
+        "--microphone",
+        action="store_true",
+        help="with --speech: listen to the microphone (the default when stdin "
+        "is a terminal and an input device exists; otherwise WAV paths are "
+        "read from stdin); while the robot speaks, only a stop order is "
+        "taken from it (the microphone hears the loudspeaker), and a stop "
+        "said over the robot's voice is not recognised unless "
+        "--echo-cancel: keep the stop button at hand",
+    )
+    parser.add_argument(
+        "--barge-in",
+        action="store_true",
+        help="with --microphone: take everything the operator says while the "
+        "robot speaks (for a headset, or a microphone that does not hear "
+        "the loudspeaker)",
+    )
+    parser.add_argument(
+        "--echo-cancel",
+        action="store_true",
+        help="with --microphone (experimental): play the robot's voice and "
+        "record through one duplex stream in a process of its own that "
+        "cancels the robot's echo, so that a stop said over its voice is "
+        "heard (11 of 18, benchmarks/bench_barge_in.py); it needs a machine "
+        "that is not busy: under load the cancelling failed",
+    )
+    add_device_argument(parser)
+    parser.add_argument(
+        "--store",
+        metavar="DIR",
+        help="knowledge-base directory (default: the persistent default store)",
+    )
+    parser.add_argument(
+        "--memory", action="store_true", help="use a throw-away in-memory knowledge base"
+    )
+    parser.add_argument(
+        "--models", metavar="DIR", help="where learned models are written (default: <home>/models)"
+    )
+    parser.add_argument(
+        "--demos",
+        metavar="DIR",
+        help="directory of recorded demonstration CSVs, labelled '<figurine>' or "
+        "'<figurine>/<part>' (default: paths traced along the figurines)",
+    )
+    parser.add_argument(
+        "--time-scale",
+        type=float,
+        default=0.02,
+        metavar="S",
+        help="playback clock: wall seconds per second of robot path (default 0.02; 0 = instantly)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="talk to a system running in other processes ('apprentice serve --units "
+        "knowledge,skills,dialogue'), e.g. tcp/127.0.0.1:7447; typed or with --script",
+    )
+
+
+def _config(args: argparse.Namespace) -> SessionConfig:
+    from apprentice.app.session import SessionConfig
+    from apprentice.knowledge import default_home, default_store_path
+    from apprentice.skills import RecordedDemonstrations
+
+    if args.time_scale < 0:
+        raise ValueError(f"--time-scale must be >= 0, got {args.time_scale}")
+    store = None if args.memory else (args.store or default_store_path())
+    return SessionConfig(
+        store=store,
+        models_dir=args.models or (default_home() / "models"),
+        demonstrations=RecordedDemonstrations.from_directory(args.demos) if args.demos else None,
+        time_scale=args.time_scale,
+        seed=args.seed,
+    )
+
+
+def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
+    try:
+        module = importlib.import_module("apprentice.speech.chat_io")
+    except ImportError as exc:
+        raise RuntimeError(
+            f"spoken chat needs apprentice.speech.chat_io, which is not available here ({exc})"
+        ) from exc
+    return module.speech_io(args)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the chat; returns the exit status."""
+    # imported here: ``apprentice chat --help`` does not load the dialogue system
+    from apprentice.app.chat import (
+        ConsoleInput,
+        PrintSink,
+        read_script,
+        run_interactive,
+        run_scripted,
+    )
+
+    try:
+        for option, given in (("--speaker", args.speaker), ("--microphone", args.microphone),
+                              ("--device", args.device)):  # fmt: skip
+            if given and not args.speech:
+                raise ValueError(f"{option} is an option of spoken input: add --speech")
+        for option, given in (("--device", args.device), ("--barge-in", args.barge_in),
+                              ("--echo-cancel", args.echo_cancel)):  # fmt: skip
+            if given and not args.microphone:
+                raise ValueError(f"{option} is an option of the microphone: add --microphone")
+        if args.connect:
+            from apprentice.app.remote_chat import run_remote
+
+            if args.speech:
+                raise ValueError("--speech is not available with --connect yet")
+            lines = read_script(args.script) if args.script else None
+            return run_remote(args, lines, ConsoleInput(), PrintSink())
+        config = _config(args)
+        if args.script:
+            transcript = asyncio.run(run_scripted(config, read_script(args.script)))
+            for who, text in transcript:
+                print(f"{who}: {text}")
+            return 0
+        source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
+        asyncio.run(run_interactive(config, source, sink))
+        return 0
+    except (ValueError, OSError, RuntimeError, TimeoutError) as exc:  # OSError: missing files
+        print(f"apprentice chat: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
