@@ -11,8 +11,9 @@ APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx
               libspeexdsp1)
 # For the tests only, without the packages they recommend (a session manager, realtime kit):
 # PulseAudio with ALSA's pulse plugin, the virtual room (a null sink as loudspeaker, its monitor
-# as microphone).
-TEST_APT_PACKAGES=(pulseaudio pulseaudio-utils libasound2-plugins)
+# as microphone); and Chromium, the real browser the operator station's tests drive (Playwright
+# with executable_path=/usr/bin/chromium: Playwright's own browser download is not used).
+TEST_APT_PACKAGES=(pulseaudio pulseaudio-utils libasound2-plugins chromium)
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
 updated=""
 

@@ -22,6 +22,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     ),
     "demo": ("apprentice.robot.demo", "run the gluing demonstration end to end (the main job)"),
     "chat": ("apprentice.dialogue.chat", "talk to the robot apprentice: typed, scripted, spoken"),
+    "station": (
+        "apprentice.app.commands.station",
+        "start the whole system on the simulated robot and serve the operator station",
+    ),
     "nlu": ("apprentice.dialogue.nlu_cli", "print the NLU frame of an utterance as JSON"),
     "kb": ("apprentice.knowledge.cli", "query, validate and serve the knowledge base"),
     "listen": ("apprentice.speech.listen", "recognise a WAV file: n-best, correction and frame"),

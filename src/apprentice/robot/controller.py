@@ -38,7 +38,13 @@ from apprentice.robot.interface import JointState, RobotInterface
 from apprentice.robot.kinematics import Kinematics
 from apprentice.robot.locate import locate
 from apprentice.robot.safety import Fault, SafetyLimits
-from apprentice.robot.teaching import VirtualOperator, distance_to_polyline, teach
+from apprentice.robot.teaching import (
+    LiveHand,
+    VirtualOperator,
+    distance_to_polyline,
+    guide,
+    teach,
+)
 
 __all__ = [
     "DEFAULT_PHI",
@@ -475,6 +481,36 @@ class LAPController:
         if fault is not None:
             self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
             raise RobotFault(fault)
+        result = teach(self.robot, operator, label=label, on_cycle=self._teaching_check())
+        self._set("idle")
+        return result.demonstration
+
+    def guide(
+        self, hand: LiveHand, label: str, until: Callable[[], bool]
+    ) -> Demonstration | None:
+        """Record a demonstration guided by a live hand (a person at the station) until
+        ``until()`` is true; the state is checked and published every cycle, as in Produce.
+
+        Returns
+        -------
+        Demonstration or None
+            None if the hand never took the glue head.
+
+        Raises
+        ------
+        RobotFault
+            If a fault or a stop request ends the session (the arm is held).
+        """
+        self._stop.clear()
+        self._set("teaching")
+        try:
+            return guide(self.robot, hand, label, until, on_cycle=self._teaching_check())
+        finally:
+            if self.status().state == "teaching":  # a fault has set its own state
+                self._set("idle")
+
+    def _teaching_check(self) -> Callable[[JointState], None]:
+        """The per-cycle check of a teaching session: limits, stop requests, publishing."""
         previous = [self.robot.read_state()]
 
         def on_cycle(state: JointState) -> None:
@@ -488,9 +524,7 @@ class LAPController:
                 self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
                 raise RobotFault(fault)
 
-        result = teach(self.robot, operator, label=label, on_cycle=on_cycle)
-        self._set("idle")
-        return result.demonstration
+        return on_cycle
 
     def publish_idle_state(self, min_gap_s: float = 0.02) -> bool:
         """Keep the state stream going when no control cycle has published for ``min_gap_s``.

@@ -15,17 +15,19 @@ their forward kinematics, never the intended path.
 from __future__ import annotations
 
 import logging
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.figurines import GLUE_HEIGHT_MM
 from apprentice.robot.interface import JointState
 from apprentice.robot.kinematics import cross3
 from apprentice.robot.simulation import SimulatedIiwa
 
-__all__ = ["TeachingResult", "VirtualOperator", "minimum_jerk", "teach"]
+__all__ = ["LiveHand", "TeachingResult", "VirtualOperator", "guide", "minimum_jerk", "teach"]
 
 logger = logging.getLogger(__name__)
 
@@ -217,3 +219,133 @@ def teach(
         deviation.max(),
     )
     return TeachingResult(demo, intended, deviation)
+
+
+class LiveHand:
+    """A person's hand on the glue head whose target comes from outside, at any moment.
+
+    The station's pointer sets where the hand pulls (:meth:`pull_to`) from another thread; in
+    every physics step the hand pulls the tip towards that point with a spring-damper, keeping
+    the nozzle down as :class:`VirtualOperator`'s hand does. The pull is capped at
+    ``max_pull_mm`` of stretch, and the hand's damping is that of a firm grip, so that a pointer
+    thrown across the view moves the arm at a guided pace (about ``stiffness * max_pull_mm /
+    damping`` = 170 mm/s at most, under the 250 mm/s tool-speed limit) instead of flinging it.
+
+    Parameters
+    ----------
+    stiffness, damping : float
+        N/m and N s/m.
+    rot_stiffness, rot_damping : float
+        N m / rad and N m s / rad, for the nozzle's tilt.
+    max_pull_mm : float
+        Longest stretch of the spring, mm.
+    height_mm : float
+        Height of the target above the workpiece surface, mm.
+    """
+
+    def __init__(
+        self,
+        stiffness: float = 2500.0,
+        damping: float = 300.0,
+        rot_stiffness: float = 40.0,
+        rot_damping: float = 2.0,
+        max_pull_mm: float = 20.0,
+        height_mm: float = GLUE_HEIGHT_MM,
+    ) -> None:
+        if not (stiffness > 0 and damping > 0 and max_pull_mm > 0):
+            raise ValueError("stiffness, damping and max_pull_mm must be > 0")
+        self.stiffness, self.damping = float(stiffness), float(damping)
+        self.rot_stiffness, self.rot_damping = float(rot_stiffness), float(rot_damping)
+        self.max_pull_mm = float(max_pull_mm)
+        self.height_mm = float(height_mm)
+        self._lock = threading.Lock()
+        self._target_mm: np.ndarray | None = None
+        self.pulls = 0
+
+    def pull_to(self, x_mm: float, y_mm: float) -> None:
+        """Pull the tip towards (x, y) on the workpiece (mm); thread-safe."""
+        with self._lock:
+            self._target_mm = np.array([x_mm, y_mm, self.height_mm], dtype=float)
+            self.pulls += 1
+
+    def release(self) -> None:
+        """Let go of the glue head."""
+        with self._lock:
+            self._target_mm = None
+
+    @property
+    def holding(self) -> bool:
+        """Whether the hand pulls now."""
+        with self._lock:
+            return self._target_mm is not None
+
+    def wrench(self, kinematics) -> Callable:
+        """The :data:`~apprentice.robot.simulation.WrenchFunction` of this hand."""
+        down = kinematics.down
+
+        def hand(time, tip, velocity, rotation, angular_velocity):
+            with self._lock:
+                target = self._target_mm
+            if target is None:
+                return np.zeros(3), np.zeros(3)
+            stretch = kinematics.to_base(target) - tip
+            length = float(np.linalg.norm(stretch))
+            limit = self.max_pull_mm / 1000.0
+            if length > limit:
+                stretch *= limit / length
+            force = self.stiffness * stretch - self.damping * velocity
+            torque = self.rot_stiffness * cross3(rotation[:, 2], down)
+            return force, torque - self.rot_damping * angular_velocity
+
+        return hand
+
+
+def guide(
+    robot: SimulatedIiwa,
+    hand: LiveHand,
+    label: str,
+    until: Callable[[], bool],
+    on_cycle: Callable[[JointState], None] | None = None,
+    max_s: float = 600.0,
+) -> Demonstration | None:
+    """Record what the compliant arm does while a :class:`LiveHand` guides it, at 50 Hz.
+
+    The arm turns compliant where it is; every cycle its measured joints are recorded, until
+    ``until()`` is true (or ``max_s`` have passed). The recording kept is the stretch from the
+    first to the last cycle in which the hand held the glue head.
+
+    Returns
+    -------
+    Demonstration or None
+        The robot's own measurement (joints and their forward kinematics), or None if the hand
+        never took the glue head (or held it for fewer than 3 cycles).
+    """
+    kin = robot.kinematics
+    robot.set_mode("compliant")
+    robot.external_wrench = hand.wrench(kin)
+    t, q, held = [], [], []
+    state = robot.read_state()
+    t0 = state.stamp
+    try:
+        for _ in range(round(max_s / robot.control_period)):
+            t.append(state.stamp - t0)
+            q.append(state.q)
+            held.append(hand.holding)
+            if on_cycle is not None:
+                on_cycle(state)
+            if until():
+                break
+            state = robot.wait_cycle()
+    finally:
+        robot.external_wrench = None
+        robot.set_mode("position")
+    held_at = np.flatnonzero(held)
+    if len(held_at) < 3:
+        return None
+    a, b = int(held_at[0]), int(held_at[-1]) + 1
+    joints = np.array(q[a:b])
+    demo = Demonstration(
+        t=np.array(t[a:b]) - t[a], position=kin.forward_path(joints), joints=joints, label=label
+    )
+    logger.info("guided %r by hand: %d samples over %.1f s", label, demo.n_samples, demo.duration)
+    return demo

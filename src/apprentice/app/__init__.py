@@ -1,0 +1,1 @@
+"""Composition roots and command-line interfaces: where the units are put together."""

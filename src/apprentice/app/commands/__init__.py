@@ -1,0 +1,1 @@
+"""The ``apprentice`` sub-commands, one module each (``add_arguments(parser)``, ``run(args)``)."""

@@ -1,0 +1,156 @@
+"""Speech at the station: the browser's microphone in, the robot's voice out.
+
+* :class:`BrowserSpeech.hear` takes a WAV recorded by the page (push-to-talk), has the system's
+  recogniser understand it (:class:`apprentice.speech.pipeline.SpeechPipeline`: recognition,
+  correction, snapping) and publishes the sentence as the operator's utterance -- the same path
+  as a typed line, so the dialogue confirms what it is not sure of as it always does.
+* :class:`BrowserSpeech` also synthesises every prompt of the robot (espeak-ng,
+  :class:`apprentice.speech.tts.Synthesiser`) in a worker thread and publishes a
+  :class:`~.messages.Voice` on ``station/voice`` whose URL serves the WAV, so the page can play
+  it (or not: the page has a mute switch).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import io
+import itertools
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+import soundfile as sf
+
+from apprentice.bus import Bus, Unit
+from apprentice.messages import Prompt, Utterance, topics
+from apprentice.station.messages import VOICE, Voice
+
+__all__ = ["BrowserSpeech", "SpeechInputError"]
+
+#: Longest recording accepted from the page, s.
+MAX_RECORDING_S = 30.0
+#: How many synthesised sentences are kept for the page to fetch.
+KEEP_VOICES = 32
+
+
+class SpeechInputError(ValueError):
+    """A recording that cannot be understood as audio (the message says why)."""
+
+
+class BrowserSpeech(Unit):
+    """Recognition of the page's recordings and synthesis of the robot's prompts.
+
+    Parameters
+    ----------
+    bus : Bus
+    pipeline : SpeechPipeline, optional
+        Made on first use (loading the recogniser takes a second or two).
+    synthesiser : Synthesiser, optional
+    voice : bool
+        Synthesise the prompts (off: the page shows text only).
+    """
+
+    def __init__(
+        self,
+        bus: Bus,
+        pipeline: Any = None,
+        synthesiser: Any = None,
+        voice: bool = True,
+        name: str = "speech",
+    ) -> None:
+        super().__init__(bus, name=name)
+        self._pipeline = pipeline
+        self._synthesiser = synthesiser
+        self.voice = voice
+        self._wavs: OrderedDict[str, bytes] = OrderedDict()
+        self._ids = itertools.count(1)
+        self.heard = 0
+
+    @property
+    def pipeline(self):
+        if self._pipeline is None:
+            from apprentice.speech.pipeline import SpeechPipeline
+
+            self._pipeline = SpeechPipeline()
+        return self._pipeline
+
+    async def on_start(self) -> None:
+        self.subscribe(topics.PROMPT, self._on_prompt)
+
+    # -- in
+    async def hear(self, wav: bytes) -> dict:
+        """Understand one recording and publish what was said.
+
+        Returns
+        -------
+        dict
+            ``{"text": ..., "frame": ..., "nbest": [...]}``; ``text`` is "" when nothing was heard
+            (then nothing is published).
+
+        Raises
+        ------
+        SpeechInputError
+            If ``wav`` is not a sound file, or is empty or too long.
+        """
+        samples, rate = read_recording(wav)
+        understanding = await asyncio.to_thread(self.pipeline.understand, samples, rate)
+        text = understanding.text
+        self.heard += 1
+        if text:
+            self.log.info("heard %r", text)
+            self.bus.publish(topics.UTTERANCE, Utterance(text=text, source="asr"))
+        else:
+            self.log.info("heard nothing in a %.1f s recording", len(samples) / rate)
+        nbest = [h.text for h in understanding.recognition.nbest]
+        return {"text": text, "frame": understanding.frame, "nbest": nbest[:5]}
+
+    # -- out
+    async def _on_prompt(self, prompt: Prompt) -> None:
+        if not self.voice:
+            return
+        try:
+            wav = await asyncio.to_thread(self._synthesise, prompt.text)
+        except Exception as exc:  # no voice is no reason to stop the dialogue
+            self.log.warning("cannot synthesise %r: %s", prompt.text, exc)
+            return
+        key = f"{next(self._ids)}"
+        self._wavs[key] = wav
+        while len(self._wavs) > KEEP_VOICES:
+            self._wavs.popitem(last=False)
+        self.bus.publish(VOICE, Voice(text=prompt.text, url=f"/voice/{key}.wav"))
+
+    def _synthesise(self, text: str) -> bytes:
+        if self._synthesiser is None:
+            from apprentice.speech.tts import Synthesiser
+
+            self._synthesiser = Synthesiser()
+        samples, rate = self._synthesiser.synthesise(text)
+        buffer = io.BytesIO()
+        sf.write(buffer, samples, rate, subtype="PCM_16", format="WAV")
+        return buffer.getvalue()
+
+    def wav(self, key: str) -> bytes | None:
+        """The WAV of a synthesised sentence, if it is still kept."""
+        return self._wavs.get(key)
+
+
+def read_recording(wav: bytes) -> tuple[np.ndarray, int]:
+    """Samples (mono float32) and rate of a recording posted by the page.
+
+    Raises
+    ------
+    SpeechInputError
+    """
+    if not wav:
+        raise SpeechInputError("the recording is empty")
+    try:
+        samples, rate = sf.read(io.BytesIO(wav), dtype="float32", always_2d=True)
+    except (sf.LibsndfileError, RuntimeError, TypeError) as exc:
+        raise SpeechInputError(f"the recording is not a sound file: {exc}") from None
+    if len(samples) == 0:
+        raise SpeechInputError("the recording holds no sample")
+    if len(samples) / rate > MAX_RECORDING_S:
+        raise SpeechInputError(
+            f"the recording lasts {len(samples) / rate:.0f} s; at most {MAX_RECORDING_S:.0f} s"
+        )
+    return samples.mean(axis=1), int(rate)
