@@ -40,7 +40,7 @@ class StationProcess:
     def __enter__(self) -> StationProcess:
         env = {**os.environ, "APPRENTICE_HOME": str(self.home), "PYTHONUNBUFFERED": "1"}
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "apprentice.cli", "station", "--port", "0",
+            [sys.executable, "-m", "apprentice.app.cli", "station", "--port", "0",
              "--rosbridge-port", "0", *self.args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
         )  # fmt: skip

@@ -59,7 +59,10 @@ def test_both_pages_work_without_console_errors(station):
         page.wait_for_selector("#units tbody tr", timeout=20_000)
         rows = page.locator("#units tbody tr")
         states = {
-            rows.nth(i).locator("td").nth(0).inner_text(): rows.nth(i).locator("td").nth(1).inner_text()
+            rows.nth(i).locator("td").nth(0).inner_text(): rows.nth(i)
+            .locator("td")
+            .nth(1)
+            .inner_text()
             for i in range(rows.count())
         }
         for unit in ("dialogue", "robot", "watchdog", "camera", "rosbridge", "speech", "hand"):

@@ -3,7 +3,8 @@
 Used by ``apprentice station`` and ``apprentice chat --robot sim``::
 
     controller = sim_controller()
-    config = SessionConfig(controller=controller, demonstrations=KinaestheticDemonstrations(controller))
+    source = KinaestheticDemonstrations(controller)
+    config = SessionConfig(controller=controller, demonstrations=source)
     async with Session(config) as session, SimRobot(session.bus, controller) as robot:
         ...
 """

@@ -108,8 +108,8 @@ class Station:
         return self
 
     async def _start(self) -> None:
+        from apprentice.app.session import Session, SessionConfig
         from apprentice.app.sim import SimRobot, sim_controller
-        from apprentice.dialogue.session import Session, SessionConfig
         from apprentice.knowledge.publisher import StatePublisher
         from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
         from apprentice.station.auth import load_token
@@ -208,8 +208,11 @@ class Station:
                     text.append(
                         f"Recommended {r.parameter.replace('_mm_s', '').replace('_mm', '')} for "
                         f"{r.glue_type} glue: {r.value:g} {r.unit}"
-                        + (f" (range {r.minimum:g}-{r.maximum:g})" if r.minimum is not None
-                           and r.maximum is not None else "")  # fmt: skip
+                        + (
+                            f" (range {r.minimum:g}-{r.maximum:g})"
+                            if r.minimum is not None and r.maximum is not None
+                            else ""
+                        )
                     )
         except Exception as exc:  # the page shows it; the status goes on
             text.append(f"The knowledge base could not check the task: {exc}")
@@ -315,8 +318,9 @@ class Station:
 
         return [
             Service("/apprentice/stop", "std_srvs/Trigger", stop, public=True),
-            Service("/apprentice/station/set_parameter", "apprentice_srvs/SetParameter",
-                    set_parameter),  # fmt: skip
+            Service(
+                "/apprentice/station/set_parameter", "apprentice_srvs/SetParameter", set_parameter
+            ),
             Service("/apprentice/station/status", "apprentice_srvs/Status", status, public=True),
             Service("/apprentice/station/logs", "apprentice_srvs/Logs", logs, public=True),
             Service("/apprentice/station/tasks", "apprentice_srvs/Tasks", tasks, public=True),
@@ -338,7 +342,7 @@ class Station:
 
         def publisher_period(value: float) -> None:
             self.publisher.period_s = value
-            asyncio.ensure_future(_restart(self.publisher))
+            self._restarting = asyncio.ensure_future(_restart(self.publisher))
 
         params = [
             Parameter("nlu", "threshold", "float", lambda: s.nlu_unit.nlu.threshold,

@@ -485,9 +485,7 @@ class LAPController:
         self._set("idle")
         return result.demonstration
 
-    def guide(
-        self, hand: LiveHand, label: str, until: Callable[[], bool]
-    ) -> Demonstration | None:
+    def guide(self, hand: LiveHand, label: str, until: Callable[[], bool]) -> Demonstration | None:
         """Record a demonstration guided by a live hand (a person at the station) until
         ``until()`` is true; the state is checked and published every cycle, as in Produce.
 

@@ -31,7 +31,7 @@ import logging
 import time
 from collections.abc import Awaitable, Callable, Iterable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import websockets
 from pydantic import ValidationError
@@ -470,7 +470,7 @@ class RosbridgeServer(Unit):
             response.update(values=str(exc), result=False)
         client.send(response)
 
-    _ops: dict[str, Callable[[RosbridgeServer, _Client, dict], None]] = {
+    _ops: ClassVar[dict[str, Callable[[RosbridgeServer, _Client, dict], None]]] = {
         "auth": _op_auth,
         "advertise": _op_advertise,
         "unadvertise": _op_unadvertise,
@@ -503,4 +503,3 @@ def _first_error(exc: Exception) -> str:
         where = ".".join(str(p) for p in err.get("loc", ())) or "message"
         return f"{where}: {err.get('msg')}"
     return str(exc)
-

@@ -202,7 +202,9 @@ class Telemetry(Unit):
             task=task,
             learned=path_points(path),
             previous=path_points(previous) if previous is not None else [],
-            relearned=None if relearned is None else (relearned[0] // stride, relearned[1] // stride),
+            relearned=None
+            if relearned is None
+            else (relearned[0] // stride, relearned[1] // stride),
             n_kernels=int(model.n_kernels_),
         )
         self.last_paths = message
@@ -222,8 +224,8 @@ class Telemetry(Unit):
             t_start, _t_end, _gap = locate(_Rollout(previous, model.dt_), partial)
         except ValueError:
             return None
-        a = int(round(t_start / model.dt_))
-        b = int(round((t_start + partial.duration) / model.dt_)) + 1
+        a = round(t_start / model.dt_)
+        b = round((t_start + partial.duration) / model.dt_) + 1
         return a, min(b, model.n_samples_)
 
 

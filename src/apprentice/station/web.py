@@ -146,5 +146,7 @@ async def _mjpeg(camera: CameraStreamer):
             if got is None:
                 return
             seen, frame = got
-            head = f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {len(frame)}\r\n\r\n"
+            head = (
+                f"--{BOUNDARY}\r\nContent-Type: image/jpeg\r\nContent-Length: {len(frame)}\r\n\r\n"
+            )
             yield head.encode() + frame + b"\r\n"

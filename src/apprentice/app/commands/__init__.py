@@ -1,1 +1,1 @@
-"""The ``apprentice`` sub-commands, one module each (``add_arguments(parser)``, ``run(args)``)."""
+"""The sub-commands of ``apprentice``: each has ``add_arguments(parser)`` and ``run(args)``."""
