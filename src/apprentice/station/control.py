@@ -74,14 +74,18 @@ class Parameter:
             if str(raw).strip().lower() in ("false", "0", "no", "off"):
                 return False
             raise ParameterError(f"{where} is true or false, not {raw!r}")
+        if isinstance(raw, bool):
+            raise ParameterError(f"{where} must be a number, not {raw!r}")
         try:
-            value = int(raw) if self.kind == "int" else float(raw)
+            value = float(raw)
         except (TypeError, ValueError):
             raise ParameterError(f"{where} must be a number, not {raw!r}") from None
-        if self.kind == "int" and float(raw) != value:
-            raise ParameterError(f"{where} must be a whole number, not {raw!r}")
-        if value != value:  # NaN
-            raise ParameterError(f"{where} must be a number, not NaN")
+        if value != value or value in (float("inf"), float("-inf")):
+            raise ParameterError(f"{where} must be a finite number, not {raw!r}")
+        if self.kind == "int":
+            if value != int(value):
+                raise ParameterError(f"{where} must be a whole number, not {raw!r}")
+            value = int(value)
         if self.minimum is not None and value < self.minimum:
             raise ParameterError(f"{where} must be at least {self.minimum}, not {value}")
         if self.maximum is not None and value > self.maximum:
