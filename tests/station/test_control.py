@@ -65,12 +65,13 @@ def test_status_counts_topic_rates_and_reports_units():
                                   lambda: ("greeting", {}, []), period_s=10.0)  # fmt: skip
             async with control:
                 await other.start()
-                control.publish_once()  # the start of a counting period
+                await asyncio.sleep(0.3)  # the ticker's own first beat is done
+                await control.publish_once()  # the start of a counting period
                 for _ in range(5):
                     bus.publish(topics.PROMPT, Prompt(text="x"))
-                status = control.publish_once()
+                status = await control.publish_once()
                 await other.stop()
-                again = control.publish_once()
+                again = await control.publish_once()
                 with pytest.raises(ParameterError, match=r"no parameter nlu\.beam"):
                     control.set_parameter("nlu", "beam", 1)
                 return status, again

@@ -32,15 +32,22 @@ def sim_controller(time_scale: float = 1.0) -> LAPController:
 class SimRobot:
     """The robot unit and the watchdog of a simulated arm (``async with``).
 
+    ``heartbeat_timeout_s`` is the watchdog's (:data:`HEARTBEAT_TIMEOUT_S` by default).
+
     Attributes
     ----------
     robot : RobotUnit
     watchdog : Watchdog
     """
 
-    def __init__(self, bus: Bus, controller: LAPController) -> None:
+    def __init__(
+        self,
+        bus: Bus,
+        controller: LAPController,
+        heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S,
+    ) -> None:
         self.robot = RobotUnit(bus, controller)
-        self.watchdog = Watchdog(bus, WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S))
+        self.watchdog = Watchdog(bus, WatchdogConfig(heartbeat_timeout_s=heartbeat_timeout_s))
 
     @property
     def units(self) -> list:

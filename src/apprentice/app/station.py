@@ -31,6 +31,11 @@ __all__ = ["Station", "StationOptions"]
 
 log = logging.getLogger(__name__)
 
+#: The watchdog's heartbeat timeout at the station, s. The arm, the camera's feeding, both
+#: servers and the dialogue share one process (and, here, two cores with other work); a pause of
+#: the whole process longer than the chat's 0.5 s is not a fault of the arm.
+HEARTBEAT_TIMEOUT_S = 1.0
+
 
 @dataclass
 class StationOptions:
@@ -138,7 +143,7 @@ class Station:
         logging.getLogger("apprentice").addHandler(self.relay)
         self._stack.append(lambda *_: logging.getLogger("apprentice").removeHandler(self.relay))
 
-        self.sim = SimRobot(bus, controller)
+        self.sim = SimRobot(bus, controller, heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S)
         await self._enter(self.sim)
         manager = session.dialogue.manager
         self.hand = HandGuiding(
@@ -293,8 +298,8 @@ class Station:
             )
             return {"success": True, "message": f"{args.get('unit')}.{args.get('name')} = {value}"}
 
-        def status(_args: dict) -> dict:
-            return self.control.publish_once().model_dump(mode="json")
+        async def status(_args: dict) -> dict:
+            return (await self.control.publish_once()).model_dump(mode="json")
 
         def logs(_args: dict) -> dict:
             return {"records": [r.model_dump(mode="json") for r in self.relay.recent]}

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import threading
 import time
@@ -228,14 +229,16 @@ class ControlUnit(Unit):
             )
         return out
 
-    def publish_once(self) -> StationStatus:
+    async def publish_once(self) -> StationStatus:
+        """Publish the status now (the dialogue's advice is computed in a worker thread: the
+        knowledge base's validation must not hold up the bus)."""
+        state, task, advice = await asyncio.to_thread(self.dialogue)
         now = time.monotonic()
         span = max(now - self._since, 1e-6)
         rates = {t: round(n / span, 1) for t, n in sorted(self._counts.items())}
         for topic in self._counts:
             self._counts[topic] = 0
         self._since = now
-        state, task, advice = self.dialogue()
         status = StationStatus(
             units=self.describe_units(),
             topics=rates,

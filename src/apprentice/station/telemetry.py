@@ -26,6 +26,7 @@ import dmpplus
 from apprentice.bus import Bus, Unit
 from apprentice.messages import RobotState, SkillEvent, TaskParameters, topics
 from apprentice.robot.controller import LAPController
+from apprentice.robot.figurines import GLUE_HEIGHT_MM
 from apprentice.robot.glue import GlueDeposit, deposit
 from apprentice.robot.locate import locate
 from apprentice.station.messages import PATHS, TELEMETRY, Paths
@@ -33,6 +34,8 @@ from apprentice.station.messages import Telemetry as TelemetryMessage
 
 __all__ = ["Telemetry", "path_points"]
 
+#: How far from its gluing height the nozzle lays the live bead, mm.
+BEAD_HEIGHT_TOLERANCE_MM = 1.0
 #: Most points of a path sent to the page.
 MAX_PATH_POINTS = 400
 
@@ -99,10 +102,15 @@ class Telemetry(Unit):
     def _on_state(self, state: RobotState) -> None:
         with self._lock:
             self._states.append(state)
-            if state.executing:
+            if not state.executing:
+                return
+            tip = self._kin.to_workpiece(np.array(state.tool_position))
+            # the state does not tell the approach from the gluing: glue is drawn where the
+            # nozzle runs at its gluing height (the approach comes down from above)
+            if abs(tip[2] - GLUE_HEIGHT_MM) <= BEAD_HEIGHT_TOLERANCE_MM:
                 if not self._executed:
                     self._glue = None  # a new execution: a fresh bead
-                self._executed.append(self._kin.to_workpiece(np.array(state.tool_position)))
+                self._executed.append(tip)
 
     def tool_mm(self) -> np.ndarray | None:
         """The last measured nozzle tip on the workpiece, mm, shape (3,)."""
@@ -178,9 +186,12 @@ class Telemetry(Unit):
 
     # -- the learned paths
     def _on_event(self, event: SkillEvent) -> None:
-        if event.event != "done" or event.skill not in ("teach", "adapt", "load"):
-            return
         if event.task is None:
+            return
+        learned = event.event == "done" and event.skill in ("teach", "adapt", "load")
+        shown = self.last_paths is not None and self.last_paths.task == event.task
+        executing = event.event == "started" and event.skill == "execute" and not shown
+        if not (learned or executing):
             return
         try:
             model = self.skills._model(event.task)

@@ -1,0 +1,114 @@
+"""Benchmark: the station's live camera while the arm glues (goal >= 10 frames/s at 640 x 480).
+
+Starts the whole station in this process (``apprentice.app.station.Station``: dialogue, skill
+server, the MuJoCo iiwa paced in real time, watchdog, telemetry, the camera's renderer process,
+the web face and rosbridge) over a temporary knowledge base in which the bear is learned, has
+the arm glue the bear's outline at 20 mm/s, and reads the camera's MJPEG stream over HTTP as the
+page does, for ``--seconds`` at each requested frame rate. It prints, side by side per setting:
+frames received per second, the median and 95th percentile of the gap between two frames, the
+median render + encode time in the renderer process, and the arm's real-time factor meanwhile
+(simulated seconds per wall second: 1.0 means the camera does not slow the control loop).
+
+    .venv/bin/python benchmarks/bench_station.py                 # 15 and 30 fps asked, 8 s each
+    .venv/bin/python benchmarks/bench_station.py --fps 10 15 30 --seconds 10 --shadows
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # for the tests' fixtures
+
+from tests.station.conftest import GLUE_THE_BEAR, learned_bear_home
+
+from apprentice.app.station import Station, StationOptions
+from apprentice.messages import Utterance, topics
+
+
+async def read_stream(url: str, seconds: float) -> list[float]:
+    """Arrival times of the MJPEG frames read from ``url`` during ``seconds``."""
+    arrivals: list[float] = []
+    async with httpx.AsyncClient(timeout=10) as client:
+        async with client.stream("GET", url) as response:
+            end = time.perf_counter() + seconds
+            buffer = b""
+            async for chunk in response.aiter_bytes():
+                buffer += chunk
+                while (i := buffer.find(b"\xff\xd9")) >= 0:  # the end of a JPEG
+                    arrivals.append(time.perf_counter())
+                    buffer = buffer[i + 2 :]
+                if time.perf_counter() > end:
+                    break
+    return arrivals
+
+
+async def measure(home: Path, rates: list[float], seconds: float, shadows: bool) -> list[dict]:
+    store = learned_bear_home(home)
+    options = StationOptions(
+        port=0, rosbridge_port=0, home=home, store=store, models_dir=home / "models",
+        speech=False, camera=True, fps=rates[0],
+    )  # fmt: skip
+    rows = []
+    async with Station(options) as station:
+        station.camera.shadows = shadows
+        controller = station.controller
+        station.session.bus.publish(topics.UTTERANCE, Utterance(text=GLUE_THE_BEAR))
+        async with asyncio.timeout(60):
+            while controller.status().state != "executing":
+                await asyncio.sleep(0.05)
+        for fps in rates:
+            station.camera.fps = fps
+            station.camera.render_seconds.clear()
+            sim0, wall0 = controller.robot.time, time.perf_counter()
+            arrivals = await read_stream(f"{station.url}camera.mjpg", seconds)
+            realtime = (controller.robot.time - sim0) / (time.perf_counter() - wall0)
+            gaps = np.diff(arrivals[1:])  # the first frame may be an old one
+            rows.append(
+                {
+                    "fps asked": fps,
+                    "frames/s": (len(arrivals) - 2) / (arrivals[-1] - arrivals[1]),
+                    "gap median ms": 1000 * float(np.median(gaps)),
+                    "gap p95 ms": 1000 * float(np.percentile(gaps, 95)),
+                    "render ms": 1000 * statistics.median(station.camera.render_seconds),
+                    "arm real-time": realtime,
+                    "executing": controller.status().state == "executing",
+                }
+            )
+        station.session.skills.stop("benchmark over")
+    return rows
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--fps", type=float, nargs="+", default=[15.0, 30.0])
+    parser.add_argument("--seconds", type=float, default=8.0)
+    parser.add_argument("--shadows", action="store_true", help="cast shadows (slow with OSMesa)")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as home:
+        rows = asyncio.run(measure(Path(home), args.fps, args.seconds, args.shadows))
+    print(f"\ncamera 640x480, shadows {'on' if args.shadows else 'off'}, {args.seconds:.0f} s per "
+          "setting, while the arm glues the bear at 20 mm/s (2 shared cores)")  # fmt: skip
+    keys = list(rows[0])
+    print(" | ".join(f"{k:>14}" for k in keys))
+    for row in rows:
+        print(
+            " | ".join(
+                f"{v:>14.2f}" if isinstance(v, float) else f"{v!s:>14}" for v in row.values()
+            )
+        )
+    worst = min(r["frames/s"] for r in rows)
+    print(f"\nslowest stream: {worst:.1f} frames/s ({worst / 10:.2f}x the 10 frames/s goal)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
