@@ -61,6 +61,8 @@ async def measure(home: Path, rates: list[float], seconds: float, shadows: bool)
     async with Station(options) as station:
         station.camera.shadows = shadows
         controller = station.controller
+        if await asyncio.to_thread(station.camera.snapshot, 120.0) is None:  # renderer ready
+            raise RuntimeError(f"the camera does not render: {station.camera.failed}")
         station.session.bus.publish(topics.UTTERANCE, Utterance(text=GLUE_THE_BEAR))
         async with asyncio.timeout(60):
             while controller.status().state != "executing":
