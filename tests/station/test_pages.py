@@ -35,6 +35,15 @@ def _wait_arm(page, state: str, timeout_ms: int = 60_000) -> None:
     )
 
 
+def _open(browser, station, path: str = "/"):
+    """A page of the station, connected to its rosbridge endpoint, and its console."""
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    console = Console(page)
+    page.goto(station.page(path))
+    page.wait_for_selector("#connection.ok")
+    return page, console
+
+
 def _say(page, text: str) -> None:
     page.fill("#text", text)
     page.press("#text", "Enter")
@@ -42,10 +51,7 @@ def _say(page, text: str) -> None:
 
 def test_both_pages_work_without_console_errors(station):
     with chromium() as browser:
-        page = browser.new_page(viewport={"width": 1400, "height": 900})
-        console = Console(page)
-        page.goto(station.page("/"))
-        page.wait_for_selector("#connection.ok")
+        page, console = _open(browser, station)
         _say(page, "hello")
         page.wait_for_selector("#transcript .robot", timeout=20_000)
         assert "operator: hello" in page.inner_text("#transcript")
@@ -93,10 +99,7 @@ def test_both_pages_work_without_console_errors(station):
 @pytest.mark.slow
 def test_the_stop_button_stops_a_moving_arm(station):
     with chromium() as browser:
-        page = browser.new_page()
-        console = Console(page)
-        page.goto(station.page("/"))
-        page.wait_for_selector("#connection.ok")
+        page, console = _open(browser, station)
         _say(page, GLUE_THE_BEAR)
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
@@ -113,10 +116,7 @@ def test_the_stop_button_stops_a_moving_arm(station):
 @pytest.mark.slow
 def test_teaching_by_dragging_the_glue_head(station):
     with chromium() as browser:
-        page = browser.new_page(viewport={"width": 1400, "height": 900})
-        console = Console(page)
-        page.goto(station.page("/"))
-        page.wait_for_selector("#connection.ok")
+        page, console = _open(browser, station)
         _say(page, "start teaching the rabbit")
         page.wait_for_selector("#workpiece.teaching", timeout=20_000)
         box = page.locator("#workpiece").bounding_box()
@@ -174,10 +174,7 @@ def spoken_wav(tmp_path):
 def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav):
     wav, seconds = spoken_wav
     with chromium(microphone_wav=wav) as browser:
-        page = browser.new_page()
-        console = Console(page)
-        page.goto(station.page("/"))
-        page.wait_for_selector("#connection.ok")
+        page, console = _open(browser, station)
         _say(page, "let's glue the bear")
         page.wait_for_selector("#transcript .robot:has-text('Which part')", timeout=20_000)
         talk = page.locator("#talk")
