@@ -305,15 +305,21 @@ class Station:
             return {"records": [r.model_dump(mode="json") for r in self.relay.recent]}
 
         def tasks(_args: dict) -> dict:
-            from apprentice.robot.figurines import FIGURINES, figurine
+            from apprentice.skills.recorded import workpiece_outline
             from apprentice.station.telemetry import path_points
 
+            kb = self.session.skills.kb
+            figurines = self.session.skills.figurines()
+            outlines = {}
+            for name in figurines:
+                try:
+                    outlines[name] = path_points(workpiece_outline(kb, name).path_3d("outline"))
+                except (KeyError, ValueError):  # a workpiece stored without an outline
+                    continue
             return {
-                "outlines": {
-                    name: path_points(figurine(name).path_3d("outline")) for name in FIGURINES
-                },
+                "outlines": outlines,
                 "learned": self.session.skills.learned_tasks(),
-                "figurines": self.session.skills.figurines(),
+                "figurines": figurines,
                 "topics": {ros_name(t): c.__name__ for t, c in sorted(TOPIC_TYPES.items())},
             }
 
