@@ -35,8 +35,8 @@ def main() -> int:
             page.fill("#text", GLUE_THE_BEAR)
             page.press("#text", "Enter")
             page.wait_for_function(
-                "() => (document.querySelector('#status dd[data-key=progress]') || {})"
-                ".textContent >= '30 %'",
+                "() => parseInt((document.querySelector('#status dd[data-key=progress]')"
+                " || {}).textContent) >= 30",
                 timeout=120_000,
             )
             page.screenshot(path=str(args.out / "station-operator.png"))

@@ -285,13 +285,18 @@ class RosbridgeServer(Unit):
         self.services[service.name] = service
 
     async def on_start(self) -> None:
-        self._server = await serve(
-            self._serve,
-            self.host,
-            self.port,
-            process_request=self._check_request,
-            max_size=MAX_MESSAGE_BYTES,
-        )
+        try:
+            self._server = await serve(
+                self._serve,
+                self.host,
+                self.port,
+                process_request=self._check_request,
+                max_size=MAX_MESSAGE_BYTES,
+            )
+        except OSError as exc:
+            raise OSError(
+                f"cannot serve rosbridge on {self.host}:{self.port}: {exc.strerror}"
+            ) from None
         self.port = self._server.sockets[0].getsockname()[1]
         self.log.info("rosbridge v2 on ws://%s:%d", self.host, self.port)
 
