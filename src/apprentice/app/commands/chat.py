@@ -119,6 +119,8 @@ def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
 
     if args.time_scale < 0:
         raise ValueError(f"--time-scale must be >= 0, got {args.time_scale}")
+    if args.robot == "sim" and args.demos:
+        raise ValueError("--demos is for --robot playback: the simulated arm is taught by hand")
     store = None if args.memory else (args.store or default_store_path())
     config = SessionConfig(
         store=store,
@@ -129,8 +131,6 @@ def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
     )
     if args.robot != "sim":
         return config, None
-    if args.demos:
-        raise ValueError("--demos is for --robot playback: the simulated arm is taught by hand")
     from apprentice.app.sim import SimRobot, sim_controller
     from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
 
