@@ -1,4 +1,4 @@
-"""``apprentice station``'s argument checks, and ``apprentice chat --robot sim`` on the MuJoCo iiwa."""
+"""`apprentice station`'s argument checks; `apprentice chat --robot sim` on the MuJoCo iiwa."""
 
 from __future__ import annotations
 
