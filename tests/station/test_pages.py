@@ -52,9 +52,20 @@ def _say(page, text: str) -> None:
 def test_both_pages_work_without_console_errors(station):
     with chromium() as browser:
         page, console = _open(browser, station)
+        voices = []
+        page.on("request", lambda r: voices.append(r.url) if "/voice/" in r.url else None)
         _say(page, "hello")
         page.wait_for_selector("#transcript .robot", timeout=20_000)
         assert "operator: hello" in page.inner_text("#transcript")
+        # the robot's voice plays in the browser, and not when muted
+        page.wait_for_timeout(3000)
+        assert voices, "the robot's sentence was not fetched as speech"
+        page.check("#mute")
+        heard = len(voices)
+        _say(page, "what can I say")
+        page.wait_for_selector("#transcript .robot >> nth=2", timeout=20_000)
+        page.wait_for_timeout(3000)
+        assert len(voices) == heard
         # the live cell shows frames of the camera (MJPEG, 640 x 480)
         page.wait_for_function("() => document.getElementById('camera').naturalWidth === 640",
                                timeout=30_000)  # fmt: skip

@@ -120,3 +120,18 @@ def test_a_bad_message_gets_an_error_and_the_server_carries_on(bear_station, ros
         roslibpy.Service(ros, "/apprentice/nothing", "std_srvs/Trigger").call(
             roslibpy.ServiceRequest({}), timeout=10
         )
+
+
+def test_the_web_face_checks_the_token_and_the_host(bear_station):
+    import httpx
+
+    speech = f"{bear_station.url}/api/speech"
+    assert httpx.post(speech, content=b"RIFF").status_code == 401
+    wrong = {"Authorization": "Bearer nope"}
+    assert httpx.post(speech, content=b"RIFF", headers=wrong).status_code == 401
+    right = {"Authorization": f"Bearer {bear_station.token}"}
+    assert httpx.post(speech, content=b"RIFF", headers=right).status_code == 503  # speech off
+    assert httpx.get(f"{bear_station.url}/", headers={"Host": "evil.example"}).status_code == 403
+    foreign = {"Origin": "http://evil.example"}
+    assert httpx.get(f"{bear_station.url}/config.json", headers=foreign).status_code == 403
+    assert httpx.get(f"{bear_station.url}/config.json").json()["rosbridge_port"] > 0
