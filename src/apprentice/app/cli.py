@@ -26,6 +26,8 @@ SUBCOMMANDS: dict[str, str] = {
     "say": "speak a sentence to a WAV file",
     "speech-bench": "benchmark recognition and correction",
     "enrol": "make an operator's speaker transform from readings",
+    "serve": "run some units in this process, talking to the others over Zenoh",
+    "ros-bridge": "the system's topics and stop service on a ROS 1 master",
     "station": "start the whole system on the simulated robot and serve the operator station",
 }
 
