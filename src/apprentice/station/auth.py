@@ -1,7 +1,9 @@
 """The station's access token: who may write over the station (publish, call, post).
 
-The token is a random secret kept in ``$APPRENTICE_HOME/station.token`` (mode 0600, made on the
-first start). ``apprentice station`` prints the page's address with the token in its fragment
+The token is a random secret kept in ``$APPRENTICE_HOME/token`` (mode 0600, made on the first
+start): the same file, and the same format, as the knowledge base's REST face uses for its writes
+(issue 18, being added on another branch as ``apprentice.auth``; once it is on main this module
+gives way to it). ``apprentice station`` prints the page's address with the token in its fragment
 (``http://127.0.0.1:8080/#token=...``): the fragment never leaves the browser in a request, the
 page keeps it for the session and proves it to the rosbridge endpoint with the rosauth digest
 (:func:`apprentice.station.rosbridge.mac`) and to the HTTP endpoints as a bearer token.
@@ -16,7 +18,7 @@ from pathlib import Path
 
 __all__ = ["TOKEN_FILE", "bearer_ok", "load_token"]
 
-TOKEN_FILE = "station.token"
+TOKEN_FILE = "token"
 
 
 def load_token(home: str | os.PathLike) -> str:

@@ -19,7 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "live graphs) and the control page (/control: units, parameters, logs, topics). The "
         "pages talk to the system through a rosbridge v2 endpoint that any rosbridge client "
         "can use. It prints the page's address with the access token (kept in "
-        "$APPRENTICE_HOME/station.token); writes need it. Ctrl-C stops it."
+        "$APPRENTICE_HOME/token); writes need it. Ctrl-C stops it."
     )
     parser.add_argument(
         "--host",
