@@ -12,6 +12,7 @@ const T = {
   voice: "/apprentice/station/voice",
   events: "/apprentice/skills/events",
   alarm: "/apprentice/safety/alarm",
+  active: "/apprentice/knowledge/active_task",
 };
 const $ = (id) => document.getElementById(id);
 
@@ -140,6 +141,12 @@ const glue = new Series($("glue"), 120, [["#e0a800"]], 0.1);
     setStatus({ "dialogue": s.dialogue_state, "task": task });
     const advice = $("advice"); advice.replaceChildren();
     for (const text of s.advice) { const li = document.createElement("li"); li.textContent = text; advice.appendChild(li); }
+  });
+  ros.subscribe(T.active, (a) => {  // the state publisher's beat: the stored task
+    const p = a.parameters || {};
+    const stored = Object.entries(p).filter(([k, v]) => v != null && k !== "task")
+      .map(([k, v]) => `${k}: ${v}`).join(", ");
+    setStatus({ "stored task": a.task ? `${a.task}${stored ? " (" + stored + ")" : ""}` : "none" });
   });
   ros.subscribe(T.voice, (v) => {
     if ($("mute").checked) return;
