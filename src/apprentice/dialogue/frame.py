@@ -36,6 +36,9 @@ class Frame(Message):
         Name of the grammar rule that matched, when the grammar decided.
     urgent : bool
         True for a stop order, so the bus hands it to the dialogue manager before anything else.
+    refused : list of dict
+        Numbers heard that cannot be used (infinite, zero, negative, out of range), each
+        :meth:`apprentice.dialogue.quantities.Refusal.to_dict`; they are not among ``slots``.
     """
 
     intent: str
@@ -45,10 +48,15 @@ class Frame(Message):
     confidence: float = Field(default=1.0, ge=0.0, le=1.0)
     rule: str | None = None
     urgent: bool = False
+    refused: list[dict[str, Any]] = Field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
-        """``{"intent": ..., "slots": {...}}``: the frame as ``apprentice nlu`` prints it."""
-        return {"intent": self.intent, "slots": dict(self.slots)}
+        """``{"intent": ..., "slots": {...}}``: the frame as ``apprentice nlu`` prints it (with
+        ``"refused": [...]`` when a number was refused)."""
+        out = {"intent": self.intent, "slots": dict(self.slots)}
+        if self.refused:
+            out["refused"] = [dict(r) for r in self.refused]
+        return out
 
 
 class GuiCommand(Message):

@@ -8,6 +8,8 @@ for training and spoken back.
 
 from __future__ import annotations
 
+import math
+
 __all__ = [
     "COMMON_WORDS",
     "FIGURINE_ALIASES",
@@ -21,6 +23,7 @@ __all__ = [
     "PARAMETER_WORDS",
     "PARTS",
     "PART_NAMES",
+    "SIGN_WORDS",
     "SPEED_UNITS",
     "figurine_number_table",
     "figurine_value",
@@ -58,7 +61,7 @@ def figurine_number_table() -> dict[int, str]:
 
 def figurine_value(number: float) -> str | None:
     """The canonical figurine for its number, or None if there is no such figurine."""
-    if number != int(number):
+    if not math.isfinite(number) or number != int(number):
         return None
     return _NUMBER_TO_FIGURINE.get(int(number))
 
@@ -110,6 +113,9 @@ GLUE_TYPES: dict[str, str] = {
 
 #: unit word -> factor to millimetres per second (the word precedes "/s")
 SPEED_UNITS: dict[str, float] = {"mm": 1.0, "cm": 10.0, "m": 1000.0, "in": 25.4}
+
+#: words that make the number after them negative ("minus 20")
+SIGN_WORDS: frozenset[str] = frozenset({"minus", "negative"})
 
 #: length unit -> factor to millimetres
 LENGTH_UNITS: dict[str, float] = {"mm": 1.0, "cm": 10.0}

@@ -19,6 +19,7 @@ once the vocabulary is reloaded, without a change of code.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -133,7 +134,7 @@ class Vocabulary:
 
     def figurine_value(self, number: float) -> str | None:
         """The canonical figurine for its number ("figurine 2"), or None."""
-        if number != int(number):
+        if not math.isfinite(number) or number != int(number):
             return None
         return self.figurine_numbers.get(int(number))
 

@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _frame_json(nlu, text: str, explain: bool) -> str:
     if not explain:
-        return json.dumps(nlu.parse(text).to_dict(), ensure_ascii=False)
+        return json.dumps(nlu.parse(text).to_dict(), ensure_ascii=False, allow_nan=False)
     a = nlu.analyse(text)
     out = a.frame.to_dict() | {
         "source": a.frame.source,
@@ -39,7 +39,7 @@ def _frame_json(nlu, text: str, explain: bool) -> str:
         "delexicalised": " ".join(a.delexicalised),
         "candidates": [[m.rule.name, m.covered] for m in a.matches[:5]],
     }
-    return json.dumps(out, ensure_ascii=False)
+    return json.dumps(out, ensure_ascii=False, allow_nan=False)
 
 
 def run(args: argparse.Namespace) -> int:

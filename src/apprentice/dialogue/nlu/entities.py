@@ -18,6 +18,11 @@ slot               value
 ``number``         a bare number no other slot claims (the answer to "what speed?")
 ================== ==============================================================
 
+A number that cannot be its slot's value (infinite, zero, negative, outside the range of
+:data:`apprentice.dialogue.quantities.QUANTITIES`) is never a slot value: it is replaced by its
+placeholder like any other, and returned as a :class:`~apprentice.dialogue.quantities.Refusal`, so
+that the manager can say what it heard and why it cannot use it.
+
 A value right after a negation (``not``, ``instead of``, ``rather than``) is recognised but left out
 of the slots, and when a slot is given twice the later value wins: "not continuous, point" and
 "continuous, no, point" both mean point.
@@ -25,10 +30,12 @@ of the slots, and when a slot is given twice the later value wins: "not continuo
 
 from __future__ import annotations
 
+import math
 from functools import cache
 
 from apprentice.dialogue.lexicon import FIGURINE_NOUNS, LENGTH_UNITS, ORDINALS, SPEED_UNITS
 from apprentice.dialogue.nlu.normalise import number_value
+from apprentice.dialogue.quantities import QUANTITIES, Refusal
 from apprentice.dialogue.vocabulary import Vocabulary
 
 __all__ = ["VALUE_SLOTS", "extract"]
@@ -100,8 +107,8 @@ def _negated(tokens: list[str], i: int) -> bool:
     return j >= 0 and (tokens[j] in _NEGATIONS or tuple(tokens[j - 1 : j + 1]) in _NEGATING_PAIRS)
 
 
-def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, object, int]:
-    """Slot, value and span of the number at ``i``."""
+def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, float, int]:
+    """Slot, value (in the slot's unit) and span of the number at ``i``."""
     nxt = tokens[i + 1] if i + 1 < len(tokens) else None
     if nxt in _SPEED_UNIT_TOKENS:
         return "speed_mm_s", value * _SPEED_UNIT_TOKENS[nxt], 2
@@ -121,7 +128,7 @@ def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, object, 
 
 def extract(
     tokens: list[str], vocabulary: Vocabulary | None = None
-) -> tuple[list[str], dict[str, object]]:
+) -> tuple[list[str], dict[str, object], list[Refusal]]:
     """Find the slot values in ``tokens``.
 
     Parameters
@@ -136,19 +143,28 @@ def extract(
     delexicalised : list of str
         ``tokens`` with every recognised value replaced by ``<slot>``.
     slots : dict
-        Slot name -> canonical value (floats rounded to 0.01).
+        Slot name -> canonical value (floats rounded to 0.01, each within its range).
+    refused : list of Refusal
+        The numbers heard that cannot be used, at most one per slot (the later wins, as for
+        slots: a valid value said after a refused one replaces it, and the other way round).
     """
     vocab = vocabulary or _default_vocabulary()
     phrases, longest, figurine_value = vocab.phrases, vocab.longest_phrase, vocab.figurine_value
     out: list[str] = []
     slots: dict[str, object] = {}
+    refused: dict[str, Refusal] = {}
     i, n = 0, len(tokens)
     while i < n:
         tok = tokens[i]
         slot, value, span = None, None, 1
         value_num = number_value(tok)
+        refusal = None
         if value_num is not None:
             slot, value, span = _number_slot(tokens, i, value_num)
+            if not QUANTITIES[slot].admits(value):
+                unit = tokens[i + 1] if span == 2 else None
+                finite = value_num if math.isfinite(value_num) else None
+                refusal = Refusal(slot, finite, unit)
         elif tok in FIGURINE_NOUNS and i + 1 < n:
             k = i + 2 if tokens[i + 1] == "number" and i + 2 < n else i + 1
             num = number_value(tokens[k]) if tokens[k] != "one" else 1.0
@@ -167,8 +183,14 @@ def extract(
             i += 1
             continue
         out.append(f"<{slot}>")
-        if not _negated(tokens, i):
+        if _negated(tokens, i):
+            pass
+        elif refusal is not None:
+            slots.pop(slot, None)
+            refused[slot] = refusal
+        else:
             slots.pop(slot, None)  # the later value wins, and keeps its place at the end
+            refused.pop(slot, None)
             slots[slot] = round(value, 2) if isinstance(value, float) else value
         i += span
     parameter = slots.get("parameter")
@@ -176,4 +198,4 @@ def extract(
         del slots["parameter"]
     if "number" in slots and any(s in slots for s in ("speed_mm_s", "point_spacing_mm")):
         del slots["number"]
-    return out, slots
+    return out, slots, list(refused.values())

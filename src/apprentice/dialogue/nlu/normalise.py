@@ -2,11 +2,14 @@
 
 The steps, in order:
 
-1. lower case, Unicode NFKC, typographic apostrophes, decimal commas (``"2,5"`` -> ``"2.5"``);
+1. lower case, Unicode NFKC, typographic apostrophes, thousands separators (``"1,000,000"`` ->
+   ``"1000000"``), decimal commas (``"2,5"`` -> ``"2.5"``);
 2. abbreviations: ``mm/s``, ``mm/sec``, ``cm/s``, ``cont.`` (continuous), ``pt.`` (point),
    ``fig.`` (figurine), ``no.``/``#`` (number) ..., and contractions (``don't`` -> ``do not``,
    ``whats`` -> ``what is``);
-3. tokenisation into words, numbers and unit tokens (``mm/s``, ``cm/s``, ``m/s``, ``in/s``);
+3. tokenisation into words, numbers and unit tokens (``mm/s``, ``cm/s``, ``m/s``, ``in/s``); a
+   number keeps its sign and exponent (``-20``, ``1e-3``, ``1e308``), so that its value is never
+   changed, only used or refused (:mod:`apprentice.dialogue.quantities`);
 4. spelling: a word outside the domain vocabulary is replaced by the closest vocabulary word
    within one edit (two for words of seven letters or more; optimal string alignment distance,
    so a swap of two letters counts as one edit), found with rapidfuzz; a three-letter word is
@@ -15,7 +18,7 @@ The steps, in order:
    ``cm/s``, ``millimetres`` -> ``mm``;
 6. numbers written as words: ``thirty five`` -> ``35``, ``two hundred and ten`` -> ``210``,
    ``twelve point five`` -> ``12.5``; a lone ``one`` stays a word unless a number is clearly
-   meant ("figurine one", "one millimetre");
+   meant ("figurine one", "one millimetre"); ``minus``/``negative`` before a number is its sign;
 7. filler words (``please``, ``uh``, ``just``, ...) are dropped.
 """
 
@@ -29,7 +32,13 @@ from functools import lru_cache
 from rapidfuzz import process
 from rapidfuzz.distance import OSA
 
-from apprentice.dialogue.lexicon import COMMON_WORDS, FIGURINE_NOUNS, FILLERS, NUMBER_WORDS
+from apprentice.dialogue.lexicon import (
+    COMMON_WORDS,
+    FIGURINE_NOUNS,
+    FILLERS,
+    NUMBER_WORDS,
+    SIGN_WORDS,
+)
 
 __all__ = ["Normaliser", "number_value", "tokenise"]
 
@@ -37,8 +46,11 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern, str], ...] = tuple(
     (re.compile(p), r)
     for p, r in (
         (r"[\u2018\u2019\u00b4`]", "'"),
+        (r"[\u2212\u2013]", "-"),  # the minus sign and the en dash
+        (r"(?<![\d.,])(\d{1,3})((?:,\d{3})+)(?![\d,])", lambda m: m[1] + m[2].replace(",", "")),
         (r"(\d),(\d)", r"\1.\2"),
-        (r"(\d)\s*(?=[a-z])", r"\1 "),
+        (r"(?<![a-z0-9.])-\s+(?=\d)", "-"),
+        (r"(\d)\s*(?=[a-z])(?!e[+-]?\d)", r"\1 "),
         (r"\b(mm|cm|m|in)\s*/\s*(?:s|sec|secs|second)\b", r" \1/s "),
         (r"\b(mm|cm|m)ps\b", r" \1/s "),
         (r"\bmm\s*/\s*min\b", " mm/min "),
@@ -70,7 +82,9 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern, str], ...] = tuple(
     )
 )
 
-_TOKEN = re.compile(r"[a-z]+/(?:s|min)|\d+(?:\.\d+)?|[a-z]+(?:'[a-z]+)?|<[a-z_]+>")
+_TOKEN = re.compile(
+    r"[a-z]+/(?:s|min)|(?:(?<![a-z0-9.])-)?\d+(?:\.\d+)?(?:e[+-]?\d+)?|[a-z]+(?:'[a-z]+)?|<[a-z_]+>"
+)
 
 _UNIT_PHRASES: tuple[tuple[re.Pattern, str], ...] = tuple(
     (re.compile(p), r)
@@ -103,8 +117,9 @@ def tokenise(text: str) -> list[str]:
 
 
 def number_value(token: str) -> float | None:
-    """The value of a digit token (``"12.5"`` -> 12.5), or None."""
-    if token[:1].isdigit():
+    """The value of a digit token (``"12.5"`` -> 12.5, ``"-20"`` -> -20.0, ``"1e400"`` -> inf),
+    or None."""
+    if token[:1].isdigit() or (token[:1] == "-" and token[1:2].isdigit()):
         try:
             return float(token)
         except ValueError:
@@ -193,8 +208,21 @@ def _digit_decimals(tokens: list[str]) -> list[str]:
     return out
 
 
+def _signed(tokens: list[str]) -> list[str]:
+    """Join ``minus 20`` into ``-20`` (a sign word before a number)."""
+    out: list[str] = []
+    for tok in tokens:
+        if out and out[-1] in SIGN_WORDS and number_value(tok) is not None:
+            out[-1] = tok[1:] if tok.startswith("-") else "-" + tok
+        else:
+            out.append(tok)
+    return out
+
+
 def _format(value: float) -> str:
-    return str(int(value)) if float(value).is_integer() else repr(float(value))
+    if isinstance(value, int):  # exact, however large ("a thousand thousand ...")
+        return str(value)
+    return str(int(value)) if value.is_integer() else repr(value)
 
 
 class Normaliser:
@@ -215,7 +243,7 @@ class Normaliser:
         if not words:
             raise ValueError("vocabulary must contain at least one alphabetic word")
         self._vocab = frozenset(words)
-        self._known = self._vocab | frozenset(known)
+        self._known = self._vocab | frozenset(known) | SIGN_WORDS
         self._choices = sorted(words)
         self._long_choices = [w for w in self._choices if len(w) > 3]
         self._correct = lru_cache(maxsize=8192)(self._closest)
@@ -247,5 +275,5 @@ class Normaliser:
         joined = " ".join(tokens)
         for pattern, repl in _UNIT_PHRASES:
             joined = pattern.sub(repl, joined)
-        tokens = _digit_decimals(_words_to_numbers(joined.split()))
+        tokens = _signed(_digit_decimals(_words_to_numbers(joined.split())))
         return [t for t in tokens if t not in FILLERS]

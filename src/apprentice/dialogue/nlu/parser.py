@@ -12,6 +12,7 @@ from apprentice.dialogue.nlu.entities import VALUE_SLOTS, extract
 from apprentice.dialogue.nlu.grammar import RULES
 from apprentice.dialogue.nlu.normalise import Normaliser
 from apprentice.dialogue.nlu.rules import Match, RuleMatcher
+from apprentice.dialogue.quantities import Refusal
 from apprentice.dialogue.vocabulary import Vocabulary
 
 __all__ = ["NLU", "Analysis", "default_nlu", "parse"]
@@ -30,6 +31,7 @@ class Analysis:
     tokens: list[str]
     delexicalised: list[str]
     slots: dict
+    refused: list[Refusal] = field(default_factory=list)
     matches: list[Match] = field(default_factory=list)
     classifier: tuple[str, float] | None = None
     frame: Frame | None = None
@@ -99,9 +101,12 @@ class NLU:
         if not isinstance(text, str):
             raise TypeError(f"text must be a str, got {type(text).__name__}")
         tokens = self.normalise(text[:_MAX_CHARS])
-        delex, slots = extract(tokens, self.vocabulary)
-        analysis = Analysis(text, tokens, delex, slots, self.matcher.matches(delex))
-        analysis.frame = self._decide(analysis)
+        delex, slots, refused = extract(tokens, self.vocabulary)
+        analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.matches(delex))
+        frame = self._decide(analysis)
+        if refused:
+            frame = frame.model_copy(update={"refused": [r.to_dict() for r in refused]})
+        analysis.frame = frame
         return analysis
 
     def parse(self, text: str) -> Frame:
