@@ -10,7 +10,14 @@ robot's ``publish`` call, so a fault is acted on within the same 50 Hz control c
 * **joint_limit** / **velocity_limit** -- a joint outside its range, or faster than its limit;
 * **glue_supply** -- the cartridge below ``min_glue_ml``;
 * **safety_break** -- the safety circuit is open;
-* **malformed_state** -- a state with the wrong number of joints.
+* **malformed_state** -- a state with the wrong number of joints;
+* **invalid_state** -- a state with a value that is not a finite number (NaN or infinite joint
+  positions, velocities, tool position, glue level, stamp or heartbeat): NaN compares false with
+  every limit, so it is a fault of its own, checked before any limit.
+
+The heartbeat is the control loop's own (:attr:`apprentice.robot.loop.ControlLoop.last_cycle`):
+whatever re-publishes the last state while the loop stalls sends the old heartbeat with a new
+stamp, so the lag grows and the check fires.
 
 On a failed check it publishes an urgent :class:`~apprentice.messages.Alarm` on
 :data:`topics.ALARM` and calls :data:`services.ROBOT_STOP`. Each kind of fault is *latched*: it
@@ -151,6 +158,22 @@ class Watchdog(Unit):
                     expected=n,
                 )
             ]
+        numbers = {
+            "stamp": (state.stamp,),
+            "heartbeat": (state.heartbeat,),
+            "joint positions": state.joint_positions,
+            "joint velocities": state.joint_velocities,
+            "tool position": state.tool_position,
+            "glue level": (state.glue_level_ml,),
+        }
+        for name, values in numbers.items():
+            if not all(math.isfinite(v) for v in values):
+                return [
+                    self._alarm(
+                        "invalid_state",
+                        f"The robot state's {name} is not a finite number ({list(values)}).",
+                    )
+                ]
         if state.safety_break:
             found.append(self._alarm("safety_break", "The safety circuit is open."))
         lag = state.stamp - state.heartbeat

@@ -9,9 +9,8 @@ import pytest
 from apprentice.app.session import Session, SessionConfig
 from apprentice.robot.controller import LAPController
 from apprentice.robot.simulation import SimulatedIiwa
-from apprentice.robot.unit import RobotUnit
 from apprentice.skills import RecordedDemonstrations
-from apprentice.watchdog import Watchdog, WatchdogConfig
+from apprentice.watchdog import WatchdogConfig
 
 
 @pytest.mark.slow
@@ -23,12 +22,10 @@ def test_safety_break_during_gluing_is_told_to_the_operator(tmp_path):
             models_dir=tmp_path / "models",
             demonstrations=RecordedDemonstrations.synthetic(),
             controller=controller,
+            watchdog=WatchdogConfig(heartbeat_timeout_s=0.5),
         )
         async with Session(config) as session:
-            robot = RobotUnit(session.bus, controller)
-            watchdog = Watchdog(session.bus, WatchdogConfig(heartbeat_timeout_s=0.5))
-            await robot.start()
-            await watchdog.start()
+            watchdog = session.watchdog  # the session runs one wherever it drives the arm
             publish, count = controller.publish, [0]
 
             def publish_and_break(state):
@@ -50,8 +47,6 @@ def test_safety_break_during_gluing_is_told_to_the_operator(tmp_path):
             ):
                 await session.say(line)
             replies = await session.say("yes")  # glue it
-            await watchdog.stop()
-            await robot.stop()
         return replies, controller, watchdog
 
     replies, controller, watchdog = asyncio.run(scenario())

@@ -33,9 +33,8 @@ from apprentice.messages import TaskParameters
 from apprentice.robot.controller import LAPController
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
 from apprentice.robot.simulation import SimulatedIiwa
-from apprentice.robot.unit import RobotUnit
 from apprentice.skills import task_name
-from apprentice.watchdog import Watchdog, WatchdogConfig
+from apprentice.watchdog import WatchdogConfig
 
 __all__ = ["PART_ONE", "PART_TWO", "DemoRun", "run_dialogue"]
 
@@ -145,33 +144,27 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
         demonstrations=source,
         controller=controller,
         seed=seed,
+        watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S),
     )
     result = DemoRun(controller=controller, source=source)
     async with Session(config) as session:
-        robot = RobotUnit(session.bus, controller)
-        watchdog = Watchdog(session.bus, WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S))
-        await robot.start()
-        await watchdog.start()
-        try:
-            with tqdm(
-                total=len(PART_ONE) + len(PART_TWO), desc="scripted dialogue", unit="line"
-            ) as progress:
-                for part, lines in ((1, PART_ONE), (2, PART_TWO)):
-                    if part == 2:
-                        session.transcript.append(("note", _derive_task(session, out)))
-                    for line in lines:
-                        start = time.perf_counter()
-                        await session.say(line)
-                        result.timings.append((line, time.perf_counter() - start))
-                        progress.update()
-            for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
-                learned = session.skills.kb.get_learned_task(task)
-                if learned is not None:
-                    result.models[name] = dmpplus.load(learned.model_path)
-                    result.learned_tasks.append(f"{task}: {learned.model_path}")
-        finally:
-            await watchdog.stop()
-            await robot.stop()
+        watchdog = session.watchdog
+        with tqdm(
+            total=len(PART_ONE) + len(PART_TWO), desc="scripted dialogue", unit="line"
+        ) as progress:
+            for part, lines in ((1, PART_ONE), (2, PART_TWO)):
+                if part == 2:
+                    session.transcript.append(("note", _derive_task(session, out)))
+                for line in lines:
+                    start = time.perf_counter()
+                    await session.say(line)
+                    result.timings.append((line, time.perf_counter() - start))
+                    progress.update()
+        for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
+            learned = session.skills.kb.get_learned_task(task)
+            if learned is not None:
+                result.models[name] = dmpplus.load(learned.model_path)
+                result.learned_tasks.append(f"{task}: {learned.model_path}")
         result.alarms = [f"{a.kind}: {a.message}" for a in watchdog.alarms]
         result.transcript = list(session.transcript)
     return result

@@ -22,6 +22,8 @@ from apprentice.dialogue.nlu_unit import NLUUnit
 from apprentice.dialogue.unit import DialogueUnit
 from apprentice.dialogue.vocabulary import Vocabulary
 from apprentice.messages import Prompt, Utterance, topics
+from apprentice.robot.controller import LAPController
+from apprentice.robot.unit import RobotUnit
 from apprentice.skills import (
     DemonstrationSource,
     RecordedDemonstrationController,
@@ -30,6 +32,7 @@ from apprentice.skills import (
     TracedDemonstrations,
     workpiece_outline,
 )
+from apprentice.watchdog import Watchdog, WatchdogConfig
 
 __all__ = ["Session", "SessionConfig"]
 
@@ -56,7 +59,12 @@ class SessionConfig:
     seed : int
         Seed of the NLG's choice of paraphrases.
     extra_units : list of Unit
-        Further units started with the session (a watchdog, a state publisher ...).
+        Further units started with the session (a state publisher ...).
+    watchdog : WatchdogConfig
+        The watchdog's thresholds. Wherever the session drives an arm (an
+        :class:`~apprentice.robot.controller.LAPController`), it puts the arm on the bus
+        (:class:`~apprentice.robot.unit.RobotUnit`) and starts a
+        :class:`~apprentice.watchdog.Watchdog` with them, before anything else.
     """
 
     store: str | os.PathLike | None = None
@@ -66,6 +74,7 @@ class SessionConfig:
     time_scale: float = 0.0
     seed: int = 0
     extra_units: list = field(default_factory=list)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
 
 
 class Session:
@@ -75,6 +84,8 @@ class Session:
     ----------
     transcript : list of (str, str)
         ``("operator" | "robot", text)`` in order.
+    watchdog : Watchdog or None
+        The watchdog of the arm, when the session drives one.
     """
 
     def __init__(self, config: SessionConfig, nlu: NLU | None = None):
@@ -84,6 +95,7 @@ class Session:
         self.bus: Bus | None = None
         self.units: list[Unit] = []
         self.listeners: list = []
+        self.watchdog: Watchdog | None = None
 
     async def __aenter__(self) -> Session:
         from apprentice.knowledge import KnowledgeBase
@@ -93,8 +105,13 @@ class Session:
         self.bus = Bus()
         await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
+        controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
+        arm: list[Unit] = []
+        if isinstance(controller, LAPController):
+            self.watchdog = Watchdog(self.bus, cfg.watchdog)
+            arm = [RobotUnit(self.bus, controller), self.watchdog]
         self.skills = SkillServer(
-            cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale),
+            controller,
             self.kb,
             cfg.demonstrations
             or TracedDemonstrations(functools.partial(workpiece_outline, self.kb)),
@@ -103,7 +120,7 @@ class Session:
         )
         self.nlu_unit = NLUUnit(self.bus, self._nlu, vocabulary=self.vocabulary())
         self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
-        self.units = [self.nlu_unit, self.dialogue, *cfg.extra_units]
+        self.units = [*arm, self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
             for unit in self.units:
                 await unit.start()

@@ -125,7 +125,8 @@ class LAPController:
         self.glue_level_ml = float(glue_capacity_ml)
         self.kinematics = kinematics or getattr(robot, "kinematics", None) or Kinematics()
         self.loop = ControlLoop(robot, self.limits, self._publish)
-        self._last_published: tuple[float, JointState, bool] | None = None
+        #: (stamp, state, executing, heartbeat) of the last state published
+        self._last_published: tuple[float, JointState, bool, float] | None = None
         self._state: ControllerStatus = ControllerStatus("idle", glue_level_ml=self.glue_level_ml)
         self._lock = threading.Lock()
         #: every ExecutionResult produced, oldest first (for reports and a GUI)
@@ -241,12 +242,17 @@ class LAPController:
             self.limits.max_tool_speed,
         )
 
-    def _publish(self, state: JointState, executing: bool) -> None:
+    def _publish(self, state: JointState, executing: bool, heartbeat: float | None = None) -> None:
+        """Publish one state; ``heartbeat`` defaults to the control loop's last cycle."""
         if self.publish is None:
             return
         now = time.monotonic()
-        self._last_published = (now, state, executing)
-        self.publish(robot_state(state, self.kinematics, self.glue_level_ml, executing, now))
+        if heartbeat is None:
+            heartbeat = self.loop.last_cycle if self.loop.last_cycle is not None else now
+        self._last_published = (now, state, executing, heartbeat)
+        self.publish(
+            robot_state(state, self.kinematics, self.glue_level_ml, executing, now, heartbeat)
+        )
 
     # ------------------------------------------------------------------ teaching
     def teach(self, operator: VirtualOperator, label: str) -> Demonstration:
@@ -284,6 +290,7 @@ class LAPController:
         previous = [robot.read_state()]
 
         def on_cycle(state: JointState) -> None:
+            self.loop.beat()
             fault = self.loop.check(state, previous[0])
             self._publish(state, executing=False)
             previous[0] = state
@@ -292,17 +299,19 @@ class LAPController:
                 self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
                 raise RobotFault(fault)
 
-        result = teach(robot, operator, label=label, on_cycle=on_cycle)
+        with self.loop.cycling():
+            result = teach(robot, operator, label=label, on_cycle=on_cycle)
         self._set("idle")
         return result.demonstration
 
     def publish_idle_state(self, min_gap_s: float = 0.02) -> bool:
         """Keep the state stream going when no control cycle has published for ``min_gap_s``.
 
-        At rest the arm's state is read afresh. While a skill holds the arm but runs no cycles
-        (the moments of computation around a recording or a plan; a simulated arm does not move
-        then), the last published state is sent again with a fresh heartbeat, without touching
-        the robot.
+        When no control loop runs (at rest, or while a skill computes with the arm held), the
+        arm's state is read afresh, and that reading is the heartbeat. While the control loop
+        runs, the last state it published is sent again, with a fresh stamp but the loop's own
+        heartbeat (:attr:`ControlLoop.last_cycle`): if the loop stalls, the heartbeat falls
+        behind and the watchdog's heartbeat check stops the arm.
 
         Returns
         -------
@@ -313,14 +322,14 @@ class LAPController:
             if self.publish is None:
                 return False
             last = self._last_published
-            if last is not None and time.monotonic() - last[0] < min_gap_s:
+            now = time.monotonic()
+            if last is not None and now - last[0] < min_gap_s:
                 return False
-            busy = self._state.state in ("executing", "teaching")
-            if busy and last is not None:
-                state, executing = last[1], last[2]
+            if self.loop.running and last is not None:
+                state, executing, heartbeat = last[1], last[2], last[3]
             else:
-                state, executing = self.robot.read_state(), False
-        self._publish(state, executing=executing)
+                state, executing, heartbeat = self.robot.read_state(), False, now
+        self._publish(state, executing=executing, heartbeat=heartbeat)
         return True
 
     # ------------------------------------------------------------------ stop / status

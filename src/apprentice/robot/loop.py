@@ -3,13 +3,21 @@
 Every cycle, the measured state is checked against :class:`~.safety.SafetyLimits` and against a
 pending stop request before the next command goes out: a fault or a stop holds the arm in the
 cycle it is seen. Each measured state is handed to ``on_state`` (the controller publishes it).
+
+The loop's *heartbeat* is :attr:`ControlLoop.last_cycle`, the time a control cycle last
+completed; only :meth:`ControlLoop.beat`, called by the loop after each exchange with the arm,
+moves it. Whatever else publishes the robot's state while the loop runs (the unit's stream that
+keeps the bus's state topic alive) sends this heartbeat as it is, so a stalled loop shows as a
+heartbeat that falls behind the stamps, and the watchdog stops the arm.
 """
 
 from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -44,6 +52,30 @@ class ControlLoop:
         self.on_state = on_state
         self._stop = threading.Event()
         self._stop_reason = ""
+        self._running = False
+        #: ``time.monotonic()`` when a control cycle last completed (None before the first)
+        self.last_cycle: float | None = None
+
+    # -- the heartbeat
+    @property
+    def running(self) -> bool:
+        """Whether control cycles are being run now (inside :meth:`run` or :meth:`cycling`)."""
+        return self._running
+
+    @contextmanager
+    def cycling(self) -> Iterator[None]:
+        """Mark a stretch of control cycles run elsewhere (teaching runs its own cycles)."""
+        self._running = True
+        self.beat()
+        try:
+            yield
+        finally:
+            self._running = False
+
+    def beat(self) -> float:
+        """Record that a control cycle has just completed; returns its time (monotonic, s)."""
+        self.last_cycle = time.monotonic()
+        return self.last_cycle
 
     # -- stop requests
     def request_stop(self, reason: str) -> None:
@@ -97,6 +129,10 @@ class ControlLoop:
         Fault or None
             What ended the loop early (the arm is then held), or None when every target was sent.
         """
+        with self.cycling():
+            return self._run(targets, executing, records, on_progress)
+
+    def _run(self, targets, executing, records, on_progress) -> Fault | None:
         previous = self.robot.read_state()
         for k, q in enumerate(targets):
             if self._stop.is_set():
@@ -104,6 +140,7 @@ class ControlLoop:
                 return self.stop_fault(previous.stamp)
             self.robot.command_joints(q)
             state = self.robot.wait_cycle()
+            self.beat()
             if records is not None:
                 records.append(state)
             fault = self.limits.check(state, previous)

@@ -112,6 +112,8 @@ class SimulatedIiwa:
         self._site_id = self._site.id
         self._head_body = self.model.site_bodyid[self._site_id]
         self._torque_limit = self.model.actuator_ctrlrange[:, 1].copy()
+        #: the motors' effort limits, N m (the commanded torque saturates there)
+        self.torque_limit = self._torque_limit[:7].copy()
         self._jacp = np.zeros((3, self.model.nv))
         self._jacr = np.zeros((3, self.model.nv))
         self._acc = np.zeros(self.model.nv)

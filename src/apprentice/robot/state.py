@@ -14,7 +14,8 @@ def robot_state(
     kinematics: Kinematics,
     glue_level_ml: float,
     executing: bool,
-    now: float,
+    stamp: float,
+    heartbeat: float,
 ) -> RobotState:
     """The bus message of one measured state.
 
@@ -28,12 +29,15 @@ def robot_state(
         Glue left in the cartridge.
     executing : bool
         Whether the arm is gluing (the watchdog's tracking checks apply).
-    now : float
-        Stamp and heartbeat, s of ``time.monotonic()``.
+    stamp : float
+        When the message is sent, s of ``time.monotonic()``.
+    heartbeat : float
+        When the control loop last completed a cycle (or the resting arm was last read), same
+        clock: only the loop moves it, so it falls behind ``stamp`` when the loop stalls.
     """
     return RobotState(
-        stamp=now,
-        heartbeat=now,
+        stamp=stamp,
+        heartbeat=heartbeat,
         joint_positions=tuple(float(v) for v in state.q),
         joint_velocities=tuple(float(v) for v in state.qd),
         tool_position=tuple(float(v) for v in kinematics.to_base(state.tool_position)),
