@@ -10,9 +10,10 @@ next command; a fault stops the arm in the same control cycle. In order:
   returned an old packet);
 * **safety_break** -- the safety circuit is open;
 * **joint_limit**, **velocity_limit** (joint speed, then the tool's speed between two cycles),
-  **torque_limit**, **workspace** (the tool tip outside the cell's box). The system's watchdog (which
-watches :class:`~apprentice.messages.RobotState` on the bus and may call the ``robot/stop``
-service) is a second, independent line of defence on top of this one.
+  **torque_limit**, **workspace** (the tool tip outside the cell's box).
+
+The system's watchdog (which watches :class:`~apprentice.messages.RobotState` on the bus and may
+call the ``robot/stop`` service) is a second, independent line of defence on top of this one.
 """
 
 from __future__ import annotations
