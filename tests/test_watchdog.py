@@ -41,7 +41,22 @@ FAULTS = {
     "velocity_limit": healthy(joint_velocities=(0.1, 0.1, 0.1, 0.1, 0.1, 0.1, -3.0)),
     "glue_supply": healthy(glue_level_ml=0.2),
     "malformed_state": healthy(joint_positions=(0.0,) * 6),
+    "invalid_state": healthy(joint_velocities=(0.1, 0.1, math.nan, 0.1, 0.1, 0.1, 0.1)),
 }
+
+NOT_FINITE = {
+    "nan position": healthy(joint_positions=(0.1, math.nan, 0.0, -1.2, 0.0, 0.8, 0.0)),
+    "inf velocity": healthy(joint_velocities=(math.inf,) * 7),
+    "nan tool": healthy(tool_position=(0.1, math.nan, 0.2)),
+    "nan heartbeat": healthy(heartbeat=math.nan),
+    "inf stamp": healthy(stamp=math.inf),
+}
+
+
+@pytest.mark.parametrize("name", sorted(NOT_FINITE))
+def test_a_value_that_is_not_a_finite_number_is_a_fault(name):
+    (alarm,) = Watchdog(Bus()).check(NOT_FINITE[name])
+    assert alarm.kind == "invalid_state" and "not a finite number" in alarm.message
 
 
 class Harness:

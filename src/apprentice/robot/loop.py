@@ -28,6 +28,9 @@ __all__ = ["ControlLoop"]
 
 logger = logging.getLogger(__name__)
 
+#: faults of a measurement that cannot be trusted: it is not recorded as executed
+_UNTRUSTED = frozenset({"invalid_state", "stale_state"})
+
 
 class ControlLoop:
     """Streams targets to an arm and watches it; a stop may be requested from any thread.
@@ -120,7 +123,8 @@ class ControlLoop:
         executing : bool
             Whether these cycles are gluing (passed on to ``on_state``).
         records : list, optional
-            Every measured state is appended to it.
+            Every measured state is appended to it, except one that is malformed, not finite
+            or stale (not a measurement of the arm).
         on_progress : callable, optional
             Called with the fraction done every 25 cycles.
 
@@ -141,9 +145,9 @@ class ControlLoop:
             self.robot.command_joints(q)
             state = self.robot.wait_cycle()
             self.beat()
-            if records is not None:
-                records.append(state)
             fault = self.limits.check(state, previous)
+            if records is not None and (fault is None or fault.kind not in _UNTRUSTED):
+                records.append(state)
             self.on_state(state, executing and fault is None)
             if fault is not None:
                 self.robot.hold()

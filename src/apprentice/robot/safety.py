@@ -9,8 +9,8 @@ next command; a fault stops the arm in the same control cycle. In order:
 * **stale_state** -- the robot's clock did not advance since the previous cycle (the driver
   returned an old packet);
 * **safety_break** -- the safety circuit is open;
-* **joint_limit**, **velocity_limit** (joint speed, then the tool's speed between two cycles),
-  **torque_limit**, **workspace** (the tool tip outside the cell's box).
+* **joint_limit**, **workspace** (the tool tip outside the cell's box), **velocity_limit** (joint
+  speed, then the tool's speed between two cycles), **torque_limit**.
 
 The system's watchdog (which watches :class:`~apprentice.messages.RobotState` on the bus and may
 call the ``robot/stop`` service) is a second, independent line of defence on top of this one.
@@ -146,6 +146,9 @@ class SafetyLimits:
                     state.stamp,
                     {"joint": j + 1, "value_rad": float(state.q[j]), "limit_rad": limit},
                 )
+        fault = self._workspace(state)
+        if fault is not None:
+            return fault
         over = np.abs(state.qd) > self.velocity_limit
         if over.any():
             j = int(np.argmax(over))
@@ -172,7 +175,7 @@ class SafetyLimits:
                     state.stamp,
                     {"tool_speed_mm_s": float(speed), "limit": self.max_tool_speed},
                 )
-        return self._torque(state) or self._workspace(state)
+        return self._torque(state)
 
     @staticmethod
     def _invalid(state: JointState) -> Fault | None:
