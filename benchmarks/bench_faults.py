@@ -203,8 +203,9 @@ def _outcome(trace: Trace, result) -> Outcome:
     )
 
 
-async def _run_case(arm: FaultyArm, controller: LAPController, model, bus: Bus, watchdog,
-                    case: FaultCase | None, inject_at: int | None) -> tuple[Outcome, Trace]:  # fmt: skip
+async def _run_case(
+    arm: FaultyArm, controller: LAPController, model, watchdog, case, inject_at
+) -> tuple[Outcome, Trace]:
     trace = Trace()
     arm.arm(case, inject_at, trace)
     controller.glue_level_ml = 50.0
@@ -234,7 +235,7 @@ async def bench(runs: int) -> None:
 
         bus.subscribe(topics.ALARM, on_alarm, inline=True)
         # clean runs: how many cycles the approach takes, and no alarm without a fault
-        clean = [await _run_case(arm, controller, model, bus, watchdog, None, None)
+        clean = [await _run_case(arm, controller, model, watchdog, None, None)
                  for _ in range(runs)]  # fmt: skip
         false_alarms = sum(len(t.alarms) for _, t in clean) + sum(len(t.holds) for _, t in clean)
         n_cycles = len(clean[0][1].commands)
@@ -245,7 +246,7 @@ async def bench(runs: int) -> None:
         rows, missed, late = [], 0, 0
         for case in FAULTS:
             outcomes = [
-                (await _run_case(arm, controller, model, bus, watchdog, case, inject_at))[0]
+                (await _run_case(arm, controller, model, watchdog, case, inject_at))[0]
                 for _ in range(runs)
             ]
             n_missed = sum(o.missed for o in outcomes)
