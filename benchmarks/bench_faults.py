@@ -170,6 +170,10 @@ def _head_model(controller: LAPController):
     return controller.learn(Demonstration(t=t, position=op.intended(t)), phi=0.05)
 
 
+class NotInjected(RuntimeError):
+    """The run ended (a false alarm?) before the fault was injected."""
+
+
 @dataclass
 class Outcome:
     detected_by: str
@@ -187,8 +191,10 @@ def _outcome(trace: Trace, result) -> Outcome:
         candidates.append((min(after), "watchdog", next(k for t, k in trace.alarms if t in after)))
     if result.fault is not None and result.fault.kind != "stop_request" and trace.holds:
         candidates.append((trace.holds[0], "control loop", result.fault.kind))
-    if trace.injected is None or not candidates:
-        return Outcome("-", "-", None, None, None, trace.injected is not None)
+    if trace.injected is None:
+        raise NotInjected(", ".join(k for _, k in trace.alarms) or "the run ended before")
+    if not candidates:
+        return Outcome("-", "-", None, None, None, True)
     detected, by, kind = min(candidates)
     held = [t for t in trace.holds if t >= detected - 1e-3]
     if not held:
@@ -213,7 +219,7 @@ async def _run_case(
     watchdog.alarms.clear()
     result = await asyncio.to_thread(controller.produce, model, PARAMS)
     await asyncio.sleep(0.15)
-    return _outcome(trace, result), trace
+    return (_outcome(trace, result) if case is not None else None), trace
 
 
 async def bench(runs: int) -> None:
@@ -237,18 +243,22 @@ async def bench(runs: int) -> None:
         # clean runs: how many cycles the approach takes, and no alarm without a fault
         clean = [await _run_case(arm, controller, model, watchdog, None, None)
                  for _ in range(runs)]  # fmt: skip
-        false_alarms = sum(len(t.alarms) for _, t in clean) + sum(len(t.holds) for _, t in clean)
+        false_alarms = [k for _, t in clean for _, k in t.alarms]
         n_cycles = len(clean[0][1].commands)
         planned = len(controller.plan(model, PARAMS.speed_mm_s)[0])
         inject_at = n_cycles - planned + round(INJECT_AFTER_S / arm.control_period)
         print(f"clean runs: {runs}, {n_cycles} cycles each ({planned} gluing), "
-              f"alarms or holds without a fault: {false_alarms}")  # fmt: skip
+              f"alarms without a fault: {len(false_alarms)} {false_alarms}")  # fmt: skip
         rows, missed, late = [], 0, 0
         for case in FAULTS:
-            outcomes = [
-                (await _run_case(arm, controller, model, watchdog, case, inject_at))[0]
-                for _ in range(runs)
-            ]
+            outcomes = []
+            while len(outcomes) < runs:
+                try:
+                    outcome, _ = await _run_case(arm, controller, model, watchdog, case, inject_at)
+                except NotInjected as exc:  # a false alarm ended the run first: run it again
+                    false_alarms.append(str(exc))
+                    continue
+                outcomes.append(outcome)
             n_missed = sum(o.missed for o in outcomes)
             ok = [o for o in outcomes if not o.missed]
             worst = max((o.commands_after for o in ok), default=None)
@@ -270,7 +280,8 @@ async def bench(runs: int) -> None:
     for row in [header, tuple("-" * w for w in widths), *rows]:
         print("  ".join(str(c).ljust(w) for c, w in zip(row, widths, strict=True)))
     print(f"\n{len(FAULTS)} faults x {runs} runs: {missed} missed, {late} stopped later than one "
-          f"cycle after detection, {false_alarms} false alarms in {runs} clean runs")  # fmt: skip
+          f"cycle after detection; {len(false_alarms)} false alarms (in the clean runs, or ending "
+          f"a run before its injection, which is then run again): {false_alarms}")  # fmt: skip
 
 
 def _median(values) -> str:
