@@ -234,7 +234,7 @@ def test_an_unexpected_controller_error_is_a_failed_outcome(server, demos, monke
     task = task_name("figurine_one")
     server.teach(task, demos.record("figurine_one"), PARAMS)
 
-    def broken(model, params):
+    def broken(model, params, start_phase=0.0):
         raise TypeError("a bug in the controller")
 
     monkeypatch.setattr(server.controller, "produce", broken)

@@ -40,7 +40,7 @@ from apprentice.messages import RobotState, StopRequest, StopResponse, TaskParam
 from apprentice.robot import learning, planning
 from apprentice.robot.approach import approach
 from apprentice.robot.demonstration import Demonstration
-from apprentice.robot.execution import ExecutionResult
+from apprentice.robot.execution import ExecutionResult, first_sample
 from apprentice.robot.feasibility import check_tool_speed, joint_targets
 from apprentice.robot.glue import deposit
 from apprentice.robot.interface import JointState, RobotInterface
@@ -151,7 +151,9 @@ class LAPController:
         """The Cartesian rollout on this arm's control grid (:func:`~.planning.plan`)."""
         return planning.plan(model, speed_mm_s, self.robot.control_period)
 
-    def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> ExecutionResult:
+    def produce(
+        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+    ) -> ExecutionResult:
         """Execute the learned path with the task's glue parameters.
 
         Parameters
@@ -161,6 +163,10 @@ class LAPController:
         params : TaskParameters
             ``speed_mm_s`` (mean tool speed), ``glue_type``, ``point_spacing_mm`` and ``part``
             (``figurine`` tells where the part lies).
+        start_phase : float
+            Phase in [0, 1) of the path to begin at: 0 for the whole path, a stopped
+            execution's :attr:`~.execution.ExecutionResult.phase_end` to resume it (the arm
+            approaches the path there; the glue laid before is not laid again).
 
         Raises
         ------
@@ -176,7 +182,9 @@ class LAPController:
             raise ValueError(f"cannot produce: task parameters {missing} are not set")
         if model.n_dims_ != 3:
             raise ValueError(f"the model must be a 3-D tool path, it has {model.n_dims_} dims")
-        planned, tau = self.plan(model, params.speed_mm_s)
+        whole, tau = self.plan(model, params.speed_mm_s)
+        first = first_sample(start_phase, len(whole))
+        planned = whole[first:]
         period = self.robot.control_period
         check_tool_speed(planned, period, self.limits, params.speed_mm_s)
         joints = joint_targets(
@@ -187,7 +195,7 @@ class LAPController:
             self.limits,
             params.speed_mm_s,
         )
-        valve = valve_open(planned, params)
+        valve = valve_open(whole, params)[first:]
         self._set("executing", progress=0.0)
         approach = self._approach(joints[0])
         fault = self.loop.run(approach, executing=True) if len(approach) else None
@@ -223,6 +231,8 @@ class LAPController:
             completed=fault is None,
             fault=fault,
             wall_seconds=wall,
+            first_sample=first,
+            path_samples=len(whole),
         )
         final = (
             "idle" if fault is None else ("stopped" if fault.kind == "stop_request" else "fault")

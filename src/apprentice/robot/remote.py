@@ -24,6 +24,8 @@ import threading
 from dataclasses import dataclass, field
 from typing import Any
 
+from pydantic import Field
+
 import dmpplus
 from apprentice.actions import ActionClient, ActionResult, GoalHandle, new_goal_id
 from apprentice.bus import Bus, ServiceError
@@ -51,11 +53,14 @@ class ExecuteGoal(Message):
         The learned DMP+ (:func:`dmpplus.serialization.to_dict`).
     params : TaskParameters
         Speed, glue type, point spacing, figurine and part.
+    start_phase : float
+        Phase of the path to begin at (0: all of it; a stopped execution's ``phase_end``).
     """
 
     goal_id: str
     model: dict[str, Any]
     params: TaskParameters
+    start_phase: float = Field(default=0.0, ge=0.0, lt=1.0)
 
 
 @dataclass(frozen=True)
@@ -109,7 +114,9 @@ class RemoteRobotController:
         """Insert the partial demonstration where its end points meet the learned path."""
         return learning.adapt(model, partial_demonstration, DEFAULT_PHI)
 
-    def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> RemoteExecution:
+    def produce(
+        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+    ) -> RemoteExecution:
         """Execute ``model`` on the remote arm; blocks until the result.
 
         Raises
@@ -122,7 +129,7 @@ class RemoteRobotController:
         loop = self.bus._loop
         if loop is None or not loop.is_running():
             raise RuntimeError("the bus is not running")
-        future = asyncio.run_coroutine_threadsafe(self._produce(model, params), loop)
+        future = asyncio.run_coroutine_threadsafe(self._produce(model, params, start_phase), loop)
         result = future.result()
         if result.status == "lost":
             raise RuntimeError(
@@ -132,8 +139,12 @@ class RemoteRobotController:
             raise ValueError(result.message)
         return RemoteExecution(completed=result.status == "succeeded", details=result.details)
 
-    async def _produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> ActionResult:
-        goal = ExecuteGoal(goal_id=new_goal_id(), model=to_dict(model), params=params)
+    async def _produce(
+        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float
+    ) -> ActionResult:
+        goal = ExecuteGoal(
+            goal_id=new_goal_id(), model=to_dict(model), params=params, start_phase=start_phase
+        )
         self._set("executing", 0.0)
         try:
             handle = await self.client.send(goal)

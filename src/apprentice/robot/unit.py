@@ -71,8 +71,8 @@ class RobotUnit(Unit):
         model = from_dict(goal.model, source="the goal's model")
         if context.cancelled.is_set():
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")
-        result = self.controller.produce(model, goal.params)
-        summary = {**result.summary(), "planned_samples": len(result.planned)}
+        result = self.controller.produce(model, goal.params, goal.start_phase)
+        summary = result.summary()
         if result.completed:
             return ActionResult(goal_id=goal.goal_id, status="succeeded", details=summary)
         stopped = result.fault is not None and result.fault.kind == "stop_request"

@@ -14,6 +14,7 @@ import dmpplus
 from apprentice.messages import TaskParameters
 from apprentice.robot import learning
 from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.execution import first_sample
 from apprentice.robot.learning import DEFAULT_PHI
 
 __all__ = ["PlaybackResult", "RecordedDemonstrationController"]
@@ -39,6 +40,8 @@ class PlaybackResult:
         Requested mean tool speed.
     completed : bool
         False if a stop ended the playback early.
+    first : int
+        Index of the first sample played (0, or where a resumed playback took up the path).
     """
 
     t: np.ndarray
@@ -47,6 +50,7 @@ class PlaybackResult:
     tau: float
     speed_mm_s: float
     completed: bool
+    first: int = 0
 
     @property
     def glue_used_ml(self) -> float:
@@ -56,7 +60,7 @@ class PlaybackResult:
     @property
     def path_length_mm(self) -> float:
         """Length of the path played, mm."""
-        p = self.planned[: self.played]
+        p = self.planned[self.first : self.first + self.played]
         return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum()) if len(p) > 1 else 0.0
 
     def summary(self) -> dict[str, Any]:
@@ -64,11 +68,20 @@ class PlaybackResult:
         return {
             "completed": self.completed,
             "samples": self.played,
-            "planned_samples": len(self.planned),
+            "planned_samples": len(self.planned) - self.first,
+            "phase_start": round(self.first / max(len(self.planned) - 1, 1), 6),
+            "phase_end": 1.0
+            if self.completed
+            else round((self.first + self.played) / max(len(self.planned) - 1, 1), 6),
             "tau": round(self.tau, 4),
             "speed_mm_s": self.speed_mm_s,
             "path_length_mm": round(self.path_length_mm, 1),
-            "duration_s": round(float(self.t[self.played - 1]) if self.played else 0.0, 3),
+            "duration_s": round(
+                float(self.t[self.first + self.played - 1] - self.t[self.first])
+                if self.played
+                else 0.0,
+                3,
+            ),
         }
 
 
@@ -127,25 +140,29 @@ class RecordedDemonstrationController:
         t = model.default_times(tau)
         return t, model.rollout(t=t, tau=tau), tau
 
-    def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> PlaybackResult:
-        """Roll the model out at ``params.speed_mm_s`` and play it; returns early on stop."""
+    def produce(
+        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+    ) -> PlaybackResult:
+        """Roll the model out at ``params.speed_mm_s`` and play it from phase ``start_phase``
+        (in [0, 1); a stopped playback's ``phase_end`` resumes it); returns early on stop."""
         if params.speed_mm_s is None:
             raise ValueError("params.speed_mm_s must be set to produce a movement")
         t, planned, tau = self.plan(model, params.speed_mm_s)
+        first = first_sample(start_phase, len(t))
         self._stop.clear()
         self._set("executing", 0.0)
         start = time.monotonic()
         played = 0
-        for k in range(len(t)):
+        for k in range(first, len(t)):
             if self._stop.is_set():
                 break
             if self.time_scale:
-                delay = start + t[k] * self.time_scale - time.monotonic()
+                delay = start + (t[k] - t[first]) * self.time_scale - time.monotonic()
                 if delay > 0 and self._stop.wait(delay):
                     break
-            played = k + 1
-            self._progress = played / len(t)
-        completed = played == len(t)
+            played = k - first + 1
+            self._progress = played / (len(t) - first)
+        completed = first + played == len(t)
         self._set("idle" if completed else "stopped", self._progress)
         return PlaybackResult(
             t=t,
@@ -154,6 +171,7 @@ class RecordedDemonstrationController:
             tau=tau,
             speed_mm_s=float(params.speed_mm_s),
             completed=completed,
+            first=first,
         )
 
     def stop(self, reason: str = "operator request") -> None:

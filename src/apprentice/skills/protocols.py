@@ -35,7 +35,8 @@ class ExecutionReport(Protocol):
         ...
 
     def summary(self) -> dict[str, Any]:
-        """Key figures as plain JSON-friendly values (for events, logs and the dialogue)."""
+        """Key figures as plain JSON-friendly values (for events, logs and the dialogue), with
+        at least ``samples``, ``planned_samples``, ``phase_start`` and ``phase_end``."""
         ...
 
 
@@ -57,8 +58,13 @@ class RobotController(Protocol):
         """``model`` with the stretch that ``partial_demonstration`` re-teaches replaced."""
         ...
 
-    def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> ExecutionReport:
-        """Execute ``model`` with the task's glue parameters; blocks until done or stopped."""
+    def produce(
+        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = ...
+    ) -> ExecutionReport:
+        """Execute ``model`` with the task's glue parameters from phase ``start_phase`` of the
+        path (0, the default: all of it; a stopped execution's ``phase_end``, in its summary:
+        the rest of it, without laying glue again where it was laid); blocks until done or
+        stopped."""
         ...
 
     def stop(self, reason: str = ...) -> None:

@@ -216,6 +216,21 @@ class SkillServer:
         """Glue left in the cartridge, ml, as the knowledge base records it."""
         return self.kb.glue_level_ml()
 
+    def glue_points(self, params: TaskParameters) -> int | None:
+        """How many glue points ``params`` lays: :math:`\\lfloor L / d \\rfloor + 1` for the
+        part's path length :math:`L` and the spacing :math:`d` (the knowledge base's rule for
+        the glue a task needs); None unless point gluing on a known part is fully set."""
+        if params.glue_type != "point" or None in (
+            params.point_spacing_mm,
+            params.figurine,
+            params.part,
+        ):
+            return None
+        length = self.kb.path_length_mm(params.figurine, params.part)
+        if length is None:
+            return None
+        return int(length // params.point_spacing_mm) + 1
+
     def learned_tasks(self, limit: int | None = None) -> list[str]:
         """Names of the learned tasks in the knowledge base (the first ``limit``, by name)."""
         return [t.name for t in self.kb.learned_tasks(limit=limit)]
@@ -305,6 +320,7 @@ class SkillServer:
                 learned.parameters if learned else None,
                 demonstration=learned.demonstration if learned else None,
                 n_kernels=int(new.n_kernels_),
+                adapted_from=learned.adapted_from if learned else None,
             )
             with self._lock:
                 self._models[task] = new
@@ -326,6 +342,41 @@ class SkillServer:
 
         return self._guarded("adapt", task, work)
 
+    def derive(self, task: str, source: str, params: TaskParameters) -> str:
+        """Create the learned task ``task`` as a copy of the learned ``source``.
+
+        The copy has the source's model (saved as its own file), demonstration and kernel
+        count, ``params`` as its parameters, and ``source`` as the task it was adapted from in
+        the knowledge base; re-teaching a part of it then changes only the copy. Quick and
+        synchronous (no skill events).
+
+        Returns
+        -------
+        str
+            The path of the copy's model file.
+
+        Raises
+        ------
+        KeyError
+            If ``source`` is not a learned task.
+        """
+        learned = self.kb.get_learned_task(source)
+        if learned is None:
+            raise KeyError(f"{source} is not a learned task")
+        model = self._model(source)
+        path = self._save(task, model)
+        self.kb.add_learned_task(
+            task,
+            path,
+            params.model_copy(update={"task": task}),
+            demonstration=learned.demonstration,
+            n_kernels=int(model.n_kernels_),
+            adapted_from=source,
+        )
+        with self._lock:
+            self._models[task] = model
+        return str(path)
+
     def load(self, task: str) -> SkillOutcome:
         """Load the learned model of ``task`` from the knowledge base's model file."""
 
@@ -344,12 +395,18 @@ class SkillServer:
             return self._stops
 
     def execute(
-        self, task: str, params: TaskParameters, stops_seen: int | None = None
+        self,
+        task: str,
+        params: TaskParameters,
+        stops_seen: int | None = None,
+        start_phase: float = 0.0,
     ) -> SkillOutcome:
         """Validate ``params``, then produce the learned movement of ``task`` with them.
 
         Returns a failed outcome carrying the :class:`ValidationReport` if the knowledge base
-        refuses the parameters, and one with ``details["stopped"]`` if a stop ended it.
+        refuses the parameters, and one with ``details["stopped"]`` if a stop ended it (its
+        ``details["phase_end"]`` is where to resume). The parameters are stored in the
+        knowledge base as the task's last used ones when the movement starts.
 
         Parameters
         ----------
@@ -359,6 +416,9 @@ class SkillServer:
             :attr:`stops` when the execution was requested. A caller that hands the execution
             to a worker thread passes it, so that a stop ordered between the request and the
             start of the movement cancels it instead of being lost.
+        start_phase : float
+            Phase of the path to begin at: 0 for all of it, a stopped execution's
+            ``phase_end`` to resume it (no glue is laid again where it was laid).
         """
 
         def work() -> SkillOutcome:
@@ -374,7 +434,8 @@ class SkillServer:
                     "stopped before the start",
                     details={"stopped": True, "samples": 0},
                 )
-            result = self.controller.produce(model, params)
+            self.kb.set_task_parameters(task, params.model_copy(update={"task": task}))
+            result = self.controller.produce(model, params, start_phase)
             summary = result.summary()
             self._spend_glue(result.glue_used_ml)
             if not result.completed:
