@@ -16,6 +16,8 @@ slot               value
                    and every workpiece of the :class:`~apprentice.dialogue.vocabulary.Vocabulary`)
 ``parameter``      the parameter a question is about (``speed_mm_s``, ``glue_type``, ...)
 ``number``         a bare number no other slot claims (the answer to "what speed?")
+``figurines``      every figurine named, in order, when there are two or more ("copy the
+                   bear to the rabbit")
 ================== ==============================================================
 
 A number that cannot be its slot's value (infinite, zero, negative, outside the range of
@@ -83,6 +85,7 @@ _CONNECTORS = frozenset(
     }
 )
 _NEGATIONS = frozenset({"not", "never", "except", "without"})
+_WHOLE = frozenset({"whole", "entire", "complete", "full"})
 _NEGATING_PAIRS = frozenset({("instead", "of"), ("rather", "than")})
 _NEG_SKIP = frozenset({"the", "a", "at", "in", "use", "using", "with", "glue"})
 
@@ -153,6 +156,7 @@ def extract(
     out: list[str] = []
     slots: dict[str, object] = {}
     refused: dict[str, Refusal] = {}
+    named: list[str] = []
     i, n = 0, len(tokens)
     while i < n:
         tok = tokens[i]
@@ -192,10 +196,16 @@ def extract(
             slots.pop(slot, None)  # the later value wins, and keeps its place at the end
             refused.pop(slot, None)
             slots[slot] = round(value, 2) if isinstance(value, float) else value
+            if slot == "figurine":
+                named.append(value)
+                if i > 0 and tokens[i - 1] in _WHOLE and "part" not in slots:
+                    slots["part"] = "outline"  # "glue the whole rabbit": all of its outline
         i += span
     parameter = slots.get("parameter")
     if parameter is not None and parameter in slots:
         del slots["parameter"]
     if "number" in slots and any(s in slots for s in ("speed_mm_s", "point_spacing_mm")):
         del slots["number"]
+    if len(named) > 1:
+        slots["figurines"] = named
     return out, slots, list(refused.values())

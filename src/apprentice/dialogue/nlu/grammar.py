@@ -34,7 +34,10 @@ INTENTS: dict[str, str] = {
     "correct": 'a correction of a value just given ("no, point gluing")',
     "set_parameters": "set one or several task parameters (speed, glue type, part, spacing)",
     "execute": "execute the configured gluing task (optionally with parameters)",
-    "restart": "restart or resume an execution that was stopped",
+    "restart": "start an execution that was stopped again from the beginning",
+    "resume": "continue an execution that was stopped from where it stopped",
+    "derive_task": "create a figurine's task from another's ('the rabbit is the bear with another"
+    " head')",
     "repeat": "do the last task again",
     "reconfigure": "change the configuration of the task before running it",
     "teach_start": "start teaching mode (kinaesthetic demonstration)",
@@ -305,15 +308,45 @@ RULES: tuple[Rule, ...] = (
             "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
             "start (again | over | from the (beginning | start))",
             "(try | start) [it] again",
+            "[go | glue] [it | the whole thing] from the (beginning | start)",
         ),
     ),
     Rule(
         "resume",
-        "restart",
+        "resume",
         (
             "(resume | continue) [the] [" + _TASK_NOUN + "]",
             "(carry on | keep going | go on)",
+            "(continue | resume | carry on | go on | start) from where (you | we | it)"
+            " (stopped | left off | were | was)",
+            "(finish | do | glue) the rest [of it | of the " + _TASK_NOUN + "]",
+            "pick up where (you | we | it) left off",
         ),
+    ),
+    Rule(
+        "derive_like",
+        "derive_task",
+        (
+            "[the] {figurine} is [just] [like | the same as] [the] {figurine} [but] with"
+            " (another | a different | a new | an other | its own) {part}",
+            "[the] {figurine} is [just] (like | the same as) [the] {figurine}",
+        ),
+        slots={"derive_order": "target_first"},
+    ),
+    Rule(
+        "derive_from",
+        "derive_task",
+        ("(make | build | start | derive) [the] {figurine} from [the] {figurine}",),
+        slots={"derive_order": "target_first"},
+    ),
+    Rule(
+        "derive_copy",
+        "derive_task",
+        (
+            "(copy | base | derive | start) [the] [task of] [the] {figurine} (to | for | on"
+            " | onto | into) [the] {figurine}",
+        ),
+        slots={"derive_order": "source_first"},
     ),
     Rule(
         "repeat",
@@ -531,6 +564,16 @@ RULES: tuple[Rule, ...] = (
             "how much glue [is left | do you have | is there]",
             "(is there | do you have) enough glue",
             "[what is the] glue level",
+        ),
+    ),
+    Rule(
+        "status_glue_points",
+        "status",
+        (
+            "how many [glue] ({glue_type} | dots | drops) [will | would] [that | it | there]"
+            " [be]",
+            "how many [glue] ({glue_type} | dots | drops) (will | would) you (glue | lay | make"
+            " | put)",
         ),
     ),
     Rule(
