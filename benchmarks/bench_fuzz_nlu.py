@@ -29,6 +29,7 @@ import re
 import time
 
 from apprentice.dialogue.corpus import generate_utterances
+
 from apprentice.dialogue.lexicon import NUMBER_WORDS
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.quantities import QUANTITIES
