@@ -141,7 +141,8 @@ def test_execute_plays_at_the_requested_speed(server, demos):
     for outcome, speed in ((slow, 20.0), (fast, 40.0)):
         d = outcome.details
         assert d["path_length_mm"] / d["duration_s"] == pytest.approx(speed, rel=0.02)
-    assert slow.details["tau"] == pytest.approx(2 * fast.details["tau"], rel=1e-6)
+    # the details round tau to 4 decimals
+    assert slow.details["tau"] == pytest.approx(2 * fast.details["tau"], abs=2e-4)
 
 
 def test_execute_is_refused_when_validation_fails(server, demos):

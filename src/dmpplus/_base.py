@@ -10,8 +10,8 @@ import numpy as np
 from ._validation import as_demonstrations, as_time_grid, check_positive, check_vector
 from .transformation import Gains, Integrator, Trajectory, integrate, refine, target_forcing
 
-#: Samples of the continuous target per demonstration step (or per kernel, if more).
-TARGET_DENSITY = 4
+#: Samples of the continuous target per kernel spacing, at least (see ``_target_samples``).
+TARGET_DENSITY = 8
 
 #: Steps of the forcing's first-order hold per standard deviation of the narrowest kernel.
 FORCING_RESOLUTION = 8.0
@@ -139,11 +139,11 @@ class MovementPrimitive(ABC):
     def _target_samples(self, n_samples: int) -> int:
         """How many samples of the continuous target (1b) the regression sees.
 
-        The target is a curve: it is sampled at least :data:`TARGET_DENSITY` times per
-        demonstration step and per kernel, so that the kernels are fitted to it between the
-        demonstration's samples too, where a finer rollout will read them.
+        The target is a curve: it is sampled twice as often as the demonstration, and at least
+        :data:`TARGET_DENSITY` times per kernel spacing, so that narrow kernels are fitted to
+        it between the demonstration's samples too, where a finer rollout will read them.
         """
-        return TARGET_DENSITY * max(n_samples - 1, self.n_kernels) + 1
+        return max(2 * n_samples - 1, TARGET_DENSITY * (self.n_kernels - 1) + 1)
 
     def _check_demonstrations(self, n_demos: int) -> None:  # noqa: B027 -- any number, here
         """Refuse a number of demonstrations the formulation cannot learn."""
