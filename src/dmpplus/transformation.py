@@ -198,22 +198,29 @@ def integrate(
     -------
     y, yd, ydd : ndarray, shape (n_samples, n_dims)
     """
-    z = np.empty((f.shape[0], 2, f.shape[1]))
-    z[0, 0], z[0, 1] = y0 - goal, tau * yd0
-    if f.shape[0] > 1:
-        if is_uniform(t):
-            _run_filter(z, f, (t[-1] - t[0]) / (t.shape[0] - 1) / tau, gains)
-        else:
+    z0 = np.array([y0 - goal, tau * yd0])  # (2, n_dims)
+    if f.shape[0] > 1 and is_uniform(t):
+        e, u = _run_filter(z0, f, (t[-1] - t[0]) / (t.shape[0] - 1) / tau, gains)
+    else:
+        z = np.empty((f.shape[0], 2, f.shape[1]))
+        z[0] = z0
+        if f.shape[0] > 1:
             phi, g0, g1 = discretise(np.diff(t) / tau, gains)
             for k in range(f.shape[0] - 1):
                 z[k + 1] = phi[k] @ z[k] + np.outer(g0[k], f[k]) + np.outer(g1[k], f[k + 1])
-    e, u = z[:, 0], z[:, 1]
-    udot = gains.alpha_z * (-gains.beta_z * e - u) + f
-    return e + goal, u / tau, udot / tau**2
+        e, u = z[:, 0], z[:, 1]
+    udot = gains.alpha_z * (-gains.beta_z * e - u)
+    udot += f
+    u /= tau
+    udot /= tau**2
+    e += goal
+    return e, u, udot
 
 
-def _run_filter(z: np.ndarray, f: np.ndarray, delta: float, gains: Gains) -> None:
-    """Fill ``z[1:]`` (n, 2, n_dims) from ``z[0]`` under ``f`` (n, n_dims): (1a) as a filter.
+def _run_filter(
+    z0: np.ndarray, f: np.ndarray, delta: float, gains: Gains
+) -> tuple[np.ndarray, np.ndarray]:
+    """``e`` and ``u`` (each (n, n_dims)) from ``z0`` (2, n_dims) under ``f``: (1a) as a filter.
 
     With ``w_k = z_k - Gamma_1 f_k`` the recurrence is ``w_{k+1} = Phi w_k + H f_k``,
     ``H = Phi Gamma_1 + Gamma_0``, and each output ``c z_k = c w_k + (c Gamma_1) f_k`` is the
@@ -224,14 +231,16 @@ def _run_filter(z: np.ndarray, f: np.ndarray, delta: float, gains: Gains) -> Non
     h = phi @ g1 + g0
     a1, a2 = np.trace(phi), -np.linalg.det(phi)
     adj0 = np.array([[-phi[1, 1], phi[0, 1]], [phi[1, 0], -phi[0, 0]]])
-    w0 = z[0] - np.outer(g1, f[0])  # (2, n_dims)
+    w0 = z0 - np.outer(g1, f[0])  # (2, n_dims)
     w1 = phi @ w0
     den = [1.0, -a1, -a2]
+    out = []
     for row in (0, 1):
         d, n1, n0 = g1[row], h[row], (adj0 @ h)[row]
         num = [d, n1 - a1 * d, n0 - a2 * d]
         zi = np.array([w0[row], w1[row] - a1 * w0[row]])
-        z[:, row], _ = lfilter(num, den, f, axis=0, zi=zi)
+        out.append(lfilter(num, den, f, axis=0, zi=zi)[0])
+    return out[0], out[1]
 
 
 class Integrator:

@@ -44,7 +44,22 @@ BEFORE = {
     "step_ratio_n10": {"dt/2": 2.0, "dt/10": 3.4, "0.85 dt": 1.19},
     "step_ratio_n50": {"dt/2": 122.0, "dt/10": 365.0},
     "end_n10": {"distance": 0.83, "acceleration": 2.18},
+    "exponential_over_linear": 1.58,
+    "join_over_batch": {"10": 1.44, "20": 1.48, "50": 2.82},
 }
+
+#: how the other sections' numbers moved with dmpplus 1.0 (continuous time, the stop, eq. 10,
+#: the layout of eq. 8'), for the report
+MOVED = (
+    "How the other sections' numbers moved with dmpplus 1.0: DMP+ exponential was 1.58x less "
+    "accurate than linear on UJI with the earlier width rule (each kernel about 6 % wider in "
+    "time, shifted later, alpha_x capped); with eq. 8' (the linear layout's supports in time, "
+    "no cap) the ratio in the accuracy section is close to 1. Join's median MSE over batch "
+    "learning was 1.44 / 1.48 / 2.82 at N = 10 / 20 / 50 with LWR on the rollouts; the joining "
+    "section now re-learns by least squares on position (eq. 10), and the insertion section "
+    "too. Every model is now learned from the continuous target (eq. 1b) and reproduced "
+    "exactly (eq. 1a), so every MSE of the sections before this one moved with it."
+)
 
 
 def step_ratios(
@@ -142,5 +157,6 @@ def continuous_section(demos: Sequence[Demo], tick: Callable[[], None] | None = 
             "Rollouts at other steps are scored against the demonstration's cubic spline on "
             "that grid. The end is measured on characters cut at 80 % of their duration, so "
             "that they end while moving.",
+            MOVED,
         ],
     )
