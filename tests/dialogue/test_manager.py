@@ -126,7 +126,9 @@ def test_teach_then_execute_then_finish(make):
     reply = t("yes")
     assert "I am gluing the head" in reply and "I have glued the head" in reply
     assert t.state == "repeat_or_finish"
-    assert "I have glued" in t("again") and t.state == "repeat_or_finish"
+    # "again" is proposed with every value, not done at once; a yes does it
+    assert "Shall I glue the head of the bear" in t("again") and t.state == "confirm"
+    assert "I have glued" in t("yes") and t.state == "repeat_or_finish"
     assert "Goodbye" in t("that's all") and t.state == "finished"
     assert "session is over" in t("glue the head")
     t("stop")
@@ -195,12 +197,153 @@ def test_stop_in_the_middle_of_an_execution_and_restart(make):
     runner.release(t.dm)  # the execution finds the stop and does not move
     assert t.state == "stopped"
     assert t.dm.skills.last_outcome("execute").details["stopped"]
-    t("restart")
+    # it had not moved: nothing to continue, so "restart" proposes the whole task
+    assert "Shall I glue the outline of the bear at 25 millimetres" in t("restart")
+    assert t.state == "confirm" and len(runner.calls) == 0
+    t("yes")
     assert t.state == "executing"
     runner.release(t.dm)
     assert t.state == "repeat_or_finish"
     t("no")
     assert t.state == "finished"
+
+
+class StopsHalfWay(RecordedDemonstrationController):
+    """The playback controller, stopped (as by the operator) when it reaches ``at`` of its
+    path in every execution while ``armed``."""
+
+    def __init__(self, at: float = 0.34):
+        self.at, self.armed, self.calls = at, True, []
+        self._done, self._start_phase = 0.0, 0.0
+        super().__init__()
+
+    def produce(self, model, params, start_phase=0.0):
+        self.calls.append((params, start_phase))
+        self._start_phase = start_phase
+        return super().produce(model, params, start_phase)
+
+    @property
+    def _progress(self) -> float:
+        return self._done
+
+    @_progress.setter
+    def _progress(self, value: float) -> None:
+        self._done = value
+        phase = self._start_phase
+        if self.armed and phase + value * (1 - phase) >= self.at:
+            self._stop.set()
+
+
+@pytest.fixture
+def halting(tmp_path, demos, nlu):
+    kb = KnowledgeBase.in_memory()
+    controller = StopsHalfWay()
+    skills = SkillServer(controller, kb, demos, tmp_path / "models")
+    skills.teach(
+        task_name("figurine_one"),
+        demos.record("figurine_one"),
+        TaskParameters(figurine="figurine_one"),
+    )
+    dm = DialogueManager(skills)
+    yield Talk(dm, nlu), controller
+    HISTORY.extend(dm.history)
+    kb.close()
+
+
+def test_continue_from_where_it_stopped_resumes_and_a_plain_yes_asks_which(halting):
+    t, controller = halting
+    t("glue the head of the bear at 20 mm/s, continuous")
+    reply = t("yes")
+    assert "stopped after 34 percent" in reply and t.state == "stopped"
+    phase = t.dm.stopped_at[0]
+    # unclear: the robot asks which, stating every value
+    reply = t("yes")
+    assert "continue from where I stopped, or start again" in reply and t.state == "confirm"
+    assert "head of the bear" in reply and "20 millimetres" in reply and "continuous" in reply
+    assert "say 'continue'" in t("yes") and len(controller.calls) == 1  # still unclear
+    controller.armed = False
+    reply = t("continue from where you stopped")
+    assert t.state == "repeat_or_finish" and len(controller.calls) == 2
+    assert controller.calls[-1][1] == pytest.approx(phase)  # resumed, not restarted
+    assert t.dm.skills.kb.get_task_parameters(task_name("figurine_one")).speed_mm_s == 20.0
+
+
+def test_continue_is_proposed_and_start_again_warns_of_the_second_bead(halting):
+    t, controller = halting
+    t("glue the head of the bear at 20 mm/s, continuous")
+    t("go")
+    assert t.state == "stopped"
+    controller.armed = False
+    reply = t("continue from where you stopped")
+    assert "the rest of the head of the bear" in reply and "from where I stopped at 34" in reply
+    assert t.state == "confirm" and len(controller.calls) == 1
+    t("no")
+    reply = t("start again from the beginning")
+    assert "from the start" in reply and "will get more" in reply and t.state == "confirm"
+    t("yes")
+    assert controller.calls[-1][1] == 0.0 and t.state == "repeat_or_finish"
+    assert "nothing to continue" in t("carry on")
+
+
+def test_a_second_yes_does_not_glue_again_and_the_whole_rabbit_is_asked(halting):
+    t, controller = halting
+    controller.armed = False
+    t("glue the head of the bear at 20 mm/s, continuous")
+    t("yes")
+    assert len(controller.calls) == 1 and t.state == "repeat_or_finish"
+    assert "Shall I glue" in t("yes") and len(controller.calls) == 1  # asked, not glued
+    t("no")
+    reply = t("glue the whole bear")
+    assert "Shall I glue the outline of the bear" in reply and len(controller.calls) == 1
+
+
+def test_a_refused_value_keeps_the_last_valid_one(make):
+    t = make(learned=True)
+    t("glue the head of the bear at 30 mm/s, continuous")
+    assert t.state == "confirm"
+    reply = t("glue at -20 mm/s")
+    assert "I heard minus 20 millimetres per second; a speed must be between 1 and 100" in reply
+    assert "stays at 30" in reply and t.dm.params.speed_mm_s == 30.0 and t.state == "confirm"
+    reply = t("make it 80 mm/s")  # a plausible number the knowledge base refuses
+    assert "outside the range" in reply and "stays at 30" in reply
+    assert t.dm.params.speed_mm_s == 30.0 and t.state == "fill_speed"
+    reply = t("a bit slower")
+    assert t.dm.params.speed_mm_s == 24.0 and "24 millimetres per second" in reply
+    assert t.state == "confirm"
+
+
+def test_how_many_glue_points(make):
+    t = make(learned=True)
+    t("glue the head of the bear at 15 mm/s in point mode, dots 8 mm apart")
+    reply = t("how many glue points will that be?")
+    n = t.dm.skills.glue_points(t.dm.params)
+    assert n and f"{n} glue points along the head of the bear, 8 millimetres apart" in reply
+    assert t.state == "confirm"
+
+
+def test_the_rabbit_is_the_bear_with_another_head(tmp_path, nlu):
+    demos = RecordedDemonstrations.synthetic(heads_from={"figurine_one": "figurine_two"})
+    kb = KnowledgeBase.in_memory()
+    skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
+    skills.teach(
+        task_name("figurine_one"),
+        demos.record("figurine_one"),
+        TaskParameters(figurine="figurine_one"),
+    )
+    t = Talk(DialogueManager(skills), nlu)
+    t("the bear")
+    reply = t("the rabbit is the bear with another head")
+    assert "the rabbit starts as a copy" in reply and t.state == "adapting"
+    rabbit = kb.get_learned_task(task_name("figurine_two"))
+    assert rabbit.adapted_from == task_name("figurine_one")
+    assert t.dm.params.figurine == "figurine_two" and t.dm.params.part == "head"
+    t("I'm done")
+    reply = t("yes")
+    assert "re-learned" in reply or "learned" in reply
+    assert kb.get_learned_task(task_name("figurine_two")).adapted_from == task_name("figurine_one")
+    assert "already" in t("copy the bear to the rabbit")
+    HISTORY.extend(t.dm.history)
+    kb.close()
 
 
 def test_watchdog_alarm_and_gui_stop_pre_empt(make):

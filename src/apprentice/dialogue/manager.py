@@ -24,15 +24,18 @@ values for a yes.
 from __future__ import annotations
 
 import logging
+import math
 from collections import deque
 from collections.abc import Callable
 from typing import Any
 
 from pydantic import ValidationError
 
+from apprentice.dialogue.confirmation import Proposal, ProposalKind
 from apprentice.dialogue.frame import Frame, GuiCommand
 from apprentice.dialogue.lexicon import figurine_value
 from apprentice.dialogue.nlg import NLG
+from apprentice.dialogue.quantities import QUANTITIES, Refusal, admissible
 from apprentice.dialogue.states import START, STAY, State, lookup
 from apprentice.messages import Alarm, Recommendation, SkillEvent, TaskParameters
 from apprentice.skills import SkillOutcome, SkillServer, task_name
@@ -94,6 +97,14 @@ class DialogueManager:
     state : State
     params : TaskParameters
         The task frame being filled.
+    proposal : Proposal or None
+        The question asked before a motion, until it is answered (the only way to a motion:
+        :mod:`apprentice.dialogue.confirmation`).
+    last_valid : TaskParameters
+        The last complete task the knowledge base accepted; a value it refuses later falls back
+        to this one's.
+    stopped_at : tuple of (float, TaskParameters) or None
+        Phase and parameters of the last execution stopped half-way, for "continue".
     history : list of tuple
         ``(state, trigger, action, next_state)`` for every transition taken.
     said : list of str
@@ -123,7 +134,11 @@ class DialogueManager:
         self.params = TaskParameters()
         self.pending: list[Recommendation] = []
         self.after_choice: str | None = None
-        self.proposal: str | None = None
+        self.proposal: Proposal | None = None
+        self.last_valid = TaskParameters()
+        self.stopped_at: tuple[float, TaskParameters] | None = None
+        self.running: TaskParameters | None = None
+        self.asking: str | None = None
         self.demo = None
         self.demo_kind: str | None = None
         self.adapt_part: str | None = None
@@ -221,6 +236,20 @@ class DialogueManager:
     def _slots(self) -> dict:
         return dict(self.frame.slots) if self.frame is not None else {}
 
+    def _apply_frame(self) -> dict:
+        """Say why each number of the utterance that cannot be used is refused (the value set
+        before stays), then merge its slot values; returns what changed."""
+        for data in self.frame.refused if self.frame is not None else ():
+            refusal = Refusal.from_dict(data)
+            slot = refusal.slot
+            if slot == "number":
+                slot = _SLOT_OF_STATE.get(self.state, "speed_mm_s")
+            if slot not in QUANTITIES:
+                slot = "number"
+            kept = getattr(self.params, slot, None)
+            self._say(self.nlg.refused(refusal.sentence(slot), slot, kept))
+        return self._apply(self._slots())
+
     def _apply(self, slots: dict) -> dict:
         """Merge the slot values of an utterance into the task frame; returns what changed."""
         changes = {k: slots[k] for k in _VALUE_SLOTS if k in slots}
@@ -246,10 +275,13 @@ class DialogueManager:
         if "figurine" in changes and changes["figurine"] not in known:
             self._say(self.nlg.unknown_figurine(changes.pop("figurine"), known))
         for slot in ("speed_mm_s", "point_spacing_mm"):
-            if slot in changes and not changes[slot] > 0:
-                self._say(self.nlg.not_positive(slot))
-                del changes[slot]
+            if slot in changes and not admissible(slot, changes[slot]):  # a GUI's value, say
+                value = changes.pop(slot)
+                finite = float(value) if _finite(value) else None
+                self._say(self.nlg.refused(Refusal(slot, finite).sentence(), slot, None))
         changes = {k: v for k, v in changes.items() if getattr(self.params, k) != v}
+        if self.asking in changes:
+            self.asking = None
         if changes:
             try:
                 self.params = TaskParameters(**{**self.params.model_dump(), **changes})
@@ -269,8 +301,9 @@ class DialogueManager:
         return task is not None and self.skills.is_learned(task)
 
     # ------------------------------------------------------------------ the next step
-    def _advance(self, execute: bool = False) -> str:
-        """Ask for the next missing slot, or validate and propose (or start) the task."""
+    def _advance(self, kind: ProposalKind = "execute", start_phase: float = 0.0) -> str:
+        """Ask for the next missing slot (or one asked again), or validate and propose the
+        motion ``kind`` (see :meth:`_propose`)."""
         p = self.params
         known = self.skills.figurines()
         if p.figurine is None:
@@ -294,18 +327,55 @@ class DialogueManager:
         if p.speed_mm_s is None:
             self._ask(self.nlg.ask_for("speed_mm_s"))
             return State.FILL_SPEED
+        if self.asking is not None:  # a value was refused: ask for it again (the old one stays)
+            self._ask(self.nlg.ask_for(self.asking))
+            return _FILL_STATE[self.asking]
         report = self.skills.validate(p)
         if not report.ok:
             return self._explain(report.violations)
+        self.last_valid = p
         if not self._learned():
-            self.proposal = "teach"
-            self._ask(self.nlg.not_learned(p.figurine))
-            return State.CONFIRM
-        if execute:
-            return self._start_execution()
-        self.proposal = "execute"
-        self._ask(self.nlg.propose(p))
+            return self._propose("teach")
+        return self._propose(kind, start_phase)
+
+    def _propose(self, kind: ProposalKind, start_phase: float = 0.0) -> str:
+        """Ask the question that must be answered before the motion ``kind`` (stating every
+        value, and where on the path it begins); the motion starts in :meth:`on_confirmed`."""
+        p = self.params
+        stopped = self.stopped_at[0] if self.stopped_at is not None else None
+        question = {
+            "teach": lambda: self.nlg.not_learned(p.figurine),
+            "execute": lambda: self.nlg.propose(p),
+            "resume": lambda: self.nlg.propose_resume(p, start_phase),
+            "restart": lambda: self.nlg.propose_restart(p, stopped),
+            "resume_or_restart": lambda: self.nlg.resume_or_restart(p, start_phase),
+        }[kind]()
+        self.proposal = Proposal(kind, p, question, start_phase)
+        self._ask(question)
         return State.CONFIRM
+
+    def _resume_phase(self) -> float | None:
+        """Where the last stopped execution can be taken up, if it was of the task as set now
+        (the speed may differ: the sample at a phase does not depend on it)."""
+        if self.stopped_at is None:
+            return None
+        phase, was = self.stopped_at
+        same = ("figurine", "part", "glue_type", "point_spacing_mm")
+        return phase if all(getattr(was, k) == getattr(self.params, k) for k in same) else None
+
+    def _next_motion(self, intent: str) -> tuple[ProposalKind, float]:
+        """The motion an operator's command asks for: the rest of a stopped execution
+        ("continue"), all of it ("start again"), or the question which, when unclear."""
+        phase = self._resume_phase()
+        if phase is None:
+            if intent == "resume":
+                self._say(self.nlg.nothing_to_resume())
+            return "execute", 0.0
+        if intent == "resume":
+            return "resume", phase
+        if intent == "restart":
+            return "restart", 0.0
+        return "resume_or_restart", phase
 
     def _explain(self, violations) -> str:
         """Say why the task is refused and go where the first faulty value is asked again."""
@@ -313,19 +383,36 @@ class DialogueManager:
         recs = self.skills.recommend(glue, self.params.figurine) if glue else []
         wrong = {v.path for v in violations}
         self.pending = [r for r in recs if r.parameter in wrong]
-        self._say(self.nlg.violations(violations, recs))
         slot = violations[0].path
+        kept = getattr(self.last_valid, slot, None) if slot in _FILL_STATE else None
+        if kept is not None and slot != "glue_type" and self.last_valid.glue_type != glue:
+            kept = None  # a speed or spacing valid for another glue type is no fallback
+        self._say(self.nlg.violations(violations, recs))
         if slot in _FILL_STATE:
-            self._clear(slot)
-            if slot == "glue_type":
-                self._clear("point_spacing_mm")
+            if kept is None:
+                self._clear(slot)
+                if slot == "glue_type":
+                    self._clear("point_spacing_mm")
+            else:  # the last valid value stays, and the question is asked again
+                self.params = self.params.model_copy(update={slot: kept})
+                self.asking = slot
+                self._say(self.nlg.refused("", slot, kept).strip())
             self.question = self.nlg.ask_for(slot)
             return _FILL_STATE[slot]
         return State.STOPPED
 
-    def _start_execution(self) -> str:
+    def _start_execution(self, start_phase: float = 0.0) -> str:
+        """The one place a motion starts (called only for an accepted :class:`Proposal`)."""
+        self.running, self.stopped_at = self.params, None
         self._say(self.nlg.announce(self.params, "progressive"))
-        self.runner("execute", self.skills.execute, self._task(), self.params, self.skills.stops)
+        self.runner(
+            "execute",
+            self.skills.execute,
+            self._task(),
+            self.params,
+            self.skills.stops,
+            start_phase,
+        )
         return State.EXECUTING
 
     def _begin_teaching(self) -> str:
@@ -350,6 +437,7 @@ class DialogueManager:
         if recs:
             changes["glue_type"] = recs[0].glue_type
         self.pending = []
+        self.asking = None
         changed = self._apply(changes)
         self._say(self.nlg.noted(changed) if changed else self.nlg.acknowledge())
         return self._advance()
@@ -366,11 +454,12 @@ class DialogueManager:
         self._say(self.nlg.session_over())
 
     def on_executed(self, outcome: SkillOutcome):
-        self._ask(self.nlg.executed(self.params, outcome.details))
+        self.stopped_at = None
+        self._ask(self.nlg.executed(self.running or self.params, outcome.details))
         return State.REPEAT_OR_FINISH
 
     def on_note_for_next_time(self, _):
-        changes = self._apply(self._slots())
+        changes = self._apply_frame()
         if changes:
             self._say(self.nlg.next_time(changes))
 
@@ -448,11 +537,22 @@ class DialogueManager:
         return State.CHOOSE_TASK
 
     def on_confirmed(self, _):
-        if self._apply(self._slots()):
-            return self._advance()
-        if self.proposal == "teach":
+        """The answer to a proposal: the motion it stated starts, or a changed value is
+        proposed again, or an either-or question is asked again."""
+        proposal, intent = self.proposal, self.frame.intent if self.frame else "affirm"
+        refused = bool(self.frame is not None and self.frame.refused)
+        if self._apply_frame() or refused or proposal is None:
+            return self._advance(*self._next_motion(intent))
+        chosen = proposal.accepts(intent, self.params)
+        if chosen is None:
+            if proposal.kind == "resume_or_restart" and proposal.params == self.params:
+                self._ask(self.nlg.which_of_two())
+                return State.CONFIRM
+            return self._advance(*self._next_motion(intent))
+        self.proposal = None  # used up: a second yes starts nothing
+        if chosen == "teach":
             return self._begin_teaching()
-        return self._start_execution()
+        return self._start_execution(proposal.start_phase if chosen == "resume" else 0.0)
 
     def on_what_to_change(self, _):
         self.proposal = None
@@ -463,7 +563,9 @@ class DialogueManager:
             self.frame is not None and self.frame.intent == "accept_recommendation"
         ):
             return self.on_accept_recommendation(payload)
-        changes = self._apply(self._slots())
+        if self.asking is not None and getattr(self.params, self.asking) is not None:
+            self.asking = None  # yes: the value that stayed is fine
+        changes = self._apply_frame()
         if changes:
             self._say(self.nlg.noted(changes))
         return self._advance()
@@ -476,17 +578,13 @@ class DialogueManager:
         self._ask(self.nlg.ask_for("figurine", list(self.skills.figurines())))
         return State.CHOOSE_TASK
 
-    def on_execute_again(self, _):
-        self._apply(self._slots())
-        return self._advance(execute=True)
-
     def on_goodbye(self, _):
         self._say(self.nlg.goodbye())
         return State.FINISHED
 
     def on_set_parameters(self, _):
         slots = self._slots()
-        changes = self._apply(slots)
+        changes = self._apply_frame()
         corrected = self.frame is not None and self.frame.intent == "correct"
         if changes:
             self._say(self.nlg.noted(changes, corrected=corrected))
@@ -500,7 +598,7 @@ class DialogueManager:
         slots = self._slots()
         if "figurine" not in slots:
             self._clear("figurine")
-        changes = self._apply(slots)
+        changes = self._apply_frame()
         if changes.get("figurine"):
             self._say(self.nlg.switched(changes["figurine"]))
         return self._advance()
@@ -509,7 +607,7 @@ class DialogueManager:
         self._clear("part", "glue_type", "point_spacing_mm", "speed_mm_s")
         self.pending = []
         self._say(self.nlg.reconfiguring())
-        changes = self._apply(self._slots())
+        changes = self._apply_frame()
         if changes:
             self._say(self.nlg.noted(changes))
         return self._advance()
@@ -539,11 +637,42 @@ class DialogueManager:
         return self._accept()
 
     def on_execute(self, _):
-        self._apply(self._slots())
-        return self._advance(execute=True)
+        """A command to glue, again, or on from where it stopped: proposed, never started."""
+        self._apply_frame()
+        return self._advance(*self._next_motion(self.frame.intent if self.frame else "execute"))
+
+    def on_derive_task(self, _):
+        """ "The rabbit is the bear with another head": the rabbit's task starts as a copy of
+        the bear's, then the part named is re-taught."""
+        slots = self._slots()
+        named = slots.get("figurines", [])
+        if len(named) < 2:
+            return self.on_switch_task(_)
+        source, target = named[0], named[1]
+        if slots.get("derive_order") != "source_first":
+            source, target = target, source
+        known = self.skills.figurines()
+        for figurine in (source, target):
+            if figurine not in known:
+                self._say(self.nlg.unknown_figurine(figurine, known))
+                return self._advance()
+        part = slots.get("part")
+        self.params = self.params.model_copy(
+            update={"figurine": target, "part": part or self.params.part, "task": None}
+        )
+        self.stopped_at = None
+        if self.skills.is_learned(task_name(target)):
+            self._say(self.nlg.already_learned(target))
+            return self._advance()
+        if not self.skills.is_learned(task_name(source)):
+            self._say(self.nlg.not_learned(source, reteach=True))
+            return self._advance()
+        self.skills.derive(task_name(target), task_name(source), self.params)
+        self._say(self.nlg.derived(target, source))
+        return self._begin_adapting(part) if part else self._advance()
 
     def on_start_teaching(self, _):
-        self._apply(self._slots())
+        self._apply_frame()
         if self.params.figurine is None:
             self.after_choice = "teach"
             self._ask(self.nlg.which_figurine_to_teach(self.skills.figurines()))
@@ -551,7 +680,7 @@ class DialogueManager:
         return self._begin_teaching()
 
     def on_start_adapting(self, _):
-        self._apply(self._slots())
+        self._apply_frame()
         if self.params.figurine is not None and not self._learned():
             self._say(self.nlg.not_learned(self.params.figurine, reteach=True))
             return self._advance()
@@ -561,7 +690,7 @@ class DialogueManager:
         return self._begin_adapting(self.params.part)
 
     def on_load_model(self, _):
-        self._apply(self._slots())
+        self._apply_frame()
         if self.params.figurine is None:
             self._ask(self.nlg.ask_for("figurine", list(self.skills.figurines())))
             return State.CHOOSE_TASK
@@ -595,11 +724,12 @@ class DialogueManager:
         return State.STOPPED
 
     def on_execution_stopped(self, outcome: SkillOutcome):
-        done, planned = outcome.details.get("samples"), outcome.details.get("planned_samples")
+        done, phase = outcome.details.get("samples"), outcome.details.get("phase_end")
         if done == 0:
             self._say(self.nlg.stopped_before_moving())
-        elif done and planned:
-            self._say(self.nlg.stopped_after(done / planned))
+        elif done and phase is not None and 0 < phase < 1 and self.running is not None:
+            self.stopped_at = (float(phase), self.running)
+            self._say(self.nlg.stopped_after(phase))
         return State.STOPPED
 
     def on_execution_failed(self, outcome: SkillOutcome):
@@ -643,9 +773,15 @@ class DialogueManager:
             return self.nlg.glue_left(self.skills.glue_level_ml())
         if rule == "status_configuration":
             return self.nlg.configuration(self.params)
+        if rule == "status_glue_points":
+            return self.nlg.glue_points(self.skills.glue_points(self.params), self.params)
         return self.nlg.status(self.state, self.params, self.skills.count_learned())
 
     def on_not_understood(self, _):
         self._say(self.nlg.not_understood())
         if self.question:
             self._say(self.question)
+
+
+def _finite(value: object) -> bool:
+    return isinstance(value, int | float) and math.isfinite(value)

@@ -85,7 +85,7 @@ EXPECTED: dict[State, tuple[str, ...]] = {
     State.LOADING: ("a moment of patience",),
     State.LEARNING: ("a moment of patience",),
     State.REPEAT_OR_FINISH: ("'again'", "'that is all'", "a new task"),
-    State.STOPPED: ("'restart'", "'reconfigure'", "a new task"),
+    State.STOPPED: ("'continue from where you stopped'", "'start again'", "'reconfigure'"),
     State.FINISHED: ("'hello' to start again",),
 }
 
@@ -647,3 +647,75 @@ class NLG:
     def error(self, message: str) -> str:
         """Explain a failure of a skill."""
         return f"Something went wrong: {message}"
+
+    # -------------------------------------------------------------- confirmations
+    def propose_resume(self, p: TaskParameters, phase: float) -> str:
+        """Offer to glue the rest of a stopped execution (every value stated)."""
+        obj, complements = describe_parameters(p)
+        question = realise("glue", f"the rest of {obj}", mood="question", complements=complements)
+        return f"{question[:-1]}, from where I stopped at {100 * phase:.0f} percent?"
+
+    def propose_restart(self, p: TaskParameters, phase: float | None = None) -> str:
+        """Offer to glue a stopped task again from the beginning (every value stated)."""
+        obj, complements = describe_parameters(p)
+        text = realise("glue", obj, mood="question", complements=[*complements, "from the start"])
+        if phase:
+            text += f" The first {100 * phase:.0f} percent already have glue and will get more."
+        return text
+
+    def resume_or_restart(self, p: TaskParameters, phase: float) -> str:
+        """Ask whether to continue a stopped execution or start it again (every value stated)."""
+        obj, complements = describe_parameters(p)
+        done = realise("stop", "", tense="past")[:-1]
+        return (
+            f"{done} after {100 * phase:.0f} percent of {obj}, {', '.join(complements)}. "
+            "Shall I continue from where I stopped, or start again from the beginning?"
+        )
+
+    def which_of_two(self) -> str:
+        """A yes to an either-or question."""
+        return "Please say 'continue' to glue the rest, or 'from the beginning' to start again."
+
+    def nothing_to_resume(self) -> str:
+        """A request to continue when no execution was stopped half-way."""
+        return "There is nothing to continue: no gluing of this task was stopped half-way."
+
+    def refused(self, sentence: str, slot: str, kept: object | None) -> str:
+        """A number that cannot be used, and the value that stays (if one was set)."""
+        if kept is None:
+            return sentence
+        return f"{sentence} The {_PARAMETER_NAMES[slot]} stays at {self.value(slot, kept)}."
+
+    def value(self, slot: str, value: object) -> str:
+        """A slot's value in words ("30 millimetres per second")."""
+        if slot == "speed_mm_s":
+            return f"{_number(value)} millimetres per second"
+        if slot == "point_spacing_mm":
+            return f"{_number(value)} millimetres"
+        return PART_NAMES.get(value, str(value)) if slot == "part" else str(value)
+
+    def derived(self, target: str, source: str) -> str:
+        """A task made as a copy of another."""
+        return (
+            f"Okay: {figurine_name(target)} starts as a copy of what I learned for "
+            f"{figurine_name(source)}."
+        )
+
+    def already_learned(self, target: str) -> str:
+        """A copy refused because the target's task is learned already."""
+        return (
+            f"I have learned to glue {figurine_name(target)} already; I keep its task. Say "
+            "'reteach the head' (or another part) to change a part of it."
+        )
+
+    def glue_points(self, n: int | None, p: TaskParameters) -> str:
+        """Answer "how many glue points will that be?"."""
+        if p.glue_type != "point":
+            return "None: the task is set to continuous gluing, a bead without points."
+        if n is None:
+            return "I cannot count them yet: I need the part and the distance between the points."
+        obj, _ = describe_parameters(p.model_copy(update={"speed_mm_s": None}))
+        return (
+            f"That will be {n} glue points along {obj}, "
+            f"{_number(p.point_spacing_mm)} millimetres apart."
+        )

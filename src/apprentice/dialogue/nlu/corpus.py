@@ -270,6 +270,7 @@ def _realise(words: list[str], rng: random.Random, spoken: bool) -> tuple[str, d
     )
     out: list[str] = []
     slots: dict[str, object] = {}
+    named: list[str] = []
     for k, w in enumerate(words):
         if not (w.startswith("{") and w.endswith("}")):
             out.append(w)
@@ -286,9 +287,13 @@ def _realise(words: list[str], rng: random.Random, spoken: bool) -> tuple[str, d
         if previous not in ("not", "of"):  # "not {value}", "instead of {value}" are negated
             slots.pop(slot, None)
             slots[slot] = value
+            if slot == "figurine":
+                named.append(value)
     parameter = slots.get("parameter")
     if parameter in slots:
         del slots["parameter"]
+    if len(named) > 1:
+        slots["figurines"] = named
     return " ".join(out), slots
 
 

@@ -308,7 +308,7 @@ RULES: tuple[Rule, ...] = (
             "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
             "start (again | over | from the (beginning | start))",
             "(try | start) [it] again",
-            "[go | glue] [it | the whole thing] from the (beginning | start)",
+            "[go | glue it] from the (beginning | start)",
         ),
     ),
     Rule(
@@ -570,10 +570,8 @@ RULES: tuple[Rule, ...] = (
         "status_glue_points",
         "status",
         (
-            "how many [glue] ({glue_type} | dots | drops) [will | would] [that | it | there]"
-            " [be]",
-            "how many [glue] ({glue_type} | dots | drops) (will | would) you (glue | lay | make"
-            " | put)",
+            "how many [glue] {glue_type} [will | would] [that | it | there] [be]",
+            "how many [glue] {glue_type} (will | would) you (glue | lay | make | put)",
         ),
     ),
     Rule(
