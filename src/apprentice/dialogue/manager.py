@@ -317,7 +317,9 @@ class DialogueManager:
             return State.FILL_PART
         if self.after_choice == "adapt":
             self.after_choice = None
-            return self._begin_adapting(p.part)
+            if self._learned():
+                return self._begin_adapting(p.part)
+            self._say(self.nlg.not_learned(p.figurine, reteach=True))
         if p.glue_type is None:
             self._ask(self.nlg.ask_for("glue_type"))
             return State.FILL_GLUE_TYPE
