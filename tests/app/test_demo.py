@@ -27,7 +27,7 @@ def test_apprentice_demo_writes_the_report(tmp_path):
         "execution.gif",
     ):
         assert must in report
-    assert "**operator**: reteach the head" in report
+    assert "**operator**: the rabbit is the bear with another head" in report
     # the recordings are there as CSV and as ROS bags, the same in each
     csv = Demonstration.load_csv(out / "demonstrations" / "figurine_two__head.csv")
     for bag in ("figurine_two__head_ros2", "figurine_two__head.bag"):

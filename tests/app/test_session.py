@@ -20,7 +20,7 @@ from apprentice.messages import Alarm, topics
 from apprentice.skills import RecordedDemonstrations
 
 SCRIPT = """\
-# configure, validate, teach (recorded demonstration), adapt, execute, stop, restart
+# configure, validate, teach (recorded demonstration), adapt, execute, stop, resume
 hello
 I want to glue the bear
 the head, point mode, dots 5 mm apart, 80 mm/s
@@ -34,7 +34,8 @@ stop teaching
 yes
 yes
 stop
-restart
+continue from where you stopped
+yes
 that's all
 """
 
@@ -53,7 +54,9 @@ STEPS = [
     "I am gluing the head of the bear",
     "I have stopped",  # the stop in the middle of the execution
     "The robot stopped after",
-    "I have glued the head of the bear",  # the restart
+    "Shall I glue the rest of the head of the bear",  # resumed, after a confirmation
+    "from where I stopped at",
+    "I have glued the head of the bear",
     "goodbye",
 ]
 
@@ -166,11 +169,14 @@ def test_a_watchdog_alarm_stops_the_execution(tmp_path):
                     "stop teaching",
                     "yes",
                     "glue the outline continuous at 20 mm/s",
+                    "yes",
                 ]
             )
-            # the script above teaches and starts to glue; wait for the end, then go again
+            # the script above teaches and glues; wait for the end, then go again
             assert s.state == "repeat_or_finish"
-            await s.say("again", wait_for_robot=False)
+            await s.say("again")
+            assert s.state == "confirm"  # proposed, every value stated
+            await s.say("yes", wait_for_robot=False)
             s.bus.publish(
                 topics.ALARM,
                 Alarm(source="watchdog", kind="safety_break", message="The safety break is open."),

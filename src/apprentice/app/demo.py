@@ -29,7 +29,6 @@ from tqdm import tqdm
 
 import dmpplus
 from apprentice.app.session import Session, SessionConfig
-from apprentice.messages import TaskParameters
 from apprentice.robot.controller import LAPController
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
 from apprentice.robot.simulation import SimulatedIiwa
@@ -53,10 +52,9 @@ PART_ONE: tuple[str, ...] = (
     "yes",
     "yes",
 )
-#: ... and about the second, once the rabbit's task has been derived from the bear's.
+#: ... and about the second: its task starts as a copy of the bear's, then its head is re-taught.
 PART_TWO: tuple[str, ...] = (
-    "switch to the rabbit",
-    "reteach the head",
+    "the rabbit is the bear with another head",
     "I'm done",
     "yes",
     "glue the whole outline",
@@ -104,36 +102,6 @@ class DemoRun:
     heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
 
 
-def _derive_task(session: Session, out: Path) -> str:
-    """Register the rabbit's task as a copy of the bear's learned model (same body, new head).
-
-    The dialogue has no words for "like the bear, but with another head" yet, so the demo does
-    this step itself through the knowledge base's API; re-teaching the head then goes through
-    the dialogue as usual.
-    """
-    kb = session.skills.kb
-    bear = kb.get_learned_task(task_name(FIRST))
-    if bear is None:
-        raise RuntimeError("the dialogue did not store the bear's learned task")
-    model = dmpplus.load(bear.model_path)
-    path = out / "models" / f"{task_name(SECOND)}.from_{task_name(FIRST)}.json"
-    model.save(path)
-    kb.add_learned_task(
-        task_name(SECOND),
-        path,
-        TaskParameters(task=task_name(SECOND), figurine=SECOND),
-        demonstration=bear.demonstration,
-        n_kernels=int(model.n_kernels_),
-        adapted_from=task_name(FIRST),
-    )
-    note = (
-        f"(the cell: the rabbit's task {task_name(SECOND)} starts as a copy of the bear's learned "
-        f"model, {model.n_kernels_} kernels; the two figurines differ only in the head)"
-    )
-    logger.info(note)
-    return note
-
-
 async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
     """Run the scripted session; learned models and the knowledge base go under ``out``."""
     controller = LAPController(SimulatedIiwa())
@@ -152,9 +120,7 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
         with tqdm(
             total=len(PART_ONE) + len(PART_TWO), desc="scripted dialogue", unit="line"
         ) as progress:
-            for part, lines in ((1, PART_ONE), (2, PART_TWO)):
-                if part == 2:
-                    session.transcript.append(("note", _derive_task(session, out)))
+            for lines in (PART_ONE, PART_TWO):
                 for line in lines:
                     start = time.perf_counter()
                     await session.say(line)
