@@ -1,7 +1,7 @@
 """Fuzzing the NLU's numbers: absurd slot values, altered values, invalid JSON over fuzzed strings.
 
 Run: ``.venv/bin/python benchmarks/bench_fuzz_nlu.py [--n 10000]``. The strings are the grammar's
-own utterances (:func:`apprentice.dialogue.corpus.generate_utterances`) with their numbers
+own utterances (:func:`apprentice.dialogue.nlu.corpus.generate_utterances`) with their numbers
 replaced by fuzzed ones -- signs (``-20``, ``minus twenty``, ``\u221220``), thousands separators,
 decimal commas, exponents (``1e-3``, ``1e308``), runs of up to 500 nines, zero, words
 (``a thousand``) --, then a third of them mutated character by character, and a tenth pure noise.
@@ -28,9 +28,9 @@ import random
 import re
 import time
 
-from apprentice.dialogue.corpus import generate_utterances
 from apprentice.dialogue.lexicon import NUMBER_WORDS
 from apprentice.dialogue.nlu import NLU
+from apprentice.dialogue.nlu.corpus import generate_utterances
 from apprentice.dialogue.quantities import QUANTITIES
 
 _NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?![\w.])")

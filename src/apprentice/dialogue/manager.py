@@ -406,7 +406,7 @@ class DialogueManager:
     def _start_execution(self, start_phase: float = 0.0) -> str:
         """The one place a motion starts (called only for an accepted :class:`Proposal`)."""
         self.running, self.stopped_at = self.params, None
-        self._say(self.nlg.announce(self.params, "progressive"))
+        self._say(self.nlg.announce(self.params, "progressive", rest=start_phase > 0))
         self.runner(
             "execute",
             self.skills.execute,

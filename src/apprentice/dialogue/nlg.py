@@ -374,10 +374,12 @@ class NLG:
         obj, complements = describe_parameters(p)
         return realise("glue", obj, mood="question", complements=complements)
 
-    def announce(self, p: TaskParameters, tense: Tense = "progressive") -> str:
-        """Say what is being done or has been done ("I am gluing ...", "I have glued ...")."""
+    def announce(self, p: TaskParameters, tense: Tense = "progressive", rest: bool = False) -> str:
+        """Say what is being done or has been done ("I am gluing ...", "I have glued ...");
+        ``rest``: the rest of a stopped execution."""
         obj, complements = describe_parameters(p)
-        return realise("glue", obj, tense=tense, complements=complements)
+        return realise("glue", f"the rest of {obj}" if rest else obj, tense=tense,
+                       complements=complements)  # fmt: skip
 
     def executed(self, p: TaskParameters, summary: dict | None = None) -> str:
         """Report a finished execution, then ask whether to repeat."""
@@ -627,8 +629,9 @@ class NLG:
             text
             + " "
             + self._pick(
-                "Say 'restart' to try again or 'reconfigure' to change the task.",
-                "Shall I restart, or do you want to change something?",
+                "Say 'continue' to glue the rest, 'start again' to begin anew, or 'reconfigure'"
+                " to change the task.",
+                "Shall I continue, start again, or do you want to change something?",
             )
         )
 
