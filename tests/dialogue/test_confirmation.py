@@ -34,6 +34,7 @@ from apprentice.skills import (
     SkillServer,
     task_name,
 )
+from tests.dialogue.halting import StopsPartWay
 
 UTTERANCES = (
     "the bear",
@@ -78,30 +79,6 @@ UTTERANCES = (
 _GLUE_WORDS = {"continuous": "continuous bead", "point": "glue points"}
 
 
-class Halting(RecordedDemonstrationController):
-    """The playback controller; every other execution is stopped at 40 % of its path."""
-
-    def __init__(self):
-        self.motions: list[tuple[TaskParameters, float]] = []
-        self._done, self._start = 0.0, 0.0
-        super().__init__()
-
-    def produce(self, model, params, start_phase=0.0):
-        self.motions.append((params, start_phase))
-        self._start = start_phase
-        return super().produce(model, params, start_phase)
-
-    @property
-    def _progress(self) -> float:
-        return self._done
-
-    @_progress.setter
-    def _progress(self, value: float) -> None:
-        self._done = value
-        if len(self.motions) % 2 and self._start + value * (1 - self._start) >= 0.4:
-            self._stop.set()
-
-
 @functools.cache
 def _nlu() -> NLU:
     return NLU()
@@ -141,15 +118,15 @@ def converse(utterances) -> list[tuple[TaskParameters, float]]:
         kb.add_learned_task(
             task_name("figurine_one"), model, TaskParameters(figurine="figurine_one")
         )
-        controller = Halting()
+        controller = StopsPartWay(at=0.4, every_other=True)
         dm = DialogueManager(SkillServer(controller, kb, demos, Path(models)))
         dm.start()
         nlu = _nlu()
         for text in utterances:
-            state, question, before = dm.state, dm.question, len(controller.motions)
+            state, question, before = dm.state, dm.question, len(controller.calls)
             frame = nlu.parse(text)
             dm.handle(frame)
-            started = controller.motions[before:]
+            started = controller.calls[before:]
             assert len(started) <= 1, (text, started)
             if not started:
                 continue
@@ -161,7 +138,7 @@ def converse(utterances) -> list[tuple[TaskParameters, float]]:
             stored = kb.get_task_parameters(task_name(params.figurine))
             assert stored.speed_mm_s == params.speed_mm_s
             assert stored.glue_type == params.glue_type
-        return controller.motions
+        return controller.calls
 
 
 @settings(

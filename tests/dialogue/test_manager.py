@@ -22,6 +22,7 @@ from apprentice.skills import (
     SkillServer,
     task_name,
 )
+from tests.dialogue.halting import StopsPartWay
 
 HISTORY: list[tuple[str, str, str, str]] = []  # every transition taken in this module
 
@@ -208,36 +209,10 @@ def test_stop_in_the_middle_of_an_execution_and_restart(make):
     assert t.state == "finished"
 
 
-class StopsHalfWay(RecordedDemonstrationController):
-    """The playback controller, stopped (as by the operator) when it reaches ``at`` of its
-    path in every execution while ``armed``."""
-
-    def __init__(self, at: float = 0.34):
-        self.at, self.armed, self.calls = at, True, []
-        self._done, self._start_phase = 0.0, 0.0
-        super().__init__()
-
-    def produce(self, model, params, start_phase=0.0):
-        self.calls.append((params, start_phase))
-        self._start_phase = start_phase
-        return super().produce(model, params, start_phase)
-
-    @property
-    def _progress(self) -> float:
-        return self._done
-
-    @_progress.setter
-    def _progress(self, value: float) -> None:
-        self._done = value
-        phase = self._start_phase
-        if self.armed and phase + value * (1 - phase) >= self.at:
-            self._stop.set()
-
-
 @pytest.fixture
 def halting(tmp_path, demos, nlu):
     kb = KnowledgeBase.in_memory()
-    controller = StopsHalfWay()
+    controller = StopsPartWay(at=0.34)
     skills = SkillServer(controller, kb, demos, tmp_path / "models")
     skills.teach(
         task_name("figurine_one"),
