@@ -16,8 +16,9 @@ APT_PACKAGES+=(ros-core python3-rospy python3-std-msgs python3-sensor-msgs pytho
                python3-rostopic python3-rosservice python3-venv)
 # For the tests only, without the packages they recommend (a session manager, realtime kit):
 # PulseAudio with ALSA's pulse plugin, the virtual room (a null sink as loudspeaker, its monitor
-# as microphone).
-TEST_APT_PACKAGES=(pulseaudio pulseaudio-utils libasound2-plugins)
+# as microphone); and Chromium, the real browser the operator station's tests drive (Playwright
+# with executable_path=/usr/bin/chromium: Playwright's own browser download is not used).
+TEST_APT_PACKAGES=(pulseaudio pulseaudio-utils libasound2-plugins chromium)
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
 updated=""
 

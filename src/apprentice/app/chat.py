@@ -11,13 +11,18 @@ from __future__ import annotations
 
 import asyncio
 import sys
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
+from contextlib import AbstractAsyncContextManager, nullcontext
 from pathlib import Path
 from typing import Protocol, TextIO, runtime_checkable
 
 from apprentice.app.session import Session, SessionConfig
 
+#: What runs beside a session: ``attach(session)`` is an async context manager.
+Attach = Callable[[Session], AbstractAsyncContextManager]
+
 __all__ = [
+    "Attach",
     "ConsoleInput",
     "InputSource",
     "OutputSink",
@@ -102,12 +107,18 @@ def read_script(path: str | Path) -> list[str]:
     return lines
 
 
-async def run_interactive(config: SessionConfig, source: InputSource, sink: OutputSink) -> None:
-    """Run a live session: each line from ``source`` is said, each reply goes to ``sink``."""
+async def run_interactive(
+    config: SessionConfig, source: InputSource, sink: OutputSink, attach: Attach | None = None
+) -> None:
+    """Run a live session: each line from ``source`` is said, each reply goes to ``sink``.
+
+    ``attach(session)``, if given, is an async context manager that runs beside the session (the
+    units of a front end).
+    """
     session = Session(config)
     session.listeners.append(sink.say)
     try:
-        async with session:
+        async with session, _attached(session, attach):
             async for line in source.lines():
                 await session.say(line, wait_for_robot=source.wait_for_robot)
                 if session.state == "finished":
@@ -117,7 +128,13 @@ async def run_interactive(config: SessionConfig, source: InputSource, sink: Outp
         sink.close()
 
 
-async def run_scripted(config: SessionConfig, lines: list[str]) -> list[tuple[str, str]]:
+async def run_scripted(
+    config: SessionConfig, lines: list[str], attach: Attach | None = None
+) -> list[tuple[str, str]]:
     """Run a scripted session; returns its transcript, ``(speaker, text)`` in order."""
-    async with Session(config) as session:
+    async with Session(config) as session, _attached(session, attach):
         return await session.run_script(lines)
+
+
+def _attached(session: Session, attach: Attach | None) -> AbstractAsyncContextManager:
+    return attach(session) if attach is not None else nullcontext()

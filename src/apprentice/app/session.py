@@ -94,6 +94,9 @@ class Session:
         ``("operator" | "robot", text)`` in order.
     watchdog : Watchdog or None
         The watchdog of the arm, when the session drives one.
+    arm_units : list of Unit
+        The arm's :class:`~apprentice.robot.unit.RobotUnit` and the watchdog (empty without an
+        arm).
     """
 
     def __init__(self, config: SessionConfig, nlu: NLU | None = None, bus: Bus | None = None):
@@ -105,6 +108,7 @@ class Session:
         self.units: list[Unit] = []
         self.listeners: list = []
         self.watchdog: Watchdog | None = None
+        self.arm_units: list[Unit] = []
 
     async def __aenter__(self) -> Session:
         from apprentice.knowledge import KnowledgeBase
@@ -116,10 +120,9 @@ class Session:
             await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
         controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
-        arm: list[Unit] = []
         if isinstance(controller, LAPController):
             self.watchdog = Watchdog(self.bus, cfg.watchdog)
-            arm = [RobotUnit(self.bus, controller), self.watchdog]
+            self.arm_units = [RobotUnit(self.bus, controller), self.watchdog]
         self.skills = SkillServer(
             controller,
             self.kb,
@@ -130,7 +133,7 @@ class Session:
         )
         self.nlu_unit = NLUUnit(self.bus, self._nlu, vocabulary=self.vocabulary())
         self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
-        self.units = [*arm, self.nlu_unit, self.dialogue, *cfg.extra_units]
+        self.units = [*self.arm_units, self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
             for unit in self.units:
                 await unit.start()

@@ -24,7 +24,8 @@ from typing import Any
 from pydantic import Field
 
 from apprentice.bus import Bus, ServiceError, Unit
-from apprentice.knowledge.backends import Backend, SparqlError, StoreUnavailable
+from apprentice.knowledge.backends import Backend, QueryLimits, SparqlError, StoreUnavailable
+from apprentice.knowledge.guard import check_sparql
 from apprentice.knowledge.store import KnowledgeBase
 from apprentice.messages import Message, register_service
 
@@ -79,9 +80,17 @@ class KnowledgeService(Unit):
         self.advertise(QUERY_SERVICE, self.answer)
 
     def answer(self, request: SparqlQuery) -> SparqlAnswer:
-        """Run one query; a rejected query is an answer of kind ``"error"``, not a failure."""
+        """Run one query; a rejected query is an answer of kind ``"error"``, not a failure.
+
+        Queries come from other processes, so they pass the REST face's checks
+        (:func:`~apprentice.knowledge.guard.check_sparql`: no SERVICE or LOAD, nothing nested
+        deep enough to crash the parser) and run within :class:`QueryLimits`.
+        """
         try:
-            result = self.kb.backend.query(request.sparql, request.prefixes or None)
+            check_sparql(request.sparql)
+            result = self.kb.backend.query(
+                request.sparql, request.prefixes or None, limits=QueryLimits()
+            )
         except SparqlError as exc:
             return SparqlAnswer(kind="error", error=str(exc))
         if isinstance(result, str):
@@ -127,7 +136,13 @@ class BusBackend(Backend):
     def _run(self, coro) -> Any:
         return asyncio.run_coroutine_threadsafe(coro, self._loop).result(self.timeout + 5)
 
-    def query(self, sparql: str, prefixes: dict[str, str] | None = None) -> dict[str, Any] | str:
+    def query(
+        self,
+        sparql: str,
+        prefixes: dict[str, str] | None = None,
+        limits: QueryLimits | None = None,
+    ) -> dict[str, Any] | str:
+        """See :meth:`Backend.query`; the owning process applies its own limits."""
         try:
             answer = self._run(
                 self._bus.call(

@@ -50,7 +50,7 @@ from apprentice.robot.loop import ControlLoop
 from apprentice.robot.safety import Fault, SafetyLimits
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.state import robot_state
-from apprentice.robot.teaching import VirtualOperator, teach
+from apprentice.robot.teaching import LiveHand, VirtualOperator, guide, teach
 from apprentice.robot.valve import valve_open
 
 __all__ = ["ControllerStatus", "LAPController", "RobotFault"]
@@ -297,6 +297,43 @@ class LAPController:
         if fault is not None:
             self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
             raise RobotFault(fault)
+        with self.loop.cycling():
+            result = teach(robot, operator, label=label, on_cycle=self._teaching_check())
+        self._set("idle")
+        return result.demonstration
+
+    def guide(self, hand: LiveHand, label: str, until: Callable[[], bool]) -> Demonstration | None:
+        """Record a demonstration guided by a live hand (a person at the station) until
+        ``until()`` is true; the state is checked and published every cycle, as in Produce.
+
+        Returns
+        -------
+        Demonstration or None
+            None if the hand never took the glue head.
+
+        Raises
+        ------
+        RobotFault
+            If a fault or a stop request ends the session (the arm is held).
+        TypeError
+            If the arm is not the simulated one (the hand's force acts on the simulated physics).
+        """
+        if not isinstance(self.robot, SimulatedIiwa):
+            raise TypeError(
+                f"guiding by a LiveHand needs SimulatedIiwa, not {type(self.robot).__name__}"
+            )
+        self.loop.clear_stop()
+        self._set("teaching")
+        try:
+            with self.loop.cycling():
+                return guide(self.robot, hand, label, until, on_cycle=self._teaching_check())
+        finally:
+            if self.status().state == "teaching":  # a fault has set its own state
+                self._set("idle")
+
+    def _teaching_check(self) -> Callable[[JointState], None]:
+        """The per-cycle check of a teaching session: limits, stop requests, publishing."""
+        robot = self.robot
         previous = [robot.read_state()]
 
         def on_cycle(state: JointState) -> None:
@@ -309,10 +346,7 @@ class LAPController:
                 self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
                 raise RobotFault(fault)
 
-        with self.loop.cycling():
-            result = teach(robot, operator, label=label, on_cycle=on_cycle)
-        self._set("idle")
-        return result.demonstration
+        return on_cycle
 
     def publish_idle_state(self, min_gap_s: float = 0.02) -> bool:
         """Keep the state stream going when no control cycle has published for ``min_gap_s``.
