@@ -16,14 +16,14 @@ from apprentice.station.hand import HandGuiding
 from apprentice.station.messages import HAND, HandTarget
 
 
-def _guide(may_guide=lambda: True, drag=True):
+def _guide(teaching=lambda: True, drag=True):
     """Drag the glue head 40 mm along x in 1.5 s (pointer targets at 60 Hz), then record."""
     controller = LAPController(SimulatedIiwa(time_scale=1.0))
     start = controller.robot.read_state().tool_position
 
     async def main():
         async with Bus() as bus:
-            hand = HandGuiding(bus, controller, may_guide=may_guide)
+            hand = HandGuiding(bus, controller, teaching=teaching)
             async with hand:
                 targets = []
                 if drag:
@@ -66,7 +66,7 @@ def test_no_drag_is_no_demonstration():
 @pytest.mark.slow
 def test_the_arm_is_not_taken_outside_teaching_mode():
     with pytest.raises(KeyError):
-        _guide(may_guide=lambda: False)
+        _guide(teaching=lambda: False)
 
 
 def test_a_stop_ends_the_guiding_and_is_reported():
@@ -74,7 +74,7 @@ def test_a_stop_ends_the_guiding_and_is_reported():
 
     async def main():
         async with Bus() as bus:
-            hand = HandGuiding(bus, controller, may_guide=lambda: True)
+            hand = HandGuiding(bus, controller, teaching=lambda: True)
             async with hand:
                 bus.publish(HAND, HandTarget(x_mm=0, y_mm=0))
                 await asyncio.sleep(0.3)
@@ -100,3 +100,28 @@ def test_pointer_targets_off_the_table_are_refused():
 
     with pytest.raises(ValidationError):
         HandTarget(x_mm=1e4, y_mm=0)
+
+
+@pytest.mark.slow
+def test_leaving_teaching_mode_drops_the_guided_movement():
+    controller = LAPController(SimulatedIiwa(time_scale=1.0))
+    mode = {"teaching": True}
+
+    async def main():
+        async with Bus() as bus:
+            hand = HandGuiding(bus, controller, teaching=lambda: mode["teaching"])
+            async with hand:
+                tip = controller.robot.read_state().tool_position
+                for k in range(30):
+                    bus.publish(HAND, HandTarget(x_mm=tip[0] + k, y_mm=tip[1]))
+                    await asyncio.sleep(0.02)
+                mode["teaching"] = False  # the operator cancelled teaching
+                await asyncio.sleep(0.3)
+                guiding = hand.guiding
+                mode["teaching"] = True  # and starts again, without guiding this time
+                return guiding, await asyncio.to_thread(_record_error, hand)
+
+    guiding, error = asyncio.run(main())
+    assert not guiding
+    assert "not guided my glue head" in error
+    assert controller.robot.mode == "position"

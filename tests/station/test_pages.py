@@ -16,10 +16,13 @@ pytestmark = pytest.mark.skipif(shutil.which(CHROMIUM) is None, reason="no /usr/
 
 
 @pytest.fixture
-def station(tmp_path):
-    """A whole station (camera, speech) whose knowledge base knows the bear."""
+def station(tmp_path, request):
+    """A whole station (camera, speech) whose knowledge base knows the bear; a test marked
+    ``station_args`` passes it more options (``--no-speech``)."""
     store = learned_bear_home(tmp_path)
-    with StationProcess(tmp_path, "--store", str(store)) as station:
+    marker = request.node.get_closest_marker("station_args")
+    extra = marker.args if marker else ()
+    with StationProcess(tmp_path, "--store", str(store), *extra) as station:
         yield station
 
 
@@ -108,6 +111,7 @@ def test_both_pages_work_without_console_errors(station):
 
 
 @pytest.mark.slow
+@pytest.mark.station_args("--no-speech")
 def test_the_stop_button_stops_a_moving_arm(station):
     with chromium() as browser:
         page, console = _open(browser, station)
@@ -125,6 +129,7 @@ def test_the_stop_button_stops_a_moving_arm(station):
 
 
 @pytest.mark.slow
+@pytest.mark.station_args("--no-speech", "--no-camera")
 def test_teaching_by_dragging_the_glue_head(station):
     with chromium() as browser:
         page, console = _open(browser, station)

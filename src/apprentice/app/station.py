@@ -149,10 +149,7 @@ class Station:
         self.hand = HandGuiding(
             bus,
             controller,
-            may_guide=lambda: (
-                session.state in ("teaching", "adapting")
-                and controller.status().state in ("idle", "stopped", "fault")
-            ),
+            teaching=lambda: session.state in ("teaching", "adapting", "recording"),
         )
         forward.source = self.hand
         self.publisher = StatePublisher(bus, session.kb)

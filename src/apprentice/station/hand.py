@@ -30,6 +30,9 @@ __all__ = ["HandGuiding"]
 
 log = logging.getLogger(__name__)
 
+#: Controller states in which the arm may be taken by hand.
+_FREE = ("idle", "stopped", "fault")
+
 
 class HandGuiding(Unit):
     """The operator's hand on the simulated arm, and the demonstrations it gives.
@@ -39,9 +42,11 @@ class HandGuiding(Unit):
     bus : Bus
     controller : LAPController
         Of the simulated arm (paced in real time, so that the arm follows the pointer live).
-    may_guide : callable
-        ``may_guide() -> bool``: whether the arm may be taken by hand now (the dialogue is in
-        teaching mode and the arm is not executing).
+    teaching : callable
+        ``teaching() -> bool``: whether the dialogue is in teaching mode (or taking the
+        demonstration just given). The arm is taken by hand only then, and only when the
+        controller is not busy; a session ends (and its recording is dropped) if teaching mode
+        ends without the demonstration being asked for (a cancel, a stop).
     hand : LiveHand, optional
 
     Attributes
@@ -54,13 +59,13 @@ class HandGuiding(Unit):
         self,
         bus: Bus,
         controller: LAPController,
-        may_guide: Callable[[], bool],
+        teaching: Callable[[], bool],
         hand: LiveHand | None = None,
         name: str = "hand",
     ) -> None:
         super().__init__(bus, name=name)
         self.controller = controller
-        self.may_guide = may_guide
+        self.teaching = teaching
         self.hand = hand or LiveHand()
         self.recorded: list[Demonstration] = []
         self._lock = threading.Lock()
@@ -88,7 +93,7 @@ class HandGuiding(Unit):
             self.hand.release()
             return
         if not self.guiding:
-            if not self.may_guide():
+            if not (self.teaching() and self.controller.status().state in _FREE):
                 return
             self._start_session()
         self.hand.pull_to(target.x_mm, target.y_mm)
@@ -102,8 +107,15 @@ class HandGuiding(Unit):
         self.log.info("the operator took the glue head: the arm is compliant")
 
     def _session(self) -> None:
+        def until() -> bool:
+            return self._finish.is_set() or not self.teaching()
+
         try:
-            self._result = self.controller.guide(self.hand, self._label, self._finish.is_set)
+            result = self.controller.guide(self.hand, self._label, until)
+            if self._finish.is_set():
+                self._result = result
+            else:
+                self.log.info("teaching mode ended: the guided movement is dropped")
         except BaseException as exc:  # a fault or stop: record() reports it
             self._error = exc
             self.log.warning("hand guiding ended: %s", exc)
