@@ -14,7 +14,9 @@ registered with (:data:`~apprentice.messages.TOPIC_TYPES`) and validates the JSO
 message that fails either is logged, counted in :attr:`ZenohTransport.rejected` and dropped --
 one bad message never stops a unit.
 
-Urgent messages (a stop, an alarm) go out at Zenoh's real-time priority without batching; every
+Messages of one topic arrive in the order they were published; messages of two topics may
+interleave either way. Urgent messages (a stop, an alarm) go out at Zenoh's real-time priority
+without batching; every
 message is sent with congestion control *block*, so a slow link delays the robot state stream
 instead of silently losing states.
 
