@@ -14,6 +14,7 @@ from apprentice.messages import RobotState, StopRequest, StopResponse, services,
 from apprentice.watchdog import (
     IIWA14_JOINT_LIMITS,
     IIWA14_VELOCITY_LIMITS,
+    RobotLink,
     Watchdog,
     WatchdogConfig,
 )
@@ -212,3 +213,28 @@ def test_default_joint_limits_match_the_shipped_urdf():
         limit = joint.find("limit")
         assert float(limit.get("lower")) == pytest.approx(lo, abs=1e-6)
         assert float(limit.get("upper")) == pytest.approx(hi, abs=1e-6)
+
+
+def test_the_robot_link_alarms_once_when_states_stop_and_says_when_they_are_back():
+    async def main():
+        now = [0.0]
+        async with Bus() as bus:
+            alarms = bus.subscribe(topics.ALARM)
+            prompts = bus.subscribe(topics.PROMPT)
+            link = RobotLink(bus, timeout_s=0.3, period_s=10.0, clock=lambda: now[0])
+            async with link:
+                assert link.check() is None  # nothing is expected before the first state
+                bus.publish(topics.ROBOT_STATE, healthy())
+                now[0] = 0.29
+                assert link.check() is None and link.connected
+                now[0] = 0.31
+                alarm = link.check()
+                now[0] = 5.0
+                assert link.check() is None  # reported once, not at every check
+                bus.publish(topics.ROBOT_STATE, healthy())
+                return alarm, (await alarms.get()).message, (await prompts.get()).message, link
+
+    alarm, published, prompt, link = asyncio.run(asyncio.wait_for(main(), 5))
+    assert alarm.kind == "robot_lost" and alarm.urgent and published == alarm
+    assert alarm.details["silence_s"] == pytest.approx(0.31)
+    assert "connected again" in prompt.text and link.connected and link.losses == 1
