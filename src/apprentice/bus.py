@@ -2,9 +2,9 @@
 
 Units of the apprentice talk only through a :class:`Bus`. The bus gives modules one small API and
 hands the carrying of messages to a :class:`Transport`. The embedded default,
-:class:`InProcessTransport`, delivers within one process on the asyncio loop; a ROS transport
-would implement the same few methods over rclpy (one ROS topic per bus topic, messages as JSON
-strings via :meth:`apprentice.messages.Message.to_json`, types from
+:class:`InProcessTransport`, delivers within one process; :class:`apprentice.zenoh_transport.
+ZenohTransport` carries the same topics and services between processes and machines (messages as
+JSON tagged with their type, :meth:`apprentice.messages.Message.to_json`, checked against
 :data:`apprentice.messages.TOPIC_TYPES`) without any module changing.
 
 Delivery model
@@ -340,8 +340,9 @@ class Transport(ABC):
     """What carries messages between publishers and subscribers, and requests to services.
 
     The bus calls these methods; modules never do. A transport delivers a published message to
-    every *sink* attached to its topic (local subscriptions are sinks; a ROS transport would also
-    forward it to the ROS graph and call the sinks for messages arriving from it).
+    every *sink* attached to its topic, in the publisher's thread (local subscriptions are sinks;
+    a network transport also sends it to the other processes, and calls the sinks for messages
+    arriving from them, in its receiving thread).
     """
 
     async def start(self) -> None:  # noqa: B027  (optional hook)
