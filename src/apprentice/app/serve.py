@@ -184,14 +184,10 @@ async def _session(bus: Bus, args: argparse.Namespace):
     async with session:
 
         async def say(request: SayRequest) -> SayReply:
-            interrupt = bool(request.next_line) and (
-                session.nlu_unit.nlu.parse(request.next_line).intent == "stop"
-            )
-            replies = await session.say(
-                request.text, wait_for_robot=request.wait_for_robot and not interrupt
-            )
-            if interrupt:
-                await session.until_moving()
+            if request.wait_for_robot:
+                replies = await session.say_scripted(request.text, request.next_line)
+            else:
+                replies = await session.say(request.text, wait_for_robot=False)
             return SayReply(replies=tuple(replies), state=session.state)
 
         bus.advertise(SAY_SERVICE, say)

@@ -189,13 +189,21 @@ class Session:
         interrupts a running execution the way a real one would.
         """
         for k, line in enumerate(lines):
-            following = lines[k + 1] if k + 1 < len(lines) else ""
-            interrupt = bool(following) and self.nlu_unit.nlu.parse(following).intent == "stop"
-            await self.say(line, wait_for_robot=not interrupt)
-            if interrupt:
-                await self.until_moving()
+            await self.say_scripted(line, lines[k + 1] if k + 1 < len(lines) else "")
         await self.settle()
         return self.transcript
+
+    async def say_scripted(self, line: str, following: str = "") -> list[str]:
+        """Say one line of a script whose next line is ``following``; what the robot said.
+
+        Waits until the robot has finished what the line started, unless ``following`` is a
+        stop order: then only until the robot moves, so that the stop interrupts it.
+        """
+        interrupt = bool(following) and self.nlu_unit.nlu.parse(following).intent == "stop"
+        replies = await self.say(line, wait_for_robot=not interrupt)
+        if interrupt:
+            await self.until_moving()
+        return replies
 
     async def until_moving(self, fraction: float = 0.25, timeout: float = 30.0) -> None:
         """Wait until a skill runs in a worker thread and, if the controller reports its
