@@ -40,7 +40,7 @@ from apprentice.messages import RobotState, StopRequest, StopResponse, TaskParam
 from apprentice.robot import learning, planning
 from apprentice.robot.approach import approach
 from apprentice.robot.demonstration import Demonstration
-from apprentice.robot.execution import ExecutionResult
+from apprentice.robot.execution import ExecutionResult, first_sample
 from apprentice.robot.feasibility import check_tool_speed, joint_targets
 from apprentice.robot.glue import deposit
 from apprentice.robot.interface import JointState, RobotInterface
@@ -50,7 +50,7 @@ from apprentice.robot.loop import ControlLoop
 from apprentice.robot.safety import Fault, SafetyLimits
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.state import robot_state
-from apprentice.robot.teaching import VirtualOperator, teach
+from apprentice.robot.teaching import LiveHand, VirtualOperator, guide, teach
 from apprentice.robot.valve import valve_open
 
 __all__ = ["ControllerStatus", "LAPController", "RobotFault"]
@@ -125,7 +125,8 @@ class LAPController:
         self.glue_level_ml = float(glue_capacity_ml)
         self.kinematics = kinematics or getattr(robot, "kinematics", None) or Kinematics()
         self.loop = ControlLoop(robot, self.limits, self._publish)
-        self._last_published: tuple[float, JointState, bool] | None = None
+        #: (stamp, state, executing, heartbeat) of the last state published
+        self._last_published: tuple[float, JointState, bool, float] | None = None
         self._state: ControllerStatus = ControllerStatus("idle", glue_level_ml=self.glue_level_ml)
         self._lock = threading.Lock()
         #: every ExecutionResult produced, oldest first (for reports and a GUI)
@@ -150,7 +151,9 @@ class LAPController:
         """The Cartesian rollout on this arm's control grid (:func:`~.planning.plan`)."""
         return planning.plan(model, speed_mm_s, self.robot.control_period)
 
-    def produce(self, model: dmpplus.DMPPlus, params: TaskParameters) -> ExecutionResult:
+    def produce(
+        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+    ) -> ExecutionResult:
         """Execute the learned path with the task's glue parameters.
 
         Parameters
@@ -160,6 +163,10 @@ class LAPController:
         params : TaskParameters
             ``speed_mm_s`` (mean tool speed), ``glue_type``, ``point_spacing_mm`` and ``part``
             (``figurine`` tells where the part lies).
+        start_phase : float
+            Phase in [0, 1) of the path to begin at: 0 for the whole path, a stopped
+            execution's :attr:`~.execution.ExecutionResult.phase_end` to resume it (the arm
+            approaches the path there; the glue laid before is not laid again).
 
         Raises
         ------
@@ -175,7 +182,9 @@ class LAPController:
             raise ValueError(f"cannot produce: task parameters {missing} are not set")
         if model.n_dims_ != 3:
             raise ValueError(f"the model must be a 3-D tool path, it has {model.n_dims_} dims")
-        planned, tau = self.plan(model, params.speed_mm_s)
+        whole, tau = self.plan(model, params.speed_mm_s)
+        first = first_sample(start_phase, len(whole))
+        planned = whole[first:]
         period = self.robot.control_period
         check_tool_speed(planned, period, self.limits, params.speed_mm_s)
         joints = joint_targets(
@@ -186,7 +195,7 @@ class LAPController:
             self.limits,
             params.speed_mm_s,
         )
-        valve = valve_open(planned, params)
+        valve = valve_open(whole, params)[first:]
         self._set("executing", progress=0.0)
         approach = self._approach(joints[0])
         fault = self.loop.run(approach, executing=True) if len(approach) else None
@@ -222,6 +231,8 @@ class LAPController:
             completed=fault is None,
             fault=fault,
             wall_seconds=wall,
+            first_sample=first,
+            path_samples=len(whole),
         )
         final = (
             "idle" if fault is None else ("stopped" if fault.kind == "stop_request" else "fault")
@@ -241,12 +252,17 @@ class LAPController:
             self.limits.max_tool_speed,
         )
 
-    def _publish(self, state: JointState, executing: bool) -> None:
+    def _publish(self, state: JointState, executing: bool, heartbeat: float | None = None) -> None:
+        """Publish one state; ``heartbeat`` defaults to the control loop's last cycle."""
         if self.publish is None:
             return
         now = time.monotonic()
-        self._last_published = (now, state, executing)
-        self.publish(robot_state(state, self.kinematics, self.glue_level_ml, executing, now))
+        if heartbeat is None:
+            heartbeat = self.loop.last_cycle if self.loop.last_cycle is not None else now
+        self._last_published = (now, state, executing, heartbeat)
+        self.publish(
+            robot_state(state, self.kinematics, self.glue_level_ml, executing, now, heartbeat)
+        )
 
     # ------------------------------------------------------------------ teaching
     def teach(self, operator: VirtualOperator, label: str) -> Demonstration:
@@ -281,9 +297,47 @@ class LAPController:
         if fault is not None:
             self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
             raise RobotFault(fault)
+        with self.loop.cycling():
+            result = teach(robot, operator, label=label, on_cycle=self._teaching_check())
+        self._set("idle")
+        return result.demonstration
+
+    def guide(self, hand: LiveHand, label: str, until: Callable[[], bool]) -> Demonstration | None:
+        """Record a demonstration guided by a live hand (a person at the station) until
+        ``until()`` is true; the state is checked and published every cycle, as in Produce.
+
+        Returns
+        -------
+        Demonstration or None
+            None if the hand never took the glue head.
+
+        Raises
+        ------
+        RobotFault
+            If a fault or a stop request ends the session (the arm is held).
+        TypeError
+            If the arm is not the simulated one (the hand's force acts on the simulated physics).
+        """
+        if not isinstance(self.robot, SimulatedIiwa):
+            raise TypeError(
+                f"guiding by a LiveHand needs SimulatedIiwa, not {type(self.robot).__name__}"
+            )
+        self.loop.clear_stop()
+        self._set("teaching")
+        try:
+            with self.loop.cycling():
+                return guide(self.robot, hand, label, until, on_cycle=self._teaching_check())
+        finally:
+            if self.status().state == "teaching":  # a fault has set its own state
+                self._set("idle")
+
+    def _teaching_check(self) -> Callable[[JointState], None]:
+        """The per-cycle check of a teaching session: limits, stop requests, publishing."""
+        robot = self.robot
         previous = [robot.read_state()]
 
         def on_cycle(state: JointState) -> None:
+            self.loop.beat()
             fault = self.loop.check(state, previous[0])
             self._publish(state, executing=False)
             previous[0] = state
@@ -292,17 +346,16 @@ class LAPController:
                 self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
                 raise RobotFault(fault)
 
-        result = teach(robot, operator, label=label, on_cycle=on_cycle)
-        self._set("idle")
-        return result.demonstration
+        return on_cycle
 
     def publish_idle_state(self, min_gap_s: float = 0.02) -> bool:
         """Keep the state stream going when no control cycle has published for ``min_gap_s``.
 
-        At rest the arm's state is read afresh. While a skill holds the arm but runs no cycles
-        (the moments of computation around a recording or a plan; a simulated arm does not move
-        then), the last published state is sent again with a fresh heartbeat, without touching
-        the robot.
+        When no control loop runs (at rest, or while a skill computes with the arm held), the
+        arm's state is read afresh, and that reading is the heartbeat. While the control loop
+        runs, the last state it published is sent again, with a fresh stamp but the loop's own
+        heartbeat (:attr:`ControlLoop.last_cycle`): if the loop stalls, the heartbeat falls
+        behind and the watchdog's heartbeat check stops the arm.
 
         Returns
         -------
@@ -313,14 +366,14 @@ class LAPController:
             if self.publish is None:
                 return False
             last = self._last_published
-            if last is not None and time.monotonic() - last[0] < min_gap_s:
+            now = time.monotonic()
+            if last is not None and now - last[0] < min_gap_s:
                 return False
-            busy = self._state.state in ("executing", "teaching")
-            if busy and last is not None:
-                state, executing = last[1], last[2]
+            if self.loop.running and last is not None:
+                state, executing, heartbeat = last[1], last[2], last[3]
             else:
-                state, executing = self.robot.read_state(), False
-        self._publish(state, executing=executing)
+                state, executing, heartbeat = self.robot.read_state(), False, now
+        self._publish(state, executing=executing, heartbeat=heartbeat)
         return True
 
     # ------------------------------------------------------------------ stop / status
