@@ -11,18 +11,13 @@ from __future__ import annotations
 
 import asyncio
 import sys
-from collections.abc import AsyncIterator, Callable
-from contextlib import AbstractAsyncContextManager, nullcontext
+from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Protocol, TextIO, runtime_checkable
 
 from apprentice.app.session import Session, SessionConfig
 
-#: What runs beside a session: ``attach(session)`` is an async context manager.
-Attach = Callable[[Session], AbstractAsyncContextManager]
-
 __all__ = [
-    "Attach",
     "ConsoleInput",
     "InputSource",
     "OutputSink",
@@ -107,18 +102,12 @@ def read_script(path: str | Path) -> list[str]:
     return lines
 
 
-async def run_interactive(
-    config: SessionConfig, source: InputSource, sink: OutputSink, attach: Attach | None = None
-) -> None:
-    """Run a live session: each line from ``source`` is said, each reply goes to ``sink``.
-
-    ``attach(session)``, if given, is an async context manager that runs beside the session (the
-    simulated robot's units: :class:`apprentice.app.sim.SimRobot`).
-    """
+async def run_interactive(config: SessionConfig, source: InputSource, sink: OutputSink) -> None:
+    """Run a live session: each line from ``source`` is said, each reply goes to ``sink``."""
     session = Session(config)
     session.listeners.append(sink.say)
     try:
-        async with session, _attached(session, attach):
+        async with session:
             async for line in source.lines():
                 await session.say(line, wait_for_robot=source.wait_for_robot)
                 if session.state == "finished":
@@ -128,13 +117,7 @@ async def run_interactive(
         sink.close()
 
 
-async def run_scripted(
-    config: SessionConfig, lines: list[str], attach: Attach | None = None
-) -> list[tuple[str, str]]:
+async def run_scripted(config: SessionConfig, lines: list[str]) -> list[tuple[str, str]]:
     """Run a scripted session; returns its transcript, ``(speaker, text)`` in order."""
-    async with Session(config) as session, _attached(session, attach):
+    async with Session(config) as session:
         return await session.run_script(lines)
-
-
-def _attached(session: Session, attach: Attach | None) -> AbstractAsyncContextManager:
-    return attach(session) if attach is not None else nullcontext()

@@ -24,8 +24,11 @@ from typing import Any
 
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
 from apprentice.messages import TOPIC_TYPES
+from apprentice.robot.controller import LAPController
+from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
 from apprentice.station.messages import HAND
+from apprentice.watchdog import WatchdogConfig
 
 __all__ = ["Station", "StationOptions"]
 
@@ -114,18 +117,17 @@ class Station:
 
     async def _start(self) -> None:
         from apprentice.app.session import Session, SessionConfig
-        from apprentice.app.sim import SimRobot, sim_controller
+        from apprentice.auth import load_or_create_token
         from apprentice.knowledge.publisher import StatePublisher
         from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
-        from apprentice.station.auth import load_token
         from apprentice.station.hand import HandGuiding
         from apprentice.station.telemetry import Telemetry
 
         o = self.options
         if o.teacher not in ("hand", "virtual"):
             raise ValueError(f"teacher must be 'hand' or 'virtual', got {o.teacher!r}")
-        self.token = load_token(o.home) if o.auth else None
-        self.controller = controller = sim_controller(time_scale=1.0)
+        self.token = load_or_create_token(o.home) if o.auth else None
+        self.controller = controller = LAPController(SimulatedIiwa(time_scale=1.0))
         forward = _Forward()
         virtual = KinaestheticDemonstrations(controller, seed=o.seed)
         config = SessionConfig(
@@ -134,6 +136,7 @@ class Station:
             demonstrations=forward if o.teacher == "hand" else virtual,
             controller=controller,
             seed=o.seed,
+            watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S),
         )
         self.session = session = Session(config)
         await session.__aenter__()
@@ -143,8 +146,6 @@ class Station:
         logging.getLogger("apprentice").addHandler(self.relay)
         self._stack.append(lambda *_: logging.getLogger("apprentice").removeHandler(self.relay))
 
-        self.sim = SimRobot(bus, controller, heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S)
-        await self._enter(self.sim)
         manager = session.dialogue.manager
         self.hand = HandGuiding(
             bus,
@@ -228,7 +229,7 @@ class Station:
     def units(self) -> list:
         """Every unit of the system, for the control page."""
         s = self.session
-        units = [s.nlu_unit, s.dialogue, *self.sim.units, self.hand, self.publisher,
+        units = [*s.units, self.hand, self.publisher,
                  self.telemetry, self.speech, self.camera, getattr(self, "rosbridge", None),
                  getattr(self, "control", None)]  # fmt: skip
         return [u for u in units if u is not None]
@@ -337,7 +338,7 @@ class Station:
 
     def _parameters(self) -> list[Parameter]:
         s = self.session
-        watchdog = self.sim.watchdog
+        watchdog = s.watchdog
 
         def watchdog_setter(name: str) -> Callable[[Any], None]:
             def set_(value: Any) -> None:

@@ -326,9 +326,9 @@ def guide(
     robot.set_mode("compliant")
     robot.external_wrench = hand.wrench(kin)
     t, q, held = [], [], []
-    state = robot.read_state()
-    t0 = state.stamp
     try:
+        state = robot.wait_cycle()  # the first compliant cycle: every state checked is a new one
+        t0 = state.stamp
         for _ in range(round(max_s / robot.control_period)):
             t.append(state.stamp - t0)
             q.append(state.q)

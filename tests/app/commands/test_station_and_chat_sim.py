@@ -42,6 +42,6 @@ def test_chat_drives_the_simulated_arm(capsys, tmp_path, monkeypatch):
     )
     assert main(["chat", "--robot", "sim", "--memory", "--script", str(script)]) == 0
     out = capsys.readouterr().out
-    assert "I have learned to glue the bear" in out
+    assert "I have recorded" in out  # the virtual operator guided the simulated arm
     # the glue was laid by the simulated arm: the LAP controller reports what it used
     assert "I have glued the outline of the bear" in out and "millilitres of glue" in out

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from apprentice.speech.device import add_device_argument
 
 if TYPE_CHECKING:
-    from apprentice.app.chat import Attach, InputSource, OutputSink
+    from apprentice.app.chat import InputSource, OutputSink
     from apprentice.app.session import SessionConfig
 
 __all__ = ["add_arguments", "run"]
@@ -119,8 +119,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
-    """The session's configuration, and what runs beside it (the simulated robot's units)."""
+def _config(args: argparse.Namespace) -> SessionConfig:
     from apprentice.app.session import SessionConfig
     from apprentice.knowledge import default_home, default_store_path
     from apprentice.skills import RecordedDemonstrations
@@ -137,15 +136,18 @@ def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
         time_scale=args.time_scale,
         seed=args.seed,
     )
-    if args.robot != "sim":
-        return config, None
-    from apprentice.app.sim import SimRobot, sim_controller
-    from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+    if args.robot == "sim":  # the session puts the arm on the bus with its watchdog
+        from apprentice.app.demo import HEARTBEAT_TIMEOUT_S
+        from apprentice.robot.controller import LAPController
+        from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+        from apprentice.robot.simulation import SimulatedIiwa
+        from apprentice.watchdog import WatchdogConfig
 
-    controller = sim_controller(time_scale=0.0 if args.script else 1.0)
-    config.controller = controller
-    config.demonstrations = KinaestheticDemonstrations(controller, seed=args.seed)
-    return config, lambda session: SimRobot(session.bus, controller)
+        config.controller = LAPController(SimulatedIiwa(time_scale=0.0 if args.script else 1.0))
+        config.demonstrations = KinaestheticDemonstrations(config.controller, seed=args.seed)
+        # the arm is simulated in this process, as in the demo (whose timeout says why)
+        config.watchdog = WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S)
+    return config
 
 
 def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
@@ -187,14 +189,14 @@ def run(args: argparse.Namespace) -> int:
                 raise ValueError("--robot sim runs the arm here: it does not go with --connect")
             lines = read_script(args.script) if args.script else None
             return run_remote(args, lines, ConsoleInput(), PrintSink())
-        config, attach = _config(args)
+        config = _config(args)
         if args.script:
-            transcript = asyncio.run(run_scripted(config, read_script(args.script), attach))
+            transcript = asyncio.run(run_scripted(config, read_script(args.script)))
             for who, text in transcript:
                 print(f"{who}: {text}")
             return 0
         source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
-        asyncio.run(run_interactive(config, source, sink, attach))
+        asyncio.run(run_interactive(config, source, sink))
         return 0
     except (ValueError, OSError, RuntimeError, TimeoutError) as exc:  # OSError: missing files
         print(f"apprentice chat: {exc}", file=sys.stderr)
