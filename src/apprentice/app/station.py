@@ -24,11 +24,8 @@ from typing import Any
 
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
 from apprentice.messages import TOPIC_TYPES
-from apprentice.robot.controller import LAPController
-from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
 from apprentice.station.messages import HAND
-from apprentice.watchdog import WatchdogConfig
 
 __all__ = ["Station", "StationOptions"]
 
@@ -117,17 +114,19 @@ class Station:
 
     async def _start(self) -> None:
         from apprentice.app.session import Session, SessionConfig
+        from apprentice.app.sim import sim_controller
         from apprentice.auth import load_or_create_token
         from apprentice.knowledge.publisher import StatePublisher
         from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
         from apprentice.station.hand import HandGuiding
         from apprentice.station.telemetry import Telemetry
+        from apprentice.watchdog import WatchdogConfig
 
         o = self.options
         if o.teacher not in ("hand", "virtual"):
             raise ValueError(f"teacher must be 'hand' or 'virtual', got {o.teacher!r}")
         self.token = load_or_create_token(o.home) if o.auth else None
-        self.controller = controller = LAPController(SimulatedIiwa(time_scale=1.0))
+        self.controller = controller = sim_controller(time_scale=1.0)
         forward = _Forward()
         virtual = KinaestheticDemonstrations(controller, seed=o.seed)
         config = SessionConfig(
@@ -138,7 +137,7 @@ class Station:
             seed=o.seed,
             watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S),
         )
-        self.session = session = Session(config)
+        self.session = session = Session(config)  # with the arm's unit and the watchdog
         await session.__aenter__()
         self._stack.append(session.__aexit__)
         bus = session.bus
@@ -229,7 +228,7 @@ class Station:
     def units(self) -> list:
         """Every unit of the system, for the control page."""
         s = self.session
-        units = [*s.units, self.hand, self.publisher,
+        units = [s.nlu_unit, s.dialogue, *s.arm_units, self.hand, self.publisher,
                  self.telemetry, self.speech, self.camera, getattr(self, "rosbridge", None),
                  getattr(self, "control", None)]  # fmt: skip
         return [u for u in units if u is not None]
