@@ -48,7 +48,13 @@ def test_a_task_runs_as_an_action_with_feedback_and_can_be_cancelled(server):
                 finished = await done.result()
                 cancelled = await client.send(_goal())
                 async with asyncio.timeout(30):
-                    while cancelled.feedback is None or cancelled.feedback.progress < 0.2:
+                    # the controller's status shows the last goal's progress until this one
+                    # begins: wait for this one's own
+                    while (
+                        cancelled.feedback is None
+                        or cancelled.feedback.state != "executing"
+                        or cancelled.feedback.progress < 0.2
+                    ):
                         await asyncio.sleep(0.01)
                 assert await cancelled.cancel("test")
                 stopped = await cancelled.result()

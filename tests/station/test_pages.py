@@ -49,6 +49,12 @@ def _say(page, text: str) -> None:
     page.press("#text", "Enter")
 
 
+def _confirm(page) -> None:
+    """Answer the proposal that every motion waits for ("Shall I glue ...?") with a yes."""
+    page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=20_000)
+    _say(page, "yes")
+
+
 def test_both_pages_work_without_console_errors(station):
     with chromium() as browser:
         page, console = _open(browser, station)
@@ -112,6 +118,7 @@ def test_the_stop_button_stops_a_moving_arm(station):
     with chromium() as browser:
         page, console = _open(browser, station)
         _say(page, GLUE_THE_BEAR)
+        _confirm(page)
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip
@@ -195,6 +202,7 @@ def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav):
         page.mouse.up()
         page.wait_for_selector("#heard:has-text('heard:')", timeout=60_000)
         assert "twenty" in page.inner_text("#heard") or "20" in page.inner_text("#heard")
+        _confirm(page)
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip

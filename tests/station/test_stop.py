@@ -34,6 +34,10 @@ def test_stop_halts_the_arm_within_one_control_cycle(tmp_path):
 
             robot.wait_cycle = counted
             station.session.bus.publish(topics.UTTERANCE, Utterance(text=GLUE_THE_BEAR))
+            async with asyncio.timeout(60):  # the proposal, then its yes
+                while station.session.state != "confirm":
+                    await asyncio.sleep(0.01)
+            station.session.bus.publish(topics.UTTERANCE, Utterance(text="yes"))
             async with asyncio.timeout(60):
                 while (
                     controller.status().state != "executing" or controller.status().progress < 0.05

@@ -334,7 +334,9 @@ class LAPController:
     def _teaching_check(self) -> Callable[[JointState], None]:
         """The per-cycle check of a teaching session: limits, stop requests, publishing."""
         robot = self.robot
-        previous = [robot.read_state()]
+        # the first state handed over may be the reading the session began with (guide() hands
+        # over its start): it is checked against the limits, not for freshness
+        previous: list[JointState | None] = [None]
 
         def on_cycle(state: JointState) -> None:
             self.loop.beat()

@@ -100,7 +100,7 @@ class ControlLoop:
         return Fault("stop_request", f"Stopped: {self._stop_reason}.", stamp)
 
     # -- the loop
-    def check(self, state: JointState, previous: JointState) -> Fault | None:
+    def check(self, state: JointState, previous: JointState | None) -> Fault | None:
         """The fault of one measured state: a broken limit, else a pending stop, else None."""
         fault = self.limits.check(state, previous)
         if fault is None and self._stop.is_set():

@@ -406,7 +406,7 @@ class SkillServer:
         Returns a failed outcome carrying the :class:`ValidationReport` if the knowledge base
         refuses the parameters, and one with ``details["stopped"]`` if a stop ended it (its
         ``details["phase_end"]`` is where to resume). The parameters are stored in the
-        knowledge base as the task's last used ones when the movement starts.
+        knowledge base as the task's last used ones once the movement has ended.
 
         Parameters
         ----------
@@ -434,8 +434,10 @@ class SkillServer:
                     "stopped before the start",
                     details={"stopped": True, "samples": 0},
                 )
-            self.kb.set_task_parameters(task, params.model_copy(update={"task": task}))
-            result = self.controller.produce(model, params, start_phase)
+            try:
+                result = self.controller.produce(model, params, start_phase)
+            finally:  # moved or not, these are the values last used
+                self.kb.set_task_parameters(task, params.model_copy(update={"task": task}))
             summary = result.summary()
             self._spend_glue(result.glue_used_ml)
             if not result.completed:
