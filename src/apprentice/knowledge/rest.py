@@ -275,16 +275,14 @@ def create_app(
 
         def checked_update() -> None:
             with write_lock:
-                before = validator.check_stored()
                 scratch = _scratch_copy(kb)
                 try:
                     scratch.update(text)
-                    after = validator.check_stored(scratch)
+                    new = validator.newly_invalid(scratch)
                 finally:
                     scratch.close()
-                new = [r for task, r in after.items() if before.get(task) != r]
                 if new:
-                    sentences = [v.text for r in new for v in r.violations]
+                    sentences = [v.text for r in new.values() for v in r.violations]
                     raise HTTPException(status_code=422, detail=sentences)
                 kb.update(text)
 

@@ -149,32 +149,40 @@ class Validator:
                 self._cache.popitem(last=False)
             return report
 
-    def check_stored(self, kb: KnowledgeBase | None = None) -> dict[str, ValidationReport]:
-        """Check every task stored in ``kb`` as it is stored (values as written, not as read).
+    def newly_invalid(self, changed: KnowledgeBase) -> dict[str, ValidationReport]:
+        """The tasks that are invalid in ``changed`` and were not so (or not so) in ``self.kb``.
 
-        A raw SPARQL update can write what no :class:`TaskParameters` can hold (two speeds, the
-        speed ``true``); each task node is checked with its own triples against the same shapes,
-        missing parameters allowed (``complete=False``).
-
-        Parameters
-        ----------
-        kb : KnowledgeBase, optional
-            The store to check (e.g. a scratch copy with an update applied); ``self.kb`` by
-            default. The violations' sentences take their figures from ``self.kb``.
+        ``changed`` is a copy of ``self.kb`` with a raw SPARQL update applied. A raw update can
+        write what no :class:`TaskParameters` can hold (two speeds, the speed ``true``), so each
+        task node is checked with its own triples, as stored, against the same shapes (missing
+        parameters allowed, ``complete=False``). Only the tasks whose triples differ are checked,
+        every task if the domain facts (profiles, figurines, glue level ...) differ.
 
         Returns
         -------
         dict
-            Task IRI -> its report, for the tasks that are not valid only.
+            Task IRI -> its report in ``changed``, for the tasks the change made invalid or whose
+            violations it changed.
         """
-        kb = kb or self.kb
-        domain = kb.query(_DOMAIN_QUERY)
-        tasks: dict[str, list[str]] = {}
-        for t in ox.parse(kb.query(_TASKS_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES):
-            tasks.setdefault(t.subject.value, []).append(f"{t.predicate} {t.object}")
+        domain, tasks = _stored_facts(changed)
+        old_domain, old_tasks = _stored_facts(self.kb)
+        touched = {
+            t for t, facts in tasks.items() if domain != old_domain or old_tasks.get(t) != facts
+        }
+        after = self._check_tasks(changed, domain, {t: tasks[t] for t in touched})
+        before = self._check_tasks(
+            self.kb, old_domain, {t: old_tasks[t] for t in after if t in old_tasks}
+        )
+        return {t: r for t, r in after.items() if before.get(t) != r}
+
+    def _check_tasks(
+        self, kb: KnowledgeBase, domain: frozenset[str], tasks: dict[str, frozenset[str]]
+    ) -> dict[str, ValidationReport]:
+        """Reports of the invalid ones among ``tasks`` (IRI -> its triples' predicate-object)."""
         found = {}
         for task, facts in sorted(tasks.items()):
-            data = domain + "\n" + "".join(f"<{_CANDIDATE}> {f} .\n" for f in facts)
+            data = "".join(f"{line} .\n" for line in domain)
+            data += "".join(f"<{_CANDIDATE}> {f} .\n" for f in facts)
             with self._lock:
                 conforms, results, _ = self._run(data)
                 if conforms:
@@ -290,6 +298,17 @@ def _resolve(kb: KnowledgeBase, figurine: str | None) -> str | None:
     if figurine is None:
         return None
     return kb.resolve_figurine(figurine)
+
+
+def _stored_facts(kb: KnowledgeBase) -> tuple[frozenset[str], dict[str, frozenset[str]]]:
+    """The domain facts of ``kb`` and each task's ``predicate object`` pairs, as N-Triples text."""
+    domain = frozenset(
+        str(t) for t in ox.parse(kb.query(_DOMAIN_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES)
+    )
+    tasks: dict[str, set[str]] = {}
+    for t in ox.parse(kb.query(_TASKS_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES):
+        tasks.setdefault(t.subject.value, set()).add(f"{t.predicate} {t.object}")
+    return domain, {task: frozenset(facts) for task, facts in tasks.items()}
 
 
 def _stored_parameters(kb: KnowledgeBase, task: str) -> TaskParameters:

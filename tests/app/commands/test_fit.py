@@ -85,7 +85,7 @@ def test_time_is_never_learned_as_a_position(tmp_path):
 def test_the_kernel_search_doubles_then_bisects(tmp_path):
     t = np.linspace(0, 1, 301)
     y = np.c_[np.sin(2 * np.pi * t)]
-    from apprentice.commands.fit import fit_once, search_kernels
+    from apprentice.app.commands.fit import fit_once, search_kernels
 
     model = search_kernels(t, y, 1e-6, "linear")
     n = model.n_kernels_
