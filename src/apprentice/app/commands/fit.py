@@ -313,7 +313,7 @@ def plot_reproduction(model, t, y, names, path) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.description = __doc__.split("\n\n")[0] + ". " + __doc__.split("\n\n")[1]
+    parser.description = __doc__.replace("``", "").replace("::", ":")
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("csv", type=Path, metavar="FILE.csv", help="the demonstration")
     group = parser.add_mutually_exclusive_group()
@@ -321,7 +321,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--kernels",
         type=int,
         metavar="N",
-        help="number of kernels (default: the fewest reaching --phi)",
+        help="number of kernels (default: searched until the MSE is below --phi)",
     )
     group.add_argument(
         "--phi",
