@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -9,7 +10,17 @@ import numpy as np
 from ._base import MovementPrimitive
 from ._validation import check_n_kernels, check_positive
 from .canonical import ExponentialPhase, LinearPhase
-from .kernels import Kernels, exponential_layout, fit_local_lines, forcing, linear_layout
+from .kernels import (
+    EPSILON,
+    TRUNCATION_SLACK,
+    Kernels,
+    exponential_layout,
+    fit_local_lines,
+    forcing,
+    linear_layout,
+)
+from .stop import Stop
+from .transformation import integrate
 
 DECAYS = ("linear", "exponential")
 
@@ -29,7 +40,8 @@ class DMPPlus(MovementPrimitive):
     decay : {"linear", "exponential"}
         The canonical system: ``"linear"``, eq. (6), the paper's contribution, with kernels
         laid out by eq. (8); or ``"exponential"``, eq. (4), the earlier DMP+, with kernels
-        evenly spaced in time (see :func:`dmpplus.kernels.exponential_layout`).
+        that have the same support in time as the linear layout's (eq. 8' of
+        :func:`dmpplus.kernels.exponential_layout`).
     p, q : float
         Kernel width and truncation of eq. (8), ``0 < p < q``: a kernel's standard deviation is
         a ``p``-th of the spacing and it is truncated at ``q`` standard deviations.
@@ -39,11 +51,9 @@ class DMPPlus(MovementPrimitive):
         Gain of eq. (1), ``alpha_z / 4`` by default (critical damping).
     alpha_x : float, optional
         Exponential decay only: the phase at the end of the demonstration is
-        ``exp(-alpha_x)``. Default ``min(ln 100, p (N-1) / (2 q))``: the phase falls to 0.01
-        at the end, unless that would leave the last kernel's support reaching zero phase
-        (``alpha_x >= p (N-1) / q``), when the forcing term would never vanish; the cap keeps
-        the last kernel's support above half its centre, so that the system still reaches its
-        goal with no forcing, as the linear decay does.
+        ``exp(-alpha_x)``; ``ln 100`` by default (0.01 at the end). Any value works: after the
+        end the forcing is a stop (:mod:`dmpplus.stop`), so no kernel needs to switch off
+        before it (an earlier cap, ``alpha_x <= p (N-1) / (2 q)``, ensured that).
 
     Attributes
     ----------
@@ -108,9 +118,7 @@ class DMPPlus(MovementPrimitive):
     @property
     def alpha_x_(self) -> float:
         """Decay rate of the exponential phase in use (see ``alpha_x``)."""
-        if self.alpha_x is not None:
-            return float(self.alpha_x)
-        return min(math.log(100.0), self.p * (self.n_kernels - 1) / (2.0 * self.q))
+        return math.log(100.0) if self.alpha_x is None else float(self.alpha_x)
 
     @property
     def kernels_(self) -> Kernels:
@@ -141,12 +149,98 @@ class DMPPlus(MovementPrimitive):
             k = exponential_layout(n, p, q, self.alpha_x_)
         self.centers_, self.widths_, self.radii_ = k.centers, k.widths, k.radii
 
+    def _kernel_time_scale(self) -> float:
+        sigma = 1.0 / np.sqrt(self.widths_)  # in phase
+        if self.decay == "linear":
+            return float(sigma.min()) * self.phase_period_
+        rate = self.alpha_x_ * np.abs(self.centers_)  # |dx/dt| T at each centre
+        return float((sigma / np.maximum(rate, 1e-300)).min()) * self.phase_period_
+
     def _phase(self, t: np.ndarray, tau: float) -> np.ndarray:
         return self.phase_system.analytical_solution(t, tau)
 
     def _learn(self, x: np.ndarray, f: np.ndarray, y: np.ndarray) -> None:
         self.weights_, self.biases_ = fit_local_lines(x, f, self.kernels_)
 
+    @property
+    def end_phase_(self) -> float:
+        """The phase at the end of the movement, ``T`` seconds after its start (``tau = 1``)."""
+        if self.decay == "linear":
+            return 0.0
+        return self.phase_start_ * math.exp(-self.alpha_x_)
+
     def forcing_term(self, x: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """Eq. (2) at phases ``x`` (n,), shape (n, n_dims); independent of start and goal."""
-        return forcing(x, self.kernels_, self.weights_, self.biases_)
+        """Eq. (2) at phases ``x`` (n,) up to the end, then a stop, eq. (2a); (n, n_dims).
+
+        After the end (phase below :attr:`end_phase_`) the forcing brings the system to rest
+        on the goal and then vanishes: see :class:`dmpplus.stop.Stop`. Up to the end it is
+        independent of start and goal.
+        """
+        moving = int(np.searchsorted(-x, -self.end_phase_, side="right"))  # x non-increasing
+        if moving == x.shape[0]:
+            return forcing(x, self.kernels_, self.weights_, self.biases_)
+        f = np.empty((x.shape[0], self.n_dims_))
+        f[:moving] = forcing(x[:moving], self.kernels_, self.weights_, self.biases_)
+        s = self._time_past_end(x[moving:]) * self.phase_period_
+        f[moving:] = self.stop(y0, goal).forcing(s)
+        return f
+
+    def stop(self, y0: np.ndarray, goal: np.ndarray) -> Stop:
+        """How the movement from ``y0`` to ``goal`` comes to rest after its end, eq. (2a)."""
+        t = self.default_times(1.0)
+        x = np.maximum(self._phase(t, 1.0), self.end_phase_)
+        f = forcing(x, self.kernels_, self.weights_, self.biases_)
+        y, yd, ydd = integrate(t, f, 1.0, y0, self.yd0_, goal, self.gains)
+        return Stop.plan(
+            y[-1] - goal, yd[-1], ydd[-1], float(np.linalg.norm(ydd, axis=1).max()), self.gains
+        )
+
+    def _forcing_at(self, tau: float, y0: np.ndarray, goal: np.ndarray):
+        """``forcing(t)`` for real-time loops: a few microseconds a call (see ``integrator``).
+
+        The kernels active at one phase are a run of consecutive kernels wherever both ends
+        of the supports grow with the centres (every layout and surgery of this library); the
+        run is found by bisection and only its kernels are evaluated.
+        """
+        order = np.argsort(self.centers_, kind="stable")
+        c, h = self.centers_[order], self.widths_[order]
+        reach = self.radii_[order] * (1.0 + TRUNCATION_SLACK)
+        lo, hi = c - reach, c + reach
+        if np.any(np.diff(lo) < 0) or np.any(np.diff(hi) < 0):
+            return super()._forcing_at(tau, y0, goal)
+        w, b = self.weights_[order], self.biases_[order]
+        lo_list, hi_list = lo.tolist(), hi.tolist()
+        c_list, nh_list = c.tolist(), (-0.5 * h).tolist()
+        x_end, start, rate = self.end_phase_, self.phase_start_, 1.0 / (tau * self.phase_period_)
+        linear = self.decay == "linear"
+        alpha = self.alpha_x_
+        zero = np.zeros(self.n_dims_)
+        stacked: dict[tuple[int, int], np.ndarray] = {}  # [w_i..w_j; b_i..b_j] of each run
+        stop: list[Stop] = []
+        exp = math.exp
+
+        def forcing(t: float) -> np.ndarray:
+            x = start - t * rate if linear else start * math.exp(-alpha * t * rate)
+            if x < x_end:
+                if not stop:
+                    stop.append(self.stop(y0, goal))
+                past = self._time_past_end(np.array([x])) * self.phase_period_
+                return stop[0].forcing(past)[0]
+            i, j = bisect.bisect_left(hi_list, x), bisect.bisect_right(lo_list, x)
+            if i >= j:
+                return zero.copy()
+            psi = [exp(nh_list[k] * (x - c_list[k]) ** 2) for k in range(i, j)]
+            scale = 1.0 / (sum(psi) + EPSILON)
+            xs = x * scale
+            run = stacked.get((i, j))
+            if run is None:
+                run = stacked[(i, j)] = np.vstack([w[i:j], b[i:j]])
+            return np.dot([p * xs for p in psi] + [p * scale for p in psi], run)
+
+        return forcing
+
+    def _time_past_end(self, x: np.ndarray) -> np.ndarray:
+        """Time past the end at phases ``x`` below :attr:`end_phase_`, in units of ``tau T``."""
+        if self.decay == "linear":
+            return self.end_phase_ - x
+        return np.log(self.end_phase_ / np.maximum(x, 1e-300)) / self.alpha_x_

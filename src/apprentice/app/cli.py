@@ -36,6 +36,7 @@ SUBCOMMANDS: dict[str, str] = {
     "enrol": "make an operator's speaker transform from readings",
     "serve": "run some units in this process, talking to the others over Zenoh",
     "ros-bridge": "the system's topics and stop service on a ROS 1 master",
+    "station": "start the whole system on the simulated robot and serve the operator station",
 }
 
 
