@@ -115,16 +115,16 @@ class Station:
     async def _start(self) -> None:
         from apprentice.app.session import Session, SessionConfig
         from apprentice.app.sim import SimRobot, sim_controller
+        from apprentice.auth import load_or_create_token
         from apprentice.knowledge.publisher import StatePublisher
         from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
-        from apprentice.station.auth import load_token
         from apprentice.station.hand import HandGuiding
         from apprentice.station.telemetry import Telemetry
 
         o = self.options
         if o.teacher not in ("hand", "virtual"):
             raise ValueError(f"teacher must be 'hand' or 'virtual', got {o.teacher!r}")
-        self.token = load_token(o.home) if o.auth else None
+        self.token = load_or_create_token(o.home) if o.auth else None
         self.controller = controller = sim_controller(time_scale=1.0)
         forward = _Forward()
         virtual = KinaestheticDemonstrations(controller, seed=o.seed)

@@ -9,6 +9,8 @@ Modules (the composition root is :mod:`apprentice.app.station`):
 ``hand``       teaching by dragging the glue head: a hand force on the compliant arm at 50 Hz
 ``control``    units, live parameters, log relay, topic rates (the ``/control`` page)
 ``voice``      the browser's recordings to the recogniser, the robot's prompts to speech
-``auth``       the access token of the writing endpoints
 ``web``        the FastAPI face: the pages, the camera stream, speech in and out
+
+The writing endpoints take the user's token, the one the knowledge base's REST face takes:
+:func:`apprentice.auth.load_or_create_token` (``$APPRENTICE_HOME/token``, mode 0600).
 """

@@ -26,7 +26,7 @@ from fastapi import FastAPI, HTTPException, Request
 from fastapi.responses import HTMLResponse, JSONResponse, Response, StreamingResponse
 from fastapi.staticfiles import StaticFiles
 
-from apprentice.station.auth import bearer_ok
+from apprentice.auth import token_matches
 from apprentice.station.camera import CameraStreamer
 from apprentice.station.rosbridge import allowed_hosts
 from apprentice.station.voice import BrowserSpeech, SpeechInputError
@@ -118,7 +118,7 @@ def create_app(
 
     @app.post("/api/speech")
     async def hear(request: Request) -> dict:
-        if not bearer_ok(request.headers.get("authorization"), token):
+        if token is not None and not token_matches(request.headers.get("authorization"), token):
             raise HTTPException(401, "speaking to the robot needs the station's token")
         if speech is None:
             raise HTTPException(503, "speech is off (apprentice station --no-speech)")
