@@ -28,7 +28,10 @@ def _fill(text: str, tmp: Path) -> str:
 def _check(stderr: str, case: dict, tmp: Path) -> None:
     assert "Traceback" not in stderr
     lines = [line for line in stderr.splitlines() if not LOG_LINE.match(line)]
-    assert lines == [_fill(case["message"], tmp)]
+    assert len(lines) == 1, lines
+    # ``{number}`` stands for a figure of the numerics (a best MSE), not of the message
+    expected = re.escape(_fill(case["message"], tmp)).replace(r"\{number\}", r"[-+0-9.e]+")
+    assert re.fullmatch(expected, lines[0]), (lines[0], case["message"])
     assert not (tmp / "m.json").exists(), "a bad input wrote a model"
 
 

@@ -205,15 +205,23 @@ def fit_once(t, y, n_kernels: int, decay: str) -> dmpplus.DMPPlus:
     """
     import dmpplus  # imported here: SciPy takes seconds to load, a bad input is said at once
 
+    with np.errstate(over="ignore", invalid="ignore"):  # the accelerations the fit learns
+        accelerations = np.diff(y, n=2, axis=0) / (t[1] - t[0]) ** 2
+    if not np.isfinite(accelerations).all():
+        raise _overflow(y)
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
         model = dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay).fit(t, y)
         model.mse_ = dmpplus.mse(y, model.rollout())
     if not math.isfinite(model.mse_):
-        raise ValueError(
-            f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
-            "to integrate; give them in a smaller unit"
-        )
+        raise _overflow(y)
     return model
+
+
+def _overflow(y: np.ndarray) -> ValueError:
+    return ValueError(
+        f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
+        "to integrate; give them in a smaller unit"
+    )
 
 
 def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS):
