@@ -139,13 +139,15 @@ def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
     )
     if args.robot != "sim":
         return config, None
-    from apprentice.app.sim import SimRobot, sim_controller
+    from apprentice.app.sim import HEARTBEAT_TIMEOUT_S, sim_controller
     from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+    from apprentice.watchdog import WatchdogConfig
 
     controller = sim_controller(time_scale=0.0 if args.script else 1.0)
     config.controller = controller
     config.demonstrations = KinaestheticDemonstrations(controller, seed=args.seed)
-    return config, lambda session: SimRobot(session.bus, controller)
+    config.watchdog = WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S)
+    return config, None  # the session puts the arm on its bus, with the watchdog
 
 
 def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:

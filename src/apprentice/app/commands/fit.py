@@ -205,23 +205,18 @@ def fit_once(t, y, n_kernels: int, decay: str) -> dmpplus.DMPPlus:
     """
     import dmpplus  # imported here: SciPy takes seconds to load, a bad input is said at once
 
-    with np.errstate(over="ignore", invalid="ignore"):  # the accelerations the fit learns
-        accelerations = np.diff(y, n=2, axis=0) / (t[1] - t[0]) ** 2
-    if not np.isfinite(accelerations).all():
-        raise _overflow(y)
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
-        model = dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay).fit(t, y)
-        model.mse_ = dmpplus.mse(y, model.rollout())
-    if not math.isfinite(model.mse_):
-        raise _overflow(y)
-    return model
-
-
-def _overflow(y: np.ndarray) -> ValueError:
-    return ValueError(
+    overflow = ValueError(
         f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
         "to integrate; give them in a smaller unit"
     )
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+        if not np.isfinite(np.ptp(y, axis=0)).all():  # differences of the positions overflow
+            raise overflow
+        model = dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay).fit(t, y)
+        model.mse_ = dmpplus.mse(y, model.rollout())
+    if not math.isfinite(model.mse_):
+        raise overflow
+    return model
 
 
 def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS):
@@ -321,7 +316,7 @@ def plot_reproduction(model, t, y, names, path) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.description = __doc__.replace("``", "").replace("::", ":")
+    parser.description = __doc__.split("\n\n")[0] + ". " + __doc__.split("\n\n")[1]
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("csv", type=Path, metavar="FILE.csv", help="the demonstration")
     group = parser.add_mutually_exclusive_group()
@@ -329,7 +324,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--kernels",
         type=int,
         metavar="N",
-        help="number of kernels (default: searched until the MSE is below --phi)",
+        help="number of kernels (default: the fewest reaching --phi)",
     )
     group.add_argument(
         "--phi",
