@@ -5,7 +5,10 @@ Three formulations share one transformation system and one Euler discretisation:
 - :class:`DMPPlus` with ``decay="linear"`` (Wu et al.), the default, whose learned primitives
   can be joined (:func:`join`) and partly re-taught (:func:`insert`);
 - :class:`DMPPlus` with ``decay="exponential"`` (the earlier DMP+);
-- :class:`ClassicDMP`, the original DMP (Ijspeert et al. 2013).
+- :class:`ClassicDMP`, the original DMP (Ijspeert et al. 2013);
+
+and, on the linear phase, :class:`QuaternionDMPPlus` for orientations (unit quaternions) and
+:class:`CartesianDMPPlus` for poses (position and orientation), which join and insert too.
 
 Depends on numpy and scipy only.
 """
@@ -13,15 +16,20 @@ Depends on numpy and scipy only.
 from ._base import MovementPrimitive, mse
 from .classic import ClassicDMP
 from .dmp_plus import DMPPlus
+from .exceptions import NotFittedError
+from .orientation import CartesianDMPPlus, QuaternionDMPPlus
 from .selection import select_n_kernels
 from .serialization import load
 from .surgery import insert, insert_phase, join, scale_left, scale_right
 from .transformation import Trajectory
 
 __all__ = [
+    "CartesianDMPPlus",
     "ClassicDMP",
     "DMPPlus",
     "MovementPrimitive",
+    "NotFittedError",
+    "QuaternionDMPPlus",
     "Trajectory",
     "insert",
     "insert_phase",

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 
 from ._validation import as_time_grid, as_trajectory, check_positive, check_vector
+from .exceptions import NotFittedError
 from .transformation import (
     Gains,
     Integrator,
@@ -197,8 +199,18 @@ class MovementPrimitive(ABC):
         save(self, path)
 
     def _check_fitted(self) -> None:
-        if not hasattr(self, "weights_"):
-            raise ValueError(f"this {type(self).__name__} is not fitted yet: call fit(t, y) first")
+        if "weights_" not in self.__dict__:
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: call fit(t, y) first"
+            )
+
+    def __getattr__(self, name: str) -> Any:
+        # only reached when normal lookup fails: a fitted attribute read before fit
+        if name.endswith("_") and not name.startswith("__"):
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: {name} is set by fit(t, y)"
+            )
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())

@@ -114,9 +114,7 @@ class DMPPlus(MovementPrimitive):
 
     @property
     def kernels_(self) -> Kernels:
-        """The fitted kernels."""
-        if not hasattr(self, "centers_"):
-            raise ValueError("this DMPPlus is not fitted yet: call fit(t, y) first")
+        """The fitted kernels (:class:`NotFittedError` before :meth:`fit`)."""
         return Kernels(self.centers_, self.widths_, self.radii_)
 
     @property

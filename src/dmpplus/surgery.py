@@ -49,6 +49,7 @@ from scipy.interpolate import CubicSpline
 from ._validation import as_trajectory, check_n_kernels, check_positive
 from .dmp_plus import DMPPlus
 from .kernels import Kernels, fit_local_lines
+from .orientation import _ChartPrimitive
 from .selection import select_n_kernels
 from .transformation import target_forcing
 
@@ -145,7 +146,11 @@ def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
     -------
     DMPPlus
         Goal ``goal_2 + goal_1 - y0_2``; ``relearned_kernels_`` lists the re-learned kernels.
+        Orientation models (:class:`QuaternionDMPPlus`, :class:`CartesianDMPPlus`) are joined
+        as :mod:`dmpplus.orientation` describes.
     """
+    if isinstance(first, _ChartPrimitive):
+        return first._joined(second)
     _check_linear(first, "first")
     _check_linear(second, "second")
     _check_compatible(first, second)
@@ -230,7 +235,14 @@ def insert(
     ValueError
         On a model of another formulation, ``t_start >= t_end``, a stretch outside the
         movement, mismatched dimensions, or segment ends farther than ``tolerance``.
+
+    Orientation models (:class:`QuaternionDMPPlus`, :class:`CartesianDMPPlus`) take ``y_new``
+    as poses, (n_new, 4) or (n_new, 7); see :mod:`dmpplus.orientation`.
     """
+    if isinstance(model, _ChartPrimitive):
+        return model._inserted(
+            t_start, t_end, t_new, y_new, n_kernels=n_kernels, phi=phi, tolerance=tolerance
+        )
     _check_linear(model, "model")
     _check_fresh(model, "model")
     t_new, y_new = as_trajectory(t_new, y_new)

@@ -29,6 +29,7 @@ import numpy as np
 
 __all__ = [
     "PEERS",
+    "MovementPrimitivesCartesianDMP",
     "MovementPrimitivesDMP",
     "PeerNotInstalledError",
     "PyDMPsDiscrete",
@@ -103,6 +104,49 @@ class MovementPrimitivesDMP:
             return np.array(Y[: len(want)])
         # open_loop steps with arange(0, T + dt, dt): interpolate if rounding moved a sample
         return np.column_stack([np.interp(want, times, Y[:, d]) for d in range(Y.shape[1])])
+
+
+class MovementPrimitivesCartesianDMP:
+    """``movement_primitives.dmp.CartesianDMP`` behind ``fit(t, y)`` / ``rollout()``.
+
+    Poses ``y`` (P, 7): position then unit quaternion ``w, x, y, z`` (its convention and ours).
+    Its default integration step ``int_dt = 1 ms`` and its Cython quaternion step are used.
+
+    Parameters
+    ----------
+    n_kernels : int
+        ``n_weights_per_dim`` (for every position and rotation dimension).
+    """
+
+    library = "movement_primitives"
+
+    def __init__(self, n_kernels: int = 20) -> None:
+        self.n_kernels = n_kernels
+
+    def fit(self, t, y) -> MovementPrimitivesCartesianDMP:
+        """Imitate the poses ``y`` (P, 7) at times ``t`` (P,)."""
+        from movement_primitives.dmp import CartesianDMP
+
+        t, y = _as_demo(t, y)
+        if y.shape[1] != 7:
+            raise ValueError(f"y must have shape (P, 7), got {y.shape}")
+        n = _check_kernels(self.n_kernels)
+        self.t_ = t
+        times = t - t[0]
+        self.dmp_ = CartesianDMP(
+            execution_time=float(times[-1]), dt=float(times[1] - times[0]), n_weights_per_dim=n
+        )
+        self.dmp_.imitate(times, y)
+        self.dmp_.configure(start_y=y[0], goal_y=y[-1])
+        return self
+
+    def rollout(self) -> np.ndarray:
+        """Open-loop reproduction, array of shape (P, 7) at the demonstration's times."""
+        times, Y = self.dmp_.open_loop()
+        n = len(self.t_)
+        if len(times) < n or not np.allclose(times[:n], self.t_ - self.t_[0], atol=1e-9):
+            raise RuntimeError("CartesianDMP.open_loop did not return the demonstration's times")
+        return np.array(Y[:n])
 
 
 class PyDMPsDiscrete:

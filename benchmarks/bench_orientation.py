@@ -1,0 +1,197 @@
+"""Orientation and pose DMP+ beside movement_primitives' CartesianDMP, on held-apart poses.
+
+Run: ``.venv/bin/python benchmarks/bench_orientation.py [--pairs 200]``
+
+**The data.** There is no recorded orientation data set in the project, so poses are made from
+real handwriting as the Riemannian LASA data set makes orientations from LASA's 2-D shapes (by
+the exponential map): for two different single-stroke UJI characters ``a`` and ``b`` (writers 3
+to 11; the dmpplus tests and the development of the orientation models used writers 1 and 2
+only, nothing here was tuned on these), the position is ``a`` (1 cm, in metres, ``z = 0``) and the
+orientation is ``exp(r / 2)`` of the rotation vector
+``r = (pi / 2) (x_b, y_b, x_a)`` (each coordinate normalised to the character's box, centred,
+so up to about 80 degrees from the start), with ``b`` resampled to ``a``'s length in normalised
+time. Sampled at 100 Hz, as the project's UJI demonstrations are.
+
+**What is printed**, per N (ours with N kernels, CartesianDMP with 2N weights per dimension):
+the median orientation error (mean squared angle between reproduced and demonstrated
+quaternions, rad^2) and position MSE (m^2) over the poses, the median of the per-pose ratio
+ours / theirs, and the median fit + rollout time of each. Then join and insert on the
+orientations: median MSE ratio to batch learning of the same poses with the same kernels.
+
+Timings are medians on a shared, loaded machine: read the ratios, not the absolute values.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import dmpplus
+from _timing import table
+from apprentice.experiments.peers import MovementPrimitivesCartesianDMP
+from apprentice.experiments.uji import single_stroke_demos
+from dmpplus import quaternion
+
+#: Writers whose characters the benchmark uses; 1 and 2 were used during development.
+HELD_APART_WRITERS = range(3, 12)
+#: Largest rotation-vector component, rad (pi / 2 times a coordinate in [-0.5, 0.5]).
+ROTATION_SCALE = np.pi / 2
+
+
+def _unit_box(y: np.ndarray) -> np.ndarray:
+    """A character's coordinates centred and scaled so its longer side spans [-0.5, 0.5]."""
+    lo, hi = y.min(axis=0), y.max(axis=0)
+    return (y - (lo + hi) / 2) / float((hi - lo).max())
+
+
+def make_pose(a, b) -> tuple[np.ndarray, np.ndarray]:
+    """The pose demonstration ``(t, y)``, y (P, 7), made from characters ``a`` and ``b``."""
+    s_a = np.linspace(0.0, 1.0, len(a.y))
+    s_b = np.linspace(0.0, 1.0, len(b.y))
+    ub = np.column_stack([np.interp(s_a, s_b, c) for c in _unit_box(b.y).T])
+    ua = _unit_box(a.y)
+    r = ROTATION_SCALE * np.c_[ub[:, 0], ub[:, 1], ua[:, 0]]
+    q = quaternion.exp(r / 2.0)
+    return a.t - a.t[0], np.c_[a.y, np.zeros(len(a.y)), q]
+
+
+def angle_mse(q: np.ndarray, q_hat: np.ndarray) -> float:
+    """Mean squared rotation angle between two quaternion sequences (n, 4), rad^2."""
+    dots = np.clip(np.abs(np.einsum("ij,ij->i", q, q_hat)), 0.0, 1.0)
+    return float(np.mean((2.0 * np.arccos(dots)) ** 2))
+
+
+def scores(y: np.ndarray, y_hat: np.ndarray) -> tuple[float, float]:
+    """Orientation (rad^2) and position (m^2) MSE of a pose reproduction (n, 7)."""
+    return angle_mse(y[:, 3:], y_hat[:, 3:]), dmpplus.mse(y[:, :3], y_hat[:, :3])
+
+
+def timed(make, t, y) -> tuple[np.ndarray, float]:
+    start = time.perf_counter()
+    out = make().fit(t, y).rollout()
+    return out, time.perf_counter() - start
+
+
+def compare_peers(poses, n_values) -> None:
+    rows = []
+    for n in n_values:
+        ours_o, ours_p, theirs_o, theirs_p, t_ours, t_theirs = ([] for _ in range(6))
+        for t, y in poses:
+            mine, s_mine = timed(lambda n=n: dmpplus.CartesianDMPPlus(n), t, y)
+            peer, s_peer = timed(lambda n=n: MovementPrimitivesCartesianDMP(2 * n), t, y)
+            for store, (o, p) in ((ours_o, scores(y, mine)), (theirs_o, scores(y, peer))):
+                store.append(o)
+                (ours_p if store is ours_o else theirs_p).append(p)
+            t_ours.append(s_mine)
+            t_theirs.append(s_peer)
+        ro = np.asarray(ours_o) / np.asarray(theirs_o)
+        rp = np.asarray(ours_p) / np.asarray(theirs_p)
+        rows.append(
+            (
+                n,
+                2 * n,
+                f"{np.median(ours_o):.3g}",
+                f"{np.median(theirs_o):.3g}",
+                f"{np.median(ro):.3f}",
+                f"{np.mean(ro <= 1):.0%}",
+                f"{np.median(ours_p):.3g}",
+                f"{np.median(theirs_p):.3g}",
+                f"{np.median(rp):.3f}",
+                f"{1e3 * np.median(t_ours):.2f}",
+                f"{1e3 * np.median(t_theirs):.2f}",
+            )
+        )
+    print(
+        table(
+            rows,
+            (
+                "N ours",
+                "N theirs",
+                "rot ours",
+                "rot theirs",
+                "rot ratio",
+                "ours <=",
+                "pos ours",
+                "pos theirs",
+                "pos ratio",
+                "ms ours",
+                "ms theirs",
+            ),
+        )
+    )
+
+
+def _segment(old: np.ndarray, q: np.ndarray, k_a: int, k_b: int) -> np.ndarray:
+    """``q`` (n, 4) moved to start at ``old[k_a]`` and bent to end at ``old[k_b]`` exactly."""
+    seg = quaternion.multiply(quaternion.multiply(old[k_a], quaternion.conjugate(q[0])), q)
+    miss = quaternion.log(quaternion.multiply(old[k_b], quaternion.conjugate(seg[-1])))
+    bend = quaternion.exp(np.linspace(0.0, 1.0, len(q))[:, None] * miss)
+    return quaternion.multiply(bend, seg)
+
+
+def surgery_ratios(poses, n_values) -> None:
+    rows = []
+    for n in n_values:
+        join_r, insert_r = [], []
+        for (t1, y1), (_, y2) in zip(poses[::2], poses[1::2], strict=False):
+            q1, q2 = y1[:, 3:], y2[:, 3:]
+            step = t1[1] - t1[0]
+            a = dmpplus.QuaternionDMPPlus(n).fit(t1, q1)
+            b = dmpplus.QuaternionDMPPlus(n).fit(step * np.arange(len(q2)), q2)
+            joined = dmpplus.join(a, b)
+            # the second movement's world-frame increments, from the first one's goal
+            moved = quaternion.multiply(
+                quaternion.multiply(q2[1:], quaternion.conjugate(q2[0])), q1[-1]
+            )
+            both = np.vstack([q1, moved])
+            batch = dmpplus.QuaternionDMPPlus(joined.n_kernels_).fit(
+                step * np.arange(len(both)), both
+            )
+            join_r.append(angle_mse(both, joined.rollout()) / angle_mse(both, batch.rollout()))
+            old = a.rollout()
+            k_a, k_b = len(q1) // 3, 2 * len(q1) // 3
+            seg = _segment(old, q2[: min(len(q2), 2 * (k_b - k_a))], k_a, k_b)
+            inserted = dmpplus.insert(a, t1[k_a], t1[k_b], t1[: len(seg)], seg)
+            edited = np.vstack([old[:k_a], seg, old[k_b + 1 :]])
+            batch = dmpplus.QuaternionDMPPlus(inserted.n_kernels_).fit(
+                step * np.arange(len(edited)), edited
+            )
+            insert_r.append(
+                angle_mse(edited, inserted.rollout()) / angle_mse(edited, batch.rollout())
+            )
+        rows.append((n, len(join_r), f"{np.median(join_r):.3f}", f"{np.median(insert_r):.3f}"))
+    print(table(rows, ("N", "pairs", "join / batch", "insert / batch")))
+
+
+def held_apart_poses(count: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``count`` pose demonstrations from random pairs of held-apart characters."""
+    demos = [d for d in single_stroke_demos() if d.writer in HELD_APART_WRITERS]
+    rng = np.random.default_rng(seed)
+    pairs = (rng.choice(len(demos), 2, replace=False) for _ in range(count))
+    return [make_pose(demos[i], demos[j]) for i, j in pairs]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--poses", type=int, default=200, help="pose demonstrations (200)")
+    args = parser.parse_args(argv)
+    poses = held_apart_poses(args.poses)
+    lengths = [len(t) for t, _ in poses]
+    print(
+        f"{len(poses)} held-apart poses from UJI writers 3-11, "
+        f"{min(lengths)}-{max(lengths)} samples (median {int(np.median(lengths))}) at 100 Hz\n"
+    )
+    print("CartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N weights per dim)")
+    compare_peers(poses, (5, 10, 15, 20))
+    print("\nQuaternionDMPPlus surgery against batch learning with the same kernels")
+    surgery_ratios(poses, (10, 20, 50))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,340 @@
+"""DMP+ of orientations (unit quaternions) and of poses (position and orientation).
+
+**The chart.** An orientation trajectory ``q(t)`` ending at the goal ``g`` is written in the
+tangent space at the goal, with the logarithmic map of Ude et al. [1]_ (:mod:`dmpplus.quaternion`):
+
+.. math:: e(t) = 2 \\log\\left(g \\ast \\bar q(t)\\right), \\qquad
+          q(t) = \\exp\\left(-\\tfrac12 e(t)\\right) \\ast g
+
+``e`` is the rotation vector that takes ``q(t)`` to ``g`` (in the world frame), the quantity that
+drives Ude's attractor ``alpha_z (beta_z 2 log(g * q̄) - eta)``. The DMP+ transformation system,
+eq. (1), runs on ``e`` towards ``0``, as Koutras and Doulgeri [2]_ propose: the system is then
+linear, so everything DMP+ does on positions (reproduction to rounding error by a perfect forcing
+term, the linear phase, scaling, join and insert) holds for orientations. Ude's own formulation
+integrates the quaternion with the angular velocity instead; it agrees with this one to first
+order in the rotation and is not linear in ``e``.
+
+The chart covers every orientation except the one at ``2 pi`` from the goal (``g * q̄ = -1``): a
+recording is first made sign-continuous (``q`` and ``-q`` are one rotation; consecutive samples
+are put in the same hemisphere), so a movement that turns by more than ``pi`` keeps its way
+round. A new goal or start is taken with the sign nearer the demonstrated one.
+
+**Join.** The second movement is performed from the first one's goal with the same rotation
+increments in the world frame, ``q'_2(t) = q_2(t) * s̄_2 * g_1``; the joined goal is
+``G = g_2 * s̄_2 * g_1``. In the chart of ``G`` the second movement is unchanged
+(``2 log(G * q̄'_2) = 2 log(g_2 * q̄_2)``), while the first becomes
+``e'_1 = 2 log(C * exp(e_1 / 2))`` with ``C = g_2 * s̄_2``, a smooth but non-linear function of
+``e_1``. The first model is therefore carried into the new chart by adding to its local lines
+the locally weighted regression of the difference of the two target forcing terms, that of
+``e'_1`` towards ``e'_1(T_1)`` less that of ``e_1`` towards 0, both computed on the first
+model's reproduction by the model's own discretisation (continuous in time, eq. (1) applied to
+``d = e'_1 - e_1``: ``Delta f = d'' + alpha_z d' + alpha_z beta_z (d - e'_1(T_1))``). The
+forcing term is linear in the lines, so only the approximation of the smooth ``Delta f`` adds
+error; the result is joined with the second by :func:`dmpplus.join`. This costs O(n_samples)
+of the first movement, not O(1).
+**Insert** keeps the goal, hence the chart: the new segment is mapped into it and given to
+:func:`dmpplus.insert`.
+
+References
+----------
+.. [1] A. Ude, B. Nemec, T. Petrič, J. Morimoto, "Orientation in Cartesian space dynamic
+   movement primitives", ICRA 2014.
+.. [2] L. Koutras, Z. Doulgeri, "A correct formulation for the orientation dynamic movement
+   primitives for robot control in the Cartesian space", CoRL 2019, PMLR 100.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import quaternion as quat
+from ._validation import as_time_grid, check_finite
+from .dmp_plus import DMPPlus
+from .exceptions import NotFittedError
+from .kernels import fit_local_lines
+from .transformation import initial_velocity, target_forcing
+
+__all__ = ["CartesianDMPPlus", "QuaternionDMPPlus"]
+
+FloatArray = NDArray[np.float64]
+
+
+class _ChartPrimitive:
+    """A linear-decay DMP+ run on ``[position, 2 log(g * q̄)]`` (see the module notes).
+
+    Subclasses set :attr:`n_position`, the number of position columns before the quaternion.
+    """
+
+    n_position = 0
+
+    def __init__(
+        self,
+        n_kernels: int = 10,
+        p: float = 2.0,
+        q: float = 3.0,
+        alpha_z: float = 25.0,
+        beta_z: float | None = None,
+    ) -> None:
+        self.n_kernels = n_kernels
+        self.p = p
+        self.q = q
+        self.alpha_z = alpha_z
+        self.beta_z = beta_z
+
+    @property
+    def n_columns(self) -> int:
+        """Columns of a trajectory: the position's and the quaternion's four."""
+        return self.n_position + 4
+
+    def __getattr__(self, name: str) -> Any:
+        if name.endswith("_") and not name.startswith("__"):
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: {name} is set by fit(t, y)"
+            )
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def get_params(self) -> dict[str, Any]:
+        """Constructor arguments, as given."""
+        return {k: getattr(self, k) for k in ("n_kernels", "p", "q", "alpha_z", "beta_z")}
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({params})"
+
+    # -- learning --------------------------------------------------------------------------
+    def fit(self, t: ArrayLike, y: ArrayLike) -> _ChartPrimitive:
+        """Learn from one demonstration.
+
+        Parameters
+        ----------
+        t : array-like, shape (n_samples,)
+            Sample times, s (as for :meth:`DMPPlus.fit`).
+        y : array-like, shape (n_samples, n_columns)
+            Positions (if any) then unit quaternions ``w, x, y, z``; the quaternions' signs may
+            switch between samples.
+
+        Returns
+        -------
+        self
+        """
+        position, q = self._split(y, "y")
+        goal = q[-1]
+        chart = np.c_[position, 2.0 * quat.log(quat.multiply(goal, quat.conjugate(q)))]
+        self.dmp_ = DMPPlus(decay="linear", **self.get_params()).fit(t, chart)
+        self.goal_quaternion_ = goal
+        self.start_quaternion_ = q[0]
+        return self
+
+    def _split(self, y: ArrayLike, name: str) -> tuple[FloatArray, FloatArray]:
+        """Positions (n, n_position) and sign-continuous unit quaternions (n, 4) of ``y``."""
+        y = np.asarray(y, dtype=float)
+        if y.ndim != 2 or y.shape[1] != self.n_columns:
+            raise ValueError(
+                f"{name} must have shape (n_samples, {self.n_columns}) for a "
+                f"{type(self).__name__}, got {y.shape}"
+            )
+        check_finite(y, name)
+        q = quat.continuous(quat.normalize(y[:, self.n_position :], name=f"{name}'s quaternions"))
+        return y[:, : self.n_position], q
+
+    # -- fitted quantities -----------------------------------------------------------------
+    @property
+    def y0_(self) -> FloatArray:
+        """Start pose, shape (n_columns,)."""
+        return np.r_[self.dmp_.y0_[: self.n_position], self.start_quaternion_]
+
+    @property
+    def goal_(self) -> FloatArray:
+        """Goal pose, shape (n_columns,)."""
+        return np.r_[self.dmp_.goal_[: self.n_position], self.goal_quaternion_]
+
+    @property
+    def n_kernels_(self) -> int:
+        """Number of kernels of the fitted model (after surgery, more than ``n_kernels``)."""
+        return self.dmp_.n_kernels_
+
+    @property
+    def duration_(self) -> float:
+        """Length of the reproduction by default, s."""
+        return float(self.dmp_.duration_)
+
+    @property
+    def relearned_kernels_(self) -> NDArray[np.int_]:
+        """Kernels re-learned by the join or insert that made this model."""
+        return np.asarray(self.dmp_.relearned_kernels_)
+
+    # -- reproduction ----------------------------------------------------------------------
+    def rollout(
+        self,
+        t: ArrayLike | None = None,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+    ) -> FloatArray:
+        """Reproduce the movement.
+
+        Parameters
+        ----------
+        t : array-like, shape (n_samples,), optional
+            As for :meth:`DMPPlus.rollout`.
+        y0, goal : array-like, shape (n_columns,), optional
+            New start and goal poses (position then quaternion).
+        tau : float
+            Temporal scaling.
+
+        Returns
+        -------
+        ndarray, shape (n_samples, n_columns)
+            Positions then unit quaternions, in the hemisphere of the goal.
+        """
+        goal_p, goal_q = self._pose(goal, "goal", self.dmp_.goal_, self.goal_quaternion_)
+        start_p, start_q = self._pose(y0, "y0", self.dmp_.y0_, self.start_quaternion_)
+        e0 = 2.0 * quat.log(quat.multiply(goal_q, quat.conjugate(start_q)))
+        if y0 is None and goal is None:
+            chart = self.dmp_.rollout(t=t, tau=tau)
+        else:
+            chart = self.dmp_.rollout(
+                t=t, y0=np.r_[start_p, e0], goal=np.r_[goal_p, np.zeros(3)], tau=tau
+            )
+        return np.c_[chart[:, : self.n_position], self._to_quaternions(chart, goal_q)]
+
+    def _to_quaternions(self, chart: FloatArray, goal_q: FloatArray) -> FloatArray:
+        return quat.multiply(quat.exp(-0.5 * chart[:, self.n_position :]), goal_q)
+
+    def _pose(
+        self, value: ArrayLike | None, name: str, position: FloatArray, q: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """A pose argument's position and quaternion, the quaternion's sign nearer ``q``."""
+        if value is None:
+            return position[: self.n_position], q
+        v = np.asarray(value, dtype=float)
+        if v.shape != (self.n_columns,):
+            raise ValueError(f"{name} must have shape ({self.n_columns},), got {v.shape}")
+        check_finite(v, name)
+        new_q = quat.normalize(v[None, self.n_position :], name=f"{name}'s quaternion")[0]
+        return v[: self.n_position], new_q if float(new_q @ q) >= 0.0 else -new_q
+
+    # -- surgery ---------------------------------------------------------------------------
+    def _joined(self, second: _ChartPrimitive) -> _ChartPrimitive:
+        """:func:`dmpplus.join` for orientation models (see the module notes)."""
+        from .surgery import join
+
+        if type(second) is not type(self):
+            raise ValueError(f"cannot join a {type(self).__name__} with a {type(second).__name__}")
+        # C = g2 * s̄2 carries the first movement's chart onto the joined goal's
+        c = quat.multiply(second.goal_quaternion_, quat.conjugate(second.start_quaternion_))
+        moved = self._in_chart(c)
+        result = self._like(join(moved, second.dmp_))
+        result.start_quaternion_ = self.start_quaternion_.copy()
+        result.goal_quaternion_ = quat.multiply(c, self.goal_quaternion_)  # G = g2 * s̄2 * g1
+        return result
+
+    def _in_chart(self, c: FloatArray) -> DMPPlus:
+        """The inner model carried from the chart of ``g`` to that of ``c * g``."""
+        a = self.dmp_
+        sim = a.simulate()
+        k = slice(self.n_position, None)
+        moved_y = sim.y.copy()
+        moved_y[:, k] = 2.0 * quat.log(quat.multiply(c, quat.exp(0.5 * sim.y[:, k])))
+        new_goal = a.goal_.copy()
+        new_goal[k] = moved_y[-1, k]
+        # the difference of the two targets, by the model's own discretisation (linear in y, g)
+        delta_f = target_forcing(moved_y, a.dt_, new_goal, a.gains) - target_forcing(
+            sim.y, a.dt_, a.goal_, a.gains
+        )
+        x = a.phase_system.analytical_solution(sim.t[:-1] - sim.t[0])
+        dw, db = fit_local_lines(x, delta_f, a.kernels_)
+        moved = copy.deepcopy(a)
+        moved.weights_ = a.weights_ + dw
+        moved.biases_ = a.biases_ + db
+        moved.y0_ = moved_y[0]
+        moved.yd0_ = initial_velocity(moved_y, a.dt_)
+        moved.goal_ = new_goal
+        return moved
+
+    def _inserted(
+        self, t_start: float, t_end: float, t_new: ArrayLike, y_new: ArrayLike, **kwargs: Any
+    ) -> _ChartPrimitive:
+        """:func:`dmpplus.insert` for orientation models: the segment in the model's chart."""
+        from .surgery import insert
+
+        t_new = as_time_grid(t_new, name="t_new", min_samples=3)
+        position, q = self._split(y_new, "y_new")
+        k = round(float(t_start) / self.dmp_.dt_)
+        old = self.rollout()[min(max(k, 0), self.dmp_.n_samples_ - 1), self.n_position :]
+        q = quat.continuous(q, reference=old)
+        goal = self.goal_quaternion_
+        chart = np.c_[position, 2.0 * quat.log(quat.multiply(goal, quat.conjugate(q)))]
+        result = self._like(insert(self.dmp_, t_start, t_end, t_new, chart, **kwargs))
+        result.goal_quaternion_ = goal.copy()
+        first = result.dmp_.y0_[self.n_position :]
+        result.start_quaternion_ = quat.multiply(quat.exp(-0.5 * first), goal)
+        return result
+
+    def _like(self, dmp: DMPPlus) -> _ChartPrimitive:
+        new = type(self)(**self.get_params())
+        new.dmp_ = dmp
+        return new
+
+
+class QuaternionDMPPlus(_ChartPrimitive):
+    """DMP+ of an orientation, unit quaternions ``(w, x, y, z)``, with the linear phase.
+
+    The movement is learned in the tangent space at its goal, ``e = 2 log(g * q̄)`` (module
+    :mod:`dmpplus.orientation`), by a 3-D :class:`DMPPlus` with ``decay="linear"``; :func:`join`
+    and :func:`insert` work on it.
+
+    Parameters
+    ----------
+    n_kernels, p, q, alpha_z, beta_z
+        As for :class:`DMPPlus`.
+
+    Attributes
+    ----------
+    dmp_ : DMPPlus
+        The 3-D model of ``e``.
+    y0_, goal_ : ndarray, shape (4,)
+        Start and goal quaternions.
+    n_kernels_, duration_, relearned_kernels_
+        As for :class:`DMPPlus`.
+
+    Examples
+    --------
+    >>> import numpy as np, dmpplus
+    >>> from dmpplus import quaternion
+    >>> t = np.linspace(0, 1, 101)
+    >>> q = quaternion.exp(np.c_[0.8 * t, np.sin(np.pi * t), 0 * t] / 2)  # turning about x, y
+    >>> m = dmpplus.QuaternionDMPPlus(n_kernels=10).fit(t, q)
+    >>> bool(np.abs(m.rollout() - q).max() < 1e-3)
+    True
+    """
+
+    n_position = 0
+
+
+class CartesianDMPPlus(_ChartPrimitive):
+    """DMP+ of a pose: position ``x, y, z`` and unit quaternion ``w, x, y, z``, one phase.
+
+    One 6-D :class:`DMPPlus` (linear decay) runs the position and the orientation's chart
+    ``2 log(g * q̄)`` side by side, sharing kernels and phase (module :mod:`dmpplus.orientation`).
+
+    Parameters
+    ----------
+    n_kernels, p, q, alpha_z, beta_z
+        As for :class:`DMPPlus`.
+
+    Attributes
+    ----------
+    dmp_ : DMPPlus
+        The 6-D model of ``[position, e]``.
+    y0_, goal_ : ndarray, shape (7,)
+        Start and goal poses.
+    n_kernels_, duration_, relearned_kernels_
+        As for :class:`DMPPlus`.
+    """
+
+    n_position = 3
