@@ -8,9 +8,6 @@ from ._base import MovementPrimitive
 from ._validation import check_n_kernels, check_positive
 from .canonical import ExponentialPhase
 
-#: Below this |g - y0| (relative to the movement's extent) a dimension's forcing is not scaled.
-AMPLITUDE_RTOL = 1e-6
-
 
 class ClassicDMP(MovementPrimitive):
     """Discrete DMP with untruncated Gaussian kernels and weights only [1]_.
@@ -30,13 +27,22 @@ class ClassicDMP(MovementPrimitive):
     locally weighted regression, eq. (2.14) of [1]_, on the same discrete target as DMP+ (see
     :mod:`dmpplus.transformation`), so that the formulations differ only in their forcing terms.
 
-    **When g == y0.** The amplitude factor ``g - y0`` makes the forcing term vanish in a
-    dimension whose start and goal coincide (a closed curve, or a dimension that returns to its
-    start), and amplifies noise when they nearly coincide. As recommended in the literature
-    ([1]_ section 2.1.4; [2]_), such a dimension (``|g - y0|`` below ``1e-6`` times the
-    movement's extent in that dimension) is learned and reproduced with an amplitude of 1: its
-    forcing term is not scaled, and a new goal or start simply shifts its attractor.
-    ``amplitude_scaled_`` records, per dimension, which rule is in use.
+    **When g ~ y0.** The original forcing term is scaled by ``g - y0``, so it vanishes in a
+    dimension whose start and goal coincide (a closed curve) and is amplified without bound
+    when they nearly coincide: the weights are divided by ``g - y0`` in learning and multiplied
+    by the new ``g - y0`` in reproduction, so a goal moved by a hair rescales the whole shape.
+    This model follows the known fix of Hoffmann et al. [2]_ (the formulation Pastor et al.
+    use too): the learned term is not scaled by ``g - y0`` but by a constant, the
+    demonstration's extent in each dimension ``A`` (so the weights are unit-free), and the
+    spring's pull towards a new goal is let in gradually with the phase,
+
+    .. math:: f(x, y_0, g) = \\frac{\\sum_i \\psi_i(x) w_i}{\\sum_i \\psi_i(x)}\\, x\\, A
+              - \\alpha_z \\beta_z (g - y_0)\\, x
+
+    With the demonstration's own start and goal this reproduces exactly what the original
+    scaling does (locally weighted regression is linear and the extra term is represented
+    exactly); a new goal changes the movement continuously, by no more than it moves.
+    ``amplitude_`` holds ``A``.
 
     Parameters
     ----------
@@ -52,7 +58,8 @@ class ClassicDMP(MovementPrimitive):
     ----------
     centers_, widths_ : ndarray, shape (n_kernels,)
     weights_ : ndarray, shape (n_kernels, n_dims_)
-    amplitude_scaled_ : ndarray of bool, shape (n_dims_,)
+    amplitude_ : ndarray, shape (n_dims_,)
+        ``A``, the demonstration's extent per dimension (1 where a dimension does not move).
     y0_, goal_, yd0_, dt_, duration_, n_samples_
         As for :class:`dmpplus.DMPPlus`.
 
@@ -102,14 +109,16 @@ class ClassicDMP(MovementPrimitive):
         psi = np.exp(-self.widths_ * (x[:, None] - self.centers_) ** 2)
         return psi / (psi.sum(axis=1, keepdims=True) + np.finfo(float).tiny)
 
-    def _amplitude(self, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
-        """Per-dimension scaling of the forcing term, shape (n_dims,)."""
-        return np.where(self.amplitude_scaled_, goal - y0, 1.0)
+    def _goal_term(self, x: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """The gradual pull towards the goal, ``alpha_z beta_z (g - y0) x``, (n, n_dims)."""
+        g = self.gains
+        return g.alpha_z * g.beta_z * x[:, None] * (goal - y0)
 
     def _learn(self, x: np.ndarray, f: np.ndarray, y: np.ndarray) -> None:
         extent = np.ptp(y, axis=0)
-        self.amplitude_scaled_ = np.abs(self.goal_ - self.y0_) > AMPLITUDE_RTOL * extent
-        s = x[:, None] * self._amplitude(self.y0_, self.goal_)  # (n, n_dims)
+        self.amplitude_ = np.where(extent > 0, extent, 1.0)
+        f = f + self._goal_term(x, self.y0_, self.goal_)
+        s = x[:, None] * self.amplitude_  # (n, n_dims)
         psi = np.exp(-self.widths_ * (x[:, None] - self.centers_) ** 2)  # (n, N)
         numerator = psi.T @ (s * f)
         denominator = psi.T @ (s * s)
@@ -119,4 +128,5 @@ class ClassicDMP(MovementPrimitive):
 
     def forcing_term(self, x: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The forcing term at phases ``x`` (n,) for start ``y0`` and goal, (n, n_dims)."""
-        return (self._activations(x) @ self.weights_) * x[:, None] * self._amplitude(y0, goal)
+        learned = (self._activations(x) @ self.weights_) * x[:, None] * self.amplitude_
+        return learned - self._goal_term(x, y0, goal)

@@ -46,6 +46,7 @@ References
 from __future__ import annotations
 
 import copy
+import os
 from typing import Any
 
 import numpy as np
@@ -104,6 +105,12 @@ class _ChartPrimitive:
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
         return f"{type(self).__name__}({params})"
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the fitted model to ``path`` as JSON (atomically); see :func:`dmpplus.load`."""
+        from .serialization import save
+
+        save(self, path)
 
     # -- learning --------------------------------------------------------------------------
     def fit(self, t: ArrayLike, y: ArrayLike) -> _ChartPrimitive:

@@ -131,13 +131,25 @@ def test_forcing_of_a_constant_line_is_that_line_everywhere_covered(curve):
     np.testing.assert_allclose(f, (2 * x - 1)[:, None] * np.ones(2), atol=1e-6 + EPSILON * 1e3)
 
 
-def test_classic_dmp_scales_with_the_goal_exactly(curve):
+def test_classic_dmp_moves_continuously_with_its_goal(curve):
     t, y = curve
     c = dmpplus.ClassicDMP(20).fit(t, y)
-    s = 1.7
-    goal = c.y0_ + s * (c.goal_ - c.y0_)
-    scaled = c.rollout(goal=goal, yd0=s * c.yd0_)
-    np.testing.assert_allclose(scaled, c.y0_ + s * (c.rollout() - c.y0_), atol=1e-10)
+    extent = np.ptp(y, axis=0)
+    for nudge in (1e-3, 1e-1):
+        goal = c.goal_ + nudge * extent
+        moved = c.rollout(goal=goal)
+        # no more than the goal moved, whatever g - y0 was (the fix for g ~ y0)
+        assert np.abs(moved - c.rollout()).max() <= 1.01 * nudge * extent.max()
+        np.testing.assert_allclose(moved[-1], goal, atol=0.05 * extent.max())
+
+
+def test_classic_dmp_with_a_start_near_its_goal_is_not_amplified():
+    t = np.linspace(0, 1, 201)
+    y = np.c_[np.sin(2 * np.pi * t), t]
+    y[:, 0] += 1e-5 * t  # g - y0 is 1e-5 of the extent: the original scaling divides by it
+    c = dmpplus.ClassicDMP(30).fit(t, y)
+    moved = c.rollout(goal=c.goal_ + [1e-3, 0.0])
+    assert np.abs(moved - c.rollout()).max() < 1.01e-3
 
 
 def test_classic_dmp_learns_a_closed_curve_where_g_equals_y0():
@@ -145,7 +157,7 @@ def test_classic_dmp_learns_a_closed_curve_where_g_equals_y0():
     y = np.c_[np.sin(2 * np.pi * t), 1 - np.cos(2 * np.pi * t)]
     y[-1] = y[0]
     c = dmpplus.ClassicDMP(30).fit(t, y)
-    assert not c.amplitude_scaled_.any()
+    np.testing.assert_allclose(c.amplitude_, np.ptp(y, axis=0))
     assert dmpplus.mse(y, c.rollout()) < 1e-2 * np.mean(y**2)
 
 

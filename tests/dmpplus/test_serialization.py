@@ -66,10 +66,10 @@ def test_damaged_file_is_refused_with_its_position(tmp_path):
         (lambda d: d.pop("kind"), "unknown model kind"),
         (lambda d: d.update(format="other"), "not a dmpplus model"),
         (lambda d: d["fitted"].pop("weights_"), "missing"),
-        (lambda d: d["fitted"].update(weights_=[[1, 2]]), "shapes disagree"),
-        (lambda d: d["fitted"].update(centers_="abc"), "not a numeric array"),
+        (lambda d: d["fitted"].update(weights_=[[1, 2]]), r"weights_ must have shape \(6, 2\)"),
+        (lambda d: d["fitted"].update(centers_="abc"), "centers_ must be a list of numbers"),
         (lambda d: d["fitted"].update(dt_="fast"), "dt_ must be a number"),
-        (lambda d: d["params"].update(colour="red"), "bad params"),
+        (lambda d: d["params"].update(colour="red"), "params: .*colour"),
     ],
 )
 def test_incomplete_or_inconsistent_files_are_refused(tmp_path, edit, message):
