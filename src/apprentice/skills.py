@@ -282,7 +282,7 @@ class RecordedDemonstrationController:
     def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
         """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
         return dmpplus.select_n_kernels(
-            demonstration.t, demonstration.position, phi=phi, decay="linear"
+            demonstration.t, demonstration.position, phi=phi, decay="linear", relative=False
         )
 
     def adapt(

@@ -188,6 +188,7 @@ def insert(
     n_kernels: int | None = None,
     phi: float | None = None,
     tolerance: float | None = None,
+    relative: bool = True,
 ) -> DMPPlus:
     """Replace the stretch between two times by a new demonstration of any length (Algorithm 4).
 
@@ -219,10 +220,13 @@ def insert(
         :func:`select_n_kernels` on the segment alone or, when no ``phi`` is given either, so
         that the new kernels are as dense in phase as the old ones.
     phi : float, optional
-        MSE threshold for choosing ``N_m``.
+        MSE threshold for choosing ``N_m``, relative to the segment's extent squared unless
+        ``relative=False`` (as :func:`select_n_kernels`).
     tolerance : float, optional
         Largest distance allowed between an end of the new segment and the old trajectory,
         in units of ``y``; default 10% of the movement's largest extent.
+    relative : bool
+        Whether ``phi`` is relative (see :func:`select_n_kernels`).
 
     Returns
     -------
@@ -241,7 +245,14 @@ def insert(
     """
     if isinstance(model, _ChartPrimitive):
         return model._inserted(
-            t_start, t_end, t_new, y_new, n_kernels=n_kernels, phi=phi, tolerance=tolerance
+            t_start,
+            t_end,
+            t_new,
+            y_new,
+            n_kernels=n_kernels,
+            phi=phi,
+            tolerance=tolerance,
+            relative=relative,
         )
     _check_linear(model, "model")
     _check_fresh(model, "model")
@@ -278,7 +289,9 @@ def insert(
     gap_hi = left.centers_[front].min() if front.any() else junction_a
     gap_lo = right.centers_[back].max() if back.any() else junction_b
     old_spacing = float(np.median(left.radii_)) * model.p / model.q
-    n_m = _segment_kernels(model, segment, dt, n_kernels, phi, gap=(gap_hi - gap_lo) / old_spacing)
+    n_m = _segment_kernels(
+        model, segment, dt, n_kernels, phi, gap=(gap_hi - gap_lo) / old_spacing, relative=relative
+    )
     fresh = _even_kernels(gap_lo, gap_hi, n_m + 2, model.p, model.q, model.n_dims_)
     fresh = {name: value[1:-1] for name, value in fresh.items()}
     parts = {
@@ -373,8 +386,7 @@ def _with(model: DMPPlus, **attributes) -> DMPPlus:
         setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
     for name, value in attributes.items():
         setattr(new, name, value)
-    new.n_kernels = int(new.centers_.shape[0])
-    return new
+    return new  # constructor arguments as given: the kernels in use are n_kernels_
 
 
 def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int) -> dict:
@@ -389,7 +401,7 @@ def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int)
     }
 
 
-def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float) -> int:
+def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float, relative: bool) -> int:
     """Number of kernels for a new segment (see :func:`insert`).
 
     ``gap`` is the length of the phase gap the new kernels fill, in old kernel spacings.
@@ -399,7 +411,8 @@ def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float) -> int:
     t = dt * np.arange(segment.shape[0])
     if phi is not None:
         params = {k: v for k, v in model.get_params().items() if k not in ("n_kernels", "decay")}
-        return select_n_kernels(t, segment, phi=check_positive(phi, "phi"), **params).n_kernels
+        phi = check_positive(phi, "phi")
+        return select_n_kernels(t, segment, phi=phi, relative=relative, **params).n_kernels
     return max(2, round(gap) - 1)
 
 

@@ -193,11 +193,14 @@ def test_repr_and_params():
 def test_select_n_kernels_returns_the_smallest_sufficient_model():
     t, y = smooth_curve()
     phi = 1e-7
-    m = dmpplus.select_n_kernels(t, y, phi=phi)
+    m = dmpplus.select_n_kernels(t, y, phi=phi, relative=False)
     assert m.mse_ < phi
     smaller = dmpplus.DMPPlus(m.n_kernels - 1).fit(t, y)
     assert dmpplus.mse(y, smaller.rollout()) >= phi
-    assert dmpplus.select_n_kernels(t, y, phi=phi, decay="exponential").decay == "exponential"
+    assert (
+        dmpplus.select_n_kernels(t, y, phi=phi, decay="exponential", relative=False).decay
+        == "exponential"
+    )
 
 
 def test_select_n_kernels_says_when_phi_is_out_of_reach():

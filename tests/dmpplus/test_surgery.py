@@ -319,3 +319,16 @@ def test_insert_refuses_mismatched_dimensions():
         dmpplus.insert(m, 0.2, 0.4, T[:30], Y[:30, 0])
     with pytest.raises(ValueError, match="x1 must be greater than x2"):
         dmpplus.insert_phase(m, 0.2, 0.4, T[:30], Y[:30])
+
+
+def test_surgery_never_changes_a_constructor_argument():
+    m = dmpplus.DMPPlus(10, p=1.5, q=2.5).fit(T, Y)
+    seg = m.rollout()[50:101]
+    for out in (
+        dmpplus.join(m, m),
+        dmpplus.insert(m, 0.25, 0.5, T[:51], seg, n_kernels=7),
+        dmpplus.scale_left(m, 0.5),
+        dmpplus.scale_right(m, 0.5),
+    ):
+        assert out.get_params() == m.get_params()
+    assert dmpplus.join(m, m).n_kernels == 10 and dmpplus.join(m, m).n_kernels_ == 19

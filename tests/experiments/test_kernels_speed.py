@@ -45,5 +45,5 @@ def test_choose_n_matches_a_search_from_two(demos):
     picked = kernels.choose_n(demos[:3], [1e-7, 1e-9])
     for phi in (1e-7, 1e-9):
         for d, n in zip(demos[:3], picked[phi]["n"], strict=True):
-            direct = dmpplus.select_n_kernels(d.t, d.y, phi=phi, n_max=2 * len(d.t))
+            direct = dmpplus.select_n_kernels(d.t, d.y, phi=phi, n_max=2 * len(d.t), relative=False)
             assert n == direct.n_kernels

@@ -127,7 +127,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--phi",
         type=float,
         default=1e-6,
-        help="MSE threshold for choosing N, section IV-B (default: 1e-6)",
+        help="MSE threshold for choosing N, section IV-B, relative to the square of the movement's "
+        "extent, so that metres and millimetres give the same N (default: 1e-6, an RMS error of "
+        "about 0.1%% of the extent)",
     )
     parser.add_argument(
         "--decay",

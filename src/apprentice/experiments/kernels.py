@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import warnings
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -69,11 +70,20 @@ def choose_n(
             n = None
             if n_min <= n_max:
                 try:
-                    n = int(
-                        dmpplus.select_n_kernels(
-                            d.t, d.y, phi=phi, decay=decay, n_min=n_min, n_max=n_max
-                        ).n_kernels
-                    )
+                    with warnings.catch_warnings():
+                        # this experiment reports N itself, more kernels than samples included
+                        warnings.simplefilter("ignore", UserWarning)
+                        n = int(
+                            dmpplus.select_n_kernels(
+                                d.t,
+                                d.y,
+                                phi=phi,
+                                decay=decay,
+                                n_min=n_min,
+                                n_max=n_max,
+                                relative=False,
+                            ).n_kernels
+                        )
                 except ValueError:
                     n = None
             out[phi]["n"].append(n)

@@ -217,7 +217,7 @@ class LAPController:
             MSE threshold, mm^2.
         """
         model = dmpplus.select_n_kernels(
-            demonstration.t, demonstration.position, phi=phi, decay="linear"
+            demonstration.t, demonstration.position, phi=phi, decay="linear", relative=False
         )
         logger.info(
             "learned %r: %d kernels, MSE %.4f mm^2 (phi %.4g)",
@@ -246,6 +246,7 @@ class LAPController:
             partial_demonstration.t,
             partial_demonstration.position,
             phi=self.phi,
+            relative=False,
         )
         relearned = np.asarray(new.relearned_kernels_)
         logger.info(

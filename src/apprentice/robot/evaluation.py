@@ -113,10 +113,14 @@ def insertion_vs_batch(
     t_start, t_end, _ = locate(model, partial)
     reference = combined_demonstration(demonstration, t_start, t_end, partial)
     start = time.perf_counter()
-    inserted = dmpplus.insert(model, t_start, t_end, partial.t, partial.position, phi=phi)
+    inserted = dmpplus.insert(
+        model, t_start, t_end, partial.t, partial.position, phi=phi, relative=False
+    )
     seconds_inserted = time.perf_counter() - start
     start = time.perf_counter()
-    batch = dmpplus.select_n_kernels(reference.t, reference.position, phi=phi, decay="linear")
+    batch = dmpplus.select_n_kernels(
+        reference.t, reference.position, phi=phi, decay="linear", relative=False
+    )
     seconds_batch = time.perf_counter() - start
     n = min(reference.n_samples, inserted.n_samples_)
     return InsertionComparison(
