@@ -13,6 +13,8 @@ and, on the linear phase, :class:`QuaternionDMPPlus` for orientations (unit quat
 Depends on numpy and scipy only.
 """
 
+__version__ = "1.0.0"
+
 from ._base import MovementPrimitive, mse
 from .classic import ClassicDMP
 from .dmp_plus import DMPPlus
@@ -31,6 +33,7 @@ __all__ = [
     "NotFittedError",
     "QuaternionDMPPlus",
     "Trajectory",
+    "__version__",
     "insert",
     "insert_phase",
     "join",
