@@ -26,12 +26,13 @@ increments in the world frame, ``q'_2(t) = q_2(t) * s̄_2 * g_1``; the joined go
 ``e'_1 = 2 log(C * exp(e_1 / 2))`` with ``C = g_2 * s̄_2``, a smooth but non-linear function of
 ``e_1``. The first model is therefore carried into the new chart by adding to its local lines
 the locally weighted regression of the difference of the two target forcing terms, that of
-``e'_1`` towards ``e'_1(T_1)`` less that of ``e_1`` towards 0, both computed on the first
-model's reproduction by the model's own discretisation (continuous in time, eq. (1) applied to
-``d = e'_1 - e_1``: ``Delta f = d'' + alpha_z d' + alpha_z beta_z (d - e'_1(T_1))``). The
-forcing term is linear in the lines, so only the approximation of the smooth ``Delta f`` adds
-error; the result is joined with the second by :func:`dmpplus.join`. This costs O(n_samples)
-of the first movement, not O(1).
+``e'_1`` towards ``e'_1(T_1)`` less that of ``e_1`` towards 0 (eq. (1) applied to
+``d = e'_1 - e_1``: ``Delta f = d'' + alpha_z d' + alpha_z beta_z (d - e'_1(T_1))``), both
+computed on the first model's reproduction by the model's own learning: learning is linear in
+the trajectory, so this is the lines learned on ``e'_1`` less those learned on ``e_1``, with the
+model's kernels. The forcing term is linear in the lines, so only the approximation of the
+smooth ``Delta f`` adds error; the result is joined with the second by :func:`dmpplus.join`.
+This costs O(n_samples) of the first movement, not O(1).
 **Insert** keeps the goal, hence the chart: the new segment is mapped into it and given to
 :func:`dmpplus.insert`.
 
@@ -56,8 +57,6 @@ from . import quaternion as quat
 from ._validation import as_time_grid, check_finite
 from .dmp_plus import DMPPlus
 from .exceptions import NotFittedError
-from .kernels import fit_local_lines
-from .transformation import initial_velocity, target_forcing
 
 __all__ = ["CartesianDMPPlus", "QuaternionDMPPlus"]
 
@@ -247,20 +246,15 @@ class _ChartPrimitive:
         k = slice(self.n_position, None)
         moved_y = sim.y.copy()
         moved_y[:, k] = 2.0 * quat.log(quat.multiply(c, quat.exp(0.5 * sim.y[:, k])))
-        new_goal = a.goal_.copy()
-        new_goal[k] = moved_y[-1, k]
-        # the difference of the two targets, by the model's own discretisation (linear in y, g)
-        delta_f = target_forcing(moved_y, a.dt_, new_goal, a.gains) - target_forcing(
-            sim.y, a.dt_, a.goal_, a.gains
-        )
-        x = a.phase_system.analytical_solution(sim.t[:-1] - sim.t[0])
-        dw, db = fit_local_lines(x, delta_f, a.kernels_)
+        # learning is linear in the trajectory: the lines learned on the moved reproduction
+        # less those learned on the reproduction are the regression of the target's change
+        before, after = _relearned(a, sim.t, sim.y), _relearned(a, sim.t, moved_y)
         moved = copy.deepcopy(a)
-        moved.weights_ = a.weights_ + dw
-        moved.biases_ = a.biases_ + db
-        moved.y0_ = moved_y[0]
-        moved.yd0_ = initial_velocity(moved_y, a.dt_)
-        moved.goal_ = new_goal
+        moved.weights_ = a.weights_ + (after.weights_ - before.weights_)
+        moved.biases_ = a.biases_ + (after.biases_ - before.biases_)
+        moved.yd0_ = a.yd0_ + (after.yd0_ - before.yd0_)
+        moved.y0_ = after.y0_
+        moved.goal_ = after.goal_
         return moved
 
     def _inserted(
@@ -345,3 +339,14 @@ class CartesianDMPPlus(_ChartPrimitive):
     """
 
     n_position = 3
+
+
+def _relearned(model: DMPPlus, t: FloatArray, y: FloatArray) -> DMPPlus:
+    """``model`` with its lines learned afresh on ``(t, y)`` by its own ``fit``.
+
+    The kernels and the phase stay those of ``model`` (a joined or inserted model's kernels are
+    not the layout ``fit`` would lay), so the result differs from ``model`` only through ``y``.
+    """
+    probe = copy.deepcopy(model)
+    probe._start_learning = lambda: None  # type: ignore[method-assign]  # keep the kernels
+    return probe.fit(t, y)
