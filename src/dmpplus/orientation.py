@@ -336,6 +336,17 @@ class CartesianDMPPlus(_ChartPrimitive):
         Start and goal poses.
     n_kernels_, duration_, relearned_kernels_
         As for :class:`DMPPlus`.
+
+    Examples
+    --------
+    >>> import numpy as np, dmpplus
+    >>> from dmpplus import quaternion
+    >>> t = np.linspace(0, 1, 101)
+    >>> pose = np.c_[t, t**2, 0 * t, quaternion.exp(np.c_[t, 0 * t, 0 * t] / 2)]  # (101, 7)
+    >>> a = dmpplus.CartesianDMPPlus(10).fit(t, pose)
+    >>> joined = dmpplus.join(a, a)  # the same again, from where the first ended
+    >>> np.round(joined.goal_, 3).tolist()  # twice the displacement, 2 rad about x
+    [2.0, 2.0, 0.0, 0.54, 0.841, 0.0, 0.0]
     """
 
     n_position = 3

@@ -63,7 +63,17 @@ def conjugate(q: ArrayLike) -> FloatArray:
 
 
 def log(q: ArrayLike) -> FloatArray:
-    """Logarithmic map of unit quaternions, shape (..., 3); see the module notes."""
+    """Logarithmic map of unit quaternions, shape (..., 3); see the module notes.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> q = exp([0.0, 0.0, np.pi / 4])  # a quarter turn about z
+    >>> np.round(q, 4).tolist()
+    [0.7071, 0.0, 0.0, 0.7071]
+    >>> np.round(log(q) * 2, 4).tolist()  # the rotation vector: angle times axis
+    [0.0, 0.0, 1.5708]
+    """
     q = np.asarray(q, dtype=float)
     w = np.clip(q[..., 0], -1.0, 1.0)
     v = q[..., 1:]

@@ -63,6 +63,16 @@ def select_n_kernels(
         When the answer has more kernels than the demonstration has samples (a sign of a
         threshold too tight for the data).
 
+    Examples
+    --------
+    >>> import numpy as np, dmpplus
+    >>> t = np.linspace(0, 2, 201)
+    >>> y = np.c_[np.sin(np.pi * t), np.sin(np.pi * t) * np.cos(np.pi * t)]  # a figure eight
+    >>> in_m = dmpplus.select_n_kernels(t, 0.1 * y)    # metres
+    >>> in_mm = dmpplus.select_n_kernels(t, 100 * y)   # millimetres
+    >>> in_m.n_kernels == in_mm.n_kernels
+    True
+
     Raises
     ------
     ValueError

@@ -380,6 +380,19 @@ def load(path: str | os.PathLike[str]) -> MovementPrimitive | _ChartPrimitive:
     ValueError
         If the file is not valid JSON, not a dmpplus model, of another version, or any field
         does not match its schema; the message names the file and the field.
+
+    Examples
+    --------
+    >>> import json, pathlib, tempfile, numpy as np, dmpplus
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "m.json"
+    >>> t = np.linspace(0, 1, 51)
+    >>> dmpplus.DMPPlus(5).fit(t, t**2).save(path)
+    >>> data = json.loads(path.read_text())
+    >>> data["fitted"]["widths_"][2] = -0.5  # a hand edit
+    >>> _ = path.write_text(json.dumps(data))
+    >>> dmpplus.load(path)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ValueError: .../m.json: fitted.widths_[2] is -0.5, must be > 0
     """
     path = Path(path)
     try:
