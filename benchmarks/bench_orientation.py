@@ -12,7 +12,8 @@ orientation is ``exp(r / 2)`` of the rotation vector
 so up to about 80 degrees from the start), with ``b`` resampled to ``a``'s length in normalised
 time. Sampled at 100 Hz, as the project's UJI demonstrations are.
 
-**What is printed**, per N (ours with N kernels, CartesianDMP with 2N weights per dimension):
+**What is printed**, per N (ours with N kernels, CartesianDMP with 2N weights per dimension,
+then with N):
 the median orientation error (mean squared angle between reproduced and demonstrated
 quaternions, rad^2) and position MSE (m^2) over the poses, the median of the per-pose ratio
 ours / theirs, and the median fit + rollout time of each. Then join and insert on the
@@ -78,13 +79,13 @@ def timed(make, t, y) -> tuple[np.ndarray, float]:
     return out, time.perf_counter() - start
 
 
-def compare_peers(poses, n_values) -> None:
+def compare_peers(poses, n_values, factor: int = 2) -> None:
     rows = []
     for n in n_values:
         ours_o, ours_p, theirs_o, theirs_p, t_ours, t_theirs = ([] for _ in range(6))
         for t, y in poses:
             mine, s_mine = timed(lambda n=n: dmpplus.CartesianDMPPlus(n), t, y)
-            peer, s_peer = timed(lambda n=n: MovementPrimitivesCartesianDMP(2 * n), t, y)
+            peer, s_peer = timed(lambda n=n: MovementPrimitivesCartesianDMP(factor * n), t, y)
             for store, (o, p) in ((ours_o, scores(y, mine)), (theirs_o, scores(y, peer))):
                 store.append(o)
                 (ours_p if store is ours_o else theirs_p).append(p)
@@ -95,7 +96,7 @@ def compare_peers(poses, n_values) -> None:
         rows.append(
             (
                 n,
-                2 * n,
+                factor * n,
                 f"{np.median(ours_o):.3g}",
                 f"{np.median(theirs_o):.3g}",
                 f"{np.median(ro):.3f}",
@@ -153,7 +154,9 @@ def surgery_ratios(poses, n_values) -> None:
             batch = dmpplus.QuaternionDMPPlus(joined.n_kernels_).fit(
                 step * np.arange(len(both)), both
             )
-            join_r.append(angle_mse(both, joined.rollout()) / angle_mse(both, batch.rollout()))
+            join_r.append(
+                _ratio(angle_mse(both, joined.rollout()), angle_mse(both, batch.rollout()))
+            )
             old = a.rollout()
             k_a, k_b = len(q1) // 3, 2 * len(q1) // 3
             seg = _segment(old, q2[: min(len(q2), 2 * (k_b - k_a))], k_a, k_b)
@@ -163,10 +166,25 @@ def surgery_ratios(poses, n_values) -> None:
                 step * np.arange(len(edited)), edited
             )
             insert_r.append(
-                angle_mse(edited, inserted.rollout()) / angle_mse(edited, batch.rollout())
+                _ratio(angle_mse(edited, inserted.rollout()), angle_mse(edited, batch.rollout()))
             )
-        rows.append((n, len(join_r), f"{np.median(join_r):.3f}", f"{np.median(insert_r):.3f}"))
-    print(table(rows, ("N", "pairs", "join / batch", "insert / batch")))
+        rows.append(
+            (
+                n,
+                int(np.isfinite(join_r).sum()),
+                f"{np.nanmedian(join_r):.3f}",
+                int(np.isfinite(insert_r).sum()),
+                f"{np.nanmedian(insert_r):.3f}",
+            )
+        )
+    print(table(rows, ("N", "joins", "join / batch", "inserts", "insert / batch")))
+    print(
+        "(a pair whose batch model is exact to rounding, MSE < 1e-20, has no ratio and is left out)"
+    )
+
+
+def _ratio(mse: float, batch: float) -> float:
+    return mse / batch if batch > 1e-20 else float("nan")
 
 
 def held_apart_poses(count: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -189,6 +207,8 @@ def main(argv: list[str] | None = None) -> None:
     )
     print("CartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N weights per dim)")
     compare_peers(poses, (5, 10, 15, 20))
+    print("\nthe same with as many weights per dimension as we have kernels")
+    compare_peers(poses, (5, 10, 20), factor=1)
     print("\nQuaternionDMPPlus surgery against batch learning with the same kernels")
     surgery_ratios(poses, (10, 20, 50))
 

@@ -4,9 +4,9 @@ Run: ``python examples/join_insert.py --out join_insert.png``
 """
 
 import numpy as np
-from _common import output, plt, save
 
 import dmpplus
+from _common import output, plt, save
 
 out = output(__doc__, "join_insert.png")
 t = np.linspace(0.0, 1.0, 101)

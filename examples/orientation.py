@@ -4,9 +4,9 @@ Run: ``python examples/orientation.py --out orientation.png``
 """
 
 import numpy as np
-from _common import output, plt, save
 
 import dmpplus
+from _common import output, plt, save
 from dmpplus import quaternion
 
 out = output(__doc__, "orientation.png")

@@ -8,9 +8,9 @@ Run: ``python examples/realtime_loop.py --out realtime_loop.png``
 """
 
 import numpy as np
-from _common import output, plt, save
 
 import dmpplus
+from _common import output, plt, save
 
 out = output(__doc__, "realtime_loop.png")
 t = np.linspace(0.0, 1.0, 101)

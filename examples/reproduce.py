@@ -4,9 +4,9 @@ Run: ``python examples/reproduce.py --out reproduce.png``
 """
 
 import numpy as np
-from _common import output, plt, save
 
 import dmpplus
+from _common import output, plt, save
 
 out = output(__doc__, "reproduce.png")
 t = np.linspace(0.0, 1.0, 201)

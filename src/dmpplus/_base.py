@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from abc import ABC, abstractmethod
-from typing import Any
+from collections.abc import Callable
+from typing import Any, Self
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import as_time_grid, as_trajectory, check_positive, check_vector
 from .exceptions import NotFittedError
@@ -20,7 +23,7 @@ from .transformation import (
 )
 
 
-def mse(y, y_hat) -> float:
+def mse(y: ArrayLike, y_hat: ArrayLike) -> float:
     """Mean squared positional deviation, eq. (7).
 
     .. math:: \\mathrm{MSE} = \\frac{1}{P} \\sum_{k=1}^{P} \\lVert y_k - \\hat y_k \\rVert^2
@@ -58,6 +61,16 @@ class MovementPrimitive(ABC):
         Spring gain of eq. (1); ``alpha_z / 4`` (critical damping) by default.
     """
 
+    # fitted attributes, set by fit (reading one before raises NotFittedError)
+    dt_: float
+    n_samples_: int
+    n_dims_: int
+    y0_: np.ndarray
+    goal_: np.ndarray
+    yd0_: np.ndarray
+    weights_: np.ndarray
+    mse_: float
+
     def __init__(self, n_kernels: int, alpha_z: float = 25.0, beta_z: float | None = None):
         self.n_kernels = n_kernels
         self.alpha_z = alpha_z
@@ -91,7 +104,7 @@ class MovementPrimitive(ABC):
         beta_z = alpha_z / 4.0 if self.beta_z is None else check_positive(self.beta_z, "beta_z")
         return Gains(alpha_z, beta_z)
 
-    def fit(self, t, y):
+    def fit(self, t: ArrayLike, y: ArrayLike) -> Self:
         """Learn the primitive from one demonstration.
 
         Parameters
@@ -134,7 +147,14 @@ class MovementPrimitive(ABC):
         self._check_fitted()
         return tau * self.dt_ * np.arange(self.n_samples_)
 
-    def simulate(self, t=None, y0=None, goal=None, tau: float = 1.0, yd0=None) -> Trajectory:
+    def simulate(
+        self,
+        t: ArrayLike | None = None,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+        yd0: ArrayLike | None = None,
+    ) -> Trajectory:
         """Reproduce the movement with Euler steps of the sampling of ``t``.
 
         Parameters
@@ -162,11 +182,24 @@ class MovementPrimitive(ABC):
         y, yd, ydd = integrate(f, h, tau, y0, yd0, goal, self.gains)
         return Trajectory(t, y, yd, ydd)
 
-    def rollout(self, t=None, y0=None, goal=None, tau: float = 1.0, yd0=None) -> np.ndarray:
+    def rollout(
+        self,
+        t: ArrayLike | None = None,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+        yd0: ArrayLike | None = None,
+    ) -> np.ndarray:
         """Reproduced positions, shape (n_samples, n_dims); arguments as :meth:`simulate`."""
         return self.simulate(t=t, y0=y0, goal=goal, tau=tau, yd0=yd0).y
 
-    def integrator(self, y0=None, goal=None, tau: float = 1.0, yd0=None):
+    def integrator(
+        self,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+        yd0: ArrayLike | None = None,
+    ) -> tuple[Integrator, Callable[[float], np.ndarray]]:
         """A step-by-step integrator and the forcing term as a function of time.
 
         Returns
@@ -179,11 +212,18 @@ class MovementPrimitive(ABC):
         tau, y0, goal, yd0 = self._start(tau, y0, goal, yd0)
 
         def forcing(t: float) -> np.ndarray:
-            return self.forcing_term(self._phase(np.array([float(t)]), tau), y0, goal)[0]
+            f: np.ndarray = self.forcing_term(self._phase(np.array([float(t)]), tau), y0, goal)[0]
+            return f
 
         return Integrator(y0, yd0, goal, self.gains, tau), forcing
 
-    def _start(self, tau, y0, goal, yd0) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    def _start(
+        self,
+        tau: float,
+        y0: ArrayLike | None,
+        goal: ArrayLike | None,
+        yd0: ArrayLike | None,
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Validated ``tau`` and start, goal and starting velocity, defaulted from the fit."""
         self._check_fitted()
         tau = check_positive(tau, "tau")
@@ -192,7 +232,7 @@ class MovementPrimitive(ABC):
         yd0 = self.yd0_ / tau if yd0 is None else check_vector(yd0, self.n_dims_, "yd0")
         return tau, y0, goal, yd0
 
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         """Write the fitted model to ``path`` as JSON (atomically); see :func:`dmpplus.load`."""
         from .serialization import save
 
@@ -216,7 +256,7 @@ class MovementPrimitive(ABC):
         params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
         return f"{type(self).__name__}({params})"
 
-    def get_params(self) -> dict:
+    def get_params(self) -> dict[str, Any]:
         """Constructor arguments, as given."""
         import inspect
 

@@ -6,13 +6,18 @@ that was wrong, so that a caller can tell which input to fix.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 #: Relative tolerance on the spacing of a time grid for it to count as uniform.
 UNIFORM_RTOL = 1e-6
 
 
-def as_trajectory(t, y, *, min_samples: int = 3) -> tuple[np.ndarray, np.ndarray]:
+def as_trajectory(
+    t: ArrayLike, y: ArrayLike, *, min_samples: int = 3
+) -> tuple[np.ndarray, np.ndarray]:
     """Validate a demonstration and return it as float arrays.
 
     Parameters
@@ -45,7 +50,7 @@ def as_trajectory(t, y, *, min_samples: int = 3) -> tuple[np.ndarray, np.ndarray
     return t, y
 
 
-def as_time_grid(t, *, name: str = "t", min_samples: int = 2) -> np.ndarray:
+def as_time_grid(t: ArrayLike, *, name: str = "t", min_samples: int = 2) -> np.ndarray:
     """Validate a strictly increasing, uniformly spaced time grid.
 
     Parameters
@@ -96,7 +101,7 @@ def check_finite(a: np.ndarray, name: str) -> None:
         raise ValueError(f"{name} must be finite: {name}[{where}] is {float(a[index])}")
 
 
-def check_vector(value, n_dims: int, name: str) -> np.ndarray:
+def check_vector(value: ArrayLike, n_dims: int, name: str) -> np.ndarray:
     """Return ``value`` as a finite vector of shape (n_dims,); a scalar is broadcast."""
     v = np.asarray(value, dtype=float)
     if v.ndim == 0:
@@ -107,7 +112,7 @@ def check_vector(value, n_dims: int, name: str) -> np.ndarray:
     return v
 
 
-def check_positive(value, name: str) -> float:
+def check_positive(value: Any, name: str) -> float:
     """Return ``value`` as a float after checking it is finite and > 0."""
     try:
         v = float(value)
@@ -118,7 +123,7 @@ def check_positive(value, name: str) -> float:
     return v
 
 
-def check_n_kernels(n_kernels) -> int:
+def check_n_kernels(n_kernels: Any) -> int:
     """Return ``n_kernels`` as an int >= 2."""
     if isinstance(n_kernels, bool) or not isinstance(n_kernels, int | np.integer):
         raise TypeError(f"n_kernels must be an integer, got {n_kernels!r}")

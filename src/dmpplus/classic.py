@@ -73,6 +73,10 @@ class ClassicDMP(MovementPrimitive):
        avoidance", ICRA 2009.
     """
 
+    centers_: np.ndarray
+    widths_: np.ndarray
+    amplitude_: np.ndarray
+
     def __init__(
         self,
         n_kernels: int = 20,
@@ -107,12 +111,14 @@ class ClassicDMP(MovementPrimitive):
     def _activations(self, x: np.ndarray) -> np.ndarray:
         """Normalised activations, shape (n, n_kernels)."""
         psi = np.exp(-self.widths_ * (x[:, None] - self.centers_) ** 2)
-        return psi / (psi.sum(axis=1, keepdims=True) + np.finfo(float).tiny)
+        normalised: np.ndarray = psi / (psi.sum(axis=1, keepdims=True) + np.finfo(float).tiny)
+        return normalised
 
     def _goal_term(self, x: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The gradual pull towards the goal, ``alpha_z beta_z (g - y0) x``, (n, n_dims)."""
         g = self.gains
-        return g.alpha_z * g.beta_z * x[:, None] * (goal - y0)
+        term: np.ndarray = g.alpha_z * g.beta_z * x[:, None] * (goal - y0)
+        return term
 
     def _learn(self, x: np.ndarray, f: np.ndarray, y: np.ndarray) -> None:
         extent = np.ptp(y, axis=0)
@@ -129,4 +135,5 @@ class ClassicDMP(MovementPrimitive):
     def forcing_term(self, x: np.ndarray, y0: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """The forcing term at phases ``x`` (n,) for start ``y0`` and goal, (n, n_dims)."""
         learned = (self._activations(x) @ self.weights_) * x[:, None] * self.amplitude_
-        return learned - self._goal_term(x, y0, goal)
+        f: np.ndarray = learned - self._goal_term(x, y0, goal)
+        return f

@@ -76,6 +76,15 @@ class DMPPlus(MovementPrimitive):
     True
     """
 
+    centers_: np.ndarray
+    widths_: np.ndarray
+    radii_: np.ndarray
+    biases_: np.ndarray
+    phase_period_: float
+    phase_start_: float
+    relearned_kernels_: np.ndarray
+    new_kernels_: np.ndarray
+
     def __init__(
         self,
         n_kernels: int = 10,

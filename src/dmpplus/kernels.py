@@ -62,7 +62,7 @@ class Kernels:
     radii: np.ndarray
 
     def __len__(self) -> int:
-        return self.centers.shape[0]
+        return int(self.centers.shape[0])
 
 
 def linear_layout(n_kernels: int, p: float, q: float) -> Kernels:
@@ -162,10 +162,13 @@ def forcing(x: np.ndarray, kernels: Kernels, weights: np.ndarray, biases: np.nda
     local += biases.take(k, axis=0)
     local *= psi[:, None]
     denominator = np.bincount(samples, weights=psi, minlength=n) + EPSILON
-    return _sum_by(samples, local, n) / denominator[:, None]
+    f: np.ndarray = _sum_by(samples, local, n) / denominator[:, None]
+    return f
 
 
-def _forcing_by_runs(x, kernels, weights, biases) -> np.ndarray:
+def _forcing_by_runs(
+    x: np.ndarray, kernels: Kernels, weights: np.ndarray, biases: np.ndarray
+) -> np.ndarray:
     """:func:`forcing`, accumulated kernel by kernel over each one's run of samples."""
     ascending = x[::-1]
     lo, counts = _supports(ascending, kernels)
@@ -178,7 +181,8 @@ def _forcing_by_runs(x, kernels, weights, biases) -> np.ndarray:
         psi = np.exp(-0.5 * kernels.widths[i] * d * d)
         denominator[run] += psi
         numerator[run] += psi[:, None] * (xs[:, None] * weights[i] + biases[i])
-    return (numerator / denominator[:, None])[::-1]
+    f: np.ndarray = (numerator / denominator[:, None])[::-1]
+    return f
 
 
 def fit_local_lines(

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import copy
 import os
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -70,6 +70,10 @@ class _ChartPrimitive:
     """
 
     n_position = 0
+    # fitted attributes, set by fit (reading one before raises NotFittedError)
+    dmp_: DMPPlus
+    start_quaternion_: FloatArray
+    goal_quaternion_: FloatArray
 
     def __init__(
         self,
@@ -112,7 +116,7 @@ class _ChartPrimitive:
         save(self, path)
 
     # -- learning --------------------------------------------------------------------------
-    def fit(self, t: ArrayLike, y: ArrayLike) -> _ChartPrimitive:
+    def fit(self, t: ArrayLike, y: ArrayLike) -> Self:
         """Learn from one demonstration.
 
         Parameters
@@ -151,12 +155,12 @@ class _ChartPrimitive:
     @property
     def y0_(self) -> FloatArray:
         """Start pose, shape (n_columns,)."""
-        return np.r_[self.dmp_.y0_[: self.n_position], self.start_quaternion_]
+        return np.concatenate([self.dmp_.y0_[: self.n_position], self.start_quaternion_])
 
     @property
     def goal_(self) -> FloatArray:
         """Goal pose, shape (n_columns,)."""
-        return np.r_[self.dmp_.goal_[: self.n_position], self.goal_quaternion_]
+        return np.concatenate([self.dmp_.goal_[: self.n_position], self.goal_quaternion_])
 
     @property
     def n_kernels_(self) -> int:
@@ -206,7 +210,8 @@ class _ChartPrimitive:
             chart = self.dmp_.rollout(
                 t=t, y0=np.r_[start_p, e0], goal=np.r_[goal_p, np.zeros(3)], tau=tau
             )
-        return np.c_[chart[:, : self.n_position], self._to_quaternions(chart, goal_q)]
+        q = self._to_quaternions(chart, goal_q)
+        return np.concatenate([chart[:, : self.n_position], q], axis=1)
 
     def _to_quaternions(self, chart: FloatArray, goal_q: FloatArray) -> FloatArray:
         return quat.multiply(quat.exp(-0.5 * chart[:, self.n_position :]), goal_q)
@@ -225,11 +230,11 @@ class _ChartPrimitive:
         return v[: self.n_position], new_q if float(new_q @ q) >= 0.0 else -new_q
 
     # -- surgery ---------------------------------------------------------------------------
-    def _joined(self, second: _ChartPrimitive) -> _ChartPrimitive:
+    def _joined(self, second: object) -> Self:
         """:func:`dmpplus.join` for orientation models (see the module notes)."""
         from .surgery import join
 
-        if type(second) is not type(self):
+        if not isinstance(second, type(self)) or type(second) is not type(self):
             raise ValueError(f"cannot join a {type(self).__name__} with a {type(second).__name__}")
         # C = g2 * s̄2 carries the first movement's chart onto the joined goal's
         c = quat.multiply(second.goal_quaternion_, quat.conjugate(second.start_quaternion_))
@@ -259,7 +264,7 @@ class _ChartPrimitive:
 
     def _inserted(
         self, t_start: float, t_end: float, t_new: ArrayLike, y_new: ArrayLike, **kwargs: Any
-    ) -> _ChartPrimitive:
+    ) -> Self:
         """:func:`dmpplus.insert` for orientation models: the segment in the model's chart."""
         from .surgery import insert
 
@@ -276,7 +281,7 @@ class _ChartPrimitive:
         result.start_quaternion_ = quat.multiply(quat.exp(-0.5 * first), goal)
         return result
 
-    def _like(self, dmp: DMPPlus) -> _ChartPrimitive:
+    def _like(self, dmp: DMPPlus) -> Self:
         new = type(self)(**self.get_params())
         new.dmp_ = dmp
         return new

@@ -113,7 +113,8 @@ def normalize(q: ArrayLike, name: str = "q") -> FloatArray:
         raise ValueError(
             f"{name} must hold unit quaternions (w, x, y, z): {name}[{i}] has norm {norm[i]:.6g}"
         )
-    return q / norm[:, None]
+    unit: FloatArray = q / norm[:, None]
+    return unit
 
 
 def continuous(q: FloatArray, reference: FloatArray | None = None) -> FloatArray:

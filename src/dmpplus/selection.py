@@ -6,6 +6,7 @@ import warnings
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._base import mse
 from ._validation import as_trajectory, check_n_kernels, check_positive
@@ -13,8 +14,8 @@ from .dmp_plus import DMPPlus
 
 
 def select_n_kernels(
-    t,
-    y,
+    t: ArrayLike,
+    y: ArrayLike,
     phi: float = 1e-6,
     decay: str = "linear",
     n_min: int = 2,
@@ -85,7 +86,7 @@ def select_n_kernels(
     n_max = 2 * t.shape[0] if n_max is None else check_n_kernels(n_max)
     if n_max < n_min:
         raise ValueError(f"n_max must be at least n_min={n_min}, got {n_max}")
-    best = (np.inf, None)
+    best: tuple[float, int | None] = (np.inf, None)
     for n in range(n_min, n_max + 1):
         model = DMPPlus(n_kernels=n, decay=decay, **params).fit(t, y)
         model.mse_ = mse(y, model.rollout())

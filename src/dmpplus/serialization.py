@@ -229,7 +229,8 @@ def from_dict(data: Any, source: str = "model") -> MovementPrimitive | _ChartPri
         Naming the first field that does not match the schema, and why.
     """
     try:
-        return _build(data, "")
+        model: MovementPrimitive | _ChartPrimitive = _build(data, "")
+        return model
     except _Invalid as exc:
         raise ValueError(f"{source}: {exc}") from None
 
@@ -253,6 +254,7 @@ def _build(data: Any, prefix: str) -> Any:
     for name, value in (("params", params), ("fitted", fitted)):
         if not isinstance(value, dict):
             raise _Invalid(f"{prefix}{name} must be a JSON object, got {type(value).__name__}")
+    assert isinstance(params, dict) and isinstance(fitted, dict)  # for the type checker
     model = _with_params(_KINDS[kind], params, f"{prefix}params")
     if isinstance(model, _ChartPrimitive):
         return _fill_chart(model, fitted, f"{prefix}fitted.")
@@ -296,8 +298,8 @@ def _fill_primitive(
     decreasing = kind == "ClassicDMP" or getattr(model, "decay", "linear") == "exponential"
     centers = _field(fitted, "centers_", where, lambda v: _ordered(_array(v, (None,)), decreasing))
     n, d = centers.shape[0], model.n_dims_
-    model.centers_ = centers
-    shapes = {"widths_": (n,), "radii_": (n,), "amplitude_": (d,)}
+    model.centers_ = centers  # type: ignore[attr-defined]  # DMPPlus and ClassicDMP have it
+    shapes: dict[str, tuple[int, ...]] = {"widths_": (n,), "radii_": (n,), "amplitude_": (d,)}
     shapes.update({"weights_": (n, d), "biases_": (n, d), "y0_": (d,), "goal_": (d,), "yd0_": (d,)})
     for name in names:
         if name in shapes:

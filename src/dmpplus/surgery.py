@@ -43,13 +43,16 @@ forcing term: ``G - y`` there equals ``g_2 - y_2`` of the second model.
 
 from __future__ import annotations
 
+from typing import Any, TypeVar
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
 from ._validation import as_trajectory, check_n_kernels, check_positive
 from .dmp_plus import DMPPlus
 from .kernels import Kernels, fit_local_lines
-from .orientation import _ChartPrimitive
+from .orientation import CartesianDMPPlus, QuaternionDMPPlus, _ChartPrimitive
 from .selection import select_n_kernels
 from .transformation import target_forcing
 
@@ -57,6 +60,9 @@ from .transformation import target_forcing
 END_TOLERANCE = 0.10
 
 _KERNEL_ARRAYS = ("centers_", "widths_", "radii_", "weights_", "biases_")
+
+#: What join and insert take and give: a position model, or an orientation or pose model.
+_Model = TypeVar("_Model", DMPPlus, QuaternionDMPPlus, CartesianDMPPlus)
 
 
 def scale_left(model: DMPPlus, r: float) -> DMPPlus:
@@ -126,7 +132,7 @@ def _scaled_right(model: DMPPlus, r: float) -> DMPPlus:
     )
 
 
-def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
+def join(first: _Model, second: _Model) -> _Model:
     """One primitive after the other, the second starting at the first's goal (Algorithm 3).
 
     The joined model runs on ``xd = -1 / (T1 + T2)``, eq. (9): the first model scaled left by
@@ -180,16 +186,16 @@ def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
 
 
 def insert(
-    model: DMPPlus,
+    model: _Model,
     t_start: float,
     t_end: float,
-    t_new,
-    y_new,
+    t_new: ArrayLike,
+    y_new: ArrayLike,
     n_kernels: int | None = None,
     phi: float | None = None,
     tolerance: float | None = None,
     relative: bool = True,
-) -> DMPPlus:
+) -> _Model:
     """Replace the stretch between two times by a new demonstration of any length (Algorithm 4).
 
     The new model lasts ``T' = (1 - (x1 - x2)) T + T_M``: the kernels before the stretch are
@@ -310,7 +316,9 @@ def insert(
     )
 
 
-def insert_phase(model: DMPPlus, x1: float, x2: float, t_new, y_new, **kwargs) -> DMPPlus:
+def insert_phase(
+    model: DMPPlus, x1: float, x2: float, t_new: ArrayLike, y_new: ArrayLike, **kwargs: Any
+) -> DMPPlus:
     """:func:`insert` with the stretch given by its phases ``1 >= x1 > x2 >= 0``."""
     _check_linear(model, "model")
     if not x1 > x2:
@@ -326,11 +334,11 @@ def insert_phase(model: DMPPlus, x1: float, x2: float, t_new, y_new, **kwargs) -
 
 def _relearn(
     template: DMPPlus,
-    parts: dict,
+    parts: dict[str, np.ndarray],
     y: np.ndarray,
     goal: np.ndarray,
     junctions: tuple[float, ...],
-    extra: dict,
+    extra: dict[str, np.ndarray],
     always: np.ndarray | None = None,
 ) -> DMPPlus:
     """Assemble a model on ``y`` (n, n_dims) and re-learn the kernels around ``junctions``."""
@@ -367,7 +375,7 @@ def _relearn(
     return result
 
 
-def _with(model: DMPPlus, **attributes) -> DMPPlus:
+def _with(model: DMPPlus, **attributes: Any) -> DMPPlus:
     """A copy of a fitted model with some fitted attributes replaced."""
     params = model.get_params()
     new = DMPPlus(**params)
@@ -389,7 +397,9 @@ def _with(model: DMPPlus, **attributes) -> DMPPlus:
     return new  # constructor arguments as given: the kernels in use are n_kernels_
 
 
-def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int) -> dict:
+def _even_kernels(
+    lo: float, hi: float, n: int, p: float, q: float, n_dims: int
+) -> dict[str, np.ndarray]:
     """``n`` kernels spread over the phase interval [lo, hi] as eq. (8) spreads them over [0, 1]."""
     spacing = (hi - lo) / (n - 1)
     return {
@@ -401,7 +411,15 @@ def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int)
     }
 
 
-def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float, relative: bool) -> int:
+def _segment_kernels(
+    model: DMPPlus,
+    segment: np.ndarray,
+    dt: float,
+    n_kernels: int | None,
+    phi: float | None,
+    gap: float,
+    relative: bool,
+) -> int:
     """Number of kernels for a new segment (see :func:`insert`).
 
     ``gap`` is the length of the phase gap the new kernels fill, in old kernel spacings.
@@ -423,7 +441,8 @@ def _resample(t: np.ndarray, y: np.ndarray, dt: float) -> np.ndarray:
         return y.copy()
     n = max(3, round((t[-1] - t[0]) / dt) + 1)
     s = (t - t[0]) / (t[-1] - t[0])
-    return CubicSpline(s, y, axis=0)(np.linspace(0.0, 1.0, n))
+    resampled: np.ndarray = CubicSpline(s, y, axis=0)(np.linspace(0.0, 1.0, n))
+    return resampled
 
 
 def _tolerance(old: np.ndarray, tolerance: float | None) -> float:
@@ -432,7 +451,7 @@ def _tolerance(old: np.ndarray, tolerance: float | None) -> float:
     return END_TOLERANCE * max(float(np.ptp(old, axis=0).max()), np.finfo(float).tiny)
 
 
-def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: float):
+def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: float) -> np.ndarray:
     """Shift a segment's ends onto ``start`` and ``end`` with a quintic smooth step."""
     for name, have, want in (("start", segment[0], start), ("end", segment[-1], end)):
         gap = float(np.linalg.norm(have - want))
@@ -444,10 +463,11 @@ def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: fl
             )
     s = np.linspace(0.0, 1.0, segment.shape[0])[:, None]
     step = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
-    return segment + (1.0 - step) * (start - segment[0]) + step * (end - segment[-1])
+    blended: np.ndarray = segment + (1.0 - step) * (start - segment[0]) + step * (end - segment[-1])
+    return blended
 
 
-def _check_linear(model, name: str) -> None:
+def _check_linear(model: object, name: str) -> None:
     if not isinstance(model, DMPPlus) or model.decay != "linear":
         kind = type(model).__name__
         decay = getattr(model, "decay", None)
@@ -485,11 +505,11 @@ def _check_compatible(first: DMPPlus, second: DMPPlus) -> None:
         )
 
 
-def _check_ratio(r) -> float:
+def _check_ratio(r: Any) -> float:
     try:
-        r = float(r)
+        ratio = float(r)
     except (TypeError, ValueError):
         raise TypeError(f"r must be a number, got {r!r}") from None
-    if not 0.0 < r < 1.0:
-        raise ValueError(f"r must lie in (0, 1), got {r}")
-    return r
+    if not 0.0 < ratio < 1.0:
+        raise ValueError(f"r must lie in (0, 1), got {ratio}")
+    return ratio

@@ -39,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.signal import lfilter
 
 
@@ -86,12 +87,16 @@ def target_forcing(y: np.ndarray, dt: float, goal: np.ndarray, gains: Gains) -> 
     u = np.empty_like(y)
     u[1:] = (y[1:] - y[:-1]) / dt
     u[0] = u[1]
-    return (u[1:] - u[:-1]) / dt - gains.alpha_z * (gains.beta_z * (goal - y[:-1]) - u[:-1])
+    f: np.ndarray = (u[1:] - u[:-1]) / dt - gains.alpha_z * (
+        gains.beta_z * (goal - y[:-1]) - u[:-1]
+    )
+    return f
 
 
 def initial_velocity(y: np.ndarray, dt: float) -> np.ndarray:
     """The reproduction's starting velocity: the demonstration's first difference, (n_dims,)."""
-    return (y[1] - y[0]) / dt
+    yd0: np.ndarray = (y[1] - y[0]) / dt
+    return yd0
 
 
 def check_step(delta: float, gains: Gains) -> None:
@@ -187,7 +192,9 @@ class Integrator:
     tau : float
     """
 
-    def __init__(self, y0, yd0, goal, gains: Gains, tau: float = 1.0):
+    def __init__(
+        self, y0: ArrayLike, yd0: ArrayLike, goal: ArrayLike, gains: Gains, tau: float = 1.0
+    ) -> None:
         self.y = np.array(y0, dtype=float)
         self.u = tau * np.array(yd0, dtype=float)
         self.goal = np.array(goal, dtype=float)
