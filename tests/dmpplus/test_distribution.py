@@ -5,6 +5,7 @@ and installed with ``--no-index``; the fresh venv sees numpy and scipy, and noth
 environment, through a ``.pth`` file pointing at a folder that holds only those two.
 """
 
+import ast
 import json
 import shutil
 import subprocess
@@ -97,3 +98,22 @@ def test_dmpplus_builds_installs_and_runs_without_the_rest(tmp_path):
         text=True,
     )
     assert (Path(typed.stdout.strip()) / "py.typed").exists()
+
+
+def _imported_modules(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text(), filename=str(path))
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names.update(alias.name.split(".")[0] for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+@pytest.mark.parametrize(
+    "folder", [ROOT / "src" / "dmpplus", ROOT / "tests" / "dmpplus"], ids=["library", "tests"]
+)
+def test_neither_the_library_nor_its_tests_import_apprentice(folder):
+    for path in sorted(folder.glob("*.py")):
+        assert "apprentice" not in _imported_modules(path), path.name
