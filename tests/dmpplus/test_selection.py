@@ -39,9 +39,9 @@ def test_an_absolute_phi_is_still_there():
 def test_more_kernels_than_samples_warns():
     t = np.linspace(0.0, 0.14, 15)
     y = np.cumsum(np.random.default_rng(0).normal(size=(15, 2)), axis=0)  # a jagged walk
-    with pytest.warns(UserWarning, match=r"chose \d+ kernels for 15 samples"):
-        m = dmpplus.select_n_kernels(t, y, phi=1e-10)
-    assert m.n_kernels > 15
+    with pytest.warns(UserWarning, match=r"chose 20 kernels for 15 samples"):
+        m = dmpplus.select_n_kernels(t, y, phi=1.0, n_min=20)  # the search starts above 15
+    assert m.n_kernels == 20
 
 
 def test_a_reasonable_choice_does_not_warn():

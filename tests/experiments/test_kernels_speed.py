@@ -39,6 +39,7 @@ def test_speed_ratios():
     assert "**misses**" in sec.verdict
 
 
+@pytest.mark.filterwarnings("ignore:select_n_kernels chose:UserWarning")  # N > samples, on purpose
 def test_choose_n_matches_a_search_from_two(demos):
     import dmpplus
 
