@@ -1,6 +1,7 @@
 """Tests of the choosing-N and speed experiments."""
 
 import numpy as np
+import pytest
 
 from apprentice.experiments import kernels, speed
 from apprentice.experiments.accuracy import Measurement
