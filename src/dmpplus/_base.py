@@ -5,11 +5,12 @@ from __future__ import annotations
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from typing import Any, Self
+from typing import Self
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._estimator import Estimator
 from ._validation import as_time_grid, as_trajectory, check_positive, check_vector
 from .exceptions import NotFittedError
 from .transformation import (
@@ -45,7 +46,7 @@ def mse(y: ArrayLike, y_hat: ArrayLike) -> float:
     return float(np.mean(np.sum(d * d, axis=1)))
 
 
-class MovementPrimitive(ABC):
+class MovementPrimitive(Estimator, ABC):
     """A discrete movement primitive learned from one demonstration.
 
     Subclasses provide the phase system, the forcing term and its learning; this class holds
@@ -243,22 +244,3 @@ class MovementPrimitive(ABC):
             raise NotFittedError(
                 f"this {type(self).__name__} is not fitted yet: call fit(t, y) first"
             )
-
-    def __getattr__(self, name: str) -> Any:
-        # only reached when normal lookup fails: a fitted attribute read before fit
-        if name.endswith("_") and not name.startswith("__"):
-            raise NotFittedError(
-                f"this {type(self).__name__} is not fitted yet: {name} is set by fit(t, y)"
-            )
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
-    def __repr__(self) -> str:
-        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
-        return f"{type(self).__name__}({params})"
-
-    def get_params(self) -> dict[str, Any]:
-        """Constructor arguments, as given."""
-        import inspect
-
-        names = inspect.signature(type(self).__init__).parameters
-        return {k: getattr(self, k) for k in names if k != "self"}

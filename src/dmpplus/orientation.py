@@ -54,16 +54,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import quaternion as quat
+from ._estimator import Estimator
 from ._validation import as_time_grid, check_finite
 from .dmp_plus import DMPPlus
-from .exceptions import NotFittedError
 
 __all__ = ["CartesianDMPPlus", "QuaternionDMPPlus"]
 
 FloatArray = NDArray[np.float64]
 
 
-class _ChartPrimitive:
+class _ChartPrimitive(Estimator):
     """A linear-decay DMP+ run on ``[position, 2 log(g * q̄)]`` (see the module notes).
 
     Subclasses set :attr:`n_position`, the number of position columns before the quaternion.
@@ -93,21 +93,6 @@ class _ChartPrimitive:
     def n_columns(self) -> int:
         """Columns of a trajectory: the position's and the quaternion's four."""
         return self.n_position + 4
-
-    def __getattr__(self, name: str) -> Any:
-        if name.endswith("_") and not name.startswith("__"):
-            raise NotFittedError(
-                f"this {type(self).__name__} is not fitted yet: {name} is set by fit(t, y)"
-            )
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-
-    def get_params(self) -> dict[str, Any]:
-        """Constructor arguments, as given."""
-        return {k: getattr(self, k) for k in ("n_kernels", "p", "q", "alpha_z", "beta_z")}
-
-    def __repr__(self) -> str:
-        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
-        return f"{type(self).__name__}({params})"
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the fitted model to ``path`` as JSON (atomically); see :func:`dmpplus.load`."""
