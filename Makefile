@@ -18,4 +18,5 @@ test-fast: setup
 lint: setup
 	.venv/bin/ruff check src tests benchmarks examples
 	.venv/bin/ruff format --check src tests benchmarks examples
+	.venv/bin/lint-imports
 	.venv/bin/mypy

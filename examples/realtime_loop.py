@@ -23,7 +23,7 @@ times, path = [0.0], [m.y0_]
 for k in range(1500):
     now = k * h
     push = np.array([0.0, -40.0]) if 0.3 <= now < 0.35 else 0.0
-    path.append(stepper.step(forcing(now), h, coupling=push))
+    path.append(stepper.step(forcing(now + h), h, coupling=push))  # f at the step's end
     times.append(now + h)
 path = np.array(path)
 print(f"end {path[-1].round(4)}, goal {m.goal_.round(4)}")

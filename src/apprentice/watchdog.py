@@ -2,7 +2,9 @@
 
 The watchdog watches :class:`~apprentice.messages.RobotState` on :data:`topics.ROBOT_STATE` and
 checks every state as it is published (an *inline* subscription: the check runs inside the
-robot's ``publish`` call, so a fault is acted on within the same 50 Hz control cycle):
+robot's ``publish`` call, in the robot's control thread, so a fault is acted on within the same
+50 Hz control cycle -- when the watchdog runs in the robot's process, as ``apprentice serve
+--units robot,watchdog`` places it; from another process it checks each state on arrival):
 
 * **heartbeat** -- the controller's heartbeat lags the state's stamp by more than
   ``heartbeat_timeout_s`` (both on the robot's clock), or, checked on a timer, no state at all
@@ -10,7 +12,14 @@ robot's ``publish`` call, so a fault is acted on within the same 50 Hz control c
 * **joint_limit** / **velocity_limit** -- a joint outside its range, or faster than its limit;
 * **glue_supply** -- the cartridge below ``min_glue_ml``;
 * **safety_break** -- the safety circuit is open;
-* **malformed_state** -- a state with the wrong number of joints.
+* **malformed_state** -- a state with the wrong number of joints;
+* **invalid_state** -- a state with a value that is not a finite number (NaN or infinite joint
+  positions, velocities, tool position, glue level, stamp or heartbeat): NaN compares false with
+  every limit, so it is a fault of its own, checked before any limit.
+
+The heartbeat is the control loop's own (:attr:`apprentice.robot.loop.ControlLoop.last_cycle`):
+whatever re-publishes the last state while the loop stalls sends the old heartbeat with a new
+stamp, so the lag grows and the check fires.
 
 On a failed check it publishes an urgent :class:`~apprentice.messages.Alarm` on
 :data:`topics.ALARM` and calls :data:`services.ROBOT_STOP`. Each kind of fault is *latched*: it
@@ -24,14 +33,21 @@ state, for a controller that wants to call it itself.
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from apprentice.bus import Bus, Unit
-from apprentice.messages import Alarm, RobotState, StopRequest, services, topics
+from apprentice.messages import Alarm, Prompt, RobotState, StopRequest, services, topics
 
-__all__ = ["IIWA14_JOINT_LIMITS", "IIWA14_VELOCITY_LIMITS", "Watchdog", "WatchdogConfig"]
+__all__ = [
+    "IIWA14_JOINT_LIMITS",
+    "IIWA14_VELOCITY_LIMITS",
+    "RobotLink",
+    "Watchdog",
+    "WatchdogConfig",
+]
 
 #: KUKA LBR iiwa 14 R820 joint ranges, rad (data sheet: +-170, 120, 170, 120, 170, 120, 175 deg)
 IIWA14_JOINT_LIMITS: tuple[tuple[float, float], ...] = tuple(
@@ -122,6 +138,8 @@ class Watchdog(Unit):
         self.stop_requests = 0
         self._latched: set[str] = set()
         self._last_received: float | None = None
+        # on_state runs in the robot's thread, check_liveness on the loop
+        self._lock = threading.Lock()
 
     async def on_start(self) -> None:
         self._latched.clear()
@@ -151,6 +169,22 @@ class Watchdog(Unit):
                     expected=n,
                 )
             ]
+        numbers = {
+            "stamp": (state.stamp,),
+            "heartbeat": (state.heartbeat,),
+            "joint positions": state.joint_positions,
+            "joint velocities": state.joint_velocities,
+            "tool position": state.tool_position,
+            "glue level": (state.glue_level_ml,),
+        }
+        for name, values in numbers.items():
+            if not all(math.isfinite(v) for v in values):
+                return [
+                    self._alarm(
+                        "invalid_state",
+                        f"The robot state's {name} is not a finite number ({list(values)}).",
+                    )
+                ]
         if state.safety_break:
             found.append(self._alarm("safety_break", "The safety circuit is open."))
         lag = state.stamp - state.heartbeat
@@ -214,23 +248,28 @@ class Watchdog(Unit):
         Called inline for every state on :data:`topics.ROBOT_STATE`; a controller not on the bus
         may call it directly each cycle.
         """
-        self._last_received = self.clock()
         alarms = self.check(state)
         kinds = {a.kind for a in alarms}
-        # a fault that has cleared is re-armed (the liveness latch is cleared by any state)
-        self._latched &= kinds
-        return self._raise([a for a in alarms if a.kind not in self._latched])
+        with self._lock:
+            self._last_received = self.clock()
+            # a fault that has cleared is re-armed (the liveness latch is cleared by any state)
+            self._latched &= kinds
+            new = [a for a in alarms if a.kind not in self._latched]
+            self._latched |= {a.kind for a in new}
+        return self._raise(new)
 
     def check_liveness(self) -> Alarm | None:
         """The timer check: alarm if no state has arrived for ``heartbeat_timeout_s``.
 
         Nothing is checked before the first state arrives.
         """
-        if self._last_received is None or "heartbeat" in self._latched:
-            return None
-        gap = self.clock() - self._last_received
-        if gap <= self.config.heartbeat_timeout_s:
-            return None
+        with self._lock:
+            if self._last_received is None or "heartbeat" in self._latched:
+                return None
+            gap = self.clock() - self._last_received
+            if gap <= self.config.heartbeat_timeout_s:
+                return None
+            self._latched.add("heartbeat")
         alarm = self._alarm(
             "heartbeat",
             f"No robot state for {gap:.3f} s (limit {self.config.heartbeat_timeout_s:.3f} s).",
@@ -246,7 +285,6 @@ class Watchdog(Unit):
         if not alarms:
             return alarms
         for alarm in alarms:
-            self._latched.add(alarm.kind)
             self.alarms.append(alarm)
             self.log.warning("%s: %s", alarm.kind, alarm.message)
             self.bus.publish(topics.ALARM, alarm)
@@ -273,3 +311,86 @@ class Watchdog(Unit):
 
     def _alarm(self, kind: str, message: str, **details: float) -> Alarm:
         return Alarm(source=self.name, kind=kind, message=message, urgent=True, details=details)
+
+
+class RobotLink(Unit):
+    """Watches, from another process, that the robot's process is alive (its 50 Hz state stream).
+
+    The :class:`Watchdog` runs beside the robot and dies with it; this unit runs where the
+    dialogue is. When no state has arrived for ``timeout_s`` it publishes an urgent
+    :class:`~apprentice.messages.Alarm` of kind ``"robot_lost"`` (the dialogue stops what it was
+    doing and tells the operator); when states come again -- a restarted robot process has
+    rejoined -- it tells the operator on :data:`topics.PROMPT`.
+
+    Parameters
+    ----------
+    bus : Bus
+    timeout_s : float
+        Longest silence of the robot taken as normal, s.
+    period_s : float
+        How often the silence is checked, s.
+    clock : callable, optional
+    name : str
+
+    Attributes
+    ----------
+    connected : bool
+        Whether states arrive.
+    losses : int
+        How many times the robot was lost.
+    """
+
+    def __init__(
+        self,
+        bus: Bus,
+        timeout_s: float = 0.3,
+        period_s: float = 0.05,
+        *,
+        clock: Callable[[], float] = time.monotonic,
+        name: str = "robot link",
+    ) -> None:
+        super().__init__(bus, name=name)
+        if not (timeout_s > 0 and period_s > 0):
+            raise ValueError(f"timeout_s and period_s must be > 0, got {timeout_s}, {period_s}")
+        self.timeout_s = float(timeout_s)
+        self.period_s = float(period_s)
+        self.clock = clock
+        self.connected = False
+        self.losses = 0
+        self._last: float | None = None
+        self._lock = threading.Lock()
+
+    async def on_start(self) -> None:
+        self.subscribe(topics.ROBOT_STATE, self._on_state, inline=True)
+        self.every(self.period_s, self.check, name="robot-link")
+
+    def _on_state(self, _state: RobotState) -> None:
+        with self._lock:
+            self._last = self.clock()
+            back = not self.connected and self.losses > 0
+            self.connected = True
+        if back:
+            self.log.info("the robot's process is back")
+            self.bus.publish(
+                topics.PROMPT, Prompt(text="The robot is connected again; it is at rest.")
+            )
+
+    def check(self) -> Alarm | None:
+        """Alarm once if the robot has been silent for more than ``timeout_s``."""
+        with self._lock:
+            if not self.connected or self._last is None:
+                return None
+            silence = self.clock() - self._last
+            if silence <= self.timeout_s:
+                return None
+            self.connected = False
+            self.losses += 1
+        alarm = Alarm(
+            source=self.name,
+            kind="robot_lost",
+            message=f"The robot's process has not been heard for {silence:.2f} s.",
+            details={"silence_s": silence, "timeout_s": self.timeout_s},
+        )
+        self.log.warning("%s", alarm.message)
+        self.bus.publish(topics.ALARM, alarm)
+        return alarm

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 from apprentice.speech.device import add_device_argument
 
 if TYPE_CHECKING:
-    from apprentice.app.chat import InputSource, OutputSink
+    from apprentice.app.chat import Attach, InputSource, OutputSink
     from apprentice.app.session import SessionConfig
 
 __all__ = ["add_arguments", "run"]
@@ -28,8 +28,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (
         "Talk to the robot apprentice. Type what you would say ('glue the head of the bear at "
         "20 mm/s in point mode', 'start teaching', 'stop'); 'help' lists what it understands. "
-        "Without a robot attached, demonstrations are recorded paths and executions are "
-        "played back on a clock, with the real DMP+ learning and the real knowledge base."
+        "With --robot sim the MuJoCo iiwa does the work (the LAP controller, kinaesthetic "
+        "teaching by a virtual operator, the watchdog); without it (--robot playback, the "
+        "default) demonstrations are recorded paths and executions are played back on a "
+        "clock, with the real DMP+ learning and the real knowledge base."
+    )
+    parser.add_argument(
+        "--robot",
+        choices=("playback", "sim"),
+        default="playback",
+        help="'sim': drive the simulated KUKA iiwa (MuJoCo, in real time when typed, as fast "
+        "as it goes with --script); 'playback' (default): no robot, paths played on a clock",
     )
     source = parser.add_mutually_exclusive_group()
     source.add_argument(
@@ -100,23 +109,43 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="playback clock: wall seconds per second of robot path (default 0.02; 0 = instantly)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="talk to a system running in other processes ('apprentice serve --units "
+        "knowledge,skills,dialogue'), e.g. tcp/127.0.0.1:7447; typed or with --script",
+    )
 
 
-def _config(args: argparse.Namespace) -> SessionConfig:
+def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
+    """The session's configuration, and what runs beside it (the simulated robot's units)."""
     from apprentice.app.session import SessionConfig
     from apprentice.knowledge import default_home, default_store_path
     from apprentice.skills import RecordedDemonstrations
 
     if args.time_scale < 0:
         raise ValueError(f"--time-scale must be >= 0, got {args.time_scale}")
+    if args.robot == "sim" and args.demos:
+        raise ValueError("--demos is for --robot playback: the simulated arm is taught by hand")
     store = None if args.memory else (args.store or default_store_path())
-    return SessionConfig(
+    config = SessionConfig(
         store=store,
         models_dir=args.models or (default_home() / "models"),
         demonstrations=RecordedDemonstrations.from_directory(args.demos) if args.demos else None,
         time_scale=args.time_scale,
         seed=args.seed,
     )
+    if args.robot != "sim":
+        return config, None
+    from apprentice.app.sim import SimRobot, sim_controller
+    from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+
+    controller = sim_controller(time_scale=0.0 if args.script else 1.0)
+    config.controller = controller
+    config.demonstrations = KinaestheticDemonstrations(controller, seed=args.seed)
+    return config, lambda session: SimRobot(session.bus, controller)
 
 
 def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
@@ -149,16 +178,25 @@ def run(args: argparse.Namespace) -> int:
                               ("--echo-cancel", args.echo_cancel)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
-        config = _config(args)
+        if args.connect:
+            from apprentice.app.remote_chat import run_remote
+
+            if args.speech:
+                raise ValueError("--speech is not available with --connect yet")
+            if args.robot == "sim":
+                raise ValueError("--robot sim runs the arm here: it does not go with --connect")
+            lines = read_script(args.script) if args.script else None
+            return run_remote(args, lines, ConsoleInput(), PrintSink())
+        config, attach = _config(args)
         if args.script:
-            transcript = asyncio.run(run_scripted(config, read_script(args.script)))
+            transcript = asyncio.run(run_scripted(config, read_script(args.script), attach))
             for who, text in transcript:
                 print(f"{who}: {text}")
             return 0
         source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
-        asyncio.run(run_interactive(config, source, sink))
+        asyncio.run(run_interactive(config, source, sink, attach))
         return 0
-    except (ValueError, OSError, RuntimeError) as exc:  # OSError: missing files, timeouts
+    except (ValueError, OSError, RuntimeError, TimeoutError) as exc:  # OSError: missing files
         print(f"apprentice chat: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
