@@ -205,14 +205,17 @@ def fit_once(t, y, n_kernels: int, decay: str) -> dmpplus.DMPPlus:
     """
     import dmpplus  # imported here: SciPy takes seconds to load, a bad input is said at once
 
+    overflow = ValueError(
+        f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
+        "to integrate; give them in a smaller unit"
+    )
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+        if not np.isfinite(np.ptp(y, axis=0)).all():  # differences of the positions overflow
+            raise overflow
         model = dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay).fit(t, y)
         model.mse_ = dmpplus.mse(y, model.rollout())
     if not math.isfinite(model.mse_):
-        raise ValueError(
-            f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
-            "to integrate; give them in a smaller unit"
-        )
+        raise overflow
     return model
 
 
@@ -327,9 +330,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--phi",
         type=float,
         default=1e-6,
-        help="MSE threshold for choosing N, section IV-B, relative to the square of the movement's "
-        "extent, so that metres and millimetres give the same N (default: 1e-6, an RMS error of "
-        "about 0.1%% of the extent)",
+        help="MSE threshold for choosing N, section IV-B (default: 1e-6)",
     )
     parser.add_argument(
         "--max-kernels",
