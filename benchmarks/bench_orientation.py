@@ -1,12 +1,13 @@
 """Orientation and pose DMP+ beside movement_primitives' CartesianDMP, on held-apart poses.
 
-Run: ``.venv/bin/python benchmarks/bench_orientation.py [--pairs 200]``
+Run: ``.venv/bin/python benchmarks/bench_orientation.py [--poses 200]``
 
 **The data.** There is no recorded orientation data set in the project, so poses are made from
 real handwriting as the Riemannian LASA data set makes orientations from LASA's 2-D shapes (by
-the exponential map): for two different single-stroke UJI characters ``a`` and ``b`` (writers 3
-to 11; the dmpplus tests and the development of the orientation models used writers 1 and 2
-only, nothing here was tuned on these), the position is ``a`` (1 cm, in metres, ``z = 0``) and the
+the exponential map): for two different single-stroke UJI characters ``a`` and ``b`` of the
+project's held-apart writers 9 to 11 (the core's constants were tuned on writers 1-8, the
+orientation models developed on 1 and 2 with the dmpplus tests; nothing was tuned on these),
+the position is ``a`` (1 cm, in metres, ``z = 0``) and the
 orientation is ``exp(r / 2)`` of the rotation vector
 ``r = (pi / 2) (x_b, y_b, x_a)`` (each coordinate normalised to the character's box, centred,
 so up to about 80 degrees from the start), with ``b`` resampled to ``a``'s length in normalised
@@ -39,8 +40,9 @@ from apprentice.experiments.peers import MovementPrimitivesCartesianDMP
 from apprentice.experiments.uji import single_stroke_demos
 from dmpplus import quaternion
 
-#: Writers whose characters the benchmark uses; 1 and 2 were used during development.
-HELD_APART_WRITERS = range(3, 12)
+#: Writers whose characters the benchmark uses: the project's held-apart writers (the core's
+#: constants were tuned on 1-8, the orientation models developed on 1 and 2).
+HELD_APART_WRITERS = range(9, 12)
 #: Largest rotation-vector component, rad (pi / 2 times a coordinate in [-0.5, 0.5]).
 ROTATION_SCALE = np.pi / 2
 
@@ -202,7 +204,7 @@ def main(argv: list[str] | None = None) -> None:
     poses = held_apart_poses(args.poses)
     lengths = [len(t) for t, _ in poses]
     print(
-        f"{len(poses)} held-apart poses from UJI writers 3-11, "
+        f"{len(poses)} held-apart poses from UJI writers 9-11, "
         f"{min(lengths)}-{max(lengths)} samples (median {int(np.median(lengths))}) at 100 Hz\n"
     )
     print("CartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N weights per dim)")
