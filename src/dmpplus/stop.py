@@ -49,7 +49,9 @@ def _quintic(e0: np.ndarray, v0: np.ndarray, a0: np.ndarray, length: float) -> n
     return np.array([e0, d1, 0.5 * d2, c3, c4, c5])
 
 
-def _derivatives(c: np.ndarray, sigma: np.ndarray, length: float):
+def _derivatives(
+    c: np.ndarray, sigma: np.ndarray, length: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The quintic and its first two time derivatives at ``sigma`` (n,), each (n, n_dims)."""
     powers = sigma[:, None] ** np.arange(6)
     j = np.arange(6)[:, None]
@@ -106,6 +108,6 @@ class Stop:
         sigma = np.minimum(np.asarray(s, dtype=float) / self.length, 1.0)
         e, ed, edd = _derivatives(self.coefficients, sigma, self.length)
         g = self.gains
-        f = edd + g.alpha_z * ed + g.alpha_z * g.beta_z * e
+        f: np.ndarray = edd + g.alpha_z * ed + g.alpha_z * g.beta_z * e
         f[sigma >= 1.0] = 0.0  # at rest on the goal: exactly no forcing
         return f

@@ -40,7 +40,7 @@ def learn(demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMP
         MSE threshold, mm^2.
     """
     model = dmpplus.select_n_kernels(
-        demonstration.t, demonstration.position, phi=phi, decay="linear"
+        demonstration.t, demonstration.position, phi=phi, decay="linear", relative=False
     )
     logger.info(
         "learned %r: %d kernels, MSE %.4f mm^2 (phi %.4g)",
@@ -75,6 +75,7 @@ def adapt(
         partial_demonstration.t,
         partial_demonstration.position,
         phi=phi,
+        relative=False,
     )
     relearned = np.asarray(new.relearned_kernels_)
     logger.info(
