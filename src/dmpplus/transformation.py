@@ -46,6 +46,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 from scipy.signal import lfilter
 
@@ -78,7 +79,7 @@ class Trajectory:
     ydd: np.ndarray
 
 
-def discretise(delta, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def discretise(delta: ArrayLike, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The exact first-order-hold recurrence (1a) for canonical steps ``delta``.
 
     Parameters
@@ -260,7 +261,15 @@ class Integrator:
         Forcing term at the start (zero by default).
     """
 
-    def __init__(self, y0, yd0, goal, gains: Gains, tau: float = 1.0, f0=None):
+    def __init__(
+        self,
+        y0: ArrayLike,
+        yd0: ArrayLike,
+        goal: ArrayLike,
+        gains: Gains,
+        tau: float = 1.0,
+        f0: ArrayLike | None = None,
+    ) -> None:
         y0 = np.asarray(y0, dtype=float)
         self.goal = np.array(goal, dtype=float)
         self.gains = gains
@@ -273,18 +282,20 @@ class Integrator:
             self._state[2] = f0
         self._next = np.zeros_like(self._state)
         self._heads = {id(b): b[:2] for b in (self._state, self._next)}  # (e, u) views
-        self._h = None
+        self._h: float | None = None
         self._step_matrix = np.zeros((2, 4))
 
     @property
     def y(self) -> np.ndarray:
         """Current position, shape (n_dims,)."""
-        return self._state[0] + self.goal
+        y: np.ndarray = self._state[0] + self.goal
+        return y
 
     @property
     def yd(self) -> np.ndarray:
         """Current velocity (real time), shape (n_dims,)."""
-        return self._state[1] / self.tau
+        yd: np.ndarray = self._state[1] / self.tau
+        return yd
 
     def step(
         self, f: np.ndarray, h: float, coupling: np.ndarray | float | None = None
@@ -311,4 +322,5 @@ class Integrator:
             head += self._gamma * coupling
         new[2] = f
         self._state, self._next = new, state
-        return new[0] + self.goal
+        y: np.ndarray = new[0] + self.goal
+        return y

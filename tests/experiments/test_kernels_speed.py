@@ -1,6 +1,7 @@
 """Tests of the choosing-N and speed experiments."""
 
 import numpy as np
+import pytest
 
 from apprentice.experiments import kernels, speed
 from apprentice.experiments.accuracy import Measurement
@@ -39,11 +40,12 @@ def test_speed_ratios():
     assert "**misses**" in sec.verdict
 
 
+@pytest.mark.filterwarnings("ignore:select_n_kernels chose:UserWarning")  # N > samples, on purpose
 def test_choose_n_matches_a_search_from_two(demos):
     import dmpplus
 
     picked = kernels.choose_n(demos[:3], [1e-7, 1e-9])
     for phi in (1e-7, 1e-9):
         for d, n in zip(demos[:3], picked[phi]["n"], strict=True):
-            direct = dmpplus.select_n_kernels(d.t, d.y, phi=phi, n_max=2 * len(d.t))
+            direct = dmpplus.select_n_kernels(d.t, d.y, phi=phi, n_max=2 * len(d.t), relative=False)
             assert n == direct.n_kernels
