@@ -64,6 +64,8 @@ async def measure(home: Path, rates: list[float], seconds: float, shadows: bool)
         if await asyncio.to_thread(station.camera.snapshot, 120.0) is None:  # renderer ready
             raise RuntimeError(f"the camera does not render: {station.camera.failed}")
         station.session.bus.publish(topics.UTTERANCE, Utterance(text=GLUE_THE_BEAR))
+        await asyncio.sleep(1.0)  # the dialogue asks first: "Shall I glue ...?"
+        station.session.bus.publish(topics.UTTERANCE, Utterance(text="yes"))
         async with asyncio.timeout(60):
             while controller.status().state != "executing":
                 await asyncio.sleep(0.05)

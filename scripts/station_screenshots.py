@@ -34,6 +34,9 @@ def main() -> int:
             page.wait_for_timeout(1500)
             page.fill("#text", GLUE_THE_BEAR)
             page.press("#text", "Enter")
+            page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=20_000)
+            page.fill("#text", "yes")
+            page.press("#text", "Enter")
             page.wait_for_function(
                 "() => parseInt((document.querySelector('#status dd[data-key=progress]')"
                 " || {}).textContent) >= 30",

@@ -13,7 +13,8 @@ from apprentice.messages import TaskParameters
 from apprentice.skills import RecordedDemonstrations, task_name
 from tests.station.server import StationProcess
 
-#: A sentence that makes the arm glue the learned bear at once (no question asked).
+#: A sentence that sets every parameter of gluing the learned bear (the dialogue then asks
+#: "Shall I glue ...?" before the arm moves).
 GLUE_THE_BEAR = "glue the outline of the bear at 20 millimetres per second with a continuous bead"
 
 

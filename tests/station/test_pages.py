@@ -116,6 +116,8 @@ def test_the_stop_button_stops_a_moving_arm(station):
     with chromium() as browser:
         page, console = _open(browser, station)
         _say(page, GLUE_THE_BEAR)
+        page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=20_000)
+        _say(page, "yes")
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip
@@ -200,6 +202,8 @@ def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav):
         page.mouse.up()
         page.wait_for_selector("#heard:has-text('heard:')", timeout=60_000)
         assert "twenty" in page.inner_text("#heard") or "20" in page.inner_text("#heard")
+        page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=20_000)
+        page.click("button[data-command='execute']")  # the operator confirms with the button
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip

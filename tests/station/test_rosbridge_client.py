@@ -88,6 +88,8 @@ def test_utterances_in_prompts_out_and_stop_on_a_moving_arm(bear_station, ros):
     prompts.wait_for(lambda m: m["data"].startswith("Hello"))
 
     talk.publish(roslibpy.Message({"data": GLUE_THE_BEAR}))
+    prompts.wait_for(lambda m: m["data"].startswith("Shall I glue"))
+    talk.publish(roslibpy.Message({"data": "yes"}))
     prompts.wait_for(lambda m: "gluing" in m["data"].lower())
     moving = telemetry.wait_for(lambda m: m["mode"] == "executing" and m["speed_mm_s"] > 5, 60)
     assert moving["set_speed_mm_s"] == 20.0

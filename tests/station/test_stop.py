@@ -34,6 +34,8 @@ def test_stop_halts_the_arm_within_one_control_cycle(tmp_path):
 
             robot.wait_cycle = counted
             station.session.bus.publish(topics.UTTERANCE, Utterance(text=GLUE_THE_BEAR))
+            await asyncio.sleep(1.0)  # the dialogue asks first: "Shall I glue ...?"
+            station.session.bus.publish(topics.UTTERANCE, Utterance(text="yes"))
             async with asyncio.timeout(60):
                 while (
                     controller.status().state != "executing" or controller.status().progress < 0.05
