@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -86,6 +87,15 @@ class DMPPlus(MovementPrimitive):
     True
     """
 
+    centers_: np.ndarray
+    widths_: np.ndarray
+    radii_: np.ndarray
+    biases_: np.ndarray
+    phase_period_: float
+    phase_start_: float
+    relearned_kernels_: np.ndarray
+    new_kernels_: np.ndarray
+
     def __init__(
         self,
         n_kernels: int = 10,
@@ -122,9 +132,7 @@ class DMPPlus(MovementPrimitive):
 
     @property
     def kernels_(self) -> Kernels:
-        """The fitted kernels."""
-        if not hasattr(self, "centers_"):
-            raise ValueError("this DMPPlus is not fitted yet: call fit(t, y) first")
+        """The fitted kernels (:class:`NotFittedError` before :meth:`fit`)."""
         return Kernels(self.centers_, self.widths_, self.radii_)
 
     @property
@@ -195,7 +203,9 @@ class DMPPlus(MovementPrimitive):
             y[-1] - goal, yd[-1], ydd[-1], float(np.linalg.norm(ydd, axis=1).max()), self.gains
         )
 
-    def _forcing_at(self, tau: float, y0: np.ndarray, goal: np.ndarray):
+    def _forcing_at(
+        self, tau: float, y0: np.ndarray, goal: np.ndarray
+    ) -> Callable[[float], np.ndarray]:
         """``forcing(t)`` for real-time loops: a few microseconds a call (see ``integrator``).
 
         The kernels active at one phase are a run of consecutive kernels wherever both ends
@@ -225,7 +235,8 @@ class DMPPlus(MovementPrimitive):
                 if not stop:
                     stop.append(self.stop(y0, goal))
                 past = self._time_past_end(np.array([x])) * self.phase_period_
-                return stop[0].forcing(past)[0]
+                after: np.ndarray = stop[0].forcing(past)[0]
+                return after
             i, j = bisect.bisect_left(hi_list, x), bisect.bisect_right(lo_list, x)
             if i >= j:
                 return zero.copy()
@@ -235,12 +246,15 @@ class DMPPlus(MovementPrimitive):
             run = stacked.get((i, j))
             if run is None:
                 run = stacked[(i, j)] = np.vstack([w[i:j], b[i:j]])
-            return np.dot([p * xs for p in psi] + [p * scale for p in psi], run)
+            f: np.ndarray = np.dot([p * xs for p in psi] + [p * scale for p in psi], run)
+            return f
 
         return forcing
 
     def _time_past_end(self, x: np.ndarray) -> np.ndarray:
         """Time past the end at phases ``x`` below :attr:`end_phase_`, in units of ``tau T``."""
         if self.decay == "linear":
-            return self.end_phase_ - x
-        return np.log(self.end_phase_ / np.maximum(x, 1e-300)) / self.alpha_x_
+            past: np.ndarray = self.end_phase_ - x
+        else:
+            past = np.log(self.end_phase_ / np.maximum(x, 1e-300)) / self.alpha_x_
+        return past

@@ -24,11 +24,15 @@ the transient a velocity corner at a junction leaves.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .kernels import EPSILON, forcing, support_pairs
 from .transformation import integrate, refine
+
+if TYPE_CHECKING:  # dmp_plus imports this module
+    from .dmp_plus import DMPPlus
 
 #: Weight of the junction's jerk against its position error in eq. (10).
 SMOOTHING = 0.1
@@ -42,7 +46,7 @@ RIDGE = 1e-10
 
 
 def fit_through_integrator(
-    model, free: np.ndarray, t: np.ndarray, y: np.ndarray
+    model: DMPPlus, free: np.ndarray, t: np.ndarray, y: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """The lines of kernels ``free`` that make ``model``'s rollout closest to ``y``, eq. (10).
 
