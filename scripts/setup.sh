@@ -6,9 +6,10 @@ cd "$(dirname "$0")/.."
 
 # System libraries: espeak-ng (speech synthesis), OSMesa (offscreen MuJoCo rendering), sox (audio
 # tools), sphinxtrain, sphinxbase-utils and pocketsphinx (the tools of speaker enrolment),
-# PortAudio (microphone and loudspeaker, through ALSA) and speexdsp (the echo canceller).
+# PortAudio (microphone and loudspeaker, through ALSA), speexdsp (the echo canceller) and flite
+# (the second synthesiser family of the speech benchmark, held apart from everything else).
 APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx libportaudio2
-              libspeexdsp1)
+              libspeexdsp1 flite)
 # For the tests only, without the packages they recommend (a session manager, realtime kit):
 # PulseAudio with ALSA's pulse plugin, the virtual room (a null sink as loudspeaker, its monitor
 # as microphone).

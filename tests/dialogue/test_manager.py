@@ -78,7 +78,7 @@ def make(tmp_path, demos, nlu):
     managers = []
     kb = KnowledgeBase.in_memory()
 
-    def factory(runner=None, learned=False):
+    def factory(runner=None, learned=False, confirm_motion=False):
         skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
         if learned:
             skills.teach(
@@ -86,7 +86,7 @@ def make(tmp_path, demos, nlu):
                 demos.record("figurine_one"),
                 TaskParameters(figurine="figurine_one"),
             )
-        dm = DialogueManager(skills, runner=runner)
+        dm = DialogueManager(skills, runner=runner, confirm_motion=confirm_motion)
         managers.append(dm)
         return Talk(dm, nlu)
 
@@ -94,6 +94,35 @@ def make(tmp_path, demos, nlu):
     for dm in managers:
         HISTORY.extend(dm.history)
     kb.close()
+
+
+def _glued_once(t: Talk) -> None:
+    """Through the greeting to a learned bear's head glued once (continuous, 20 mm/s)."""
+    t("hello")
+    t("yes")
+    t("the bear")
+    t("glue the head")
+    t("continuous")
+    t("twenty millimetres per second")
+    assert t.state == "confirm"
+    assert "I have glued the head" in t("yes") and t.state == "repeat_or_finish"
+
+
+@pytest.mark.parametrize("confirm_motion", [False, True])
+def test_confirm_motion_asks_before_every_execution(make, confirm_motion):
+    """Spoken input (``confirm_motion``): "do it again" and "execute the task" with every
+    parameter known are proposed, not executed, until the operator says yes."""
+    t = make(learned=True, confirm_motion=confirm_motion)
+    _glued_once(t)
+    for order in ("do it again", "execute the task"):
+        reply = t(order)
+        if confirm_motion:
+            assert "I have glued" not in reply and t.state == "confirm"
+            assert "Shall I glue the head of the bear" in reply
+            assert "I have glued the head" in t("yes")
+        else:
+            assert "I have glued the head" in reply
+        assert t.state == "repeat_or_finish"
 
 
 def test_teach_then_execute_then_finish(make):

@@ -196,6 +196,7 @@ def _config(args: argparse.Namespace):
         demonstrations=RecordedDemonstrations.from_directory(args.demos) if args.demos else None,
         time_scale=args.time_scale,
         seed=args.seed,
+        confirm_motion=args.speech,  # what was heard may be wrong: the go-ahead is asked first
     )
 
 

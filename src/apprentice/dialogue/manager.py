@@ -143,7 +143,12 @@ class DialogueManager:
         nlg: NLG | None = None,
         runner: Runner | None = None,
         on_say: Callable[[str], None] | None = None,
+        confirm_motion: bool = False,
     ):
+        #: Ask for the go-ahead before every execution, also after "execute the task" or "do
+        #: it again" with every parameter known (spoken input: a misheard command must never
+        #: move the arm unconfirmed).
+        self.confirm_motion = confirm_motion
         self.skills = skills
         self.nlg = nlg or NLG()
         self.runner = runner or run_now(self)
@@ -346,7 +351,7 @@ class DialogueManager:
                 "Shall we start teaching mode?"
             )
             return "confirm"
-        if execute:
+        if execute and not self.confirm_motion:
             return self._start_execution()
         self.proposal = "execute"
         self._ask(self.nlg.propose(p))

@@ -53,6 +53,8 @@ class SessionConfig:
         Seed of the NLG's choice of paraphrases.
     extra_units : list of Unit
         Further units started with the session (a watchdog, a state publisher ...).
+    confirm_motion : bool
+        The dialogue asks for the go-ahead before every execution (spoken input).
     """
 
     store: str | os.PathLike | None = None
@@ -62,6 +64,7 @@ class SessionConfig:
     time_scale: float = 0.0
     seed: int = 0
     extra_units: list = field(default_factory=list)
+    confirm_motion: bool = False
 
 
 class Session:
@@ -97,7 +100,9 @@ class Session:
             bus=self.bus,
         )
         self.nlu_unit = NLUUnit(self.bus, self._nlu)
-        self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
+        self.dialogue = DialogueUnit(
+            self.bus, self.skills, NLG(seed=cfg.seed), confirm_motion=cfg.confirm_motion
+        )
         self.units = [self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
             for unit in self.units:

@@ -40,13 +40,22 @@ class DialogueUnit(Unit):
     """
 
     def __init__(
-        self, bus: Bus, skills: SkillServer, nlg: NLG | None = None, name: str = "dialogue"
+        self,
+        bus: Bus,
+        skills: SkillServer,
+        nlg: NLG | None = None,
+        name: str = "dialogue",
+        confirm_motion: bool = False,
     ):
         if skills.bus is not bus:
             raise ValueError("the skill server must publish its events on the dialogue's bus")
         super().__init__(bus, name=name)
         self.manager = DialogueManager(
-            skills, nlg, runner=self._run_skill, on_say=self._publish_prompt
+            skills,
+            nlg,
+            runner=self._run_skill,
+            on_say=self._publish_prompt,
+            confirm_motion=confirm_motion,
         )
         self.inbox = None
         self.inflight = 0

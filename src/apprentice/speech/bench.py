@@ -1,7 +1,13 @@
-"""``apprentice speech-bench``: recognition and correction on voices never used for training.
+"""``apprentice speech-bench``: the recognisers across synthesiser families, noise and rooms.
 
-Builds the test set (:func:`apprentice.speech.dataset.test_items`: every operator sentence and
-30 grammar sentences unseen by the models, each spoken by the three
+By default, the benchmark of :mod:`apprentice.speech.crossbench`: operator sentences and the
+blind paraphrases, spoken by espeak-ng's test voices and by Flite (held apart), clean, in white
+and babble noise at 20 and 10 dB SNR and in a reverberant room, decoded by pocketsphinx and by
+Whisper, side by side.
+
+``--classic``: the earlier pocketsphinx tables. Builds the test set
+(:func:`apprentice.speech.dataset.test_items`: every operator sentence and 30 grammar sentences
+unseen by the models, each spoken by the three
 :data:`~apprentice.speech.voices.TEST_VOICES` with a noise floor), decodes it with the grammar
 and the domain n-gram model, and prints for every search the word error rate, the sentence
 accuracy and the intent+slot accuracy of
@@ -39,8 +45,16 @@ STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice speech-bench``."""
     parser.description = __doc__.split("\n\n")[0] + (
-        " Prints the table of every stage; goals: intent+slot accuracy >= 97 %, WER < 5 %, "
-        "real-time factor < 0.3."
+        " Prints WER, intent and intent+slot accuracy, refusals, confident wrong commands and "
+        "real-time factors per condition; goals on the held-apart family (Flite): intent+slot "
+        ">= 95 %% clean and >= 90 %% at 10 dB SNR, confident wrong commands <= 1 %%, "
+        "real-time factor <= 0.5. About 15 min with 2 processes."
+    )
+    parser.add_argument(
+        "--classic",
+        action="store_true",
+        help="the earlier pocketsphinx-only tables (espeak-ng test voices, pink noise; "
+        "--enrol and the dither table go with it)",
     )
     parser.add_argument(
         "--records",
@@ -175,6 +189,51 @@ def _print_table(results, rtf, kinds, file=sys.stdout) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build the test set, decode it, and print the tables."""
+    if not args.classic:
+        return run_crossbench(args)
+    return run_classic(args)
+
+
+def run_crossbench(args: argparse.Namespace) -> int:
+    """The default benchmark (:mod:`apprentice.speech.crossbench`)."""
+    from apprentice.dialogue.nlu import NLU
+    from apprentice.speech import crossbench
+    from apprentice.speech.dataset import read_jsonl, record, write_jsonl
+    from apprentice.speech.domain import DomainModels
+    from apprentice.speech.pipeline import SpeechPipeline
+
+    models = DomainModels.default()
+    if args.records:
+        records = read_jsonl(args.records)
+    else:
+        items = crossbench.bench_items(seed=args.seed)
+        if args.limit:
+            items = items[:: max(1, len(items) // args.limit)][: args.limit]
+        records = list(record(items, crossbench.RECOGNISERS, models, seed=args.seed,
+                              jobs=args.jobs))  # fmt: skip
+        if args.save:
+            write_jsonl(records, args.save)
+    nlu = NLU()
+    results = {
+        search: crossbench.outcomes(
+            records, search, SpeechPipeline(search=search, models=models), nlu
+        )
+        for search in crossbench.RECOGNISERS
+    }
+    figures = crossbench.tables(results)
+    crossbench.print_tables(figures)
+    goals = crossbench.goal_lines(figures)
+    print("\n" + "\n".join(goals))
+    print("(real-time factors: CPU time of decoding / audio time, one CPU thread per recogniser "
+          f"in each of {args.jobs} processes, on a machine that may be shared)")  # fmt: skip
+    if args.json:
+        Path(args.json).write_text(json.dumps({"figures": figures, "goals": goals}, indent=1)
+                                   + "\n", encoding="utf-8")  # fmt: skip
+    return 0
+
+
+def run_classic(args: argparse.Namespace) -> int:
+    """The earlier pocketsphinx tables (``--classic``)."""
     from apprentice.dialogue.nlu import NLU
     from apprentice.speech.asr import ENROLLED
     from apprentice.speech.dataset import read_jsonl, record, test_items, write_jsonl

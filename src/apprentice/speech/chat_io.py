@@ -9,7 +9,8 @@ sentence is handed to the dialogue.
 
 :class:`SpeechOutput` speaks the robot's sentences: on the sound device where one exists,
 otherwise into numbered WAV files (``robot-001.wav``, ...) in ``$APPRENTICE_SPEECH_OUT`` (default
-``./speech-out``), printing each sentence as well.
+``speech-out/`` under the apprentice's home, :func:`apprentice.home.default_home`, never the
+current directory), printing each sentence as well.
 """
 
 from __future__ import annotations
@@ -20,15 +21,16 @@ import os
 import queue
 import sys
 import threading
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from pathlib import Path
 from typing import TextIO
 
+from apprentice.home import default_home
 from apprentice.speech.asr import NOTHING_HEARD
 from apprentice.speech.device import AudioDeviceError, available, play
 from apprentice.speech.duplex import DUPLEX_LATENCY_S, DuplexAudio
 from apprentice.speech.microphone import HalfDuplex, Microphone
-from apprentice.speech.pipeline import SpeechPipeline, Understanding
+from apprentice.speech.pipeline import NOT_CAUGHT, SpeechPipeline, Understanding
 from apprentice.speech.tts import Synthesiser, Voice
 
 __all__ = ["SpeechInput", "SpeechOutput", "is_stop_order", "speech_io", "taken"]
@@ -56,11 +58,16 @@ class SpeechInput:
     floor : HalfDuplex, optional
         The robot's turn (shared with the :class:`SpeechOutput`): from what the microphone hears
         during it only a stop order is taken (:func:`taken`).
+    ask_again : callable, optional
+        Called with :data:`~apprentice.speech.pipeline.NOT_CAUGHT` when the pipeline was not
+        sure what it heard (the robot says it; :func:`speech_io` wires the loudspeaker).
     """
 
     def __init__(self, pipeline: SpeechPipeline | None = None, paths: TextIO | None = None,
                  echo: TextIO | None = None, microphone: bool | Microphone | None = None,
-                 floor: HalfDuplex | None = None) -> None:  # fmt: skip
+                 floor: HalfDuplex | None = None,
+                 ask_again: Callable[[str], None] | None = None) -> None:  # fmt: skip
+        self.ask_again = ask_again
         self.pipeline = pipeline or SpeechPipeline()
         self.paths = paths or sys.stdin
         self.echo = echo or sys.stdout
@@ -84,6 +91,13 @@ class SpeechInput:
         return self._heard(result)
 
     def _heard(self, result: Understanding) -> str | None:
+        if result.refused:
+            heard = result.corrected or result.recognition.text
+            print(f"(not sure: heard {heard!r}, confidence {result.confidence:.2f})",
+                  file=self.echo, flush=True)  # fmt: skip
+            if self.ask_again is not None:
+                self.ask_again(NOT_CAUGHT + ".")
+            return None
         if not result.text:
             print(f"({NOTHING_HEARD})", file=self.echo, flush=True)
             return None
@@ -172,7 +186,7 @@ class SpeechOutput:
                  echo: TextIO | None = None, floor: HalfDuplex | None = None,
                  duplex: DuplexAudio | None = None) -> None:  # fmt: skip
         self.synth = synth or Synthesiser(Voice("en-us", speed=160))
-        self.out_dir = Path(out_dir or os.environ.get(OUT_ENV) or "speech-out")
+        self.out_dir = Path(out_dir or os.environ.get(OUT_ENV) or default_home() / "speech-out")
         self.echo = echo or sys.stdout
         self.floor = floor
         self.duplex = duplex
@@ -236,5 +250,8 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     # the duplex stream's latency delays the robot's voice, and its echo, by about that much
     tail = HalfDuplex.tail + (DUPLEX_LATENCY_S if duplex is not None else 0.0)
     floor = None if args.barge_in else HalfDuplex(tail)
-    source = SpeechInput(SpeechPipeline(speaker=args.speaker), microphone=microphone, floor=floor)
-    return source, SpeechOutput(floor=floor, duplex=duplex)
+    search = "grammar" if args.speaker else "whisper"  # a speaker transform is pocketsphinx's
+    sink = SpeechOutput(floor=floor, duplex=duplex)
+    source = SpeechInput(SpeechPipeline(search=search, speaker=args.speaker),
+                         microphone=microphone, floor=floor, ask_again=sink.say)  # fmt: skip
+    return source, sink

@@ -54,7 +54,10 @@ class Item:
 
     reference: str
     speaker: Speaker
-    kind: str  # "operator", "variant" (in the domain sentences) or "unseen"
+    kind: str  # "operator", "variant" (in the domain sentences), "unseen" or "paraphrase"
+    #: the hand-labelled NLU frame (``{"intent", "slots"}``) of a paraphrase; None: the NLU's
+    #: frame of the reference is the gold one
+    frame: dict | None = None
 
 
 def training_items(repetitions: int = 2, n_variants: int = 30, seed: int = 0) -> list[Item]:
@@ -70,6 +73,24 @@ def training_items(repetitions: int = 2, n_variants: int = 30, seed: int = 0) ->
     items = [Item(s, sp, "operator") for sp in speakers for s in ops]
     once = speakers[::repetitions]
     items += [Item(s, sp, "variant") for sp in once for s in variants]
+    return items
+
+
+def whisper_training_items(n_variants: int = 30, seed: int = 0) -> list[Item]:
+    """The Whisper corrector's training utterances: every operator sentence and ``n_variants``
+    command-grammar variants once by each of :data:`TRAIN_VOICES`, each utterance in one of the
+    benchmark's conditions (:data:`apprentice.speech.conditions.CONDITIONS`, in turn), at a
+    speed and pitch drawn anew for each voice."""
+    from apprentice.speech.conditions import CONDITIONS
+
+    ops = operator_sentences()
+    variants = corpus_sentences(N_GRAMMAR_VARIANTS)[len(ops) :][:n_variants]
+    items = []
+    for k, sp in enumerate(draw_speakers(TRAIN_VOICES, 1, seed)):
+        for j, s in enumerate(ops + variants):
+            condition = CONDITIONS[(k + j) % len(CONDITIONS)]
+            speaker = Speaker(sp.voice, sp.snr_db, sp.gain_db, condition)
+            items.append(Item(s, speaker, "operator" if j < len(ops) else "variant"))
     return items
 
 
@@ -147,6 +168,16 @@ def record(
 
 
 _WORKERS: dict[tuple[Path, str | None], tuple[Synthesiser, Recogniser]] = {}
+_WHISPER: list = []
+
+
+def _whisper():
+    """This process's Whisper recogniser (one CPU thread: the workers share the cores)."""
+    if not _WHISPER:
+        from apprentice.speech.whisper import WhisperRecogniser
+
+        _WHISPER.append(WhisperRecogniser(threads=1))
+    return _WHISPER[0]
 
 
 def _worker(models: DomainModels, mllr: str | None = None) -> tuple[Synthesiser, Recogniser]:
@@ -172,10 +203,14 @@ def _record_unit(unit) -> list[dict]:
             "duration_s": round(samples.size / 16000, 3),
             "searches": {},
         }
+        if item.frame is not None:
+            rec["frame"] = item.frame
         for name in searches:
             search = name.removesuffix(ENROLLED)
             decoder = recogniser
-            if search != name:
+            if search == "whisper":
+                decoder = _whisper()
+            elif search != name:
                 decoder = _worker(models, transforms[voice_of(item.speaker.label)])[1]
             result = decoder.recognise(samples, 16000, search=search)
             rec["searches"][name] = {

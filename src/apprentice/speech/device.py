@@ -11,7 +11,14 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:  # numpy is not imported for the commands that only take --device
     import numpy as np
 
-__all__ = ["AudioDeviceError", "add_device_argument", "available", "play", "sounddevice"]
+__all__ = [
+    "AudioDeviceError",
+    "add_device_argument",
+    "available",
+    "play",
+    "require",
+    "sounddevice",
+]
 
 
 class AudioDeviceError(OSError):
@@ -39,6 +46,21 @@ def available(kind: str) -> bool:
     except Exception:  # AudioDeviceError, or PortAudioError: no such device
         return False
     return True
+
+
+def require(kind: str) -> None:
+    """Raise :class:`AudioDeviceError` saying what is missing when no device of ``kind``
+    (``"input"`` or ``"output"``) can be opened; PortAudio's own words ("Error querying device
+    -1") name no cause."""
+    sd = sounddevice()
+    try:
+        sd.query_devices(kind=kind)
+    except Exception as exc:  # PortAudioError: no default device of that kind
+        what = "loudspeaker (output)" if kind == "output" else "microphone (input)"
+        raise AudioDeviceError(
+            f"no {what} sound device here: PortAudio finds no default {kind} device (no sound "
+            "card, or no PulseAudio/ALSA default; see 'python -m sounddevice')"
+        ) from exc
 
 
 def play(samples: np.ndarray, rate: int, blocking: bool = True) -> None:

@@ -20,8 +20,16 @@ from apprentice.speech.snap import Snapper
 
 log = logging.getLogger(__name__)
 
-#: The search the pipeline uses unless told otherwise (the benchmark says why).
-DEFAULT_SEARCH = "grammar"
+#: The search the pipeline uses unless told otherwise (the benchmark says why): Whisper
+#: tiny.en (:mod:`apprentice.speech.whisper`); ``"grammar"``, ``"lm"`` and ``"both"`` are
+#: pocketsphinx's searches (:mod:`apprentice.speech.asr`).
+DEFAULT_SEARCH = "whisper"
+#: What the robot says when it is not sure what it heard.
+NOT_CAUGHT = "Sorry, I did not catch that"
+#: Least posterior probability of the chosen frame over the n-best list for the pipeline to act
+#: on it (see :meth:`SpeechPipeline.confidence`); chosen on the training voices
+#: (``python -m apprentice.speech.train --confidence``).
+MIN_CONFIDENCE = 0.5
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
 STOP_WINDOW = 3
@@ -75,6 +83,12 @@ class Understanding:
         Whether snapping changed the corrected sentence.
     frame : dict or None
         The NLU frame (``{"intent": ..., "slots": ...}``), None if nothing was heard.
+    confidence : float
+        Posterior probability of the frame over the n-best list (:meth:`SpeechPipeline.
+        confidence`), 0 when nothing was heard.
+    refused : bool
+        The pipeline was not confident enough to act: ``text`` is ``""`` and the robot should
+        say :data:`NOT_CAUGHT`.
     """
 
     recognition: Recognition
@@ -82,6 +96,8 @@ class Understanding:
     text: str
     snapped: bool
     frame: dict | None
+    confidence: float = 0.0
+    refused: bool = False
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary (what ``apprentice listen`` prints)."""
@@ -91,6 +107,8 @@ class Understanding:
             "text": self.text,
             "snapped": self.snapped,
             "frame": self.frame,
+            "confidence": round(self.confidence, 3),
+            "refused": self.refused,
         }
 
 
@@ -101,7 +119,8 @@ class SpeechPipeline:
     Parameters
     ----------
     search : str
-        Recogniser search (``"grammar"``, ``"lm"`` or ``"both"``); its own corrector is used.
+        Recogniser: ``"whisper"`` (the default), or pocketsphinx's ``"grammar"``, ``"lm"`` or
+        ``"both"``; its own corrector is used.
     correct : bool
         Run the statistical corrector (otherwise the 1-best goes on).
     snap : bool
@@ -121,6 +140,11 @@ class SpeechPipeline:
         Which trained corrector (``data/speech/corrector-NAME.json``): by default the search's
         own, and for the grammar search with a speaker transform the one trained on enrolled
         voices (``"grammar+mllr"``).
+    refuse : bool
+        Honest refusal: give no sentence (``Understanding.refused``) when the frame's
+        confidence is under ``min_confidence`` or the NLU rules do not accept the sentence.
+    min_confidence : float
+        See :data:`MIN_CONFIDENCE`.
     """
 
     search: str = DEFAULT_SEARCH
@@ -131,13 +155,21 @@ class SpeechPipeline:
     models: DomainModels | None = None
     speaker: str | os.PathLike | None = None
     corrector: str | None = None
+    refuse: bool = True
+    min_confidence: float = MIN_CONFIDENCE
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
     def _part(self, name: str):
         if name not in self._parts:
             if self.models is None:
                 self.models = DomainModels.default()
-            if name == "recogniser":
+            if name == "recogniser" and self.search == "whisper":
+                from apprentice.speech.whisper import WhisperRecogniser
+
+                if self.speaker is not None:
+                    raise ValueError("a speaker transform is for pocketsphinx, not for whisper")
+                self._parts[name] = WhisperRecogniser(strict=self.strict)
+            elif name == "recogniser":
                 self._parts[name] = Recogniser(self.models, search=self.search,
                                                strict=self.strict, mllr=self.speaker)  # fmt: skip
             elif name == "corrector":
@@ -202,7 +234,50 @@ class SpeechPipeline:
         """As :meth:`understand`, for an audio file."""
         return self._finish(self._part("recogniser").recognise_file(path))
 
+    def decide(self, nbest: list[str], scores: list[float]) -> tuple[str, str, bool, float, bool]:
+        """:meth:`post_process`, then whether to act: ``(corrected, final, snapped,
+        confidence, refused)``; when refused, ``final`` is ``""``."""
+        corrected, text, snapped = self.post_process(nbest)
+        if not text:
+            return corrected, text, snapped, 0.0, False
+        nlu = self._part("nlu")
+        frame = nlu.parse(text)
+        confidence = self.confidence(frame, nbest, scores)
+        if self._is_stop(text):  # a needless stop costs a restart; a missed one can hurt
+            return corrected, text, snapped, confidence, False
+        refused = self.refuse and (frame.source != "rules" or confidence < self.min_confidence)
+        if refused:
+            log.info("not sure what was said (%r, confidence %.2f): asking again", text, confidence)
+        return corrected, "" if refused else text, snapped, confidence, refused
+
+    def confidence(self, frame, nbest: list[str], scores: list[float]) -> float:
+        """Posterior probability of ``frame`` (intent and slots) over the n-best list.
+
+        .. math:: c = \\sum_k P(h_k \\mid \\text{list}) \\, [F(h_k) = F],
+                  \\quad P(h_k \\mid \\text{list}) \\propto e^{s_k}
+
+        where :math:`s_k` is hypothesis k's total log-probability and :math:`F(h_k)` the frame the
+        NLU reads from it after correction of that hypothesis alone and snapping.
+        """
+        from apprentice.speech.asr import Hypothesis
+        from apprentice.speech.whisper import posteriors
+
+        if not nbest:
+            return 0.0
+        post = posteriors([Hypothesis(t, s) for t, s in zip(nbest, scores, strict=True)])
+        key = _frame_key(frame)
+        nlu = self._part("nlu")
+        agree = [_frame_key(nlu.parse(self.post_process([h])[1])) == key for h in nbest]
+        return float(np.sum(post[np.array(agree)]))
+
     def _finish(self, rec: Recognition) -> Understanding:
-        corrected, text, snapped = self.post_process([h.text for h in rec.nbest])
+        corrected, text, snapped, confidence, refused = self.decide(
+            [h.text for h in rec.nbest], [h.score for h in rec.nbest]
+        )
         frame = self._part("nlu").parse(text).to_dict() if text else None
-        return Understanding(rec, corrected, text, snapped, frame)
+        return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
+
+
+def _frame_key(frame) -> tuple:
+    """Intent and slots of an NLU frame, comparable (the slots' values as strings)."""
+    return frame.intent, tuple(sorted((k, str(v)) for k, v in frame.slots.items()))

@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Speak; returns 0, or 2 with a message on stderr."""
-    from apprentice.speech.device import AudioDeviceError
+    from apprentice.speech.device import AudioDeviceError, require
     from apprentice.speech.tts import Synthesiser, SynthesisError, Voice
 
     text = " ".join(args.text)
@@ -42,9 +42,11 @@ def run(args: argparse.Namespace) -> int:
             path = synth.to_wav(text, args.out)
             log.info("wrote %s", path)
         else:
+            require("output")
             synth.play(text)
     except AudioDeviceError as exc:
-        print(f"apprentice say: {exc}; use --out FILE.wav", file=sys.stderr)
+        print(f"apprentice say: {exc}; write the speech to a file instead with --out FILE.wav",
+              file=sys.stderr)  # fmt: skip
         return 2
     except (SynthesisError, ValueError) as exc:
         print(f"apprentice say: {exc}", file=sys.stderr)

@@ -28,7 +28,13 @@ from pathlib import Path
 
 from apprentice.speech.asr import ENROLLED, merge_nbest
 from apprentice.speech.correction import Corrector
-from apprentice.speech.dataset import read_jsonl, record, training_items, write_jsonl
+from apprentice.speech.dataset import (
+    read_jsonl,
+    record,
+    training_items,
+    whisper_training_items,
+    write_jsonl,
+)
 from apprentice.speech.domain import DATA_DIR, DomainModels
 from apprentice.speech.enrol import enrol_synthetic_voices
 from apprentice.speech.pipeline import corrector_path
@@ -108,9 +114,17 @@ def main(argv: list[str] | None = None) -> int:
         help="processes speaking and decoding in parallel (default: one per CPU)",
     )
     parser.add_argument("--out", type=Path, default=DATA_DIR, help="output directory")
+    parser.add_argument(
+        "--whisper",
+        action="store_true",
+        help="the Whisper corrector instead: with --generate, speak and decode "
+        "whisper_nbest.jsonl first (about 10 min with 2 processes)",
+    )
     args = parser.parse_args(argv)
     _log_to_stderr()
     models = DomainModels.at(args.out / "models")
+    if args.whisper:
+        return _train_whisper(args, models)
     data = args.out / "train_nbest.jsonl"
     if args.generate:
         items = training_items()
@@ -125,6 +139,24 @@ def main(argv: list[str] | None = None) -> int:
     train_correctors(records, models, args.out, jobs=args.jobs)
     log.info("%d correctors trained in %.0f s", len(CORRECTED_SEARCHES), time.perf_counter() - t0)
     return 0
+
+
+def _train_whisper(args: argparse.Namespace, models: DomainModels) -> int:
+    """Generate Whisper's training n-best lists (``--generate``) and train its corrector."""
+    data = args.out / WHISPER_DATA
+    if args.generate:
+        items = whisper_training_items()
+        n = write_jsonl(record(items, ("whisper",), models, jobs=args.jobs), data)
+        log.info("wrote %d records to %s", n, data)
+    records = read_jsonl(data)
+    examples = [(nbest_texts(r, "whisper"), r["reference"]) for r in records]
+    voices = [voice_of(r["speaker"]) for r in records]
+    _fit_corrector(("whisper", examples, voices, models, corrector_path("whisper", args.out)))
+    return 0
+
+
+#: Whisper's training n-best lists (in ``data/speech``).
+WHISPER_DATA = "whisper_nbest.jsonl"
 
 
 if __name__ == "__main__":

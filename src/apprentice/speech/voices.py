@@ -7,11 +7,13 @@ the two sets share no espeak-ng voice variant, and no (language, variant) pair.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from scipy.signal import lfilter
 
 from apprentice.speech import audio
+from apprentice.speech.flite import FliteSynthesiser, FliteVoice
 from apprentice.speech.tts import Synthesiser, Voice
 
 #: Accent + voice variant of the training speakers (espeak-ng ``-v``): seven accents (American,
@@ -34,21 +36,27 @@ class Speaker:
 
     Attributes
     ----------
-    voice : Voice
-        espeak-ng voice, speed and pitch.
+    voice : Voice or FliteVoice
+        espeak-ng voice, speed and pitch (or a Flite voice, for evaluation only).
     snr_db : float
         Speech-to-noise ratio of the added pink noise, in dB.
     gain_db : float
         Overall level change (microphone distance), in dB.
+    condition : str or None
+        Instead of the pink noise floor, one of the benchmark's
+        :data:`apprentice.speech.conditions.CONDITIONS` (``snr_db`` is then ignored).
     """
 
-    voice: Voice
+    voice: Voice | FliteVoice
     snr_db: float
     gain_db: float
+    condition: str | None = None
 
     @property
     def label(self) -> str:
-        """E.g. ``"en-gb+f3/s150/p60/snr22"``."""
+        """E.g. ``"en-gb+f3/s150/p60/snr22"``, or ``"flite:slt/x1.10/white 10 dB"``."""
+        if self.condition is not None:
+            return f"{self.voice.label}/{self.condition}"
         return f"{self.voice.label}/snr{self.snr_db:.0f}"
 
 
@@ -78,19 +86,33 @@ def pink_noise(n: int, rng: np.random.Generator) -> np.ndarray:
     return (x / np.sqrt(np.mean(x * x))).astype(np.float32)
 
 
+@cache
+def _flite() -> FliteSynthesiser:
+    return FliteSynthesiser()
+
+
 def render(text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Generator) -> np.ndarray:
     """Speak ``text`` as ``speaker`` would into a microphone.
+
+    ``synth`` speaks espeak-ng voices; a :class:`FliteVoice` is spoken by Flite.
 
     Returns
     -------
     ndarray of float32, shape (n_samples,)
         16 kHz mono: the synthesised speech with 0.3 s of room before and after, pink noise at
-        ``snr_db`` below the speech level, scaled by ``gain_db``.
+        ``snr_db`` below the speech level (or the speaker's ``condition``), scaled by
+        ``gain_db``.
     """
-    speech, rate = synth.synthesise(text, speaker.voice)
+    from apprentice.speech import conditions
+
+    voice = speaker.voice
+    speech, rate = (_flite() if isinstance(voice, FliteVoice) else synth).synthesise(text, voice)
     x = audio.to_mono_16k(speech, rate)
     pad = np.zeros(int(0.3 * audio.TARGET_RATE), np.float32)
     x = np.concatenate([pad, x, pad])
+    if speaker.condition is not None:
+        x = conditions.apply(x, conditions.Condition.parse(speaker.condition), rng)
+        return (x * 10 ** (speaker.gain_db / 20)).astype(np.float32)
     voiced = x[np.abs(x) > 1e-4]
     level = np.sqrt(np.mean(voiced**2)) if voiced.size else 1e-3
     x = x + pink_noise(x.size, rng) * level * 10 ** (-speaker.snr_db / 20)
