@@ -40,7 +40,8 @@ def test_listen_prints_nbest_correction_and_frame(tmp_path, synth, capsys):
     synth.to_wav("use point glue", wav)
     silent = tmp_path / "silent.wav"
     sf.write(silent, np.zeros(16000, np.float32), 16000)
-    status = listen.run(_args(listen, [str(wav), str(silent), str(tmp_path / "missing.wav")]))
+    files = [str(wav), str(silent), str(tmp_path / "missing.wav")]
+    status = listen.run(_args(listen, [*files, "--search", "grammar"]))
     captured = capsys.readouterr()
     assert status == 2 and "missing.wav" in captured.err
     first, second = (json.loads(line) for line in captured.out.splitlines())
@@ -67,3 +68,27 @@ def test_listen_takes_files_or_the_microphone(tmp_path, capsys):
     assert "--device and --count go with --microphone" in capsys.readouterr().err
     assert listen.run(_args(listen, ["--microphone", "--count", "-1"])) == 2
     assert "--count must be >= 0" in capsys.readouterr().err
+
+
+def test_say_without_a_sound_device_says_what_is_missing(monkeypatch, capsys):
+    """PortAudio's "Error querying device -1" names no cause: say names the device and --out."""
+    from apprentice.speech import device
+
+    class NoDevices:
+        @staticmethod
+        def query_devices(kind=None):
+            raise RuntimeError("Error querying device -1")
+
+    monkeypatch.setattr(device, "sounddevice", lambda: NoDevices)
+    assert say.run(_args(say, ["hello"])) == 2
+    err = capsys.readouterr().err
+    assert "no loudspeaker (output) sound device" in err and "--out FILE.wav" in err
+    assert "Traceback" not in err
+
+
+def test_the_robots_voice_goes_under_the_apprentice_home(tmp_path, monkeypatch):
+    from apprentice.speech.chat_io import OUT_ENV, SpeechOutput
+
+    monkeypatch.delenv(OUT_ENV, raising=False)
+    monkeypatch.setenv("APPRENTICE_HOME", str(tmp_path / "home"))
+    assert SpeechOutput().out_dir == tmp_path / "home" / "speech-out"

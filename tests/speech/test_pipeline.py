@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 
 from apprentice.speech.pipeline import SpeechPipeline
@@ -37,8 +38,43 @@ def test_the_safety_rule_can_be_switched_off():
 
 def test_an_enrolled_operator_gets_the_corrector_trained_on_enrolled_voices(tmp_path):
     speaker = tmp_path / "anna.mllr"
-    assert SpeechPipeline()._corrector_name() == "grammar"
-    assert SpeechPipeline(speaker=speaker)._corrector_name() == "grammar+mllr"
+    assert SpeechPipeline()._corrector_name() == "whisper"  # the default recogniser
+    assert SpeechPipeline(search="grammar")._corrector_name() == "grammar"
+    assert SpeechPipeline(search="grammar", speaker=speaker)._corrector_name() == "grammar+mllr"
     assert SpeechPipeline(search="lm", speaker=speaker)._corrector_name() == "lm"
     assert SpeechPipeline(corrector="both")._corrector_name() == "both"
     assert SpeechPipeline(corrector="grammar+mllr")._part("corrector").table_
+
+
+def test_a_confident_list_is_acted_on_and_a_split_one_refused(pipeline):
+    """Honest refusal: the frame's posterior over the n-best list decides."""
+    agreed = ["glue the head", "glue the head please", "glue the bed"]
+    _, final, _, confidence, refused = pipeline.decide(agreed, [-1.0, -3.0, -6.0])
+    assert final == "glue the head" and not refused and confidence > 0.8
+    split = ["glue the head", "glue the body", "glue the outline"]
+    _, final, _, confidence, refused = pipeline.decide(split, [-1.0, -1.0, -1.0])
+    assert refused and final == "" and confidence == pytest.approx(1 / 3, abs=0.01)
+    assert not SpeechPipeline(search="grammar", refuse=False).decide(split, [-1.0] * 3)[4]
+
+
+def test_what_the_nlu_rules_do_not_accept_is_refused(pipeline):
+    _, final, _, _, refused = pipeline.decide(["purple elephants dance"], [-0.5])
+    assert refused and final == ""
+
+
+def test_a_stop_order_is_never_refused(pipeline):
+    """A needless stop costs a restart; a missed one can hurt."""
+    _, final, _, confidence, refused = pipeline.decide(
+        ["slower", "go", "stop"], [-1.0, -1.5, -4.0]
+    )
+    assert pipeline._is_stop(final) and not refused and confidence < 0.5
+
+
+def test_understanding_says_whether_it_was_refused(synth):
+    """End to end with Whisper: what it cannot make out is refused, not guessed."""
+    whisper = SpeechPipeline(search="whisper")
+    rng = np.random.default_rng(3)
+    noise = rng.standard_normal(32000).astype(np.float32) * 0.3
+    result = whisper.understand(noise, 16000)
+    assert result.refused or not result.recognition.heard
+    assert result.text == "" and result.to_dict()["refused"] == result.refused

@@ -51,6 +51,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "real-time factor <= 0.5. About 15 min with 2 processes."
     )
     parser.add_argument(
+        "--every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="each sentence in every N-th condition only (N times faster; default 1: all)",
+    )
+    parser.add_argument(
         "--classic",
         action="store_true",
         help="the earlier pocketsphinx-only tables (espeak-ng test voices, pink noise; "
@@ -206,13 +213,24 @@ def run_crossbench(args: argparse.Namespace) -> int:
     if args.records:
         records = read_jsonl(args.records)
     else:
-        items = crossbench.bench_items(seed=args.seed)
+        if args.every < 1:
+            print(f"apprentice speech-bench: --every must be >= 1, got {args.every}",
+                  file=sys.stderr)  # fmt: skip
+            return 2
+        items = crossbench.bench_items(seed=args.seed, every=args.every)
         if args.limit:
             items = items[:: max(1, len(items) // args.limit)][: args.limit]
-        records = list(record(items, crossbench.RECOGNISERS, models, seed=args.seed,
-                              jobs=args.jobs))  # fmt: skip
+        records = []
+        decoded = record(items, crossbench.RECOGNISERS, models, seed=args.seed, jobs=args.jobs)
+        partial = Path(f"{args.save}.partial") if args.save else None
+        with open(partial or os.devnull, "w", encoding="utf-8") as fh:  # what is done so far
+            for rec in decoded:
+                records.append(rec)
+                fh.write(json.dumps(rec) + "\n")
+                fh.flush()
         if args.save:
             write_jsonl(records, args.save)
+            partial.unlink()
     nlu = NLU()
     results = {
         search: crossbench.outcomes(

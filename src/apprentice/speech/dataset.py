@@ -76,17 +76,19 @@ def training_items(repetitions: int = 2, n_variants: int = 30, seed: int = 0) ->
     return items
 
 
-def whisper_training_items(n_variants: int = 30, seed: int = 0) -> list[Item]:
+def whisper_training_items(n_variants: int = 30, seed: int = 0,
+                           voices: Sequence[str] = TRAIN_VOICES[::4]) -> list[Item]:  # fmt: skip
     """The Whisper corrector's training utterances: every operator sentence and ``n_variants``
-    command-grammar variants once by each of :data:`TRAIN_VOICES`, each utterance in one of the
-    benchmark's conditions (:data:`apprentice.speech.conditions.CONDITIONS`, in turn), at a
-    speed and pitch drawn anew for each voice."""
+    command-grammar variants once by each of ``voices`` (every fourth training voice: 4, for
+    the time the decoding takes), each utterance in one of the benchmark's conditions
+    (:data:`apprentice.speech.conditions.CONDITIONS`, in turn), at a speed and pitch drawn for
+    each voice."""
     from apprentice.speech.conditions import CONDITIONS
 
     ops = operator_sentences()
     variants = corpus_sentences(N_GRAMMAR_VARIANTS)[len(ops) :][:n_variants]
     items = []
-    for k, sp in enumerate(draw_speakers(TRAIN_VOICES, 1, seed)):
+    for k, sp in enumerate(draw_speakers(tuple(voices), 1, seed)):
         for j, s in enumerate(ops + variants):
             condition = CONDITIONS[(k + j) % len(CONDITIONS)]
             speaker = Speaker(sp.voice, sp.snr_db, sp.gain_db, condition)

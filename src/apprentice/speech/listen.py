@@ -19,11 +19,12 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice listen``."""
     parser.description = (
-        "Recognise operator speech in WAV files, or from the microphone, with pocketsphinx and "
-        "print, per recording, one JSON object: the n-best list with scores, the corrected "
-        "sentence, the sentence after snapping onto the domain, and the NLU frame. Audio at "
-        "other rates or with several channels is converted (--strict refuses it); silence "
-        "gives 'I did not hear anything'."
+        "Recognise operator speech in WAV files, or from the microphone, with Whisper tiny.en "
+        "(or pocketsphinx, --search) and print, per recording, one JSON object: the n-best "
+        "list with scores, the corrected sentence, the sentence after snapping onto the domain, "
+        "the NLU frame, its confidence, and whether the robot would refuse it ('Sorry, I did "
+        "not catch that': refused true, text empty). Audio at other rates or with several "
+        "channels is converted (--strict refuses it); silence gives 'I did not hear anything'."
     )
     parser.add_argument("files", nargs="*", metavar="FILE.wav", help="recordings to recognise")
     parser.add_argument(
@@ -43,10 +44,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--search",
-        choices=("grammar", "lm", "both"),
-        default="grammar",
-        help="grammar, domain n-gram model, or both with their n-best lists "
-        "merged (default grammar: see docs/speech.md)",
+        choices=("whisper", "grammar", "lm", "both"),
+        default=None,
+        help="whisper (the default), or pocketsphinx's grammar, domain n-gram model, or both "
+        "with their n-best lists merged (the default with --speaker: grammar; see "
+        "docs/speech.md)",
     )
     parser.add_argument("--no-correct", action="store_true", help="skip the statistical corrector")
     parser.add_argument("--no-snap", action="store_true", help="skip snapping onto the domain")
@@ -80,7 +82,12 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from apprentice.speech.pipeline import SpeechPipeline
 
-    pipeline = SpeechPipeline(search=args.search, correct=not args.no_correct,
+    search = args.search or ("grammar" if args.speaker else "whisper")
+    if search == "whisper" and args.speaker:
+        print("apprentice listen: --speaker is a pocketsphinx transform: use --search grammar",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    pipeline = SpeechPipeline(search=search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
                               speaker=args.speaker)  # fmt: skip
     if args.microphone:

@@ -1,11 +1,12 @@
-"""Utterances from a microphone, cut by pocketsphinx's endpointer.
+"""Utterances from a microphone, cut by Silero VAD (or pocketsphinx's endpointer).
 
 The input device is opened through ``sounddevice`` (:mod:`apprentice.speech.device`) as 16-bit
 mono, at 16 kHz when the device takes that rate, or else at its own default rate if the
 endpointer's voice activity detector handles it (8, 32 or 48 kHz); each utterance is then
-resampled to 16 kHz as a whole by the recogniser's front end, so no chunk edge is resampled. The
-endpointer decides where speech starts and ends (by default a 0.3 s window of which 90 % must be
-speech, or not speech, to switch).
+resampled to 16 kHz as a whole by the recogniser's front end, so no chunk edge is resampled. At
+16 kHz Silero VAD (:mod:`apprentice.speech.vad`) decides where speech starts and ends (0.2 s of
+non-speech end an utterance); otherwise pocketsphinx's endpointer does (a 0.3 s window of which
+90 % must be speech, or not speech, to switch).
 
 A thread reads the device all the time, also while an utterance is being recognised, so that
 the operator may go on speaking; or, with echo cancellation (``chat --echo-cancel``), the frames
@@ -130,11 +131,31 @@ class Microphone:
         Record through this duplex stream (which also plays the robot's voice, and cancels its
         echo) instead of an input stream of this process; it is started by :meth:`listen` and
         closed when the recording stops. ``device`` is then not used.
+    vad : {"silero", "pocketsphinx"}
+        Who cuts utterances: Silero VAD (:class:`apprentice.speech.vad.SileroEndpointer`,
+        0.2 s hangover; at 16 kHz without the duplex stream) or pocketsphinx's endpointer
+        (``window``; always at other rates and with the duplex stream, whose frames are sized
+        for it).
     """
 
     device: int | str | None = None
     window: float = 0.3
     duplex: DuplexAudio | None = None
+    vad: str = "silero"
+
+    def __post_init__(self) -> None:
+        if self.vad not in ("silero", "pocketsphinx"):
+            raise ValueError(f"vad must be 'silero' or 'pocketsphinx', got {self.vad!r}")
+
+    def _endpointer(self, rate: int):
+        """The end-pointer for recording at ``rate`` (see :attr:`vad`)."""
+        if self.vad == "silero" and rate == TARGET_RATE and self.duplex is None:
+            from apprentice.speech.vad import SileroEndpointer
+
+            return SileroEndpointer()
+        from pocketsphinx import Endpointer
+
+        return Endpointer(window=self.window, sample_rate=rate)
 
     def rate(self) -> int:
         """The sample rate the device is opened at (see the module docstring).
@@ -218,9 +239,7 @@ class Microphone:
                 heard: Callable[[Utterance | AudioDeviceError], None],
                 stop: threading.Event) -> None:  # fmt: skip
         """Read the device until ``stop``; hand each utterance (or the error) to ``heard``."""
-        from pocketsphinx import Endpointer
-
-        endpointer = Endpointer(window=self.window, sample_rate=rate)
+        endpointer = self._endpointer(rate)
         frame = endpointer.frame_bytes // 2  # samples per endpointer frame
         speech: list[np.ndarray] = []
         recorded = 0.0  # seconds read, the endpointer's clock

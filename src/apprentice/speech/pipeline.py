@@ -29,7 +29,14 @@ NOT_CAUGHT = "Sorry, I did not catch that"
 #: Least posterior probability of the chosen frame over the n-best list for the pipeline to act
 #: on it (see :meth:`SpeechPipeline.confidence`); chosen on the training voices
 #: (``python -m apprentice.speech.train --confidence``).
-MIN_CONFIDENCE = 0.5
+MIN_CONFIDENCE = 0.7
+#: Least log-probability per word (total over the best hypothesis / (words + 1), the end of text
+#: counting as a word) for Whisper's best hypothesis to be believed at all: white noise comes out
+#: as "right" at -5.5 per word with every hypothesis agreeing, a clear command at -0.2 to -0.6.
+#: Chosen with :data:`MIN_CONFIDENCE` on the training voices, where at confidence 0.7 every floor
+#: from -1.5 up refused more (8.8 % of the utterances at -1.5, 25.9 % at -1.0, against 2.9 %)
+#: without fewer confident wrong commands (docs/speech.md); -3 is for noise, not for speech.
+MIN_WORD_LOGPROB = -3.0
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
 STOP_WINDOW = 3
@@ -145,6 +152,9 @@ class SpeechPipeline:
         confidence is under ``min_confidence`` or the NLU rules do not accept the sentence.
     min_confidence : float
         See :data:`MIN_CONFIDENCE`.
+    min_word_logprob : float
+        See :data:`MIN_WORD_LOGPROB` (Whisper only: pocketsphinx's scores are not
+        log-probabilities).
     """
 
     search: str = DEFAULT_SEARCH
@@ -157,6 +167,7 @@ class SpeechPipeline:
     corrector: str | None = None
     refuse: bool = True
     min_confidence: float = MIN_CONFIDENCE
+    min_word_logprob: float = MIN_WORD_LOGPROB
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
     def _part(self, name: str):
@@ -245,10 +256,20 @@ class SpeechPipeline:
         confidence = self.confidence(frame, nbest, scores)
         if self._is_stop(text):  # a needless stop costs a restart; a missed one can hurt
             return corrected, text, snapped, confidence, False
-        refused = self.refuse and (frame.source != "rules" or confidence < self.min_confidence)
+        refused = self.refuse and (
+            frame.source != "rules"
+            or confidence < self.min_confidence
+            or self.word_logprob(nbest, scores) < self.min_word_logprob
+        )
         if refused:
             log.info("not sure what was said (%r, confidence %.2f): asking again", text, confidence)
         return corrected, "" if refused else text, snapped, confidence, refused
+
+    def word_logprob(self, nbest: list[str], scores: list[float]) -> float:
+        """Whisper's log-probability per word of its best hypothesis (0 for pocketsphinx)."""
+        if self.search != "whisper" or not nbest:
+            return 0.0
+        return scores[0] / (len(nbest[0].split()) + 1)
 
     def confidence(self, frame, nbest: list[str], scores: list[float]) -> float:
         """Posterior probability of ``frame`` (intent and slots) over the n-best list.

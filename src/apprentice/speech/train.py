@@ -152,7 +152,48 @@ def _train_whisper(args: argparse.Namespace, models: DomainModels) -> int:
     examples = [(nbest_texts(r, "whisper"), r["reference"]) for r in records]
     voices = [voice_of(r["speaker"]) for r in records]
     _fit_corrector(("whisper", examples, voices, models, corrector_path("whisper", args.out)))
+    print_confidence_sweep(records, models)
     return 0
+
+
+#: Thresholds :func:`print_confidence_sweep` tries: (n-best confidence, log-probability per word).
+CONFIDENCE_SWEEP = tuple(
+    (c, w) for c in (0.0, 0.4, 0.5, 0.6, 0.7, 0.8) for w in (-9.0, -3.0, -1.5, -1.0, -0.7, -0.5)
+)
+
+
+def print_confidence_sweep(records: list[dict], models: DomainModels) -> None:
+    """Refusals, confident wrong commands and intent+slot accuracy on the *training* voices for
+    each pair of thresholds of :data:`CONFIDENCE_SWEEP` (how :data:`~apprentice.speech.
+    pipeline.MIN_CONFIDENCE` and ``MIN_WORD_LOGPROB`` were chosen; the corrector has seen these
+    utterances, so the figures are optimistic)."""
+    from apprentice.dialogue.nlu import NLU
+    from apprentice.speech.pipeline import SpeechPipeline, _frame_key
+
+    nlu = NLU()
+    pipeline = SpeechPipeline(search="whisper", models=models, refuse=False)
+    seen = []  # (acted-on frame or None, gold, confidence, log-prob per word, stop, rules)
+    for rec in records:
+        texts = [t for t, _ in rec["searches"]["whisper"]["nbest"]]
+        scores = [s for _, s in rec["searches"]["whisper"]["nbest"]]
+        _, final, _, confidence, _ = pipeline.decide(texts, scores)
+        frame = nlu.parse(final) if final else None
+        gold = _frame_key(nlu.parse(rec["reference"]))
+        seen.append((frame and _frame_key(frame), gold, confidence,
+                     pipeline.word_logprob(texts, scores), bool(frame) and frame.intent == "stop",
+                     bool(frame) and frame.source == "rules"))  # fmt: skip
+    print("confidence  logprob/word  refused %  confident wrong %  intent+slot %  (training)")
+    for c, w in CONFIDENCE_SWEEP:
+        refused = [f is not None and not stop and (not rules or conf < c or wl < w)
+                   for f, _, conf, wl, stop, rules in seen]  # fmt: skip
+        acted = [f is not None and not r for (f, *_), r in zip(seen, refused, strict=True)]
+        right = [a and f == g for (f, g, *_), a in zip(seen, acted, strict=True)]
+        wrong = [a and f != g and f[0] != "unknown"
+                 for (f, g, *_), a in zip(seen, acted, strict=True)]  # fmt: skip
+        n = len(seen)
+        print(f"{c:10.2f}  {w:12.2f}  {100 * sum(refused) / n:9.1f}  "
+              f"{100 * sum(wrong) / n:17.2f}  {100 * sum(right) / n:13.1f}",
+              flush=True)  # fmt: skip
 
 
 #: Whisper's training n-best lists (in ``data/speech``).

@@ -163,8 +163,8 @@ def domain_prompt() -> str:
     parts = sorted({p for p in lexicon.PARTS if " " not in p})
     return (
         "Robot gluing commands. Glue the " + ", ".join(parts) + " of the "
-        + ", ".join(figurines) + ". Point mode or continuous mode, twenty five millimetres "
-        "per second, points five millimetres apart. Reteach, stop, okay."
+        + ", ".join(figurines) + ". Point or continuous glue, a speed of fifteen millimetres "
+        "per second, dots every three millimetres. Reteach, stop, okay."
     )  # fmt: skip
 
 

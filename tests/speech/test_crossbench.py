@@ -1,0 +1,123 @@
+"""The benchmark's conditions, its held-apart synthesiser family and its blind paraphrase set."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from apprentice.speech import conditions
+from apprentice.speech.conditions import Condition, add_noise, apply, reverberate, voiced_rms
+from apprentice.speech.crossbench import (
+    Outcome,
+    bench_items,
+    condition_of,
+    family_of,
+    in_models,
+    read_paraphrases,
+    summary,
+)
+from apprentice.speech.dataset import training_items, whisper_training_items
+from apprentice.speech.flite import FliteSynthesiser, FliteVoice
+from apprentice.speech.voices import TRAIN_VOICES
+
+
+def _tone(seconds: float = 1.0) -> np.ndarray:
+    t = np.arange(int(16000 * seconds)) / 16000
+    return (0.3 * np.sin(2 * np.pi * 220 * t)).astype(np.float32)
+
+
+@pytest.mark.parametrize("snr_db", [20.0, 10.0, 0.0])
+def test_noise_is_added_at_the_snr_asked_for(snr_db):
+    x = _tone()
+    noise = np.random.default_rng(0).standard_normal(x.size).astype(np.float32)
+    y = add_noise(x, noise, snr_db)
+    measured = 20 * np.log10(voiced_rms(x) / np.sqrt(np.mean((y - x) ** 2)))
+    assert measured == pytest.approx(snr_db, abs=1e-3)
+
+
+def test_the_room_adds_a_tail_and_keeps_the_level():
+    x = np.concatenate([_tone(0.5), np.zeros(8000, np.float32)])
+    y = reverberate(x)
+    assert y.size >= x.size + 8000 - 1
+    assert voiced_rms(y) == pytest.approx(voiced_rms(x), rel=1e-2)  # (the voiced set moves)
+    assert np.sqrt(np.mean(y[8000:16000] ** 2)) > 1e-3  # the tail rings on after the tone
+
+
+def test_conditions_parse_and_apply():
+    assert Condition.parse("clean") == Condition()
+    assert Condition.parse("babble 10 dB") == Condition("babble", 10.0)
+    assert Condition.parse("reverb").reverb
+    with pytest.raises(ValueError, match="unknown condition 'pink 3 dB'"):
+        Condition.parse("pink 3 dB")
+    rng = np.random.default_rng(1)
+    x = _tone()
+    assert np.array_equal(apply(x, Condition(), rng), x)
+    y = apply(x, Condition("white", 10.0), rng)
+    assert y.shape == x.shape and not np.array_equal(x, y)
+
+
+def test_babble_is_many_talkers_of_the_training_family(monkeypatch):
+    monkeypatch.setattr(conditions, "BABBLE_TALKERS", 2)
+    conditions.babble_track.cache_clear()
+    try:
+        track = conditions.babble_track(seconds=3.0)
+    finally:
+        conditions.babble_track.cache_clear()
+    assert track.shape == (48000,)
+    assert np.sqrt(np.mean(track**2)) == pytest.approx(1.0, rel=1e-4)
+
+
+def test_flite_speaks_and_checks_its_voices():
+    x, rate = FliteSynthesiser().synthesise("glue the head", FliteVoice("awb", stretch=1.1))
+    assert rate == 16000 and 0.5 < x.size / rate < 3.0
+    with pytest.raises(ValueError, match="FliteVoice.name"):
+        FliteVoice("en-us")
+    with pytest.raises(ValueError, match="stretch"):
+        FliteVoice("slt", stretch=2.0)
+
+
+def test_the_held_apart_family_trains_nothing():
+    assert not any(v.startswith("flite") for v in TRAIN_VOICES)
+    for items in (training_items(), whisper_training_items()):
+        assert not any(isinstance(i.speaker.voice, FliteVoice) for i in items)
+
+
+def test_paraphrases_mostly_lie_outside_the_models_sentences():
+    from apprentice.speech.domain import operator_sentences
+
+    pairs = read_paraphrases()
+    assert len(pairs) >= 60 and all(set(f) == {"intent", "slots"} for _, f in pairs)
+    inside = in_models([s for s, _ in pairs])
+    assert len(inside) == 12  # counted apart by the benchmark (see crossbench.in_models)
+    assert not inside & set(operator_sentences())
+    assert "what can you glue" in inside and "halt" in inside
+
+
+def test_a_bad_paraphrase_line_is_named(tmp_path):
+    path = tmp_path / "p.tsv"
+    path.write_text("# comment\nhello\tgreet\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=r"p\.tsv:2: expected 3"):
+        read_paraphrases(path)
+    path.write_text("hello\tgreet\t{oops\n", encoding="utf-8")
+    with pytest.raises(ValueError, match=r"p\.tsv:1: slots are not JSON"):
+        read_paraphrases(path)
+
+
+def test_every_sentence_is_said_once_per_family_and_condition():
+    items = bench_items(conditions=("clean", "reverb"))
+    n = len(read_paraphrases()) + 55
+    assert len(items) == 2 * 2 * n
+    labels = [i.speaker.label for i in items]
+    assert {family_of(x) for x in labels} == {"espeak-ng", "flite"}
+    assert {condition_of(x) for x in labels} == {"clean", "reverb"}
+    assert sum(i.frame is not None for i in items) == 4 * len(read_paraphrases())
+
+
+def test_summary_counts_refusals_as_wrong_and_wrong_actions_as_confident_wrong():
+    def row(ok, refused, wrong):
+        return Outcome("flite", "clean", "operator", 1, 4, ok, ok, refused, wrong, 0.2, 0.1, 1.0)
+
+    s = summary([row(True, False, False), row(False, True, False), row(False, False, True)])
+    assert s["intent_slot_acc"] == pytest.approx(1 / 3)
+    assert s["refused"] == pytest.approx(1 / 3) and s["confident_wrong"] == pytest.approx(1 / 3)
+    assert s["wer"] == pytest.approx(0.25) and s["rtf"] == pytest.approx(0.1)

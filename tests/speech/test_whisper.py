@@ -1,0 +1,114 @@
+"""Whisper tiny.en: the model's checksum, offline loading, the spoken form, real n-best lists."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from apprentice.speech.asr import Hypothesis
+from apprentice.speech.whisper import (
+    MODEL_FILES,
+    MODEL_SHA256,
+    ModelError,
+    WhisperRecogniser,
+    collapse_repeats,
+    domain_prompt,
+    domain_vocabulary,
+    model_dir,
+    normalise,
+    posteriors,
+    sha256,
+    verify_model,
+)
+
+
+@pytest.fixture(scope="module")
+def whisper() -> WhisperRecogniser:
+    return WhisperRecogniser()
+
+
+def test_the_shipped_model_has_the_checksum_of_the_issue():
+    assert sha256(model_dir() / "model.bin") == MODEL_SHA256
+    assert verify_model(model_dir()) == model_dir()
+
+
+def test_a_model_with_another_checksum_or_missing_files_is_refused(tmp_path):
+    for name in MODEL_FILES:
+        (tmp_path / name).write_bytes(b"not the model")
+    with pytest.raises(ModelError, match="sha256"):
+        verify_model(tmp_path)
+    with pytest.raises(ModelError, match="sha256"):
+        WhisperRecogniser(model=tmp_path).recognise(np.ones(16000, np.float32) * 0.1, 16000)
+    (tmp_path / "tokenizer.json").unlink()
+    with pytest.raises(ModelError, match="tokenizer.json"):
+        verify_model(tmp_path)
+
+
+def test_silero_vad_ships_inside_faster_whisper():
+    from faster_whisper.utils import get_assets_path
+
+    assert (Path(get_assets_path()) / "silero_vad_v6.onnx").stat().st_size > 100_000
+
+
+def test_normalise_writes_the_spoken_form():
+    vocab = domain_vocabulary()
+    assert normalise(" Glue the head at 25 mm/s, please.", vocab) == (
+        "glue the head at twenty five millimetres per second please"
+    )
+    assert normalise("Re-teach the head!", vocab) == "reteach the head"
+    assert normalise("That's right. OK.", vocab) == "that is right okay"
+    assert normalise("Set it to 20 millimeters per second.", vocab).endswith("millimetres per second")
+
+
+def test_collapse_repeats_keeps_one_copy_of_a_phrase_said_over_and_over():
+    assert collapse_repeats("speed it up speed it up speed it up".split()) == "speed it up".split()
+    assert collapse_repeats("no work no work no".split()) == ["no", "work"]
+    assert collapse_repeats("glue the head".split()) == "glue the head".split()
+    assert collapse_repeats([]) == []
+
+
+def test_the_prompt_comes_from_the_lexicon_not_from_test_sentences():
+    from apprentice.speech.domain import operator_sentences
+
+    prompt = domain_prompt()
+    words = set(normalise(prompt).split())
+    assert words - domain_vocabulary() <= {"commands", "or"}  # the rest are the NLU's words
+    assert not any(s in normalise(prompt) for s in operator_sentences() if len(s.split()) > 2)
+
+
+def test_posteriors_are_a_softmax_of_the_total_log_probabilities():
+    nbest = [Hypothesis("a", -1.0), Hypothesis("b", -2.0), Hypothesis("c", -4.0)]
+    p = posteriors(nbest)
+    assert p.sum() == pytest.approx(1.0)
+    assert p[0] / p[1] == pytest.approx(np.e) and p[1] / p[2] == pytest.approx(np.e**2)
+    assert posteriors([]).size == 0
+
+
+def test_whisper_gives_a_scored_nbest_list_offline(whisper, synth):
+    x, rate = synth.synthesise("stop the robot")
+    rec = whisper.recognise(x, rate)
+    assert os.environ.get("HF_HUB_OFFLINE") == "1"
+    assert rec.search == "whisper" and 1 < len(rec.nbest) <= 5
+    assert rec.text == "stop the robot"
+    assert len({h.text for h in rec.nbest}) == len(rec.nbest)  # merged after normalising
+    assert all(h.score < 0 for h in rec.nbest)
+    assert rec.decode_s > 0 and not rec.message
+
+
+def test_whisper_hears_nothing_in_silence_and_refuses_long_audio(whisper):
+    rec = whisper.recognise(np.zeros(16000, np.float32), 16000)
+    assert not rec.heard and rec.message == "I did not hear anything"
+    with pytest.raises(ValueError, match="at most 15 s"):
+        whisper.recognise(np.full(16 * 16000, 0.1, np.float32), 16000)
+    with pytest.raises(ValueError, match="no search"):
+        whisper.recognise(np.zeros(16000, np.float32), 16000, search="grammar")
+
+
+def test_an_unreadable_model_directory_names_the_package(monkeypatch, tmp_path):
+    shutil.copy(model_dir() / "config.json", tmp_path / "config.json")
+    with pytest.raises(ModelError, match="lacks model.bin"):
+        verify_model(tmp_path)
