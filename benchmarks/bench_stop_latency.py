@@ -31,19 +31,18 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from _timing import table  # noqa: E402
-
-from apprentice.bus import Bus  # noqa: E402
-from apprentice.dialogue.frame import FRAME_TOPIC  # noqa: E402
-from apprentice.dialogue.nlu import NLU  # noqa: E402
-from apprentice.dialogue.nlu_unit import NLUUnit  # noqa: E402
-from apprentice.messages import Utterance, topics  # noqa: E402
-from apprentice.speech.audio import to_mono_16k, to_pcm16  # noqa: E402
-from apprentice.speech.flite import FLITE_VOICES, FliteSynthesiser, FliteVoice  # noqa: E402
-from apprentice.speech.pipeline import SpeechPipeline  # noqa: E402
-from apprentice.speech.tts import Synthesiser, Voice  # noqa: E402
-from apprentice.speech.vad import FRAME, SileroEndpointer  # noqa: E402
-from apprentice.speech.voices import TEST_VOICES  # noqa: E402
+from _timing import table
+from apprentice.bus import Bus
+from apprentice.dialogue.frame import FRAME_TOPIC
+from apprentice.dialogue.nlu import NLU
+from apprentice.dialogue.nlu_unit import NLUUnit
+from apprentice.messages import Utterance, topics
+from apprentice.speech.audio import to_mono_16k, to_pcm16
+from apprentice.speech.flite import FLITE_VOICES, FliteSynthesiser, FliteVoice
+from apprentice.speech.pipeline import SpeechPipeline
+from apprentice.speech.tts import Synthesiser, Voice
+from apprentice.speech.vad import FRAME, SileroEndpointer
+from apprentice.speech.voices import TEST_VOICES
 
 RATE = 16000
 ORDERS = ("stop", "stop the robot", "emergency stop")

@@ -9,14 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apprentice.dialogue.corpus import (
+from apprentice.dialogue.nlu import INTENTS, NLU, RULES
+from apprentice.dialogue.nlu.corpus import (
     generate_utterances,
     jsgf,
     number_to_words,
     operator_sentences,
     vocabulary,
 )
-from apprentice.dialogue.nlu import INTENTS, NLU, RULES
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled, novel
 from apprentice.dialogue.nlu.template import Template
 
@@ -39,7 +39,8 @@ def nlu() -> NLU:
         ("no, point gluing", "correct", {"glue_type": "point"}),
         ("3 cm/s, cont.", "set_parameters", {"speed_mm_s": 30.0, "glue_type": "continuous"}),
         ("thirty five millimeters a second", "set_parameters", {"speed_mm_s": 35.0}),
-        ("one hundred and twenty mm/s", "set_parameters", {"speed_mm_s": 120.0}),
+        ("ninety five mm/s", "set_parameters", {"speed_mm_s": 95.0}),
+        ("one hundred millimetres apart", "set_parameters", {"point_spacing_mm": 100.0}),
         ("twelve point five mm/s", "set_parameters", {"speed_mm_s": 12.5}),
         ("2,5 cm/s", "set_parameters", {"speed_mm_s": 25.0}),
         ("take the bear", "switch_task", {"figurine": "figurine_one"}),

@@ -70,7 +70,7 @@ def test_babble_is_many_talkers_of_the_training_family(monkeypatch):
 def test_flite_speaks_and_checks_its_voices():
     x, rate = FliteSynthesiser().synthesise("glue the head", FliteVoice("awb", stretch=1.1))
     assert rate == 16000 and 0.5 < x.size / rate < 3.0
-    with pytest.raises(ValueError, match="FliteVoice.name"):
+    with pytest.raises(ValueError, match=r"FliteVoice\.name"):
         FliteVoice("en-us")
     with pytest.raises(ValueError, match="stretch"):
         FliteVoice("slt", stretch=2.0)

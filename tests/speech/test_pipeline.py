@@ -64,9 +64,7 @@ def test_what_the_nlu_rules_do_not_accept_is_refused(pipeline):
 
 def test_a_stop_order_is_never_refused(pipeline):
     """A needless stop costs a restart; a missed one can hurt."""
-    _, final, _, confidence, refused = pipeline.decide(
-        ["slower", "go", "stop"], [-1.0, -1.5, -4.0]
-    )
+    _, final, _, confidence, refused = pipeline.decide(["slower", "go", "stop"], [-1.0, -1.5, -4.0])
     assert pipeline._is_stop(final) and not refused and confidence < 0.5
 
 

@@ -44,7 +44,7 @@ def test_a_model_with_another_checksum_or_missing_files_is_refused(tmp_path):
     with pytest.raises(ModelError, match="sha256"):
         WhisperRecogniser(model=tmp_path).recognise(np.ones(16000, np.float32) * 0.1, 16000)
     (tmp_path / "tokenizer.json").unlink()
-    with pytest.raises(ModelError, match="tokenizer.json"):
+    with pytest.raises(ModelError, match=r"tokenizer\.json"):
         verify_model(tmp_path)
 
 
@@ -61,7 +61,9 @@ def test_normalise_writes_the_spoken_form():
     )
     assert normalise("Re-teach the head!", vocab) == "reteach the head"
     assert normalise("That's right. OK.", vocab) == "that is right okay"
-    assert normalise("Set it to 20 millimeters per second.", vocab).endswith("millimetres per second")
+    assert normalise("Set it to 20 millimeters per second.", vocab).endswith(
+        "millimetres per second"
+    )
 
 
 def test_collapse_repeats_keeps_one_copy_of_a_phrase_said_over_and_over():
@@ -110,5 +112,5 @@ def test_whisper_hears_nothing_in_silence_and_refuses_long_audio(whisper):
 
 def test_an_unreadable_model_directory_names_the_package(monkeypatch, tmp_path):
     shutil.copy(model_dir() / "config.json", tmp_path / "config.json")
-    with pytest.raises(ModelError, match="lacks model.bin"):
+    with pytest.raises(ModelError, match=r"lacks model\.bin"):
         verify_model(tmp_path)

@@ -26,6 +26,7 @@ wall-clock figure is in the JSON).
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -255,3 +256,41 @@ def goal_lines(figures: dict, search: str = "whisper") -> list[str]:
         lines.append(f"{search} {HELD_APART} all conditions: real-time factor {rtf:.2f} "
                      f"(goal <= 0.5): {'met' if rtf <= MAX_RTF else 'NOT met'}")  # fmt: skip
     return lines
+
+
+def decode(items: Sequence[Item], models, seed: int, jobs: int,
+           save: str | os.PathLike | None = None) -> list[dict]:  # fmt: skip
+    """Speak and decode ``items`` with both :data:`RECOGNISERS`; with ``save``, the records are
+    written there at the end and, as they come, to ``save + ".partial"`` (a long run that is
+    stopped keeps what it did)."""
+    from apprentice.speech.dataset import record, write_jsonl
+
+    records = []
+    partial = Path(f"{save}.partial") if save else None
+    with open(partial or os.devnull, "w", encoding="utf-8") as fh:
+        for rec in record(items, RECOGNISERS, models, seed=seed, jobs=jobs):
+            records.append(rec)
+            fh.write(json.dumps(rec) + "\n")
+            fh.flush()
+    if save:
+        write_jsonl(records, save)
+        partial.unlink()
+    return records
+
+
+def report(records: list[dict], models, file=None) -> dict:
+    """Score ``records`` through each recogniser's pipeline, print the tables and the goals;
+    returns ``{"figures", "goals"}``."""
+    from apprentice.dialogue.nlu import NLU
+    from apprentice.speech.pipeline import SpeechPipeline
+
+    nlu = NLU()
+    results = {
+        search: outcomes(records, search, SpeechPipeline(search=search, models=models), nlu)
+        for search in RECOGNISERS
+    }
+    figures = tables(results)
+    print_tables(figures, file=file)
+    goals = goal_lines(figures)
+    print("\n" + "\n".join(goals), file=file)
+    return {"figures": figures, "goals": goals}

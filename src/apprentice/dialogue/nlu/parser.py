@@ -12,6 +12,8 @@ from apprentice.dialogue.nlu.entities import VALUE_SLOTS, extract
 from apprentice.dialogue.nlu.grammar import RULES
 from apprentice.dialogue.nlu.normalise import Normaliser
 from apprentice.dialogue.nlu.rules import Match, RuleMatcher
+from apprentice.dialogue.quantities import Refusal
+from apprentice.dialogue.vocabulary import Vocabulary
 
 __all__ = ["NLU", "Analysis", "default_nlu", "parse"]
 
@@ -29,6 +31,7 @@ class Analysis:
     tokens: list[str]
     delexicalised: list[str]
     slots: dict
+    refused: list[Refusal] = field(default_factory=list)
     matches: list[Match] = field(default_factory=list)
     classifier: tuple[str, float] | None = None
     frame: Frame | None = None
@@ -47,29 +50,42 @@ class NLU:
     n_training : int
         Number of grammar-generated utterances the classifier is trained on (with the
         hand-written variants). Training happens on the first miss, not at construction.
+    vocabulary : Vocabulary, optional
+        The domain's slot words (the lexicon's by default); :meth:`reload` replaces it.
     """
 
-    def __init__(self, use_classifier: bool = True, threshold: float = 0.6, n_training: int = 4000):
+    def __init__(
+        self,
+        use_classifier: bool = True,
+        threshold: float = 0.6,
+        n_training: int = 4000,
+        vocabulary: Vocabulary | None = None,
+    ):
         if not 0.0 <= threshold <= 1.0:
             raise ValueError(f"threshold must be in [0, 1], got {threshold!r}")
-        from apprentice.dialogue.corpus import vocabulary
-
-        self.normalise = Normaliser(vocabulary())
+        self.reload(vocabulary or Vocabulary.default())
         self.matcher = RuleMatcher(RULES)
         self.use_classifier = use_classifier
         self.threshold = threshold
         self.n_training = n_training
         self._classifier: NaiveBayesIntentClassifier | None = None
 
+    def reload(self, vocabulary: Vocabulary) -> None:
+        """Understand the words of ``vocabulary`` from now on (a workpiece added as data)."""
+        from apprentice.dialogue.nlu.corpus import vocabulary as grammar_words
+
+        self.vocabulary = vocabulary
+        self.normalise = Normaliser(grammar_words() | vocabulary.words)
+
     @property
     def classifier(self) -> NaiveBayesIntentClassifier:
         """The fallback classifier, trained on first use."""
         if self._classifier is None:
-            from apprentice.dialogue.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
+            from apprentice.dialogue.nlu.corpus import HAND_WRITTEN_VARIANTS, generate_utterances
 
             data = [(t, f.intent) for t, f in generate_utterances(self.n_training, seed=0)]
             data += list(HAND_WRITTEN_VARIANTS) * 3
-            X = [extract(self.normalise(t))[0] for t, _ in data]
+            X = [extract(self.normalise(t), self.vocabulary)[0] for t, _ in data]
             self._classifier = NaiveBayesIntentClassifier().fit(X, [i for _, i in data])
             log.debug("trained the NLU fallback classifier on %d utterances", len(data))
         return self._classifier
@@ -85,9 +101,12 @@ class NLU:
         if not isinstance(text, str):
             raise TypeError(f"text must be a str, got {type(text).__name__}")
         tokens = self.normalise(text[:_MAX_CHARS])
-        delex, slots = extract(tokens)
-        analysis = Analysis(text, tokens, delex, slots, self.matcher.matches(delex))
-        analysis.frame = self._decide(analysis)
+        delex, slots, refused = extract(tokens, self.vocabulary)
+        analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.matches(delex))
+        frame = self._decide(analysis)
+        if refused:
+            frame = frame.model_copy(update={"refused": [r.to_dict() for r in refused]})
+        analysis.frame = frame
         return analysis
 
     def parse(self, text: str) -> Frame:
