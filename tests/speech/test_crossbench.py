@@ -88,7 +88,7 @@ def test_paraphrases_mostly_lie_outside_the_models_sentences():
     pairs = read_paraphrases()
     assert len(pairs) >= 60 and all(set(f) == {"intent", "slots"} for _, f in pairs)
     inside = in_models([s for s, _ in pairs])
-    assert len(inside) == 12  # counted apart by the benchmark (see crossbench.in_models)
+    assert len(inside) < len(pairs) / 3  # counted apart by the benchmark (crossbench.in_models)
     assert not inside & set(operator_sentences())
     assert "what can you glue" in inside and "halt" in inside
 

@@ -40,6 +40,8 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     chat = ChatProcess(
         [
             "--speech",
+            "--recogniser",
+            "pocketsphinx",  # the teaching session's lines are the operator sentences
             "--microphone",
             "--memory",
             "--time-scale",

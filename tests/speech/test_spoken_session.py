@@ -13,6 +13,7 @@ import pytest
 from apprentice.app.commands import chat as chat_command
 from apprentice.app.session import Session, SessionConfig
 from apprentice.speech.chat_io import OUT_ENV, SpeechInput, SpeechOutput
+from apprentice.speech.pipeline import SpeechPipeline
 from apprentice.speech.tts import Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
 
@@ -66,7 +67,7 @@ def test_spoken_gluing_session(recordings, tmp_path, capsys):
     """The gluing task through speech: every recording is heard by the speech input, the
     dialogue runs on the bus (waiting for the robot after each line, as an operator would), and
     the robot's sentences are spoken into WAV files."""
-    source = SpeechInput(microphone=False)
+    source = SpeechInput(SpeechPipeline(search="grammar"), microphone=False)
     heard = [source.hear(str(p)) for p in recordings]
     right = sum(h == s for h, s in zip(heard, SPOKEN_SCRIPT, strict=True))
     assert right >= len(SPOKEN_SCRIPT) - 2, heard
@@ -94,7 +95,7 @@ def test_chat_speech_command(recordings, tmp_path, monkeypatch, capsys):
     parser = argparse.ArgumentParser()
     chat_command.add_arguments(parser)
     args = parser.parse_args(["--speech", "--memory", "--models", str(tmp_path / "models"),
-                              "--time-scale", "0"])  # fmt: skip
+                              "--time-scale", "0", "--recogniser", "pocketsphinx"])  # fmt: skip
     assert chat_command.run(args) == 0
     out = capsys.readouterr().out
     assert "operator (heard): hello" in out
@@ -140,6 +141,12 @@ def test_chat_takes_the_spoken_input_options_with_speech_only(tmp_path, capsys):
     assert "--barge-in is an option of the microphone" in capsys.readouterr().err
     assert chat_command.run(parser.parse_args(["--speech", "--echo-cancel", "--memory"])) == 2
     assert "--echo-cancel is an option of the microphone" in capsys.readouterr().err
+    assert chat_command.run(parser.parse_args(["--recogniser", "whisper", "--memory"])) == 2
+    assert "--recogniser is an option of spoken input" in capsys.readouterr().err
+    source, _ = speech_io(parser.parse_args(["--speech"]))
+    assert source.pipeline.search == "whisper"
+    source, _ = speech_io(parser.parse_args(["--speech", "--recogniser", "pocketsphinx"]))
+    assert source.pipeline.search == "grammar"
     source, _ = speech_io(parser.parse_args(["--speech", "--speaker", transform]))
     assert source.pipeline.speaker == transform
     assert source.pipeline._corrector_name() == "grammar+mllr"

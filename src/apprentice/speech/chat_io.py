@@ -250,7 +250,11 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     # the duplex stream's latency delays the robot's voice, and its echo, by about that much
     tail = HalfDuplex.tail + (DUPLEX_LATENCY_S if duplex is not None else 0.0)
     floor = None if args.barge_in else HalfDuplex(tail)
-    search = "grammar" if args.speaker else "whisper"  # a speaker transform is pocketsphinx's
+    # a speaker transform is pocketsphinx's
+    pocketsphinx = args.recogniser == "pocketsphinx" or args.speaker
+    if args.speaker and args.recogniser == "whisper":
+        raise ValueError("--speaker is a pocketsphinx transform: use --recogniser pocketsphinx")
+    search = "grammar" if pocketsphinx else "whisper"
     sink = SpeechOutput(floor=floor, duplex=duplex)
     source = SpeechInput(SpeechPipeline(search=search, speaker=args.speaker),
                          microphone=microphone, floor=floor, ask_again=sink.say)  # fmt: skip

@@ -80,8 +80,9 @@ def read_paraphrases(path: str | Path = PARAPHRASES) -> list[tuple[str, dict]]:
 def in_models(sentences: Sequence[str]) -> set[str]:
     """Those of ``sentences`` that are among the speech models' domain sentences (the operator
     sentences and the NLU grammar's sample, :func:`apprentice.speech.domain.corpus_sentences`).
-    12 of the 61 hand-written paraphrases turned out to be (the grammar generates them too);
-    the benchmark counts them apart ("paraphrase (in models)"), not as paraphrases."""
+    Some of the hand-written paraphrases turned out to be (the grammar generates them too: 15 of
+    61 with the corpus of 2026-12-16); the benchmark counts them apart ("paraphrase (in
+    models)"), not as paraphrases."""
     from apprentice.speech.domain import N_LM_VARIANTS, corpus_sentences
 
     return set(sentences) & set(corpus_sentences(N_LM_VARIANTS))

@@ -247,7 +247,22 @@ class SpeechPipeline:
 
     def decide(self, nbest: list[str], scores: list[float]) -> tuple[str, str, bool, float, bool]:
         """:meth:`post_process`, then whether to act: ``(corrected, final, snapped,
-        confidence, refused)``; when refused, ``final`` is ``""``."""
+        confidence, refused)``; when refused, ``final`` is ``""``.
+
+        A bare stop order among the :data:`STOP_WINDOW` best hypotheses is acted on at once,
+        without the corrector (the answer :meth:`post_process` would give with ``safe_stop``,
+        sooner: the stop latency); its confidence is then the posterior of those orders.
+        """
+        if self.safe_stop and self.snap and nbest:
+            self._part("snapper")  # loads the models the stop check reads
+            stop = self._stop_order(nbest[:STOP_WINDOW])
+            if stop is not None:
+                from apprentice.speech.asr import Hypothesis
+                from apprentice.speech.whisper import posteriors
+
+                post = posteriors([Hypothesis(t, s) for t, s in zip(nbest, scores, strict=True)])
+                bare = [self._stop_order([h]) is not None for h in nbest]
+                return stop, stop, False, float(np.sum(post[np.array(bare)])), False
         corrected, text, snapped = self.post_process(nbest)
         if not text:
             return corrected, text, snapped, 0.0, False

@@ -144,8 +144,8 @@ def _join(match: re.Match, vocab: set[str]) -> str:
 
 @cache
 def domain_vocabulary() -> frozenset[str]:
-    """Every word the NLU knows (:func:`apprentice.dialogue.corpus.vocabulary`)."""
-    from apprentice.dialogue import corpus
+    """Every word the NLU knows (:func:`apprentice.dialogue.nlu.corpus.vocabulary`)."""
+    from apprentice.dialogue.nlu import corpus
 
     return frozenset(w for w in corpus.vocabulary() if w.isalpha())
 

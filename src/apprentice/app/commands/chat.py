@@ -55,7 +55,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--speaker",
         metavar="FILE.mllr",
-        help="with --speech: the operator's speaker transform (made by 'apprentice enrol')",
+        help="with --speech: the operator's speaker transform (made by 'apprentice enrol'; "
+        "pocketsphinx's, so it selects --recogniser pocketsphinx)",
+    )
+    parser.add_argument(
+        "--recogniser",
+        choices=("whisper", "pocketsphinx"),
+        default=None,
+        help="with --speech: Whisper tiny.en (the default) or pocketsphinx's command grammar "
+        "(better on espeak-ng voices, worse on others and on new phrasings: docs/speech.md)",
     )
     parser.add_argument(
         "--microphone",
@@ -172,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         for option, given in (("--speaker", args.speaker), ("--microphone", args.microphone),
-                              ("--device", args.device)):  # fmt: skip
+                              ("--device", args.device),
+                              ("--recogniser", args.recogniser)):  # fmt: skip
             if given and not args.speech:
                 raise ValueError(f"{option} is an option of spoken input: add --speech")
         for option, given in (("--device", args.device), ("--barge-in", args.barge_in),
