@@ -46,19 +46,33 @@ def test_an_enrolled_operator_gets_the_corrector_trained_on_enrolled_voices(tmp_
     assert SpeechPipeline(corrector="grammar+mllr")._part("corrector").table_
 
 
-def test_a_confident_list_is_acted_on_and_a_split_one_refused(pipeline):
-    """Honest refusal: the frame's posterior over the n-best list decides."""
+@pytest.fixture(scope="module")
+def whisper():
+    return SpeechPipeline(search="whisper")
+
+
+def test_a_confident_list_is_acted_on_and_a_split_one_refused(whisper, pipeline):
+    """Honest refusal: the frame's posterior over Whisper's n-best list decides; pocketsphinx's
+    scores are no log-probabilities, so its 1-best carries all the mass."""
     agreed = ["glue the head", "glue the head please", "glue the bed"]
-    _, final, _, confidence, refused = pipeline.decide(agreed, [-1.0, -3.0, -6.0])
+    _, final, _, confidence, refused = whisper.decide(agreed, [-1.0, -3.0, -6.0])
     assert final == "glue the head" and not refused and confidence > 0.8
     split = ["glue the head", "glue the body", "glue the outline"]
-    _, final, _, confidence, refused = pipeline.decide(split, [-1.0, -1.0, -1.0])
+    _, final, _, confidence, refused = whisper.decide(split, [-1.0, -1.0, -1.0])
     assert refused and final == "" and confidence == pytest.approx(1 / 3, abs=0.01)
-    assert not SpeechPipeline(search="grammar", refuse=False).decide(split, [-1.0] * 3)[4]
+    assert not SpeechPipeline(search="whisper", refuse=False).decide(split, [-1.0] * 3)[4]
+    _, final, _, confidence, refused = pipeline.decide(split, [-1.0, -1.0, -1.0])
+    assert final == "glue the head" and confidence == 1.0 and not refused
 
 
-def test_what_the_nlu_rules_do_not_accept_is_refused(pipeline):
-    _, final, _, _, refused = pipeline.decide(["purple elephants dance"], [-0.5])
+def test_whisper_noise_heard_as_a_word_is_refused(whisper):
+    """All hypotheses agree, but at -5.5 log-probability per word nothing was said."""
+    _, final, _, confidence, refused = whisper.decide(["right", "right here"], [-11.0, -14.0])
+    assert confidence > 0.9 and refused and final == ""
+
+
+def test_what_the_nlu_rules_do_not_accept_is_refused(whisper):
+    _, final, _, _, refused = whisper.decide(["my cat likes fish"], [-0.5])
     assert refused and final == ""
 
 

@@ -257,10 +257,7 @@ class SpeechPipeline:
             self._part("snapper")  # loads the models the stop check reads
             stop = self._stop_order(nbest[:STOP_WINDOW])
             if stop is not None:
-                from apprentice.speech.asr import Hypothesis
-                from apprentice.speech.whisper import posteriors
-
-                post = posteriors([Hypothesis(t, s) for t, s in zip(nbest, scores, strict=True)])
+                post = self._posteriors(nbest, scores)
                 bare = [self._stop_order([h]) is not None for h in nbest]
                 return stop, stop, False, float(np.sum(post[np.array(bare)])), False
         corrected, text, snapped = self.post_process(nbest)
@@ -280,6 +277,17 @@ class SpeechPipeline:
             log.info("not sure what was said (%r, confidence %.2f): asking again", text, confidence)
         return corrected, "" if refused else text, snapped, confidence, refused
 
+    def _posteriors(self, nbest: list[str], scores: list[float]) -> np.ndarray:
+        """P(hypothesis | list): Whisper's from its log-probabilities; pocketsphinx's scores
+        are not normalised log-probabilities (a flat softmax over its list), so all its mass
+        goes to its 1-best (the confidence then says whether the corrector kept its frame)."""
+        from apprentice.speech.asr import Hypothesis
+        from apprentice.speech.whisper import posteriors
+
+        if self.search != "whisper":
+            return np.eye(len(nbest))[0]
+        return posteriors([Hypothesis(t, s) for t, s in zip(nbest, scores, strict=True)])
+
     def word_logprob(self, nbest: list[str], scores: list[float]) -> float:
         """Whisper's log-probability per word of its best hypothesis (0 for pocketsphinx)."""
         if self.search != "whisper" or not nbest:
@@ -293,18 +301,20 @@ class SpeechPipeline:
                   \\quad P(h_k \\mid \\text{list}) \\propto e^{s_k}
 
         where :math:`s_k` is hypothesis k's total log-probability and :math:`F(h_k)` the frame the
-        NLU reads from it after correction of that hypothesis alone and snapping.
+        NLU reads from it after correction of that hypothesis alone and snapping (for
+        pocketsphinx, see :meth:`_posteriors`). Hypotheses under 1e-4 are not parsed.
         """
-        from apprentice.speech.asr import Hypothesis
-        from apprentice.speech.whisper import posteriors
-
         if not nbest:
             return 0.0
-        post = posteriors([Hypothesis(t, s) for t, s in zip(nbest, scores, strict=True)])
+        post = self._posteriors(nbest, scores)
         key = _frame_key(frame)
         nlu = self._part("nlu")
-        agree = [_frame_key(nlu.parse(self.post_process([h])[1])) == key for h in nbest]
-        return float(np.sum(post[np.array(agree)]))
+
+        def frame_of(h: str) -> tuple:
+            return _frame_key(nlu.parse(self.post_process([h])[1]))
+
+        return float(sum(p for h, p in zip(nbest, post, strict=True)
+                         if p >= 1e-4 and frame_of(h) == key))  # fmt: skip
 
     def _finish(self, rec: Recognition) -> Understanding:
         corrected, text, snapped, confidence, refused = self.decide(
