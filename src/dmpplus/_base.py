@@ -3,21 +3,27 @@
 from __future__ import annotations
 
 import math
+import os
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Self
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from ._estimator import Estimator
 from ._validation import as_demonstrations, as_time_grid, check_positive, check_vector
+from .exceptions import NotFittedError
 from .transformation import Gains, Integrator, Trajectory, integrate, refine, target_forcing
 
-#: Samples of the continuous target per demonstration step (or per kernel, if more).
-TARGET_DENSITY = 4
+#: Samples of the continuous target per kernel spacing, at least (see ``_target_samples``).
+TARGET_DENSITY = 8
 
 #: Steps of the forcing's first-order hold per standard deviation of the narrowest kernel.
 FORCING_RESOLUTION = 8.0
 
 
-def mse(y, y_hat) -> float:
+def mse(y: ArrayLike, y_hat: ArrayLike) -> float:
     """Mean squared positional deviation, eq. (7).
 
     .. math:: \\mathrm{MSE} = \\frac{1}{P} \\sum_{k=1}^{P} \\lVert y_k - \\hat y_k \\rVert^2
@@ -39,7 +45,7 @@ def mse(y, y_hat) -> float:
     return float(np.mean(np.sum(d * d, axis=1)))
 
 
-class MovementPrimitive(ABC):
+class MovementPrimitive(Estimator, ABC):
     """A discrete movement primitive learned from one demonstration.
 
     Subclasses provide the phase system, the forcing term and its learning; this class holds
@@ -54,6 +60,16 @@ class MovementPrimitive(ABC):
     beta_z : float, optional
         Spring gain of eq. (1); ``alpha_z / 4`` (critical damping) by default.
     """
+
+    # fitted attributes, set by fit (reading one before raises NotFittedError)
+    dt_: float
+    n_samples_: int
+    n_dims_: int
+    y0_: np.ndarray
+    goal_: np.ndarray
+    yd0_: np.ndarray
+    weights_: np.ndarray
+    mse_: float
 
     def __init__(self, n_kernels: int, alpha_z: float = 25.0, beta_z: float | None = None):
         self.n_kernels = n_kernels
@@ -88,7 +104,7 @@ class MovementPrimitive(ABC):
         beta_z = alpha_z / 4.0 if self.beta_z is None else check_positive(self.beta_z, "beta_z")
         return Gains(alpha_z, beta_z)
 
-    def fit(self, t, y):
+    def fit(self, t: ArrayLike, y: ArrayLike) -> Self:
         """Learn the primitive from one demonstration or from several.
 
         Each demonstration is a curve in time (eq. 1b of :mod:`dmpplus.transformation`):
@@ -139,13 +155,13 @@ class MovementPrimitive(ABC):
     def _target_samples(self, n_samples: int) -> int:
         """How many samples of the continuous target (1b) the regression sees.
 
-        The target is a curve: it is sampled at least :data:`TARGET_DENSITY` times per
-        demonstration step and per kernel, so that the kernels are fitted to it between the
-        demonstration's samples too, where a finer rollout will read them.
+        The target is a curve: it is sampled twice as often as the demonstration, and at least
+        :data:`TARGET_DENSITY` times per kernel spacing, so that narrow kernels are fitted to
+        it between the demonstration's samples too, where a finer rollout will read them.
         """
-        return TARGET_DENSITY * max(n_samples - 1, self.n_kernels) + 1
+        return max(2 * n_samples - 1, TARGET_DENSITY * (self.n_kernels - 1) + 1)
 
-    def _check_demonstrations(self, n_demos: int) -> None:  # noqa: B027 -- any number, here
+    def _check_demonstrations(self, n_demos: int) -> None:
         """Refuse a number of demonstrations the formulation cannot learn."""
 
     def _forcing_step(self, tau: float) -> float:
@@ -175,7 +191,14 @@ class MovementPrimitive(ABC):
         self._check_fitted()
         return tau * self.dt_ * np.arange(self.n_samples_)
 
-    def simulate(self, t=None, y0=None, goal=None, tau: float = 1.0, yd0=None) -> Trajectory:
+    def simulate(
+        self,
+        t: ArrayLike | None = None,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+        yd0: ArrayLike | None = None,
+    ) -> Trajectory:
         """Reproduce the movement at times ``t``: the exact solution of eq. (1), eq. (1a).
 
         The model is a curve in time: any grid, fine or coarse, even or uneven, samples the
@@ -208,11 +231,24 @@ class MovementPrimitive(ABC):
         y, yd, ydd = integrate(fine, f, tau, y0, yd0, goal, self.gains)
         return Trajectory(t, y[::m], yd[::m], ydd[::m])
 
-    def rollout(self, t=None, y0=None, goal=None, tau: float = 1.0, yd0=None) -> np.ndarray:
+    def rollout(
+        self,
+        t: ArrayLike | None = None,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+        yd0: ArrayLike | None = None,
+    ) -> np.ndarray:
         """Reproduced positions, shape (n_samples, n_dims); arguments as :meth:`simulate`."""
         return self.simulate(t=t, y0=y0, goal=goal, tau=tau, yd0=yd0).y
 
-    def integrator(self, y0=None, goal=None, tau: float = 1.0, yd0=None):
+    def integrator(
+        self,
+        y0: ArrayLike | None = None,
+        goal: ArrayLike | None = None,
+        tau: float = 1.0,
+        yd0: ArrayLike | None = None,
+    ) -> tuple[Integrator, Callable[[float], np.ndarray]]:
         """A step-by-step integrator and the forcing term as a function of time.
 
         Returns
@@ -232,22 +268,31 @@ class MovementPrimitive(ABC):
         >>> stepper, forcing = m.integrator()
         >>> for k in range(100):
         ...     y = stepper.step(forcing((k + 1) * 0.01), 0.01)
-        >>> bool(np.allclose(y, m.rollout()[-1]))
+        >>> bool(np.abs(y - m.rollout()[-1]).max() < 1e-4)  # rollout holds f over substeps
         True
         """
         tau, y0, goal, yd0 = self._start(tau, y0, goal, yd0)
         forcing = self._forcing_at(tau, y0, goal)
         return Integrator(y0, yd0, goal, self.gains, tau, f0=forcing(0.0)), forcing
 
-    def _forcing_at(self, tau: float, y0: np.ndarray, goal: np.ndarray):
+    def _forcing_at(
+        self, tau: float, y0: np.ndarray, goal: np.ndarray
+    ) -> Callable[[float], np.ndarray]:
         """``forcing(t) -> (n_dims,)`` at one time; formulations may provide a faster one."""
 
         def forcing(t: float) -> np.ndarray:
-            return self.forcing_term(self._phase(np.array([float(t)]), tau), y0, goal)[0]
+            f: np.ndarray = self.forcing_term(self._phase(np.array([float(t)]), tau), y0, goal)[0]
+            return f
 
         return forcing
 
-    def _start(self, tau, y0, goal, yd0) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    def _start(
+        self,
+        tau: float,
+        y0: ArrayLike | None,
+        goal: ArrayLike | None,
+        yd0: ArrayLike | None,
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Validated ``tau`` and start, goal and starting velocity, defaulted from the fit."""
         self._check_fitted()
         tau = check_positive(tau, "tau")
@@ -256,23 +301,14 @@ class MovementPrimitive(ABC):
         yd0 = self.yd0_ / tau if yd0 is None else check_vector(yd0, self.n_dims_, "yd0")
         return tau, y0, goal, yd0
 
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         """Write the fitted model to ``path`` as JSON (atomically); see :func:`dmpplus.load`."""
         from .serialization import save
 
         save(self, path)
 
     def _check_fitted(self) -> None:
-        if not hasattr(self, "weights_"):
-            raise ValueError(f"this {type(self).__name__} is not fitted yet: call fit(t, y) first")
-
-    def __repr__(self) -> str:
-        params = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
-        return f"{type(self).__name__}({params})"
-
-    def get_params(self) -> dict:
-        """Constructor arguments, as given."""
-        import inspect
-
-        names = inspect.signature(type(self).__init__).parameters
-        return {k: getattr(self, k) for k in names if k != "self"}
+        if "weights_" not in self.__dict__:
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: call fit(t, y) first"
+            )

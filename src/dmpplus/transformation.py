@@ -42,11 +42,12 @@ runs (1a) step by step for online coupling.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
-from scipy.linalg import expm
 from scipy.signal import lfilter
 
 #: Relative spread of the steps below which a grid counts as uniform (the filter path).
@@ -78,7 +79,7 @@ class Trajectory:
     ydd: np.ndarray
 
 
-def discretise(delta, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def discretise(delta: ArrayLike, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The exact first-order-hold recurrence (1a) for canonical steps ``delta``.
 
     Parameters
@@ -99,9 +100,32 @@ def discretise(delta, gains: Gains) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     m[..., 1, 0] = -gains.alpha_z * gains.beta_z * delta
     m[..., 1, 1] = -gains.alpha_z * delta
     m[..., 1, 2] = delta
-    m[..., 2, 3] = 1.0
-    e = expm(m)
-    return e[..., :2, :2], e[..., :2, 2] - e[..., :2, 3], e[..., :2, 3]
+    m[..., 2, 3] = delta  # the hold's slope in units of f per second: E_2 / delta below
+    e = _expm(m)
+    d = delta[..., None]
+    return e[..., :2, :2], e[..., :2, 2] - e[..., :2, 3] / d, e[..., :2, 3] / d
+
+
+def _expm(m: np.ndarray) -> np.ndarray:
+    """Matrix exponential of a stack (..., n, n): scaling and squaring around a Taylor series.
+
+    The series is summed to :data:`_TAYLOR_TERMS` terms after halving the matrices until
+    their norm is below 1/4 (truncation below 1e-17); vectorised over the stack.
+    (``scipy.linalg.expm`` takes milliseconds on these nearly nilpotent 4 x 4 matrices.)
+    """
+    norm = float(np.abs(m).sum(axis=-1).max()) if m.size else 0.0
+    squarings = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0
+    x = m / 2.0**squarings
+    eye = np.broadcast_to(np.eye(m.shape[-1]), m.shape)
+    e = eye.copy()
+    for k in range(_TAYLOR_TERMS, 0, -1):  # Horner: I + x/1 (I + x/2 (I + ...))
+        e = eye + (x @ e) / k
+    for _ in range(squarings):
+        e = e @ e
+    return e
+
+
+_TAYLOR_TERMS = 12
 
 
 def target_forcing(
@@ -175,22 +199,29 @@ def integrate(
     -------
     y, yd, ydd : ndarray, shape (n_samples, n_dims)
     """
-    z = np.empty((f.shape[0], 2, f.shape[1]))
-    z[0, 0], z[0, 1] = y0 - goal, tau * yd0
-    if f.shape[0] > 1:
-        if is_uniform(t):
-            _run_filter(z, f, (t[-1] - t[0]) / (t.shape[0] - 1) / tau, gains)
-        else:
+    z0 = np.array([y0 - goal, tau * yd0])  # (2, n_dims)
+    if f.shape[0] > 1 and is_uniform(t):
+        e, u = _run_filter(z0, f, (t[-1] - t[0]) / (t.shape[0] - 1) / tau, gains)
+    else:
+        z = np.empty((f.shape[0], 2, f.shape[1]))
+        z[0] = z0
+        if f.shape[0] > 1:
             phi, g0, g1 = discretise(np.diff(t) / tau, gains)
             for k in range(f.shape[0] - 1):
                 z[k + 1] = phi[k] @ z[k] + np.outer(g0[k], f[k]) + np.outer(g1[k], f[k + 1])
-    e, u = z[:, 0], z[:, 1]
-    udot = gains.alpha_z * (-gains.beta_z * e - u) + f
-    return e + goal, u / tau, udot / tau**2
+        e, u = z[:, 0], z[:, 1]
+    udot = gains.alpha_z * (-gains.beta_z * e - u)
+    udot += f
+    u /= tau
+    udot /= tau**2
+    e += goal
+    return e, u, udot
 
 
-def _run_filter(z: np.ndarray, f: np.ndarray, delta: float, gains: Gains) -> None:
-    """Fill ``z[1:]`` (n, 2, n_dims) from ``z[0]`` under ``f`` (n, n_dims): (1a) as a filter.
+def _run_filter(
+    z0: np.ndarray, f: np.ndarray, delta: float, gains: Gains
+) -> tuple[np.ndarray, np.ndarray]:
+    """``e`` and ``u`` (each (n, n_dims)) from ``z0`` (2, n_dims) under ``f``: (1a) as a filter.
 
     With ``w_k = z_k - Gamma_1 f_k`` the recurrence is ``w_{k+1} = Phi w_k + H f_k``,
     ``H = Phi Gamma_1 + Gamma_0``, and each output ``c z_k = c w_k + (c Gamma_1) f_k`` is the
@@ -201,14 +232,16 @@ def _run_filter(z: np.ndarray, f: np.ndarray, delta: float, gains: Gains) -> Non
     h = phi @ g1 + g0
     a1, a2 = np.trace(phi), -np.linalg.det(phi)
     adj0 = np.array([[-phi[1, 1], phi[0, 1]], [phi[1, 0], -phi[0, 0]]])
-    w0 = z[0] - np.outer(g1, f[0])  # (2, n_dims)
+    w0 = z0 - np.outer(g1, f[0])  # (2, n_dims)
     w1 = phi @ w0
     den = [1.0, -a1, -a2]
+    out = []
     for row in (0, 1):
         d, n1, n0 = g1[row], h[row], (adj0 @ h)[row]
         num = [d, n1 - a1 * d, n0 - a2 * d]
         zi = np.array([w0[row], w1[row] - a1 * w0[row]])
-        z[:, row], _ = lfilter(num, den, f, axis=0, zi=zi)
+        out.append(lfilter(num, den, f, axis=0, zi=zi)[0])
+    return out[0], out[1]
 
 
 class Integrator:
@@ -228,7 +261,15 @@ class Integrator:
         Forcing term at the start (zero by default).
     """
 
-    def __init__(self, y0, yd0, goal, gains: Gains, tau: float = 1.0, f0=None):
+    def __init__(
+        self,
+        y0: ArrayLike,
+        yd0: ArrayLike,
+        goal: ArrayLike,
+        gains: Gains,
+        tau: float = 1.0,
+        f0: ArrayLike | None = None,
+    ) -> None:
         y0 = np.asarray(y0, dtype=float)
         self.goal = np.array(goal, dtype=float)
         self.gains = gains
@@ -241,18 +282,20 @@ class Integrator:
             self._state[2] = f0
         self._next = np.zeros_like(self._state)
         self._heads = {id(b): b[:2] for b in (self._state, self._next)}  # (e, u) views
-        self._h = None
+        self._h: float | None = None
         self._step_matrix = np.zeros((2, 4))
 
     @property
     def y(self) -> np.ndarray:
         """Current position, shape (n_dims,)."""
-        return self._state[0] + self.goal
+        y: np.ndarray = self._state[0] + self.goal
+        return y
 
     @property
     def yd(self) -> np.ndarray:
         """Current velocity (real time), shape (n_dims,)."""
-        return self._state[1] / self.tau
+        yd: np.ndarray = self._state[1] / self.tau
+        return yd
 
     def step(
         self, f: np.ndarray, h: float, coupling: np.ndarray | float | None = None
@@ -279,4 +322,5 @@ class Integrator:
             head += self._gamma * coupling
         new[2] = f
         self._state, self._next = new, state
-        return new[0] + self.goal
+        y: np.ndarray = new[0] + self.goal
+        return y

@@ -6,16 +6,15 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import dmpplus
-from apprentice.experiments.uji import single_stroke_demos
 
-from .conftest import smooth_curve
+from .conftest import handwriting, smooth_curve
 
 T, Y = smooth_curve()
 
 
 @pytest.fixture(scope="module")
 def uji():
-    return single_stroke_demos()
+    return handwriting()
 
 
 def _concatenate(first_y, second_y):
@@ -172,7 +171,8 @@ def test_join_matches_batch_learning_on_uji_pairs(uji):
         y = _concatenate(a.y, b.y)
         batch = dmpplus.DMPPlus(joined.n_kernels_).fit(a.t[1] * np.arange(len(y)), y)
         ratios.append(dmpplus.mse(y, joined.rollout()) / dmpplus.mse(y, batch.rollout()))
-    assert np.median(ratios) <= 1.5
+    # least-squares join: 1.07 on writers 1-2 (the tests' data); the LWR one it replaced, 1.68
+    assert np.median(ratios) <= 1.2
 
 
 def test_join_leaves_its_inputs_untouched():
@@ -349,3 +349,16 @@ def test_insert_refuses_mismatched_dimensions():
         dmpplus.insert(m, 0.2, 0.4, T[:30], Y[:30, 0])
     with pytest.raises(ValueError, match="x1 must be greater than x2"):
         dmpplus.insert_phase(m, 0.2, 0.4, T[:30], Y[:30])
+
+
+def test_surgery_never_changes_a_constructor_argument():
+    m = dmpplus.DMPPlus(10, p=1.5, q=2.5).fit(T, Y)
+    seg = m.rollout()[50:101]
+    for out in (
+        dmpplus.join(m, m),
+        dmpplus.insert(m, 0.25, 0.5, T[:51], seg, n_kernels=7),
+        dmpplus.scale_left(m, 0.5),
+        dmpplus.scale_right(m, 0.5),
+    ):
+        assert out.get_params() == m.get_params()
+    assert dmpplus.join(m, m).n_kernels == 10 and dmpplus.join(m, m).n_kernels_ == 19

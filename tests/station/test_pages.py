@@ -16,10 +16,13 @@ pytestmark = pytest.mark.skipif(shutil.which(CHROMIUM) is None, reason="no /usr/
 
 
 @pytest.fixture
-def station(tmp_path):
-    """A whole station (camera, speech) whose knowledge base knows the bear."""
+def station(tmp_path, request):
+    """A whole station (camera, speech) whose knowledge base knows the bear; a test marked
+    ``station_args`` passes it more options (``--no-speech``)."""
     store = learned_bear_home(tmp_path)
-    with StationProcess(tmp_path, "--store", str(store)) as station:
+    marker = request.node.get_closest_marker("station_args")
+    extra = marker.args if marker else ()
+    with StationProcess(tmp_path, "--store", str(store), *extra) as station:
         yield station
 
 
@@ -47,6 +50,12 @@ def _open(browser, station, path: str = "/"):
 def _say(page, text: str) -> None:
     page.fill("#text", text)
     page.press("#text", "Enter")
+
+
+def _confirm(page) -> None:
+    """Answer the proposal that every motion waits for ("Shall I glue ...?") with a yes."""
+    page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=20_000)
+    _say(page, "yes")
 
 
 def test_both_pages_work_without_console_errors(station):
@@ -108,10 +117,12 @@ def test_both_pages_work_without_console_errors(station):
 
 
 @pytest.mark.slow
+@pytest.mark.station_args("--no-speech")
 def test_the_stop_button_stops_a_moving_arm(station):
     with chromium() as browser:
         page, console = _open(browser, station)
         _say(page, GLUE_THE_BEAR)
+        _confirm(page)
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip
@@ -125,6 +136,7 @@ def test_the_stop_button_stops_a_moving_arm(station):
 
 
 @pytest.mark.slow
+@pytest.mark.station_args("--no-speech", "--no-camera")
 def test_teaching_by_dragging_the_glue_head(station):
     with chromium() as browser:
         page, console = _open(browser, station)
@@ -195,6 +207,7 @@ def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav):
         page.mouse.up()
         page.wait_for_selector("#heard:has-text('heard:')", timeout=60_000)
         assert "twenty" in page.inner_text("#heard") or "20" in page.inner_text("#heard")
+        _confirm(page)
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip

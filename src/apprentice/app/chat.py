@@ -113,7 +113,7 @@ async def run_interactive(
     """Run a live session: each line from ``source`` is said, each reply goes to ``sink``.
 
     ``attach(session)``, if given, is an async context manager that runs beside the session (the
-    simulated robot's units: :class:`apprentice.app.sim.SimRobot`).
+    units of a front end).
     """
     session = Session(config)
     session.listeners.append(sink.say)
