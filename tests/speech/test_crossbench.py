@@ -63,6 +63,7 @@ def test_babble_is_many_talkers_of_the_training_family(monkeypatch):
         track = conditions.babble_track(seconds=3.0)
     finally:
         conditions.babble_track.cache_clear()
+    assert set(conditions.BABBLE_VOICES) <= set(TRAIN_VOICES)
     assert track.shape == (48000,)
     assert np.sqrt(np.mean(track**2)) == pytest.approx(1.0, rel=1e-4)
 

@@ -20,8 +20,18 @@ CONDITIONS = ("clean", "white 20 dB", "white 10 dB", "babble 20 dB", "babble 10 
 #: sox ``reverb`` settings of the room: reverberance 60 %, HF damping 50 %, room scale 80 %,
 #: stereo depth 100 %, pre-delay 15 ms (a medium room with hard walls; RT60 about 0.5 s).
 REVERB = ("60", "50", "80", "100", "15")
+#: The talkers of babble noise: espeak-ng *training* voices (every third of
+#: :data:`apprentice.speech.voices.TRAIN_VOICES`, tested), never a held-apart one.
+BABBLE_VOICES = (
+    "en-us+m1",
+    "en-gb+m2",
+    "en-029+f4",
+    "en-us+Mike",
+    "en-gb-x-rp+m8",
+    "en-gb-scotland+f5",
+)
 #: Talkers mixed into babble noise.
-BABBLE_TALKERS = 6
+BABBLE_TALKERS = len(BABBLE_VOICES)
 
 
 @dataclass(frozen=True)
@@ -75,19 +85,18 @@ def reverberate(x: np.ndarray, rate: int = 16000) -> np.ndarray:
 
 @cache
 def babble_track(seconds: float = 30.0, seed: int = 0) -> np.ndarray:
-    """Babble: :data:`BABBLE_TALKERS` espeak-ng *training* voices reading domain sentences at
+    """Babble: :data:`BABBLE_TALKERS` of the :data:`BABBLE_VOICES` reading domain sentences at
     once, shape (seconds * 16000,), unit RMS. (Never a voice of the held-apart family.)"""
     from apprentice.speech import audio
     from apprentice.speech.domain import variant_sentences
     from apprentice.speech.tts import Synthesiser, Voice
-    from apprentice.speech.voices import TRAIN_VOICES
 
     rng = np.random.default_rng(seed)
     n = int(seconds * audio.TARGET_RATE)
     synth, track = Synthesiser(), np.zeros(n, np.float32)
     sentences = variant_sentences(12 * BABBLE_TALKERS, seed + 77)
     for k in range(BABBLE_TALKERS):
-        voice = Voice(TRAIN_VOICES[(3 * k) % len(TRAIN_VOICES)], speed=170)
+        voice = Voice(BABBLE_VOICES[k], speed=170)
         talk = []
         for s in sentences[k::BABBLE_TALKERS]:
             x, rate = synth.synthesise(s, voice)
