@@ -75,7 +75,7 @@ def _python(code: str, env) -> list[str]:
 
 def test_listen_to_the_microphone(tmp_path, synth):
     env, _ = _sound_card(tmp_path / "home", _speech(["glue the head", "stop"], synth)[0])
-    proc = _apprentice(["listen", "--microphone", "--count", "2"], env)  # Whisper, Silero VAD
+    proc = _apprentice(["listen", "--microphone", "--vad", "silero", "--count", "2"], env)
     assert proc.returncode == 0, proc.stderr
     results = [json.loads(line) for line in proc.stdout.splitlines()]
     assert [r["utterance"] for r in results] == [1, 2]

@@ -3,10 +3,10 @@
 The input device is opened through ``sounddevice`` (:mod:`apprentice.speech.device`) as 16-bit
 mono, at 16 kHz when the device takes that rate, or else at its own default rate if the
 endpointer's voice activity detector handles it (8, 32 or 48 kHz); each utterance is then
-resampled to 16 kHz as a whole by the recogniser's front end, so no chunk edge is resampled. At
-16 kHz Silero VAD (:mod:`apprentice.speech.vad`) decides where speech starts and ends (0.2 s of
-non-speech end an utterance); otherwise pocketsphinx's endpointer does (a 0.3 s window of which
-90 % must be speech, or not speech, to switch).
+resampled to 16 kHz as a whole by the recogniser's front end, so no chunk edge is resampled.
+pocketsphinx's endpointer decides where speech starts and ends (a 0.3 s window of which 90 %
+must be speech, or not speech, to switch), or, with ``vad="silero"`` at 16 kHz, Silero VAD
+(:mod:`apprentice.speech.vad`; 0.2 s of non-speech end an utterance).
 
 A thread reads the device all the time, also while an utterance is being recognised, so that
 the operator may go on speaking; or, with echo cancellation (``chat --echo-cancel``), the frames
@@ -131,17 +131,18 @@ class Microphone:
         Record through this duplex stream (which also plays the robot's voice, and cancels its
         echo) instead of an input stream of this process; it is started by :meth:`listen` and
         closed when the recording stops. ``device`` is then not used.
-    vad : {"silero", "pocketsphinx"}
-        Who cuts utterances: Silero VAD (:class:`apprentice.speech.vad.SileroEndpointer`,
-        0.2 s hangover; at 16 kHz without the duplex stream) or pocketsphinx's endpointer
-        (``window``; always at other rates and with the duplex stream, whose frames are sized
-        for it).
+    vad : {"pocketsphinx", "silero"}
+        Who cuts utterances: pocketsphinx's endpointer (``window``; the default, and always at
+        other rates and with the duplex stream, whose frames are sized for it) or Silero VAD
+        (:class:`apprentice.speech.vad.SileroEndpointer`, 0.2 s hangover, at 16 kHz). With
+        Silero the chat in the virtual room took the robot's turn wrongly (``test_room.py``
+        failed, it passes with pocketsphinx's), so it is not the default yet.
     """
 
     device: int | str | None = None
     window: float = 0.3
     duplex: DuplexAudio | None = None
-    vad: str = "silero"
+    vad: str = "pocketsphinx"
 
     def __post_init__(self) -> None:
         if self.vad not in ("silero", "pocketsphinx"):

@@ -36,6 +36,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_device_argument(parser)
     parser.add_argument(
+        "--vad",
+        choices=("pocketsphinx", "silero"),
+        default="pocketsphinx",
+        help="with --microphone: who cuts utterances, pocketsphinx's endpointer (the default) or "
+        "Silero VAD (0.2 s hangover; docs/speech.md says why it is not the chat's default yet)",
+    )
+    parser.add_argument(
         "--count",
         type=int,
         default=1,
@@ -91,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
                               snap=not args.no_snap, strict=args.strict,
                               speaker=args.speaker)  # fmt: skip
     if args.microphone:
-        return _listen_to_microphone(pipeline, args.device, args.count)
+        return _listen_to_microphone(pipeline, args.device, args.count, args.vad)
     status = 0
     for path in args.files:
         try:
@@ -104,13 +111,13 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def _listen_to_microphone(pipeline, device, count: int) -> int:
+def _listen_to_microphone(pipeline, device, count: int, vad: str) -> int:
     from apprentice.speech.device import AudioDeviceError
     from apprentice.speech.microphone import Microphone
 
     heard = 0
     try:
-        with closing(Microphone(device).utterances()) as utterances:  # closes the stream
+        with closing(Microphone(device, vad=vad).utterances()) as utterances:  # closes the stream
             for utterance in utterances:
                 heard += 1
                 _print({"utterance": heard},
