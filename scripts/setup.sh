@@ -6,9 +6,10 @@ cd "$(dirname "$0")/.."
 
 # System libraries: espeak-ng (speech synthesis), OSMesa (offscreen MuJoCo rendering), sox (audio
 # tools), sphinxtrain, sphinxbase-utils and pocketsphinx (the tools of speaker enrolment),
-# PortAudio (microphone and loudspeaker, through ALSA) and speexdsp (the echo canceller).
+# PortAudio (microphone and loudspeaker, through ALSA), speexdsp (the echo canceller) and flite
+# (the second synthesiser family of the speech benchmark, held apart from everything else).
 APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx libportaudio2
-              libspeexdsp1)
+              libspeexdsp1 flite)
 # ROS 1 for the ROS bridge (apprentice ros-bridge) and its tests: the master, rospy and the
 # message packages for Debian's Python, the command-line tools the tests use as the client, and
 # venv to make .venv-ros (below).

@@ -1,0 +1,297 @@
+"""The benchmark that cannot flatter: recognisers across synthesiser families, noise and rooms.
+
+Every sentence of two sets is spoken by two synthesiser families in six acoustic conditions and
+decoded by both recognisers:
+
+* sentences: the dialogue's operator sentences (:func:`apprentice.speech.domain.
+  operator_sentences`) and the blind paraphrase set ``data/speech/paraphrases.tsv`` (written by
+  hand, with hand-labelled frames; those the speech models' sentences contain are counted apart,
+  :func:`in_models`);
+* families: espeak-ng's :data:`~apprentice.speech.voices.TEST_VOICES` (voices the correctors
+  never heard, of the family they were trained on) and Flite's voices
+  (:mod:`apprentice.speech.flite`: **held apart**, used for nothing else);
+* conditions: :data:`apprentice.speech.conditions.CONDITIONS` (clean, white and babble noise at
+  20 and 10 dB SNR, a reverberant room);
+* recognisers: pocketsphinx's grammar search and Whisper tiny.en, each followed by its own
+  corrector, snapping and the pipeline's decision to act or to say "Sorry, I did not catch
+  that" (:meth:`apprentice.speech.pipeline.SpeechPipeline.decide`).
+
+Per cell: WER of the recogniser's 1-best, intent accuracy and intent+slot accuracy of what the
+pipeline acts on (a refusal counts as wrong), how often it refused, the rate of **confident wrong
+commands** (acted on a frame that was not said), and the real-time factor (CPU seconds of the
+decoding process / audio seconds, so that other users of a shared machine do not count; the
+wall-clock figure is in the JSON).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from apprentice.speech.conditions import CONDITIONS
+from apprentice.speech.dataset import Item
+from apprentice.speech.domain import DATA_DIR, operator_sentences
+from apprentice.speech.flite import FLITE_VOICES, FliteVoice
+from apprentice.speech.voices import TEST_VOICES, Speaker, draw_speakers
+
+#: The blind paraphrase set.
+PARAPHRASES = DATA_DIR / "paraphrases.tsv"
+#: Synthesiser families; the held-apart one is used for nothing but this benchmark.
+FAMILIES = ("espeak-ng", "flite")
+HELD_APART = "flite"
+#: The conditions each family is heard in: all of them for the held-apart family; for espeak-ng
+#: the clean, 10 dB and room conditions (the 20 dB ones left out to keep the benchmark's time
+#: within about 20 minutes on a shared 2-core machine).
+FAMILY_CONDITIONS = {
+    "espeak-ng": ("clean", "white 10 dB", "babble 10 dB", "reverb"),
+    "flite": CONDITIONS,
+}
+#: Recognisers compared (pipeline searches).
+RECOGNISERS = ("grammar", "whisper")
+#: The issue's goals on the held-apart family.
+GOALS = {"clean": 0.95, "white 10 dB": 0.90, "babble 10 dB": 0.90}
+MAX_CONFIDENT_WRONG = 0.01
+MAX_RTF = 0.5
+
+
+def read_paraphrases(path: str | Path = PARAPHRASES) -> list[tuple[str, dict]]:
+    """``(sentence, frame)`` pairs of the paraphrase file (tab-separated: sentence, intent,
+    slots as JSON; ``#`` lines are comments); a bad line raises ValueError naming it."""
+    out = []
+    for n, line in enumerate(Path(path).read_text(encoding="utf-8").splitlines(), 1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        cols = line.split("\t")
+        if len(cols) != 3:
+            raise ValueError(f"{path}:{n}: expected 3 tab-separated columns, got {len(cols)}")
+        try:
+            slots = json.loads(cols[2])
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path}:{n}: slots are not JSON ({exc.msg})") from None
+        out.append((cols[0], {"intent": cols[1], "slots": slots}))
+    return out
+
+
+def in_models(sentences: Sequence[str]) -> set[str]:
+    """Those of ``sentences`` that are among the speech models' domain sentences (the operator
+    sentences and the NLU grammar's sample, :func:`apprentice.speech.domain.corpus_sentences`).
+    Some of the hand-written paraphrases turned out to be (the grammar generates them too: 15 of
+    61 with the corpus of 2026-12-16); the benchmark counts them apart ("paraphrase (in
+    models)"), not as paraphrases."""
+    from apprentice.speech.domain import N_LM_VARIANTS, corpus_sentences
+
+    return set(sentences) & set(corpus_sentences(N_LM_VARIANTS))
+
+
+def family_speakers(family: str, seed: int) -> list[Speaker]:
+    """The test speakers of a family, speed (and pitch) drawn from ``seed``."""
+    if family == "espeak-ng":
+        return draw_speakers(TEST_VOICES, 1, seed)
+    rng = np.random.default_rng(seed + 31)
+    return [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)), 0.0, 0.0)
+            for v in FLITE_VOICES]  # fmt: skip
+
+
+def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
+                conditions: Sequence[str] | None = None, every: int = 1) -> list[Item]:  # fmt: skip
+    """Every sentence once per family and condition (``conditions``, or the family's
+    :data:`FAMILY_CONDITIONS`), the family's voices taking turns (so each voice says each
+    sentence in some condition), gain -6..0 dB; the held-apart family first. With ``every``
+    = N, sentence k is said only in the conditions c with (k + c) % N == 0 (each condition
+    then has every N-th sentence, each sentence is heard in 1/N of the conditions)."""
+    rng = np.random.default_rng(seed)
+    sentences = [(s, None, "operator") for s in operator_sentences()]
+    sentences += [(s, f, "paraphrase") for s, f in read_paraphrases()]
+    items = []
+    for family in sorted(families, key=lambda f: f != HELD_APART):
+        speakers = family_speakers(family, seed)
+        for c, condition in enumerate(conditions or FAMILY_CONDITIONS[family]):
+            for k, (text, frame, kind) in enumerate(sentences):
+                if (k + c) % every:
+                    continue
+                sp = speakers[(k + c) % len(speakers)]
+                gain = float(rng.uniform(-6, 0))
+                items.append(Item(text, Speaker(sp.voice, 0.0, gain, condition), kind, frame))
+    return items
+
+
+def family_of(speaker_label: str) -> str:
+    """``"flite"`` for a Flite speaker's label, else ``"espeak-ng"``."""
+    return "flite" if speaker_label.startswith("flite:") else "espeak-ng"
+
+
+def condition_of(speaker_label: str) -> str:
+    """The condition a benchmark speaker's label ends with."""
+    return speaker_label.rsplit("/", 1)[1]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one recogniser's pipeline did with one utterance."""
+
+    family: str
+    condition: str
+    kind: str
+    word_errors: int
+    words: int
+    intent_ok: bool
+    frame_ok: bool
+    refused: bool
+    confident_wrong: bool
+    decode_s: float
+    cpu_s: float
+    duration_s: float
+
+
+def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
+    """Score every record for ``search`` through ``pipeline`` (its ``decide``)."""
+    from apprentice.speech.align import word_errors
+
+    generated = in_models([r["reference"] for r in records if r["kind"] == "paraphrase"])
+    out = []
+    for rec in records:
+        kind = rec["kind"]
+        if kind == "paraphrase" and rec["reference"] in generated:
+            kind = "paraphrase (in models)"
+        nbest = rec["searches"][search]["nbest"]
+        texts, scores = [t for t, _ in nbest], [s for _, s in nbest]
+        gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
+        _, final, _, _, refused = pipeline.decide(texts, scores)
+        frame = nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
+        frame_ok = frame["intent"] == gold["intent"] and _slots(frame) == _slots(gold)
+        acted = bool(final) and frame["intent"] != "unknown"
+        ref = rec["reference"].split()
+        out.append(Outcome(
+            family_of(rec["speaker"]), condition_of(rec["speaker"]), kind,
+            word_errors((texts[0] if texts else "").split(), ref), len(ref),
+            frame["intent"] == gold["intent"], frame_ok, refused, acted and not frame_ok,
+            rec["searches"][search]["decode_s"], rec["searches"][search]["cpu_s"],
+            rec["duration_s"],
+        ))  # fmt: skip
+    return out
+
+
+def _slots(frame: dict) -> dict:
+    return {k: str(v) for k, v in frame["slots"].items()}
+
+
+def summary(rows: Sequence[Outcome]) -> dict[str, float]:
+    """WER, intent and intent+slot accuracy, refusal and confident-wrong rates, RTF, n."""
+    n = len(rows)
+    if not n:
+        return {"n": 0}
+    return {
+        "n": n,
+        "wer": sum(r.word_errors for r in rows) / max(1, sum(r.words for r in rows)),
+        "intent_acc": sum(r.intent_ok for r in rows) / n,
+        "intent_slot_acc": sum(r.frame_ok for r in rows) / n,
+        "refused": sum(r.refused for r in rows) / n,
+        "confident_wrong": sum(r.confident_wrong for r in rows) / n,
+        "rtf": sum(r.cpu_s for r in rows) / max(1e-9, sum(r.duration_s for r in rows)),
+        "rtf_wall": sum(r.decode_s for r in rows) / max(1e-9, sum(r.duration_s for r in rows)),
+    }
+
+
+def tables(results: dict[str, list[Outcome]]) -> dict:
+    """Summaries by family x condition x sentence kind, for every recogniser."""
+    out: dict = {}
+    for search, rows in results.items():
+        for family in FAMILIES:
+            for kind in ("operator", "paraphrase", "all"):
+                for condition in (*CONDITIONS, "all"):
+                    sel = [r for r in rows if r.family == family
+                           and (kind == "all" or r.kind == kind)
+                           and (condition == "all" or r.condition == condition)]  # fmt: skip
+                    if sel:
+                        out.setdefault(search, {}).setdefault(family, {}).setdefault(kind, {})[
+                            condition
+                        ] = summary(sel)
+    return out
+
+
+def print_tables(figures: dict, file=None) -> None:
+    """The tables, recognisers side by side, one block per family and sentence kind."""
+    searches = list(figures)
+    head = "  ".join(f"{s:>43s}" for s in searches)
+    cols = "  ".join(f"{'WER':>6s} {'int':>5s} {'int+sl':>6s} {'refus':>5s} {'cwrong':>6s} "
+                     f"{'RTF':>5s} {'n':>4s}" for _ in searches)  # fmt: skip
+    for family in FAMILIES:
+        for kind in ("operator", "paraphrase", "all"):
+            tag = " (HELD APART)" if family == HELD_APART else ""
+            print(f"\n== {family}{tag}, {kind} sentences (%) ==", file=file)
+            print(f"{'':14s}{head}", file=file)
+            print(f"{'condition':14s}{cols}", file=file)
+            for condition in (*CONDITIONS, "all"):
+                cells = []
+                for s in searches:
+                    m = figures[s].get(family, {}).get(kind, {}).get(condition)
+                    if m is None:
+                        cells.append(f"{'-':>43s}")
+                        continue
+                    cells.append(f"{100 * m['wer']:6.1f} {100 * m['intent_acc']:5.1f} "
+                                 f"{100 * m['intent_slot_acc']:6.1f} {100 * m['refused']:5.1f} "
+                                 f"{100 * m['confident_wrong']:6.2f} {m['rtf']:5.2f} "
+                                 f"{m['n']:4d}")  # fmt: skip
+                print(f"{condition:14s}" + "  ".join(cells), file=file)
+
+
+def goal_lines(figures: dict, search: str = "whisper") -> list[str]:
+    """The issue's goals on the held-apart family, met or not, for ``search``."""
+    held = figures.get(search, {}).get(HELD_APART, {}).get("all", {})
+    lines = []
+    for condition, goal in GOALS.items():
+        if condition in held:
+            got = held[condition]["intent_slot_acc"]
+            mark = "met" if got >= goal else "NOT met"
+            lines.append(f"{search} {HELD_APART} {condition}: intent+slot {100 * got:.1f} % "
+                         f"(goal >= {100 * goal:.0f} %): {mark}")  # fmt: skip
+    if "all" in held:
+        cw, rtf = held["all"]["confident_wrong"], held["all"]["rtf"]
+        lines.append(f"{search} {HELD_APART} all conditions: confident wrong commands "
+                     f"{100 * cw:.2f} % (goal <= 1 %): {'met' if cw <= MAX_CONFIDENT_WRONG else 'NOT met'}")  # noqa: E501  # fmt: skip
+        lines.append(f"{search} {HELD_APART} all conditions: real-time factor {rtf:.2f} "
+                     f"(goal <= 0.5): {'met' if rtf <= MAX_RTF else 'NOT met'}")  # fmt: skip
+    return lines
+
+
+def decode(items: Sequence[Item], models, seed: int, jobs: int,
+           save: str | os.PathLike | None = None) -> list[dict]:  # fmt: skip
+    """Speak and decode ``items`` with both :data:`RECOGNISERS`; with ``save``, the records are
+    written there at the end and, as they come, to ``save + ".partial"`` (a long run that is
+    stopped keeps what it did)."""
+    from apprentice.speech.dataset import record, write_jsonl
+
+    records = []
+    partial = Path(f"{save}.partial") if save else None
+    with open(partial or os.devnull, "w", encoding="utf-8") as fh:
+        for rec in record(items, RECOGNISERS, models, seed=seed, jobs=jobs):
+            records.append(rec)
+            fh.write(json.dumps(rec) + "\n")
+            fh.flush()
+    if save:
+        write_jsonl(records, save)
+        partial.unlink()
+    return records
+
+
+def report(records: list[dict], models, file=None) -> dict:
+    """Score ``records`` through each recogniser's pipeline, print the tables and the goals;
+    returns ``{"figures", "goals"}``."""
+    from apprentice.dialogue.nlu import NLU
+    from apprentice.speech.pipeline import SpeechPipeline
+
+    nlu = NLU()
+    results = {
+        search: outcomes(records, search, SpeechPipeline(search=search, models=models), nlu)
+        for search in RECOGNISERS
+    }
+    figures = tables(results)
+    print_tables(figures, file=file)
+    goals = goal_lines(figures)
+    print("\n" + "\n".join(goals), file=file)
+    return {"figures": figures, "goals": goals}
