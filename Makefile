@@ -7,9 +7,11 @@ setup:
 demo: setup
 	.venv/bin/apprentice demo --out out/demo
 
-# pytest exits 5 when it collected no tests: that is a failure, not a pass.
+# pytest exits 5 when it collected no tests: that is a failure, not a pass. The tests run in a
+# random order (pytest-randomly prints its seed; `pytest -p randomly --randomly-seed=N` replays
+# it, `-p no:randomly` keeps the file order), and the coverage of src/ is measured (pytest-cov).
 test: setup
-	@.venv/bin/python -m pytest; s=$$?; \
+	@.venv/bin/python -m pytest --cov --cov-report=term; s=$$?; \
 	if [ $$s -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$s
 
 test-fast: setup
@@ -19,3 +21,4 @@ lint: setup
 	.venv/bin/ruff check src tests benchmarks
 	.venv/bin/ruff format --check src tests benchmarks
 	.venv/bin/lint-imports
+	.venv/bin/mypy

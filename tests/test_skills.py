@@ -22,6 +22,7 @@ from apprentice.skills import (
     SkillServer,
     task_name,
 )
+from tests.waiting import wait_until
 
 PARAMS = TaskParameters(
     figurine="figurine_one", part="outline", speed_mm_s=20.0, glue_type="continuous"
@@ -174,8 +175,7 @@ def test_stop_interrupts_a_running_playback(tmp_path, demos):
         worker = threading.Thread(target=lambda: result.update(o=server.execute(task, PARAMS)))
         started = time.monotonic()
         worker.start()
-        while controller.status()["progress"] < 0.2:
-            time.sleep(0.005)
+        wait_until(lambda: controller.status()["progress"] >= 0.2, "a fifth of the path played")
         server.stop("test")
         worker.join(5)
         outcome = result["o"]

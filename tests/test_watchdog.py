@@ -134,8 +134,8 @@ def test_no_state_for_too_long_is_a_heartbeat_fault():
             h.now = 0.05
             assert h.watchdog.check_liveness() is None
             h.now = 0.2
-            await asyncio.sleep(0.05)  # the watchdog's own timer notices
-            alarm = (await h.alarms.get()).message
+            async with asyncio.timeout(10):  # the watchdog's own timer notices
+                alarm = (await h.alarms.get()).message
             assert h.watchdog.check_liveness() is None  # latched
             return alarm, len(h.stops)
 

@@ -67,8 +67,10 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-Handler = Callable[[Message], Any]
-"""A subscriber or service handler: a function of the message, sync or async."""
+Handler = Callable[[Any], Any]
+"""A subscriber or service handler: a function of the message, sync or async. Its argument is
+the topic's (or the service's request) type, a :class:`Message` subclass, which the bus checks
+when a message is published; so a handler is typed with the message type it takes."""
 
 Sink = Callable[[str, Message], None]
 """What a transport calls to hand a message of a topic to the local side."""
@@ -141,9 +143,9 @@ class Subscription:
         self.errors = 0
         self._queues: dict[int, deque[Delivery]] = {}
         self._count = 0
-        self._waiters: deque[asyncio.Future] = deque()
+        self._waiters: deque[asyncio.Future[None]] = deque()
         self._closed = False
-        self._worker: asyncio.Task | None = None
+        self._worker: asyncio.Task[None] | None = None
 
     def __repr__(self) -> str:
         return f"<Subscription {self.name} topics={sorted(self.topics)} pending={self._count}>"
@@ -182,6 +184,7 @@ class Subscription:
         self._wake_one()
 
     def _call_inline(self, message: Message, topic: str) -> None:
+        assert self.handler is not None  # only a subscription with a handler runs inline
         try:
             result = self.handler(message)
             if inspect.isawaitable(result):
@@ -279,6 +282,7 @@ class Subscription:
     # -- the worker of handler subscriptions
 
     async def _run_handler(self) -> None:
+        assert self.handler is not None  # only a subscription with a handler has a worker
         while True:
             try:
                 delivery = await self.get()
@@ -591,7 +595,7 @@ class Bus:
 
     def call_nowait(
         self, service: str, request: Message
-    ) -> asyncio.Future | concurrent.futures.Future:
+    ) -> asyncio.Future[Any] | concurrent.futures.Future[Any]:
         """Send ``request`` to ``service`` without waiting; return a future of the response.
 
         A **sync** handler runs before this returns, in the caller's thread (the returned future
@@ -613,7 +617,7 @@ class Bus:
         request_type = SERVICE_TYPES.get(service, (None, None))[0]
         _check_type(request, request_type, f"service {service!r}")
         on_loop = self._on_loop()
-        future: asyncio.Future | concurrent.futures.Future
+        future: asyncio.Future[Any] | concurrent.futures.Future[Any]
         future = (
             asyncio.get_running_loop().create_future() if on_loop else concurrent.futures.Future()
         )
@@ -660,13 +664,17 @@ def _service_error(service: str, exc: BaseException) -> ServiceError:
     return err
 
 
-def _settle(future: asyncio.Future, task: asyncio.Future, service: str) -> None:
+def _settle(
+    future: asyncio.Future[Any] | concurrent.futures.Future[Any],
+    task: asyncio.Future[Any],
+    service: str,
+) -> None:
     if future.done():
         return
     if task.cancelled():
         future.cancel()
-    elif task.exception() is not None:
-        future.set_exception(_service_error(service, task.exception()))
+    elif (exc := task.exception()) is not None:
+        future.set_exception(_service_error(service, exc))
     else:
         future.set_result(task.result())
 
@@ -703,7 +711,7 @@ class Unit:
         self._running = False
         self._subscriptions: list[Subscription] = []
         self._services: list[str] = []
-        self._tasks: set[asyncio.Task] = set()
+        self._tasks: set[asyncio.Task[Any]] = set()
 
     @property
     def running(self) -> bool:
@@ -770,7 +778,7 @@ class Unit:
         self.bus.advertise(service, handler)
         self._services.append(service)
 
-    def spawn(self, coro: Awaitable[Any], *, name: str | None = None) -> asyncio.Task:
+    def spawn(self, coro: Awaitable[Any], *, name: str | None = None) -> asyncio.Task[Any]:
         """Run ``coro`` as a task cancelled on :meth:`stop`; an exception it dies of is logged."""
         task = asyncio.ensure_future(coro)
         if name:
@@ -779,14 +787,14 @@ class Unit:
         task.add_done_callback(self._task_done)
         return task
 
-    def _task_done(self, task: asyncio.Task) -> None:
+    def _task_done(self, task: asyncio.Task[Any]) -> None:
         self._tasks.discard(task)
         if not task.cancelled() and task.exception() is not None:
             self.log.error("task %s died", task.get_name(), exc_info=task.exception())
 
     def every(
         self, period_s: float, callback: Callable[[], Any], *, name: str = "tick"
-    ) -> asyncio.Task:
+    ) -> asyncio.Task[Any]:
         """Call ``callback`` (sync or async) every ``period_s`` seconds until :meth:`stop`.
 
         The ticks are drift-free: tick ``k`` is due at ``start + k * period_s`` on the loop clock,

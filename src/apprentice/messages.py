@@ -32,6 +32,7 @@ __all__ = [
     "Recommendation",
     "RobotState",
     "SkillEvent",
+    "SkillEventKind",
     "StopRequest",
     "StopResponse",
     "TaskChanges",
@@ -50,6 +51,8 @@ __all__ = [
 ]
 
 GlueType = Literal["continuous", "point"]
+#: what a :class:`SkillEvent` reports
+SkillEventKind = Literal["started", "progress", "done", "failed", "stopped"]
 
 
 class Message(BaseModel):
@@ -410,7 +413,7 @@ class SkillEvent(Message):
     """
 
     skill: str
-    event: Literal["started", "progress", "done", "failed", "stopped"]
+    event: SkillEventKind
     task: str | None = None
     progress: float = Field(default=0.0, ge=0.0, le=1.0)
     message: str = ""
@@ -525,7 +528,7 @@ def register_service(name: str, request_type: type[Message], response_type: type
     _register(SERVICE_TYPES, name, (request_type, response_type), "service")
 
 
-def _register(table: dict, name: str, value: Any, what: str) -> None:
+def _register(table: dict[str, Any], name: str, value: Any, what: str) -> None:
     if what == "topic" and not (isinstance(value, type) and issubclass(value, Message)):
         raise TypeError(f"topic {name!r}: {value!r} is not a Message subclass")
     if name in table and table[name] != value:

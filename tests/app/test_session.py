@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import time
+import threading
 
 import pytest
 
@@ -18,6 +18,7 @@ from apprentice.dialogue.nlu import parse
 from apprentice.knowledge import KnowledgeBase
 from apprentice.messages import Alarm, topics
 from apprentice.skills import RecordedDemonstrations
+from tests.waiting import until
 
 SCRIPT = """\
 # configure, validate, teach (recorded demonstration), adapt, execute, stop, restart
@@ -119,30 +120,33 @@ def test_a_stop_pre_empts_what_is_queued(tmp_path):
     _run(main())
 
 
-class _SlowHand:
-    """A demonstration source whose operator takes ``seconds`` to guide the arm."""
+class _HeldHand:
+    """A demonstration source whose operator guides the arm until the test lets go."""
 
-    def __init__(self, seconds: float):
-        self.inner, self.seconds = RecordedDemonstrations.synthetic(), seconds
+    def __init__(self):
+        self.inner, self.done = RecordedDemonstrations.synthetic(), threading.Event()
 
     def record(self, label):
-        time.sleep(self.seconds)
+        self.done.wait(30)
         return self.inner.record(label)
 
 
 def test_the_bus_is_heard_while_a_demonstration_is_taken(tmp_path):
     async def main():
-        config = SessionConfig(models_dir=tmp_path, demonstrations=_SlowHand(1.0))
+        hand = _HeldHand()
+        config = SessionConfig(models_dir=tmp_path, demonstrations=hand)
         async with Session(config) as s:
             await s.run_script(["teach you the bear"])
             await s.say("stop teaching", wait_for_robot=False)
-            await asyncio.sleep(0.2)
+            await until(lambda: s.state == "recording", "the recording to begin")
             assert s.state == "recording"
             # the operator asks something while the arm's recording is still being taken
+            answers = len(s.transcript)
             await s.say("what are you doing", wait_for_robot=False)
-            await asyncio.sleep(0.2)
+            await until(lambda: s.transcript[answers:] and s.transcript[-1][0] == "robot")
             said = [t for who, t in s.transcript if who == "robot"]
             assert s.state == "recording" and "taking the demonstration" in said[-1]
+            hand.done.set()
             await s.settle()
             assert s.state == "confirm_demonstration"
 

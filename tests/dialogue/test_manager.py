@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 
 import pytest
@@ -22,8 +23,6 @@ from apprentice.skills import (
     SkillServer,
     task_name,
 )
-
-HISTORY: list[tuple[str, str, str, str]] = []  # every transition taken in this module
 
 
 @pytest.fixture(scope="module")
@@ -73,13 +72,14 @@ class Talk:
         return self.dm.state
 
 
-@pytest.fixture
-def make(tmp_path, demos, nlu):
-    managers = []
+@contextlib.contextmanager
+def managers(models_dir, demos, nlu):
+    """A factory of managers over one knowledge base, and the list of those it made."""
+    made: list[DialogueManager] = []
     kb = KnowledgeBase.in_memory()
 
     def factory(runner=None, learned=False):
-        skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
+        skills = SkillServer(RecordedDemonstrationController(), kb, demos, models_dir)
         if learned:
             skills.teach(
                 task_name("figurine_one"),
@@ -87,13 +87,19 @@ def make(tmp_path, demos, nlu):
                 TaskParameters(figurine="figurine_one"),
             )
         dm = DialogueManager(skills, runner=runner)
-        managers.append(dm)
+        made.append(dm)
         return Talk(dm, nlu)
 
-    yield factory
-    for dm in managers:
-        HISTORY.extend(dm.history)
-    kb.close()
+    try:
+        yield factory, made
+    finally:
+        kb.close()
+
+
+@pytest.fixture
+def make(tmp_path, demos, nlu):
+    with managers(tmp_path / "models", demos, nlu) as (factory, _):
+        yield factory
 
 
 def test_teach_then_execute_then_finish(make):
@@ -431,20 +437,37 @@ def fuzz_world(tmp_path_factory, demos, nlu):
     kb.close()
 
 
-def test_every_transition_row_was_taken():
-    """Runs last: the conversations above took every row of the table at least once."""
+def _conversations():
+    """Every test of this module that only talks to managers (its one argument is ``make``)."""
+    return [
+        test
+        for name, test in globals().items()
+        if name.startswith("test_")
+        and test.__code__.co_varnames[: test.__code__.co_argcount] == ("make",)
+    ]
+
+
+def test_every_transition_row_was_taken(tmp_path, demos, nlu):
+    """The conversations of this module, run again here, take every row of the table."""
+    history = []
+    conversations = _conversations()
+    assert len(conversations) >= 15
+    for k, conversation in enumerate(conversations):
+        with managers(tmp_path / f"models{k}", demos, nlu) as (factory, made):
+            conversation(factory)
+        history.extend(step for dm in made for step in dm.history)
     missing = []
     for row in TRANSITIONS:
         taken = any(
             action == row.action
             and ("*" in row.source or state in row.source)
             and ("*" in row.triggers or trigger in row.triggers)
-            for state, trigger, action, _ in HISTORY
+            for state, trigger, action, _ in history
         )
         if not taken:
             missing.append((row.source, row.triggers, row.action))
     assert not missing, missing
-    visited = {s for s, *_ in HISTORY} | {new for *_, new in HISTORY}
+    visited = {s for s, *_ in history} | {new for *_, new in history}
     assert visited == set(STATES)
 
 

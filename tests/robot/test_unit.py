@@ -15,6 +15,7 @@ from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.teaching import VirtualOperator
 from apprentice.robot.unit import RobotUnit
 from apprentice.watchdog import Watchdog
+from tests.waiting import until
 
 
 def _head_model(controller):
@@ -34,7 +35,7 @@ def test_idle_heartbeat_stop_service_and_watchdog():
             watchdog = Watchdog(bus)
             await robot.start()
             await watchdog.start()
-            await asyncio.sleep(0.25)
+            await until(lambda: len(states) >= 5, "five resting states")
             assert len(states) >= 5 and not watchdog.alarms  # a steady heartbeat at rest
             assert not states[-1].executing
             response = await bus.call(services.ROBOT_STOP, StopRequest(reason="t", source="test"))
@@ -46,12 +47,12 @@ def test_idle_heartbeat_stop_service_and_watchdog():
             )
             before = len(states)
             result = await asyncio.to_thread(controller.produce, model, params)
-            await asyncio.sleep(0.05)
+            await until(lambda: sum(s.executing for s in states[before:]) >= len(result.executed))
             assert result.completed and not watchdog.alarms
             assert sum(s.executing for s in states[before:]) >= len(result.executed)
             # the safety circuit opens while the arm rests: the watchdog raises the alarm
             sim.safety_break = True
-            await asyncio.sleep(0.1)
+            await until(lambda: watchdog.alarms, "the safety-break alarm")
             assert [a.kind for a in watchdog.alarms] == ["safety_break"]
             assert watchdog.stop_requests == 1
             await watchdog.stop()

@@ -106,5 +106,18 @@ def test_a_missing_library_says_what_to_install(monkeypatch):
 
 def test_close_frees_once():
     canceller = EchoCanceller(FRAME, RATE)
+    freed = []
+    library = canceller._lib
+
+    class Counting:  # the real library, with its two destructors counted
+        def __getattr__(self, name):
+            function = getattr(library, name)
+            if not name.endswith("_state_destroy"):
+                return function
+            return lambda state: (freed.append(name), function(state))[1]
+
+    canceller._lib = Counting()
     canceller.close()
     canceller.close()  # a second close does nothing
+    del canceller  # nor does the garbage collector after a close
+    assert sorted(freed) == ["speex_echo_state_destroy", "speex_preprocess_state_destroy"]

@@ -32,6 +32,7 @@ from apprentice.app.session import Session, SessionConfig
 from apprentice.messages import TaskParameters
 from apprentice.robot.controller import LAPController
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+from apprentice.robot.learning import load_model
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.unit import RobotUnit
 from apprentice.skills import task_name
@@ -77,12 +78,12 @@ class DemoRun:
 
     Attributes
     ----------
-    transcript : list of (str, str)
-        ``("operator" | "robot" | "note", text)`` in order.
     controller : LAPController
         With its ``executions``.
     source : KinaestheticDemonstrations
         With its ``recorded`` demonstrations.
+    transcript : list of (str, str)
+        ``("operator" | "robot" | "note", text)`` in order.
     models : dict of str to dmpplus.DMPPlus
         ``"figurine_one"``: the bear's learned model; ``"figurine_two"``: the rabbit's after Adapt.
     timings : list of (str, float)
@@ -95,9 +96,9 @@ class DemoRun:
         The watchdog's heartbeat timeout, s.
     """
 
+    controller: LAPController
+    source: KinaestheticDemonstrations
     transcript: list[tuple[str, str]] = field(default_factory=list)
-    controller: LAPController | None = None
-    source: KinaestheticDemonstrations | None = None
     models: dict[str, dmpplus.DMPPlus] = field(default_factory=dict)
     timings: list[tuple[str, float]] = field(default_factory=list)
     alarms: list[str] = field(default_factory=list)
@@ -116,7 +117,7 @@ def _derive_task(session: Session, out: Path) -> str:
     bear = kb.get_learned_task(task_name(FIRST))
     if bear is None:
         raise RuntimeError("the dialogue did not store the bear's learned task")
-    model = dmpplus.load(bear.model_path)
+    model = load_model(bear.model_path)
     path = out / "models" / f"{task_name(SECOND)}.from_{task_name(FIRST)}.json"
     model.save(path)
     kb.add_learned_task(
@@ -167,7 +168,7 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
             for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
                 learned = session.skills.kb.get_learned_task(task)
                 if learned is not None:
-                    result.models[name] = dmpplus.load(learned.model_path)
+                    result.models[name] = load_model(learned.model_path)
                     result.learned_tasks.append(f"{task}: {learned.model_path}")
         finally:
             await watchdog.stop()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -15,7 +16,10 @@ from apprentice.robot.evaluation import InsertionComparison, insertion_vs_batch
 from apprentice.robot.execution import TRACKING_TOLERANCE_MM, ExecutionResult
 from apprentice.robot.figurines import FIGURINES, figurine
 from apprentice.robot.glue import deposit
-from apprentice.robot.render import SceneRenderer
+from apprentice.robot.render import Backend, SceneRenderer
+
+if TYPE_CHECKING:
+    from apprentice.app.demo import DemoRun
 
 __all__ = ["write_report"]
 
@@ -163,7 +167,7 @@ def plot_insertion(out: Path, c: InsertionComparison) -> str:
     T = c.inserted.duration_
     centres = (1 - c.inserted.centers_) * T
     relearned = np.zeros(len(centres), dtype=bool)
-    relearned[np.asarray(c.inserted.relearned_kernels_, dtype=int)] = True
+    relearned[np.asarray(c.inserted.relearned_kernels_, dtype=np.intp)] = True  # type: ignore[attr-defined]
     ax.eventplot([centres[~relearned]], lineoffsets=1, colors="0.5", linelengths=0.8)
     ax.eventplot([centres[relearned]], lineoffsets=2, colors="tab:red", linelengths=0.8)
     ax.eventplot(
@@ -202,7 +206,7 @@ def _table(header: list[str], rows: list[list]) -> str:
 
 
 def write_report(
-    demo, out: Path, backend: str = "auto", frames: int = 60, dialogue_s: float = 0.0
+    demo: DemoRun, out: Path, backend: Backend = "auto", frames: int = 60, dialogue_s: float = 0.0
 ) -> Path:
     """Draw the figures and write ``out/report.md``; returns its path.
 
@@ -235,7 +239,12 @@ def write_report(
             demo.models["figurine_one"],
             executions[0],
         )
-    if head_demo is not None and "figurine_two" in demo.models and len(executions) > 1:
+    if (
+        bear_demo is not None
+        and head_demo is not None
+        and "figurine_two" in demo.models
+        and len(executions) > 1
+    ):
         comparison = insertion_vs_batch(
             demo.models["figurine_one"], bear_demo, head_demo, phi=controller.phi
         )

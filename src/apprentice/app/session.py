@@ -12,6 +12,7 @@ import asyncio
 import functools
 import logging
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -81,16 +82,15 @@ class Session:
         self.config = config
         self._nlu = nlu
         self.transcript: list[tuple[str, str]] = []
-        self.bus: Bus | None = None
+        self.bus = Bus()  # started on entering the session
         self.units: list[Unit] = []
-        self.listeners: list = []
+        self.listeners: list[Callable[[str], None]] = []
 
     async def __aenter__(self) -> Session:
         from apprentice.knowledge import KnowledgeBase
 
         cfg = self.config
-        self.kb = KnowledgeBase.open(cfg.store) if cfg.store else KnowledgeBase.in_memory()
-        self.bus = Bus()
+        self.kb = KnowledgeBase.open(Path(cfg.store)) if cfg.store else KnowledgeBase.in_memory()
         await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
         self.skills = SkillServer(

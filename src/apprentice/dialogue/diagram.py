@@ -26,15 +26,21 @@ import subprocess
 from collections import defaultdict
 from pathlib import Path
 
-from apprentice.dialogue.states import CONFIGURE, START, STATES, STAY, TRANSITIONS
+from apprentice.dialogue.states import (
+    CONFIGURE,
+    FILLING,
+    READY,
+    START,
+    STATES,
+    STAY,
+    TRANSITIONS,
+)
 from apprentice.fileio import replacing, save_figure, write_text_atomic
 
 __all__ = ["edges", "main", "to_dot", "transitions_markdown", "write"]
 
 log = logging.getLogger(__name__)
 
-FILLING = ("choose_task", "fill_part", "fill_glue_type", "fill_spacing", "fill_speed")
-READY = ("greeting", *FILLING, "confirm", "repeat_or_finish", "stopped")
 _CLUSTER = "cluster_filling"
 _ANY = "any state"
 _READY = "any ready state"
@@ -94,15 +100,17 @@ def to_dot() -> str:
     ]
     lines.append(f"  subgraph {_CLUSTER} {{")
     lines.append('    label="filling the task frame"; style="rounded,dashed"; color="#8899bb";')
-    for s in FILLING:
-        lines.append(f"    {_node(s)} [tooltip={_node(STATES[s])}];")
+    for state in FILLING:
+        lines.append(f"    {_node(state)} [tooltip={_node(STATES[state])}];")
     lines.append("  }")
-    for s in STATES:
-        if s not in FILLING:
+    for state in STATES:
+        if state not in FILLING:
             colour = {"executing": "#e3f5e1", "stopped": "#fbe3e3", "finished": "#dddddd"}.get(
-                s, "#eef3fb"
+                state, "#eef3fb"
             )
-            lines.append(f'  {_node(s)} [fillcolor="{colour}", tooltip={_node(STATES[s])}];')
+            lines.append(
+                f'  {_node(state)} [fillcolor="{colour}", tooltip={_node(STATES[state])}];'
+            )
     for (s, t), triggers in sorted(edges().items()):
         attrs = [f'label="{_label(triggers)}"']
         src, dst = s, t

@@ -26,7 +26,7 @@ from __future__ import annotations
 import logging
 from collections import deque
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
@@ -34,8 +34,18 @@ from apprentice.dialogue.frame import Frame, GuiCommand
 from apprentice.dialogue.lexicon import figurine_value
 from apprentice.dialogue.nlg import NLG
 from apprentice.dialogue.states import START, STAY, State, lookup
-from apprentice.messages import Alarm, Recommendation, SkillEvent, TaskParameters
+from apprentice.messages import (
+    Alarm,
+    GlueType,
+    Message,
+    Recommendation,
+    SkillEvent,
+    TaskParameters,
+)
 from apprentice.skills import SkillOutcome, SkillServer, task_name
+
+if TYPE_CHECKING:
+    from apprentice.robot.demonstration import Demonstration
 
 __all__ = ["DialogueManager", "TransitionError", "run_now"]
 
@@ -124,7 +134,7 @@ class DialogueManager:
         self.pending: list[Recommendation] = []
         self.after_choice: str | None = None
         self.proposal: str | None = None
-        self.demo = None
+        self.demo: Demonstration | None = None
         self.demo_kind: str | None = None
         self.adapt_part: str | None = None
         self.question = ""
@@ -135,13 +145,13 @@ class DialogueManager:
         """Open the session: say the greeting."""
         return self._collect(lambda: self._ask(self.nlg.greeting()))
 
-    def handle(self, message: Frame | GuiCommand | SkillEvent | Alarm) -> list[str]:
+    def handle(self, message: Message) -> list[str]:
         """React to one input; returns what was said (including what queued events said).
 
         Raises
         ------
         TypeError
-            If ``message`` is of another type.
+            If ``message`` is not a Frame, GuiCommand, SkillEvent or Alarm.
         """
         if isinstance(message, Frame):
             return self._dispatch(message.intent, message)
@@ -194,7 +204,7 @@ class DialogueManager:
             raise TransitionError(
                 f"{row.action} chose {target!r} from {state!r}; the table allows {row.targets}"
             )
-        new = state if target == STAY else target
+        new = state if target == STAY else State(target)
         self.history.append((state, trigger, row.action, new))
         log.debug("%s --%s/%s--> %s", state, trigger, row.action, new)
         self.state = new
@@ -263,6 +273,10 @@ class DialogueManager:
 
     def _task(self) -> str | None:
         return task_name(self.params.figurine) if self.params.figurine else None
+
+    def _task_of(self, outcome: SkillOutcome) -> str:
+        """The task (or recording label) a skill worked on: the outcome's, else the frame's."""
+        return outcome.task or self._task() or ""
 
     def _learned(self) -> bool:
         task = self._task()
@@ -338,7 +352,9 @@ class DialogueManager:
         self._ask(self.nlg.adapting(part))
         return State.ADAPTING
 
-    def _recommendations(self, glue: str | None, parameter: str | None) -> list[Recommendation]:
+    def _recommendations(
+        self, glue: GlueType | None, parameter: str | None
+    ) -> list[Recommendation]:
         recs = self.skills.recommend(glue, self.params.figurine) if glue else []
         if parameter in ("speed_mm_s", "point_spacing_mm"):
             recs = [r for r in recs if r.parameter == parameter]
@@ -346,7 +362,7 @@ class DialogueManager:
 
     def _accept(self) -> str:
         recs = self.pending
-        changes = {r.parameter: r.value for r in recs}
+        changes: dict[str, Any] = {r.parameter: r.value for r in recs}
         if recs:
             changes["glue_type"] = recs[0].glue_type
         self.pending = []
@@ -390,8 +406,9 @@ class DialogueManager:
 
     def on_recorded(self, outcome: SkillOutcome):
         """Ask whether to keep the demonstration just taken."""
-        self.demo = outcome.details["demonstration"]
-        self._ask(self.nlg.demonstration_received(self.demo.n_samples, self.demo.duration))
+        demo: Demonstration = outcome.details["demonstration"]
+        self.demo = demo
+        self._ask(self.nlg.demonstration_received(demo.n_samples, demo.duration))
         return State.CONFIRM_DEMONSTRATION
 
     def on_recording_failed(self, outcome: SkillOutcome):
@@ -422,7 +439,7 @@ class DialogueManager:
 
     def on_learned(self, outcome: SkillOutcome):
         self.demo = self.demo_kind = None
-        self._say(self.nlg.learned(outcome.task, outcome.details.get("n_kernels", 0)))
+        self._say(self.nlg.learned(self._task_of(outcome), outcome.details.get("n_kernels", 0)))
         return self._advance()
 
     def on_adapted(self, outcome: SkillOutcome):
@@ -438,7 +455,7 @@ class DialogueManager:
         return State.ADAPTING if outcome.skill == "adapt" else State.TEACHING
 
     def on_loaded(self, outcome: SkillOutcome):
-        self._say(self.nlg.loaded(outcome.task))
+        self._say(self.nlg.loaded(self._task_of(outcome)))
         return self._advance()
 
     def on_load_failed(self, outcome: SkillOutcome):
@@ -617,10 +634,10 @@ class DialogueManager:
             outcome.message,
         )
         if outcome.ok and outcome.skill in ("teach", "adapt"):
-            self._say(self.nlg.learned_late(outcome.skill, outcome.task))
+            self._say(self.nlg.learned_late(outcome.skill, self._task_of(outcome)))
         elif outcome.ok and outcome.skill == "record":
             # the stop came while the demonstration was being taken: it is not kept, say so
-            _, _, part = outcome.task.partition("/")  # "figurine_one/head" re-teaches a part
+            _, _, part = self._task_of(outcome).partition("/")  # "figurine_one/head": a part
             self._say(self.nlg.demonstration_not_kept(part))
 
     def on_inform(self, _):

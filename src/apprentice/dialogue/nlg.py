@@ -21,8 +21,8 @@ paraphrases, drawn from a seeded random generator so that a session replays iden
 from __future__ import annotations
 
 import random
-from collections.abc import Iterable, Sequence
-from typing import Literal
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any, Literal
 
 from apprentice.dialogue.lexicon import FIGURINE_NAMES, PART_NAMES
 from apprentice.dialogue.states import State
@@ -173,6 +173,7 @@ def realise(
         return _sentence(f"{words} {rest}", ".")
     s3 = _third_person(subj)
     shown = subject if s3 else ("I" if subj == "i" else subj)
+    aux: str | None
     if tense == "future":
         aux, main = ("shall" if subj in ("i", "we") and mood == "question" else "will"), base
     elif tense == "perfect":
@@ -341,7 +342,7 @@ class NLG:
             )
         return f"What {_PARAMETER_NAMES.get(slot, slot)} shall I use?"
 
-    def noted(self, changes: dict[str, object], corrected: bool = False) -> str:
+    def noted(self, changes: Mapping[str, Any], corrected: bool = False) -> str:
         """Acknowledge slot values the operator gave ("Point gluing, then.")."""
         phrases = []
         for slot, value in changes.items():
@@ -532,7 +533,7 @@ class NLG:
         """A value the task parameters refuse, with the reason."""
         return f"I cannot use that: {reason}."
 
-    def next_time(self, changes: dict[str, object]) -> str:
+    def next_time(self, changes: Mapping[str, Any]) -> str:
         """Changes said while the robot works, kept for the next run."""
         return f"I will use {self.noted(changes).rstrip('.').lower()} next time."
 

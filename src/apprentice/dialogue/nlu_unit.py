@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from apprentice.bus import Bus, Unit
+from apprentice.bus import Bus, Subscription, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.vocabulary import Vocabulary
@@ -35,13 +35,18 @@ class NLUUnit(Unit):
         vocabulary: Vocabulary | None = None,
     ):
         super().__init__(bus, name=name)
-        self.nlu = nlu
+        self._nlu = nlu
         self.vocabulary = vocabulary
-        self.subscription = None
+        self.subscription: Subscription | None = None
+
+    @property
+    def nlu(self) -> NLU:
+        """The parser (made when the unit starts, or first needed, if none was given)."""
+        if self._nlu is None:
+            self._nlu = NLU()
+        return self._nlu
 
     async def on_start(self) -> None:
-        if self.nlu is None:
-            self.nlu = NLU()
         if self.vocabulary is not None:
             self.nlu.reload(self.vocabulary)
         self.subscription = self.subscribe(topics.UTTERANCE, self._on_utterance)

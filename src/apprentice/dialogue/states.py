@@ -22,6 +22,8 @@ from enum import StrEnum
 
 __all__ = [
     "CONFIGURE",
+    "FILLING",
+    "READY",
     "START",
     "STATES",
     "STAY",
@@ -115,14 +117,22 @@ _COMMANDS = (
     "ask_recommendation",
     "accept_recommendation",
 )
-_FILLING = (
+#: the states that ask for one slot of the task frame
+FILLING: tuple[State, ...] = (
     State.CHOOSE_TASK,
     State.FILL_PART,
     State.FILL_GLUE_TYPE,
     State.FILL_SPACING,
     State.FILL_SPEED,
 )
-_READY = (State.GREETING, *_FILLING, State.CONFIRM, State.REPEAT_OR_FINISH, State.STOPPED)
+#: the states where the robot is ready for a new command
+READY: tuple[State, ...] = (
+    State.GREETING,
+    *FILLING,
+    State.CONFIRM,
+    State.REPEAT_OR_FINISH,
+    State.STOPPED,
+)
 
 
 @dataclass(frozen=True)
@@ -228,8 +238,8 @@ TRANSITIONS: tuple[Transition, ...] = (
         (State.EXECUTING, State.TEACHING, *CONFIGURE),
     ),
     _t(State.CONFIRM, "deny", "what_to_change", STAY),
-    _t(_FILLING, ("affirm", "accept_recommendation"), "accept_or_reask", CONFIGURE),
-    _t(_FILLING, "deny", "reask", STAY),
+    _t(FILLING, ("affirm", "accept_recommendation"), "accept_or_reask", CONFIGURE),
+    _t(FILLING, "deny", "reask", STAY),
     _t(State.GREETING, ("affirm", "deny"), "ask_task", State.CHOOSE_TASK),
     _t(
         State.REPEAT_OR_FINISH,
@@ -246,17 +256,17 @@ TRANSITIONS: tuple[Transition, ...] = (
     ),
     _t(State.STOPPED, "deny", "what_to_change", STAY),
     # --- configuring, from any state where the robot is ready
-    _t(_READY, ("set_parameters", "correct"), "set_parameters", CONFIGURE),
-    _t(_READY, "switch_task", "switch_task", CONFIGURE),
-    _t(_READY, "reconfigure", "reconfigure", CONFIGURE),
-    _t(_READY, "ask_recommendation", "recommend", STAY),
-    _t(_READY, "accept_recommendation", "accept_recommendation", CONFIGURE),
-    _t(_READY, ("execute", "restart", "repeat"), "execute", (State.EXECUTING, *CONFIGURE)),
-    _t(_READY, "teach_start", "start_teaching", (State.TEACHING, State.CHOOSE_TASK)),
-    _t(_READY, "adapt", "start_adapting", (State.ADAPTING, *CONFIGURE)),
-    _t(_READY, "load_model", "load_model", (State.LOADING, State.CHOOSE_TASK)),
-    _t(_READY, "finish", "goodbye", State.FINISHED),
-    _t(_READY, "greet", "greet", STAY),
+    _t(READY, ("set_parameters", "correct"), "set_parameters", CONFIGURE),
+    _t(READY, "switch_task", "switch_task", CONFIGURE),
+    _t(READY, "reconfigure", "reconfigure", CONFIGURE),
+    _t(READY, "ask_recommendation", "recommend", STAY),
+    _t(READY, "accept_recommendation", "accept_recommendation", CONFIGURE),
+    _t(READY, ("execute", "restart", "repeat"), "execute", (State.EXECUTING, *CONFIGURE)),
+    _t(READY, "teach_start", "start_teaching", (State.TEACHING, State.CHOOSE_TASK)),
+    _t(READY, "adapt", "start_adapting", (State.ADAPTING, *CONFIGURE)),
+    _t(READY, "load_model", "load_model", (State.LOADING, State.CHOOSE_TASK)),
+    _t(READY, "finish", "goodbye", State.FINISHED),
+    _t(READY, "greet", "greet", STAY),
     # --- anywhere
     _t("*", "stop", "stop", State.STOPPED),
     _t("*", "alarm", "alarm", State.STOPPED),

@@ -11,7 +11,7 @@ import asyncio
 from collections.abc import Callable
 from typing import Any
 
-from apprentice.bus import Bus, Priority, Unit
+from apprentice.bus import Bus, Priority, Subscription, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC, GUI_TOPIC
 from apprentice.dialogue.manager import DialogueManager
 from apprentice.dialogue.nlg import NLG
@@ -48,7 +48,7 @@ class DialogueUnit(Unit):
         self.manager = DialogueManager(
             skills, nlg, runner=self._run_skill, on_say=self._publish_prompt
         )
-        self.inbox = None
+        self.inbox: Subscription | None = None
         self.inflight = 0
 
     def _publish_prompt(self, text: str) -> None:
@@ -59,7 +59,7 @@ class DialogueUnit(Unit):
         task = self.spawn(asyncio.to_thread(function, *args), name=skill)
         task.add_done_callback(self._skill_finished)
 
-    def _skill_finished(self, _task: asyncio.Task) -> None:
+    def _skill_finished(self, _task: asyncio.Task[Any]) -> None:
         self.inflight -= 1
 
     @property
@@ -79,11 +79,11 @@ class DialogueUnit(Unit):
             },
             name="dialogue-inbox",
         )
-        self.spawn(self._consume(), name="inbox")
+        self.spawn(self._consume(self.inbox), name="inbox")
         self.manager.start()
 
-    async def _consume(self) -> None:
-        async for delivery in self.inbox:
+    async def _consume(self, inbox: Subscription) -> None:
+        async for delivery in inbox:
             try:
                 self.manager.handle(delivery.message)
             except Exception:
@@ -91,6 +91,6 @@ class DialogueUnit(Unit):
                     "the dialogue manager failed on a %s message", type(delivery.message).__name__
                 )
             if delivery.priority >= Priority.URGENT and self.manager.state == "stopped":
-                dropped = self.inbox.discard(Priority.URGENT)
+                dropped = inbox.discard(Priority.URGENT)
                 if dropped:
                     self.log.info("stop: dropped %d message(s) queued before it", dropped)

@@ -11,9 +11,10 @@ from __future__ import annotations
 import itertools
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -184,7 +185,7 @@ def compare_accuracy(results: Sequence[Measurement]) -> dict:
     for r in results:
         if lin and not r.method.ours:
             tests[f"linear_vs_{r.method.name}"] = _paired(lin, r)
-    verdict = {}
+    verdict: dict[str, Any] = {}
     if "linear_vs_exponential" in tests:
         verdict["almost_identical"] = _identical(
             tests["linear_vs_exponential"]["ratio"]["median"],
@@ -222,7 +223,7 @@ def _better(test: dict) -> bool:
     return bool(test["ratio"]["median"] < 1 and w["n_a_less"] > w["n"] / 2 and w["p_value"] < ALPHA)
 
 
-def box_plot(per_rate: dict[float, Sequence[Measurement]], path: Path) -> None:
+def box_plot(per_rate: Mapping[float, Sequence[Measurement]], path: Path) -> None:
     """Fig. 2: box plots of the per-character MSE of each method, one panel per rate."""
     import matplotlib
 
@@ -277,7 +278,7 @@ def _test_table(stats: dict, labels: dict[str, str]) -> str:
     )
 
 
-def accuracy_section(per_rate: dict[float, Sequence[Measurement]], out_dir: Path) -> Section:
+def accuracy_section(per_rate: Mapping[float, Sequence[Measurement]], out_dir: Path) -> Section:
     """Fig. 2 and the beyond-the-paper peers, at each sampling rate.
 
     Parameters
@@ -449,7 +450,7 @@ def kernels_sweep_section(
     import matplotlib.ticker
 
     labels = {m.name: m.label for m in methods}
-    medians = {
+    medians: dict[str, dict[int, float | None]] = {
         name: {
             n: (float(np.nanmedian(v)) if np.isfinite(v).any() else None) for n, v in per_n.items()
         }
@@ -458,7 +459,7 @@ def kernels_sweep_section(
     n_values = sorted(next(iter(sweep.values())))
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for name, per_n in sweep.items():
-        med = [medians[name][n] if medians[name][n] is not None else np.nan for n in n_values]
+        med = [np.nan if (v := medians[name][n]) is None else v for n in n_values]
         q1 = [
             np.nanpercentile(per_n[n], 25) if np.isfinite(per_n[n]).any() else np.nan
             for n in n_values
@@ -489,8 +490,8 @@ def kernels_sweep_section(
     )
     falls = {}
     for name in sweep:
-        vals = [medians[name][n] for n in n_values]
-        ok = all(v is not None for v in vals)
+        vals = [v for n in n_values if (v := medians[name][n]) is not None]
+        ok = len(vals) == len(n_values)
         falls[name] = {
             "monotone": bool(ok and all(b <= a for a, b in itertools.pairwise(vals))),
             "fall_factor": (vals[0] / vals[-1]) if ok and vals[-1] > 0 else None,

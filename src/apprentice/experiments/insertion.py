@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -412,7 +413,7 @@ def insertion_section(
     test = {
         ref: wilcoxon_paired(pooled(f"insert_{ref}"), pooled(f"batch_{ref}")) for ref in REFERENCES
     }
-    by_ratio = {
+    by_ratio: dict[str, dict[str, Any]] = {
         f"{k:g}": {
             "n": len(v["relearned"]),
             **{

@@ -251,7 +251,7 @@ def joining_section(
         if tick:
             tick()
     pairs = random_pairs(len(demos), n_pairs, seed)
-    rows = {
+    rows: dict[str, list[float]] = {
         k: []
         for k in (
             "mse_join",

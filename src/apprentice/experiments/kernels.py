@@ -6,6 +6,7 @@ import itertools
 from collections import Counter
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -58,7 +59,9 @@ def choose_n(
         ``"keys"``: character keys}.
     """
     per_sample = MAX_KERNELS_PER_SAMPLE if max_per_sample is None else max_per_sample
-    out = {phi: {"n": [], "keys": [d.key for d in demos]} for phi in phis}
+    out: dict[float, dict[str, list[Any]]] = {
+        phi: {"n": [], "keys": [d.key for d in demos]} for phi in phis
+    }
     for d in demos:
         n_max = per_sample * len(d.t)
         n_min = 2
@@ -93,7 +96,7 @@ def choosing_n_section(
     import matplotlib.pyplot as plt
 
     phis = sorted(picked, reverse=True)
-    stats = {}
+    stats: dict[float, dict[str, Any]] = {}
     for phi in phis:
         ns = [n for n in picked[phi]["n"] if n is not None]
         stats[phi] = {
@@ -108,7 +111,7 @@ def choosing_n_section(
         ns = [n for n in picked[phi]["n"] if n is not None]
         ax.hist(
             ns,
-            bins=bins,
+            bins=list(bins),
             histtype="step",
             lw=1.5,
             label=f"φ = {phi:g} m² (RMS {np.sqrt(phi) * 1000:.2g} mm)",

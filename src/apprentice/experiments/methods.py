@@ -9,11 +9,26 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
 
 import dmpplus
 from apprentice.experiments import peers
 
-__all__ = ["METHODS", "Method", "available_methods"]
+__all__ = ["METHODS", "Method", "Model", "available_methods"]
+
+
+class Model(Protocol):
+    """What the experiments need of a movement model: fit a demonstration, reproduce it."""
+
+    def fit(self, t: np.ndarray, y: np.ndarray) -> Any:
+        """Learn from times (P,) and positions (P, D)."""
+        ...
+
+    def rollout(self) -> np.ndarray:
+        """The reproduction at the demonstration's times, shape (P, D)."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -34,23 +49,23 @@ class Method:
 
     name: str
     label: str
-    make: Callable[[int], object]
+    make: Callable[[int], Model]
     ours: bool
 
 
-def _dmpplus(decay: str) -> Callable[[int], object]:
-    def make(n_kernels: int):
+def _dmpplus(decay: str) -> Callable[[int], Model]:
+    def make(n_kernels: int) -> Model:
         return dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay)
 
     return make
 
 
-def _classic(n_kernels: int):
+def _classic(n_kernels: int) -> Model:
     return dmpplus.ClassicDMP(n_kernels=n_kernels)
 
 
-def _peer(name: str) -> Callable[[int], object]:
-    def make(n_kernels: int):
+def _peer(name: str) -> Callable[[int], Model]:
+    def make(n_kernels: int) -> Model:
         return peers.make_peer(name, n_kernels)
 
     return make

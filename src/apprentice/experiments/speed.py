@@ -8,6 +8,7 @@ in the same run, on the same machine load. Only the ``fit`` and ``rollout`` call
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -49,12 +50,12 @@ def speed_section(
     """
     ref = next(r for r in results if r.method.name == "dmpplus_linear")
     ref_total = np.nanmedian(ref.fit_s + ref.rollout_s)
-    stats = {}
+    stats: dict[str, dict[str, Any]] = {}
     rows = []
     for r in results:
         total = r.fit_s + r.rollout_s
         ok = np.isfinite(total)
-        s = {
+        s: dict[str, Any] = {
             "label": r.method.label,
             "n_kernels": r.n_kernels,
             "fit_ms": summary(r.fit_s[ok] * 1e3),

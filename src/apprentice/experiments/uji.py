@@ -278,7 +278,7 @@ def parse_uji(lines: Iterable[str], source: str = "<string>") -> list[Character]
                 raise fail(".PEN_DOWN before any .SEGMENT")
             stroke, stroke_line = [], lineno
         elif directive == ".PEN_UP":
-            if stroke is None:
+            if stroke is None or current is None:
                 raise fail(".PEN_UP without a .PEN_DOWN")
             if not stroke:
                 raise fail(f"empty stroke (the .PEN_DOWN of line {stroke_line} has no points)")

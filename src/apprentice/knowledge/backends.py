@@ -98,8 +98,8 @@ class LocalBackend(Backend):
         try:
             result = self._store.query(sparql, prefixes=prefixes)
             if isinstance(result, ox.QueryTriples):
-                return result.serialize(format=ox.RdfFormat.N_TRIPLES).decode()
-            return json.loads(result.serialize(format=ox.QueryResultsFormat.JSON))
+                return _serialized(result, ox.RdfFormat.N_TRIPLES).decode()
+            return json.loads(_serialized(result, ox.QueryResultsFormat.JSON))
         except SyntaxError as exc:
             raise SparqlError(f"invalid SPARQL query: {exc}") from exc
         except (OSError, RuntimeError) as exc:
@@ -118,8 +118,15 @@ class LocalBackend(Backend):
         if getattr(self, "_store", None) is not None:
             if self.location != ":memory:":
                 self._store.flush()
-            del self._store
-            self._store = None
+            del self._store  # the lock goes with the last reference
+
+
+def _serialized(result: Any, format: Any) -> bytes:
+    """The bytes of a pyoxigraph query result (``serialize`` returns None only into a file)."""
+    data = result.serialize(format=format)
+    if data is None:
+        raise SparqlError("the store returned no serialisation of the result")
+    return bytes(data)
 
 
 class RemoteBackend(Backend):

@@ -90,12 +90,11 @@ class ChangeLog:
             kept = [e for e in self._entries if e[0] > revision]
             if len(kept) < now - revision:  # older writes have been forgotten
                 return Changes(now, None, True)
-            names: set[str] | None = set()
+            names: set[str] = set()
             workpieces = False
             for _, touched, wp in kept:
                 workpieces = workpieces or wp
                 if touched is None:
-                    names, workpieces = None, True
-                    break
+                    return Changes(now, None, True)
                 names |= touched
-            return Changes(now, None if names is None else frozenset(names), workpieces)
+            return Changes(now, frozenset(names), workpieces)

@@ -133,7 +133,7 @@ def create_app(kb: KnowledgeBase, validator: Validator | None = None) -> FastAPI
     def put_task(name: str, parameters: Annotated[TaskParameters, Body()]) -> TaskParameters:
         """Create the task or update the parameters the body sets (others are kept)."""
         kb.set_task_parameters(name, parameters)
-        return kb.get_task_parameters(name)
+        return get_task(name)
 
     @app.delete("/tasks/{name}", status_code=204)
     def delete_task(name: str) -> Response:

@@ -131,7 +131,9 @@ class Validator:
             ``ok`` and the violations, sorted by the parameter they concern.
         """
         figurine = _resolve(self.kb, parameters.figurine)
-        data = self.kb.query(_DOMAIN_QUERY) + _candidate_ntriples(parameters, figurine)
+        domain = self.kb.query(_DOMAIN_QUERY)
+        assert isinstance(domain, str)  # a CONSTRUCT query answers N-Triples
+        data = domain + _candidate_ntriples(parameters, figurine)
         key = (data, complete)
         with self._lock:
             if key in self._cache:
@@ -182,7 +184,7 @@ class Validator:
             value = results.value(result, SH.value)
             violations.append(_violation(code, parameter, template, context, value))
         unique = {(v.code, v.path, v.text): v for v in violations}
-        ordered = sorted(unique.values(), key=lambda v: (_ORDER.get(v.path, 9), v.code))
+        ordered = sorted(unique.values(), key=lambda v: (_ORDER.get(v.path or "", 9), v.code))
         return ValidationReport(ok=not ordered, violations=tuple(ordered))
 
     def _rule(self, results: rdflib.Graph, result: rdflib.term.Node):

@@ -66,6 +66,10 @@ class RobotFault(RuntimeError):
         self.fault = fault
 
 
+#: what the controller is doing
+StateName = Literal["idle", "teaching", "executing", "stopped", "fault"]
+
+
 @dataclass(frozen=True)
 class ControllerStatus:
     """The controller's state for the skill server and the dialogue.
@@ -80,7 +84,7 @@ class ControllerStatus:
         Fraction of the current (or last) execution done.
     """
 
-    state: Literal["idle", "teaching", "executing", "stopped", "fault"]
+    state: StateName
     fault: Fault | None = None
     glue_level_ml: float = 0.0
     progress: float = 0.0
@@ -168,23 +172,24 @@ class LAPController:
             break a joint speed limit (checked on the plan, before anything moves).
         """
         self.loop.clear_stop()  # a stop from now on, during planning too, ends this execution
-        missing = [n for n in ("speed_mm_s", "glue_type") if getattr(params, n) is None]
-        if params.glue_type == "point" and params.point_spacing_mm is None:
+        speed, glue_type = params.speed_mm_s, params.glue_type
+        missing = [n for n, v in (("speed_mm_s", speed), ("glue_type", glue_type)) if v is None]
+        if glue_type == "point" and params.point_spacing_mm is None:
             missing.append("point_spacing_mm")
-        if missing:
+        if missing or speed is None or glue_type is None:
             raise ValueError(f"cannot produce: task parameters {missing} are not set")
         if model.n_dims_ != 3:
             raise ValueError(f"the model must be a 3-D tool path, it has {model.n_dims_} dims")
-        planned, tau = self.plan(model, params.speed_mm_s)
+        planned, tau = self.plan(model, speed)
         period = self.robot.control_period
-        check_tool_speed(planned, period, self.limits, params.speed_mm_s)
+        check_tool_speed(planned, period, self.limits, speed)
         joints = joint_targets(
             self.kinematics,
             planned,
             self.robot.read_state().q,
             period,
             self.limits,
-            params.speed_mm_s,
+            speed,
         )
         valve = valve_open(planned, params)
         self._set("executing", progress=0.0)
@@ -205,8 +210,8 @@ class LAPController:
         glue = deposit(
             executed,
             valve[:n],
-            params.glue_type,
-            params.point_spacing_mm if params.glue_type == "point" else None,
+            glue_type,
+            params.point_spacing_mm if glue_type == "point" else None,
         )
         self.glue_level_ml = max(self.glue_level_ml - glue.volume_ml, 0.0)
         stamps = np.array([s.stamp for s in records])
@@ -218,12 +223,12 @@ class LAPController:
             valve_open=valve[:n],
             glue=glue,
             tau=tau,
-            speed_mm_s=float(params.speed_mm_s),
+            speed_mm_s=float(speed),
             completed=fault is None,
             fault=fault,
             wall_seconds=wall,
         )
-        final = (
+        final: StateName = (
             "idle" if fault is None else ("stopped" if fault.kind == "stop_request" else "fault")
         )
         self.executions.append(result)
@@ -345,7 +350,7 @@ class LAPController:
 
     def _set(
         self,
-        state: str,
+        state: StateName,
         fault: Fault | None = None,
         progress: float | None = None,
         details: dict | None = None,

@@ -38,6 +38,7 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -378,7 +379,8 @@ class Demonstration:
                 c for c in reader.connections if c.topic in (tool_topic, joint_topic, LABEL_TOPIC)
             ]
             for connection, _, raw in reader.messages(connections=wanted):
-                msg = reader.deserialize(raw, connection.msgtype)
+                # a message class made from the bag's own definitions: its fields are dynamic
+                msg: Any = reader.deserialize(raw, connection.msgtype)
                 if connection.topic == LABEL_TOPIC:
                     found_label = msg.data
                     continue

@@ -85,7 +85,7 @@ class InsertionComparison:
             "mse_batch_mm2": self.mse_batch,
             "kernels_inserted": int(self.inserted.n_kernels_),
             "kernels_batch": int(self.batch.n_kernels_),
-            "relearned_kernels": len(self.inserted.relearned_kernels_),
+            "relearned_kernels": len(self.inserted.relearned_kernels_),  # type: ignore[attr-defined]
             "seconds_inserted": self.seconds_inserted,
             "seconds_batch": self.seconds_batch,
         }

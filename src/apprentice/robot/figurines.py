@@ -312,7 +312,7 @@ def _assemble(
     parts: Mapping[str, tuple[str, ...]],
 ) -> Figurine:
     """Resample the segments every 0.5 mm and join them into one outline."""
-    chunks = []
+    chunks: list[np.ndarray] = []
     bounds: list[tuple[str, int, int]] = []
     n = 0
     for seg_name, seg_dense in pieces:

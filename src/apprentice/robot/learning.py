@@ -14,6 +14,7 @@ simulated iiwa and the skill server's playback controller without a robot.
 from __future__ import annotations
 
 import logging
+import os
 
 import numpy as np
 
@@ -21,7 +22,7 @@ import dmpplus
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.locate import locate
 
-__all__ = ["DEFAULT_PHI", "adapt", "learn"]
+__all__ = ["DEFAULT_PHI", "adapt", "learn", "load_model"]
 
 logger = logging.getLogger(__name__)
 
@@ -46,7 +47,7 @@ def learn(demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMP
         "learned %r: %d kernels, MSE %.4f mm^2 (phi %.4g)",
         demonstration.label,
         model.n_kernels_,
-        model.mse_,
+        model.mse_,  # type: ignore[attr-defined]  # set by fit; dmpplus declares it untyped
         phi,
     )
     return model
@@ -76,7 +77,7 @@ def adapt(
         partial_demonstration.position,
         phi=phi,
     )
-    relearned = np.asarray(new.relearned_kernels_)
+    relearned = np.asarray(new.relearned_kernels_)  # type: ignore[attr-defined]  # set by insert
     logger.info(
         "adapted with %r: replaced %.2f-%.2f s (end points %.2f mm off); re-learned %d of %d "
         "kernels (%d to %d)",
@@ -90,3 +91,17 @@ def adapt(
         relearned.max(),
     )
     return new
+
+
+def load_model(path: str | os.PathLike[str]) -> dmpplus.DMPPlus:
+    """The learned DMP+ in a model file (what Learn and Adapt write).
+
+    Raises
+    ------
+    ValueError
+        If the file holds another kind of model (a classic DMP, say), or is not a model file.
+    """
+    model = dmpplus.load(path)
+    if not isinstance(model, dmpplus.DMPPlus):
+        raise ValueError(f"{path}: a learned task needs a DMP+ model, found {type(model).__name__}")
+    return model

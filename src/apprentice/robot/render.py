@@ -33,6 +33,8 @@ _EYE3 = np.eye(3).flatten()
 _GLUE_LIFT_MM = 0.8  # draw the glue just above the plate
 _MAX_SEGMENTS = 400  # per polyline
 Camera = Literal["overview", "closeup", "top"]
+#: how pictures are drawn: MuJoCo offscreen, matplotlib, or MuJoCo if it can
+Backend = Literal["auto", "mujoco", "matplotlib"]
 
 
 def save_png(image: np.ndarray, path: str | Path) -> Path:
@@ -69,7 +71,7 @@ class SceneRenderer:
         model: mujoco.MjModel | None = None,
         width: int = 640,
         height: int = 480,
-        backend: Literal["auto", "mujoco", "matplotlib"] = "auto",
+        backend: Backend = "auto",
     ) -> None:
         self.model = build_model() if model is None else model
         self.data = mujoco.MjData(self.model)

@@ -210,7 +210,7 @@ class SimulatedIiwa:
             d.ctrl[:7] = np.clip(tau, -self._torque_limit, self._torque_limit)
             d.qfrc_applied[:] = 0.0
             if self.external_wrench is not None:
-                self._apply_wrench()
+                self._apply_wrench(self.external_wrench)
             mujoco.mj_step2(m, d)
         self._q_prev = q_end
         mujoco.mj_kinematics(m, d)  # site pose of the final state for read_state
@@ -229,12 +229,12 @@ class SimulatedIiwa:
         else:  # late (or the first cycle): restart the clock rather than rush to catch up
             self._pace = now
 
-    def _apply_wrench(self) -> None:
+    def _apply_wrench(self, wrench: WrenchFunction) -> None:
         m, d = self.model, self.data
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._site_id)
         tip = d.site_xpos[self._site_id].copy()
         rotation = d.site_xmat[self._site_id].reshape(3, 3).copy()
-        force, torque = self.external_wrench(
+        force, torque = wrench(
             float(d.time), tip, self._jacp @ d.qvel, rotation, self._jacr @ d.qvel
         )
         mujoco.mj_applyFT(

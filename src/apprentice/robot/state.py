@@ -31,12 +31,13 @@ def robot_state(
     now : float
         Stamp and heartbeat, s of ``time.monotonic()``.
     """
+    x, y, z = (float(v) for v in kinematics.to_base(state.tool_position))
     return RobotState(
         stamp=now,
         heartbeat=now,
         joint_positions=tuple(float(v) for v in state.q),
         joint_velocities=tuple(float(v) for v in state.qd),
-        tool_position=tuple(float(v) for v in kinematics.to_base(state.tool_position)),
+        tool_position=(x, y, z),
         safety_break=bool(state.safety_break),
         glue_level_ml=glue_level_ml,
         executing=executing,

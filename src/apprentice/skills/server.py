@@ -21,13 +21,15 @@ import numpy as np
 
 import dmpplus
 from apprentice.messages import (
+    GlueType,
     Recommendation,
     SkillEvent,
+    SkillEventKind,
     TaskParameters,
     ValidationReport,
     topics,
 )
-from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.robot.learning import DEFAULT_PHI, load_model
 from apprentice.skills.protocols import DemonstrationSource, RobotController
 
 if TYPE_CHECKING:
@@ -74,7 +76,7 @@ class SkillOutcome:
     details: dict = field(default_factory=dict)
 
     @property
-    def event(self) -> str:
+    def event(self) -> SkillEventKind:
         """The :class:`SkillEvent` kind that reports it: done, stopped or failed."""
         if self.ok:
             return "done"
@@ -147,7 +149,7 @@ class SkillServer:
     def _event(
         self,
         skill: str,
-        event: str,
+        event: SkillEventKind,
         task: str | None = None,
         progress: float = 0.0,
         message: str = "",
@@ -202,7 +204,7 @@ class SkillServer:
         """Check ``params`` against the knowledge base's shapes."""
         return self.validator.validate(params, complete=complete)
 
-    def recommend(self, glue_type: str, figurine: str | None = None) -> list[Recommendation]:
+    def recommend(self, glue_type: GlueType, figurine: str | None = None) -> list[Recommendation]:
         """Recommended speed (and point spacing) for a glue type on a figurine's material."""
         from apprentice.knowledge.recommend import recommend
 
@@ -420,7 +422,7 @@ class SkillServer:
         learned = self.kb.get_learned_task(task)
         if learned is None:
             raise KeyError(f"no learned task {task!r}; learned: {self.learned_tasks(limit=10)}")
-        model = dmpplus.load(learned.model_path)
+        model = load_model(learned.model_path)
         with self._lock:
             self._models[task] = model
         return model

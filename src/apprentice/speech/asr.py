@@ -22,6 +22,7 @@ import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -152,7 +153,7 @@ class Recogniser:
     decoder_settings: dict = field(default_factory=lambda: dict(DECODER_SETTINGS))
     grammar_first: bool = True
     mllr: str | os.PathLike | None = None
-    _decoder: object = field(default=None, init=False, repr=False)
+    _decoder: Any = field(default=None, init=False, repr=False)  # a pocketsphinx Decoder
     _searches: dict = field(default_factory=dict, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -257,8 +258,8 @@ class Recogniser:
         if top is not None and top.hypstr and top.hypstr not in best:
             best = {top.hypstr: math.log(top.score) if top.score > 0 else -math.inf, **best}
         hypotheses = [Hypothesis(t, s) for t, s in best.items()][: self.n_best]
-        if search == "grammar" and self.grammar_first:
-            accepted = self.models.accepted
+        if search == "grammar" and self.grammar_first and self.models is not None:
+            accepted = self.models.accepted  # (_activate has loaded them)
             hypotheses.sort(key=lambda h: h.text not in accepted)  # stable: keeps the order
         return tuple(hypotheses)
 

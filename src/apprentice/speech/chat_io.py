@@ -107,9 +107,9 @@ class SpeechInput:
             if not line:
                 return
             if line.strip() and not line.lstrip().startswith("#"):
-                text = await asyncio.to_thread(self.hear, line)
-                if text:
-                    yield text
+                heard = await asyncio.to_thread(self.hear, line)
+                if heard:
+                    yield heard
 
     async def _microphone(self, microphone: Microphone) -> AsyncIterator[str]:
         loop = asyncio.get_running_loop()

@@ -97,7 +97,7 @@ def record(
     seed: int = 0,
     jobs: int = 1,
     progress: bool = True,
-    transforms: Mapping[str, str] | None = None,
+    transforms: Mapping[str, str | os.PathLike[str]] | None = None,
 ) -> Iterator[dict]:
     """Speak and decode ``items``; yields one JSON-ready record per item, in order.
 
@@ -135,6 +135,7 @@ def record(
         bar = stack.enter_context(
             tqdm(total=len(items), desc="speak+decode", unit="utt", disable=not progress)
         )
+        results: Iterator[list[dict]]
         if jobs == 1:
             results = map(_record_unit, units)
         else:

@@ -96,6 +96,7 @@ def corpus_fingerprint() -> str:
     and the sample sizes. Cheap to compute (generating the sentences takes seconds), it tells
     whether built models are stale."""
     import importlib
+    import inspect
 
     h = hashlib.sha256(f"{N_GRAMMAR_VARIANTS} {N_LM_VARIANTS}".encode())
     for name in (
@@ -108,7 +109,7 @@ def corpus_fingerprint() -> str:
         "speech.g2p",
     ):
         module = importlib.import_module(f"apprentice.{name}")
-        h.update(Path(module.__file__).read_bytes())
+        h.update(Path(inspect.getfile(module)).read_bytes())
     return h.hexdigest()
 
 

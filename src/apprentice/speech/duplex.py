@@ -18,6 +18,7 @@ import multiprocessing
 import queue
 import threading
 from collections import deque
+from multiprocessing.connection import Connection
 
 import numpy as np
 
@@ -48,8 +49,8 @@ class DuplexAudio:
 
     def __init__(self, device: int | str | None = None, frame: int = FRAME) -> None:
         self.frame, self.device = int(frame), device
-        self._process = None
-        self._conn = None
+        self._process: multiprocessing.process.BaseProcess | None = None
+        self._conn: Connection | None = None
         self._send_lock = threading.Lock()
         self._frames: queue.Queue = queue.Queue()
         self._waiting: dict[int, threading.Event] = {}
@@ -77,17 +78,20 @@ class DuplexAudio:
 
     def _spawn(self) -> str:
         context = multiprocessing.get_context("spawn")
-        self._conn, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, self.frame, self.device),
-                                        name="sound-device", daemon=True)  # fmt: skip
-        self._process.start()
+        conn, child = context.Pipe()
+        process = context.Process(target=_serve, args=(child, self.frame, self.device),
+                                  name="sound-device", daemon=True)  # fmt: skip
+        self._conn, self._process = conn, process
+        process.start()
         child.close()
-        kind, detail = self._conn.recv() if self._conn.poll(30) else ("error", "no answer")
+        kind, detail = conn.recv() if conn.poll(30) else ("error", "no answer")
         if kind != "ready":
             self.close()
             self._closed = False  # it may be tried again
             raise AudioDeviceError(detail)
-        threading.Thread(target=self._receive, name="sound-device-reader", daemon=True).start()
+        threading.Thread(
+            target=self._receive, args=(conn,), name="sound-device-reader", daemon=True
+        ).start()
         return detail
 
     def play(self, samples: np.ndarray, rate: int) -> None:
@@ -151,8 +155,7 @@ class DuplexAudio:
             done.set()
         self._waiting.clear()
 
-    def _receive(self) -> None:
-        conn = self._conn
+    def _receive(self, conn: Connection) -> None:
         try:
             while True:
                 kind, *detail = conn.recv()
@@ -211,7 +214,8 @@ def _serve(conn, frame: int, device: int | str | None) -> None:
     except (AudioDeviceError, FileNotFoundError) as exc:
         conn.send(("error", str(exc)))
         return
-    playlist, recorded, stopping = _Playlist(), queue.Queue(), threading.Event()
+    playlist, stopping = _Playlist(), threading.Event()
+    recorded: queue.Queue[tuple[bytes, np.ndarray, bool, list[int]]] = queue.Queue()
 
     def record_and_play(indata, outdata, n, time, status) -> None:
         played, ended = playlist.frame(n)

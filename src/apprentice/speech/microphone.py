@@ -28,7 +28,7 @@ from __future__ import annotations
 import logging
 import queue
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Generator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
@@ -195,7 +195,7 @@ class Microphone:
         thread.start()
         return Recording(thread, stop)
 
-    def utterances(self, floor: HalfDuplex | None = None) -> Iterator[Utterance]:
+    def utterances(self, floor: HalfDuplex | None = None) -> Generator[Utterance, None, None]:
         """Record until the caller stops iterating (close the iterator to close the device).
 
         Raises

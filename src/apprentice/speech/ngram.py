@@ -49,7 +49,9 @@ class WittenBellLM:
         """Count n-grams in tokenised sentences; returns self."""
         if not isinstance(self.order, int) or self.order < 1:
             raise ValueError(f"order must be a positive int, got {self.order!r}")
-        counts = [defaultdict(int) for _ in range(self.order)]
+        counts: list[defaultdict[tuple[str, ...], int]] = [
+            defaultdict(int) for _ in range(self.order)
+        ]
         n_sentences = 0
         for sent in sentences:
             words = [BOS, *sent, EOS]

@@ -189,7 +189,7 @@ class SpeechPipeline:
         """The first hypothesis that is a bare stop order, if any. Of a grammar search only
         the sentences the grammar accepts count: its n-best list also holds paths that stop
         inside the grammar, and "stop the" is the start of "stop the learning", not an order."""
-        if self.search == "grammar":  # (post_process has loaded the models with the snapper)
+        if self.search == "grammar" and self.models is not None:  # (post_process loaded them)
             hypotheses = [h for h in hypotheses if h in self.models.accepted]
         bare = (h for h in hypotheses if h and set(h.split()) <= STOP_WORDS)
         return next((h for h in bare if self._is_stop(h)), None)

@@ -103,7 +103,9 @@ class VirtualRoom:
     def _listen(self) -> None:
         """Note when the room was last loud (a 50 ms block above :data:`QUIET_DBFS`)."""
         block = EAR_RATE // 20 * 2
-        while chunk := self._ear.stdout.read(block):
+        ear = self._ear.stdout
+        assert ear is not None  # the recorder was started with stdout=PIPE
+        while chunk := ear.read(block):
             x = np.frombuffer(chunk[: len(chunk) // 2 * 2], "<i2").astype(np.float64) / 32768
             if x.size and 20 * np.log10(np.sqrt(np.mean(x * x)) + 1e-12) > QUIET_DBFS:
                 self._last_sound = time.monotonic()

@@ -116,9 +116,9 @@ def main(argv: list[str] | None = None) -> int:
         items = training_items()
         with tempfile.TemporaryDirectory(prefix="apprentice-train-") as tmp:
             transforms = enrol_synthetic_voices(TRAIN_VOICES, Path(tmp), ENROLMENT_DRAW)
-            records = record(items, RECORDED_SEARCHES, models, jobs=args.jobs,
-                             transforms=transforms)  # fmt: skip
-            n = write_jsonl(records, data)
+            recorded = record(items, RECORDED_SEARCHES, models, jobs=args.jobs,
+                              transforms=transforms)  # fmt: skip
+            n = write_jsonl(recorded, data)
         log.info("wrote %d records to %s", n, data)
     records = read_jsonl(data)
     t0 = time.perf_counter()

@@ -281,7 +281,7 @@ def _describe(p: TaskParameters) -> str:
 
 def _set(kb: KnowledgeBase, args: argparse.Namespace) -> int:
     kb.set_task_parameters(args.task, _parameters(args))
-    print(_describe(kb.get_task_parameters(args.task)))
+    print(_describe(kb.get_task_parameters(args.task) or TaskParameters()))
     return 0
 
 

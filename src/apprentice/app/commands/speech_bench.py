@@ -105,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
         items = test_items(seed=args.seed)
         if args.limit:
             items = items[: args.limit]
-        searches, transforms = ("grammar", "lm"), {}
+        searches: tuple[str, ...] = ("grammar", "lm")
+        transforms: dict[str, Path] = {}
         with tempfile.TemporaryDirectory(prefix="apprentice-bench-") as tmp:
             if args.enrol:
                 # the prompts are read with a speed, pitch and noise drawn apart from the test's

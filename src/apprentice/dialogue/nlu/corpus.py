@@ -220,7 +220,11 @@ def _speed_surface(value: float, rng: random.Random, spoken: bool) -> str:
             if spoken
             else ("cm/s", "centimetres per second", "cm per second")
         )
-    units = ("millimetres per second", "millimeters per second", "millimetres a second")
+    units: tuple[str, ...] = (
+        "millimetres per second",
+        "millimeters per second",
+        "millimetres a second",
+    )
     if not spoken:
         units += ("mm/s", "mm/s", "mm per second", "mm/sec")
     return f"{_num(value, rng, spoken)} {rng.choice(units)}"
@@ -243,12 +247,12 @@ def _surface(slot: str, rng: random.Random, spoken: bool) -> tuple[str, object]:
         return word, PARTS[word]
     if slot == "figurine":
         number = rng.choice((1, 2, 3))
-        value = ("figurine_one", "figurine_two", "figurine_three")[number - 1]
-        aliases = sorted(a for a, v in FIGURINE_ALIASES.items() if v == value)
+        name = ("figurine_one", "figurine_two", "figurine_three")[number - 1]
+        aliases = sorted(a for a, v in FIGURINE_ALIASES.items() if v == name)
         ordinal = next(k for k, v in ORDINALS.items() if v == number)
         noun = rng.choice(FIGURINE_NOUNS[:3])
         forms = [rng.choice(aliases), f"{noun} {_num(number, rng, spoken)}", f"{ordinal} {noun}"]
-        return rng.choice(forms), value
+        return rng.choice(forms), name
     if slot == "parameter":
         word = rng.choice(sorted(PARAMETER_WORDS))
         return word, PARAMETER_WORDS[word]

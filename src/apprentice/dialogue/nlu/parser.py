@@ -106,7 +106,9 @@ class NLU:
 
     def parse(self, text: str) -> Frame:
         """The frame of ``text`` (see :class:`~apprentice.dialogue.frame.Frame`)."""
-        return self.analyse(text).frame
+        frame = self.analyse(text).frame
+        assert frame is not None  # analyse always decides one
+        return frame
 
     def _decide(self, a: Analysis) -> Frame:
         slots = dict(a.slots)
