@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import asyncio
+import logging
 import math
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -155,6 +157,26 @@ def test_real_clock_detects_a_silent_robot():
                 return delivery.message.kind
 
     assert run(main()) == "heartbeat"
+
+
+def test_a_busy_loop_makes_the_liveness_check_late_and_it_says_so(caplog):
+    async def main():
+        config = WatchdogConfig(heartbeat_timeout_s=0.05, period_s=0.01)
+        async with Bus() as bus:
+            watchdog = Watchdog(bus, config)
+            await watchdog.start()
+            await asyncio.sleep(0.02)  # let the timer tick on time first
+            on_time = watchdog.late_checks
+            time.sleep(0.2)  # the loop is blocked: no check can run (what is being tested)
+            await asyncio.sleep(0.02)
+            await watchdog.stop()
+            return on_time, watchdog.late_checks, watchdog.max_check_delay_s, watchdog.alarms
+
+    with caplog.at_level(logging.DEBUG, logger="apprentice.unit.watchdog"):
+        on_time, late, delay, alarms = run(main())
+    assert late > on_time and delay >= 0.15 and not alarms  # late, and no alarm without a state
+    warnings = [r for r in caplog.records if r.levelno == logging.WARNING]
+    assert any("ran" in r.getMessage() and "late" in r.getMessage() for r in warnings)
 
 
 def test_missing_stop_service_is_logged_not_fatal(caplog):

@@ -4,4 +4,5 @@ The system around the :mod:`dmpplus` movement library: a message bus, a knowledg
 system, speech, and a simulated KUKA LBR iiwa driven by a Learn-Adapt-Produce controller.
 """
 
+#: the one place the version is written (pyproject.toml reads it; CHANGELOG.md says what changed)
 __version__ = "0.1.0"

@@ -792,6 +792,12 @@ class Unit:
         if not task.cancelled() and task.exception() is not None:
             self.log.error("task %s died", task.get_name(), exc_info=task.exception())
 
+    def on_late(self, name: str, late_s: float, skipped: int) -> None:
+        """The ticks of :meth:`every` ``name`` ran ``late_s`` s after they were due (the loop
+        was busy with something else), and ``skipped`` of them are skipped. Logged; a unit
+        whose timer must account for its lateness (the watchdog's) overrides it."""
+        self.log.warning("%s: ran %.3f s late, skipping %d tick(s)", name, late_s, skipped)
+
     def every(
         self, period_s: float, callback: Callable[[], Any], *, name: str = "tick"
     ) -> asyncio.Task[Any]:
@@ -826,7 +832,7 @@ class Unit:
             due = start + k * period_s
             if now > due:
                 skipped = int((now - due) // period_s) + 1
-                self.log.warning("%s: %d tick(s) late, skipping them", name, skipped)
+                self.on_late(name, now - due + period_s, skipped)
                 k += skipped
                 due = start + k * period_s
             await asyncio.sleep(due - now)

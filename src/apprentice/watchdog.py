@@ -23,6 +23,7 @@ state, for a controller that wants to call it itself.
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections.abc import Callable
@@ -105,6 +106,11 @@ class Watchdog(Unit):
         Every alarm raised since the start, oldest first.
     stop_requests : int
         How many stops were requested.
+    late_checks : int
+        How many times the timer's liveness check ran late (the event loop was busy): a state
+        stream that stopped meanwhile is noticed that much later, never missed.
+    max_check_delay_s : float
+        The longest delay of a liveness check, s.
     """
 
     def __init__(
@@ -120,6 +126,8 @@ class Watchdog(Unit):
         self.clock = clock
         self.alarms: list[Alarm] = []
         self.stop_requests = 0
+        self.late_checks = 0
+        self.max_check_delay_s = 0.0
         self._latched: set[str] = set()
         self._last_received: float | None = None
 
@@ -128,6 +136,21 @@ class Watchdog(Unit):
         self._last_received = None
         self.subscribe(topics.ROBOT_STATE, self.on_state, inline=True)
         self.every(self.config.period_s, self.check_liveness, name="liveness")
+
+    def on_late(self, name: str, late_s: float, skipped: int) -> None:
+        """Account for a late liveness check: counted, and logged at WARNING only when the delay
+        is longer than the heartbeat timeout (a stopped state stream would then be noticed more
+        than one timeout late); shorter delays are logged at DEBUG."""
+        self.late_checks += 1
+        self.max_check_delay_s = max(self.max_check_delay_s, late_s)
+        level = logging.WARNING if late_s > self.config.heartbeat_timeout_s else logging.DEBUG
+        self.log.log(
+            level,
+            "%s check ran %.3f s late (the event loop was busy; heartbeat timeout %.3f s)",
+            name,
+            late_s,
+            self.config.heartbeat_timeout_s,
+        )
 
     # -- checks
 

@@ -56,7 +56,8 @@ def _sound_card(home: Path, recorded: np.ndarray | None) -> tuple[dict, Path]:
         f'  file "{played}"\n' + (f'  infile "{mic}"\n' if recorded is not None else "")
         + '  format "raw"\n}\n'
     )  # fmt: skip
-    env = {**os.environ, "HOME": str(home), "APPRENTICE_HOME": str(home / "apprentice")}
+    env = {**os.environ, "HOME": str(home), "APPRENTICE_HOME": str(home / "apprentice"),
+           "APPRENTICE_LOG": str(home / "apprentice.log")}  # fmt: skip
     return env, played
 
 
@@ -81,7 +82,7 @@ def test_listen_to_the_microphone(tmp_path, synth):
     assert [r["utterance"] for r in results] == [1, 2]
     assert [r["text"] for r in results] == ["glue the head", "stop"]
     assert results[1]["frame"]["intent"] == "stop"
-    assert "listening on input device" in proc.stderr
+    assert "listening on input device" in Path(env["APPRENTICE_LOG"]).read_text()  # the log
 
 
 def test_what_is_heard_during_the_robots_turn_is_marked(tmp_path, synth):

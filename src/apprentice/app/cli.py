@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import sys
 from types import ModuleType
+
+from apprentice.app.logs import configure_logging, log_path
 
 #: sub-command name -> one-line help; its module is ``apprentice.app.commands.<name>``
 SUBCOMMANDS: dict[str, str] = {
@@ -29,6 +30,9 @@ SUBCOMMANDS: dict[str, str] = {
 }
 
 
+VERBOSE_HELP = "also write the log, with debug messages, to stderr"
+
+
 def _load(name: str) -> ModuleType:
     return importlib.import_module(f"apprentice.app.commands.{name.replace('-', '_')}")
 
@@ -38,11 +42,20 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
         prog="apprentice",
         description="Teach a robot arm by talking to it and guiding it by hand.",
     )
-    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    parser.epilog = (
+        f"The log goes to {log_path()} ($APPRENTICE_LOG, or under $APPRENTICE_HOME), and with "
+        "--verbose also to stderr, at DEBUG."
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help=VERBOSE_HELP)
+    # --verbose is taken after the sub-command too ("apprentice chat -v")
+    verbose = argparse.ArgumentParser(add_help=False)
+    verbose.add_argument(
+        "-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help=VERBOSE_HELP
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     wanted = next((a for a in argv if a in SUBCOMMANDS), None)
     for name, help_text in SUBCOMMANDS.items():
-        sp = sub.add_parser(name, help=help_text, description=help_text)
+        sp = sub.add_parser(name, help=help_text, description=help_text, parents=[verbose])
         # Only the chosen sub-command's module is imported (for its own arguments).
         if name == wanted:
             _load(name).add_arguments(sp)
@@ -52,10 +65,7 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser(argv).parse_args(argv)
-    logging.basicConfig(
-        level=logging.DEBUG if args.verbose else logging.INFO,
-        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
-    )
+    configure_logging(verbose=args.verbose)
     return int(_load(args.command).run(args) or 0)
 
 

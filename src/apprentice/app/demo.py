@@ -94,6 +94,10 @@ class DemoRun:
         The learned tasks in the knowledge base at the end, with their model files.
     heartbeat_timeout_s : float
         The watchdog's heartbeat timeout, s.
+    late_checks : int
+        How many times the watchdog's liveness check ran late (the event loop was busy).
+    max_check_delay_s : float
+        The longest of those delays, s.
     """
 
     controller: LAPController
@@ -104,6 +108,8 @@ class DemoRun:
     alarms: list[str] = field(default_factory=list)
     learned_tasks: list[str] = field(default_factory=list)
     heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
+    late_checks: int = 0
+    max_check_delay_s: float = 0.0
 
 
 def _derive_task(session: Session, out: Path) -> str:
@@ -174,5 +180,7 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
             await watchdog.stop()
             await robot.stop()
         result.alarms = [f"{a.kind}: {a.message}" for a in watchdog.alarms]
+        result.late_checks = watchdog.late_checks
+        result.max_check_delay_s = watchdog.max_check_delay_s
         result.transcript = list(session.transcript)
     return result

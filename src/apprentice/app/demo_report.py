@@ -205,6 +205,20 @@ def _table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
+def _late_checks(demo: DemoRun) -> str:
+    """What the watchdog's late liveness checks mean (the log's "ran ... late" lines)."""
+    if not demo.late_checks:
+        return "Its liveness check ran on time throughout."
+    worse = demo.max_check_delay_s > demo.heartbeat_timeout_s
+    return (
+        f"Its liveness check (every state is checked as it arrives; the timer checks that "
+        f"states still arrive) ran late {demo.late_checks} time(s), by up to "
+        f"{demo.max_check_delay_s:.2f} s, while the event loop was busy: a stopped state stream "
+        "would have been noticed that much later"
+        + (", more than one heartbeat timeout late." if worse else ", within one timeout.")
+    )
+
+
 def write_report(
     demo: DemoRun, out: Path, backend: Backend = "auto", frames: int = 60, dialogue_s: float = 0.0
 ) -> Path:
@@ -337,7 +351,7 @@ def _markdown(demo, figures, comparison, saved, backend, dialogue_s, report_s, r
         "publishes its state on the bus every cycle, where the system's watchdog checks it.",
         "",
         f"Watchdog alarms during the run: {', '.join(demo.alarms) if demo.alarms else 'none'} "
-        f"(heartbeat timeout {demo.heartbeat_timeout_s} s).",
+        f"(heartbeat timeout {demo.heartbeat_timeout_s} s). {_late_checks(demo)}",
         "",
         "## The figurines",
         "",
