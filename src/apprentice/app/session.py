@@ -23,6 +23,8 @@ from apprentice.dialogue.nlu_unit import NLUUnit
 from apprentice.dialogue.unit import DialogueUnit
 from apprentice.dialogue.vocabulary import Vocabulary
 from apprentice.messages import Prompt, Utterance, topics
+from apprentice.robot.controller import LAPController
+from apprentice.robot.unit import RobotUnit
 from apprentice.skills import (
     DemonstrationSource,
     RecordedDemonstrationController,
@@ -31,6 +33,7 @@ from apprentice.skills import (
     TracedDemonstrations,
     workpiece_outline,
 )
+from apprentice.watchdog import Watchdog, WatchdogConfig
 
 __all__ = ["Session", "SessionConfig"]
 
@@ -57,7 +60,12 @@ class SessionConfig:
     seed : int
         Seed of the NLG's choice of paraphrases.
     extra_units : list of Unit
-        Further units started with the session (a watchdog, a state publisher ...).
+        Further units started with the session (a state publisher ...).
+    watchdog : WatchdogConfig
+        The watchdog's thresholds. Wherever the session drives an arm (an
+        :class:`~apprentice.robot.controller.LAPController`), it puts the arm on the bus
+        (:class:`~apprentice.robot.unit.RobotUnit`) and starts a
+        :class:`~apprentice.watchdog.Watchdog` with them, before anything else.
     """
 
     store: str | os.PathLike | None = None
@@ -67,34 +75,53 @@ class SessionConfig:
     time_scale: float = 0.0
     seed: int = 0
     extra_units: list = field(default_factory=list)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
 
 
 class Session:
     """The running dialogue system (use ``async with Session(config) as s``).
 
+    Parameters
+    ----------
+    config : SessionConfig
+    nlu : NLU, optional
+    bus : Bus, optional
+        A started bus to put the units on (one whose transport reaches other processes); by
+        default the session makes an in-process bus of its own.
+
     Attributes
     ----------
     transcript : list of (str, str)
         ``("operator" | "robot", text)`` in order.
+    watchdog : Watchdog or None
+        The watchdog of the arm, when the session drives one.
     """
 
-    def __init__(self, config: SessionConfig, nlu: NLU | None = None):
+    def __init__(self, config: SessionConfig, nlu: NLU | None = None, bus: Bus | None = None):
         self.config = config
         self._nlu = nlu
         self.transcript: list[tuple[str, str]] = []
-        self.bus = Bus()  # started on entering the session
+        self._own_bus = bus is None
+        self.bus = Bus() if bus is None else bus  # a bus of its own is started on entering
         self.units: list[Unit] = []
         self.listeners: list[Callable[[str], None]] = []
+        self.watchdog: Watchdog | None = None
 
     async def __aenter__(self) -> Session:
         from apprentice.knowledge import KnowledgeBase
 
         cfg = self.config
         self.kb = KnowledgeBase.open(Path(cfg.store)) if cfg.store else KnowledgeBase.in_memory()
-        await self.bus.start()
+        if self._own_bus:
+            await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
+        controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
+        arm: list[Unit] = []
+        if isinstance(controller, LAPController):
+            self.watchdog = Watchdog(self.bus, cfg.watchdog)
+            arm = [RobotUnit(self.bus, controller), self.watchdog]
         self.skills = SkillServer(
-            cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale),
+            controller,
             self.kb,
             cfg.demonstrations
             or TracedDemonstrations(functools.partial(workpiece_outline, self.kb)),
@@ -103,7 +130,7 @@ class Session:
         )
         self.nlu_unit = NLUUnit(self.bus, self._nlu, vocabulary=self.vocabulary())
         self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
-        self.units = [self.nlu_unit, self.dialogue, *cfg.extra_units]
+        self.units = [*arm, self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
             for unit in self.units:
                 await unit.start()
@@ -116,7 +143,8 @@ class Session:
     async def __aexit__(self, *exc) -> None:
         for unit in reversed(self.units):
             await unit.stop()
-        await self.bus.stop()
+        if self._own_bus:
+            await self.bus.stop()
         self.kb.close()
 
     def vocabulary(self) -> Vocabulary:
