@@ -1,5 +1,5 @@
 # The two commands of README.md. Both set the machine up first (scripts/setup.sh is idempotent).
-.PHONY: setup demo test test-fast lint
+.PHONY: setup demo test test-fast lint docs
 
 setup:
 	@bash scripts/setup.sh
@@ -22,3 +22,7 @@ lint: setup
 	.venv/bin/ruff format --check src tests benchmarks
 	.venv/bin/lint-imports
 	.venv/bin/mypy
+
+# The API reference from the docstrings, into build/api (open build/api/index.html).
+docs: setup
+	.venv/bin/sphinx-build -q -b html docs/api build/api

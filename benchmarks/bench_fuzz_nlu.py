@@ -28,10 +28,9 @@ import random
 import re
 import time
 
-from apprentice.dialogue.nlu.corpus import generate_utterances
-
 from apprentice.dialogue.lexicon import NUMBER_WORDS
 from apprentice.dialogue.nlu import NLU
+from apprentice.dialogue.nlu.corpus import generate_utterances
 from apprentice.dialogue.quantities import QUANTITIES
 
 _NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?![\w.])")

@@ -82,7 +82,7 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     wanted = next((a for a in argv if a in SUBCOMMANDS), None)
     for name, help_text in SUBCOMMANDS.items():
-        sp = sub.add_parser(name, help=help_text, description=help_text, parents=[common])
+        sp = sub.add_parser(name, help=help_text, description=help_text, parents=[common])  # type: ignore[list-item]  # typeshed
         # Only the chosen sub-command's module is imported (for its own arguments).
         if name == wanted:
             _load(name).add_arguments(sp)

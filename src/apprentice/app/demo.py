@@ -156,6 +156,8 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
     result = DemoRun(controller=controller, source=source)
     async with Session(config) as session:
         watchdog = session.watchdog
+        if watchdog is None:  # the session watches an arm with a LAPController
+            raise RuntimeError("the session started no watchdog for the simulated arm")
         with tqdm(
             total=len(PART_ONE) + len(PART_TWO), desc="scripted dialogue", unit="line"
         ) as progress:

@@ -53,7 +53,7 @@ class Frame(Message):
     def to_dict(self) -> dict[str, Any]:
         """``{"intent": ..., "slots": {...}}``: the frame as ``apprentice nlu`` prints it (with
         ``"refused": [...]`` when a number was refused)."""
-        out = {"intent": self.intent, "slots": dict(self.slots)}
+        out: dict[str, Any] = {"intent": self.intent, "slots": dict(self.slots)}
         if self.refused:
             out["refused"] = [dict(r) for r in self.refused]
         return out

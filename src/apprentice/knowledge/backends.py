@@ -295,7 +295,7 @@ def _bounded(result: ox.QuerySolutions | ox.QueryTriples, limits: QueryLimits) -
             f"the query ran longer than {limits.seconds:g} s and was stopped; narrow it"
         )
     if isinstance(result, ox.QueryTriples):
-        return ox.serialize(taken, format=ox.RdfFormat.N_TRIPLES).decode()
+        return bytes(ox.serialize(taken, format=ox.RdfFormat.N_TRIPLES) or b"").decode()
     names = [v.value for v in result.variables]
     bindings = [{name: _json_term(s[name]) for name in names if s[name] is not None} for s in taken]
     return {"head": {"vars": names}, "results": {"bindings": bindings}}

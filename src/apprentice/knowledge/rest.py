@@ -300,7 +300,7 @@ def create_app(
             stored = kb.get_task_parameters(name)
             refuse_invalid(stored.merged(given) if stored else given)
             kb.set_task_parameters(name, given)
-            return kb.get_task_parameters(name)
+            return kb.get_task_parameters(name) or given
 
     @app.delete("/tasks/{name}", status_code=204, dependencies=write)
     def delete_task(name: str) -> Response:
@@ -410,5 +410,7 @@ async def _query_text(request: Request) -> str:
 def _scratch_copy(kb: KnowledgeBase) -> KnowledgeBase:
     """An in-memory copy of ``kb``'s default graph, to try an update on."""
     scratch = LocalBackend(None)
-    scratch.update("INSERT DATA {\n" + kb.query("CONSTRUCT WHERE { ?s ?p ?o }") + "}")
+    triples = kb.query("CONSTRUCT WHERE { ?s ?p ?o }")
+    assert isinstance(triples, str)  # a CONSTRUCT query answers N-Triples
+    scratch.update("INSERT DATA {\n" + triples + "}")
     return KnowledgeBase(scratch)

@@ -170,9 +170,10 @@ class Validator:
             Task IRI -> its report, for the tasks that are not valid only.
         """
         kb = kb or self.kb
-        domain = kb.query(_DOMAIN_QUERY)
+        domain, task_triples = kb.query(_DOMAIN_QUERY), kb.query(_TASKS_QUERY)
+        assert isinstance(domain, str) and isinstance(task_triples, str)  # CONSTRUCT queries
         tasks: dict[str, list[str]] = {}
-        for t in ox.parse(kb.query(_TASKS_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES):
+        for t in ox.parse(task_triples.encode(), format=ox.RdfFormat.N_TRIPLES):
             tasks.setdefault(t.subject.value, []).append(f"{t.predicate} {t.object}")
         found = {}
         for task, facts in sorted(tasks.items()):

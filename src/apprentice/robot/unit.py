@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import threading
 
+import dmpplus
 from apprentice.actions import ActionResult, ActionServer, GoalContext
 from apprentice.bus import Bus, Unit
 from apprentice.messages import services, topics
@@ -69,6 +70,8 @@ class RobotUnit(Unit):
     def _execute(self, goal: ExecuteGoal, context: GoalContext) -> ActionResult:
         """Produce the goal's model with its parameters (the action's work, in its thread)."""
         model = from_dict(goal.model, source="the goal's model")
+        if not isinstance(model, dmpplus.DMPPlus):
+            raise ValueError(f"the goal's model must be a DMP+, got a {type(model).__name__}")
         if context.cancelled.is_set():
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")
         result = self.controller.produce(model, goal.params, goal.start_phase)

@@ -10,7 +10,7 @@ says whether it succeeded, was cancelled or failed, with the execution's figures
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 from apprentice.actions import ActionResult, ActionServer, GoalContext
 from apprentice.messages import Message, TaskParameters
@@ -50,11 +50,14 @@ class SkillActions(ActionServer):
             EXECUTE_SKILL,
             ExecuteSkillGoal,
             self._execute,
-            on_cancel=skills.stop,
+            on_cancel=self._cancel,
             poll=self._poll,
             feedback_period_s=feedback_period_s,
         )
         self.skills = skills
+
+    def _cancel(self, reason: str) -> None:
+        self.skills.stop(reason)
 
     def _execute(self, goal: ExecuteSkillGoal, context: GoalContext) -> ActionResult:
         stops = self.skills.stops
@@ -62,6 +65,7 @@ class SkillActions(ActionServer):
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")
         outcome = self.skills.execute(goal.task, goal.params, stops_seen=stops)
         details = {k: v for k, v in outcome.details.items() if k != "demonstration"}
+        status: Literal["succeeded", "canceled", "aborted"]
         if outcome.ok:
             status = "succeeded"
         elif details.get("stopped"):

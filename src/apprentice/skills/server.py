@@ -222,16 +222,13 @@ class SkillServer:
         """How many glue points ``params`` lays: :math:`\\lfloor L / d \\rfloor + 1` for the
         part's path length :math:`L` and the spacing :math:`d` (the knowledge base's rule for
         the glue a task needs); None unless point gluing on a known part is fully set."""
-        if params.glue_type != "point" or None in (
-            params.point_spacing_mm,
-            params.figurine,
-            params.part,
-        ):
+        spacing, figurine, part = params.point_spacing_mm, params.figurine, params.part
+        if params.glue_type != "point" or spacing is None or figurine is None or part is None:
             return None
-        length = self.kb.path_length_mm(params.figurine, params.part)
+        length = self.kb.path_length_mm(figurine, part)
         if length is None:
             return None
-        return int(length // params.point_spacing_mm) + 1
+        return int(length // spacing) + 1
 
     def learned_tasks(self, limit: int | None = None) -> list[str]:
         """Names of the learned tasks in the knowledge base (the first ``limit``, by name)."""

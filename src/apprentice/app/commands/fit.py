@@ -253,17 +253,21 @@ def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS)
         model = fit_once(t, y, n, decay)
         tried[n] = model
         logger.info(
-            "N = %d: MSE %.3g (%s phi = %g)", n, model.mse_, "<" if model.mse_ < phi else ">=", phi
+            "N = %d: MSE %.3g (%s phi = %g)",
+            n,
+            model.mse_,  # type: ignore[attr-defined]
+            "<" if model.mse_ < phi else ">=",  # type: ignore[attr-defined]
+            phi,
         )
-        return model.mse_ < phi
+        return model.mse_ < phi  # type: ignore[attr-defined]
 
     low, n = 1, 2
     while not attempt(n):
         if n == top:
-            best = min(tried.values(), key=lambda m: m.mse_)
+            best = min(tried.values(), key=lambda m: m.mse_)  # type: ignore[attr-defined]
             raise ValueError(
                 f"no number of kernels up to {top} reaches MSE below --phi {phi:g} (the best was "
-                f"{best.mse_:.3g} with {best.n_kernels_} kernels); raise --phi or --max-kernels, "
+                f"{best.mse_:.3g} with {best.n_kernels_} kernels); raise --phi or --max-kernels, "  # type: ignore[attr-defined]
                 "or give --kernels"
             )
         low, n = n, min(2 * n, top)
@@ -372,7 +376,7 @@ def run(args: argparse.Namespace) -> int:
         model = fit_once(t, y, args.kernels, args.decay)
     else:
         model = search_kernels(t, y, args.phi, args.decay, args.max_kernels)
-    mse = model.mse_
+    mse = model.mse_  # type: ignore[attr-defined]
     model.save(out)
     logger.info(
         "fitted %s with %d kernels on %d samples x %d dims: MSE %.3g; wrote %s",

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from functools import cache
+from typing import Any
 
 from apprentice.dialogue.lexicon import FIGURINE_NOUNS, LENGTH_UNITS, ORDINALS, SPEED_UNITS
 from apprentice.dialogue.nlu.normalise import number_value
@@ -160,7 +161,9 @@ def extract(
     i, n = 0, len(tokens)
     while i < n:
         tok = tokens[i]
-        slot, value, span = None, None, 1
+        slot: str | None = None
+        value: Any = None  # a number, or a slot word's value
+        span = 1
         value_num = number_value(tok)
         refusal = None
         if value_num is not None:
@@ -197,7 +200,7 @@ def extract(
             refused.pop(slot, None)
             slots[slot] = round(value, 2) if isinstance(value, float) else value
             if slot == "figurine":
-                named.append(value)
+                named.append(str(value))
                 if i > 0 and tokens[i - 1] in _WHOLE and "part" not in slots:
                     slots["part"] = "outline"  # "glue the whole rabbit": all of its outline
         i += span

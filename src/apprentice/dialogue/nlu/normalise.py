@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import re
 import unicodedata
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from functools import lru_cache
 
 from rapidfuzz import process
@@ -42,7 +42,7 @@ from apprentice.dialogue.lexicon import (
 
 __all__ = ["Normaliser", "number_value", "tokenise"]
 
-_ABBREVIATIONS: tuple[tuple[re.Pattern, str], ...] = tuple(
+_ABBREVIATIONS: tuple[tuple[re.Pattern[str], str | Callable[[re.Match[str]], str]], ...] = tuple(
     (re.compile(p), r)
     for p, r in (
         (r"[\u2018\u2019\u00b4`]", "'"),
