@@ -1,10 +1,11 @@
 """Sphinx configuration of the API reference: built from the numpydoc docstrings of the code.
 
-Build it with ``.venv/bin/sphinx-build -W -b html docs/api build/api`` (``.ci/run`` does, with
-warnings as errors); the pages are written under ``build/``, never committed.
+Build it with ``make docs`` (``.venv/bin/sphinx-build -q -b html docs/api build/api``, as
+``.ci/run`` does); the pages are written under ``build/``, never committed.
 """
 
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -34,3 +35,18 @@ numpydoc_xref_param_type = False
 exclude_patterns = ["_build"]
 html_theme = "alabaster"
 html_title = f"Apprentice {release} API"
+
+# scikit-learn style names of fitted attributes end in an underscore (``n_kernels_``), which reST
+# reads as a link ("n_kernels_" -> target "n_kernels") where a docstring writes them bare, as
+# numpydoc's "shape (n_kernels_,)" does: they are escaped before the docstring is parsed.
+_FITTED_NAME = re.compile(r"(?<![`\w])([A-Za-z]\w*?_)(?=[\s,.;:)\]]|$)")
+
+
+def _escape_fitted_names(app, what, name, obj, options, lines):
+    for k, line in enumerate(lines):
+        if "``" not in line and ".. " not in line:
+            lines[k] = _FITTED_NAME.sub(lambda m: m.group(1)[:-1] + r"\_", line)
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_fitted_names)

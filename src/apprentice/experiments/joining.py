@@ -86,9 +86,9 @@ def junction_roughness(y: np.ndarray, dt: float, index: int) -> dict[str, float]
     Returns
     -------
     dict
-        ``peak_acc`` = max |ÿ| (m/s², finite differences) and ``peak_jump`` = max |Δÿ| between
-        consecutive samples, both over the samples within :data:`WINDOW` of ``index``, over
-        dimensions.
+        ``peak_acc``, the largest absolute ÿ (m/s², finite differences), and ``peak_jump``, the
+        largest absolute Δÿ between consecutive samples, both over the samples within
+        :data:`WINDOW` of ``index``, over dimensions.
     """
     acc = np.gradient(np.gradient(y, dt, axis=0), dt, axis=0)
     lo, hi = max(index - WINDOW, 0), min(index + WINDOW + 1, len(y))

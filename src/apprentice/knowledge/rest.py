@@ -3,24 +3,25 @@
 Endpoints (all JSON unless said otherwise; the OpenAPI page is at ``/docs``); those marked *token*
 are writes and need ``Authorization: Bearer TOKEN`` (:mod:`apprentice.auth`):
 
-==========================  =====================================================================
-``GET  /health``            ``{"status": "ok", "store": location}`` (answered on the event loop,
-                            whatever queries are running)
-``GET|POST /sparql``        SPARQL 1.1 Protocol query: ``?query=`` or a body of type
-                            ``application/sparql-query`` (or a form field ``query``); SPARQL JSON
-                            results, N-Triples for CONSTRUCT/DESCRIBE. The ``ap:``, ``rdfs:`` ...
-                            prefixes are predeclared.
-``POST /update``            *token*; a SPARQL 1.1 update, only as an ``application/sparql-update``
-                            body; refused (422) if it leaves a task the SHACL shapes reject
-``GET  /figurines``         the figurines with their parts, material and aliases
-``GET  /tasks``             every task's :class:`~apprentice.messages.TaskParameters`
-``GET|PUT|DELETE /tasks/{name}``  one task; PUT (*token*) merges the fields set in the body,
-                            after validating the result (422 with the violations' sentences)
-``GET  /learned[/{name}]``  learned tasks with their DMP+ model files
-``POST /validate``          body TaskParameters (``?complete=false`` for partial ones):
-                            a :class:`~apprentice.messages.ValidationReport`
-``GET  /recommend``         ``?glue_type=point[&figurine=|&material=]``: recommendations
-==========================  =====================================================================
+================================  ==================================================================
+``GET  /health``                  ``{"status": "ok", "store": location}`` (answered on the event
+                                  loop, whatever queries are running)
+``GET|POST /sparql``              SPARQL 1.1 Protocol query: ``?query=`` or a body of type
+                                  ``application/sparql-query`` (or a form field ``query``); SPARQL
+                                  JSON results, N-Triples for CONSTRUCT/DESCRIBE. The ``ap:``,
+                                  ``rdfs:`` ... prefixes are predeclared.
+``POST /update``                  *token*; a SPARQL 1.1 update, only as an
+                                  ``application/sparql-update`` body; refused (422) if it leaves a
+                                  task the SHACL shapes reject
+``GET  /figurines``               the figurines with their parts, material and aliases
+``GET  /tasks``                   every task's :class:`~apprentice.messages.TaskParameters`
+``GET|PUT|DELETE /tasks/{name}``  one task; PUT (*token*) merges the fields set in the body, after
+                                  validating the result (422 with the violations' sentences)
+``GET  /learned[/{name}]``        learned tasks with their DMP+ model files
+``POST /validate``                body TaskParameters (``?complete=false`` for partial ones): a
+                                  :class:`~apprentice.messages.ValidationReport`
+``GET  /recommend``               ``?glue_type=point[&figurine=|&material=]``: recommendations
+================================  ==================================================================
 
 Defences (issue 18): the ``Host`` header must name an allowed host (DNS rebinding) and an
 ``Origin`` header, if any, must be the server's own or an allowed one (a web page of another

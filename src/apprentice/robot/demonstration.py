@@ -12,15 +12,15 @@ Two file formats are supported:
 * **ROS bag** (ROS 2 sqlite3 bag directory, or a ROS 1 ``.bag`` file), written and read with the
   pure-Python ``rosbags`` package, so no ROS installation is needed. Topics:
 
-  ============================  ================================  =============================
-  topic                          type                              content
-  ============================  ================================  =============================
-  ``/apprentice/tool_position``  ``geometry_msgs/msg/PointStamped`` tool position in **metres**
-                                                                   (ROS uses SI), frame
-                                                                   ``workpiece``
-  ``/joint_states``              ``sensor_msgs/msg/JointState``    joint angles, rad
-  ``/apprentice/label``          ``std_msgs/msg/String``           the label, once
-  ============================  ================================  =============================
+  =============================  ==================================  ===========================
+  topic                          type                                content
+  =============================  ==================================  ===========================
+  ``/apprentice/tool_position``  ``geometry_msgs/msg/PointStamped``  tool position in **metres**
+                                                                     (ROS uses SI), frame
+                                                                     ``workpiece``
+  ``/joint_states``              ``sensor_msgs/msg/JointState``      joint angles, rad
+  ``/apprentice/label``          ``std_msgs/msg/String``             the label, once
+  =============================  ==================================  ===========================
 
   A bag recorded on a real robot may carry ``geometry_msgs/msg/PoseStamped`` on the tool topic
   instead (its position is used) and joint states at other instants (they are interpolated onto

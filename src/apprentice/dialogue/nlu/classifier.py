@@ -12,7 +12,7 @@ grammar generates plus hand-written variants (:mod:`apprentice.dialogue.nlu.corp
     \\log P(c \\mid x) \\propto \\log P(c) + \\frac{T}{|x|} \\sum_f x_f \\log \\frac{n_{cf}
     + \\alpha}{\\sum_g n_{cg} + \\alpha |V|}
 
-The likelihood is averaged over the |x| known features and scaled by a temperature T: naive
+The likelihood is averaged over the :math:`|x|` known features and scaled by a temperature T: naive
 Bayes multiplies correlated evidence (a word, its bigrams, its character trigrams) as if it were
 independent, and without the averaging its posteriors are near 0 or 1 whatever the input.
 """

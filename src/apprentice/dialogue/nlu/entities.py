@@ -5,20 +5,18 @@ placeholder token (``<speed_mm_s>``, ``<part>``, ...) so that the grammar only h
 words around them, and returns the values. The slot vocabulary is the one of
 :class:`apprentice.messages.TaskParameters`:
 
-================== ==============================================================
-slot               value
-================== ==============================================================
-``speed_mm_s``     float, mm/s (``30 mm/s``, ``3 cm/s``, ``speed 30``, ``at 30``)
+==================== ===============================================================================
+slot                 value
+==================== ===============================================================================
+``speed_mm_s``       float, mm/s (``30 mm/s``, ``3 cm/s``, ``speed 30``, ``at 30``)
 ``point_spacing_mm`` float, mm (``5 mm apart``, ``every 5 mm``, ``spacing of 5``)
-``glue_type``      ``"continuous"`` or ``"point"``
-``part``           ``"outline"``, ``"head"``, ``"body"``
-``figurine``       ``"figurine_one"`` ... (``figurine 2``, ``the second figurine``, ``the bear``,
-                   and every workpiece of the :class:`~apprentice.dialogue.vocabulary.Vocabulary`)
-``parameter``      the parameter a question is about (``speed_mm_s``, ``glue_type``, ...)
-``number``         a bare number no other slot claims (the answer to "what speed?")
-``figurines``      every figurine named, in order, when there are two or more ("copy the
-                   bear to the rabbit")
-================== ==============================================================
+``glue_type``        ``"continuous"`` or ``"point"``
+``part``             ``"outline"``, ``"head"``, ``"body"``
+``figurine``         ``"figurine_one"`` ... (``figurine 2``, ``the second figurine``, ``the bear``,
+                     and every workpiece of the :class:`~apprentice.dialogue.vocabulary.Vocabulary`)
+``parameter``        the parameter a question is about (``speed_mm_s``, ``glue_type``, ...)
+``number``           a bare number no other slot claims (the answer to "what speed?")
+==================== ===============================================================================
 
 A number that cannot be its slot's value (infinite, zero, negative, outside the range of
 :data:`apprentice.dialogue.quantities.QUANTITIES`) is never a slot value: it is replaced by its
