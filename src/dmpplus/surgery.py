@@ -43,11 +43,15 @@ forcing term: ``G - y`` there equals ``g_2 - y_2`` of the second model.
 
 from __future__ import annotations
 
+from typing import Any, TypeVar
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
 from ._validation import as_trajectory, check_n_kernels, check_positive
 from .dmp_plus import DMPPlus
+from .orientation import CartesianDMPPlus, QuaternionDMPPlus, _ChartPrimitive
 from .relearning import fit_through_integrator
 from .selection import select_n_kernels
 
@@ -59,6 +63,9 @@ END_TOLERANCE = 0.10
 JUNCTION_MARGIN = 0.0
 
 _KERNEL_ARRAYS = ("centers_", "widths_", "radii_", "weights_", "biases_")
+
+#: What join and insert take and give: a position model, or an orientation or pose model.
+_Model = TypeVar("_Model", DMPPlus, QuaternionDMPPlus, CartesianDMPPlus)
 
 
 def scale_left(model: DMPPlus, r: float) -> DMPPlus:
@@ -128,7 +135,7 @@ def _scaled_right(model: DMPPlus, r: float) -> DMPPlus:
     )
 
 
-def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
+def join(first: _Model, second: _Model) -> _Model:
     """One primitive after the other, the second starting at the first's goal (Algorithm 3).
 
     The joined model runs on ``xd = -1 / (T1 + T2)``, eq. (9): the first model scaled left by
@@ -148,7 +155,11 @@ def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
     -------
     DMPPlus
         Goal ``goal_2 + goal_1 - y0_2``; ``relearned_kernels_`` lists the re-learned kernels.
+        Orientation models (:class:`QuaternionDMPPlus`, :class:`CartesianDMPPlus`) are joined
+        as :mod:`dmpplus.orientation` describes.
     """
+    if isinstance(first, _ChartPrimitive):
+        return first._joined(second)
     _check_linear(first, "first")
     _check_linear(second, "second")
     _check_compatible(first, second)
@@ -183,15 +194,16 @@ def join(first: DMPPlus, second: DMPPlus) -> DMPPlus:
 
 
 def insert(
-    model: DMPPlus,
+    model: _Model,
     t_start: float,
     t_end: float,
-    t_new,
-    y_new,
+    t_new: ArrayLike,
+    y_new: ArrayLike,
     n_kernels: int | None = None,
     phi: float | None = None,
     tolerance: float | None = None,
-) -> DMPPlus:
+    relative: bool = True,
+) -> _Model:
     """Replace the stretch between two times by a new demonstration of any length (Algorithm 4).
 
     The new model lasts ``T' = (1 - (x1 - x2)) T + T_M``: the kernels before the stretch are
@@ -222,10 +234,13 @@ def insert(
         :func:`select_n_kernels` on the segment alone or, when no ``phi`` is given either, so
         that the new kernels are as dense in phase as the old ones.
     phi : float, optional
-        MSE threshold for choosing ``N_m``.
+        MSE threshold for choosing ``N_m``, relative to the segment's extent squared unless
+        ``relative=False`` (as :func:`select_n_kernels`).
     tolerance : float, optional
         Largest distance allowed between an end of the new segment and the old trajectory,
         in units of ``y``; default 10% of the movement's largest extent.
+    relative : bool
+        Whether ``phi`` is relative (see :func:`select_n_kernels`).
 
     Returns
     -------
@@ -238,7 +253,21 @@ def insert(
     ValueError
         On a model of another formulation, ``t_start >= t_end``, a stretch outside the
         movement, mismatched dimensions, or segment ends farther than ``tolerance``.
+
+    Orientation models (:class:`QuaternionDMPPlus`, :class:`CartesianDMPPlus`) take ``y_new``
+    as poses, (n_new, 4) or (n_new, 7); see :mod:`dmpplus.orientation`.
     """
+    if isinstance(model, _ChartPrimitive):
+        return model._inserted(
+            t_start,
+            t_end,
+            t_new,
+            y_new,
+            n_kernels=n_kernels,
+            phi=phi,
+            tolerance=tolerance,
+            relative=relative,
+        )
     _check_linear(model, "model")
     _check_fresh(model, "model")
     t_new, y_new = as_trajectory(t_new, y_new)
@@ -274,7 +303,9 @@ def insert(
     gap_hi = left.centers_[front].min() if front.any() else junction_a
     gap_lo = right.centers_[back].max() if back.any() else junction_b
     old_spacing = float(np.median(left.radii_)) * model.p / model.q
-    n_m = _segment_kernels(model, segment, dt, n_kernels, phi, gap=(gap_hi - gap_lo) / old_spacing)
+    n_m = _segment_kernels(
+        model, segment, dt, n_kernels, phi, gap=(gap_hi - gap_lo) / old_spacing, relative=relative
+    )
     fresh = _even_kernels(gap_lo, gap_hi, n_m + 2, model.p, model.q, model.n_dims_)
     fresh = {name: value[1:-1] for name, value in fresh.items()}
     parts = {
@@ -294,7 +325,9 @@ def insert(
     )
 
 
-def insert_phase(model: DMPPlus, x1: float, x2: float, t_new, y_new, **kwargs) -> DMPPlus:
+def insert_phase(
+    model: DMPPlus, x1: float, x2: float, t_new: ArrayLike, y_new: ArrayLike, **kwargs: Any
+) -> DMPPlus:
     """:func:`insert` with the stretch given by its phases ``1 >= x1 > x2 >= 0``."""
     _check_linear(model, "model")
     if not x1 > x2:
@@ -310,12 +343,12 @@ def insert_phase(model: DMPPlus, x1: float, x2: float, t_new, y_new, **kwargs) -
 
 def _relearn(
     template: DMPPlus,
-    parts: dict,
+    parts: dict[str, np.ndarray],
     t: np.ndarray,
     y: np.ndarray,
     goal: np.ndarray,
     junctions: tuple[float, ...],
-    extra: dict,
+    extra: dict[str, np.ndarray],
     always: np.ndarray | None = None,
 ) -> DMPPlus:
     """Assemble a model that should follow ``y`` (n, n_dims) at times ``t`` (n,), and re-learn
@@ -357,7 +390,7 @@ def _relearn(
     return result
 
 
-def _with(model: DMPPlus, **attributes) -> DMPPlus:
+def _with(model: DMPPlus, **attributes: Any) -> DMPPlus:
     """A copy of a fitted model with some fitted attributes replaced."""
     params = model.get_params()
     new = DMPPlus(**params)
@@ -376,11 +409,12 @@ def _with(model: DMPPlus, **attributes) -> DMPPlus:
         setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
     for name, value in attributes.items():
         setattr(new, name, value)
-    new.n_kernels = int(new.centers_.shape[0])
-    return new
+    return new  # constructor arguments as given: the kernels in use are n_kernels_
 
 
-def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int) -> dict:
+def _even_kernels(
+    lo: float, hi: float, n: int, p: float, q: float, n_dims: int
+) -> dict[str, np.ndarray]:
     """``n`` kernels spread over the phase interval [lo, hi] as eq. (8) spreads them over [0, 1]."""
     spacing = (hi - lo) / (n - 1)
     return {
@@ -392,7 +426,15 @@ def _even_kernels(lo: float, hi: float, n: int, p: float, q: float, n_dims: int)
     }
 
 
-def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float) -> int:
+def _segment_kernels(
+    model: DMPPlus,
+    segment: np.ndarray,
+    dt: float,
+    n_kernels: int | None,
+    phi: float | None,
+    gap: float,
+    relative: bool,
+) -> int:
     """Number of kernels for a new segment (see :func:`insert`).
 
     ``gap`` is the length of the phase gap the new kernels fill, in old kernel spacings.
@@ -402,7 +444,8 @@ def _segment_kernels(model, segment, dt, n_kernels, phi, gap: float) -> int:
     t = dt * np.arange(segment.shape[0])
     if phi is not None:
         params = {k: v for k, v in model.get_params().items() if k not in ("n_kernels", "decay")}
-        return select_n_kernels(t, segment, phi=check_positive(phi, "phi"), **params).n_kernels
+        phi = check_positive(phi, "phi")
+        return select_n_kernels(t, segment, phi=phi, relative=relative, **params).n_kernels
     return max(2, round(gap) - 1)
 
 
@@ -413,7 +456,8 @@ def _resample(t: np.ndarray, y: np.ndarray, dt: float) -> np.ndarray:
         return y.copy()
     n = max(3, round((t[-1] - t[0]) / dt) + 1)
     s = (t - t[0]) / (t[-1] - t[0])
-    return CubicSpline(s, y, axis=0)(np.linspace(0.0, 1.0, n))
+    resampled: np.ndarray = CubicSpline(s, y, axis=0)(np.linspace(0.0, 1.0, n))
+    return resampled
 
 
 def _tolerance(old: np.ndarray, tolerance: float | None) -> float:
@@ -422,7 +466,7 @@ def _tolerance(old: np.ndarray, tolerance: float | None) -> float:
     return END_TOLERANCE * max(float(np.ptp(old, axis=0).max()), np.finfo(float).tiny)
 
 
-def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: float):
+def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: float) -> np.ndarray:
     """Shift a segment's ends onto ``start`` and ``end`` with a quintic smooth step."""
     for name, have, want in (("start", segment[0], start), ("end", segment[-1], end)):
         gap = float(np.linalg.norm(have - want))
@@ -434,10 +478,11 @@ def _blend_ends(segment: np.ndarray, start: np.ndarray, end: np.ndarray, tol: fl
             )
     s = np.linspace(0.0, 1.0, segment.shape[0])[:, None]
     step = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
-    return segment + (1.0 - step) * (start - segment[0]) + step * (end - segment[-1])
+    blended: np.ndarray = segment + (1.0 - step) * (start - segment[0]) + step * (end - segment[-1])
+    return blended
 
 
-def _check_linear(model, name: str) -> None:
+def _check_linear(model: object, name: str) -> None:
     if not isinstance(model, DMPPlus) or model.decay != "linear":
         kind = type(model).__name__
         decay = getattr(model, "decay", None)
@@ -471,11 +516,11 @@ def _check_compatible(first: DMPPlus, second: DMPPlus) -> None:
         raise ValueError(f"cannot join models with different gains: {first.gains}, {second.gains}")
 
 
-def _check_ratio(r) -> float:
+def _check_ratio(r: Any) -> float:
     try:
-        r = float(r)
+        ratio = float(r)
     except (TypeError, ValueError):
         raise TypeError(f"r must be a number, got {r!r}") from None
-    if not 0.0 < r < 1.0:
-        raise ValueError(f"r must lie in (0, 1), got {r}")
-    return r
+    if not 0.0 < ratio < 1.0:
+        raise ValueError(f"r must lie in (0, 1), got {ratio}")
+    return ratio

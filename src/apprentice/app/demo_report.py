@@ -167,7 +167,7 @@ def plot_insertion(out: Path, c: InsertionComparison) -> str:
     T = c.inserted.duration_
     centres = (1 - c.inserted.centers_) * T
     relearned = np.zeros(len(centres), dtype=bool)
-    relearned[np.asarray(c.inserted.relearned_kernels_, dtype=np.intp)] = True  # type: ignore[attr-defined]
+    relearned[np.asarray(c.inserted.relearned_kernels_, dtype=np.intp)] = True
     ax.eventplot([centres[~relearned]], lineoffsets=1, colors="0.5", linelengths=0.8)
     ax.eventplot([centres[relearned]], lineoffsets=2, colors="tab:red", linelengths=0.8)
     ax.eventplot(

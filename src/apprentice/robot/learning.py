@@ -41,13 +41,13 @@ def learn(demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMP
         MSE threshold, mm^2.
     """
     model = dmpplus.select_n_kernels(
-        demonstration.t, demonstration.position, phi=phi, decay="linear"
+        demonstration.t, demonstration.position, phi=phi, decay="linear", relative=False
     )
     logger.info(
         "learned %r: %d kernels, MSE %.4f mm^2 (phi %.4g)",
         demonstration.label,
         model.n_kernels_,
-        model.mse_,  # type: ignore[attr-defined]  # set by fit; dmpplus declares it untyped
+        model.mse_,
         phi,
     )
     return model
@@ -76,8 +76,9 @@ def adapt(
         partial_demonstration.t,
         partial_demonstration.position,
         phi=phi,
+        relative=False,
     )
-    relearned = np.asarray(new.relearned_kernels_)  # type: ignore[attr-defined]  # set by insert
+    relearned = np.asarray(new.relearned_kernels_)
     logger.info(
         "adapted with %r: replaced %.2f-%.2f s (end points %.2f mm off); re-learned %d of %d "
         "kernels (%d to %d)",

@@ -205,14 +205,17 @@ def fit_once(t, y, n_kernels: int, decay: str) -> dmpplus.DMPPlus:
     """
     import dmpplus  # imported here: SciPy takes seconds to load, a bad input is said at once
 
+    overflow = ValueError(
+        f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
+        "to integrate; give them in a smaller unit"
+    )
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
+        if not np.isfinite(np.ptp(y, axis=0)).all():  # differences of the positions overflow
+            raise overflow
         model = dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay).fit(t, y)
         model.mse_ = dmpplus.mse(y, model.rollout())
     if not math.isfinite(model.mse_):
-        raise ValueError(
-            f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
-            "to integrate; give them in a smaller unit"
-        )
+        raise overflow
     return model
 
 
@@ -255,19 +258,19 @@ def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS)
         logger.info(
             "N = %d: MSE %.3g (%s phi = %g)",
             n,
-            model.mse_,  # type: ignore[attr-defined]
-            "<" if model.mse_ < phi else ">=",  # type: ignore[attr-defined]
+            model.mse_,
+            "<" if model.mse_ < phi else ">=",
             phi,
         )
-        return model.mse_ < phi  # type: ignore[attr-defined]
+        return model.mse_ < phi
 
     low, n = 1, 2
     while not attempt(n):
         if n == top:
-            best = min(tried.values(), key=lambda m: m.mse_)  # type: ignore[attr-defined]
+            best = min(tried.values(), key=lambda m: m.mse_)
             raise ValueError(
                 f"no number of kernels up to {top} reaches MSE below --phi {phi:g} (the best was "
-                f"{best.mse_:.3g} with {best.n_kernels_} kernels); raise --phi or --max-kernels, "  # type: ignore[attr-defined]
+                f"{best.mse_:.3g} with {best.n_kernels_} kernels); raise --phi or --max-kernels, "
                 "or give --kernels"
             )
         low, n = n, min(2 * n, top)
@@ -376,7 +379,7 @@ def run(args: argparse.Namespace) -> int:
         model = fit_once(t, y, args.kernels, args.decay)
     else:
         model = search_kernels(t, y, args.phi, args.decay, args.max_kernels)
-    mse = model.mse_  # type: ignore[attr-defined]
+    mse = model.mse_
     model.save(out)
     logger.info(
         "fitted %s with %d kernels on %d samples x %d dims: MSE %.3g; wrote %s",
