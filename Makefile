@@ -1,5 +1,5 @@
 # The two commands of README.md. Both set the machine up first (scripts/setup.sh is idempotent).
-.PHONY: setup demo test test-fast lint
+.PHONY: setup demo test test-fast lint docs
 
 setup:
 	@bash scripts/setup.sh
@@ -7,9 +7,11 @@ setup:
 demo: setup
 	.venv/bin/apprentice demo --out out/demo
 
-# pytest exits 5 when it collected no tests: that is a failure, not a pass.
+# pytest exits 5 when it collected no tests: that is a failure, not a pass. The tests run in a
+# random order (pytest-randomly prints its seed; `pytest -p randomly --randomly-seed=N` replays
+# it, `-p no:randomly` keeps the file order), and the coverage of src/ is measured (pytest-cov).
 test: setup
-	@.venv/bin/python -m pytest; s=$$?; \
+	@.venv/bin/python -m pytest --cov --cov-report=term; s=$$?; \
 	if [ $$s -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$s
 
 test-fast: setup
@@ -20,3 +22,7 @@ lint: setup
 	.venv/bin/ruff format --check src tests benchmarks examples
 	.venv/bin/lint-imports
 	.venv/bin/mypy
+
+# The API reference from the docstrings, into build/api (open build/api/index.html).
+docs: setup
+	.venv/bin/sphinx-build -q -b html docs/api build/api

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections import deque
 
 import pytest
@@ -24,7 +25,7 @@ from apprentice.skills import (
 )
 from tests.dialogue.halting import StopsPartWay
 
-HISTORY: list[tuple[str, str, str, str]] = []  # every transition taken in this module
+BEAR_WITH_EARS = {"figurine_one": "figurine_two"}
 
 
 @pytest.fixture(scope="module")
@@ -74,27 +75,36 @@ class Talk:
         return self.dm.state
 
 
-@pytest.fixture
-def make(tmp_path, demos, nlu):
-    managers = []
+@contextlib.contextmanager
+def managers(models_dir, demos, nlu):
+    """A factory of managers over one knowledge base, and the list of those it made."""
+    made: list[DialogueManager] = []
     kb = KnowledgeBase.in_memory()
 
-    def factory(runner=None, learned=False):
-        skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
+    def factory(runner=None, learned=False, controller=None, source=None):
+        controller = controller or RecordedDemonstrationController()
+        source = source or demos
+        skills = SkillServer(controller, kb, source, models_dir)
         if learned:
             skills.teach(
                 task_name("figurine_one"),
-                demos.record("figurine_one"),
+                source.record("figurine_one"),
                 TaskParameters(figurine="figurine_one"),
             )
         dm = DialogueManager(skills, runner=runner)
-        managers.append(dm)
+        made.append(dm)
         return Talk(dm, nlu)
 
-    yield factory
-    for dm in managers:
-        HISTORY.extend(dm.history)
-    kb.close()
+    try:
+        yield factory, made
+    finally:
+        kb.close()
+
+
+@pytest.fixture
+def make(tmp_path, demos, nlu):
+    with managers(tmp_path / "models", demos, nlu) as (factory, _):
+        yield factory
 
 
 def test_teach_then_execute_then_finish(make):
@@ -209,20 +219,15 @@ def test_stop_in_the_middle_of_an_execution_and_restart(make):
     assert t.state == "finished"
 
 
-@pytest.fixture
-def halting(tmp_path, demos, nlu):
-    kb = KnowledgeBase.in_memory()
+def _halting(factory):
+    """A talk over a learned bear whose executions stop a third of the way, and its controller."""
     controller = StopsPartWay(at=0.34)
-    skills = SkillServer(controller, kb, demos, tmp_path / "models")
-    skills.teach(
-        task_name("figurine_one"),
-        demos.record("figurine_one"),
-        TaskParameters(figurine="figurine_one"),
-    )
-    dm = DialogueManager(skills)
-    yield Talk(dm, nlu), controller
-    HISTORY.extend(dm.history)
-    kb.close()
+    return factory(learned=True, controller=controller), controller
+
+
+@pytest.fixture
+def halting(make):
+    return _halting(make)
 
 
 def test_continue_from_where_it_stopped_resumes_and_a_plain_yes_asks_which(halting):
@@ -296,16 +301,10 @@ def test_how_many_glue_points(make):
     assert t.state == "confirm"
 
 
-def test_the_rabbit_is_the_bear_with_another_head(tmp_path, nlu):
-    demos = RecordedDemonstrations.synthetic(heads_from={"figurine_one": "figurine_two"})
-    kb = KnowledgeBase.in_memory()
-    skills = SkillServer(RecordedDemonstrationController(), kb, demos, tmp_path / "models")
-    skills.teach(
-        task_name("figurine_one"),
-        demos.record("figurine_one"),
-        TaskParameters(figurine="figurine_one"),
-    )
-    t = Talk(DialogueManager(skills), nlu)
+def test_the_rabbit_is_the_bear_with_another_head(make):
+    # the bear's "head" demonstration shows the rabbit's long ears, the rabbit's its own head
+    t = make(learned=True, source=RecordedDemonstrations.synthetic(heads_from=BEAR_WITH_EARS))
+    kb = t.dm.skills.kb
     t("the bear")
     reply = t("the rabbit is the bear with another head")
     assert "the rabbit starts as a copy" in reply and t.state == "adapting"
@@ -317,8 +316,6 @@ def test_the_rabbit_is_the_bear_with_another_head(tmp_path, nlu):
     assert "re-learned" in reply or "learned" in reply
     assert kb.get_learned_task(task_name("figurine_two")).adapted_from == task_name("figurine_one")
     assert "already" in t("copy the bear to the rabbit")
-    HISTORY.extend(t.dm.history)
-    kb.close()
 
 
 def test_watchdog_alarm_and_gui_stop_pre_empt(make):
@@ -549,20 +546,40 @@ def fuzz_world(tmp_path_factory, demos, nlu):
     kb.close()
 
 
-def test_every_transition_row_was_taken():
-    """Runs last: the conversations above took every row of the table at least once."""
+def _conversations():
+    """Every test of this module that only talks to managers (its one argument is ``make``, or
+    ``halting``), with the function that makes its argument from a manager factory."""
+    makers = {"make": lambda factory: factory, "halting": _halting}
+    return [
+        (test, makers[args[0]])
+        for name, test in globals().items()
+        if name.startswith("test_")
+        and len(args := test.__code__.co_varnames[: test.__code__.co_argcount]) == 1
+        and args[0] in makers
+    ]
+
+
+def test_every_transition_row_was_taken(tmp_path, demos, nlu):
+    """The conversations of this module, run again here, take every row of the table."""
+    history = []
+    conversations = _conversations()
+    assert len(conversations) >= 15
+    for k, (conversation, argument) in enumerate(conversations):
+        with managers(tmp_path / f"models{k}", demos, nlu) as (factory, made):
+            conversation(argument(factory))
+        history.extend(step for dm in made for step in dm.history)
     missing = []
     for row in TRANSITIONS:
         taken = any(
             action == row.action
             and ("*" in row.source or state in row.source)
             and ("*" in row.triggers or trigger in row.triggers)
-            for state, trigger, action, _ in HISTORY
+            for state, trigger, action, _ in history
         )
         if not taken:
             missing.append((row.source, row.triggers, row.action))
     assert not missing, missing
-    visited = {s for s, *_ in HISTORY} | {new for *_, new in HISTORY}
+    visited = {s for s, *_ in history} | {new for *_, new in history}
     assert visited == set(STATES)
 
 

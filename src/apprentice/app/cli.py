@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import sys
 from types import ModuleType
 from typing import NoReturn
 
+from apprentice.app.logs import configure_logging, log_path
 from apprentice.errors import one_line
 
 #: sub-command name -> one-line help; its module is ``apprentice.app.commands.<name>``
@@ -38,6 +38,9 @@ SUBCOMMANDS: dict[str, str] = {
     "ros-bridge": "the system's topics and stop service on a ROS 1 master",
     "station": "start the whole system on the simulated robot and serve the operator station",
 }
+
+
+VERBOSE_HELP = "also write the log, with debug messages, to stderr"
 
 
 def _load(name: str) -> ModuleType:
@@ -64,15 +67,22 @@ def build_parser(argv: list[str]) -> argparse.ArgumentParser:
         prog="apprentice",
         description="Teach a robot arm by talking to it and guiding it by hand.",
     )
-    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    parser.epilog = (
+        f"The log goes to {log_path()} ($APPRENTICE_LOG, or under $APPRENTICE_HOME), and with "
+        "--verbose also to stderr, at DEBUG."
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help=VERBOSE_HELP)
     parser.add_argument("--debug", action="store_true", help=_DEBUG_HELP)
-    # also accepted after the sub-command; SUPPRESS keeps the sub-parser from resetting it
+    # also accepted after the sub-command; SUPPRESS keeps the sub-parser from resetting them
     common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help=VERBOSE_HELP
+    )
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=_DEBUG_HELP)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     wanted = next((a for a in argv if a in SUBCOMMANDS), None)
     for name, help_text in SUBCOMMANDS.items():
-        sp = sub.add_parser(name, help=help_text, description=help_text, parents=[common])
+        sp = sub.add_parser(name, help=help_text, description=help_text, parents=[common])  # type: ignore[list-item]  # typeshed
         # Only the chosen sub-command's module is imported (for its own arguments).
         if name == wanted:
             _load(name).add_arguments(sp)
@@ -88,10 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser(argv).parse_args(argv)
-    logging.basicConfig(
-        level=logging.DEBUG if args.verbose else logging.INFO,
-        format="%(asctime)s %(levelname)s %(name)s: %(message)s",
-    )
+    configure_logging(verbose=args.verbose)
     try:
         return int(_load(args.command).run(args) or 0)
     except KeyboardInterrupt:

@@ -31,6 +31,7 @@ import dmpplus
 from apprentice.app.session import Session, SessionConfig
 from apprentice.robot.controller import LAPController
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+from apprentice.robot.learning import load_model
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.skills import task_name
 from apprentice.watchdog import WatchdogConfig
@@ -74,12 +75,12 @@ class DemoRun:
 
     Attributes
     ----------
-    transcript : list of (str, str)
-        ``("operator" | "robot" | "note", text)`` in order.
     controller : LAPController
         With its ``executions``.
     source : KinaestheticDemonstrations
         With its ``recorded`` demonstrations.
+    transcript : list of (str, str)
+        ``("operator" | "robot" | "note", text)`` in order.
     models : dict of str to dmpplus.DMPPlus
         ``"figurine_one"``: the bear's learned model; ``"figurine_two"``: the rabbit's after Adapt.
     timings : list of (str, float)
@@ -90,16 +91,22 @@ class DemoRun:
         The learned tasks in the knowledge base at the end, with their model files.
     heartbeat_timeout_s : float
         The watchdog's heartbeat timeout, s.
+    late_checks : int
+        How many times the watchdog's liveness check ran late (the event loop was busy).
+    max_check_delay_s : float
+        The longest of those delays, s.
     """
 
+    controller: LAPController
+    source: KinaestheticDemonstrations
     transcript: list[tuple[str, str]] = field(default_factory=list)
-    controller: LAPController | None = None
-    source: KinaestheticDemonstrations | None = None
     models: dict[str, dmpplus.DMPPlus] = field(default_factory=dict)
     timings: list[tuple[str, float]] = field(default_factory=list)
     alarms: list[str] = field(default_factory=list)
     learned_tasks: list[str] = field(default_factory=list)
     heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
+    late_checks: int = 0
+    max_check_delay_s: float = 0.0
 
 
 async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
@@ -117,6 +124,8 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
     result = DemoRun(controller=controller, source=source)
     async with Session(config) as session:
         watchdog = session.watchdog
+        if watchdog is None:  # the session watches an arm with a LAPController
+            raise RuntimeError("the session started no watchdog for the simulated arm")
         with tqdm(
             total=len(PART_ONE) + len(PART_TWO), desc="scripted dialogue", unit="line"
         ) as progress:
@@ -129,8 +138,10 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
         for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
             learned = session.skills.kb.get_learned_task(task)
             if learned is not None:
-                result.models[name] = dmpplus.load(learned.model_path)
+                result.models[name] = load_model(learned.model_path)
                 result.learned_tasks.append(f"{task}: {learned.model_path}")
         result.alarms = [f"{a.kind}: {a.message}" for a in watchdog.alarms]
+        result.late_checks = watchdog.late_checks
+        result.max_check_delay_s = watchdog.max_check_delay_s
         result.transcript = list(session.transcript)
     return result

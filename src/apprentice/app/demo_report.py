@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -15,7 +16,10 @@ from apprentice.robot.evaluation import InsertionComparison, insertion_vs_batch
 from apprentice.robot.execution import TRACKING_TOLERANCE_MM, ExecutionResult
 from apprentice.robot.figurines import FIGURINES, figurine
 from apprentice.robot.glue import deposit
-from apprentice.robot.render import SceneRenderer
+from apprentice.robot.render import Backend, SceneRenderer
+
+if TYPE_CHECKING:
+    from apprentice.app.demo import DemoRun
 
 __all__ = ["write_report"]
 
@@ -163,7 +167,7 @@ def plot_insertion(out: Path, c: InsertionComparison) -> str:
     T = c.inserted.duration_
     centres = (1 - c.inserted.centers_) * T
     relearned = np.zeros(len(centres), dtype=bool)
-    relearned[np.asarray(c.inserted.relearned_kernels_, dtype=int)] = True
+    relearned[np.asarray(c.inserted.relearned_kernels_, dtype=np.intp)] = True
     ax.eventplot([centres[~relearned]], lineoffsets=1, colors="0.5", linelengths=0.8)
     ax.eventplot([centres[relearned]], lineoffsets=2, colors="tab:red", linelengths=0.8)
     ax.eventplot(
@@ -201,8 +205,22 @@ def _table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
+def _late_checks(demo: DemoRun) -> str:
+    """What the watchdog's late liveness checks mean (the log's "ran ... late" lines)."""
+    if not demo.late_checks:
+        return "Its liveness check ran on time throughout."
+    worse = demo.max_check_delay_s > demo.heartbeat_timeout_s
+    return (
+        f"Its liveness check (every state is checked as it arrives; the timer checks that "
+        f"states still arrive) ran late {demo.late_checks} time(s), by up to "
+        f"{demo.max_check_delay_s:.2f} s, while the event loop was busy: a stopped state stream "
+        "would have been noticed that much later"
+        + (", more than one heartbeat timeout late." if worse else ", within one timeout.")
+    )
+
+
 def write_report(
-    demo, out: Path, backend: str = "auto", frames: int = 60, dialogue_s: float = 0.0
+    demo: DemoRun, out: Path, backend: Backend = "auto", frames: int = 60, dialogue_s: float = 0.0
 ) -> Path:
     """Draw the figures and write ``out/report.md``; returns its path.
 
@@ -235,7 +253,12 @@ def write_report(
             demo.models["figurine_one"],
             executions[0],
         )
-    if head_demo is not None and "figurine_two" in demo.models and len(executions) > 1:
+    if (
+        bear_demo is not None
+        and head_demo is not None
+        and "figurine_two" in demo.models
+        and len(executions) > 1
+    ):
         comparison = insertion_vs_batch(
             demo.models["figurine_one"], bear_demo, head_demo, phi=controller.phi
         )
@@ -328,7 +351,7 @@ def _markdown(demo, figures, comparison, saved, backend, dialogue_s, report_s, r
         "publishes its state on the bus every cycle, where the system's watchdog checks it.",
         "",
         f"Watchdog alarms during the run: {', '.join(demo.alarms) if demo.alarms else 'none'} "
-        f"(heartbeat timeout {demo.heartbeat_timeout_s} s).",
+        f"(heartbeat timeout {demo.heartbeat_timeout_s} s). {_late_checks(demo)}",
         "",
         "## The figurines",
         "",

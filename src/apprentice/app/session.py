@@ -12,6 +12,7 @@ import asyncio
 import functools
 import logging
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -103,10 +104,10 @@ class Session:
         self.config = config
         self._nlu = nlu
         self.transcript: list[tuple[str, str]] = []
-        self.bus: Bus | None = bus
         self._own_bus = bus is None
+        self.bus = Bus() if bus is None else bus  # a bus of its own is started on entering
         self.units: list[Unit] = []
-        self.listeners: list = []
+        self.listeners: list[Callable[[str], None]] = []
         self.watchdog: Watchdog | None = None
         self.arm_units: list[Unit] = []
 
@@ -114,9 +115,8 @@ class Session:
         from apprentice.knowledge import KnowledgeBase
 
         cfg = self.config
-        self.kb = KnowledgeBase.open(cfg.store) if cfg.store else KnowledgeBase.in_memory()
+        self.kb = KnowledgeBase.open(Path(cfg.store)) if cfg.store else KnowledgeBase.in_memory()
         if self._own_bus:
-            self.bus = Bus()
             await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
         controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)

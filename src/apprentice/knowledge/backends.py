@@ -153,8 +153,8 @@ class LocalBackend(Backend):
             if limits is not None and not isinstance(result, ox.QueryBoolean):
                 return _bounded(result, limits)
             if isinstance(result, ox.QueryTriples):
-                return result.serialize(format=ox.RdfFormat.N_TRIPLES).decode()
-            return json.loads(result.serialize(format=ox.QueryResultsFormat.JSON))
+                return _serialized(result, ox.RdfFormat.N_TRIPLES).decode()
+            return json.loads(_serialized(result, ox.QueryResultsFormat.JSON))
         except SyntaxError as exc:
             raise SparqlError(f"invalid SPARQL query: {exc}") from exc
         except (OSError, RuntimeError) as exc:
@@ -173,8 +173,15 @@ class LocalBackend(Backend):
         if getattr(self, "_store", None) is not None:
             if self.location != ":memory:":
                 self._store.flush()
-            del self._store
-            self._store = None
+            del self._store  # the lock goes with the last reference
+
+
+def _serialized(result: Any, format: Any) -> bytes:
+    """The bytes of a pyoxigraph query result (``serialize`` returns None only into a file)."""
+    data = result.serialize(format=format)
+    if data is None:
+        raise SparqlError("the store returned no serialisation of the result")
+    return bytes(data)
 
 
 class RemoteBackend(Backend):
@@ -288,7 +295,7 @@ def _bounded(result: ox.QuerySolutions | ox.QueryTriples, limits: QueryLimits) -
             f"the query ran longer than {limits.seconds:g} s and was stopped; narrow it"
         )
     if isinstance(result, ox.QueryTriples):
-        return ox.serialize(taken, format=ox.RdfFormat.N_TRIPLES).decode()
+        return bytes(ox.serialize(taken, format=ox.RdfFormat.N_TRIPLES) or b"").decode()
     names = [v.value for v in result.variables]
     bindings = [{name: _json_term(s[name]) for name in names if s[name] is not None} for s in taken]
     return {"head": {"vars": names}, "results": {"bindings": bindings}}

@@ -132,7 +132,9 @@ class Validator:
             ``ok`` and the violations, sorted by the parameter they concern.
         """
         figurine = _resolve(self.kb, parameters.figurine)
-        data = self.kb.query(_DOMAIN_QUERY) + _candidate_ntriples(parameters, figurine)
+        domain = self.kb.query(_DOMAIN_QUERY)
+        assert isinstance(domain, str)  # a CONSTRUCT query answers N-Triples
+        data = domain + _candidate_ntriples(parameters, figurine)
         key = (data, complete)
         with self._lock:
             if key in self._cache:
@@ -228,7 +230,7 @@ class Validator:
             value = results.value(result, SH.value)
             violations.append(_violation(code, parameter, template, context, value))
         unique = {(v.code, v.path, v.text): v for v in violations}
-        ordered = sorted(unique.values(), key=lambda v: (_ORDER.get(v.path, 9), v.code))
+        ordered = sorted(unique.values(), key=lambda v: (_ORDER.get(v.path or "", 9), v.code))
         return ValidationReport(ok=not ordered, violations=tuple(ordered))
 
     def _rule(self, results: rdflib.Graph, result: rdflib.term.Node):
@@ -300,13 +302,20 @@ def _resolve(kb: KnowledgeBase, figurine: str | None) -> str | None:
     return kb.resolve_figurine(figurine)
 
 
+def _constructed(kb: KnowledgeBase, construct: str) -> bytes:
+    """The N-Triples a CONSTRUCT query answers, as bytes."""
+    triples = kb.query(construct)
+    assert isinstance(triples, str)  # a CONSTRUCT query answers N-Triples
+    return triples.encode()
+
+
 def _stored_facts(kb: KnowledgeBase) -> tuple[frozenset[str], dict[str, frozenset[str]]]:
     """The domain facts of ``kb`` and each task's ``predicate object`` pairs, as N-Triples text."""
     domain = frozenset(
-        str(t) for t in ox.parse(kb.query(_DOMAIN_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES)
+        str(t) for t in ox.parse(_constructed(kb, _DOMAIN_QUERY), format=ox.RdfFormat.N_TRIPLES)
     )
     tasks: dict[str, set[str]] = {}
-    for t in ox.parse(kb.query(_TASKS_QUERY).encode(), format=ox.RdfFormat.N_TRIPLES):
+    for t in ox.parse(_constructed(kb, _TASKS_QUERY), format=ox.RdfFormat.N_TRIPLES):
         tasks.setdefault(t.subject.value, set()).add(f"{t.predicate} {t.object}")
     return domain, {task: frozenset(facts) for task, facts in tasks.items()}
 

@@ -14,6 +14,7 @@ simulated iiwa and the skill server's playback controller without a robot.
 from __future__ import annotations
 
 import logging
+import os
 
 import numpy as np
 
@@ -21,7 +22,7 @@ import dmpplus
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.locate import locate
 
-__all__ = ["DEFAULT_PHI", "adapt", "learn"]
+__all__ = ["DEFAULT_PHI", "adapt", "learn", "load_model"]
 
 logger = logging.getLogger(__name__)
 
@@ -91,3 +92,17 @@ def adapt(
         relearned.max(),
     )
     return new
+
+
+def load_model(path: str | os.PathLike[str]) -> dmpplus.DMPPlus:
+    """The learned DMP+ in a model file (what Learn and Adapt write).
+
+    Raises
+    ------
+    ValueError
+        If the file holds another kind of model (a classic DMP, say), or is not a model file.
+    """
+    model = dmpplus.load(path)
+    if not isinstance(model, dmpplus.DMPPlus):
+        raise ValueError(f"{path}: a learned task needs a DMP+ model, found {type(model).__name__}")
+    return model

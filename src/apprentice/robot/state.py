@@ -35,12 +35,13 @@ def robot_state(
         When the control loop last completed a cycle (or the resting arm was last read), same
         clock: only the loop moves it, so it falls behind ``stamp`` when the loop stalls.
     """
+    x, y, z = (float(v) for v in kinematics.to_base(state.tool_position))
     return RobotState(
         stamp=stamp,
         heartbeat=heartbeat,
         joint_positions=tuple(float(v) for v in state.q),
         joint_velocities=tuple(float(v) for v in state.qd),
-        tool_position=tuple(float(v) for v in kinematics.to_base(state.tool_position)),
+        tool_position=(x, y, z),
         safety_break=bool(state.safety_break),
         glue_level_ml=glue_level_ml,
         executing=executing,

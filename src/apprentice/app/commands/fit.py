@@ -256,7 +256,11 @@ def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS)
         model = fit_once(t, y, n, decay)
         tried[n] = model
         logger.info(
-            "N = %d: MSE %.3g (%s phi = %g)", n, model.mse_, "<" if model.mse_ < phi else ">=", phi
+            "N = %d: MSE %.3g (%s phi = %g)",
+            n,
+            model.mse_,
+            "<" if model.mse_ < phi else ">=",
+            phi,
         )
         return model.mse_ < phi
 

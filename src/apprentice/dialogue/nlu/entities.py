@@ -5,20 +5,18 @@ placeholder token (``<speed_mm_s>``, ``<part>``, ...) so that the grammar only h
 words around them, and returns the values. The slot vocabulary is the one of
 :class:`apprentice.messages.TaskParameters`:
 
-================== ==============================================================
-slot               value
-================== ==============================================================
-``speed_mm_s``     float, mm/s (``30 mm/s``, ``3 cm/s``, ``speed 30``, ``at 30``)
+==================== ===============================================================================
+slot                 value
+==================== ===============================================================================
+``speed_mm_s``       float, mm/s (``30 mm/s``, ``3 cm/s``, ``speed 30``, ``at 30``)
 ``point_spacing_mm`` float, mm (``5 mm apart``, ``every 5 mm``, ``spacing of 5``)
-``glue_type``      ``"continuous"`` or ``"point"``
-``part``           ``"outline"``, ``"head"``, ``"body"``
-``figurine``       ``"figurine_one"`` ... (``figurine 2``, ``the second figurine``, ``the bear``,
-                   and every workpiece of the :class:`~apprentice.dialogue.vocabulary.Vocabulary`)
-``parameter``      the parameter a question is about (``speed_mm_s``, ``glue_type``, ...)
-``number``         a bare number no other slot claims (the answer to "what speed?")
-``figurines``      every figurine named, in order, when there are two or more ("copy the
-                   bear to the rabbit")
-================== ==============================================================
+``glue_type``        ``"continuous"`` or ``"point"``
+``part``             ``"outline"``, ``"head"``, ``"body"``
+``figurine``         ``"figurine_one"`` ... (``figurine 2``, ``the second figurine``, ``the bear``,
+                     and every workpiece of the :class:`~apprentice.dialogue.vocabulary.Vocabulary`)
+``parameter``        the parameter a question is about (``speed_mm_s``, ``glue_type``, ...)
+``number``           a bare number no other slot claims (the answer to "what speed?")
+==================== ===============================================================================
 
 A number that cannot be its slot's value (infinite, zero, negative, outside the range of
 :data:`apprentice.dialogue.quantities.QUANTITIES`) is never a slot value: it is replaced by its
@@ -34,6 +32,7 @@ from __future__ import annotations
 
 import math
 from functools import cache
+from typing import Any
 
 from apprentice.dialogue.lexicon import FIGURINE_NOUNS, LENGTH_UNITS, ORDINALS, SPEED_UNITS
 from apprentice.dialogue.nlu.normalise import number_value
@@ -160,7 +159,9 @@ def extract(
     i, n = 0, len(tokens)
     while i < n:
         tok = tokens[i]
-        slot, value, span = None, None, 1
+        slot: str | None = None
+        value: Any = None  # a number, or a slot word's value
+        span = 1
         value_num = number_value(tok)
         refusal = None
         if value_num is not None:
@@ -197,7 +198,7 @@ def extract(
             refused.pop(slot, None)
             slots[slot] = round(value, 2) if isinstance(value, float) else value
             if slot == "figurine":
-                named.append(value)
+                named.append(str(value))
                 if i > 0 and tokens[i - 1] in _WHOLE and "part" not in slots:
                     slots["part"] = "outline"  # "glue the whole rabbit": all of its outline
         i += span
