@@ -105,6 +105,7 @@ def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
     = N, sentence k is said only in the conditions c with (k + c) % N == 0 (each condition
     then has every N-th sentence, each sentence is heard in 1/N of the conditions)."""
     rng = np.random.default_rng(seed)
+    sentences: list[tuple[str, dict | None, str]]
     sentences = [(s, None, "operator") for s in operator_sentences()]
     sentences += [(s, f, "paraphrase") for s, f in read_paraphrases()]
     items = []
@@ -273,7 +274,7 @@ def decode(items: Sequence[Item], models, seed: int, jobs: int,
             records.append(rec)
             fh.write(json.dumps(rec) + "\n")
             fh.flush()
-    if save:
+    if save and partial is not None:
         write_jsonl(records, save)
         partial.unlink()
     return records

@@ -179,16 +179,17 @@ def print_confidence_sweep(records: list[dict], models: DomainModels) -> None:
         _, final, _, confidence, _ = pipeline.decide(texts, scores)
         frame = nlu.parse(final) if final else None
         gold = _frame_key(nlu.parse(rec["reference"]))
-        seen.append((frame and _frame_key(frame), gold, confidence,
-                     pipeline.word_logprob(texts, scores), bool(frame) and frame.intent == "stop",
-                     bool(frame) and frame.source == "rules"))  # fmt: skip
+        seen.append((None if frame is None else _frame_key(frame), gold, confidence,
+                     pipeline.word_logprob(texts, scores),
+                     frame is not None and frame.intent == "stop",
+                     frame is not None and frame.source == "rules"))  # fmt: skip
     print("confidence  logprob/word  refused %  confident wrong %  intent+slot %  (training)")
     for c, w in CONFIDENCE_SWEEP:
         refused = [f is not None and not stop and (not rules or conf < c or wl < w)
                    for f, _, conf, wl, stop, rules in seen]  # fmt: skip
         acted = [f is not None and not r for (f, *_), r in zip(seen, refused, strict=True)]
         right = [a and f == g for (f, g, *_), a in zip(seen, acted, strict=True)]
-        wrong = [a and f != g and f[0] != "unknown"
+        wrong = [a and f is not None and f != g and f[0] != "unknown"
                  for (f, g, *_), a in zip(seen, acted, strict=True)]  # fmt: skip
         n = len(seen)
         print(f"{c:10.2f}  {w:12.2f}  {100 * sum(refused) / n:9.1f}  "

@@ -107,7 +107,7 @@ class SileroEndpointer:
         self.vad = vad or SileroVAD()
         self.frame_bytes = 2 * FRAME
         self.sample_rate = sample_rate
-        self._pre = deque(maxlen=max(1, round(pre_roll_s * sample_rate / FRAME)))
+        self._pre: deque[bytes] = deque(maxlen=max(1, round(pre_roll_s * sample_rate / FRAME)))
         self.in_speech = False
         self.speech_start = 0.0
         self.speech_end = 0.0

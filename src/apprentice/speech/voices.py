@@ -106,7 +106,10 @@ def render(text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Gener
     from apprentice.speech import conditions
 
     voice = speaker.voice
-    speech, rate = (_flite() if isinstance(voice, FliteVoice) else synth).synthesise(text, voice)
+    if isinstance(voice, FliteVoice):
+        speech, rate = _flite().synthesise(text, voice)
+    else:
+        speech, rate = synth.synthesise(text, voice)
     x = audio.to_mono_16k(speech, rate)
     pad = np.zeros(int(0.3 * audio.TARGET_RATE), np.float32)
     x = np.concatenate([pad, x, pad])
