@@ -14,6 +14,8 @@ APT_PACKAGES=(espeak-ng libosmesa6 sox sphinxtrain sphinxbase-utils pocketsphinx
 # venv to make .venv-ros (below).
 APT_PACKAGES+=(ros-core python3-rospy python3-std-msgs python3-sensor-msgs python3-std-srvs
                python3-rostopic python3-rosservice python3-venv)
+# Apertium and its English-Spanish pair: the Spanish operator (apprentice nlu/chat --lang es).
+APT_PACKAGES+=(apertium apertium-eng-spa)
 # For the tests only, without the packages they recommend (a session manager, realtime kit):
 # PulseAudio with ALSA's pulse plugin, the virtual room (a null sink as loudspeaker, its monitor
 # as microphone); and Chromium, the real browser the operator station's tests drive (Playwright

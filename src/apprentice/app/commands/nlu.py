@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from apprentice.app.languages import add_language_arguments, operator_nlu
+
 __all__ = ["add_arguments", "run"]
 
 
@@ -22,6 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="also print the normalised tokens, the delexicalised text, the rule "
         "or classifier that decided, and the confidence",
     )
+    add_language_arguments(parser)
     parser.add_argument(
         "--rules-only", action="store_true", help="do not fall back on the statistical classifier"
     )
@@ -39,14 +42,20 @@ def _frame_json(nlu, text: str, explain: bool) -> str:
         "delexicalised": " ".join(a.delexicalised),
         "candidates": [[m.rule.name, m.covered] for m in a.matches[:5]],
     }
+    if a.translation is not None:
+        out["translation"] = a.translation
     return json.dumps(out, ensure_ascii=False, allow_nan=False)
 
 
 def run(args: argparse.Namespace) -> int:
     """Parse the utterance(s) and print one JSON object per line."""
-    from apprentice.dialogue.nlu import NLU
+    from apprentice.translation import TranslationError
 
-    nlu = NLU(use_classifier=not args.rules_only)
+    try:
+        nlu = operator_nlu(args, use_classifier=not args.rules_only)
+    except (ValueError, TranslationError) as exc:
+        print(f"apprentice nlu: {exc}", file=sys.stderr)
+        return 2
     if args.text:
         print(_frame_json(nlu, " ".join(args.text), args.explain))
         return 0

@@ -35,6 +35,8 @@ class Analysis:
     matches: list[Match] = field(default_factory=list)
     classifier: tuple[str, float] | None = None
     frame: Frame | None = None
+    #: the English that was parsed, when ``text`` was translated into it
+    translation: str | None = None
 
 
 class NLU:
