@@ -27,7 +27,8 @@ SPANISH = Glossary(
         (rf"{_B}(det[eé]n(te|ga|gase)?|alto|frena){_E}", "stop"),
         # "para" is also "for": a stop only where an order stands, at the start
         (
-            rf"^[¡\s]*(espera,?\s*)?p[aá]ra(te)?{_E}(?=\s*([!.,]|$|ya|ahora|todo|el robot|el brazo))",
+            rf"^[¡\s]*(espera,?\s*)?p[aá]ra(te)?{_E}"
+            r"(?=\s*([!.,]|$|ya|ahora|todo|el robot|el brazo))",
             "stop",
         ),
         (rf"{_B}parada\s+de\s+emergencia{_E}", "emergency stop"),

@@ -17,7 +17,7 @@ _MARKS = re.compile(r"(?<![\w/])[*#@~]+(?=\w)")
 
 
 def strip_unknown_marks(text: str) -> str:
-    """Remove Apertium's ``*``/``#``/``@``/``~`` marks before words (``It #paste`` -> ``It paste``)."""
+    """Remove Apertium's ``*``/``#``/``@``/``~`` marks before words (``#paste`` -> ``paste``)."""
     return " ".join(_MARKS.sub("", text.replace("/*", "/")).split())
 
 
