@@ -7,7 +7,13 @@ import argparse
 
 from apprentice.dialogue.nlu import NLU
 
-__all__ = ["LANGUAGE_CHOICES", "add_language_arguments", "operator_nlu"]
+__all__ = [
+    "LANGUAGE_CHOICES",
+    "add_language_arguments",
+    "operator_nlg",
+    "operator_nlu",
+    "translator",
+]
 
 #: operator languages: English, and those understood through translation
 LANGUAGE_CHOICES = ("en", "es")
@@ -42,9 +48,26 @@ def operator_nlu(args: argparse.Namespace, **kwargs) -> NLU:
     if args.lang == "en":
         return NLU(**kwargs)
     from apprentice.dialogue.nlu.translated import TranslatingNLU
+
+    return TranslatingNLU(translator(args, args.lang, "en"), args.lang, **kwargs)
+
+
+def operator_nlg(args: argparse.Namespace, seed: int = 0):
+    """The NLG speaking ``args.lang``: None for English (the session's own), else a
+    :class:`~apprentice.dialogue.nlg_localised.LocalisedNLG`."""
+    if args.lang == "en":
+        return None
+    from apprentice.dialogue.nlg_localised import LocalisedNLG
+
+    return LocalisedNLG(translator(args, "en", args.lang), args.lang, seed=seed)
+
+
+def translator(args: argparse.Namespace, source: str, target: str):
+    """The configured translator, its ``source`` -> ``target`` pair checked when it is Apertium
+    (a missing pair is said at once, not at the first sentence)."""
     from apprentice.translation import ApertiumTranslator, make_translator
 
-    translator = make_translator(getattr(args, "translator", None))
-    if isinstance(translator, ApertiumTranslator):
-        translator.pair(args.lang, "en")  # a missing pair is said now, not at the first line
-    return TranslatingNLU(translator, args.lang, **kwargs)
+    engine = make_translator(getattr(args, "translator", None))
+    if isinstance(engine, ApertiumTranslator):
+        engine.pair(source, target)
+    return engine

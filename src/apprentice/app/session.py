@@ -65,6 +65,10 @@ class SessionConfig:
         :class:`~apprentice.robot.controller.LAPController`), it puts the arm on the bus
         (:class:`~apprentice.robot.unit.RobotUnit`) and starts a
         :class:`~apprentice.watchdog.Watchdog` with them, before anything else.
+    nlu, nlg : NLU, NLG or None
+        The operator's language: by default the English NLU and NLG; for another language a
+        :class:`~apprentice.dialogue.nlu.translated.TranslatingNLU` and a
+        :class:`~apprentice.dialogue.nlg_localised.LocalisedNLG`.
     """
 
     store: str | os.PathLike | None = None
@@ -75,6 +79,8 @@ class SessionConfig:
     seed: int = 0
     extra_units: list = field(default_factory=list)
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
+    nlu: NLU | None = None
+    nlg: NLG | None = None
 
 
 class Session:
@@ -131,8 +137,9 @@ class Session:
             Path(cfg.models_dir),
             bus=self.bus,
         )
-        self.nlu_unit = NLUUnit(self.bus, self._nlu, vocabulary=self.vocabulary())
-        self.dialogue = DialogueUnit(self.bus, self.skills, NLG(seed=cfg.seed))
+        nlu = self._nlu or cfg.nlu
+        self.nlu_unit = NLUUnit(self.bus, nlu, vocabulary=self.vocabulary())
+        self.dialogue = DialogueUnit(self.bus, self.skills, cfg.nlg or NLG(seed=cfg.seed))
         self.units = [*self.arm_units, self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
             for unit in self.units:

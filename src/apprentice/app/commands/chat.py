@@ -14,6 +14,7 @@ import importlib
 import sys
 from typing import TYPE_CHECKING
 
+from apprentice.app.languages import add_language_arguments, operator_nlg, operator_nlu
 from apprentice.speech.device import add_device_argument
 
 if TYPE_CHECKING:
@@ -84,6 +85,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "that is not busy: under load the cancelling failed",
     )
     add_device_argument(parser)
+    add_language_arguments(parser)
     parser.add_argument(
         "--store",
         metavar="DIR",
@@ -136,6 +138,8 @@ def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
         demonstrations=RecordedDemonstrations.from_directory(args.demos) if args.demos else None,
         time_scale=args.time_scale,
         seed=args.seed,
+        nlu=operator_nlu(args) if args.lang != "en" else None,
+        nlg=operator_nlg(args, seed=args.seed),
     )
     if args.robot != "sim":
         return config, None
@@ -180,6 +184,12 @@ def run(args: argparse.Namespace) -> int:
                               ("--echo-cancel", args.echo_cancel)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
+        if args.lang != "en" and (args.speech or args.connect):
+            raise ValueError(
+                f"--lang {args.lang} is typed or scripted only: spoken {args.lang} needs a "
+                "recogniser of that language (docs/languages.md), and --connect the remote "
+                "units' language"
+            )
         if args.connect:
             from apprentice.app.remote_chat import run_remote
 
@@ -198,7 +208,8 @@ def run(args: argparse.Namespace) -> int:
         source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
         asyncio.run(run_interactive(config, source, sink, attach))
         return 0
-    except (ValueError, OSError, RuntimeError, TimeoutError) as exc:  # OSError: missing files
+    # OSError: missing files; RuntimeError: also a missing translation engine or pair
+    except (ValueError, OSError, RuntimeError, TimeoutError) as exc:
         print(f"apprentice chat: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
