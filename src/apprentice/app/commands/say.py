@@ -11,6 +11,10 @@ __all__ = ["add_arguments", "run"]
 log = logging.getLogger(__name__)
 
 
+#: espeak-ng's voice for each language the apprentice speaks
+VOICES = {"en": "en-us", "es": "es"}
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice say``."""
     parser.description = (
@@ -22,8 +26,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="FILE.wav", help="write the speech to this WAV file")
     parser.add_argument(
         "--voice",
-        default="en-us",
-        help="espeak-ng voice with optional variant, e.g. en-gb+f2 (default en-us)",
+        help="espeak-ng voice with optional variant, e.g. en-gb+f2 (default: the language's "
+        "voice, en-us or es)",
+    )
+    parser.add_argument(
+        "--lang",
+        choices=tuple(VOICES),
+        default="en",
+        help="the language of TEXT (default en); es speaks with espeak-ng's Spanish voice",
     )
     parser.add_argument("--speed", type=int, default=165, help="words per minute (default 165)")
     parser.add_argument("--pitch", type=int, default=50, help="pitch 0-99 (default 50)")
@@ -37,7 +47,9 @@ def run(args: argparse.Namespace) -> int:
 
     text = " ".join(args.text)
     try:
-        synth = Synthesiser(Voice(args.voice, args.speed, args.pitch, args.amplitude))
+        synth = Synthesiser(
+            Voice(args.voice or VOICES[args.lang], args.speed, args.pitch, args.amplitude)
+        )
         if args.out:
             path = synth.to_wav(text, args.out)
             log.info("wrote %s", path)

@@ -10,6 +10,7 @@ every alternative the engine gives is tried in order.
 from __future__ import annotations
 
 import logging
+from collections.abc import Iterator
 
 from apprentice.dialogue.glossary_es import SPANISH
 from apprentice.dialogue.nlu.parser import NLU, Analysis
@@ -34,11 +35,19 @@ class TranslatingNLU(NLU):
         The engine (``translate(text, source, target) -> alternatives``).
     language : str
         The operator's language, a key of :data:`GLOSSARIES`.
+    glossary : Glossary, optional
+        Replaces the language's glossary (an empty ``Glossary()``: raw machine translation).
     **kwargs
         Passed to :class:`~apprentice.dialogue.nlu.NLU`.
     """
 
-    def __init__(self, translator: Translator, language: str = "es", **kwargs):
+    def __init__(
+        self,
+        translator: Translator,
+        language: str = "es",
+        glossary: Glossary | None = None,
+        **kwargs,
+    ):
         if language not in GLOSSARIES:
             raise ValueError(
                 f"no glossary for language {language!r}; known: {', '.join(GLOSSARIES)}"
@@ -46,21 +55,28 @@ class TranslatingNLU(NLU):
         super().__init__(**kwargs)
         self.translator = translator
         self.language = language
-        self.glossary = GLOSSARIES[language]
+        self.glossary = GLOSSARIES[language] if glossary is None else glossary
 
-    def english(self, text: str) -> list[str]:
-        """The English alternatives of ``text``, best first (duplicates removed).
+    def english(self, text: str) -> Iterator[str]:
+        """The English alternatives of ``text``, best first, translated as they are asked for:
+        the glossary's, then the raw sentence's (duplicates skipped).
 
         Raises
         ------
         TranslationError
             If the engine fails.
         """
-        prepared = self.translator.translate(self.glossary.prepare(text), self.language, "en")
-        raw = self.translator.translate(text, self.language, "en")
-        english = [self.glossary.finish(t) for t in prepared]
-        english += [self.glossary.finish(strip_unknown_marks(t)) for t in raw]
-        return list(dict.fromkeys(e for e in english if e))
+        seen = set()
+        for source, glossed in ((self.glossary.prepare(text), True), (text, False)):
+            for translation in self.translator.translate(source, self.language, "en"):
+                english = (
+                    self.glossary.finish(translation)
+                    if glossed
+                    else (self.glossary.finish(strip_unknown_marks(translation)))
+                )
+                if english and english not in seen:
+                    seen.add(english)
+                    yield english
 
     def analyse(self, text: str) -> Analysis:
         """Translate, then parse the first alternative understood (``text`` keeps the original).
@@ -70,18 +86,19 @@ class TranslatingNLU(NLU):
         """
         if not isinstance(text, str):
             raise TypeError(f"text must be a str, got {type(text).__name__}")
+        best: Analysis | None = None
         try:
-            alternatives = self.english(text)
+            for english in self.english(text):
+                analysis = super().analyse(english)
+                log.debug("%s %r -> %r -> %s", self.language, text, english, analysis.frame.intent)
+                if best is None:
+                    best = analysis
+                if analysis.frame.intent != "unknown":
+                    best = analysis
+                    break
         except TranslationError as exc:
             log.error("translation failed, %r not understood: %s", text, exc)
-            alternatives = []
-        best: Analysis | None = None
-        for english in alternatives or [""]:
-            analysis = super().analyse(english)
-            log.debug("%s %r -> %r -> %s", self.language, text, english, analysis.frame.intent)
-            if best is None or (best.frame.intent == "unknown" != analysis.frame.intent):
-                best = analysis
-            if best.frame.intent != "unknown":
-                break
+        if best is None:
+            best = super().analyse("")
         best.translation, best.text = best.text, text
         return best
