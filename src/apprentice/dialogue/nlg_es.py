@@ -12,11 +12,24 @@ import random
 from collections.abc import Callable, Iterable, Sequence
 
 from apprentice.dialogue.states import State
+from apprentice.translation import Glossary
 
-__all__ = ["FIGURINES_ES", "PARTS_ES", "SpanishTemplates"]
+__all__ = ["EXPECTED_ES", "FIGURINES_ES", "GLOSSARY", "PARTS_ES", "SpanishTemplates"]
 
 FIGURINES_ES = {"figurine_one": "el oso", "figurine_two": "el conejo", "figurine_three": "el pato"}
 PARTS_ES = {"outline": "el contorno", "head": "la cabeza", "body": "el cuerpo"}
+
+#: around the eng-spa translation of the sentences without a template: Apertium makes "the head"
+#: "la jefa" (the boss), so the domain's nouns are put in Spanish first (passed through)
+GLOSSARY = Glossary(
+    before=[
+        (r"\bthe head\b", "la cabeza"),
+        (r"\bthe body\b", "el cuerpo"),
+        (r"\bthe outline\b", "el contorno"),
+        (r"\bpoint gluing\b", "encolado por puntos"),
+        (r"\bcontinuous gluing\b", "encolado continuo"),
+    ]
+)
 
 #: what the operator may say in each state, in Spanish (the first hints of "ayuda")
 EXPECTED_ES: dict[State, tuple[str, ...]] = {
@@ -53,6 +66,8 @@ class SpanishTemplates:
         English -> Spanish, for the English pieces a sentence is given (a stop's reason, the
         manager's hints); identity by default.
     """
+
+    glossary = GLOSSARY
 
     def __init__(self, seed: int | None = 0, translate: Callable[[str], str] | None = None):
         self._rng = random.Random(seed)

@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 from apprentice.dialogue.nlg import NLG
 from apprentice.dialogue.nlg_es import SpanishTemplates
-from apprentice.translation import TranslationError, Translator, strip_unknown_marks
+from apprentice.translation import TranslationError, Translator
 
 __all__ = ["TEMPLATES", "LocalisedNLG"]
 
@@ -51,8 +51,10 @@ class LocalisedNLG:
     @functools.lru_cache(maxsize=512)  # noqa: B019 - one NLG per session, sentences repeat
     def translate(self, text: str) -> str:
         """``text`` (English) in the NLG's language; the English itself if the engine fails."""
+        glossary = self.templates.glossary
         try:
-            return strip_unknown_marks(self.translator.translate(text, "en", self.language)[0])
+            (best, *_) = self.translator.translate(glossary.prepare(text), "en", self.language)
+            return glossary.finish(best)
         except TranslationError as exc:
             log.error("translation of %r failed, said in English: %s", text, exc)
             return text

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 __all__ = ["Glossary", "strip_unknown_marks"]
 
-_MARKS = re.compile(r"(?<![\w/])[*#@~]+(?=\w)")
+_MARKS = re.compile(r"(?<![\w/])[*#@~]+(?=[^\W\d_])")
 
 
 def strip_unknown_marks(text: str) -> str:

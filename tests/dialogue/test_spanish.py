@@ -1,0 +1,113 @@
+"""The Spanish operator end to end, with the real Apertium (spa-eng, eng-spa) and espeak-ng."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import pytest
+import soundfile as sf
+
+from apprentice.app.commands import chat, nlu, say
+from apprentice.dialogue.nlg_localised import LocalisedNLG
+from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled
+from apprentice.dialogue.nlu.translated import TranslatingNLU
+from apprentice.translation import ApertiumTranslator
+
+DEV = Path(__file__).parent / "dev_es.jsonl"
+
+
+def _args(module, argv):
+    parser = argparse.ArgumentParser()
+    module.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+@pytest.fixture(scope="module")
+def spanish():
+    return TranslatingNLU(ApertiumTranslator(), "es")
+
+
+def test_the_issue_sentence_gives_the_english_frame(capsys):
+    sentence = "pega la cabeza a treinta milímetros por segundo"
+    assert nlu.run(_args(nlu, ["--lang", "es", sentence])) == 0
+    spanish_frame = json.loads(capsys.readouterr().out)
+    assert nlu.run(_args(nlu, ["glue the head at thirty millimetres per second"])) == 0
+    assert spanish_frame == json.loads(capsys.readouterr().out)
+    assert spanish_frame == {"intent": "execute", "slots": {"part": "head", "speed_mm_s": 30.0}}
+
+
+def test_explain_shows_the_translation(capsys):
+    assert nlu.run(_args(nlu, ["--lang", "es", "--explain", "detén el robot"])) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["intent"] == "stop" and "stop" in out["translation"].lower()
+
+
+def test_a_bad_translator_is_one_line(capsys):
+    assert nlu.run(_args(nlu, ["--lang", "es", "--translator", "nonsense", "hola"])) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("apprentice nlu: unknown translator") and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("text", "intent"),
+    [
+        ("detén el robot", "stop"),
+        ("¡para ya!", "stop"),
+        ("para el robot", "stop"),
+        # "para" is also "for": not a stop in the middle of a question
+        ("¿qué velocidad me recomiendas para el cuerpo?", "ask_recommendation"),
+        ("cambia al pato", "switch_task"),
+        ("vuelve a enseñar la cabeza", "adapt"),
+    ],
+)
+def test_domain_words_survive_the_translation(spanish, text, intent):
+    assert spanish.parse(text).intent == intent
+
+
+def test_a_failing_engine_is_not_understood_rather_than_a_crash(tmp_path):
+    broken = TranslatingNLU(ApertiumTranslator(binary=str(tmp_path / "none")), "es")
+    assert broken.parse("pega la cabeza").intent == "unknown"
+
+
+def test_an_unknown_language_is_refused():
+    with pytest.raises(ValueError, match="no glossary for language 'xx'"):
+        TranslatingNLU(ApertiumTranslator(), "xx")
+
+
+@pytest.mark.slow
+def test_the_development_set_stays_understood(spanish):
+    """The set the glossary was tuned on (never the blind set: that is scored by the bench)."""
+    score = evaluate(spanish, load_labelled(DEV))
+    assert score.intent_accuracy >= 0.9, score.errors
+
+
+def test_spanish_sentences_from_templates_and_from_translation(tmp_path):
+    nlg = LocalisedNLG(ApertiumTranslator(), "es", seed=0)
+    assert nlg.ask_for("part", ["head", "body"]).endswith(": la cabeza o el cuerpo?")
+    assert "He aprendido" in nlg.learned("figurine_one", 40)  # no template: Apertium eng-spa
+    assert nlg.translate("the head") == "la cabeza"  # not "la jefa": the output glossary
+    english = LocalisedNLG(ApertiumTranslator(binary=str(tmp_path / "none")), "es")
+    assert english.learned("figurine_one", 40).startswith("I have learned")
+
+
+def test_chat_in_spanish(tmp_path, capsys):
+    script = tmp_path / "es.txt"
+    script.write_text("hola\nel oso\npara\nadiós\n", encoding="utf-8")
+    argv = ["--lang", "es", "--memory", "--script", str(script), "--time-scale", "0"]
+    assert chat.run(_args(chat, [*argv, "--models", str(tmp_path / "models")])) == 0
+    out = capsys.readouterr().out
+    assert "robot: ¡Hola!" in out and "robot: Vale, el oso." in out
+    assert "adiós" in out.splitlines()[-1].lower()
+
+
+def test_spoken_spanish_is_refused_with_the_reason(capsys):
+    assert chat.run(_args(chat, ["--lang", "es", "--speech"])) == 2
+    assert "needs a recogniser of that language" in capsys.readouterr().err
+
+
+def test_say_speaks_spanish(tmp_path):
+    out = tmp_path / "es.wav"
+    assert say.run(_args(say, ["--lang", "es", "Me he parado.", "--out", str(out)])) == 0
+    assert sf.info(out).duration > 0.3
