@@ -19,11 +19,12 @@ __all__ = ["add_arguments", "run"]
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice listen``."""
     parser.description = (
-        "Recognise operator speech in WAV files, or from the microphone, with pocketsphinx and "
-        "print, per recording, one JSON object: the n-best list with scores, the corrected "
-        "sentence, the sentence after snapping onto the domain, and the NLU frame. Audio at "
-        "other rates or with several channels is converted (--strict refuses it); silence "
-        "gives 'I did not hear anything'."
+        "Recognise operator speech in WAV files, or from the microphone, with Whisper tiny.en "
+        "(or pocketsphinx, --search) and print, per recording, one JSON object: the n-best "
+        "list with scores, the corrected sentence, the sentence after snapping onto the domain, "
+        "the NLU frame, its confidence, and whether the robot would refuse it ('Sorry, I did "
+        "not catch that': refused true, text empty). Audio at other rates or with several "
+        "channels is converted (--strict refuses it); silence gives 'I did not hear anything'."
     )
     parser.add_argument("files", nargs="*", metavar="FILE.wav", help="recordings to recognise")
     parser.add_argument(
@@ -35,6 +36,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_device_argument(parser)
     parser.add_argument(
+        "--vad",
+        choices=("pocketsphinx", "silero"),
+        default="pocketsphinx",
+        help="with --microphone: who cuts utterances, pocketsphinx's endpointer (the default) or "
+        "Silero VAD (0.2 s hangover; docs/speech.md says why it is not the chat's default yet)",
+    )
+    parser.add_argument(
         "--count",
         type=int,
         default=1,
@@ -43,10 +51,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--search",
-        choices=("grammar", "lm", "both"),
-        default="grammar",
-        help="grammar, domain n-gram model, or both with their n-best lists "
-        "merged (default grammar: see docs/speech.md)",
+        choices=("whisper", "grammar", "lm", "both"),
+        default=None,
+        help="whisper (the default), or pocketsphinx's grammar, domain n-gram model, or both "
+        "with their n-best lists merged (the default with --speaker: grammar; see "
+        "docs/speech.md)",
     )
     parser.add_argument("--no-correct", action="store_true", help="skip the statistical corrector")
     parser.add_argument("--no-snap", action="store_true", help="skip snapping onto the domain")
@@ -80,11 +89,16 @@ def run(args: argparse.Namespace) -> int:
         return 2
     from apprentice.speech.pipeline import SpeechPipeline
 
-    pipeline = SpeechPipeline(search=args.search, correct=not args.no_correct,
+    search = args.search or ("grammar" if args.speaker else "whisper")
+    if search == "whisper" and args.speaker:
+        print("apprentice listen: --speaker is a pocketsphinx transform: use --search grammar",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    pipeline = SpeechPipeline(search=search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
                               speaker=args.speaker)  # fmt: skip
     if args.microphone:
-        return _listen_to_microphone(pipeline, args.device, args.count)
+        return _listen_to_microphone(pipeline, args.device, args.count, args.vad)
     status = 0
     for path in args.files:
         try:
@@ -97,13 +111,13 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def _listen_to_microphone(pipeline, device, count: int) -> int:
+def _listen_to_microphone(pipeline, device, count: int, vad: str) -> int:
     from apprentice.speech.device import AudioDeviceError
     from apprentice.speech.microphone import Microphone
 
     heard = 0
     try:
-        with closing(Microphone(device).utterances()) as utterances:  # closes the stream
+        with closing(Microphone(device, vad=vad).utterances()) as utterances:  # closes the stream
             for utterance in utterances:
                 heard += 1
                 _print({"utterance": heard},
