@@ -22,7 +22,7 @@ __all__ = ["TEMPLATES", "LocalisedNLG"]
 log = logging.getLogger(__name__)
 
 #: hand-written templates of each language
-TEMPLATES: dict[str, Callable[..., object]] = {"es": SpanishTemplates}
+TEMPLATES: dict[str, Callable[..., SpanishTemplates]] = {"es": SpanishTemplates}
 
 
 class LocalisedNLG:

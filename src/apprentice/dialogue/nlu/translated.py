@@ -90,10 +90,11 @@ class TranslatingNLU(NLU):
         try:
             for english in self.english(text):
                 analysis = super().analyse(english)
-                log.debug("%s %r -> %r -> %s", self.language, text, english, analysis.frame.intent)
+                intent = analysis.frame.intent if analysis.frame is not None else "unknown"
+                log.debug("%s %r -> %r -> %s", self.language, text, english, intent)
                 if best is None:
                     best = analysis
-                if analysis.frame.intent != "unknown":
+                if intent != "unknown":
                     best = analysis
                     break
         except TranslationError as exc:
