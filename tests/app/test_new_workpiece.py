@@ -130,3 +130,19 @@ def test_a_new_workpiece_is_taught_executed_and_retaught_in_a_scripted_session(t
         learned = kb.get_learned_task("glue_cat")
         assert learned is not None and learned.parameters.figurine == "cat"
         assert kb.learned_tasks(figurine="kitty")[0].name == "glue_cat"
+
+
+def test_the_sessions_arm_takes_a_new_workpiece_outline_from_the_knowledge_base(tmp_path):
+    from apprentice.robot.controller import LAPController
+    from apprentice.robot.simulation import SimulatedIiwa
+
+    controller = LAPController(SimulatedIiwa())
+
+    async def scenario():
+        async with Session(SessionConfig(models_dir=tmp_path / "m", controller=controller)) as s:
+            shape = add_cat(s.kb)
+            return shape, controller.outline("cat")
+
+    shape, seen = asyncio.run(scenario())
+    assert dict(seen.parts) == dict(shape.parts)
+    np.testing.assert_allclose(seen.points, shape.points, atol=0.1)  # mm: stored, read back

@@ -10,7 +10,7 @@ from apprentice.messages import RobotState, StopRequest, TaskParameters, service
 from apprentice.robot.controller import LAPController
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.execution import TRACKING_TOLERANCE_MM
-from apprentice.robot.figurines import figurine
+from apprentice.robot.figurines import Figurine, describe, figurine
 from apprentice.robot.kinematics import REST_POSTURE
 from apprentice.robot.safety import SafetyLimits
 from apprentice.robot.simulation import SimulatedIiwa
@@ -77,6 +77,22 @@ def test_point_glue_on_a_part_only(sim, model):
     assert result.valve_open.mean() > 0.8  # the model is the head, so nearly all of it is glued
     body = _params(part="body")
     assert LAPController(sim).produce(model, body).valve_open.mean() < 0.2
+
+
+def test_a_part_of_a_workpiece_the_arm_has_no_outline_of_is_refused_before_moving(sim, model):
+    sim.reset(REST_POSTURE)
+    before = sim.read_state().q.copy()
+    with pytest.raises(ValueError, match="cannot glue the head of cat"):
+        LAPController(sim).produce(model, _params(figurine="cat", part="head"))
+    np.testing.assert_array_equal(sim.read_state().q, before)
+
+
+def test_a_workpiece_stored_as_data_is_glued_along_its_own_part(sim, model):
+    sim.reset(REST_POSTURE)
+    owl = Figurine.from_description("owl", describe(figurine("figurine_one")))
+    lookup = {"owl": owl}.__getitem__  # as the session's knowledge-base look-up: KeyError if none
+    result = LAPController(sim, outline=lookup).produce(model, _params(figurine="owl", part="head"))
+    assert result.completed and result.valve_open.mean() > 0.8  # the model is the bear's head
 
 
 def test_produce_rejects_bad_parameters(sim, model):

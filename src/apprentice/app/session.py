@@ -24,6 +24,7 @@ from apprentice.dialogue.unit import DialogueUnit
 from apprentice.dialogue.vocabulary import Vocabulary
 from apprentice.messages import Prompt, Utterance, topics
 from apprentice.robot.controller import LAPController
+from apprentice.robot.figurines import figurine
 from apprentice.robot.unit import RobotUnit
 from apprentice.skills import (
     DemonstrationSource,
@@ -126,14 +127,16 @@ class Session:
             await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
         controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
+        outlines = functools.partial(workpiece_outline, self.kb)
         if isinstance(controller, LAPController):
+            if controller.outline is figurine:  # the arm learns the stored workpieces' outlines
+                controller.outline = outlines
             self.watchdog = Watchdog(self.bus, cfg.watchdog)
             self.arm_units = [RobotUnit(self.bus, controller), self.watchdog]
         self.skills = SkillServer(
             controller,
             self.kb,
-            cfg.demonstrations
-            or TracedDemonstrations(functools.partial(workpiece_outline, self.kb)),
+            cfg.demonstrations or TracedDemonstrations(outlines),
             Path(cfg.models_dir),
             bus=self.bus,
         )

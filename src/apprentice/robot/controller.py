@@ -42,6 +42,7 @@ from apprentice.robot.approach import approach
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.execution import ExecutionResult, first_sample
 from apprentice.robot.feasibility import check_tool_speed, joint_targets
+from apprentice.robot.figurines import Figurine, figurine
 from apprentice.robot.glue import deposit
 from apprentice.robot.interface import JointState, RobotInterface
 from apprentice.robot.kinematics import Kinematics
@@ -109,6 +110,10 @@ class LAPController:
         IK for planning; default the robot's own (``robot.kinematics``) or a new one.
     phi : float
         MSE threshold (mm^2) with which Adapt chooses the number of kernels of the new segment.
+    outline : callable
+        Workpiece name -> its :class:`~apprentice.robot.figurines.Figurine` (raising KeyError
+        if there is none), where the glue valve opens for a part; default the shipped
+        figurines. A part of a workpiece without an outline is refused before anything moves.
     """
 
     def __init__(
@@ -119,10 +124,13 @@ class LAPController:
         glue_capacity_ml: float = 50.0,
         kinematics: Kinematics | None = None,
         phi: float = DEFAULT_PHI,
+        outline: Callable[[str], Figurine] = figurine,
     ) -> None:
         if not phi > 0:
             raise ValueError(f"phi must be > 0, got {phi!r}")
         self.phi = float(phi)
+        #: workpiece name -> its outline (raising KeyError if unknown), for the glue valve
+        self.outline = outline
         self.robot = robot
         self.limits = SafetyLimits.for_robot(robot) if limits is None else limits
         self.publish = publish
@@ -190,6 +198,7 @@ class LAPController:
         whole, tau = self.plan(model, speed)
         first = first_sample(start_phase, len(whole))
         planned = whole[first:]
+        valve = valve_open(whole, params, self._outline_of(params.figurine))[first:]
         period = self.robot.control_period
         check_tool_speed(planned, period, self.limits, speed)
         joints = joint_targets(
@@ -200,7 +209,6 @@ class LAPController:
             self.limits,
             speed,
         )
-        valve = valve_open(whole, params)[first:]
         self._set("executing", progress=0.0)
         approach = self._approach(joints[0])
         fault = self.loop.run(approach, executing=True) if len(approach) else None
@@ -354,6 +362,15 @@ class LAPController:
                 raise RobotFault(fault)
 
         return on_cycle
+
+    def _outline_of(self, name: str | None) -> Figurine | None:
+        """The outline of workpiece ``name`` from :attr:`outline`; None if it has none."""
+        if name is None:
+            return None
+        try:
+            return self.outline(name)
+        except KeyError:
+            return None
 
     def publish_idle_state(self, min_gap_s: float = 0.02) -> bool:
         """Keep the state stream going when no control cycle has published for ``min_gap_s``.
