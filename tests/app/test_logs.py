@@ -45,6 +45,28 @@ def test_the_log_goes_to_the_file_and_to_stderr_only_when_verbose(
     assert log.read_text().count("a loud line") == 1
 
 
+def test_a_service_logs_to_stderr_at_info_and_to_the_file(
+    tmp_path, monkeypatch, capsys, root_logger
+):
+    log = tmp_path / "apprentice.log"
+    monkeypatch.setenv("APPRENTICE_LOG", str(log))
+    logger = logging.getLogger("apprentice.test")
+    assert configure_logging(service=True) == log
+    logger.info("produced the outline")
+    logger.debug("a debug line")
+    err = capsys.readouterr().err
+    assert "produced the outline" in err and "a debug line" not in err
+    assert "produced the outline" in log.read_text()
+
+
+def test_the_services_commands_say_they_are_services():
+    import importlib
+
+    for name in ("serve", "ros_bridge", "station"):
+        assert importlib.import_module(f"apprentice.app.commands.{name}").SERVICE is True
+    assert not hasattr(importlib.import_module("apprentice.app.commands.chat"), "SERVICE")
+
+
 def test_an_unwritable_log_file_says_so_and_warnings_reach_stderr(
     tmp_path, monkeypatch, capsys, root_logger
 ):

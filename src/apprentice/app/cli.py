@@ -98,9 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     """
     argv = sys.argv[1:] if argv is None else argv
     args = build_parser(argv).parse_args(argv)
-    configure_logging(verbose=args.verbose)
     try:
-        return int(_load(args.command).run(args) or 0)
+        command = _load(args.command)
+        configure_logging(verbose=args.verbose, service=getattr(command, "SERVICE", False))
+        return int(command.run(args) or 0)
     except KeyboardInterrupt:
         print("apprentice: interrupted", file=sys.stderr)
         return 130

@@ -45,8 +45,12 @@ class _TqdmStderr(logging.Handler):
             self.handleError(record)
 
 
-def configure_logging(verbose: bool = False) -> Path | None:
-    """Send the root logger to the log file (and to stderr if ``verbose``).
+def configure_logging(verbose: bool = False, service: bool = False) -> Path | None:
+    """Send the root logger to the log file (and to stderr if ``verbose`` or ``service``).
+
+    A service (``apprentice serve``, ``ros-bridge``, ``station``) has no conversation on the
+    screen: its log is its output, on stderr at INFO as well as in the file (as a unit run by
+    systemd logs to the journal).
 
     The handlers of an earlier call are replaced, so calling it again (a second command in the
     same process) does not log twice.
@@ -76,9 +80,9 @@ def configure_logging(verbose: bool = False) -> Path | None:
     except OSError as exc:
         print(f"apprentice: cannot write the log file {path}: {exc}", file=sys.stderr)
         written = None
-    if verbose or written is None:
+    if verbose or service or written is None:
         stderr = _TqdmStderr()
-        stderr.setLevel(logging.DEBUG if verbose else logging.WARNING)
+        stderr.setLevel(logging.DEBUG if verbose else logging.INFO if service else logging.WARNING)
         handlers.append(stderr)
     for handler in handlers:
         handler.setFormatter(formatter)

@@ -22,6 +22,10 @@ SOURCE = Path(apprentice.__file__).resolve().parents[1]
 """The directory holding the ``apprentice`` package (put on the bridge's ``PYTHONPATH``)."""
 
 
+#: a long-running service: its log goes to stderr too (app/logs.py)
+SERVICE = True
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice ros-bridge``."""
     parser.description = (

@@ -12,6 +12,10 @@ from apprentice.app.serve import UNITS, parse_units, serve
 __all__ = ["add_arguments", "add_network_arguments", "run"]
 
 
+#: a long-running service: its log goes to stderr too (app/logs.py)
+SERVICE = True
+
+
 def _units_argument(text: str) -> list[str]:
     try:
         return parse_units(text)

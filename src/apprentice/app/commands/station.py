@@ -10,6 +10,10 @@ from pathlib import Path
 __all__ = ["add_arguments", "run"]
 
 
+#: a long-running service: its log goes to stderr too (app/logs.py)
+SERVICE = True
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice station``."""
     parser.description = (
