@@ -54,7 +54,9 @@ def _say(page, text: str) -> None:
 
 def _confirm(page) -> None:
     """Answer the proposal that every motion waits for ("Shall I glue ...?") with a yes."""
-    page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=20_000)
+    # the first proposal of a fresh station can take long on a loaded machine (it once took
+    # more than 20 s in a fresh clone's CI run)
+    page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=60_000)
     _say(page, "yes")
 
 
