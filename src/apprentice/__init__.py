@@ -5,4 +5,4 @@ system, speech, and a simulated KUKA LBR iiwa driven by a Learn-Adapt-Produce co
 """
 
 #: the one place the version is written (pyproject.toml reads it; CHANGELOG.md says what changed)
-__version__ = "0.1.0"
+__version__ = "0.2.0"
