@@ -2,7 +2,7 @@
 
 The file is one JSON object::
 
-    {"format": "dmpplus-model", "version": 1, "kind": "DMPPlus",
+    {"format": "dmpplus-model", "version": 2, "kind": "DMPPlus",
      "params": {...constructor arguments...}, "fitted": {...attributes, arrays as lists...}}
 
 :func:`save` writes to a temporary file beside the target and renames it into place, so a
@@ -14,6 +14,13 @@ the layout orders them, the phase's period > 0 and start in (0, 1], a sample cou
 whole number no larger than :data:`MAX_SAMPLES`), and refuses a field it does not know. Each
 refusal is one :class:`ValueError` naming the file and the field, e.g.
 ``model.json: fitted.widths_[3] is -0.5, must be > 0``.
+
+**Versions.** Version 2 changed one field: a :class:`ClassicDMP` stores ``amplitude_``, the
+constant that scales its learned term (Hoffmann et al.'s fix of the ``g - y0`` scaling),
+where version 1 stored ``amplitude_scaled_``, per dimension whether the learned term was
+scaled by ``g - y0`` (else by 1). A version-1 file is read by :func:`_migrate_classic_v1`,
+which gives the same forcing for the file's own start and goal; every other kind's fields are
+the same in both versions.
 """
 
 from __future__ import annotations
@@ -36,7 +43,9 @@ from .orientation import CartesianDMPPlus, QuaternionDMPPlus, _ChartPrimitive
 __all__ = ["FORMAT", "MAX_SAMPLES", "VERSION", "from_dict", "load", "save", "to_dict"]
 
 FORMAT = "dmpplus-model"
-VERSION = 1
+VERSION = 2
+#: Versions :func:`load` reads (older ones are migrated, see the module notes).
+READABLE = (1, 2)
 
 #: Largest ``n_samples_`` a file may ask for (2.8 hours at 1 kHz): the default reproduction
 #: allocates arrays of that length.
@@ -240,9 +249,11 @@ def _build(data: Any, prefix: str) -> Any:
         raise _Invalid(f"{prefix or 'the file'} must be a JSON object, got {type(data).__name__}")
     if data.get("format") != FORMAT:
         raise _Invalid(f"not a dmpplus model file ({prefix}format={data.get('format')!r})")
-    if data.get("version") != VERSION:
+    version = data.get("version")
+    if isinstance(version, bool) or version not in READABLE:
         raise _Invalid(
-            f"unsupported version {data.get('version')!r}; this dmpplus reads version {VERSION}"
+            f"unsupported version {version!r}; this dmpplus reads versions "
+            + " and ".join(map(str, READABLE))
         )
     kind = data.get("kind")
     if kind not in _KINDS:
@@ -258,7 +269,45 @@ def _build(data: Any, prefix: str) -> Any:
     model = _with_params(_KINDS[kind], params, f"{prefix}params")
     if isinstance(model, _ChartPrimitive):
         return _fill_chart(model, fitted, f"{prefix}fitted.")
+    if kind == "ClassicDMP" and version == 1:
+        fitted = _migrate_classic_v1(fitted, model, f"{prefix}fitted.")
     return _fill_primitive(model, kind, fitted, f"{prefix}fitted.")
+
+
+def _migrate_classic_v1(fitted: dict[str, Any], model: Any, where: str) -> dict[str, Any]:
+    """A version-1 :class:`ClassicDMP`'s fields in version 2, with the same forcing.
+
+    Version 1's forcing was ``f = (sum psi w / sum psi) x a`` with ``a = g - y0`` where
+    ``amplitude_scaled_`` is true and 1 elsewhere (``g``, ``y0`` the file's goal and start).
+    Version 2's is ``f = (sum psi w' / sum psi) x A - alpha_z beta_z (g - y0) x``. A constant
+    added to every weight adds that constant to the normalised mixture, so
+
+    .. math:: A = |a|, \\qquad w' = \\frac{w a + \\alpha_z \\beta_z (g - y_0)}{A}
+
+    gives the same forcing for the file's own start and goal; a new goal then moves the
+    movement as version 2 does (not rescaling it). The file does not record the extent that
+    version 2 would store as ``A``; ``|g - y0|`` (or 1) stands for it, which changes nothing
+    the model reproduces.
+    """
+    fitted = dict(fitted)
+    scaled = _field(fitted, "amplitude_scaled_", where, _booleans)
+    y0 = _field(fitted, "y0_", where, lambda v: _array(v, (scaled.shape[0],)))
+    goal = _field(fitted, "goal_", where, lambda v: _array(v, (scaled.shape[0],)))
+    weights = _field(fitted, "weights_", where, lambda v: _array(v, (None, scaled.shape[0])))
+    a = np.where(scaled, goal - y0, 1.0)
+    amplitude = np.where(np.abs(a) > 0, np.abs(a), 1.0)
+    gains = model.gains
+    shift = gains.alpha_z * gains.beta_z * (goal - y0)
+    del fitted["amplitude_scaled_"]
+    fitted["amplitude_"] = amplitude.tolist()
+    fitted["weights_"] = ((weights * a + shift) / amplitude).tolist()
+    return fitted
+
+
+def _booleans(value: Any) -> np.ndarray:
+    if not isinstance(value, list) or not all(isinstance(v, bool) for v in value) or not value:
+        raise _Invalid(f"must be a non-empty list of true/false, got {value!r}")
+    return np.array(value, dtype=bool)
 
 
 def _with_params(cls: type, params: dict[str, Any], where: str) -> Any:

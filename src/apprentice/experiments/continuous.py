@@ -14,6 +14,7 @@ Two measurements on UJI characters, shared by ``apprentice reproduce`` and
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Protocol
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -40,9 +41,12 @@ CUT = 0.8
 
 #: figures before dmpplus 1.0, for the report: the issue's measurements (UJI) and this
 #: project's run of the previous dmpplus on writers 9-11 cut at 80 % (end, N = 10)
+BEFORE_STEP_RATIOS: dict[int, dict[str, float]] = {
+    10: {"dt/2": 2.0, "dt/10": 3.4, "0.85 dt": 1.19},
+    50: {"dt/2": 122.0, "dt/10": 365.0},
+}
 BEFORE = {
-    "step_ratio_n10": {"dt/2": 2.0, "dt/10": 3.4, "0.85 dt": 1.19},
-    "step_ratio_n50": {"dt/2": 122.0, "dt/10": 365.0},
+    **{f"step_ratio_n{n}": ratios for n, ratios in BEFORE_STEP_RATIOS.items()},
     "end_n10": {"distance": 0.83, "acceleration": 2.18},
     "exponential_over_linear": 1.58,
     "join_over_batch": {"10": 1.44, "20": 1.48, "50": 2.82},
@@ -62,18 +66,30 @@ MOVED = (
 )
 
 
+class Learner(Protocol):
+    """A movement model learned by ``fit(t, y)``, which returns the fitted model."""
+
+    def fit(self, t: np.ndarray, y: np.ndarray) -> Learner: ...
+
+
+def _dmpplus_rollout(model: Learner, grid: np.ndarray) -> np.ndarray:
+    """The default rollout of :func:`step_ratios`: a DMP+ at the times ``grid`` (n,)."""
+    if not isinstance(model, dmpplus.DMPPlus):
+        raise TypeError(f"pass a rollout for a {type(model).__name__}: the default is DMP+'s")
+    return model.rollout(t=grid)
+
+
 def step_ratios(
     demos: Sequence[Demo],
     n_kernels: int,
-    make: Callable[[int], object] | None = None,
-    rollout: Callable[[object, np.ndarray], np.ndarray] | None = None,
+    make: Callable[[int], Learner] | None = None,
+    rollout: Callable[[Learner, np.ndarray], np.ndarray] = _dmpplus_rollout,
 ) -> dict[float, float]:
     """Median MSE(step) / MSE(training step) for each of :data:`FRACTIONS`.
 
     ``make(n)`` and ``rollout(model, grid)`` default to DMP+ linear; a peer can be passed.
     """
     make = make or (lambda n: dmpplus.DMPPlus(n))
-    rollout = rollout or (lambda m, grid: m.rollout(t=grid))
     ratios: dict[float, list[float]] = {f: [] for f in FRACTIONS}
     for d in demos:
         t = d.t - d.t[0]
@@ -133,7 +149,7 @@ def continuous_section(demos: Sequence[Demo], tick: Callable[[], None] | None = 
         "extent after T (median, N = 10, writers 9-11)."
     )
     step_rows = [
-        (n, *(v[f] for f in FRACTIONS), BEFORE[f"step_ratio_n{n}"].get("dt/2", "-"))
+        (n, *(v[f] for f in FRACTIONS), BEFORE_STEP_RATIOS[n].get("dt/2", "-"))
         for n, v in steps.items()
     ]
     end_rows = [(n, e["cut"], e["distance"], e["acceleration"]) for n, e in ends.items()]
