@@ -6,12 +6,14 @@ Run: ``.venv/bin/python benchmarks/bench_surgery.py`` (``--quick`` for fewer UJI
    (pairs of characters) and insert / batch learning (a middle segment replaced by a piece of
    another character, 0.5 to 2 times as long), and the median ratio of the junction's peak
    acceleration, join / batch (targets: <= 1.0, <= 1.0, <= 1.3). Two figures each: writers 1-8,
-   on which the constants were tuned, and writers 9-11, held apart.
-2. On fixed trajectories (20,001 samples each, 2-D), for N = 10, 100, 1000: the median time of
-   ``join`` and ``insert`` as a whole, the part of it spent re-learning kernels (least squares
-   on position through the integrator, eq. 10 of ``dmpplus.relearning``), and how many kernels
-   were re-learned. The re-learning must stay flat in N; what grows is the copy of the
-   untouched kernels and the reproductions of the inputs, which are O(n_samples + N).
+   on which the constants were tuned, and writers 9-11, held apart. Beside join, the MSE of
+   what it follows: the two models' own reproductions end to end.
+2. On fixed trajectories (20 s, 2-D, 1,001 to 20,001 samples), for N = 10, 100, 1000: the
+   median time of ``join`` and ``insert`` as a whole, the part of it spent re-learning kernels
+   (least squares on position through the integrator, eq. 10 of ``dmpplus.relearning``), and
+   how many kernels were re-learned. The re-learning should stay flat in N and in the number of
+   samples; what grows is the copy of the untouched kernels and the reproductions of the
+   inputs, which are O(n_samples + N).
 """
 
 from __future__ import annotations
@@ -28,6 +30,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import dmpplus
 from _timing import median_seconds, table
 from dmpplus import surgery
+
+#: sample counts and kernel counts of the cost table
+SAMPLES = (1_001, 5_001, 20_001)
+KERNELS = (10, 100, 1000)
 
 
 class RelearnTimer:
@@ -66,10 +72,12 @@ def accuracy_against_batch(n_pairs: int) -> None:
         pairs = random_pairs(len(chars), n_pairs, seed=1)
         cases = list(uji_cases(chars, n_pairs, seed=1))
         for n in (10, 20, 50):
-            join, acc, ins = [], [], []
+            join, floor, acc, ins = [], [], [], []
             for i, j in pairs:
-                r = join_pair(chars[i], chars[j], n_kernels=n)
+                models = tuple(dmpplus.DMPPlus(n).fit(chars[k].t, chars[k].y) for k in (i, j))
+                r = join_pair(chars[i], chars[j], n_kernels=n, models=models)
                 join.append(r["mse_join"] / r["mse_batch"])
+                floor.append(dmpplus.mse(r["y"], end_to_end(*models)) / r["mse_batch"])
                 acc.append(r["rough_join"]["peak_acc"] / r["rough_batch"]["peak_acc"])
             for c in cases:
                 d = c["target"]
@@ -81,15 +89,37 @@ def accuracy_against_batch(n_pairs: int) -> None:
                     name,
                     n,
                     f"{np.median(join):.3f}",
+                    f"{np.median(floor):.3f}",
                     f"{np.median(ins):.3f}",
                     f"{np.median(acc):.2f}",
                 )
             )
     print(f"1. against batch learning on UJI ({n_pairs} pairs and {n_pairs} insertions per set)")
     print(
-        table(rows, ("characters", "N", "join / batch MSE", "insert / batch MSE", "junction acc"))
+        table(
+            rows,
+            (
+                "characters",
+                "N",
+                "join / batch MSE",
+                "inputs / batch",
+                "insert / batch MSE",
+                "junction acc",
+            ),
+        )
     )
-    print("   targets: <= 1.0, <= 1.0 and <= 1.3 (held-apart writers)\n")
+    print("   targets: <= 1.0, <= 1.0 and <= 1.3 (held-apart writers)")
+    print(
+        "   inputs / batch: the two models' own reproductions placed end to end (what join\n"
+        "   follows, knowing no demonstration) against batch learning: join cannot do much\n"
+        "   better than this, since it keeps every kernel away from the junction\n"
+    )
+
+
+def end_to_end(first: dmpplus.DMPPlus, second: dmpplus.DMPPlus) -> np.ndarray:
+    """The two models' reproductions, the second moved to start at the first's goal, (n, D)."""
+    tail = second.rollout()[1:] - second.y0_ + first.goal_
+    return np.vstack([first.rollout(), tail])
 
 
 def main() -> None:
@@ -101,38 +131,54 @@ def main() -> None:
 
 
 def cost_against_kernels() -> None:
-    t = np.linspace(0.0, 20.0, 20_001)
-    y1 = np.c_[np.sin(t), np.cos(0.7 * t)]
-    y2 = np.c_[np.cos(0.5 * t), np.sin(0.3 * t) ** 2]
-    k_a, k_b = 8000, 9000  # the stretch insert replaces, samples
     rows = []
-    for n in (10, 100, 1000):
-        first, second = dmpplus.DMPPlus(n).fit(t, y1), dmpplus.DMPPlus(n).fit(t, y2)
-        old = first.rollout()
-        s = np.linspace(0, 1, 2001)[:, None]
-        seg = old[k_a] + (old[k_b] - old[k_a]) * s + 0.3 * np.sin(np.pi * s)
-        operations = {
-            "join": lambda a=first, b=second: dmpplus.join(a, b),
-            "insert": lambda a=first, g=seg: dmpplus.insert(
-                a, t[k_a], t[k_b], t[: len(g)], g, n_kernels=10
-            ),
-        }
-        for name, op in operations.items():
-            total = median_seconds(op, 7, warmup=1)
-            with RelearnTimer() as timer:
-                result = op()
-            rows.append(
-                (
-                    name,
-                    n,
-                    f"{total * 1e3:.2f}",
-                    f"{timer.seconds * 1e3:.3f}",
-                    len(result.relearned_kernels_),
+    for n_samples in SAMPLES:
+        t = np.linspace(0.0, 20.0, n_samples)
+        y1 = np.c_[np.sin(t), np.cos(0.7 * t)]
+        y2 = np.c_[np.cos(0.5 * t), np.sin(0.3 * t) ** 2]
+        k_a, k_b = (4 * n_samples) // 10, (9 * n_samples) // 20  # the stretch insert replaces
+        for n in KERNELS:
+            if n > n_samples // 4:
+                continue  # more kernels than the samples can support
+            first, second = dmpplus.DMPPlus(n).fit(t, y1), dmpplus.DMPPlus(n).fit(t, y2)
+            old = first.rollout()
+            s = np.linspace(0, 1, n_samples // 10 + 1)[:, None]
+            seg = old[k_a] + (old[k_b] - old[k_a]) * s + 0.3 * np.sin(np.pi * s)
+            operations = {
+                "join": lambda a=first, b=second: dmpplus.join(a, b),
+                "insert": lambda a=first, g=seg, ka=k_a, kb=k_b, tt=t: dmpplus.insert(
+                    a, tt[ka], tt[kb], tt[: len(g)], g, n_kernels=10
+                ),
+            }
+            for name, op in operations.items():
+                total = median_seconds(op, 5, warmup=1)
+                relearn = []
+                for _ in range(5):
+                    with RelearnTimer() as timer:
+                        result = op()
+                    relearn.append(timer.seconds)
+                rows.append(
+                    (
+                        name,
+                        f"{n_samples:,}",
+                        n,
+                        f"{total * 1e3:.2f}",
+                        f"{np.median(relearn) * 1e3:.3f}",
+                        len(result.relearned_kernels_),
+                    )
                 )
-            )
-    print("2. join and insert on 2-D trajectories of 20,001 samples (median of 7)")
-    print(table(rows, ("operation", "N", "total ms", "re-learning ms", "kernels re-learned")))
-    print("insert re-learns the 10 new kernels plus the old ones reaching a junction")
+    print("2. join and insert on 2-D trajectories of 20 s (median of 5)")
+    print(
+        table(
+            rows,
+            ("operation", "samples", "N", "total ms", "re-learning ms", "kernels re-learned"),
+        )
+    )
+    print(
+        "insert re-learns the 10 new kernels plus the old ones reaching a junction; the\n"
+        "re-learning should not grow with the samples nor with N (the total does: copying the\n"
+        "kernels and reproducing the inputs are O(samples + N))"
+    )
 
 
 if __name__ == "__main__":

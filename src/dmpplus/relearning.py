@@ -23,30 +23,46 @@ the transient a velocity corner at a junction leaves.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from scipy.linalg import solve_continuous_lyapunov
 
-from .kernels import EPSILON, forcing, support_pairs
-from .transformation import integrate, refine
+from ._base import FORCING_RESOLUTION
+from .kernels import EPSILON, Kernels, forcing, support_pairs
+from .transformation import Gains, discretise, integrate, refine
 
 if TYPE_CHECKING:  # dmp_plus imports this module
     from .dmp_plus import DMPPlus
 
-#: Weight of the junction's jerk against its position error in eq. (10).
+#: Weight of the jerk against the position error in eq. (10), for a curve without corners
+#: (insert, whose segment's ends are blended onto the old curve).
 SMOOTHING = 0.1
 
-#: How long after the free kernels stop their responses are followed, in time constants
-#: ``1 / sqrt(alpha_z beta_z)`` (the response has then fallen below 1e-7 of its size).
+#: The same for join, whose curve has a velocity corner at the junction (the second movement
+#: starts with its own velocity): a smoother junction for a little position (writers 1-8).
+JOIN_SMOOTHING = 0.3
+
+#: How long after the free kernels stop their responses are followed at the samples, in time
+#: constants ``1 / sqrt(alpha_z beta_z)`` (the response has then fallen below 1e-7 of its size).
 TAIL = 20.0
+
+#: Grid points per forcing step of the quadrature of eq. (10) (see :func:`fit_through_integrator`).
+QUADRATURE = 4
 
 #: Relative ridge on the normal equations of eq. (10), for kernels the target barely excites.
 RIDGE = 1e-10
 
 
 def fit_through_integrator(
-    model: DMPPlus, free: np.ndarray, t: np.ndarray, y: np.ndarray
+    model: DMPPlus,
+    free: np.ndarray,
+    t: np.ndarray,
+    y: np.ndarray,
+    quadrature: bool | None = None,
+    smoothing: float = SMOOTHING,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The lines of kernels ``free`` that make ``model``'s rollout closest to ``y``, eq. (10).
 
@@ -59,54 +75,38 @@ def fit_through_integrator(
     t : ndarray, shape (n_samples,)
         Times from the start, within the movement ``[0, duration_]``.
     y : ndarray, shape (n_samples, n_dims)
-        The curve to follow.
+        The curve to follow. Outside the free kernels' support it must be the rollout of the
+        other kernels (as join's and insert's curves are): there the two differ only by a
+        free response of eq. (1).
+    quadrature : bool, optional
+        How the sums of eq. (10) are taken: ``False`` at the samples, ``True`` by
+        :func:`_quadrature_rows`, at a cost independent of the number of samples. By default
+        the quadrature when the samples are denser than the forcing step (so that the curve
+        between them is read accurately) and it takes fewer points (linear phase only).
+    smoothing : float
+        ``lambda`` of eq. (10) in units of the narrowest kernel's time scale cubed.
 
     Returns
     -------
     weights, biases : ndarray, shape (n_free, n_dims)
+
+    Notes
+    -----
+    The jerk term is the change of acceleration over one forcing step
+    (:meth:`DMPPlus._forcing_step`), a difference across as many grid points as make one,
+    whatever the grid: the truncated kernels' forcing steps where a support ends, and a jerk
+    taken over a shorter step would weigh those steps more on a finer grid.
     """
     weights, biases = model.weights_.copy(), model.biases_.copy()
     weights[free], biases[free] = 0.0, 0.0
-    m = max(1, math.ceil(float(np.diff(t).max()) / model._forcing_step(1.0) - 1e-9))
-    fine = refine(t, m)
-    x = model._phase(fine, 1.0)
-    kernels = model.kernels_
-    f_fixed = forcing(x, kernels, weights, biases)  # every other kernel's lines
-    y_fixed, _, a_fixed = integrate(
-        fine, f_fixed, 1.0, model.y0_, model.yd0_, model.goal_, model.gains
-    )
-    # the window: from the last sample before the first free kernel acts (responses are zero
-    # up to there) to TAIL time constants after the last one stops (they have died out)
-    c, theta = kernels.centers[free], kernels.radii[free]
-    span = np.searchsorted(-x, [-(c + theta).max(), -(c - theta).min()], side="right")
-    tail = TAIL / math.sqrt(model.gains.alpha_z * model.gains.beta_z)
-    lo = max(int(span[0]) - 1, 0)
-    lo -= lo % m
-    hi = int(np.searchsorted(fine, fine[min(span[1], fine.shape[0] - 1)] + tail, side="right"))
-    hi = min(fine.shape[0], hi + (-hi) % m + 1)
-    window = slice(lo, hi)
-    xw = x[window]
-    samples, k, psi = support_pairs(xw, kernels)
-    phi = psi / (np.bincount(samples, weights=psi, minlength=xw.shape[0]) + EPSILON)[samples]
-    # basis: one column per free kernel and coefficient (slope, intercept)
-    column = np.full(kernels.centers.shape[0], -1)
-    column[free] = np.arange(free.shape[0])
-    mine = column[k] >= 0
-    basis = np.zeros((xw.shape[0], 2 * free.shape[0]))
-    s_, j, p = samples[mine], column[k[mine]], phi[mine]
-    basis[s_, 2 * j] = p * (xw[s_] - c[j])  # lines about their centres: slope and intercept
-    basis[s_, 2 * j + 1] = p  # are then nearly orthogonal columns
-    zero = np.zeros(basis.shape[1])
-    response, _, accel = integrate(fine[window], basis, 1.0, zero, zero, zero, model.gains)
-    a = response[::m]
-    r = (y - y_fixed[::m])[lo // m : lo // m + a.shape[0]]
-    if SMOOTHING > 0:
-        # jerk rows: the change of acceleration between fine samples, weighted so that a
-        # kernel-wide wiggle costs as much in acceleration as in position
-        w = SMOOTHING * model._kernel_time_scale() ** 3 / math.sqrt(m)
-        steps = np.diff(fine[window])[:, None]
-        a = np.vstack([a, w * np.diff(accel, axis=0) / steps])
-        r = np.vstack([r, -w * np.diff(a_fixed[window], axis=0) / steps])
+    if quadrature is None:  # samples denser than the forcing step, and fewer grid points
+        quadrature = (
+            model.decay == "linear"
+            and float(np.diff(t).max()) < model._forcing_step(1.0)
+            and _grid_size(model, free, t) < _window_size(model, free, t)
+        )
+    rows = _quadrature_rows if quadrature else _sample_rows
+    a, r = rows(model, free, t, y, weights, biases, smoothing)
     scale = np.sqrt((a * a).sum(axis=0)) + np.finfo(float).tiny
     a = a / scale
     normal = a.T @ a
@@ -114,3 +114,259 @@ def fit_through_integrator(
     theta = np.linalg.solve(normal, a.T @ r) / scale[:, None]
     slope = theta[0::2]
     return slope, theta[1::2] - slope * model.centers_[free][:, None]
+
+
+def _sample_rows(
+    model: DMPPlus,
+    free: np.ndarray,
+    t: np.ndarray,
+    y: np.ndarray,
+    weights: np.ndarray,
+    biases: np.ndarray,
+    smoothing: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (10) at the samples: the rows ``a`` (n_rows, 2 n_free) and ``r`` (n_rows, n_dims).
+
+    The forcing's hold is refined to the forcing step between the samples; the rows run from
+    the last sample before the free kernels act to :data:`TAIL` time constants after.
+    """
+    step = model._forcing_step(1.0)
+    m = max(1, math.ceil(float(np.diff(t).max()) / step - 1e-9))
+    fine = refine(t, m)
+    x = model._phase(fine, 1.0)
+    kernels = model.kernels_
+    c, theta = kernels.centers[free], kernels.radii[free]
+    span = np.searchsorted(-x, [-(c + theta).max(), -(c - theta).min()], side="right")
+    tail = TAIL / math.sqrt(model.gains.alpha_z * model.gains.beta_z)
+    lo = max(int(span[0]) - 1, 0)
+    lo -= lo % m
+    hi = int(np.searchsorted(fine, fine[min(span[1], fine.shape[0] - 1)] + tail, side="right"))
+    hi = min(fine.shape[0], hi + (-hi) % m + 1)
+    f_fixed = forcing(x[:hi], kernels, weights, biases)  # every other kernel's lines
+    y_fixed, _, a_fixed = integrate(
+        fine[:hi], f_fixed, 1.0, model.y0_, model.yd0_, model.goal_, model.gains
+    )
+    tw = fine[lo:hi]
+    response, _, accel = integrate(
+        tw, _basis(x[lo:hi], kernels, free), 1.0, *_rest(2 * free.shape[0]), model.gains
+    )
+    a = response[::m]
+    r = y[lo // m : lo // m + a.shape[0]] - y_fixed[lo:hi:m]
+    if smoothing <= 0:
+        return a, r
+    weight = np.sqrt(1.0 / m) * np.ones(tw.shape[0])
+    jerk_a, jerk_r = _jerk_rows(model, tw, accel, a_fixed[lo:hi], weight, smoothing)
+    return np.vstack([a, jerk_a]), np.vstack([r, jerk_r])
+
+
+def _quadrature_rows(
+    model: DMPPlus,
+    free: np.ndarray,
+    t: np.ndarray,
+    y: np.ndarray,
+    weights: np.ndarray,
+    biases: np.ndarray,
+    smoothing: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (10) as the integral its sums approximate, at a cost independent of the samples.
+
+    A sum over samples ``dt_k`` apart is ``sum_k e_k^2 ~ int e(t)^2 dt / dt(t)``. Over the
+    free kernels' support ``[t_a, t_b]`` the integral is taken by the trapezoid rule on
+    :func:`_support_grid`, the curve read between its samples by :func:`_interpolate`. Outside
+    it the curve is the rollout of the other kernels (see :func:`fit_through_integrator`), so
+    the fixed part starts at ``t_a`` in the curve's own state and the error after ``t_b`` is
+    the free response of eq. (1) from the state ``d - Z theta`` it has there,
+    ``e(t_b + s) = C exp(A s) (d - Z theta)``: its integral is the quadratic form
+
+    .. math:: \\int_0^{S} \\lVert C e^{As} z \\rVert^2 ds = z^T (W - e^{A^T S} W e^{AS}) z,
+       \\qquad A^T W + W A + C^T C = 0 \\qquad (10')
+
+    (``W`` the observability Gramian, ``S`` what remains of the curve), one row per state
+    component. No sample outside the support is read, except the four around ``t_a`` and
+    ``t_b``.
+    """
+    grid = _support_grid(model, free, t)
+    near = _near(model.kernels_, model._phase(grid[[0, -1]], 1.0))
+    kernels = Kernels(*(v[near] for v in (model.centers_, model.widths_, model.radii_)))
+    x = model._phase(grid, 1.0)
+    column = np.cumsum(near) - 1  # the free kernels among the near ones
+    f_fixed = forcing(x, kernels, weights[near], biases[near])
+    target, velocity = _lagrange(t, y, grid[[0, -1]])
+    if grid[0] <= t[0]:  # the support reaches the start: the model's own start
+        target[0], velocity[0] = model.y0_, model.yd0_
+    y_fixed, v_fixed, a_fixed = integrate(
+        grid, f_fixed, 1.0, target[0], velocity[0], model.goal_, model.gains
+    )
+    response, v_response, accel = integrate(
+        grid, _basis(x, kernels, column[free]), 1.0, *_rest(2 * free.shape[0]), model.gains
+    )
+    # trapezoid weights, in samples: each grid point stands for (its share of time) / dt
+    share = np.zeros(grid.shape[0])
+    share[:-1] += 0.5 * np.diff(grid)
+    share[1:] += 0.5 * np.diff(grid)
+    dt = _sample_step(t, grid)
+    weight = np.sqrt(share / dt)[:, None]
+    a = weight * response
+    r = weight * (_lagrange(t, y, grid)[0] - y_fixed)
+    remaining = float(t[-1] - grid[-1])
+    if remaining > 0:  # eq. (10'): the error after the support, a free response
+        d = np.array([target[1] - y_fixed[-1], velocity[1] - v_fixed[-1]])  # (2, n_dims)
+        z = np.array([response[-1], v_response[-1]])  # (2, 2 n_free)
+        root = _gramian_root(model.gains, remaining) / math.sqrt(float(dt[-1]))
+        a = np.vstack([a, root.T @ z])
+        r = np.vstack([r, root.T @ d])
+    if smoothing <= 0:
+        return a, r
+    jerk_a, jerk_r = _jerk_rows(model, grid, accel, a_fixed, np.sqrt(share / dt), smoothing)
+    return np.vstack([a, jerk_a]), np.vstack([r, jerk_r])
+
+
+def _jerk_rows(
+    model: DMPPlus,
+    grid: np.ndarray,
+    accel: np.ndarray,
+    a_fixed: np.ndarray,
+    weight: np.ndarray,
+    smoothing: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the jerk term: the change of acceleration over one forcing step.
+
+    ``accel`` (n, 2 n_free) and ``a_fixed`` (n, n_dims) on ``grid`` (n,); ``weight`` (n,)
+    the square root of the samples each grid point stands for. A kernel-wide wiggle costs as
+    much in acceleration as in position.
+    """
+    step = model._forcing_step(1.0)
+    s = max(1, min(int(step / float(np.diff(grid).max()) + 1e-9), grid.shape[0] - 1))
+    span = (grid[s:] - grid[:-s])[:, None]
+    w = smoothing * model._kernel_time_scale() ** 3 * weight[: grid.shape[0] - s, None]
+    return w * (accel[s:] - accel[:-s]) / span, -w * (a_fixed[s:] - a_fixed[:-s]) / span
+
+
+def _basis(x: np.ndarray, kernels: Kernels, free: np.ndarray) -> np.ndarray:
+    """The basis forcings of eq. (10) at phases ``x`` (n,): shape (n, 2 n_free).
+
+    One column per free kernel and coefficient, the line about the kernel's centre (slope,
+    intercept), so that the columns are nearly orthogonal.
+    """
+    samples, k, psi = support_pairs(x, kernels)
+    phi = psi / (np.bincount(samples, weights=psi, minlength=x.shape[0]) + EPSILON)[samples]
+    column = np.full(kernels.centers.shape[0], -1)
+    column[free] = np.arange(free.shape[0])
+    mine = column[k] >= 0
+    basis = np.zeros((x.shape[0], 2 * free.shape[0]))
+    s, j, p = samples[mine], column[k[mine]], phi[mine]
+    basis[s, 2 * j] = p * (x[s] - kernels.centers[free][j])
+    basis[s, 2 * j + 1] = p
+    return basis
+
+
+def _rest(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start, starting velocity and goal of a response from rest at zero, each (n,)."""
+    zero = np.zeros(n)
+    return zero, zero, zero
+
+
+def _support_times(model: DMPPlus, kernels: Kernels) -> tuple[np.ndarray, np.ndarray]:
+    """When each kernel switches on and off, s from the start (linear phase, ``tau = 1``)."""
+    start, period = model.phase_start_, model.phase_period_
+    return (start - kernels.centers - kernels.radii) * period, (
+        start - kernels.centers + kernels.radii
+    ) * period
+
+
+def _support_grid(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The quadrature grid over the free kernels' support, clipped to ``[t[0], t[-1]]``.
+
+    Piecewise uniform: between two consecutive moments at which a kernel switches on or off,
+    :data:`QUADRATURE` points per forcing step of the narrowest kernel active there
+    (:data:`dmpplus._base.FORCING_RESOLUTION` per standard deviation), so its size depends on
+    the kernels and not on the samples.
+    """
+    kernels = model.kernels_
+    on, off = _support_times(model, kernels)
+    t_a = max(float(t[0]), float(on[free].min()))
+    t_b = min(float(t[-1]), float(off[free].max()))
+    sigma = model.phase_period_ / np.sqrt(kernels.widths)  # each kernel's deviation in time
+    inside = (off > t_a) & (on < t_b)
+    cuts = np.unique(np.clip(np.r_[t_a, t_b, on[inside], off[inside]], t_a, t_b))
+    pieces = []
+    for lo, hi in itertools.pairwise(cuts):
+        mid = 0.5 * (lo + hi)
+        active = inside & (on <= mid) & (off >= mid)
+        finest = float(sigma[active].min()) if active.any() else float(sigma[inside].min())
+        n = math.ceil((hi - lo) * FORCING_RESOLUTION * QUADRATURE / finest - 1e-9)
+        pieces.append(np.linspace(lo, hi, max(n, 1) + 1)[:-1])
+    return np.append(np.concatenate(pieces), t_b)
+
+
+def _grid_size(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> int:
+    """Points of :func:`_support_grid` (linear phase), without building it."""
+    if model.decay != "linear":
+        return 1 << 62
+    kernels = model.kernels_
+    on, off = _support_times(model, kernels)
+    t_a = max(float(t[0]), float(on[free].min()))
+    t_b = min(float(t[-1]), float(off[free].max()))
+    sigma = model.phase_period_ / np.sqrt(kernels.widths)
+    inside = (off > t_a) & (on < t_b)
+    finest = float(sigma[inside].min()) if inside.any() else float(sigma.min())
+    return math.ceil((t_b - t_a) * FORCING_RESOLUTION * QUADRATURE / finest) + 1
+
+
+def _window_size(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> int:
+    """Points :func:`_sample_rows` integrates over: the free support and the tail, refined."""
+    step = model._forcing_step(1.0)
+    m = max(1, math.ceil(float(np.diff(t).max()) / step - 1e-9))
+    on, off = _support_times(model, model.kernels_)
+    tail = TAIL / math.sqrt(model.gains.alpha_z * model.gains.beta_z)
+    lo, hi = np.searchsorted(t, [float(on[free].min()), float(off[free].max()) + tail])
+    return int(max(hi - lo, 1)) * m
+
+
+def _near(kernels: Kernels, x_ends: np.ndarray) -> np.ndarray:
+    """Which kernels are active anywhere between the phases ``x_ends`` (2,), a mask (N,)."""
+    lo, hi = float(x_ends.min()), float(x_ends.max())
+    reach = kernels.radii * 1.001
+    mask: np.ndarray = (kernels.centers + reach >= lo) & (kernels.centers - reach <= hi)
+    return mask
+
+
+def _sample_step(t: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """The spacing of the samples ``t`` (n,) around each time of ``at`` (m,), shape (m,)."""
+    steps = np.diff(t)
+    return steps[np.clip(np.searchsorted(t, at, side="right") - 1, 0, steps.shape[0] - 1)]
+
+
+def _gramian_root(gains: Gains, length: float) -> np.ndarray:
+    """``L`` (2, 2) with ``L L^T`` the position Gramian of eq. (10') over ``length`` seconds.
+
+    ``W`` solves ``A^T W + W A + C^T C = 0`` (``C = (1, 0)``: the position error of eq. (1));
+    over a finite horizon ``S`` the Gramian is ``W - Phi^T W Phi``, ``Phi = exp(A S)``.
+    """
+    a = np.array([[0.0, 1.0], [-gains.alpha_z * gains.beta_z, -gains.alpha_z]])
+    w = solve_continuous_lyapunov(a.T, -np.array([[1.0, 0.0], [0.0, 0.0]]))
+    phi = discretise(length, gains)[0]
+    gramian = w - phi.T @ w @ phi
+    values, vectors = np.linalg.eigh(0.5 * (gramian + gramian.T))
+    root: np.ndarray = vectors * np.sqrt(np.maximum(values, 0.0))
+    return root
+
+
+def _lagrange(t: np.ndarray, y: np.ndarray, at: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``y`` (n, n_dims) sampled at ``t`` (n,) and its derivative, read at ``at`` (m,).
+
+    Each value is the cubic (Lagrange) through the four samples around it, so the cost is
+    O(m) whatever ``n``; the error is O(dt^4) times the fourth derivative (O(dt^3) for the
+    derivative). Both (m, n_dims).
+    """
+    n = t.shape[0]
+    first = np.clip(np.searchsorted(t, at, side="right") - 2, 0, max(n - 4, 0))
+    nodes = np.minimum(first[:, None] + np.arange(min(n, 4)), n - 1)  # (m, 4)
+    tn = t[nodes]
+    value = np.ones(nodes.shape)
+    slope = np.zeros(nodes.shape)
+    for i, j in itertools.permutations(range(nodes.shape[1]), 2):
+        factor = (at - tn[:, j]) / (tn[:, i] - tn[:, j])
+        slope[:, i] = slope[:, i] * factor + value[:, i] / (tn[:, i] - tn[:, j])
+        value[:, i] *= factor
+    return np.einsum("mi,mid->md", value, y[nodes]), np.einsum("mi,mid->md", slope, y[nodes])

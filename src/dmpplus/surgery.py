@@ -52,7 +52,7 @@ from scipy.interpolate import CubicSpline
 from ._validation import as_trajectory, check_n_kernels, check_positive
 from .dmp_plus import DMPPlus
 from .orientation import CartesianDMPPlus, QuaternionDMPPlus, _ChartPrimitive
-from .relearning import fit_through_integrator
+from .relearning import JOIN_SMOOTHING, SMOOTHING, fit_through_integrator
 from .selection import select_n_kernels
 
 #: Default tolerance for the ends of an inserted segment, as a fraction of the movement's extent.
@@ -190,6 +190,7 @@ def join(first: _Model, second: _Model) -> _Model:
         goal=goal,
         junctions=(junction,),
         extra={"y0_": first.y0_.copy(), "yd0_": first.yd0_.copy()},
+        smoothing=JOIN_SMOOTHING,
     )
 
 
@@ -350,9 +351,11 @@ def _relearn(
     junctions: tuple[float, ...],
     extra: dict[str, np.ndarray],
     always: np.ndarray | None = None,
+    smoothing: float = SMOOTHING,
 ) -> DMPPlus:
     """Assemble a model that should follow ``y`` (n, n_dims) at times ``t`` (n,), and re-learn
-    the kernels around ``junctions`` (and ``always``) by least squares on position, eq. (10).
+    the kernels around ``junctions`` (and ``always``) by least squares on position, eq. (10),
+    with the jerk weighted by ``smoothing``.
 
     The re-learned kernels are those whose support, widened by :data:`JUNCTION_MARGIN`
     spacings, reaches a junction: a number that does not depend on the model's size.
@@ -382,7 +385,7 @@ def _relearn(
         n_samples_=int(t.shape[0]),
     )
     free = np.sort(rank[which])
-    w, b = fit_through_integrator(result, free, t - t[0], y)
+    w, b = fit_through_integrator(result, free, t - t[0], y, smoothing=smoothing)
     result.weights_[free], result.biases_[free] = w, b
     result.relearned_kernels_ = free
     if always is not None:

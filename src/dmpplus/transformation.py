@@ -35,13 +35,16 @@ of ``f`` and not a property of a step.
 
 **Reproduction on a uniform grid as a linear filter.** With a constant step, (1a) has constant
 coefficients; each output (position or velocity) is then a second-order filter of ``f`` that
-:func:`scipy.signal.lfilter` runs at C speed, its initial state carrying the start. A grid of
-any other spacing runs (1a) step by step with each step's own matrices. :class:`Integrator`
+:func:`scipy.signal.lfilter` runs at C speed, its initial state carrying the start. A grid made
+of long runs of equal steps (two recordings end to end, a grid refined near a junction) is run
+as one filter per run, each started in the state the previous one ended in; any other grid
+runs (1a) step by step with each step's own matrices. :class:`Integrator`
 runs (1a) step by step for online coupling.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -52,6 +55,9 @@ from scipy.signal import lfilter
 
 #: Relative spread of the steps below which a grid counts as uniform (the filter path).
 UNIFORM_RTOL = 1e-9
+
+#: Steps per run of equal steps, on average, from which an uneven grid is run as filters.
+RUN_LENGTH = 16
 
 
 @dataclass(frozen=True)
@@ -162,6 +168,19 @@ def is_uniform(t: np.ndarray) -> bool:
     return bool(np.ptp(steps) <= UNIFORM_RTOL * abs(steps.mean())) if steps.size else True
 
 
+def uniform_runs(t: np.ndarray) -> list[tuple[int, int]]:
+    """The runs of equal steps of ``t`` (n,): pairs ``(i, j)`` of first and last index.
+
+    Consecutive runs share their boundary sample; steps agree within :data:`UNIFORM_RTOL`.
+    """
+    steps = np.diff(t)
+    if steps.size == 0:
+        return []
+    change = np.abs(np.diff(steps)) > UNIFORM_RTOL * np.maximum(steps[1:], steps[:-1])
+    bounds = [0, *(np.flatnonzero(change) + 1).tolist(), steps.shape[0]]
+    return list(itertools.pairwise(bounds))
+
+
 def refine(t: np.ndarray, m: int) -> np.ndarray:
     """``t`` (n,) with every step cut into ``m`` equal substeps, shape ((n - 1) m + 1,)."""
     if m == 1:
@@ -200,8 +219,13 @@ def integrate(
     y, yd, ydd : ndarray, shape (n_samples, n_dims)
     """
     z0 = np.array([y0 - goal, tau * yd0])  # (2, n_dims)
-    if f.shape[0] > 1 and is_uniform(t):
-        e, u = _run_filter(z0, f, (t[-1] - t[0]) / (t.shape[0] - 1) / tau, gains)
+    runs = uniform_runs(t) if f.shape[0] > 1 else []
+    if runs and len(runs) <= max(1, (t.shape[0] - 1) // RUN_LENGTH):
+        e, u = np.empty_like(f), np.empty_like(f)
+        for i, j in runs:  # each run of equal steps is a filter started in the state at i
+            start = z0 if i == 0 else np.array([e[i], u[i]])
+            delta = (t[j] - t[i]) / (j - i) / tau
+            e[i : j + 1], u[i : j + 1] = _run_filter(start, f[i : j + 1], delta, gains)
     else:
         z = np.empty((f.shape[0], 2, f.shape[1]))
         z[0] = z0

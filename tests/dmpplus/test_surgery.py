@@ -206,16 +206,16 @@ def test_models_learned_at_different_steps_join():
     assert np.abs(joined.rollout(t=t) - y).max() < 0.05 * np.ptp(y)
 
 
-def test_relearning_on_its_own_rollout_changes_nothing(monkeypatch):
+def test_relearning_on_its_own_rollout_changes_nothing():
     """Eq. (10) is a projection: re-learning kernels on the model's own curve gives them back
     (without the jerk term, which trades a little position for smoothness)."""
-    from dmpplus import relearning
     from dmpplus.relearning import fit_through_integrator
 
-    monkeypatch.setattr(relearning, "SMOOTHING", 0.0)
     m = dmpplus.DMPPlus(12).fit(T, Y)
     free = np.array([4, 5, 6])
-    w, b = fit_through_integrator(m, free, m.default_times(), m.rollout())
+    w, b = fit_through_integrator(
+        m, free, m.default_times(), m.rollout(), quadrature=False, smoothing=0.0
+    )
     np.testing.assert_allclose(w, m.weights_[free], rtol=1e-5, atol=1e-6 * np.abs(m.weights_).max())
     np.testing.assert_allclose(b, m.biases_[free], rtol=1e-5, atol=1e-6 * np.abs(m.biases_).max())
 
