@@ -20,6 +20,19 @@ def median_seconds(fn: Callable[[], object], repeats: int, warmup: int = 2) -> f
     return float(np.median(times))
 
 
+def best_seconds(fn: Callable[[], object], repeats: int, warmup: int = 1) -> float:
+    """Shortest wall time of ``fn()`` over ``repeats`` calls: on a loaded machine the run least
+    delayed by other processes, the closest to the work's own cost."""
+    for _ in range(warmup):
+        fn()
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
 def table(rows: list[tuple], header: tuple[str, ...]) -> str:
     """A plain-text table, columns padded to their widest cell."""
     cells = [tuple(str(c) for c in header)] + [tuple(str(c) for c in r) for r in rows]

@@ -19,42 +19,56 @@ Run: ``.venv/bin/python benchmarks/bench_surgery.py`` (``--quick`` for fewer UJI
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
+# Single-threaded BLAS for the timings: on a shared machine, BLAS threads waiting for a core
+# make the small products of the re-learning a hundred times slower, and the figures noise.
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import dmpplus
-from _timing import median_seconds, table
-from dmpplus import surgery
+import dmpplus  # noqa: E402
+from _timing import best_seconds, median_seconds, table  # noqa: E402
+from dmpplus import relearning, surgery  # noqa: E402
 
 #: sample counts and kernel counts of the cost table
 SAMPLES = (1_001, 5_001, 20_001)
 KERNELS = (10, 100, 1000)
 
 
-class RelearnTimer:
-    """Wraps the surgery module's re-learning call to time that part alone."""
+class RelearnCall:
+    """Records the arguments of the surgery module's re-learning call, to time it alone."""
 
     def __init__(self):
-        self.seconds = 0.0
+        self.args: tuple = ()
+        self.kwargs: dict = {}
         self._fit = surgery.fit_through_integrator
 
     def __enter__(self):
-        def timed(*args, **kwargs):
-            start = time.perf_counter()
-            out = self._fit(*args, **kwargs)
-            self.seconds += time.perf_counter() - start
-            return out
+        def recorded(*args, **kwargs):
+            self.args, self.kwargs = args, kwargs
+            return self._fit(*args, **kwargs)
 
-        surgery.fit_through_integrator = timed
+        surgery.fit_through_integrator = recorded
         return self
 
     def __exit__(self, *exc):
         surgery.fit_through_integrator = self._fit
+
+    def seconds(self, quadrature: bool | None) -> float:
+        """Best time of the recorded call, at the samples (False) or as chosen (None)."""
+        kwargs = {**self.kwargs, "quadrature": quadrature}
+        return best_seconds(lambda: self._fit(*self.args, **kwargs), 9)
+
+    def chosen(self) -> str:
+        """Which way the re-learning took the sums: "quadrature" or "samples"."""
+        model, free, t = self.args[:3]
+        return "quadrature" if relearning.prefers_quadrature(model, free, t) else "samples"
 
 
 def accuracy_against_batch(n_pairs: int) -> None:
@@ -152,32 +166,31 @@ def cost_against_kernels() -> None:
             }
             for name, op in operations.items():
                 total = median_seconds(op, 5, warmup=1)
-                relearn = []
-                for _ in range(5):
-                    with RelearnTimer() as timer:
-                        result = op()
-                    relearn.append(timer.seconds)
+                with RelearnCall() as call:
+                    result = op()
                 rows.append(
                     (
                         name,
                         f"{n_samples:,}",
                         n,
-                        f"{total * 1e3:.2f}",
-                        f"{np.median(relearn) * 1e3:.3f}",
+                        f"{total * 1e3:.1f}",
+                        f"{call.seconds(False) * 1e3:.2f}",
+                        f"{call.seconds(None) * 1e3:.2f}",
+                        call.chosen(),
                         len(result.relearned_kernels_),
                     )
                 )
-    print("2. join and insert on 2-D trajectories of 20 s (median of 5)")
     print(
-        table(
-            rows,
-            ("operation", "samples", "N", "total ms", "re-learning ms", "kernels re-learned"),
-        )
+        "2. join and insert on 2-D trajectories of 20 s"
+        " (total: median of 5; re-learning: best of 9)"
     )
+    header = ("operation", "samples", "N", "total ms", "re-learning ms: at samples")
+    print(table(rows, (*header, "as run", "way", "kernels re-learned")))
     print(
-        "insert re-learns the 10 new kernels plus the old ones reaching a junction; the\n"
-        "re-learning should not grow with the samples nor with N (the total does: copying the\n"
-        "kernels and reproducing the inputs are O(samples + N))"
+        "re-learning at the samples (eq. 10 summed over them) and as run (by quadrature where\n"
+        "the samples are denser than the forcing step, eq. 10'); insert re-learns its 10 new\n"
+        "kernels plus the old ones reaching a junction. The total is O(samples + N): the\n"
+        "copy of the kernels and the reproductions of the inputs"
     )
 
 

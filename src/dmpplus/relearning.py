@@ -28,7 +28,6 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.linalg import solve_continuous_lyapunov
 
 from ._base import FORCING_RESOLUTION
 from .kernels import EPSILON, Kernels, forcing, support_pairs
@@ -51,6 +50,10 @@ TAIL = 20.0
 
 #: Grid points per forcing step of the quadrature of eq. (10) (see :func:`fit_through_integrator`).
 QUADRATURE = 4
+
+#: How many samples one point of the quadrature costs, about: the quadrature is used when it
+#: takes this many times fewer points than the samples.
+QUADRATURE_COST = 2
 
 #: Relative ridge on the normal equations of eq. (10), for kernels the target barely excites.
 RIDGE = 1e-10
@@ -81,8 +84,7 @@ def fit_through_integrator(
     quadrature : bool, optional
         How the sums of eq. (10) are taken: ``False`` at the samples, ``True`` by
         :func:`_quadrature_rows`, at a cost independent of the number of samples. By default
-        the quadrature when the samples are denser than the forcing step (so that the curve
-        between them is read accurately) and it takes fewer points (linear phase only).
+        as :func:`prefers_quadrature` says.
     smoothing : float
         ``lambda`` of eq. (10) in units of the narrowest kernel's time scale cubed.
 
@@ -99,12 +101,8 @@ def fit_through_integrator(
     """
     weights, biases = model.weights_.copy(), model.biases_.copy()
     weights[free], biases[free] = 0.0, 0.0
-    if quadrature is None:  # samples denser than the forcing step, and fewer grid points
-        quadrature = (
-            model.decay == "linear"
-            and float(np.diff(t).max()) < model._forcing_step(1.0)
-            and _grid_size(model, free, t) < _window_size(model, free, t)
-        )
+    if quadrature is None:
+        quadrature = prefers_quadrature(model, free, t)
     rows = _quadrature_rows if quadrature else _sample_rows
     a, r = rows(model, free, t, y, weights, biases, smoothing)
     scale = np.sqrt((a * a).sum(axis=0)) + np.finfo(float).tiny
@@ -114,6 +112,20 @@ def fit_through_integrator(
     theta = np.linalg.solve(normal, a.T @ r) / scale[:, None]
     slope = theta[0::2]
     return slope, theta[1::2] - slope * model.centers_[free][:, None]
+
+
+def prefers_quadrature(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> bool:
+    """Whether :func:`fit_through_integrator` takes eq. (10) by quadrature by default.
+
+    When the samples ``t`` (n,) are denser than the forcing step (so that the curve between
+    them is read accurately) and the quadrature is cheaper (:data:`QUADRATURE_COST`); linear
+    phase only.
+    """
+    return (
+        model.decay == "linear"
+        and float(np.diff(t).max()) < model._forcing_step(1.0)
+        and QUADRATURE_COST * _grid_size(model, free, t) < _window_size(model, free, t)
+    )
 
 
 def _sample_rows(
@@ -277,40 +289,24 @@ def _support_times(model: DMPPlus, kernels: Kernels) -> tuple[np.ndarray, np.nda
 def _support_grid(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> np.ndarray:
     """The quadrature grid over the free kernels' support, clipped to ``[t[0], t[-1]]``.
 
-    Piecewise uniform: between two consecutive moments at which a kernel switches on or off,
-    :data:`QUADRATURE` points per forcing step of the narrowest kernel active there
-    (:data:`dmpplus._base.FORCING_RESOLUTION` per standard deviation), so its size depends on
-    the kernels and not on the samples.
+    Uniform, :data:`QUADRATURE` points per forcing step of the narrowest kernel active there
+    (:data:`dmpplus._base.FORCING_RESOLUTION` per standard deviation in time), so its size
+    depends on the kernels and not on the samples; one run of equal steps, which eq. (1a)
+    integrates as a filter.
     """
     kernels = model.kernels_
     on, off = _support_times(model, kernels)
     t_a = max(float(t[0]), float(on[free].min()))
     t_b = min(float(t[-1]), float(off[free].max()))
-    sigma = model.phase_period_ / np.sqrt(kernels.widths)  # each kernel's deviation in time
     inside = (off > t_a) & (on < t_b)
-    cuts = np.unique(np.clip(np.r_[t_a, t_b, on[inside], off[inside]], t_a, t_b))
-    pieces = []
-    for lo, hi in itertools.pairwise(cuts):
-        mid = 0.5 * (lo + hi)
-        active = inside & (on <= mid) & (off >= mid)
-        finest = float(sigma[active].min()) if active.any() else float(sigma[inside].min())
-        n = math.ceil((hi - lo) * FORCING_RESOLUTION * QUADRATURE / finest - 1e-9)
-        pieces.append(np.linspace(lo, hi, max(n, 1) + 1)[:-1])
-    return np.append(np.concatenate(pieces), t_b)
+    sigma = model.phase_period_ / np.sqrt(kernels.widths[inside])  # deviations in time
+    n = math.ceil((t_b - t_a) * FORCING_RESOLUTION * QUADRATURE / float(sigma.min()) - 1e-9)
+    return np.linspace(t_a, t_b, max(n, 2) + 1)
 
 
 def _grid_size(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> int:
-    """Points of :func:`_support_grid` (linear phase), without building it."""
-    if model.decay != "linear":
-        return 1 << 62
-    kernels = model.kernels_
-    on, off = _support_times(model, kernels)
-    t_a = max(float(t[0]), float(on[free].min()))
-    t_b = min(float(t[-1]), float(off[free].max()))
-    sigma = model.phase_period_ / np.sqrt(kernels.widths)
-    inside = (off > t_a) & (on < t_b)
-    finest = float(sigma[inside].min()) if inside.any() else float(sigma.min())
-    return math.ceil((t_b - t_a) * FORCING_RESOLUTION * QUADRATURE / finest) + 1
+    """Points of :func:`_support_grid` (linear phase)."""
+    return _support_grid(model, free, t).shape[0] if model.decay == "linear" else 1 << 62
 
 
 def _window_size(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> int:
@@ -340,11 +336,16 @@ def _sample_step(t: np.ndarray, at: np.ndarray) -> np.ndarray:
 def _gramian_root(gains: Gains, length: float) -> np.ndarray:
     """``L`` (2, 2) with ``L L^T`` the position Gramian of eq. (10') over ``length`` seconds.
 
-    ``W`` solves ``A^T W + W A + C^T C = 0`` (``C = (1, 0)``: the position error of eq. (1));
-    over a finite horizon ``S`` the Gramian is ``W - Phi^T W Phi``, ``Phi = exp(A S)``.
+    ``W`` solves ``A^T W + W A + C^T C = 0`` with ``C = (1, 0)`` (the position error of eq.
+    (1)); for ``A = ((0, 1), (-k, -c))``, ``k = alpha_z beta_z`` and ``c = alpha_z``,
+
+    .. math:: W = \\begin{pmatrix} \\frac{1}{2c} + \\frac{c}{2k} & \\frac{1}{2k} \\\\
+       \\frac{1}{2k} & \\frac{1}{2kc} \\end{pmatrix}
+
+    and over a finite horizon ``S`` the Gramian is ``W - Phi^T W Phi``, ``Phi = exp(A S)``.
     """
-    a = np.array([[0.0, 1.0], [-gains.alpha_z * gains.beta_z, -gains.alpha_z]])
-    w = solve_continuous_lyapunov(a.T, -np.array([[1.0, 0.0], [0.0, 0.0]]))
+    k, c = gains.alpha_z * gains.beta_z, gains.alpha_z
+    w = np.array([[0.5 / c + 0.5 * c / k, 0.5 / k], [0.5 / k, 0.5 / (k * c)]])
     phi = discretise(length, gains)[0]
     gramian = w - phi.T @ w @ phi
     values, vectors = np.linalg.eigh(0.5 * (gramian + gramian.T))
