@@ -18,7 +18,14 @@ then minimise the position error over the target samples,
 one small least-squares problem with ``2 |S|`` unknowns shared by every dimension. Unlike
 locally weighted regression on a forcing target, this is a projection (a model re-learned on
 its own rollout is unchanged) and it weighs what a reproduction shows: positions, including
-the transient a velocity corner at a junction leaves.
+the transient a velocity corner at a junction leaves. A small jerk term trades a little
+position for a smoother junction (:data:`SMOOTHING`, :data:`JOIN_SMOOTHING`).
+
+**At a cost independent of the samples.** Over dense samples the sum of (10) is the integral
+it approximates, ``sum_k e_k^2 ~ int e^2 dt / dt``: :func:`fit_through_integrator` takes it
+by quadrature on a grid set by the kernels' widths over the free kernels' support, and after
+the support, where the error is a free response of eq. (1), as a quadratic form of the
+observability Gramian (eq. 10' of :func:`_quadrature_rows`); no other sample is read.
 """
 
 from __future__ import annotations
