@@ -25,4 +25,4 @@ lint: setup
 
 # The API reference from the docstrings, into build/api (open build/api/index.html).
 docs: setup
-	.venv/bin/sphinx-build -q -b html docs/api build/api
+	.venv/bin/sphinx-build -q -W --keep-going -b html docs/api build/api

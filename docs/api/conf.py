@@ -7,6 +7,7 @@ Build it with ``make docs`` (``.venv/bin/sphinx-build -q -b html docs/api build/
 import os
 import re
 import sys
+import types
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -48,5 +49,12 @@ def _escape_fitted_names(app, what, name, obj, options, lines):
             lines[k] = _FITTED_NAME.sub(lambda m: m.group(1)[:-1] + r"\_", line)
 
 
+def _skip_type_aliases(app, what, name, obj, skip, options):
+    # a module-level alias such as ``Column = tuple[str | None, str | None]`` passes for a class
+    # and would be documented as ``tuple`` itself; its ``#:`` comment is read where it is used
+    return True if isinstance(obj, types.GenericAlias) else None
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_fitted_names)
+    app.connect("autodoc-skip-member", _skip_type_aliases)

@@ -2,14 +2,14 @@
 
 An action ``A`` is two services and two topics, so it crosses processes on any transport:
 
-=====================  ==================================  ===========================
-name                   carries                             direction
-=====================  ==================================  ===========================
-``A/goal`` (service)   the goal -> :class:`GoalResponse`   client -> server
-``A/cancel`` (service) :class:`CancelGoal` -> GoalResponse client -> server
-``A/feedback`` (topic) :class:`ActionFeedback`             server -> clients
-``A/result`` (topic)   :class:`ActionResult`               server -> clients
-=====================  ==================================  ===========================
+======================  ===================================  =================
+name                    carries                              direction
+======================  ===================================  =================
+``A/goal`` (service)    the goal -> :class:`GoalResponse`    client -> server
+``A/cancel`` (service)  :class:`CancelGoal` -> GoalResponse  client -> server
+``A/feedback`` (topic)  :class:`ActionFeedback`              server -> clients
+``A/result`` (topic)    :class:`ActionResult`                server -> clients
+======================  ===================================  =================
 
 The goal is a :class:`~apprentice.messages.Message` of the action's own type with a ``goal_id``
 field. The server accepts or refuses a goal at once and works on it in a thread of its own;

@@ -1,6 +1,6 @@
 """Truncated Gaussian kernels with local linear models, and their locally weighted regression.
 
-A DMP+ forcing term, eq. (2) of Wu et al.,
+A DMP+ forcing term, eq. (2) of Wu et al. [1]_,
 
 .. math::
 
@@ -14,7 +14,7 @@ is evaluated without a dense (n_samples x n_kernels) matrix: every sample lies i
 support of only a few kernels (at most ``ceil(2q/p) + 1`` for the layout of eq. (8)), so the
 code works on the list of (sample, kernel) pairs whose distance is within the truncation radius.
 Both evaluation and learning therefore cost O(n_samples + n_kernels), whatever the number of
-kernels.
+kernels. Each kernel's line is learned by locally weighted regression [2]_.
 
 References
 ----------
@@ -201,11 +201,11 @@ def fit_local_lines(
     """Locally weighted regression of each kernel's line :math:`w_i x + b_i` on a target.
 
     Kernel ``i`` minimises :math:`\\sum_k \\psi_i(x_k) (f_k - w_i x_k - b_i)^2` on its own,
-    independently of the others [2]_, so learning any subset of kernels gives them the same
-    lines as learning all. The line is solved around the kernel's centre
-    (``f = w (x - c) + b_c``), which keeps the 2 x 2 normal equations well conditioned; a
-    ridge of ``1e-10`` times the kernel's total weight on the slope keeps a kernel that sees a
-    single sample solvable (it then gets a constant).
+    independently of the others (locally weighted regression, Schaal and Atkeson 1998), so
+    learning any subset of kernels gives them the same lines as learning all. The line is
+    solved around the kernel's centre (``f = w (x - c) + b_c``), which keeps the 2 x 2 normal
+    equations well conditioned; a ridge of ``1e-10`` times the kernel's total weight on the
+    slope keeps a kernel that sees a single sample solvable (it then gets a constant).
 
     Parameters
     ----------

@@ -1,9 +1,9 @@
 """Some of the system's units in this process, on a Zenoh network (``apprentice serve``).
 
 A robot cell runs its parts on several computers. Each ``apprentice serve`` process runs the
-units named by ``--units`` on a bus whose transport is :class:`~apprentice.zenoh_transport.
-ZenohTransport`; the processes find each other through ``--listen`` and ``--connect``
-endpoints::
+units named by ``--units`` on a bus whose transport is
+:class:`~apprentice.zenoh_transport.ZenohTransport`; the processes find each other through
+``--listen`` and ``--connect`` endpoints::
 
     apprentice serve --units robot,watchdog --listen tcp/127.0.0.1:7447
     apprentice serve --units knowledge,skills,dialogue --connect tcp/127.0.0.1:7447
@@ -11,14 +11,14 @@ endpoints::
 
 The units:
 
-``robot``      the simulated iiwa and its LAP controller (:class:`~apprentice.robot.unit.
-               RobotUnit`): robot state at 50 Hz, ``robot/stop``, Produce as the action
-               ``robot/execute``
+``robot``      the simulated iiwa and its LAP controller
+               (:class:`~apprentice.robot.unit.RobotUnit`): robot state at 50 Hz,
+               ``robot/stop``, Produce as the action ``robot/execute``
 ``watchdog``   the per-cycle health checks; beside ``robot`` they run in the robot's control
                thread (see :mod:`apprentice.bus` on what "inline" guarantees)
 ``knowledge``  the knowledge base: this process owns the store (opens and locks it) and
-               answers the others' queries (``knowledge/query``, read by ``apprentice kb
-               --connect``; :mod:`apprentice.knowledge.service`); its state publisher sends
+               answers the others' queries (``knowledge/query``, read by
+               ``apprentice kb --connect``; :mod:`apprentice.knowledge.service`); its state publisher sends
                every task's parameters once a second
 ``skills``     the skill server; without ``robot`` here it drives the remote one
                (:class:`~apprentice.robot.remote.RemoteRobotController`); its executions are

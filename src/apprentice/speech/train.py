@@ -8,10 +8,11 @@ Run as ``python -m apprentice.speech.train``::
 Writes into ``data/speech/``: ``models/`` (grammar, language model, added pronunciations),
 ``train_nbest.jsonl`` (one record per training utterance) and ``corrector-{search}.json``.
 
-``--generate`` also enrols every training voice (:func:`apprentice.speech.enrol.
-enrol_synthetic_voices`: the prompts read once, with a speed, pitch and noise drawn apart from
-the training utterances') and decodes each utterance a third time, by the grammar search with
-its voice's transform (``grammar+mllr``), for the corrector of enrolled operators.
+``--generate`` also enrols every training voice
+(:func:`~apprentice.speech.enrol.enrol_synthetic_voices`: the prompts read once, with a speed,
+pitch and noise drawn apart from the training utterances') and decodes each utterance a third
+time, by the grammar search with its voice's transform (``grammar+mllr``), for the corrector
+of enrolled operators.
 """
 
 from __future__ import annotations
@@ -66,8 +67,10 @@ def nbest_texts(rec: dict, search: str, n: int = 10) -> list[str]:
 def train_correctors(
     records: list[dict], models: DomainModels, directory: Path = DATA_DIR, jobs: int = 1
 ) -> dict[str, Path]:
-    """Fit and save one corrector per search of :data:`CORRECTED_SEARCHES`, in ``jobs``
-    processes; returns where each was written."""
+    """Fit and save one corrector per search of :data:`CORRECTED_SEARCHES`.
+
+    The correctors are fitted in ``jobs`` processes; returns where each was written.
+    """
     voices = [voice_of(r["speaker"]) for r in records]
     tasks = [
         (search, [(nbest_texts(r, search), r["reference"]) for r in records], voices,
@@ -163,10 +166,13 @@ CONFIDENCE_SWEEP = tuple(
 
 
 def print_confidence_sweep(records: list[dict], models: DomainModels) -> None:
-    """Refusals, confident wrong commands and intent+slot accuracy on the *training* voices for
-    each pair of thresholds of :data:`CONFIDENCE_SWEEP` (how :data:`~apprentice.speech.
-    pipeline.MIN_CONFIDENCE` and ``MIN_WORD_LOGPROB`` were chosen; the corrector has seen these
-    utterances, so the figures are optimistic)."""
+    """Print refusals, confident wrong commands and intent+slot accuracy per threshold pair.
+
+    The figures are on the *training* voices, for each pair of thresholds of
+    :data:`CONFIDENCE_SWEEP`: it is how :data:`~apprentice.speech.pipeline.MIN_CONFIDENCE` and
+    ``MIN_WORD_LOGPROB`` were chosen. The corrector has seen these utterances, so the figures
+    are optimistic.
+    """
     from apprentice.dialogue.nlu import NLU
     from apprentice.speech.pipeline import SpeechPipeline, _frame_key
 
