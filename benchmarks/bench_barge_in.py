@@ -37,7 +37,7 @@ from apprentice.speech.room import VirtualRoom
 from apprentice.speech.tts import Synthesiser, Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
 from bench_echo import CONTROLS as ECHO_CONTROLS
-from bench_echo import ROBOT_SENTENCE, _rms
+from bench_echo import ROBOT_SENTENCE, _rms, add_room_arguments
 
 #: The robot alone, at the start of each condition: its opening sentence, then its sentences that
 #: say "stop" and two long ones.
@@ -85,20 +85,7 @@ class Condition:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument(
-        "--offsets",
-        type=float,
-        nargs="+",
-        default=[0.5, 2.0, 3.5],
-        help="seconds after the robot began that the operator says stop",
-    )
-    parser.add_argument(
-        "--levels",
-        type=float,
-        nargs="+",
-        default=[0.0, 6.0],
-        help="the operator's level relative to the robot's voice, in dB",
-    )
+    add_room_arguments(parser, "the robot's voice")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="apprentice-barge-in-") as tmp, \
             VirtualRoom(tmp) as room:  # fmt: skip

@@ -122,8 +122,12 @@ def stop_orders(pipeline: SpeechPipeline, samples: np.ndarray) -> int:
     return stops
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def add_room_arguments(parser: argparse.ArgumentParser, relative_to: str) -> None:
+    """The trials' ``--offsets`` and ``--levels``, shared with ``bench_barge_in``.
+
+    ``relative_to`` names what the operator's level is measured against (the robot's voice, or
+    its echo).
+    """
     parser.add_argument(
         "--offsets",
         type=float,
@@ -136,8 +140,13 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         nargs="+",
         default=[0.0, 6.0],
-        help="the operator's level relative to the robot's echo, in dB",
+        help=f"the operator's level relative to {relative_to}, in dB",
     )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_room_arguments(parser, "the robot's echo")
     parser.add_argument("--seed", type=int, default=7, help="rooms and noise (default 7)")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(args.seed)
