@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -111,7 +111,7 @@ def fit_through_integrator(
     if quadrature is None:
         quadrature = prefers_quadrature(model, free, t)
     rows = _quadrature_rows if quadrature else _sample_rows
-    a, r = rows(model, free, t, y, weights, biases, smoothing)
+    a, r = rows(_Problem(model, free, t, y, weights, biases, smoothing))
     scale = np.sqrt((a * a).sum(axis=0)) + np.finfo(float).tiny
     a = a / scale
     normal = a.T @ a
@@ -119,6 +119,18 @@ def fit_through_integrator(
     theta = np.linalg.solve(normal, a.T @ r) / scale[:, None]
     slope = theta[0::2]
     return slope, theta[1::2] - slope * model.centers_[free][:, None]
+
+
+class _Problem(NamedTuple):
+    """Eq. (10) for one model: the free kernels, the curve, the other lines, the smoothing."""
+
+    model: DMPPlus
+    free: np.ndarray
+    t: np.ndarray
+    y: np.ndarray
+    weights: np.ndarray  # (N, n_dims), the free kernels' rows zero
+    biases: np.ndarray
+    smoothing: float
 
 
 def prefers_quadrature(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> bool:
@@ -135,20 +147,13 @@ def prefers_quadrature(model: DMPPlus, free: np.ndarray, t: np.ndarray) -> bool:
     )
 
 
-def _sample_rows(
-    model: DMPPlus,
-    free: np.ndarray,
-    t: np.ndarray,
-    y: np.ndarray,
-    weights: np.ndarray,
-    biases: np.ndarray,
-    smoothing: float,
-) -> tuple[np.ndarray, np.ndarray]:
+def _sample_rows(problem: _Problem) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (10) at the samples: the rows ``a`` (n_rows, 2 n_free) and ``r`` (n_rows, n_dims).
 
     The forcing's hold is refined to the forcing step between the samples; the rows run from
     the last sample before the free kernels act to :data:`TAIL` time constants after.
     """
+    model, free, t, y, weights, biases, smoothing = problem
     step = model._forcing_step(1.0)
     m = max(1, math.ceil(float(np.diff(t).max()) / step - 1e-9))
     fine = refine(t, m)
@@ -178,20 +183,12 @@ def _sample_rows(
     return np.vstack([a, jerk_a]), np.vstack([r, jerk_r])
 
 
-def _quadrature_rows(
-    model: DMPPlus,
-    free: np.ndarray,
-    t: np.ndarray,
-    y: np.ndarray,
-    weights: np.ndarray,
-    biases: np.ndarray,
-    smoothing: float,
-) -> tuple[np.ndarray, np.ndarray]:
+def _quadrature_rows(problem: _Problem) -> tuple[np.ndarray, np.ndarray]:
     """Eq. (10) as the integral its sums approximate, at a cost independent of the samples.
 
     A sum over samples ``dt_k`` apart is ``sum_k e_k^2 ~ int e(t)^2 dt / dt(t)``. Over the
     free kernels' support ``[t_a, t_b]`` the integral is taken by the trapezoid rule on
-    :func:`_support_grid`, the curve read between its samples by :func:`_interpolate`. Outside
+    :func:`_support_grid`, the curve read between its samples by :func:`_lagrange`. Outside
     it the curve is the rollout of the other kernels (see :func:`fit_through_integrator`), so
     the fixed part starts at ``t_a`` in the curve's own state and the error after ``t_b`` is
     the free response of eq. (1) from the state ``d - Z theta`` it has there,
@@ -204,6 +201,7 @@ def _quadrature_rows(
     component. No sample outside the support is read, except the four around ``t_a`` and
     ``t_b``.
     """
+    model, free, t, y, weights, biases, smoothing = problem
     grid = _support_grid(model, free, t)
     near = _near(model.kernels_, model._phase(grid[[0, -1]], 1.0))
     kernels = Kernels(*(v[near] for v in (model.centers_, model.widths_, model.radii_)))
