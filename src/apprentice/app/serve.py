@@ -18,8 +18,8 @@ The units:
                thread (see :mod:`apprentice.bus` on what "inline" guarantees)
 ``knowledge``  the knowledge base: this process owns the store (opens and locks it) and
                answers the others' queries (``knowledge/query``, read by
-               ``apprentice kb --connect``; :mod:`apprentice.knowledge.service`); its state publisher sends
-               every task's parameters once a second
+               ``apprentice kb --connect``; :mod:`apprentice.knowledge.service`); its state
+               publisher sends every task's parameters once a second
 ``skills``     the skill server; without ``robot`` here it drives the remote one
                (:class:`~apprentice.robot.remote.RemoteRobotController`); its executions are
                also the action ``skills/execute`` (:mod:`apprentice.skills.actions`)
