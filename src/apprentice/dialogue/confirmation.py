@@ -27,6 +27,9 @@ ProposalKind = Literal["execute", "resume", "restart", "resume_or_restart", "tea
 #: intents that answer a proposal with yes ("yes", "go ahead", "glue it")
 AFFIRMATIONS = frozenset({"affirm", "execute"})
 
+#: the answers that choose one side of an either-or ("resume_or_restart") question
+_EITHER_OR: dict[str, ProposalKind] = {"resume": "resume", "restart": "restart"}
+
 
 @dataclass(frozen=True)
 class Proposal:
@@ -60,7 +63,7 @@ class Proposal:
         if params != self.params:
             return None
         if self.kind == "resume_or_restart":
-            return intent if intent in ("resume", "restart") else None
+            return _EITHER_OR.get(intent)
         if intent in AFFIRMATIONS or (intent == self.kind and intent in ("resume", "restart")):
             return self.kind
         return None
