@@ -89,7 +89,7 @@ def test_violations_are_explained_with_recommendations():
 
 
 def test_the_seed_makes_wording_reproducible():
-    assert [NLG(seed=3).greeting() for _ in range(2)] == [NLG(seed=3).greeting()] * 2
+    assert [NLG(seed=3).introduction() for _ in range(2)] == [NLG(seed=3).introduction()] * 2
     wordings = {NLG(seed=s).acknowledge() for s in range(20)}
     assert len(wordings) > 1
 

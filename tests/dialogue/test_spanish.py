@@ -86,10 +86,13 @@ def test_the_development_set_stays_understood(spanish):
 def test_spanish_sentences_from_templates_and_from_translation(tmp_path):
     nlg = LocalisedNLG(ApertiumTranslator(), "es", seed=0)
     assert nlg.ask_for("part", ["head", "body"]).endswith(": la cabeza o el cuerpo?")
-    assert "He aprendido" in nlg.learned("figurine_one", 40)  # no template: Apertium eng-spa
+    assert nlg.learned("glue_figurine_one", 40).startswith("He aprendido a pegar el oso")
+    # an English piece (a skill's error message) goes through Apertium eng-spa
+    assert nlg.error("the path is too short").startswith("Algo ha fallado: ")
+    assert "path" not in nlg.error("the path is too short")
     assert nlg.translate("the head") == "la cabeza"  # not "la jefa": the output glossary
     english = LocalisedNLG(ApertiumTranslator(binary=str(tmp_path / "none")), "es")
-    assert english.learned("figurine_one", 40).startswith("I have learned")
+    assert english.error("the path is too short") == "Algo ha fallado: the path is too short"
 
 
 def test_chat_in_spanish(tmp_path, capsys):

@@ -158,7 +158,7 @@ class DialogueManager:
     # ------------------------------------------------------------------ input
     def start(self) -> list[str]:
         """Open the session: say the greeting."""
-        return self._collect(lambda: self._ask(self.nlg.greeting()))
+        return self._collect(self._greet)
 
     def handle(self, message: Message) -> list[str]:
         """React to one input; returns what was said (including what queued events said).
@@ -232,10 +232,17 @@ class DialogueManager:
         if self.on_say is not None:
             self.on_say(text)
 
-    def _ask(self, text: str) -> None:
-        """Say a question and remember it (for "pardon?" and after a misunderstanding)."""
-        self.question = text
+    def _ask(self, text: str, question: str | None = None) -> None:
+        """Say ``text`` and remember its ``question`` (default: all of it) to ask again after
+        "pardon?", a greeting or a misunderstanding."""
+        self.question = text if question is None else question
         self._say(text)
+
+    def _greet(self) -> None:
+        """The session's introduction and first question; only the question is asked again."""
+        introduction = self.nlg.introduction()
+        question = self.nlg.opening_question()
+        self._ask(f"{introduction} {question}", question)
 
     def _collect(self, action: Callable[[], Any]) -> list[str]:
         start = len(self.said)
@@ -465,7 +472,7 @@ class DialogueManager:
 
     def on_restart_session(self, _):
         self.reset()
-        self._ask(self.nlg.greeting())
+        self._greet()
         return State.GREETING
 
     def on_session_over(self, _):
@@ -717,13 +724,10 @@ class DialogueManager:
         return State.LOADING
 
     def on_greet(self, _):
+        # greet back briefly, then the pending question alone (never the whole introduction)
         self._say(self.nlg.hello())
-        # greet back, then repeat only the question (not the whole opening greeting)
-        question = (
-            self.question.split(". ", 1)[-1] if self.question.startswith("Hello") else self.question
-        )
-        if question:
-            self._ask(question)
+        if self.question:
+            self._say(self.question)
 
     def on_stop(self, payload):
         reason = "the operator said stop"

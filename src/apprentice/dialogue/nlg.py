@@ -270,15 +270,15 @@ class NLG:
         return self._rng.choice(options)
 
     # -------------------------------------------------------------- social
-    def greeting(self) -> str:
-        """Opening line of a session."""
-        return (
-            self._pick("Hello! I am your gluing apprentice.", "Hello, I am ready to help.")
-            + " "
-            + self._pick(
-                "Which figurine shall we work on: the bear or the rabbit?",
-                "Shall we glue the bear or the rabbit today?",
-            )
+    def introduction(self) -> str:
+        """Opening line of a session, said before its first question."""
+        return self._pick("Hello! I am your gluing apprentice.", "Hello, I am ready to help.")
+
+    def opening_question(self) -> str:
+        """The session's first question (the one asked again after a greeting)."""
+        return self._pick(
+            "Which figurine shall we work on: the bear or the rabbit?",
+            "Shall we glue the bear or the rabbit today?",
         )
 
     def acknowledge(self) -> str:

@@ -1,10 +1,13 @@
-"""The NLG in another language: hand-written templates first, machine translation otherwise.
+"""The NLG in another language: hand-written templates, machine translation for English pieces.
 
-:class:`LocalisedNLG` answers every method of :class:`~apprentice.dialogue.nlg.NLG`: with the
-language's template (:class:`~apprentice.dialogue.nlg_es.SpanishTemplates`) where one is
-written, else with the English sentence translated by the
-:class:`~apprentice.translation.Translator` (Apertium's eng-spa). A failing translation falls
-back to the English sentence, logged: the operator always hears something.
+:class:`LocalisedNLG` answers every method of :class:`~apprentice.dialogue.nlg.NLG` with the
+language's template (:class:`~apprentice.dialogue.nlg_es.SpanishTemplates` has one for every
+sentence; ``tests/dialogue/test_spanish_nlg.py`` fails when a new English sentence has none).
+The :class:`~apprentice.translation.Translator` (Apertium's eng-spa) translates only the
+English pieces a template is handed (:data:`~apprentice.dialogue.nlg_es.TRANSLATED_PIECES`:
+error messages, alarms, ...) and, as a last resort logged as a warning, the whole English
+sentence of a method without a template. A failing translation falls back to the English
+text, logged: the operator always hears something.
 """
 
 from __future__ import annotations
@@ -66,6 +69,8 @@ class LocalisedNLG:
         attribute = getattr(self.english, name)
         if not callable(attribute):
             return attribute
+        log.warning("no %s template for NLG.%s: its English is machine-translated", self.language,
+                    name)  # fmt: skip
 
         @functools.wraps(attribute)
         def translated(*args, **kwargs):
