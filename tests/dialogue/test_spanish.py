@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import soundfile as sf
 
 from apprentice.app.commands import chat, nlu, say
+from apprentice.app.languages import robot_synthesiser
 from apprentice.dialogue.nlg_localised import LocalisedNLG
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled
 from apprentice.dialogue.nlu.translated import TranslatingNLU
@@ -105,9 +108,34 @@ def test_chat_in_spanish(tmp_path, capsys):
     assert "adiós" in out.splitlines()[-1].lower()
 
 
-def test_spoken_spanish_is_refused_with_the_reason(capsys):
-    assert chat.run(_args(chat, ["--lang", "es", "--speech"])) == 2
-    assert "needs a recogniser of that language" in capsys.readouterr().err
+@pytest.mark.parametrize("option", ["--microphone", "--recogniser=whisper"])
+def test_spoken_spanish_input_is_refused_with_the_reason(option, capsys):
+    assert chat.run(_args(chat, ["--lang", "es", "--speech", option])) == 2
+    err = capsys.readouterr().err
+    assert "needs a Spanish recogniser, and none is available offline" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_the_spoken_spanish_chat_speaks_spanish_and_takes_typed_lines(
+    tmp_path, monkeypatch, capsys
+):
+    from apprentice.speech import chat_io
+
+    monkeypatch.setattr(chat_io, "available", lambda kind: False)  # WAV files, not the device
+    monkeypatch.setenv(chat_io.OUT_ENV, str(tmp_path / "voice"))
+    monkeypatch.setattr("sys.stdin", io.StringIO("hola\nadiós\n"))
+    argv = ["--lang", "es", "--speech", "--memory", "--models", str(tmp_path / "models")]
+    assert chat.run(_args(chat, [*argv, "--time-scale", "0"])) == 0
+    notice, greeting, *said = capsys.readouterr().out.splitlines()
+    assert notice.startswith("(spoken Spanish input needs a Spanish recogniser")
+    assert "Type your lines" in notice
+    assert said[:2] == ["robot: ¡Hola!", "robot: ¿Pegamos hoy el oso o el conejo?"]
+    wavs = sorted((tmp_path / "voice").glob("robot-*.wav"))
+    assert len(wavs) == 1 + len(said)  # every sentence spoken
+    spoken, _ = sf.read(wavs[0], dtype="float32")
+    for voice, same in (("es", True), ("en", False)):
+        expected, _ = robot_synthesiser(voice).synthesise(greeting.removeprefix("robot: "))
+        assert (spoken.shape == expected.shape and np.allclose(spoken, expected)) is same
 
 
 def test_say_speaks_spanish(tmp_path):

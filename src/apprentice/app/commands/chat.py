@@ -14,7 +14,15 @@ import importlib
 import sys
 from typing import TYPE_CHECKING
 
-from apprentice.app.languages import add_language_arguments, operator_nlg, operator_nlu
+from apprentice.app.languages import (
+    LANGUAGE_NAMES,
+    RECOGNISED,
+    add_language_arguments,
+    no_recogniser,
+    operator_nlg,
+    operator_nlu,
+    robot_synthesiser,
+)
 from apprentice.speech.device import add_device_argument
 
 if TYPE_CHECKING:
@@ -51,7 +59,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument(
         "--speech",
         action="store_true",
-        help="spoken input and output (needs apprentice.speech.chat_io)",
+        help="spoken input and output (needs apprentice.speech.chat_io); with --lang es the "
+        "robot speaks Spanish and you type, as no Spanish recogniser is available offline",
     )
     parser.add_argument(
         "--speaker",
@@ -169,7 +178,15 @@ def _speech_io(args: argparse.Namespace) -> tuple[InputSource, OutputSink]:
         raise RuntimeError(
             f"spoken chat needs apprentice.speech.chat_io, which is not available here ({exc})"
         ) from exc
-    return module.speech_io(args)
+    if args.lang in RECOGNISED:
+        return module.speech_io(args)
+    # no recogniser of the operator's language: typed lines in, the robot's voice out
+    from apprentice.app.chat import ConsoleInput
+
+    name = LANGUAGE_NAMES[args.lang]
+    print(f"({no_recogniser(args.lang)}. Type your lines; the robot answers aloud in {name}.)",
+          flush=True)  # fmt: skip
+    return ConsoleInput(), module.SpeechOutput(robot_synthesiser(args.lang))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -193,12 +210,16 @@ def run(args: argparse.Namespace) -> int:
                               ("--echo-cancel", args.echo_cancel)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
-        if args.lang != "en" and (args.speech or args.connect):
-            raise ValueError(
-                f"--lang {args.lang} is typed or scripted only: spoken {args.lang} needs a "
-                "recogniser of that language (docs/languages.md), and --connect the remote "
-                "units' language"
-            )
+        if args.lang != "en" and args.connect:
+            raise ValueError(f"--lang {args.lang} does not go with --connect: the remote units "
+                             "understand and speak their own language")  # fmt: skip
+        if args.speech and args.lang not in RECOGNISED:
+            for option, given in (("--microphone", args.microphone), ("--speaker", args.speaker),
+                                  ("--recogniser", args.recogniser)):  # fmt: skip
+                if given:
+                    raise ValueError(
+                        f"{option} with --lang {args.lang}: {no_recogniser(args.lang)}"
+                    )
         if args.connect:
             from apprentice.app.remote_chat import run_remote
 

@@ -6,13 +6,11 @@ import argparse
 import logging
 import sys
 
+from apprentice.app.languages import VOICES
+
 __all__ = ["add_arguments", "run"]
 
 log = logging.getLogger(__name__)
-
-
-#: espeak-ng's voice for each language the apprentice speaks
-VOICES = {"en": "en-us", "es": "es"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
