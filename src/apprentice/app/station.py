@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from apprentice.app.languages import OperatorLanguage, no_recogniser
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
 from apprentice.messages import TOPIC_TYPES
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
@@ -59,6 +60,9 @@ class StationOptions:
     fps : float
     auth : bool
         Require the token for writes.
+    language : OperatorLanguage or None
+        The operator's language (``--lang``): the dialogue's NLU and NLG, the robot's voice, and
+        whether the page's push-to-talk can be understood; None: English.
     """
 
     host: str = "127.0.0.1"
@@ -73,6 +77,7 @@ class StationOptions:
     fps: float = 15.0
     auth: bool = True
     seed: int = 0
+    language: OperatorLanguage | None = None
 
 
 class _Forward:
@@ -136,6 +141,8 @@ class Station:
             controller=controller,
             seed=o.seed,
             watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S),
+            nlu=o.language.nlu if o.language else None,
+            nlg=o.language.nlg if o.language else None,
         )
         self.session = session = Session(config)  # with the arm's unit and the watchdog
         await session.__aenter__()
@@ -168,7 +175,7 @@ class Station:
         if o.speech:
             from apprentice.station.voice import BrowserSpeech
 
-            self.speech = BrowserSpeech(bus)
+            self.speech = BrowserSpeech(bus, **_speech_language(o.language))
         self.camera = None
         if o.camera:
             from apprentice.station.camera import CameraStreamer
@@ -396,6 +403,15 @@ class Station:
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, done.set)
         await done.wait()
+
+
+def _speech_language(language: OperatorLanguage | None) -> dict[str, Any]:
+    """The station's speech in the operator's language: the robot's voice, and the refusal of
+    the page's recordings when no recogniser understands the language."""
+    if language is None:
+        return {}
+    refusal = None if language.recognised else no_recogniser(language.code)
+    return {"synthesiser": language.synthesiser(), "refusal": refusal}
 
 
 async def _restart(unit) -> None:

@@ -48,6 +48,10 @@ class BrowserSpeech(Unit):
     synthesiser : Synthesiser, optional
     voice : bool
         Synthesise the prompts (off: the page shows text only).
+    refusal : str, optional
+        Why recordings cannot be understood (no recogniser of the operator's language): every
+        recording is then refused with it, before any recognition, and the page says it at the
+        push-to-talk button.
     """
 
     def __init__(
@@ -57,8 +61,10 @@ class BrowserSpeech(Unit):
         synthesiser: Any = None,
         voice: bool = True,
         name: str = "speech",
+        refusal: str | None = None,
     ) -> None:
         super().__init__(bus, name=name)
+        self.refusal = refusal
         self._pipeline = pipeline
         self._synthesiser = synthesiser
         self.voice = voice
@@ -90,8 +96,10 @@ class BrowserSpeech(Unit):
         Raises
         ------
         SpeechInputError
-            If ``wav`` is not a sound file, or is empty or too long.
+            If ``wav`` is not a sound file, or is empty or too long, or with :attr:`refusal`.
         """
+        if self.refusal:
+            raise SpeechInputError(self.refusal)
         samples, rate = read_recording(wav)
         understanding = await asyncio.to_thread(self.pipeline.understand, samples, rate)
         text = understanding.text

@@ -97,6 +97,7 @@ def create_app(
             "rosbridge_port": rosbridge_port,
             "camera": camera is not None,
             "speech": speech is not None,
+            "speech_refusal": speech.refusal if speech else None,
             "width": camera.width if camera else 0,
             "height": camera.height if camera else 0,
         }

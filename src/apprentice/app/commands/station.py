@@ -7,6 +7,8 @@ import asyncio
 import sys
 from pathlib import Path
 
+from apprentice.app.languages import add_language_arguments, operator_language
+
 __all__ = ["add_arguments", "run"]
 
 
@@ -23,7 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "live graphs) and the control page (/control: units, parameters, logs, topics). The "
         "pages talk to the system through a rosbridge v2 endpoint that any rosbridge client "
         "can use. It prints the page's address with the access token (kept in "
-        "$APPRENTICE_HOME/token); writes need it. Ctrl-C stops it."
+        "$APPRENTICE_HOME/token); writes need it. With --lang es the operator types Spanish and "
+        "the robot answers in Spanish, on the page and in espeak-ng's Spanish voice (spoken "
+        "Spanish cannot be recognised offline: the push-to-talk says so). Ctrl-C stops it."
     )
     parser.add_argument(
         "--host",
@@ -57,6 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fps", type=float, default=15.0, help="camera frames per second at most (default 15)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
+    add_language_arguments(parser)  # --lang es: typed Spanish in, Spanish text and voice out
 
 
 def _options(args: argparse.Namespace):
@@ -85,6 +90,7 @@ def _options(args: argparse.Namespace):
         camera=not args.no_camera,
         fps=args.fps,
         seed=args.seed,
+        language=operator_language(args) if args.lang != "en" else None,
     )
 
 

@@ -232,6 +232,10 @@ const glue = new Series($("glue"), 120, [["#e0a800"]], 0.1);
     const result = response.ok ? await response.json() : { text: "", error: (await response.json()).detail };
     $("heard").textContent = result.error ? `not heard: ${result.error}` : (result.text ? `heard: “${result.text}”` : "heard nothing");
   };
+  if (config.speech_refusal) {  // no recogniser of the operator's language: say so, send nothing
+    talk.disabled = true; talk.title = config.speech_refusal;
+    $("heard").textContent = `push-to-talk is off: ${config.speech_refusal}; type instead`;
+  }
   talk.addEventListener("pointerdown", startTalking);
   talk.addEventListener("pointerup", stopTalking);
   talk.addEventListener("pointerleave", stopTalking);
