@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import asyncio
 import io
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +15,13 @@ import soundfile as sf
 
 from apprentice.app.commands import chat, nlu, say
 from apprentice.app.languages import robot_synthesiser
+from apprentice.bus import Bus
+from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlg_localised import LocalisedNLG
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled
 from apprentice.dialogue.nlu.translated import TranslatingNLU
+from apprentice.dialogue.nlu_unit import NLUUnit
+from apprentice.messages import Utterance, topics
 from apprentice.translation import ApertiumTranslator
 
 DEV = Path(__file__).parent / "dev_es.jsonl"
@@ -142,3 +148,41 @@ def test_say_speaks_spanish(tmp_path):
     out = tmp_path / "es.wav"
     assert say.run(_args(say, ["--lang", "es", "Me he parado.", "--out", str(out)])) == 0
     assert sf.info(out).duration > 0.3
+
+
+def test_a_translated_line_does_not_hold_up_the_bus_loop():
+    """Apertium takes 0.4 to 2 s a line: the NLU unit waits for it in a worker thread, so that
+    the loop (a STOP from the station among it) goes on meanwhile."""
+
+    async def run():
+        bus = Bus()
+        await bus.start()
+        unit = NLUUnit(bus, TranslatingNLU(ApertiumTranslator(), "es"))
+        await unit.start()
+        frames = bus.subscribe(FRAME_TOPIC, name="frames")
+        gaps, done = [], asyncio.Event()
+
+        async def tick():
+            last = time.monotonic()
+            while not done.is_set():
+                await asyncio.sleep(0.005)
+                gaps.append(time.monotonic() - last)
+                last = time.monotonic()
+
+        ticker = asyncio.ensure_future(tick())
+        start = time.monotonic()
+        bus.publish(topics.UTTERANCE, Utterance(text="pega la cabeza", source="test"))
+        await asyncio.sleep(0.05)
+        busy = unit.pending  # counted while it is parsed (the chat's settle waits for it)
+        delivery = await asyncio.wait_for(frames.get(), 60)
+        took = time.monotonic() - start
+        done.set()
+        await ticker
+        await unit.stop()
+        await bus.stop()
+        return delivery.message, took, max(gaps), busy
+
+    frame, took, gap, busy = asyncio.run(run())
+    assert frame.intent == "execute" and frame.slots["part"] == "head"
+    assert busy == 1
+    assert gap < 0.25 < took or gap < took / 4, (gap, took)

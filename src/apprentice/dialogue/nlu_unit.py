@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+
 from apprentice.bus import Bus, Subscription, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import NLU
@@ -17,6 +19,8 @@ class NLUUnit(Unit):
     an urgent frame). A recogniser's confidence below 1 is carried into the frame's. Each
     :class:`~apprentice.messages.Workpieces` on ``topics.WORKPIECES`` reloads the NLU's
     vocabulary, so that a workpiece added to the knowledge base is understood from then on.
+    An NLU that :attr:`~apprentice.dialogue.nlu.NLU.waits` on a translation engine parses in a
+    worker thread (one utterance at a time, in order), so that the bus loop goes on meanwhile.
 
     Parameters
     ----------
@@ -38,6 +42,7 @@ class NLUUnit(Unit):
         self._nlu = nlu
         self.vocabulary = vocabulary
         self.subscription: Subscription | None = None
+        self._parsing = 0
 
     @property
     def nlu(self) -> NLU:
@@ -59,11 +64,19 @@ class NLUUnit(Unit):
 
     @property
     def pending(self) -> int:
-        """Utterances waiting to be parsed."""
-        return self.subscription.pending if self.subscription is not None else 0
+        """Utterances waiting to be parsed, or being parsed in the worker thread."""
+        waiting = self.subscription.pending if self.subscription is not None else 0
+        return waiting + self._parsing
 
-    def _on_utterance(self, utterance: Utterance) -> None:
-        frame = self.nlu.parse(utterance.text)
+    async def _on_utterance(self, utterance: Utterance) -> None:
+        if self.nlu.waits:
+            self._parsing += 1
+            try:
+                frame = await asyncio.to_thread(self.nlu.parse, utterance.text)
+            finally:
+                self._parsing -= 1
+        else:
+            frame = self.nlu.parse(utterance.text)
         if utterance.confidence < 1.0:
             frame = frame.model_copy(update={"confidence": frame.confidence * utterance.confidence})
         self.log.debug("%r -> %s %s", utterance.text, frame.intent, frame.slots)

@@ -56,6 +56,10 @@ class NLU:
         The domain's slot words (the lexicon's by default); :meth:`reload` replaces it.
     """
 
+    #: whether :meth:`parse` waits on another process (a translation engine): the NLU unit then
+    #: parses in a worker thread, so that nothing else on the bus loop (a STOP) waits for it
+    waits = False
+
     def __init__(
         self,
         use_classifier: bool = True,

@@ -41,6 +41,8 @@ class TranslatingNLU(NLU):
         Passed to :class:`~apprentice.dialogue.nlu.NLU`.
     """
 
+    waits = True  # an Apertium run per line: 0.4 to 2 s
+
     def __init__(
         self,
         translator: Translator,
