@@ -4,6 +4,7 @@ orders they quote understood by the Spanish NLU (the real Apertium)."""
 from __future__ import annotations
 
 import asyncio
+import doctest
 import inspect
 import re
 
@@ -258,3 +259,9 @@ def test_a_greeting_is_answered_briefly_with_the_pending_question(language, tmp_
     assert later[0] == hello and len(later) == 2 and later[1].endswith("?")
     assert introduction not in " ".join(at_start + later)
     assert ("parte" if language == "es" else "part") in later[1]
+
+
+def test_the_examples_in_the_docstrings_hold():
+    from apprentice.dialogue import nlg_es
+
+    assert doctest.testmod(nlg_es).failed == 0
