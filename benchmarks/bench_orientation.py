@@ -4,14 +4,14 @@ Run: ``.venv/bin/python benchmarks/bench_orientation.py [--poses 200]``
 
 **The data.** There is no recorded orientation data set in the project, so poses are made from
 real handwriting as the Riemannian LASA data set makes orientations from LASA's 2-D shapes (by
-the exponential map): for two different single-stroke UJI characters ``a`` and ``b`` of the
-project's held-apart writers 9 to 11 (the core's constants were tuned on writers 1-8, the
-orientation models developed on 1 and 2 with the dmpplus tests; nothing was tuned on these),
-the position is ``a`` (1 cm, in metres, ``z = 0``) and the
-orientation is ``exp(r / 2)`` of the rotation vector
-``r = (pi / 2) (x_b, y_b, x_a)`` (each coordinate normalised to the character's box, centred,
-so up to about 80 degrees from the start), with ``b`` resampled to ``a``'s length in normalised
-time. Sampled at 100 Hz, as the project's UJI demonstrations are.
+the exponential map): for two different single-stroke UJI characters ``a`` and ``b``, the
+position is ``a`` (1 cm, in metres, ``z = 0``) and the orientation is ``exp(r / 2)`` of the
+rotation vector ``r = (pi / 2) (x_b, y_b, x_a)`` (each coordinate normalised to the character's
+box, centred, so up to about 80 degrees from the start), with ``b`` resampled to ``a``'s length
+in normalised time. Sampled at 100 Hz, as the project's UJI demonstrations are. Two sets, side
+by side: poses from writers 1-8 (the **tuning set**: the core's constants and the orientation
+models' learning were developed on it) and from writers 9-11 (**held apart**: nothing was tuned
+on it; join and insert are measured on it).
 
 **What is printed**, per N (ours with N kernels, CartesianDMP with 2N weights per dimension,
 then with N):
@@ -81,53 +81,41 @@ def timed(make, t, y) -> tuple[np.ndarray, float]:
     return out, time.perf_counter() - start
 
 
-def compare_peers(poses, n_values, factor: int = 2) -> None:
+def peer_scores(poses, n: int, factor: int) -> dict[str, np.ndarray]:
+    """Per-pose errors and fit + rollout times of ours (N) and theirs (``factor`` N)."""
+    out: dict[str, list[float]] = {k: [] for k in ("ro", "to", "rp", "tp", "s_o", "s_t")}
+    for t, y in poses:
+        mine, s_mine = timed(lambda: dmpplus.CartesianDMPPlus(n), t, y)
+        peer, s_peer = timed(lambda: MovementPrimitivesCartesianDMP(factor * n), t, y)
+        (o_mine, p_mine), (o_peer, p_peer) = scores(y, mine), scores(y, peer)
+        for key, value in zip(out, (o_mine, o_peer, p_mine, p_peer, s_mine, s_peer), strict=True):
+            out[key].append(value)
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def compare_peers(sets: dict[str, list], n_values, factor: int = 2) -> None:
+    """One row per N: each set's rotation and position errors side by side."""
     rows = []
     for n in n_values:
-        ours_o, ours_p, theirs_o, theirs_p, t_ours, t_theirs = ([] for _ in range(6))
-        for t, y in poses:
-            mine, s_mine = timed(lambda n=n: dmpplus.CartesianDMPPlus(n), t, y)
-            peer, s_peer = timed(lambda n=n: MovementPrimitivesCartesianDMP(factor * n), t, y)
-            for store, (o, p) in ((ours_o, scores(y, mine)), (theirs_o, scores(y, peer))):
-                store.append(o)
-                (ours_p if store is ours_o else theirs_p).append(p)
-            t_ours.append(s_mine)
-            t_theirs.append(s_peer)
-        ro = np.asarray(ours_o) / np.asarray(theirs_o)
-        rp = np.asarray(ours_p) / np.asarray(theirs_p)
-        rows.append(
-            (
-                n,
-                factor * n,
-                f"{np.median(ours_o):.3g}",
-                f"{np.median(theirs_o):.3g}",
-                f"{np.median(ro):.3f}",
-                f"{np.mean(ro <= 1):.0%}",
-                f"{np.median(ours_p):.3g}",
-                f"{np.median(theirs_p):.3g}",
-                f"{np.median(rp):.3f}",
-                f"{1e3 * np.median(t_ours):.2f}",
-                f"{1e3 * np.median(t_theirs):.2f}",
-            )
-        )
-    print(
-        table(
-            rows,
-            (
-                "N ours",
-                "N theirs",
-                "rot ours",
-                "rot theirs",
-                "rot ratio",
-                "ours <=",
-                "pos ours",
-                "pos theirs",
-                "pos ratio",
-                "ms ours",
-                "ms theirs",
-            ),
-        )
-    )
+        row: list[object] = [n, factor * n]
+        times = []
+        for poses in sets.values():
+            s = peer_scores(poses, n, factor)
+            ratio = s["ro"] / s["to"]
+            row += [
+                f"{np.median(s['ro']):.3g}",
+                f"{np.median(s['to']):.3g}",
+                f"{np.median(ratio):.3f}",
+                f"{np.mean(ratio <= 1):.0%}",
+                f"{np.median(s['rp'] / s['tp']):.3f}",
+            ]
+            times.append((s["s_o"], s["s_t"]))
+        s_o, s_t = (np.concatenate(x) for x in zip(*times, strict=True))
+        rows.append((*row, f"{1e3 * np.median(s_o):.2f}", f"{1e3 * np.median(s_t):.2f}"))
+    header = ["N ours", "N theirs"]
+    for name in sets:
+        header += [f"{name}: rot ours", "rot theirs", "rot ratio", "ours <=", "pos ratio"]
+    print(table(rows, (*header, "ms ours", "ms theirs")))
 
 
 def _segment(old: np.ndarray, q: np.ndarray, k_a: int, k_b: int) -> np.ndarray:
@@ -189,9 +177,13 @@ def _ratio(mse: float, batch: float) -> float:
     return mse / batch if batch > 1e-20 else float("nan")
 
 
-def held_apart_poses(count: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``count`` pose demonstrations from random pairs of held-apart characters."""
-    demos = [d for d in single_stroke_demos() if d.writer in HELD_APART_WRITERS]
+#: UJI writers whose characters the orientation models were developed and tuned on.
+TUNING_WRITERS = range(1, 9)
+
+
+def poses_of(writers, count: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``count`` pose demonstrations from random pairs of the ``writers``' characters."""
+    demos = [d for d in single_stroke_demos() if d.writer in writers]
     rng = np.random.default_rng(seed)
     pairs = (rng.choice(len(demos), 2, replace=False) for _ in range(count))
     return [make_pose(demos[i], demos[j]) for i, j in pairs]
@@ -199,20 +191,27 @@ def held_apart_poses(count: int, seed: int = 0) -> list[tuple[np.ndarray, np.nda
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--poses", type=int, default=200, help="pose demonstrations (200)")
-    args = parser.parse_args(argv)
-    poses = held_apart_poses(args.poses)
-    lengths = [len(t) for t, _ in poses]
-    print(
-        f"{len(poses)} held-apart poses from UJI writers 9-11, "
-        f"{min(lengths)}-{max(lengths)} samples (median {int(np.median(lengths))}) at 100 Hz\n"
+    parser.add_argument("--poses", type=int, default=200, help="held-apart poses (200)")
+    parser.add_argument(
+        "--tuning-poses", type=int, default=100, help="poses of the tuning set (100)"
     )
-    print("CartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N weights per dim)")
-    compare_peers(poses, (5, 10, 15, 20))
+    args = parser.parse_args(argv)
+    sets = {
+        "tuning 1-8": poses_of(TUNING_WRITERS, args.tuning_poses, seed=1),
+        "held apart 9-11": poses_of(HELD_APART_WRITERS, args.poses),
+    }
+    for name, poses in sets.items():
+        lengths = [len(t) for t, _ in poses]
+        print(
+            f"{name}: {len(poses)} poses, {min(lengths)}-{max(lengths)} samples "
+            f"(median {int(np.median(lengths))}) at 100 Hz"
+        )
+    print("\nCartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N weights per dim)")
+    compare_peers(sets, (5, 10, 15, 20))
     print("\nthe same with as many weights per dimension as we have kernels")
-    compare_peers(poses, (5, 10, 20), factor=1)
-    print("\nQuaternionDMPPlus surgery against batch learning with the same kernels")
-    surgery_ratios(poses, (10, 20, 50))
+    compare_peers(sets, (5, 10, 20), factor=1)
+    print("\nQuaternionDMPPlus surgery against batch learning with the same kernels (held apart)")
+    surgery_ratios(sets["held apart 9-11"], (10, 20, 50))
 
 
 if __name__ == "__main__":

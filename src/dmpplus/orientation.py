@@ -57,6 +57,7 @@ from . import quaternion as quat
 from ._estimator import Estimator
 from ._validation import as_time_grid, check_finite
 from .dmp_plus import DMPPlus
+from .relearning import fit_through_integrator
 
 __all__ = ["CartesianDMPPlus", "QuaternionDMPPlus"]
 
@@ -119,7 +120,7 @@ class _ChartPrimitive(Estimator):
         position, q = self._split(y, "y")
         goal = q[-1]
         chart = np.c_[position, 2.0 * quat.log(quat.multiply(goal, quat.conjugate(q)))]
-        self.dmp_ = DMPPlus(decay="linear", **self.get_params()).fit(t, chart)
+        self.dmp_ = _fit_on_position(DMPPlus(decay="linear", **self.get_params()), t, chart)
         self.goal_quaternion_ = goal
         self.start_quaternion_ = q[0]
         return self
@@ -342,12 +343,27 @@ class CartesianDMPPlus(_ChartPrimitive):
     n_position = 3
 
 
+def _fit_on_position(model: DMPPlus, t: ArrayLike, y: FloatArray) -> DMPPlus:
+    """``model`` fitted to ``(t, y)``, every line learned by least squares on position.
+
+    :meth:`DMPPlus.fit` sets the start, goal, starting velocity and phase; the lines are then
+    those that bring the reproduction closest to the demonstration, eq. (10) of
+    :mod:`dmpplus.relearning` with every kernel free, rather than the locally weighted
+    regression of the target forcing (see the module notes, *Learning*).
+    """
+    model.fit(t, y)
+    times = as_time_grid(t, name="t")
+    free = np.arange(model.n_kernels_)
+    model.weights_, model.biases_ = fit_through_integrator(model, free, times - times[0], y)
+    return model
+
+
 def _relearned(model: DMPPlus, t: FloatArray, y: FloatArray) -> DMPPlus:
-    """``model`` with its lines learned afresh on ``(t, y)`` by its own ``fit``.
+    """``model`` with its lines learned afresh on ``(t, y)`` as :meth:`_ChartPrimitive.fit` does.
 
     The kernels and the phase stay those of ``model`` (a joined or inserted model's kernels are
     not the layout ``fit`` would lay), so the result differs from ``model`` only through ``y``.
     """
     probe = copy.deepcopy(model)
     probe._start_learning = lambda: None  # type: ignore[method-assign]  # keep the kernels
-    return probe.fit(t, y)
+    return _fit_on_position(probe, t, y)
