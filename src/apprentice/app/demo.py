@@ -27,12 +27,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-import dmpplus
 from apprentice.app.session import Session, SessionConfig
 from apprentice.robot.controller import LAPController
 from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
 from apprentice.robot.learning import load_model
 from apprentice.robot.simulation import SimulatedIiwa
+from apprentice.robot.task_model import TaskModel
 from apprentice.skills import task_name
 from apprentice.watchdog import WatchdogConfig
 
@@ -81,7 +81,7 @@ class DemoRun:
         With its ``recorded`` demonstrations.
     transcript : list of (str, str)
         ``("operator" | "robot" | "note", text)`` in order.
-    models : dict of str to dmpplus.DMPPlus
+    models : dict of str to dmpplus.DMPPlus or dmpplus.CartesianDMPPlus
         ``"figurine_one"``: the bear's learned model; ``"figurine_two"``: the rabbit's after Adapt.
     timings : list of (str, float)
         Wall seconds per operator line (what each reply took, robot work included).
@@ -100,7 +100,7 @@ class DemoRun:
     controller: LAPController
     source: KinaestheticDemonstrations
     transcript: list[tuple[str, str]] = field(default_factory=list)
-    models: dict[str, dmpplus.DMPPlus] = field(default_factory=dict)
+    models: dict[str, TaskModel] = field(default_factory=dict)
     timings: list[tuple[str, float]] = field(default_factory=list)
     alarms: list[str] = field(default_factory=list)
     learned_tasks: list[str] = field(default_factory=list)

@@ -17,6 +17,7 @@ from apprentice.robot.execution import TRACKING_TOLERANCE_MM, ExecutionResult
 from apprentice.robot.figurines import FIGURINES, figurine
 from apprentice.robot.glue import deposit
 from apprentice.robot.render import Backend, SceneRenderer
+from apprentice.robot.task_model import TaskModel, default_times, tool_path
 
 if TYPE_CHECKING:
     from apprentice.app.demo import DemoRun
@@ -64,7 +65,7 @@ def plot_paths(
     filename: str,
     title: str,
     demos: list,
-    model: dmpplus.DMPPlus,
+    model: TaskModel,
     execution: ExecutionResult,
 ) -> str:
     """Demonstration(s), the learned rollout and the executed tip path, in the plane and in time.
@@ -74,7 +75,7 @@ def plot_paths(
     """
     fig = Figure(figsize=(12, 5.5))
     ax, ax_t = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.4]})
-    learned = model.rollout()
+    learned = tool_path(model)
     for demo, style, t_offset in demos:
         ax.plot(*demo.position[:, :2].T, style, lw=1, label=f"demonstration: {demo.label}")
         if t_offset is not None:
@@ -94,7 +95,7 @@ def plot_paths(
     ax.set_ylabel("y (mm)")
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(alpha=0.3)
-    t_learned = model.default_times()
+    t_learned = default_times(model)
     ax_t.plot(t_learned, learned[:, 0], color="tab:orange", lw=1.5, label="learned x")
     t_exec = execution.t / execution.tau
     ax_t.plot(
@@ -253,15 +254,15 @@ def write_report(
             demo.models["figurine_one"],
             executions[0],
         )
+    bear_model = demo.models.get("figurine_one")
     if (
         bear_demo is not None
         and head_demo is not None
+        and isinstance(bear_model, dmpplus.DMPPlus)  # the comparison is of path models
         and "figurine_two" in demo.models
         and len(executions) > 1
     ):
-        comparison = insertion_vs_batch(
-            demo.models["figurine_one"], bear_demo, head_demo, phi=controller.phi
-        )
+        comparison = insertion_vs_batch(bear_model, bear_demo, head_demo, phi=controller.phi)
         figures["insertion"] = plot_insertion(out, comparison)
         figures["rabbit"] = plot_paths(
             out,

@@ -7,7 +7,8 @@
   there with :func:`dmpplus.insert`, which re-learns only the kernels around the two junctions.
 * **Produce** -- the model is rolled out in Cartesian space (workpiece frame, mm) at the requested
   speed (temporal scaling :math:`\\tau = v_{demo} / v`), on the 50 Hz control grid; the rollout is
-  turned into joint targets by inverse kinematics (nozzle pointing down), checked against the
+  turned into joint targets by inverse kinematics (nozzle pointing down, or along the taught
+  axis when the model learned a tilt), checked against the
   joint speed limits, and streamed to the robot one target per control cycle. The glue valve is
   open where the planned path runs along the requested part of the figurine; the glue laid is
   computed from the *measured* tool path. The executed path is compared with the planned one.
@@ -35,7 +36,6 @@ from typing import Literal
 
 import numpy as np
 
-import dmpplus
 from apprentice.messages import RobotState, StopRequest, StopResponse, TaskParameters
 from apprentice.robot import learning, planning
 from apprentice.robot.approach import approach
@@ -51,6 +51,7 @@ from apprentice.robot.loop import ControlLoop
 from apprentice.robot.safety import Fault, SafetyLimits
 from apprentice.robot.simulation import SimulatedIiwa
 from apprentice.robot.state import robot_state
+from apprentice.robot.task_model import TaskModel, n_path_dims
 from apprentice.robot.teaching import LiveHand, VirtualOperator, guide, teach
 from apprentice.robot.valve import valve_open
 
@@ -145,33 +146,32 @@ class LAPController:
         self.executions: list[ExecutionResult] = []
 
     # ------------------------------------------------------------------ Learn, Adapt
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> TaskModel:
         """A linear-decay DMP+ of the tool path, with the fewest kernels that reach ``phi``
         (:func:`~apprentice.robot.learning.learn`; ``phi`` in mm^2)."""
         return learning.learn(demonstration, phi)
 
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
+    def adapt(self, model: TaskModel, partial_demonstration: Demonstration) -> TaskModel:
         """Replace the stretch of ``model`` that ``partial_demonstration`` re-teaches
         (:func:`~apprentice.robot.learning.adapt`, the new segment's kernels chosen with
         :attr:`phi`)."""
         return learning.adapt(model, partial_demonstration, phi=self.phi)
 
     # ------------------------------------------------------------------ Produce
-    def plan(self, model: dmpplus.DMPPlus, speed_mm_s: float) -> tuple[np.ndarray, float]:
+    def plan(self, model: TaskModel, speed_mm_s: float) -> tuple[np.ndarray, float]:
         """The Cartesian rollout on this arm's control grid (:func:`~.planning.plan`)."""
         return planning.plan(model, speed_mm_s, self.robot.control_period)
 
     def produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+        self, model: TaskModel, params: TaskParameters, start_phase: float = 0.0
     ) -> ExecutionResult:
         """Execute the learned path with the task's glue parameters.
 
         Parameters
         ----------
-        model : dmpplus.DMPPlus
-            The learned tool path (3-D, mm, workpiece frame).
+        model : dmpplus.DMPPlus or dmpplus.CartesianDMPPlus
+            The learned tool path (3-D, mm, workpiece frame), or path and nozzle pointing (the
+            nozzle is then aimed along the taught axis).
         params : TaskParameters
             ``speed_mm_s`` (mean tool speed), ``glue_type``, ``point_spacing_mm`` and ``part``
             (``figurine`` tells where the part lies).
@@ -193,9 +193,10 @@ class LAPController:
             missing.append("point_spacing_mm")
         if missing or speed is None or glue_type is None:
             raise ValueError(f"cannot produce: task parameters {missing} are not set")
-        if model.n_dims_ != 3:
-            raise ValueError(f"the model must be a 3-D tool path, it has {model.n_dims_} dims")
+        if n_path_dims(model) != 3:
+            raise ValueError(f"the model must be a 3-D tool path, it has {n_path_dims(model)} dims")
         whole, tau = self.plan(model, speed)
+        axes = planning.planned_axes(model, tau, len(whole), self.robot.control_period)
         first = first_sample(start_phase, len(whole))
         planned = whole[first:]
         valve = valve_open(whole, params, self._outline_of(params.figurine))[first:]
@@ -208,6 +209,7 @@ class LAPController:
             period,
             self.limits,
             speed,
+            axes=None if axes is None else axes[first:],
         )
         self._set("executing", progress=0.0)
         approach = self._approach(joints[0])

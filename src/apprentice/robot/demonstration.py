@@ -6,9 +6,10 @@ times ``t``, optionally with the robot's joint angles at the same instants.
 
 Two file formats are supported:
 
-* **CSV**: one comment line ``# label: <label>``, one header row ``t,x,y,z[,q1..q7]`` (seconds,
-  millimetres, radians), one row per sample. Files written elsewhere load as long as their header
-  names the columns ``t``, ``x``, ``y``, ``z`` (and optionally ``q1`` ... ``q7``).
+* **CSV**: one comment line ``# label: <label>``, one header row ``t,x,y,z[,q1..q7][,qw,qx,qy,qz]``
+  (seconds, millimetres, radians, the tool's orientation as a unit quaternion), one row per
+  sample. Files written elsewhere load as long as their header names the columns ``t``, ``x``,
+  ``y``, ``z`` (and optionally ``q1`` ... ``q7`` and ``qw`` ... ``qz``).
 * **ROS bag** (ROS 2 sqlite3 bag directory, or a ROS 1 ``.bag`` file), written and read with the
   pure-Python ``rosbags`` package, so no ROS installation is needed. Topics:
 
@@ -25,7 +26,7 @@ Two file formats are supported:
   A bag recorded on a real robot may carry ``geometry_msgs/msg/PoseStamped`` on the tool topic
   instead (its position is used) and joint states at other instants (they are interpolated onto
   the tool-position stamps). Times are taken from the message header stamps and made relative to
-  the first tool-position sample.
+  the first tool-position sample. Bags carry the position only, not the tool's orientation.
 """
 
 from __future__ import annotations
@@ -56,6 +57,8 @@ JOINT_TOPIC = "/joint_states"
 LABEL_TOPIC = "/apprentice/label"
 WORKPIECE_FRAME = "workpiece"
 _MM_PER_M = 1000.0
+#: CSV columns of the tool's orientation quaternion.
+ORIENTATION_COLUMNS = ("qw", "qx", "qy", "qz")
 
 
 def _as_float_array(name: str, value, ndim: int) -> np.ndarray:
@@ -86,6 +89,9 @@ class Demonstration:
         Joint angles in radians at the same instants, or ``None`` when not recorded.
     label : str
         What was demonstrated, e.g. ``"figurine_a"`` or ``"figurine_b/head"``.
+    orientation : array, shape (n_samples, 4), optional
+        The tool (nozzle) frame's orientation in the workpiece frame at the same instants, unit
+        quaternions ``(w, x, y, z)`` (the nozzle axis is the frame's third axis), or ``None``.
 
     Raises
     ------
@@ -97,6 +103,7 @@ class Demonstration:
     position: np.ndarray
     joints: np.ndarray | None = None
     label: str = ""
+    orientation: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         t = _as_float_array("t", self.t, 1)
@@ -117,6 +124,20 @@ class Demonstration:
                 raise ValueError(
                     f"joints must have shape ({len(t)}, {len(JOINT_NAMES)}), got {joints.shape}"
                 )
+        orientation = None
+        if self.orientation is not None:
+            orientation = _as_float_array("orientation", self.orientation, 2)
+            if orientation.shape != (len(t), 4):
+                raise ValueError(
+                    f"orientation must have shape ({len(t)}, 4), got {orientation.shape}"
+                )
+            norm = np.linalg.norm(orientation, axis=1)
+            if np.any(np.abs(norm - 1.0) > 1e-3):
+                i = int(np.argmax(np.abs(norm - 1.0) > 1e-3))
+                raise ValueError(
+                    f"orientation must hold unit quaternions (w, x, y, z): "
+                    f"orientation[{i}] has norm {norm[i]:.6g}"
+                )
         if not isinstance(self.label, str):
             raise TypeError(f"label must be a str, got {type(self.label).__name__}")
         if "\n" in self.label:
@@ -124,6 +145,7 @@ class Demonstration:
         object.__setattr__(self, "t", t)
         object.__setattr__(self, "position", position)
         object.__setattr__(self, "joints", joints)
+        object.__setattr__(self, "orientation", orientation)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -172,6 +194,9 @@ class Demonstration:
         if self.joints is not None:
             header += [f"q{i}" for i in range(1, len(JOINT_NAMES) + 1)]
             columns.append(self.joints)
+        if self.orientation is not None:
+            header += list(ORIENTATION_COLUMNS)
+            columns.append(self.orientation)
         buffer = io.StringIO()
         buffer.write(f"# label: {self.label}\n")
         buffer.write(",".join(header) + "\n")
@@ -233,12 +258,21 @@ class Demonstration:
         joints = (
             data[:, [col[c] for c in joint_cols]] if all(c in col for c in joint_cols) else None
         )
-        return cls(
-            t=data[:, col["t"]],
-            position=data[:, [col["x"], col["y"], col["z"]]],
-            joints=joints,
-            label=found_label if label is None else label,
+        orientation = (
+            data[:, [col[c] for c in ORIENTATION_COLUMNS]]
+            if all(c in col for c in ORIENTATION_COLUMNS)
+            else None
         )
+        try:
+            return cls(
+                t=data[:, col["t"]],
+                position=data[:, [col["x"], col["y"], col["z"]]],
+                joints=joints,
+                label=found_label if label is None else label,
+                orientation=orientation,
+            )
+        except ValueError as exc:
+            raise ValueError(f"{path}: {exc}") from None
 
     # ------------------------------------------------------------------ ROS bags
     def save_rosbag(self, path: str | os.PathLike, start_ns: int = 0) -> Path:

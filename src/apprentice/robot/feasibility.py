@@ -29,6 +29,8 @@ def check_tool_speed(
     limits : SafetyLimits
     speed_mm_s : float
         The requested mean speed (for the message).
+    axes : array, shape (n, 3), optional
+        The nozzle axis of each cycle, workpiece frame (a taught tilt); straight down if None.
     """
     peak = np.linalg.norm(np.diff(planned, axis=0), axis=1).max() / period
     if peak > MARGIN * limits.max_tool_speed:
@@ -45,6 +47,7 @@ def joint_targets(
     period: float,
     limits: SafetyLimits,
     speed_mm_s: float,
+    axes: np.ndarray | None = None,
 ) -> np.ndarray:
     """Joint targets of a tip path, refused if a joint would pass :data:`MARGIN` of its limit.
 
@@ -58,13 +61,15 @@ def joint_targets(
     limits : SafetyLimits
     speed_mm_s : float
         The requested mean speed (for the message).
+    axes : array, shape (n, 3), optional
+        The nozzle axis of each cycle, workpiece frame (a taught tilt); straight down if None.
 
     Returns
     -------
     array, shape (n, 7)
         Joint angles, rad.
     """
-    joints, _ = kinematics.solve_path(planned, q0)
+    joints, _ = kinematics.solve_path(planned, q0, axes=axes)
     joint_speed = np.abs(np.diff(joints, axis=0)).max(axis=0) / period
     too_fast = joint_speed > MARGIN * limits.velocity_limit
     if too_fast.any():

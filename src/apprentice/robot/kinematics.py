@@ -1,7 +1,8 @@
 """Forward kinematics of the glue nozzle and damped least-squares inverse kinematics.
 
-The task is five-dimensional: the nozzle tip's position (3) and the nozzle axis pointing straight
-down at the workpiece (2; the rotation about the nozzle's own axis is left free). The iiwa has
+The task is five-dimensional: the nozzle tip's position (3) and the nozzle axis pointing along a
+target axis ``a*`` (2; the rotation about the nozzle's own axis is left free): straight down at
+the workpiece unless a taught orientation tilts it (:mod:`~apprentice.robot.pointing`). The iiwa has
 seven joints, so two degrees of freedom remain; they are spent in the null space on staying near a
 rest posture, away from the joint limits.
 
@@ -12,7 +13,7 @@ One damped least-squares step (Wampler 1986; Buss 2004) is
     \\Delta q = J^T (J J^T + \\lambda^2 I)^{-1} e + (I - J^+ J)\\, k_0 (q_{rest} - q)
 
 with the task error :math:`e = [p^* - p;\\; s\\, x^T (a \\times a^*);\\; s\\, y^T (a \\times a^*)]`
-(:math:`a` the nozzle axis, :math:`a^*` straight down, :math:`x, y` the nozzle frame's other axes,
+(:math:`a` the nozzle axis, :math:`a^*` the target axis, :math:`x, y` the nozzle frame's other axes,
 :math:`s` a length that makes radians commensurate with metres) and :math:`J` the matching rows of
 the site Jacobian from MuJoCo. Joints are clamped to their limits (minus a margin) after every
 step; a joint that sits at a limit and is pushed further drops out of the Jacobian for the step.
@@ -53,7 +54,7 @@ class IKResult:
     position_error_mm : float
         Distance from the reached nozzle tip to the target, mm.
     axis_error_rad : float
-        Angle between the nozzle axis and straight down, rad.
+        Angle between the nozzle axis and its target axis (straight down by default), rad.
     iterations : int
         DLS steps taken.
     converged : bool
@@ -143,6 +144,26 @@ class Kinematics:
         site = self.data.site(self._site)
         return self.to_workpiece(site.xpos), site.xmat.reshape(3, 3)[:, 2].copy()
 
+    def forward_orientation(self, joints: np.ndarray) -> np.ndarray:
+        """Nozzle frame orientations in the workpiece frame for a joint trajectory.
+
+        Parameters
+        ----------
+        joints : array, shape (n_samples, 7)
+
+        Returns
+        -------
+        array, shape (n_samples, 4)
+            Unit quaternions ``(w, x, y, z)``; the nozzle axis is the frame's third axis.
+        """
+        out = np.empty((len(joints), 4))
+        site = self.data.site(self._site)
+        for k, q in enumerate(np.asarray(joints, dtype=float)):
+            self._update(q)
+            frame = self.workpiece_rotation.T @ site.xmat.reshape(3, 3)
+            mujoco.mju_mat2Quat(out[k], frame.ravel())
+        return out
+
     def forward_path(self, joints: np.ndarray) -> np.ndarray:
         """Nozzle tip positions for a joint trajectory.
 
@@ -166,8 +187,9 @@ class Kinematics:
         tol_axis: float = 1e-4,
         max_iter: int = 200,
         max_step: float = 0.2,
+        axis: np.ndarray | None = None,
     ) -> IKResult:
-        """Joint angles that put the nozzle tip at ``target_mm``, pointing down.
+        """Joint angles that put the nozzle tip at ``target_mm``, its axis along ``axis``.
 
         Parameters
         ----------
@@ -181,8 +203,11 @@ class Kinematics:
             Most DLS steps.
         max_step : float
             Largest joint change per step, rad (keeps far starts stable).
+        axis : array, shape (3,), optional
+            Unit nozzle axis in the workpiece frame; straight down by default.
         """
         target = self.to_base(np.asarray(target_mm, dtype=float))
+        down = self.down if axis is None else self.workpiece_rotation @ np.asarray(axis, float)
         q = np.clip(np.asarray(q0, dtype=float), self.lower, self.upper)
         eye5 = np.eye(5)
         site = self.data.site(self._site)
@@ -191,9 +216,9 @@ class Kinematics:
             self._update(q)
             frame = site.xmat.reshape(3, 3)
             dp = target - site.xpos
-            cross = cross3(frame[:, 2], self.down)
+            cross = cross3(frame[:, 2], down)
             pos_err = math.sqrt(dp @ dp) * _MM
-            axis_err = math.atan2(math.sqrt(cross @ cross), frame[:, 2] @ self.down)
+            axis_err = math.atan2(math.sqrt(cross @ cross), frame[:, 2] @ down)
             if pos_err < tol_mm and axis_err < tol_axis:
                 return IKResult(q, pos_err, axis_err, iteration, True)
             if iteration == max_iter:
@@ -221,7 +246,11 @@ class Kinematics:
         return J.T @ x[:, 0] + projector @ (self.null_gain * (self.rest - q))
 
     def solve_path(
-        self, targets_mm: np.ndarray, q0: np.ndarray, tol_mm: float = 0.01
+        self,
+        targets_mm: np.ndarray,
+        q0: np.ndarray,
+        tol_mm: float = 0.01,
+        axes: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Joint trajectory for a tip path, each solve warm-started from the previous one.
 
@@ -233,6 +262,8 @@ class Kinematics:
             Start of the first solve.
         tol_mm : float
             Position tolerance per sample, mm.
+        axes : array, shape (n_samples, 3), optional
+            Unit nozzle axis of each sample, workpiece frame; straight down by default.
 
         Returns
         -------
@@ -248,11 +279,13 @@ class Kinematics:
         targets = np.asarray(targets_mm, dtype=float)
         if targets.ndim != 2 or targets.shape[1] != 3:
             raise ValueError(f"targets_mm must have shape (n_samples, 3), got {targets.shape}")
+        if axes is not None and np.shape(axes) != targets.shape:
+            raise ValueError(f"axes must have shape {targets.shape}, got {np.shape(axes)}")
         joints = np.empty((len(targets), 7))
         errors = np.empty(len(targets))
         q = np.asarray(q0, dtype=float)
         for k, target in enumerate(targets):
-            result = self.solve(target, q, tol_mm=tol_mm)
+            result = self.solve(target, q, tol_mm=tol_mm, axis=None if axes is None else axes[k])
             if not result.converged:
                 raise ValueError(
                     f"IK failed at path sample {k} (target {np.round(target, 2)} mm): "

@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
-import dmpplus
 from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.task_model import TaskModel, default_times, tool_path
 
 #: Distance within which a partial demonstration's end points must lie from the learned path, mm.
 LOCATE_TOLERANCE_MM = 10.0
 
 
-def locate(model: dmpplus.DMPPlus, partial: Demonstration) -> tuple[float, float, float]:
+def locate(model: TaskModel, partial: Demonstration) -> tuple[float, float, float]:
     """Where on the learned path a partial demonstration belongs.
 
     The learned trajectory is rolled out at its demonstration's times; the segment starts at the
@@ -34,8 +34,8 @@ def locate(model: dmpplus.DMPPlus, partial: Demonstration) -> tuple[float, float
     ValueError
         If an end point is farther than :data:`LOCATE_TOLERANCE_MM` from the learned path.
     """
-    y = model.rollout()
-    t = model.default_times()
+    y = tool_path(model)
+    t = default_times(model)
     d_start = np.linalg.norm(y - partial.position[0], axis=1)
     i0 = int(np.argmin(d_start))
     d_end = np.linalg.norm(y[i0 + 1 :] - partial.position[-1], axis=1)

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-import dmpplus
+from apprentice.robot.task_model import TaskModel, nozzle_axes, tool_path
 
-__all__ = ["plan"]
+__all__ = ["plan", "planned_axes"]
 
 
-def plan(model: dmpplus.DMPPlus, speed_mm_s: float, period: float) -> tuple[np.ndarray, float]:
+def plan(model: TaskModel, speed_mm_s: float, period: float) -> tuple[np.ndarray, float]:
     """The Cartesian rollout on the control grid at a mean tool speed.
 
     Temporal scaling :math:`\\tau = v_{demo} / v` (the mean speed of the learned path over the
@@ -19,8 +19,8 @@ def plan(model: dmpplus.DMPPlus, speed_mm_s: float, period: float) -> tuple[np.n
 
     Parameters
     ----------
-    model : dmpplus.DMPPlus
-        The learned tool path (mm).
+    model : dmpplus.DMPPlus or dmpplus.CartesianDMPPlus
+        The learned tool path (mm), or path and pointing.
     speed_mm_s : float
         Requested mean tool speed, > 0.
     period : float
@@ -35,8 +35,24 @@ def plan(model: dmpplus.DMPPlus, speed_mm_s: float, period: float) -> tuple[np.n
     """
     if not speed_mm_s > 0:
         raise ValueError(f"speed_mm_s must be > 0, got {speed_mm_s!r}")
-    demo_path = model.rollout()
+    demo_path = tool_path(model)
     length = float(np.linalg.norm(np.diff(demo_path, axis=0), axis=1).sum())
     tau = (length / model.duration_) / speed_mm_s
     n = round(tau * model.duration_ / period) + 1
-    return model.rollout(t=np.arange(n) * period, tau=tau), tau
+    return tool_path(model, t=np.arange(n) * period, tau=tau), tau
+
+
+def planned_axes(model: TaskModel, tau: float, n: int, period: float) -> np.ndarray | None:
+    """The taught nozzle axes (n, 3) on :func:`plan`'s grid, or None to hold it vertical.
+
+    Parameters
+    ----------
+    model : dmpplus.DMPPlus or dmpplus.CartesianDMPPlus
+    tau : float
+        The plan's temporal scaling.
+    n : int
+        The plan's number of control cycles.
+    period : float
+        Control period, s.
+    """
+    return nozzle_axes(model, t=np.arange(n) * period, tau=tau)

@@ -26,13 +26,13 @@ from typing import Any
 
 from pydantic import Field
 
-import dmpplus
 from apprentice.actions import ActionClient, ActionResult, GoalHandle, new_goal_id
 from apprentice.bus import Bus, ServiceError
 from apprentice.messages import Message, StopRequest, TaskParameters, services
 from apprentice.robot import learning
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.robot.task_model import TaskModel
 from dmpplus.serialization import to_dict
 
 __all__ = ["EXECUTE_ACTION", "ExecuteGoal", "RemoteExecution", "RemoteRobotController"]
@@ -104,18 +104,16 @@ class RemoteRobotController:
         self._state = "idle"
         self._progress = 0.0
 
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> TaskModel:
         """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
         return learning.learn(demonstration, phi)
 
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
+    def adapt(self, model: TaskModel, partial_demonstration: Demonstration) -> TaskModel:
         """Insert the partial demonstration where its end points meet the learned path."""
         return learning.adapt(model, partial_demonstration, DEFAULT_PHI)
 
     def produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+        self, model: TaskModel, params: TaskParameters, start_phase: float = 0.0
     ) -> RemoteExecution:
         """Execute ``model`` on the remote arm; blocks until the result.
 
@@ -140,7 +138,7 @@ class RemoteRobotController:
         return RemoteExecution(completed=result.status == "succeeded", details=result.details)
 
     async def _produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float
+        self, model: TaskModel, params: TaskParameters, start_phase: float
     ) -> ActionResult:
         goal = ExecuteGoal(
             goal_id=new_goal_id(), model=to_dict(model), params=params, start_phase=start_phase

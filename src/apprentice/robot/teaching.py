@@ -5,11 +5,13 @@ pulls it, through the stiffness and damping of a human arm, towards a point that
 intended outline. The point moves with a human-like velocity profile (minimum jerk, Flash & Hogan
 1985, over the arc length of each stroke, so the hand slows down at the corners between strokes)
 plus physiological tremor (a few tenths of a millimetre at 8--12 Hz) and a slow wander. The hand
-also keeps the nozzle pointing down, by a torque proportional to its tilt.
+also holds the nozzle's axis, by a torque proportional to its angle from the intended axis:
+straight down, or tilted progressively along the path when the operator means to tilt it
+(``tilt_rad``).
 
 The arm is in compliant mode (gravity-compensated, lightly damped), and what is recorded at 50 Hz
-is the robot's own measurement: the joint angles of the simulated joints and the nozzle tip from
-their forward kinematics, never the intended path.
+is the robot's own measurement: the joint angles of the simulated joints and the nozzle tip and
+orientation from their forward kinematics, never the intended path.
 """
 
 from __future__ import annotations
@@ -24,9 +26,11 @@ import numpy as np
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.figurines import GLUE_HEIGHT_MM
 from apprentice.robot.interface import JointState
-from apprentice.robot.kinematics import cross3
+from apprentice.robot.kinematics import Kinematics, cross3
+from apprentice.robot.pointing import DOWN, rotate
 from apprentice.robot.profiles import minimum_jerk
 from apprentice.robot.simulation import SimulatedIiwa
+from dmpplus import quaternion
 
 __all__ = [
     "LiveHand",
@@ -61,6 +65,10 @@ class VirtualOperator:
         Translational stiffness (N/m) and damping (N s/m) of the hand.
     rot_stiffness, rot_damping : float
         The same for the tilt of the nozzle (N m / rad, N m s / rad).
+    tilt_rad : tuple of 2 floats
+        The tilt the hand gives the nozzle by the path's end, a rotation vector about the
+        workpiece's x and y axes (rad); reached in proportion to the arc length traced, from
+        vertical at the start. ``(0, 0)``: the nozzle is held vertical.
     """
 
     path_mm: np.ndarray
@@ -72,6 +80,7 @@ class VirtualOperator:
     damping: float = 80.0
     rot_stiffness: float = 40.0
     rot_damping: float = 2.0
+    tilt_rad: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         path = np.asarray(self.path_mm, dtype=float)
@@ -95,15 +104,26 @@ class VirtualOperator:
         """Time to trace the whole path, s."""
         return float(self._t_bounds[-1])
 
-    def intended(self, t: np.ndarray | float) -> np.ndarray:
-        """Where the hand means the tip to be at ``t`` (s from the start), mm, shape (..., 3)."""
+    def _arc_length(self, t: np.ndarray | float) -> np.ndarray:
+        """Arc length (mm) the hand has traced at ``t`` (s from the start), shape (...)."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
         k = np.clip(np.searchsorted(self._t_bounds, t, side="right") - 1, 0, len(self._bounds) - 2)
         t0, t1 = self._t_bounds[k], self._t_bounds[k + 1]
-        s = self._bounds[k] + minimum_jerk((t - t0) / (t1 - t0)) * (
+        arc: np.ndarray = self._bounds[k] + minimum_jerk((t - t0) / (t1 - t0)) * (
             self._bounds[k + 1] - self._bounds[k]
         )
+        return arc
+
+    def intended(self, t: np.ndarray | float) -> np.ndarray:
+        """Where the hand means the tip to be at ``t`` (s from the start), mm, shape (..., 3)."""
+        s = self._arc_length(t)
         return np.stack([np.interp(s, self._s, self.path_mm[:, j]) for j in range(3)], axis=-1)
+
+    def intended_axis(self, t: np.ndarray | float) -> np.ndarray:
+        """The nozzle axis the hand means at ``t`` (s), workpiece frame, unit, shape (..., 3)."""
+        done = self._arc_length(t)[..., None] / self._s[-1]
+        rx, ry = (float(v) for v in self.tilt_rad)
+        return rotate(quaternion.exp(0.5 * done * np.array([rx, ry, 0.0])), DOWN)
 
     def tremor(self, t: np.ndarray | float) -> np.ndarray:
         """Tremor and wander of the hand at time ``t`` (s), mm, shape (..., 3)."""
@@ -184,14 +204,14 @@ def teach(
     t_phys = robot.time + step * np.arange(n_cycles * robot.n_substeps + 2) - t_start
     target = kin.to_base(operator.intended(t_phys) + operator.tremor(t_phys))
     target_velocity = np.gradient(kin.to_base(operator.intended(t_phys)), step, axis=0)
+    target_axis = operator.intended_axis(t_phys) @ kin.workpiece_rotation.T  # base frame
     time0 = robot.time
-    down = kin.down
     op = operator
 
     def hand(time, tip, velocity, rotation, angular_velocity):
         i = round((time - time0) / step)
         force = op.stiffness * (target[i] - tip) + op.damping * (target_velocity[i] - velocity)
-        tilt = cross3(rotation[:, 2], down)
+        tilt = cross3(rotation[:, 2], target_axis[i])
         torque = op.rot_stiffness * tilt - op.rot_damping * angular_velocity
         return force, torque
 
@@ -209,8 +229,8 @@ def teach(
     finally:
         robot.external_wrench = None
         robot.set_mode("position")
-    position = kin.forward_path(q)
-    demo = Demonstration(t=t, position=position, joints=q, label=label)
+    demo = _recording(kin, t, q, label)
+    position = demo.position
     intended = op.intended(t + t0 - t_start)
     deviation = distance_to_polyline(position, op.path_mm)
     logger.info(
@@ -345,9 +365,17 @@ def guide(
     if len(held_at) < 3:
         return None
     a, b = int(held_at[0]), int(held_at[-1]) + 1
-    joints = np.array(q[a:b])
-    demo = Demonstration(
-        t=np.array(t[a:b]) - t[a], position=kin.forward_path(joints), joints=joints, label=label
-    )
+    demo = _recording(kin, np.array(t[a:b]) - t[a], np.array(q[a:b]), label)
     logger.info("guided %r by hand: %d samples over %.1f s", label, demo.n_samples, demo.duration)
     return demo
+
+
+def _recording(kin: Kinematics, t: np.ndarray, joints: np.ndarray, label: str) -> Demonstration:
+    """The demonstration of measured joints: the tool's position and orientation from them."""
+    return Demonstration(
+        t=t,
+        position=kin.forward_path(joints),
+        joints=joints,
+        label=label,
+        orientation=kin.forward_orientation(joints),
+    )

@@ -70,7 +70,7 @@ class RobotUnit(Unit):
     def _execute(self, goal: ExecuteGoal, context: GoalContext) -> ActionResult:
         """Produce the goal's model with its parameters (the action's work, in its thread)."""
         model = from_dict(goal.model, source="the goal's model")
-        if not isinstance(model, dmpplus.DMPPlus):
+        if not isinstance(model, dmpplus.DMPPlus | dmpplus.CartesianDMPPlus):
             raise ValueError(f"the goal's model must be a DMP+, got a {type(model).__name__}")
         if context.cancelled.is_set():
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")

@@ -10,12 +10,12 @@ from typing import Any
 
 import numpy as np
 
-import dmpplus
 from apprentice.messages import TaskParameters
 from apprentice.robot import learning
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.execution import first_sample
 from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.robot.task_model import TaskModel, default_times, tool_path
 
 __all__ = ["PlaybackResult", "RecordedDemonstrationController"]
 
@@ -112,13 +112,11 @@ class RecordedDemonstrationController:
         self._state = "idle"
         self._progress = 0.0
 
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> TaskModel:
         """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
         return learning.learn(demonstration, phi)
 
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
+    def adapt(self, model: TaskModel, partial_demonstration: Demonstration) -> TaskModel:
         """Insert the partial demonstration where its end points meet the learned path.
 
         Raises
@@ -128,20 +126,18 @@ class RecordedDemonstrationController:
         """
         return learning.adapt(model, partial_demonstration)
 
-    def plan(
-        self, model: dmpplus.DMPPlus, speed_mm_s: float
-    ) -> tuple[np.ndarray, np.ndarray, float]:
+    def plan(self, model: TaskModel, speed_mm_s: float) -> tuple[np.ndarray, np.ndarray, float]:
         """Times (n,), positions (n, 3) and tau of the rollout at mean speed ``speed_mm_s``."""
         if not (isinstance(speed_mm_s, int | float) and speed_mm_s > 0):
             raise ValueError(f"speed_mm_s must be > 0, got {speed_mm_s!r}")
-        path = model.rollout()
+        path = tool_path(model)
         length = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
         tau = (length / model.duration_) / float(speed_mm_s)
-        t = model.default_times(tau)
-        return t, model.rollout(t=t, tau=tau), tau
+        t = tau * default_times(model)
+        return t, tool_path(model, t=t, tau=tau), tau
 
     def produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+        self, model: TaskModel, params: TaskParameters, start_phase: float = 0.0
     ) -> PlaybackResult:
         """Roll the model out at ``params.speed_mm_s`` and play it from phase ``start_phase``
         (in [0, 1); a stopped playback's ``phase_end`` resumes it); returns early on stop."""

@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 if TYPE_CHECKING:
     from _typeshed import DataclassInstance
 
-    import dmpplus
     from apprentice.messages import TaskParameters
     from apprentice.robot.demonstration import Demonstration
+    from apprentice.robot.task_model import TaskModel
 
 __all__ = ["DemonstrationSource", "ExecutionReport", "RobotController"]
 
@@ -48,18 +48,17 @@ class RobotController(Protocol):
     :class:`~apprentice.skills.playback.RecordedDemonstrationController` without a robot.
     """
 
-    def learn(self, demonstration: Demonstration, phi: float) -> dmpplus.DMPPlus:
-        """A DMP+ model of a full demonstration (smallest kernel count with MSE < ``phi``)."""
+    def learn(self, demonstration: Demonstration, phi: float) -> TaskModel:
+        """A DMP+ model of a full demonstration (smallest kernel count with MSE < ``phi``);
+        a pose DMP+ of path and nozzle pointing if the demonstration tilts the nozzle."""
         ...
 
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
+    def adapt(self, model: TaskModel, partial_demonstration: Demonstration) -> TaskModel:
         """``model`` with the stretch that ``partial_demonstration`` re-teaches replaced."""
         ...
 
     def produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = ...
+        self, model: TaskModel, params: TaskParameters, start_phase: float = ...
     ) -> ExecutionReport:
         """Execute ``model`` with the task's glue parameters from phase ``start_phase`` of the
         path (0, the default: all of it; a stopped execution's ``phase_end``, in its summary:

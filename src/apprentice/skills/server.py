@@ -30,6 +30,7 @@ from apprentice.messages import (
     topics,
 )
 from apprentice.robot.learning import DEFAULT_PHI, load_model
+from apprentice.robot.task_model import TaskModel, tool_path
 from apprentice.skills.protocols import DemonstrationSource, RobotController
 
 if TYPE_CHECKING:
@@ -139,7 +140,7 @@ class SkillServer:
         self.bus = bus
         self.phi = phi
         self._validator = None
-        self._models: dict[str, dmpplus.DMPPlus] = {}
+        self._models: dict[str, TaskModel] = {}
         self._lock = threading.RLock()
         self._last: dict[str, SkillOutcome] = {}
         self._stops = 0
@@ -290,7 +291,7 @@ class SkillServer:
             with self._lock:
                 self._models[task] = model
                 self.loaded = task
-            mse = dmpplus.mse(demonstration.position, model.rollout())
+            mse = dmpplus.mse(demonstration.position, tool_path(model))
             return SkillOutcome(
                 True,
                 "teach",
@@ -468,14 +469,14 @@ class SkillServer:
         }
 
     # -- helpers
-    def _save(self, task: str, model: dmpplus.DMPPlus) -> Path:
+    def _save(self, task: str, model: TaskModel) -> Path:
         self.models_dir.mkdir(parents=True, exist_ok=True)
         stamp = time.strftime("%Y%m%dT%H%M%S")
         path = self.models_dir / f"{task}.{stamp}.{time.monotonic_ns() % 10**6:06d}.json"
         model.save(path)
         return path
 
-    def _model(self, task: str, reload: bool = False) -> dmpplus.DMPPlus:
+    def _model(self, task: str, reload: bool = False) -> TaskModel:
         with self._lock:
             if not reload and task in self._models:
                 return self._models[task]
