@@ -12,7 +12,8 @@ Prints, all measured in this one run on the same trajectories:
 4. reproduction MSE beside each peer on the same curve and on UJI characters, and how the MSE of
    each formulation falls as N grows;
 5. the step-by-step API (``integrator()`` / ``step`` with its forcing), 7-D, N = 50: median
-   microseconds per step beside movement_primitives' ``DMP.step`` (target <= 10 us);
+   microseconds per step beside movement_primitives' ``DMP.step`` (target <= 10 us), and the
+   same for a pose (``CartesianDMPPlus``, position and quaternion) beside ``CartesianDMP.step``;
 6. a model is a curve in time: median MSE of rollouts at dt/4 and 0.85 dt (against the
    demonstration's cubic spline on that grid) over the MSE at the training step, N = 10 and 50
    (target <= 1.2), beside movement_primitives rolled out at the same steps;
@@ -178,9 +179,43 @@ def step_speed(repeats: int) -> None:
                 yk, ydk = peer.step(yk, ydk)
 
         rows.append(("movement_primitives DMP.step", median_seconds(theirs, repeats) / n))
+    rows += pose_step_speed(t, h, n, repeats)
     print("5. one step of the step-by-step API, 7-D, N = 50, 1 kHz (median of loops of 500)")
     print(table([(name, f"{sec * 1e6:.1f}") for name, sec in rows], ("API", "us per step")))
     print("   target: <= 10 us per step\n")
+
+
+def pose_step_speed(t: np.ndarray, h: float, n: int, repeats: int) -> list[tuple[str, float]]:
+    """One step of a pose model (position and quaternion, 7 columns, 6-D chart), N = 50."""
+    from dmpplus import quaternion
+
+    s = t / t[-1]
+    pose = np.c_[np.sin(t), np.cos(t), s, quaternion.exp(np.c_[np.sin(np.pi * s), s, s**2] / 2)]
+    model = dmpplus.CartesianDMPPlus(50).fit(t, pose)
+
+    def ours() -> None:
+        stepper, forcing = model.integrator()
+        for k in range(1, n + 1):
+            stepper.step(forcing(k * h), h)
+
+    rows = [
+        ("dmpplus CartesianDMPPlus integrator().step + forcing", median_seconds(ours, repeats) / n)
+    ]
+    if available_peers().get("movement_primitives"):
+        from movement_primitives.dmp import CartesianDMP
+
+        peer = CartesianDMP(execution_time=float(t[-1]), dt=h, n_weights_per_dim=50)
+        peer.imitate(t, pose)
+        peer.configure(start_y=pose[0], goal_y=pose[-1])
+
+        def theirs() -> None:
+            peer.reset()
+            yk, ydk = pose[0].copy(), np.zeros(6)
+            for _ in range(n):
+                yk, ydk = peer.step(yk, ydk)
+
+        rows.append(("movement_primitives CartesianDMP.step", median_seconds(theirs, repeats) / n))
+    return rows
 
 
 def step_invariance() -> None:

@@ -19,7 +19,7 @@ from ._base import MovementPrimitive, mse
 from .classic import ClassicDMP
 from .dmp_plus import DMPPlus
 from .exceptions import NotFittedError
-from .orientation import CartesianDMPPlus, QuaternionDMPPlus
+from .orientation import CartesianDMPPlus, PoseIntegrator, QuaternionDMPPlus
 from .selection import select_n_kernels
 from .serialization import load
 from .surgery import insert, insert_phase, join, scale_left, scale_right
@@ -31,6 +31,7 @@ __all__ = [
     "DMPPlus",
     "MovementPrimitive",
     "NotFittedError",
+    "PoseIntegrator",
     "QuaternionDMPPlus",
     "Trajectory",
     "__version__",

@@ -14,6 +14,18 @@ term, the linear phase, scaling, join and insert) holds for orientations. Ude's 
 integrates the quaternion with the angular velocity instead; it agrees with this one to first
 order in the rotation and is not linear in ``e``.
 
+**Learning.** The lines of the kernels are learned by least squares on the *reproduction*: the
+rollout of eq. (1) is linear in the lines, so the lines that bring it closest to the
+demonstration (position and chart alike) solve one least-squares problem with ``2 N`` unknowns
+shared by every dimension, eq. (10) of :mod:`dmpplus.relearning` with every kernel free (the
+step join and insert use on their junction kernels). Locally weighted regression of the target
+forcing term, as :class:`DMPPlus` learns, fits each line on its own and minimises the forcing's
+error rather than the reproduction's; on poses made from handwriting (``bench_orientation.py``)
+its rotation error at N = 10 was 2 to 3 times that of movement_primitives' CartesianDMP with 20
+weights per dimension, and the least squares bring it to 0.15-0.2 times. The price is the fit's
+cost, which grows as ``n_samples * N`` (a dense least-squares problem) instead of
+``n_samples + N``.
+
 The chart covers every orientation except the one at ``2 pi`` from the goal (``g * q̄ = -1``): a
 recording is first made sign-continuous (``q`` and ``-q`` are one rotation; consecutive samples
 are put in the same hemisphere), so a movement that turns by more than ``pi`` keeps its way
@@ -25,14 +37,12 @@ increments in the world frame, ``q'_2(t) = q_2(t) * s̄_2 * g_1``; the joined go
 (``2 log(G * q̄'_2) = 2 log(g_2 * q̄_2)``), while the first becomes
 ``e'_1 = 2 log(C * exp(e_1 / 2))`` with ``C = g_2 * s̄_2``, a smooth but non-linear function of
 ``e_1``. The first model is therefore carried into the new chart by adding to its local lines
-the locally weighted regression of the difference of the two target forcing terms, that of
-``e'_1`` towards ``e'_1(T_1)`` less that of ``e_1`` towards 0 (eq. (1) applied to
-``d = e'_1 - e_1``: ``Delta f = d'' + alpha_z d' + alpha_z beta_z (d - e'_1(T_1))``), both
-computed on the first model's reproduction by the model's own learning: learning is linear in
-the trajectory, so this is the lines learned on ``e'_1`` less those learned on ``e_1``, with the
-model's kernels. The forcing term is linear in the lines, so only the approximation of the
-smooth ``Delta f`` adds error; the result is joined with the second by :func:`dmpplus.join`.
-This costs O(n_samples) of the first movement, not O(1).
+the change that learning makes when the reproduced ``e_1`` becomes ``e'_1`` (towards
+``e'_1(T_1)`` rather than 0): learning is linear in the trajectory, so this is the lines learned
+on ``e'_1`` less those learned on ``e_1``, both on the first model's reproduction, with the
+model's kernels and its own learning (above). The forcing term is linear in the lines, so only
+the approximation of the smooth change ``d = e'_1 - e_1`` adds error; the result is joined with
+the second by :func:`dmpplus.join`. This costs a fit of the first movement, not O(1).
 **Insert** keeps the goal, hence the chart: the new segment is mapped into it and given to
 :func:`dmpplus.insert`.
 
@@ -47,7 +57,9 @@ References
 from __future__ import annotations
 
 import copy
+import math
 import os
+from collections.abc import Callable
 from typing import Any, Self
 
 import numpy as np
@@ -58,8 +70,9 @@ from ._estimator import Estimator
 from ._validation import as_time_grid, check_finite
 from .dmp_plus import DMPPlus
 from .relearning import fit_through_integrator
+from .transformation import Integrator
 
-__all__ = ["CartesianDMPPlus", "QuaternionDMPPlus"]
+__all__ = ["CartesianDMPPlus", "PoseIntegrator", "QuaternionDMPPlus"]
 
 FloatArray = NDArray[np.float64]
 
@@ -199,6 +212,52 @@ class _ChartPrimitive(Estimator):
         q = self._to_quaternions(chart, goal_q)
         return np.concatenate([chart[:, : self.n_position], q], axis=1)
 
+    def integrator(
+        self, y0: ArrayLike | None = None, goal: ArrayLike | None = None, tau: float = 1.0
+    ) -> tuple[PoseIntegrator, Callable[[float], FloatArray]]:
+        """A step-by-step integrator of the pose and the forcing term as a function of time.
+
+        The chart's :meth:`DMPPlus.integrator`, whose every step returns the pose.
+
+        Parameters
+        ----------
+        y0, goal : array-like, shape (n_columns,), optional
+            New start and goal poses, as for :meth:`rollout`.
+        tau : float
+            Temporal scaling.
+
+        Returns
+        -------
+        integrator : PoseIntegrator
+            Advance it with ``integrator.step(forcing(t + h), h)``, which returns the pose
+            (n_columns,) at ``t + h``.
+        forcing : callable
+            ``forcing(t) -> ndarray (n_position + 3,)``, the chart's forcing term at ``t`` s.
+
+        Examples
+        --------
+        >>> import numpy as np, dmpplus
+        >>> from dmpplus import quaternion
+        >>> t = np.linspace(0, 1, 101)
+        >>> pose = np.c_[t, t**2, 0 * t, quaternion.exp(np.c_[t, 0 * t, 0 * t] / 2)]
+        >>> m = dmpplus.CartesianDMPPlus(10).fit(t, pose)
+        >>> stepper, forcing = m.integrator()
+        >>> for k in range(100):
+        ...     y = stepper.step(forcing((k + 1) * 0.01), 0.01)
+        >>> bool(np.abs(y - m.rollout()[-1]).max() < 1e-3)
+        True
+        """
+        goal_p, goal_q = self._pose(goal, "goal", self.dmp_.goal_, self.goal_quaternion_)
+        start_p, start_q = self._pose(y0, "y0", self.dmp_.y0_, self.start_quaternion_)
+        if y0 is None and goal is None:
+            chart, forcing = self.dmp_.integrator(tau=tau)
+        else:
+            e0 = 2.0 * quat.log(quat.multiply(goal_q, quat.conjugate(start_q)))
+            chart, forcing = self.dmp_.integrator(
+                y0=np.r_[start_p, e0], goal=np.r_[goal_p, np.zeros(3)], tau=tau
+            )
+        return PoseIntegrator(chart, goal_q, self.n_position), forcing
+
     def _to_quaternions(self, chart: FloatArray, goal_q: FloatArray) -> FloatArray:
         return quat.multiply(quat.exp(-0.5 * chart[:, self.n_position :]), goal_q)
 
@@ -271,6 +330,56 @@ class _ChartPrimitive(Estimator):
         new = type(self)(**self.get_params())
         new.dmp_ = dmp
         return new
+
+
+class PoseIntegrator:
+    """Step-by-step integration of a pose or orientation model: its chart, returned as poses.
+
+    Made by :meth:`CartesianDMPPlus.integrator` (or :meth:`QuaternionDMPPlus.integrator`):
+    each :meth:`step` advances the chart's :class:`~dmpplus.transformation.Integrator` and
+    maps its state to the pose, ``q = exp(-e / 2) * g`` (module notes), with scalar arithmetic
+    (a few microseconds, for real-time loops).
+
+    Attributes
+    ----------
+    chart : Integrator
+        The integrator of ``[position, e]`` (couple terms to it through ``step``'s
+        ``coupling``, in chart coordinates).
+    """
+
+    def __init__(self, chart: Integrator, goal_quaternion: FloatArray, n_position: int) -> None:
+        self.chart = chart
+        self._goal = [float(v) for v in goal_quaternion]
+        self._k = n_position
+        self._out = np.empty(n_position + 4)
+
+    @property
+    def y(self) -> FloatArray:
+        """The current pose, shape (n_position + 4,)."""
+        return self._pose(self.chart.y)
+
+    def step(
+        self, f: FloatArray, h: float, coupling: FloatArray | float | None = None
+    ) -> FloatArray:
+        """Advance by ``h`` s, the forcing reaching ``f`` at the step's end; returns the pose.
+
+        As :meth:`Integrator.step`; the result is a new array (n_position + 4,).
+        """
+        return self._pose(self.chart.step(f, h, coupling))
+
+    def _pose(self, chart: FloatArray) -> FloatArray:
+        k, out = self._k, self._out
+        x, y, z = (-0.5 * float(v) for v in chart[k : k + 3])
+        angle = math.sqrt(x * x + y * y + z * z)
+        w, s = math.cos(angle), (math.sin(angle) / angle if angle > 1e-12 else 1.0)
+        x, y, z = s * x, s * y, s * z
+        gw, gx, gy, gz = self._goal
+        out[:k] = chart[:k]
+        out[k] = w * gw - x * gx - y * gy - z * gz
+        out[k + 1] = w * gx + x * gw + y * gz - z * gy
+        out[k + 2] = w * gy - x * gz + y * gw + z * gx
+        out[k + 3] = w * gz + x * gy - y * gx + z * gw
+        return out.copy()
 
 
 class QuaternionDMPPlus(_ChartPrimitive):

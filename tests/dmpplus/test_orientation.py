@@ -1,3 +1,5 @@
+import copy
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -136,6 +138,40 @@ def test_cartesian_dmp_learns_position_and_orientation_on_one_phase():
     assert dmpplus.mse(p, out[:, :3]) < 1e-8
     assert angle(q, out[:, 3:]).max() < 1e-3
     assert m.dmp_.n_dims_ == 6 and m.goal_.shape == (7,)
+
+
+def test_the_lines_minimise_the_reproduction_error():
+    """Learning is least squares on the rollout: moving any line makes the reproduction worse,
+    and the reproduction is closer than that of lines learned by LWR (the DMPPlus's)."""
+    y = np.c_[np.sin(3 * T), T**2, np.cos(5 * T), turning(T, scale=2.0)]
+    m = dmpplus.CartesianDMPPlus(8).fit(T, y)
+    chart = np.c_[
+        y[:, :3], 2 * quat.log(quat.multiply(m.goal_quaternion_, quat.conjugate(y[:, 3:])))
+    ]
+    err = dmpplus.mse(chart, m.dmp_.rollout())
+    lwr = dmpplus.DMPPlus(8).fit(T, chart)
+    assert err < 0.5 * dmpplus.mse(chart, lwr.rollout())
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        moved = copy.deepcopy(m.dmp_)
+        moved.weights_ = moved.weights_ + 1e-2 * rng.normal(size=moved.weights_.shape)
+        moved.biases_ = moved.biases_ + 1e-2 * rng.normal(size=moved.biases_.shape)
+        assert dmpplus.mse(chart, moved.rollout()) > err
+
+
+@pytest.mark.parametrize("model", [dmpplus.CartesianDMPPlus, dmpplus.QuaternionDMPPlus])
+def test_the_step_by_step_integrator_runs_the_rollouts_curve(model):
+    q = turning(T, scale=1.5)
+    y = np.c_[np.sin(T), T**2, 0 * T, q] if model is dmpplus.CartesianDMPPlus else q
+    m = model(10).fit(T, y)
+    goal = m.goal_.copy()
+    goal[-4:] = quat.multiply(quat.exp([0.0, 0.2, 0.1]), goal[-4:])
+    for kwargs in ({}, {"goal": goal, "tau": 1.5}):
+        stepper, forcing = m.integrator(**kwargs)
+        h = 0.0025
+        t = h * np.arange(int(1.5 * 400) + 1)
+        poses = [stepper.y] + [stepper.step(forcing(tk), h) for tk in t[1:]]
+        np.testing.assert_allclose(np.array(poses), m.rollout(t=t, **kwargs), atol=1e-5)
 
 
 @pytest.mark.parametrize(

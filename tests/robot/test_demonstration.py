@@ -159,3 +159,27 @@ def test_rosbag_without_tool_topic(tmp_path):
     path = _demo().save_rosbag(tmp_path / "b")
     with pytest.raises(ValueError, match="no messages on /nope"):
         Demonstration.load_rosbag(path, tool_topic="/nope")
+
+
+def test_the_tools_orientation_round_trips_through_csv_and_bad_ones_are_named(tmp_path):
+    d = _demo(10)
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(10, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    with_orientation = Demonstration(t=d.t, position=d.position, joints=d.joints, orientation=q)
+    path = with_orientation.save_csv(tmp_path / "pose.csv")
+    assert path.read_text().splitlines()[1].endswith(",qw,qx,qy,qz")
+    back = Demonstration.load_csv(path)
+    np.testing.assert_allclose(back.orientation, q, atol=1e-9)
+    assert Demonstration.load_csv(d.save_csv(tmp_path / "plain.csv")).orientation is None
+    with pytest.raises(ValueError, match=r"orientation\[2\] has norm 2"):
+        Demonstration(
+            t=d.t, position=d.position, orientation=np.where(np.arange(10)[:, None] == 2, 2 * q, q)
+        )
+    with pytest.raises(ValueError, match=r"orientation must have shape \(10, 4\)"):
+        Demonstration(t=d.t, position=d.position, orientation=q[:, :3])
+    text = path.read_text().splitlines()
+    text[3] = ",".join([*text[3].split(",")[:-4], "2", "0", "0", "0"])
+    path.write_text("\n".join(text) + "\n")
+    with pytest.raises(ValueError, match=r"pose.csv: orientation must hold unit quaternions"):
+        Demonstration.load_csv(path)
