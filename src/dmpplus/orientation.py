@@ -351,7 +351,6 @@ class PoseIntegrator:
         self.chart = chart
         self._goal = [float(v) for v in goal_quaternion]
         self._k = n_position
-        self._out = np.empty(n_position + 4)
 
     @property
     def y(self) -> FloatArray:
@@ -368,18 +367,20 @@ class PoseIntegrator:
         return self._pose(self.chart.step(f, h, coupling))
 
     def _pose(self, chart: FloatArray) -> FloatArray:
-        k, out = self._k, self._out
-        x, y, z = (-0.5 * float(v) for v in chart[k : k + 3])
+        values = chart.tolist()  # floats: scalar arithmetic on them is ~10x numpy's on scalars
+        k = self._k
+        x, y, z = -0.5 * values[k], -0.5 * values[k + 1], -0.5 * values[k + 2]
         angle = math.sqrt(x * x + y * y + z * z)
         w, s = math.cos(angle), (math.sin(angle) / angle if angle > 1e-12 else 1.0)
         x, y, z = s * x, s * y, s * z
         gw, gx, gy, gz = self._goal
-        out[:k] = chart[:k]
-        out[k] = w * gw - x * gx - y * gy - z * gz
-        out[k + 1] = w * gx + x * gw + y * gz - z * gy
-        out[k + 2] = w * gy - x * gz + y * gw + z * gx
-        out[k + 3] = w * gz + x * gy - y * gx + z * gw
-        return out.copy()
+        values[k:] = [
+            w * gw - x * gx - y * gy - z * gz,
+            w * gx + x * gw + y * gz - z * gy,
+            w * gy - x * gz + y * gw + z * gx,
+            w * gz + x * gy - y * gx + z * gw,
+        ]
+        return np.array(values)
 
 
 class QuaternionDMPPlus(_ChartPrimitive):
