@@ -23,7 +23,9 @@ TaskModel = dmpplus.DMPPlus | dmpplus.CartesianDMPPlus
 
 def tool_path(model: TaskModel, t: ArrayLike | None = None, tau: float = 1.0) -> np.ndarray:
     """The tip path (n, 3), mm, reproduced at times ``t`` (default: the demonstration's)."""
-    y = model.rollout(t=t, tau=tau)
+    # a plain rollout() when nothing else is asked: the station locates a re-taught stretch on
+    # a recorded path that stands in for a model through rollout() and default_times() alone
+    y = model.rollout() if t is None and tau == 1.0 else model.rollout(t=t, tau=tau)
     return y[:, :3] if isinstance(model, dmpplus.CartesianDMPPlus) else y
 
 
