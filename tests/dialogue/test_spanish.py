@@ -3,16 +3,25 @@
 from __future__ import annotations
 
 import argparse
+import asyncio
+import io
 import json
+import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import soundfile as sf
 
 from apprentice.app.commands import chat, nlu, say
+from apprentice.app.languages import robot_synthesiser
+from apprentice.bus import Bus
+from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlg_localised import LocalisedNLG
 from apprentice.dialogue.nlu.evaluation import evaluate, load_labelled
 from apprentice.dialogue.nlu.translated import TranslatingNLU
+from apprentice.dialogue.nlu_unit import NLUUnit
+from apprentice.messages import Utterance, topics
 from apprentice.translation import ApertiumTranslator
 
 DEV = Path(__file__).parent / "dev_es.jsonl"
@@ -86,10 +95,13 @@ def test_the_development_set_stays_understood(spanish):
 def test_spanish_sentences_from_templates_and_from_translation(tmp_path):
     nlg = LocalisedNLG(ApertiumTranslator(), "es", seed=0)
     assert nlg.ask_for("part", ["head", "body"]).endswith(": la cabeza o el cuerpo?")
-    assert "He aprendido" in nlg.learned("figurine_one", 40)  # no template: Apertium eng-spa
+    assert nlg.learned("glue_figurine_one", 40).startswith("He aprendido a pegar el oso")
+    # an English piece (a skill's error message) goes through Apertium eng-spa
+    assert nlg.error("the path is too short").startswith("Algo ha fallado: ")
+    assert "path" not in nlg.error("the path is too short")
     assert nlg.translate("the head") == "la cabeza"  # not "la jefa": the output glossary
     english = LocalisedNLG(ApertiumTranslator(binary=str(tmp_path / "none")), "es")
-    assert english.learned("figurine_one", 40).startswith("I have learned")
+    assert english.error("the path is too short") == "Algo ha fallado: the path is too short"
 
 
 def test_chat_in_spanish(tmp_path, capsys):
@@ -102,12 +114,75 @@ def test_chat_in_spanish(tmp_path, capsys):
     assert "adiós" in out.splitlines()[-1].lower()
 
 
-def test_spoken_spanish_is_refused_with_the_reason(capsys):
-    assert chat.run(_args(chat, ["--lang", "es", "--speech"])) == 2
-    assert "needs a recogniser of that language" in capsys.readouterr().err
+@pytest.mark.parametrize("option", ["--microphone", "--recogniser=whisper"])
+def test_spoken_spanish_input_is_refused_with_the_reason(option, capsys):
+    assert chat.run(_args(chat, ["--lang", "es", "--speech", option])) == 2
+    err = capsys.readouterr().err
+    assert "needs a Spanish recogniser, and none is available offline" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_the_spoken_spanish_chat_speaks_spanish_and_takes_typed_lines(
+    tmp_path, monkeypatch, capsys
+):
+    from apprentice.speech import chat_io
+
+    monkeypatch.setattr(chat_io, "available", lambda kind: False)  # WAV files, not the device
+    monkeypatch.setenv(chat_io.OUT_ENV, str(tmp_path / "voice"))
+    monkeypatch.setattr("sys.stdin", io.StringIO("hola\nadiós\n"))
+    argv = ["--lang", "es", "--speech", "--memory", "--models", str(tmp_path / "models")]
+    assert chat.run(_args(chat, [*argv, "--time-scale", "0"])) == 0
+    notice, greeting, *said = capsys.readouterr().out.splitlines()
+    assert notice.startswith("(spoken Spanish input needs a Spanish recogniser")
+    assert "Type your lines" in notice
+    assert said[:2] == ["robot: ¡Hola!", "robot: ¿Pegamos hoy el oso o el conejo?"]
+    wavs = sorted((tmp_path / "voice").glob("robot-*.wav"))
+    assert len(wavs) == 1 + len(said)  # every sentence spoken
+    spoken, _ = sf.read(wavs[0], dtype="float32")
+    for voice, same in (("es", True), ("en", False)):
+        expected, _ = robot_synthesiser(voice).synthesise(greeting.removeprefix("robot: "))
+        assert (spoken.shape == expected.shape and np.allclose(spoken, expected)) is same
 
 
 def test_say_speaks_spanish(tmp_path):
     out = tmp_path / "es.wav"
     assert say.run(_args(say, ["--lang", "es", "Me he parado.", "--out", str(out)])) == 0
     assert sf.info(out).duration > 0.3
+
+
+def test_a_translated_line_does_not_hold_up_the_bus_loop():
+    """Apertium takes 0.4 to 2 s a line: the NLU unit waits for it in a worker thread, so that
+    the loop (a STOP from the station among it) goes on meanwhile."""
+
+    async def run():
+        bus = Bus()
+        await bus.start()
+        unit = NLUUnit(bus, TranslatingNLU(ApertiumTranslator(), "es"))
+        await unit.start()
+        frames = bus.subscribe(FRAME_TOPIC, name="frames")
+        gaps, done = [], asyncio.Event()
+
+        async def tick():
+            last = time.monotonic()
+            while not done.is_set():
+                await asyncio.sleep(0.005)
+                gaps.append(time.monotonic() - last)
+                last = time.monotonic()
+
+        ticker = asyncio.ensure_future(tick())
+        start = time.monotonic()
+        bus.publish(topics.UTTERANCE, Utterance(text="pega la cabeza", source="test"))
+        await asyncio.sleep(0.05)
+        busy = unit.pending  # counted while it is parsed (the chat's settle waits for it)
+        delivery = await asyncio.wait_for(frames.get(), 60)
+        took = time.monotonic() - start
+        done.set()
+        await ticker
+        await unit.stop()
+        await bus.stop()
+        return delivery.message, took, max(gaps), busy
+
+    frame, took, gap, busy = asyncio.run(run())
+    assert frame.intent == "execute" and frame.slots["part"] == "head"
+    assert busy == 1
+    assert gap < 0.25 < took or gap < took / 4, (gap, took)
