@@ -275,7 +275,7 @@ class _ChartPrimitive(Estimator):
         return v[: self.n_position], new_q if float(new_q @ q) >= 0.0 else -new_q
 
     # -- surgery ---------------------------------------------------------------------------
-    def _joined(self, second: object) -> Self:
+    def _joined(self, second: object, smoothing: float) -> Self:
         """:func:`dmpplus.join` for orientation models (see the module notes)."""
         from .surgery import join
 
@@ -284,7 +284,7 @@ class _ChartPrimitive(Estimator):
         # C = g2 * s̄2 carries the first movement's chart onto the joined goal's
         c = quat.multiply(second.goal_quaternion_, quat.conjugate(second.start_quaternion_))
         moved = self._in_chart(c)
-        result = self._like(join(moved, second.dmp_))
+        result = self._like(join(moved, second.dmp_, smoothing=smoothing))
         result.start_quaternion_ = self.start_quaternion_.copy()
         result.goal_quaternion_ = quat.multiply(c, self.goal_quaternion_)  # G = g2 * s̄2 * g1
         return result

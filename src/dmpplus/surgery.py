@@ -43,6 +43,7 @@ forcing term: ``G - y`` there equals ``g_2 - y_2`` of the second model.
 
 from __future__ import annotations
 
+import math
 from typing import Any, TypeVar
 
 import numpy as np
@@ -135,21 +136,30 @@ def _scaled_right(model: DMPPlus, r: float) -> DMPPlus:
     )
 
 
-def join(first: _Model, second: _Model) -> _Model:
+def join(first: _Model, second: _Model, *, smoothing: float | None = None) -> _Model:
     """One primitive after the other, the second starting at the first's goal (Algorithm 3).
 
     The joined model runs on ``xd = -1 / (T1 + T2)``, eq. (9): the first model scaled left by
     ``r1 = T1 / (T1 + T2)``, the second scaled right by ``1 - r1``, the first's last kernel
     dropped (it sits on the junction, where the second's first kernel is), the first part's
     biases shifted for the new goal (see the module notes), and only the kernels whose support
-    reaches the junction re-learned, by locally weighted regression on the two reproductions
-    placed end to end: ``floor(2q/p)`` kernels (3 by default) whatever N.
+    reaches the junction re-learned, by least squares on position through the integrator
+    (eq. 10 of :mod:`dmpplus.relearning`) on the two reproductions placed end to end:
+    ``floor(2q/p)`` kernels (3 by default) whatever N.
 
     Parameters
     ----------
     first, second : DMPPlus
-        Fitted, linear decay, same gains, dimensions and sampling step, each fresh from
+        Fitted, linear decay, same gains and dimensions (any sampling steps), each fresh from
         :meth:`DMPPlus.fit`, :func:`join` or :func:`insert` (phase from 1 to 0 over its length).
+
+    smoothing : float, optional
+        Weight of the jerk against the position in eq. (10) of :mod:`dmpplus.relearning`. By
+        default :data:`~dmpplus.relearning.JOIN_SMOOTHING` for positions (a smoother
+        junction) and :data:`~dmpplus.relearning.SMOOTHING` for orientation and pose models
+        (learned by least squares on their reproduction, which the heavier smoothing made
+        less accurate: join / batch 1.40 / 1.22 / 5.5 instead of 1.26 / 1.11 / 2.6 at
+        N = 10 / 20 / 50, UJI writers 1-8).
 
     Returns
     -------
@@ -159,7 +169,7 @@ def join(first: _Model, second: _Model) -> _Model:
         as :mod:`dmpplus.orientation` describes.
     """
     if isinstance(first, _ChartPrimitive):
-        return first._joined(second)
+        return first._joined(second, SMOOTHING if smoothing is None else smoothing)
     _check_linear(first, "first")
     _check_linear(second, "second")
     _check_compatible(first, second)
@@ -190,7 +200,7 @@ def join(first: _Model, second: _Model) -> _Model:
         goal=goal,
         junctions=(junction,),
         extra={"y0_": first.y0_.copy(), "yd0_": first.yd0_.copy()},
-        smoothing=JOIN_SMOOTHING,
+        smoothing=JOIN_SMOOTHING if smoothing is None else _check_smoothing(smoothing),
     )
 
 
@@ -517,6 +527,16 @@ def _check_compatible(first: DMPPlus, second: DMPPlus) -> None:
         )
     if first.gains != second.gains:
         raise ValueError(f"cannot join models with different gains: {first.gains}, {second.gains}")
+
+
+def _check_smoothing(value: Any) -> float:
+    try:
+        smoothing = float(value)
+    except (TypeError, ValueError):
+        raise TypeError(f"smoothing must be a number, got {value!r}") from None
+    if not (math.isfinite(smoothing) and smoothing >= 0.0):
+        raise ValueError(f"smoothing must be a finite number >= 0, got {value!r}")
+    return smoothing
 
 
 def _check_ratio(r: Any) -> float:

@@ -362,3 +362,38 @@ def test_surgery_never_changes_a_constructor_argument():
     ):
         assert out.get_params() == m.get_params()
     assert dmpplus.join(m, m).n_kernels == 10 and dmpplus.join(m, m).n_kernels_ == 19
+
+
+def test_join_without_smoothing_follows_the_two_curves_closer():
+    """smoothing=0 makes eq. (10) pure least squares on position: no farther from the curves
+    end to end than the smoothed default, which trades position for a smoother junction."""
+    first, second, _ = _pair()
+    t = np.r_[first.default_times(), first.duration_ + second.default_times()[1:]]
+    y = np.vstack([first.rollout(), second.rollout()[1:] - second.y0_ + first.goal_])
+    exact = dmpplus.mse(y, dmpplus.join(first, second, smoothing=0.0).rollout(t=t))
+    smooth = dmpplus.mse(y, dmpplus.join(first, second).rollout(t=t))
+    assert exact <= smooth
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), "much"])
+def test_join_refuses_a_bad_smoothing(bad):
+    first, second, _ = _pair()
+    with pytest.raises((ValueError, TypeError), match="smoothing must be a"):
+        dmpplus.join(first, second, smoothing=bad)
+
+
+def test_orientation_join_smooths_as_insert_does():
+    """Orientation models join with relearning.SMOOTHING by default (see join)."""
+    from dmpplus import relearning
+
+    t = np.linspace(0.0, 1.0, 101)
+    q = dmpplus.quaternion.exp(np.c_[np.sin(np.pi * t), 0.5 * t, 0 * t] / 2)
+    a = dmpplus.QuaternionDMPPlus(10).fit(t, q)
+    default = dmpplus.join(a, a).rollout()
+    np.testing.assert_array_equal(
+        default, dmpplus.join(a, a, smoothing=relearning.SMOOTHING).rollout()
+    )
+    assert (
+        np.abs(default - dmpplus.join(a, a, smoothing=relearning.JOIN_SMOOTHING).rollout()).max()
+        > 0
+    )
