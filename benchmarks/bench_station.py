@@ -6,8 +6,10 @@ the web face and rosbridge) over a temporary knowledge base in which the bear is
 the arm glue the bear's outline at 20 mm/s, and reads the camera's MJPEG stream over HTTP as the
 page does, for ``--seconds`` at each requested frame rate. It prints, side by side per setting:
 frames received per second, the median and 95th percentile of the gap between two frames, the
-median render + encode time in the renderer process, and the arm's real-time factor meanwhile
-(simulated seconds per wall second: 1.0 means the camera does not slow the control loop).
+median render time and JPEG-encode time in the renderer process, the median request-to-frame
+time and the renderer's CPU time per frame (what a frame costs whatever the load), the arm's real-time factor meanwhile (simulated seconds per wall second: 1.0 means the
+camera does not slow the control loop), and the machine's load average (1 min) when the
+setting ended: on a shared machine the figures say as much about the load as about the camera.
 
     .venv/bin/python benchmarks/bench_station.py                 # 15 and 30 fps asked, 8 s each
     .venv/bin/python benchmarks/bench_station.py --fps 10 15 30 --seconds 10 --shadows
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import os
 import statistics
 import sys
 import tempfile
@@ -59,10 +62,12 @@ async def measure(home: Path, rates: list[float], seconds: float, shadows: bool)
     )  # fmt: skip
     rows = []
     async with Station(options) as station:
-        station.camera.shadows = shadows
+        camera = station.camera
+        assert camera is not None
+        camera.shadows = shadows
         controller = station.controller
-        if await asyncio.to_thread(station.camera.snapshot, 120.0) is None:  # renderer ready
-            raise RuntimeError(f"the camera does not render: {station.camera.failed}")
+        if await asyncio.to_thread(camera.snapshot, 120.0) is None:  # renderer ready
+            raise RuntimeError(f"the camera does not render: {camera.failed}")
         station.session.bus.publish(topics.UTTERANCE, Utterance(text=GLUE_THE_BEAR))
         await asyncio.sleep(1.0)  # the dialogue asks first: "Shall I glue ...?"
         station.session.bus.publish(topics.UTTERANCE, Utterance(text="yes"))
@@ -70,8 +75,10 @@ async def measure(home: Path, rates: list[float], seconds: float, shadows: bool)
             while controller.status().state != "executing":
                 await asyncio.sleep(0.05)
         for fps in rates:
-            station.camera.fps = fps
-            station.camera.render_seconds.clear()
+            camera.fps = fps
+            for times in (camera.render_seconds, camera.encode_seconds, camera.frame_seconds,
+                          camera.cpu_seconds):  # fmt: skip
+                times.clear()
             sim0, wall0 = controller.robot.time, time.perf_counter()
             arrivals = await read_stream(f"{station.url}camera.mjpg", seconds)
             realtime = (controller.robot.time - sim0) / (time.perf_counter() - wall0)
@@ -82,8 +89,12 @@ async def measure(home: Path, rates: list[float], seconds: float, shadows: bool)
                     "frames/s": (len(arrivals) - 2) / (arrivals[-1] - arrivals[1]),
                     "gap median ms": 1000 * float(np.median(gaps)),
                     "gap p95 ms": 1000 * float(np.percentile(gaps, 95)),
-                    "render ms": 1000 * statistics.median(station.camera.render_seconds),
+                    "render ms": 1000 * statistics.median(camera.render_seconds),
+                    "encode ms": 1000 * statistics.median(camera.encode_seconds),
+                    "frame ms": 1000 * statistics.median(camera.frame_seconds),
+                    "frame CPU ms": 1000 * statistics.median(camera.cpu_seconds),
                     "arm real-time": realtime,
+                    "load (1 min)": os.getloadavg()[0],
                     "executing": controller.status().state == "executing",
                 }
             )
@@ -100,13 +111,14 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as home:
         rows = asyncio.run(measure(Path(home), args.fps, args.seconds, args.shadows))
     print(f"\ncamera 640x480, shadows {'on' if args.shadows else 'off'}, {args.seconds:.0f} s per "
-          "setting, while the arm glues the bear at 20 mm/s (2 shared cores)")  # fmt: skip
+          f"setting, while the arm glues the bear at 20 mm/s ({os.cpu_count()} cores, shared; "
+          "load = the 1-minute load average at the end of the setting)")  # fmt: skip
     keys = list(rows[0])
-    print(" | ".join(f"{k:>14}" for k in keys))
+    print(" | ".join(f"{k:>13}" for k in keys))
     for row in rows:
         print(
             " | ".join(
-                f"{v:>14.2f}" if isinstance(v, float) else f"{v!s:>14}" for v in row.values()
+                f"{v:>13.2f}" if isinstance(v, float) else f"{v!s:>13}" for v in row.values()
             )
         )
     worst = min(r["frames/s"] for r in rows)

@@ -344,6 +344,8 @@ class RobotState(Message):
         Glue left in the cartridge, ml.
     executing : bool
         True while a task is being executed.
+    valve_open : bool
+        True while the glue valve is open (glue is being laid at the tool).
     """
 
     stamp: float
@@ -354,6 +356,7 @@ class RobotState(Message):
     safety_break: bool = False
     glue_level_ml: float = Field(default=0.0, ge=0)
     executing: bool = False
+    valve_open: bool = False
 
 
 class Alarm(Message):

@@ -49,3 +49,29 @@ def test_a_recording_is_read_as_mono():
 def test_bad_recordings_are_refused_in_one_sentence(data, message):
     with pytest.raises(SpeechInputError, match=message):
         read_recording(data)
+
+
+def test_the_recognisers_beam_is_live_and_applies_to_the_next_recording():
+    from apprentice.bus import Bus
+    from apprentice.speech.tts import Synthesiser
+    from apprentice.station.voice import BrowserSpeech
+
+    speech = BrowserSpeech(Bus())
+    assert speech.beam == 5  # Whisper's default
+    samples, rate = Synthesiser().synthesise("glue the outline of the rabbit at twelve millimetres per second")
+    wide = speech._understand(samples, rate)
+    speech.beam = 1
+    narrow = speech._understand(samples, rate)
+    assert speech.pipeline.recogniser.beam_size == 1
+    assert len(narrow.recognition.nbest) == 1 < len(wide.recognition.nbest)
+
+
+def test_a_beam_that_is_not_live_is_refused():
+    from apprentice.bus import Bus
+    from apprentice.speech.pipeline import SpeechPipeline
+    from apprentice.station.voice import BrowserSpeech
+
+    speech = BrowserSpeech(Bus(), pipeline=SpeechPipeline(search="grammar"))
+    with pytest.raises(ValueError, match="grammar recogniser's beam is not live"):
+        speech.beam = 3
+    assert speech.beam == 5

@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import dmpplus
+from apprentice.bus import Bus
+from apprentice.messages import RobotState, TaskParameters
+from apprentice.robot.kinematics import Kinematics
+from apprentice.robot.model import build_model
 from apprentice.robot.teaching import distance_to_polyline
 from apprentice.skills import RecordedDemonstrationController, RecordedDemonstrations
 from apprentice.station.telemetry import Telemetry, path_points
@@ -35,3 +40,45 @@ def test_paths_are_thinned_and_keep_their_ends():
     points = path_points(path, limit=100)
     assert len(points) <= 102
     assert points[0] == (0.0, 0.0) and points[-1] == (100.0, 0.0)
+
+
+def _state(kin, tip_mm, k: int, executing: bool, valve: bool, level: float) -> RobotState:
+    return RobotState(
+        stamp=0.02 * k,
+        heartbeat=0.02 * k,
+        joint_positions=(0.0,) * 7,
+        joint_velocities=(0.0,) * 7,
+        tool_position=tuple(float(v) for v in kin.to_base(tip_mm)),
+        glue_level_ml=level,
+        executing=executing,
+        valve_open=valve,
+    )
+
+
+def test_the_live_bead_is_where_the_valve_was_open_and_its_glue_is_counted_once():
+    kin = Kinematics(build_model())
+    telemetry = Telemetry(
+        Bus(), kin, params=lambda: TaskParameters(glue_type="continuous"), partials=list
+    )
+    # at gluing height all along, the valve open only on x in [20, 60] mm
+    xs = np.arange(0.0, 81.0, 1.0)
+    for k, x in enumerate(xs):
+        valve = 20.0 <= x <= 60.0
+        telemetry._on_state(_state(kin, [x, 0.0, 5.0], k, True, valve, 100.0))
+    glue = telemetry.glue()
+    assert glue is not None and len(glue.beads) == 1
+    bead = glue.beads[0]
+    assert bead[0][0] == pytest.approx(20.0, abs=1e-6)
+    assert bead[-1][0] == pytest.approx(60.0, abs=1e-6)
+    live = telemetry.glue_used_ml()
+    assert live == pytest.approx(glue.volume_ml) and live > 0
+    # the execution ends and the cartridge shows what it laid: counted once, not twice
+    k = len(xs)
+    telemetry._on_state(_state(kin, [80.0, 0.0, 5.0], k, False, False, 100.0 - live))
+    assert telemetry.glue_used_ml() == pytest.approx(live)
+    assert telemetry.glue() is glue  # the last bead stays on the workpiece
+    # the next execution starts a fresh bead
+    telemetry._on_state(_state(kin, [0.0, 0.0, 5.0], k + 1, True, True, 100.0 - live))
+    telemetry._on_state(_state(kin, [5.0, 0.0, 5.0], k + 2, True, True, 100.0 - live))
+    fresh = telemetry.glue()
+    assert fresh is not None and fresh.beads[0][-1][0] == pytest.approx(5.0, abs=1e-6)

@@ -153,16 +153,21 @@ class Station:
         )
         forward.source = self.hand
         self.publisher = StatePublisher(bus, session.kb)
+        def status() -> tuple[str, float]:
+            now = controller.status()
+            return now.state, now.progress
+
         self.telemetry = Telemetry(
             bus,
-            controller,
-            session.skills,
+            controller.kinematics,
             params=lambda: manager.params,
             partials=lambda: [
                 d
                 for d in (self.hand.recorded if o.teacher == "hand" else virtual.recorded)
                 if "/" in d.label
             ],
+            model=session.skills._model,
+            status=status,
         )
         self.speech = None
         if o.speech:
@@ -369,6 +374,14 @@ class Station:
                       lambda v: setattr(self.hand.hand, "stiffness", v), 100.0, 5000.0,
                       "stiffness of the operator's pull on the glue head, N/m"),
         ]  # fmt: skip
+        if self.speech is not None:
+            speech = self.speech
+            params.append(
+                Parameter("speech", "beam", "int", lambda: speech.beam,
+                          lambda v: setattr(speech, "beam", v), 1, 16,
+                          "the recogniser's beam width (and n-best length): wider finds more, "
+                          "slower")
+            )  # fmt: skip
         if self.camera is not None:
             params += [
                 Parameter("camera", "fps", "float", lambda: self.camera.fps,

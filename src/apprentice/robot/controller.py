@@ -138,7 +138,8 @@ class LAPController:
         self.kinematics = kinematics or getattr(robot, "kinematics", None) or Kinematics()
         self.loop = ControlLoop(robot, self.limits, self._publish)
         #: (stamp, state, executing, heartbeat) of the last state published
-        self._last_published: tuple[float, JointState, bool, float] | None = None
+        #: (sent at, state, executing, heartbeat, valve open) of the last state published
+        self._last_published: tuple[float, JointState, bool, float, bool] | None = None
         self._state: ControllerStatus = ControllerStatus("idle", glue_level_ml=self.glue_level_ml)
         self._lock = threading.Lock()
         #: every ExecutionResult produced, oldest first (for reports and a GUI)
@@ -220,6 +221,7 @@ class LAPController:
                 executing=True,
                 records=records,
                 on_progress=lambda done: self._set("executing", progress=done),
+                valve=valve,
             )
         wall = time.perf_counter() - wall
         n = len(records)
@@ -265,16 +267,24 @@ class LAPController:
             self.limits.max_tool_speed,
         )
 
-    def _publish(self, state: JointState, executing: bool, heartbeat: float | None = None) -> None:
+    def _publish(
+        self,
+        state: JointState,
+        executing: bool,
+        valve_open: bool = False,
+        heartbeat: float | None = None,
+    ) -> None:
         """Publish one state; ``heartbeat`` defaults to the control loop's last cycle."""
         if self.publish is None:
             return
         now = time.monotonic()
         if heartbeat is None:
             heartbeat = self.loop.last_cycle if self.loop.last_cycle is not None else now
-        self._last_published = (now, state, executing, heartbeat)
+        self._last_published = (now, state, executing, heartbeat, valve_open)
         self.publish(
-            robot_state(state, self.kinematics, self.glue_level_ml, executing, now, heartbeat)
+            robot_state(
+                state, self.kinematics, self.glue_level_ml, executing, now, heartbeat, valve_open
+            )
         )
 
     # ------------------------------------------------------------------ teaching
@@ -394,10 +404,10 @@ class LAPController:
             if last is not None and now - last[0] < min_gap_s:
                 return False
             if self.loop.running and last is not None:
-                state, executing, heartbeat = last[1], last[2], last[3]
+                _, state, executing, heartbeat, valve = last
             else:
-                state, executing, heartbeat = self.robot.read_state(), False, now
-        self._publish(state, executing=executing, heartbeat=heartbeat)
+                state, executing, heartbeat, valve = self.robot.read_state(), False, now, False
+        self._publish(state, executing, valve, heartbeat=heartbeat)
         return True
 
     # ------------------------------------------------------------------ stop / status

@@ -40,7 +40,8 @@ class ControlLoop:
     robot : RobotInterface
     limits : SafetyLimits
     on_state : callable
-        ``on_state(state, executing)`` for every measured state; ``executing`` is false once a
+        ``on_state(state, executing, valve_open)`` for every measured state (``valve_open``: the
+        glue valve at that cycle, as :meth:`run` was given it); ``executing`` is false once a
         fault is seen.
     """
 
@@ -48,7 +49,7 @@ class ControlLoop:
         self,
         robot: RobotInterface,
         limits: SafetyLimits,
-        on_state: Callable[[JointState, bool], None],
+        on_state: Callable[[JointState, bool, bool], None],
     ) -> None:
         self.robot = robot
         self.limits = limits
@@ -113,6 +114,7 @@ class ControlLoop:
         executing: bool,
         records: list[JointState] | None = None,
         on_progress: Callable[[float], None] | None = None,
+        valve: np.ndarray | None = None,
     ) -> Fault | None:
         """Stream joint targets, one per cycle, checking every measured state.
 
@@ -127,6 +129,8 @@ class ControlLoop:
             or stale (not a measurement of the arm).
         on_progress : callable, optional
             Called with the fraction done every 25 cycles.
+        valve : array of bool, shape (n,), optional
+            The glue valve at each target (passed on to ``on_state``); shut if not given.
 
         Returns
         -------
@@ -134,9 +138,9 @@ class ControlLoop:
             What ended the loop early (the arm is then held), or None when every target was sent.
         """
         with self.cycling():
-            return self._run(targets, executing, records, on_progress)
+            return self._run(targets, executing, records, on_progress, valve)
 
-    def _run(self, targets, executing, records, on_progress) -> Fault | None:
+    def _run(self, targets, executing, records, on_progress, valve) -> Fault | None:
         previous = self.robot.read_state()
         for k, q in enumerate(targets):
             if self._stop.is_set():
@@ -148,7 +152,8 @@ class ControlLoop:
             fault = self.limits.check(state, previous)
             if records is not None and (fault is None or fault.kind not in _UNTRUSTED):
                 records.append(state)
-            self.on_state(state, executing and fault is None)
+            ok = fault is None
+            self.on_state(state, executing and ok, ok and valve is not None and bool(valve[k]))
             if fault is not None:
                 self.robot.hold()
                 logger.warning("fault at t=%.3f s: %s -- arm stopped", state.stamp, fault.message)

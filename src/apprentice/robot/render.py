@@ -59,6 +59,10 @@ class SceneRenderer:
         Image size, pixels.
     backend : {"auto", "mujoco", "matplotlib"}
         ``"auto"`` tries MuJoCo's renderer and falls back to matplotlib.
+    antialias : bool
+        Multisample the offscreen buffer (the model's ``offsamples``, 4). Without it a frame
+        costs less than half as much with OSMesa (about 20 against 55 ms of CPU at 640 x 480),
+        for slightly jagged edges: the live camera's choice.
 
     Attributes
     ----------
@@ -72,8 +76,11 @@ class SceneRenderer:
         width: int = 640,
         height: int = 480,
         backend: Backend = "auto",
+        antialias: bool = True,
     ) -> None:
         self.model = build_model() if model is None else model
+        if not antialias:
+            self.model.vis.quality.offsamples = 0
         self.data = mujoco.MjData(self.model)
         self.kinematics = Kinematics(self.model)
         self.width, self.height = int(width), int(height)
@@ -140,6 +147,9 @@ class SceneRenderer:
         self._renderer.update_scene(self.data, camera=camera, scene_option=option)
         scene = self._renderer.scene
         scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
+        # the cell has no skybox texture and no reflective surface: the passes draw nothing
+        scene.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = 0
+        scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
         if outline is not None:
             self._add_polyline(scene, np.asarray(outline), 0.4, OUTLINE_RGBA, lift_mm=0.1)
         if glue is not None:

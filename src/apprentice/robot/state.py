@@ -16,6 +16,7 @@ def robot_state(
     executing: bool,
     stamp: float,
     heartbeat: float,
+    valve_open: bool = False,
 ) -> RobotState:
     """The bus message of one measured state.
 
@@ -34,6 +35,8 @@ def robot_state(
     heartbeat : float
         When the control loop last completed a cycle (or the resting arm was last read), same
         clock: only the loop moves it, so it falls behind ``stamp`` when the loop stalls.
+    valve_open : bool
+        Whether the glue valve is open at this cycle.
     """
     x, y, z = (float(v) for v in kinematics.to_base(state.tool_position))
     return RobotState(
@@ -45,4 +48,5 @@ def robot_state(
         safety_break=bool(state.safety_break),
         glue_level_ml=glue_level_ml,
         executing=executing,
+        valve_open=bool(valve_open),
     )

@@ -196,6 +196,11 @@ class SpeechPipeline:
                 )
         return self._parts[name]
 
+    @property
+    def recogniser(self):
+        """The recogniser (made on first use)."""
+        return self._part("recogniser")
+
     def _corrector_name(self) -> str:
         if self.corrector:
             return self.corrector

@@ -1,30 +1,44 @@
 """The live cell: MuJoCo offscreen pictures of the arm, JPEG-encoded for the page.
 
-A thread of its own renders the cell (OSMesa, or EGL with ``MUJOCO_GL=egl``) at the arm's latest
-measured joints with the glue laid so far, at up to ``fps`` frames per second, and encodes each
-frame as JPEG. A GL context belongs to the thread that made it, so the renderer is made and used
-in that thread only. The web face streams :meth:`CameraStreamer.frames` as
-``multipart/x-mixed-replace`` (MJPEG), which an ``<img>`` element shows as video.
+A thread of its own asks a renderer process (a GL context of its own, off the interpreter lock
+of the control loop) for a picture of the cell at the arm's latest measured joints with the glue
+laid so far, at up to ``fps`` frames per second; the process renders and encodes it as JPEG. The
+web face streams the frames (:meth:`CameraStreamer.wait_frame`) as ``multipart/x-mixed-replace`` (MJPEG), which an
+``<img>`` element shows as video.
 
-Shadows are off by default: with OSMesa they cost ten times the rest of a frame (about 200 ms
-against 20 ms at 640 x 480 here).
+What a frame costs (OSMesa's llvmpipe, 640 x 480, one idle core): about 55 ms of CPU with the
+model's 4x multisampling, 15-20 ms without it (:class:`~apprentice.robot.render.SceneRenderer`'s
+``antialias=False``, the camera's default), 1-2 ms of JPEG. llvmpipe's own rasteriser threads
+are turned off in the renderer's process (``LP_NUM_THREADS=0``): on two busy cores handing a
+frame between threads cost more wall time than it saved. Shadows are off by default: with
+OSMesa they cost ten times the rest of a frame.
 """
 
 from __future__ import annotations
 
 import io
 import logging
+import os
 import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from apprentice.robot.render import Backend
 
 __all__ = ["CameraStreamer", "encode_jpeg"]
 
 log = logging.getLogger(__name__)
+
+#: Joints closer than this to the last frame's, rad, are the same picture (0.1 mrad: about
+#: 0.1 mm at the nozzle).
+SAME_JOINTS_RAD = 1e-4
 
 
 def encode_jpeg(image: np.ndarray, quality: int = 80) -> bytes:
@@ -51,15 +65,22 @@ class CameraStreamer:
     camera : str
         ``"overview"``, ``"closeup"`` or ``"top"``.
     shadows : bool
-    backend : str
+    backend : {"auto", "mujoco", "matplotlib"}
         As :class:`~apprentice.robot.render.SceneRenderer`'s.
+    antialias : bool
+        Multisampling (more than twice the cost of a frame with OSMesa).
 
     Attributes
     ----------
     rendered : int
-        Frames rendered so far.
-    render_seconds : collections.deque
-        Render + encode time of the last frames, s.
+        Frames rendered so far (a frame of an unchanged scene is sent again, not rendered).
+    render_seconds, encode_seconds : collections.deque
+        Render and JPEG-encode time of the last frames in the renderer's process, s.
+    cpu_seconds : collections.deque
+        CPU time the renderer's process spent on each of the last frames, s (what a frame costs
+        whatever the machine's load).
+    frame_seconds : collections.deque
+        Request-to-frame time of the last frames (render, encode and both hand-overs), s.
     """
 
     def __init__(
@@ -71,7 +92,8 @@ class CameraStreamer:
         fps: float = 15.0,
         camera: str = "overview",
         shadows: bool = False,
-        backend: str = "auto",
+        backend: Backend = "auto",
+        antialias: bool = False,
     ) -> None:
         if not 0 < fps <= 60:
             raise ValueError(f"fps must be in (0, 60], got {fps!r}")
@@ -81,10 +103,15 @@ class CameraStreamer:
         self.fps = float(fps)
         self.camera = camera
         self.shadows = bool(shadows)
-        self.backend = backend
+        self.backend: Backend = backend
+        self.antialias = bool(antialias)
         self.rendered = 0
         self.render_seconds: deque[float] = deque(maxlen=100)
+        self.encode_seconds: deque[float] = deque(maxlen=100)
+        self.frame_seconds: deque[float] = deque(maxlen=100)
+        self.cpu_seconds: deque[float] = deque(maxlen=100)
         self._frame: bytes | None = None
+        self._last_scene: tuple | None = None
         self._seq = 0
         self._cond = threading.Condition()
         self._halt = threading.Event()
@@ -119,7 +146,7 @@ class CameraStreamer:
         ours, theirs = context.Pipe()
         worker = context.Process(
             target=_render_worker,
-            args=(theirs, self.width, self.height, self.backend),
+            args=(theirs, self.width, self.height, self.backend, self.antialias),
             name="camera-renderer",
             daemon=True,
         )
@@ -155,20 +182,39 @@ class CameraStreamer:
             ours.close()
 
     def render_once(self, renderer) -> bytes | None:
-        """Have the renderer's process draw and encode one frame now (in the camera's thread)."""
+        """Have the renderer's process draw and encode one frame now (in the camera's thread).
+
+        A scene the same as the last one's (joints within :data:`SAME_JOINTS_RAD`, the same
+        glue, camera and shadows) is not drawn again: its frame is sent once more.
+        """
         q = self.joints()
         if q is None:
             return None
+        q = np.asarray(q, dtype=float)
+        glue = _thin(self.glue())
+        scene = (_glue_key(glue), self.camera, self.shadows)
+        last = self._last_scene
+        if self._frame is not None and last is not None and last[1:] == scene:
+            if np.allclose(last[0], q, rtol=0.0, atol=SAME_JOINTS_RAD):
+                return self._publish_frame(self._frame)
         start = time.perf_counter()
-        renderer.send((np.asarray(q, dtype=float), _thin(self.glue()), self.camera, self.shadows))
-        frame = renderer.recv()
-        if isinstance(frame, str):
-            raise RuntimeError(frame)
-        self.render_seconds.append(time.perf_counter() - start)
+        renderer.send((q, glue, self.camera, self.shadows))
+        reply = renderer.recv()
+        if isinstance(reply, str):
+            raise RuntimeError(reply)
+        frame, render_s, encode_s, cpu_s = reply
+        self.frame_seconds.append(time.perf_counter() - start)
+        self.render_seconds.append(render_s)
+        self.encode_seconds.append(encode_s)
+        self.cpu_seconds.append(cpu_s)
+        self._last_scene = (q, *scene)
+        self.rendered += 1
+        return self._publish_frame(frame)
+
+    def _publish_frame(self, frame: bytes) -> bytes:
         with self._cond:
             self._frame = frame
             self._seq += 1
-            self.rendered += 1
             self._cond.notify_all()
         return frame
 
@@ -208,6 +254,14 @@ class CameraStreamer:
         return None if got is None else got[1]
 
 
+def _glue_key(glue) -> tuple:
+    """What tells one glue deposit from another for the camera: its size, points and ends."""
+    if glue is None:
+        return ()
+    ends = tuple(float(v) for b in glue.beads if len(b) for v in b[-1])
+    return (glue.glue_type, len(glue.beads), sum(len(b) for b in glue.beads), len(glue.dots), ends)
+
+
 def _thin(glue):
     """The glue with its beads thinned to what the renderer draws (it caps a polyline)."""
     if glue is None:
@@ -218,16 +272,18 @@ def _thin(glue):
     return GlueDeposit(glue.glue_type, beads=beads, dots=glue.dots, volume_ml=glue.volume_ml)
 
 
-def _render_worker(conn, width: int, height: int, backend: str) -> None:
+def _render_worker(conn, width: int, height: int, backend: Backend, antialias: bool) -> None:
     """The renderer's process: a GL context of its own, frames on request until None comes.
 
     Rendering holds Python's interpreter lock; in a process of its own it neither slows the
-    50 Hz control loop nor the event loop of the bus, and uses the second core.
+    50 Hz control loop nor the event loop of the bus, and uses the second core. Each reply is
+    ``(jpeg, render_s, encode_s, cpu_s)``, or the error's text.
     """
+    os.environ.setdefault("LP_NUM_THREADS", "0")  # llvmpipe renders in this thread
     try:
         from apprentice.robot.render import SceneRenderer
 
-        renderer = SceneRenderer(width=width, height=height, backend=backend)
+        renderer = SceneRenderer(width=width, height=height, backend=backend, antialias=antialias)
     except Exception as exc:
         conn.send(f"{type(exc).__name__}: {exc}")
         return
@@ -239,8 +295,12 @@ def _render_worker(conn, width: int, height: int, backend: str) -> None:
                 return
             q, glue, camera, shadows = request
             try:
+                start, cpu = time.perf_counter(), time.process_time()
                 image = renderer.render(q, glue=glue, camera=camera, shadows=shadows)
-                conn.send(encode_jpeg(image))
+                rendered = time.perf_counter()
+                jpeg = encode_jpeg(image)
+                done = time.perf_counter()
+                conn.send((jpeg, rendered - start, done - rendered, time.process_time() - cpu))
             except Exception as exc:
                 conn.send(f"{type(exc).__name__}: {exc}")
     except (EOFError, OSError, KeyboardInterrupt):

@@ -1,16 +1,17 @@
 """What the live graphs and the camera show: the tool, its speed, the glue, the learned paths.
 
 :class:`Telemetry` reads the robot's state stream (``robot/state``, 50 Hz) and the skill
-server's events, and publishes
+server's events -- from this process or, with ``apprentice station --connect``, from another
+one over the bus -- and publishes
 
 * ``station/telemetry`` at ``rate_hz``: the nozzle tip on the workpiece, its speed beside the
   task's set speed, the glue used so far, the controller's state;
 * ``station/paths`` whenever a task is learned, re-taught or loaded: the learned path, and after
   a re-teach the path before it with the re-learned stretch marked.
 
-It keeps the glue laid by the current execution (:meth:`glue`), for the camera: while the arm
-moves, the bead along the measured path so far; once the execution ends, the controller's own
-deposit (with the valve as it was).
+It keeps the glue laid by the current (or last) execution for the camera (:meth:`glue`): the
+bead along the measured tip path where the state says the glue valve was open -- where glue was
+really laid, not where the nozzle merely passed at gluing height.
 """
 
 from __future__ import annotations
@@ -25,19 +26,19 @@ import numpy as np
 import dmpplus
 from apprentice.bus import Bus, Unit
 from apprentice.messages import RobotState, SkillEvent, TaskParameters, topics
-from apprentice.robot.controller import LAPController
-from apprentice.robot.figurines import GLUE_HEIGHT_MM
 from apprentice.robot.glue import GlueDeposit, deposit
+from apprentice.robot.kinematics import Kinematics
 from apprentice.robot.locate import locate
 from apprentice.station.messages import PATHS, TELEMETRY, Paths
 from apprentice.station.messages import Telemetry as TelemetryMessage
 
 __all__ = ["Telemetry", "path_points"]
 
-#: How far from its gluing height the nozzle lays the live bead, mm.
-BEAD_HEIGHT_TOLERANCE_MM = 1.0
 #: Most points of a path sent to the page.
 MAX_PATH_POINTS = 400
+#: The controller's state a skill event leaves it in, when no controller is at hand.
+_MODE_AFTER = {"started": "executing", "progress": "executing", "done": "idle",
+               "failed": "fault", "stopped": "stopped"}  # fmt: skip
 
 
 def path_points(path_mm: np.ndarray, limit: int = MAX_PATH_POINTS) -> list[tuple[float, float]]:
@@ -53,41 +54,50 @@ class Telemetry(Unit):
     Parameters
     ----------
     bus : Bus
-    controller : LAPController
-    skills : SkillServer
-        For the learned models (``skills.loaded``, ``skills._model``).
+    kinematics : Kinematics
+        The cell's (for the tip on the workpiece).
     params : callable
-        ``params() -> TaskParameters``: the dialogue's current task (set speed, glue type).
+        ``params() -> TaskParameters``: the current task (set speed, glue type).
     partials : callable
         ``partials() -> list[Demonstration]``: the partial demonstrations given so far (the last
         one is the re-teach that an ``adapt`` event reports).
+    model : callable, optional
+        ``model(task) -> DMPPlus``: the learned model of a task (the skill server's; raises
+        KeyError, OSError or ValueError when there is none). Without it no paths are published.
+    status : callable, optional
+        ``status() -> (state, progress)``: the controller's; without it (the arm in another
+        process) both follow the skill server's execute events.
     rate_hz : float
     """
 
     def __init__(
         self,
         bus: Bus,
-        controller: LAPController,
-        skills,
+        kinematics: Kinematics,
         params: Callable[[], TaskParameters],
         partials: Callable[[], list],
+        model: Callable[[str], dmpplus.DMPPlus] | None = None,
+        status: Callable[[], tuple[str, float]] | None = None,
         rate_hz: float = 20.0,
         name: str = "telemetry",
     ) -> None:
         super().__init__(bus, name=name)
         if not rate_hz > 0:
             raise ValueError(f"rate_hz must be > 0, got {rate_hz!r}")
-        self.controller = controller
-        self.skills = skills
         self.params = params
         self.partials = partials
+        self.model = model
+        self.status = status
         self.rate_hz = float(rate_hz)
-        self._kin = controller.kinematics
+        self._kin = kinematics
         self._states: deque[RobotState] = deque(maxlen=6)
         self._lock = threading.Lock()
-        self._executed: list[np.ndarray] = []
-        self._glue: GlueDeposit | None = None
-        self._executions_seen = len(controller.executions)
+        self._tips: list[np.ndarray] = []  # the measured tip of the current execution, mm
+        self._valve: list[bool] = []
+        self._bead: tuple[int, GlueDeposit | None] = (0, None)  # (samples, deposit) cached
+        self._bead_level: float | None = None  # the cartridge when the execution began
+        self._used_ml = 0.0  # glue of the executions whose use the cartridge shows
+        self._remote = ("idle", 0.0)
         self._paths: dict[str, np.ndarray] = {}
         self._t0 = time.monotonic()
         self.last: TelemetryMessage | None = None
@@ -101,16 +111,17 @@ class Telemetry(Unit):
     # -- the robot
     def _on_state(self, state: RobotState) -> None:
         with self._lock:
+            last = self._states[-1] if self._states else None
             self._states.append(state)
+            if last is not None and state.glue_level_ml < last.glue_level_ml:
+                self._used_ml += last.glue_level_ml - state.glue_level_ml
             if not state.executing:
                 return
-            tip = self._kin.to_workpiece(np.array(state.tool_position))
-            # the state does not tell the approach from the gluing: glue is drawn where the
-            # nozzle runs at its gluing height (the approach comes down from above)
-            if abs(tip[2] - GLUE_HEIGHT_MM) <= BEAD_HEIGHT_TOLERANCE_MM:
-                if not self._executed:
-                    self._glue = None  # a new execution: a fresh bead
-                self._executed.append(tip)
+            if last is None or not last.executing:  # a new execution: a fresh bead
+                self._tips, self._valve, self._bead = [], [], (0, None)
+                self._bead_level = state.glue_level_ml
+            self._tips.append(self._kin.to_workpiece(np.array(state.tool_position)))
+            self._valve.append(state.valve_open)
 
     def tool_mm(self) -> np.ndarray | None:
         """The last measured nozzle tip on the workpiece, mm, shape (3,)."""
@@ -136,49 +147,52 @@ class Telemetry(Unit):
         return float(np.linalg.norm(np.subtract(b.tool_position, a.tool_position)) * 1000 / dt)
 
     def glue(self) -> GlueDeposit | None:
-        """The glue of the current (or last) execution, for the camera."""
-        self._collect_finished()
+        """The glue of the current (or last) execution: the measured tip path where the valve
+        was open (None before the first execution)."""
         with self._lock:
-            if self._glue is not None or len(self._executed) < 2:
-                return self._glue
-            path = np.array(self._executed)
+            n, bead = self._bead
+            if n == len(self._tips):
+                return bead
+            path, valve = np.array(self._tips), np.array(self._valve, dtype=bool)
         p = self.params()
         kind = p.glue_type or "continuous"
         spacing = p.point_spacing_mm if kind == "point" else None
         if kind == "point" and spacing is None:
             kind = "continuous"
-        return deposit(path, np.ones(len(path), dtype=bool), kind, spacing)
-
-    def _collect_finished(self) -> None:
-        executions = self.controller.executions
-        if len(executions) > self._executions_seen:
-            with self._lock:
-                self._glue = executions[-1].glue
-                self._executed = []
-            self._executions_seen = len(executions)
+        bead = deposit(path, valve, kind, spacing)
+        with self._lock:
+            if len(self._tips) >= len(path):  # not a new execution meanwhile
+                self._bead = (len(path), bead)
+        return bead
 
     def glue_used_ml(self) -> float:
-        """Glue used since the station started, ml (finished executions and the current one)."""
-        self._collect_finished()
-        done = sum(e.glue.volume_ml for e in self.controller.executions)
+        """Glue used since the station started, ml: what the cartridge lost, and the bead of
+        the execution under way (the cartridge shows it once the execution ends)."""
         with self._lock:
-            live = self._glue is None and len(self._executed) >= 2
-        current = self.glue().volume_ml if live else 0.0
-        return float(done + current)
+            counted = self._used_ml
+            level = self._states[-1].glue_level_ml if self._states else None
+            start = self._bead_level
+            unaccounted = start is not None and level is not None and level >= start
+        bead = self.glue() if unaccounted else None
+        return float(counted + (bead.volume_ml if bead is not None else 0.0))
+
+    def mode(self) -> tuple[str, float]:
+        """The controller's state and the progress of its execution."""
+        return self.status() if self.status is not None else self._remote
 
     def publish_once(self) -> TelemetryMessage | None:
         tool = self.tool_mm()
         if tool is None:
             return None
-        status = self.controller.status()
+        mode, progress = self.mode()
         message = TelemetryMessage(
             stamp=round(time.monotonic() - self._t0, 3),
-            tool_mm=tuple(round(float(v), 2) for v in tool),
+            tool_mm=(round(float(tool[0]), 2), round(float(tool[1]), 2), round(float(tool[2]), 2)),
             speed_mm_s=round(self.speed_mm_s(), 2),
             set_speed_mm_s=self.params().speed_mm_s,
             glue_used_ml=round(self.glue_used_ml(), 4),
-            mode=status.state,
-            progress=round(float(status.progress), 3),
+            mode=mode,
+            progress=round(float(progress), 3),
         )
         self.last = message
         self.bus.publish(TELEMETRY, message)
@@ -186,7 +200,9 @@ class Telemetry(Unit):
 
     # -- the learned paths
     def _on_event(self, event: SkillEvent) -> None:
-        if event.task is None:
+        if event.skill == "execute" and event.event in _MODE_AFTER:
+            self._remote = (_MODE_AFTER[event.event], event.progress)
+        if event.task is None or self.model is None:
             return
         learned = event.event == "done" and event.skill in ("teach", "adapt", "load")
         shown = self.last_paths is not None and self.last_paths.task == event.task
@@ -194,7 +210,7 @@ class Telemetry(Unit):
         if not (learned or executing):
             return
         try:
-            model = self.skills._model(event.task)
+            model = self.model(event.task)
         except (KeyError, OSError, ValueError):
             return
         self.publish_paths(event.task, model, adapted=event.skill == "adapt")

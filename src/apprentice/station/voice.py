@@ -63,6 +63,9 @@ class BrowserSpeech(Unit):
         self._synthesiser = synthesiser
         self.voice = voice
         self._wavs: OrderedDict[str, bytes] = OrderedDict()
+        from apprentice.speech.whisper import BEAM_SIZE
+
+        self._beam = BEAM_SIZE
         self._ids = itertools.count(1)
         self.heard = 0
 
@@ -73,6 +76,25 @@ class BrowserSpeech(Unit):
 
             self._pipeline = SpeechPipeline()
         return self._pipeline
+
+    @property
+    def beam(self) -> int:
+        """The recogniser's beam width (Whisper's ``beam_size``: also how many hypotheses it
+        gives the corrector); a new width applies from the next recording on."""
+        return self._beam
+
+    @beam.setter
+    def beam(self, width: int) -> None:
+        if self.pipeline.search != "whisper":  # pocketsphinx's beams are fixed when it is made
+            raise ValueError(f"the {self.pipeline.search} recogniser's beam is not live")
+        self._beam = int(width)
+
+    def _understand(self, samples: np.ndarray, rate: int) -> Any:
+        recogniser = self.pipeline.recogniser
+        if getattr(recogniser, "beam_size", self._beam) != self._beam:
+            recogniser.beam_size = self._beam
+            self.log.info("recogniser beam set to %d", self._beam)
+        return self.pipeline.understand(samples, rate)
 
     async def on_start(self) -> None:
         self.subscribe(topics.PROMPT, self._on_prompt)
@@ -93,7 +115,7 @@ class BrowserSpeech(Unit):
             If ``wav`` is not a sound file, or is empty or too long.
         """
         samples, rate = read_recording(wav)
-        understanding = await asyncio.to_thread(self.pipeline.understand, samples, rate)
+        understanding = await asyncio.to_thread(self._understand, samples, rate)
         text = understanding.text
         self.heard += 1
         if text:
