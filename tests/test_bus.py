@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import doctest
+import logging
 import threading
 
 import pytest
@@ -468,3 +469,26 @@ def test_an_inline_handler_has_run_when_publish_returns_in_any_thread():
     late, threads = run(main())
     assert late == 0
     assert threading.get_ident() not in threads  # it ran in the publishing worker's thread
+
+
+def test_late_ticks_are_summed_up_not_logged_one_by_one(caplog, monkeypatch):
+    import apprentice.bus as bus_module
+
+    clock = {"t": 100.0}
+    monkeypatch.setattr(bus_module.time, "monotonic", lambda: clock["t"])
+    unit = Unit(Bus(), name="busy")
+    with caplog.at_level(logging.DEBUG, logger="apprentice.unit.busy"):
+        unit.report_late("tick", 0.2, 1, logging.WARNING)  # the first: at once
+        for k in range(30):  # a flood within the spell: nothing yet
+            clock["t"] += 0.1
+            unit.report_late("tick", 0.1 + 0.01 * k, 2, logging.DEBUG if k % 2 else logging.WARNING)
+        assert len(caplog.records) == 1 and "ran 0.200 s late" in caplog.text
+        clock["t"] += 3.0  # the spell is over: the next late tick writes the summary first
+        unit.report_late("tick", 0.05, 0, logging.DEBUG)
+    lines = [(r.levelname, r.getMessage()) for r in caplog.records]
+    assert len(lines) == 3
+    level, summary = lines[1]
+    assert level == "WARNING"  # the most severe of the spell
+    assert "30 more late tick(s)" in summary and "the worst 0.390 s late" in summary
+    assert "60 tick(s) skipped" in summary
+    assert lines[2][0] == "DEBUG" and "ran 0.050 s late" in lines[2][1]

@@ -51,9 +51,11 @@ import concurrent.futures
 import inspect
 import logging
 import threading
+import time
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Awaitable, Callable, Iterable, Mapping
+from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any, NamedTuple
 
@@ -723,6 +725,27 @@ async def _await_service(result: Awaitable[Any], service: str) -> Any:
 # --------------------------------------------------------------------------- units
 
 
+#: Late ticks of one timer within this many seconds are logged as one summary line.
+LATE_SUMMARY_S = 5.0
+
+
+@dataclass
+class _LateSpell:
+    """Late ticks of one timer since ``since`` (``time.monotonic()``), after the first."""
+
+    since: float
+    count: int = 0
+    skipped: int = 0
+    worst_s: float = 0.0
+    level: int = logging.DEBUG
+
+    def add(self, late_s: float, skipped: int, level: int) -> None:
+        self.count += 1
+        self.skipped += skipped
+        self.worst_s = max(self.worst_s, late_s)
+        self.level = max(self.level, level)
+
+
 class Unit:
     """Base class of a module that lives on the bus, with an async start/stop lifecycle.
 
@@ -736,12 +759,20 @@ class Unit:
         The bus the unit talks on.
     name : str, optional
         Name for logs; the class name in lower case by default.
+
+    Attributes
+    ----------
+    failed : str or None
+        Why the unit is failing, if it is: a task of :meth:`spawn` died, or the last tick of an
+        :meth:`every` raised (cleared by the next tick that does not).
     """
 
     def __init__(self, bus: Bus, *, name: str | None = None) -> None:
         self.bus = bus
         self.name = name or type(self).__name__.lower()
         self.log = logging.getLogger(f"apprentice.unit.{self.name}")
+        self.failed: str | None = None
+        self._late: dict[str, _LateSpell] = {}
         self._running = False
         self._subscriptions: list[Subscription] = []
         self._services: list[str] = []
@@ -757,6 +788,7 @@ class Unit:
         if self._running:
             return
         self._running = True
+        self.failed = None
         try:
             await self.on_start()
         except BaseException:
@@ -824,13 +856,46 @@ class Unit:
     def _task_done(self, task: asyncio.Task[Any]) -> None:
         self._tasks.discard(task)
         if not task.cancelled() and task.exception() is not None:
+            self.failed = f"task {task.get_name()} died: {task.exception()!r}"
             self.log.error("task %s died", task.get_name(), exc_info=task.exception())
 
     def on_late(self, name: str, late_s: float, skipped: int) -> None:
         """The ticks of :meth:`every` ``name`` ran ``late_s`` s after they were due (the loop
-        was busy with something else), and ``skipped`` of them are skipped. Logged; a unit
-        whose timer must account for its lateness (the watchdog's) overrides it."""
-        self.log.warning("%s: ran %.3f s late, skipping %d tick(s)", name, late_s, skipped)
+        was busy with something else), and ``skipped`` of them are skipped. Logged through
+        :meth:`report_late`; a unit whose timer must account for its lateness (the watchdog's)
+        overrides it."""
+        self.report_late(name, late_s, skipped, logging.WARNING)
+
+    def report_late(
+        self, name: str, late_s: float, skipped: int, level: int, note: str = ""
+    ) -> None:
+        """Log a late tick without flooding the log: the first of a quiet spell at once, the
+        others of the next :data:`LATE_SUMMARY_S` seconds as one summary line (how many, the
+        worst lateness, ticks skipped) at the most severe of their levels.
+
+        The summary is written by the next late tick after the spell, or by the timer's next
+        tick (:meth:`every`), whichever comes first.
+        """
+        now = time.monotonic()
+        spell = self._late.get(name)
+        if spell is not None and now - spell.since < LATE_SUMMARY_S:
+            spell.add(late_s, skipped, level)
+            return
+        self._flush_late(name)
+        self.log.log(level, "%s: ran %.3f s late, skipping %d tick(s)%s (more late ticks are "
+                     "summed up every %.0f s)", name, late_s, skipped, note,
+                     LATE_SUMMARY_S)  # fmt: skip
+        self._late[name] = _LateSpell(now)
+
+    def _flush_late(self, name: str, if_older_than: float = 0.0) -> None:
+        spell = self._late.get(name)
+        if spell is None or time.monotonic() - spell.since < if_older_than:
+            return
+        del self._late[name]
+        if spell.count:
+            self.log.log(spell.level, "%s: %d more late tick(s) in %.1f s, the worst %.3f s late, "
+                         "%d tick(s) skipped", name, spell.count, time.monotonic() - spell.since,
+                         spell.worst_s, spell.skipped)  # fmt: skip
 
     def every(
         self, period_s: float, callback: Callable[[], Any], *, name: str = "tick"
@@ -859,7 +924,10 @@ class Unit:
                 result = callback()
                 if inspect.isawaitable(result):
                     await result
-            except Exception:
+                if self.failed is not None and self.failed.startswith(f"{name}: "):
+                    self.failed = None  # it works again
+            except Exception as exc:
+                self.failed = f"{name}: {exc!r}"
                 self.log.exception("%s: periodic callback failed", name)
             k += 1
             now = loop.time()
@@ -869,4 +937,6 @@ class Unit:
                 self.on_late(name, now - due + period_s, skipped)
                 k += skipped
                 due = start + k * period_s
+            elif name in self._late:
+                self._flush_late(name, if_older_than=LATE_SUMMARY_S)
             await asyncio.sleep(due - now)

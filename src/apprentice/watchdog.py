@@ -158,17 +158,14 @@ class Watchdog(Unit):
     def on_late(self, name: str, late_s: float, skipped: int) -> None:
         """Account for a late liveness check: counted, and logged at WARNING only when the delay
         is longer than the heartbeat timeout (a stopped state stream would then be noticed more
-        than one timeout late); shorter delays are logged at DEBUG."""
+        than one timeout late); shorter delays are logged at DEBUG. Either way a spell of late
+        checks is one line and a summary (:meth:`Unit.report_late`), not a line per check."""
         self.late_checks += 1
         self.max_check_delay_s = max(self.max_check_delay_s, late_s)
         level = logging.WARNING if late_s > self.config.heartbeat_timeout_s else logging.DEBUG
-        self.log.log(
-            level,
-            "%s check ran %.3f s late (the event loop was busy; heartbeat timeout %.3f s)",
-            name,
-            late_s,
-            self.config.heartbeat_timeout_s,
-        )
+        timeout = self.config.heartbeat_timeout_s
+        note = f" (the event loop was busy; heartbeat timeout {timeout:.3f} s)"
+        self.report_late(name, late_s, skipped, level, note)
 
     # -- checks
 

@@ -103,3 +103,50 @@ def test_the_log_relay_keeps_and_publishes_records():
     got, relay = asyncio.run(main())
     assert [(r.level, r.text) for r in got] == [("WARNING", "glue level low: 3 ml")]
     assert list(relay.recent) == got
+
+
+def test_units_report_failures_of_their_tasks_ticks_and_heartbeats():
+    class Dying(Unit):
+        async def on_start(self) -> None:
+            self.spawn(self._die(), name="work")
+
+        async def _die(self) -> None:
+            raise RuntimeError("the decoder crashed")
+
+    class Flaky(Unit):
+        broken = True
+
+        async def on_start(self) -> None:
+            self.every(0.02, self._tick, name="beat")
+
+        def _tick(self) -> None:
+            if self.broken:
+                raise OSError("no device")
+
+    async def main():
+        async with Bus() as bus:
+            dying, flaky, robot = (
+                Dying(bus, name="dying"),
+                Flaky(bus, name="flaky"),
+                Unit(bus, name="robot"),
+            )
+            control = ControlUnit(bus, lambda: [dying, flaky, robot], [],
+                                  lambda: ("greeting", {}, []), period_s=10.0,
+                                  heartbeats={"robot": (topics.PROMPT, 0.2)})  # fmt: skip
+            async with control, dying, flaky, robot:
+                await asyncio.sleep(0.1)
+                first = {u.name: control.unit_state(u) for u in (dying, flaky, robot)}
+                await asyncio.sleep(0.2)
+                silent = control.unit_state(robot)
+                bus.publish(topics.PROMPT, Prompt(text="beat"))
+                flaky.broken = False
+                await asyncio.sleep(0.1)
+                again = {u.name: control.unit_state(u) for u in (flaky, robot)}
+            return first, silent, again
+
+    first, silent, again = asyncio.run(main())
+    assert first["dying"][0] == "failed" and "the decoder crashed" in first["dying"][1]
+    assert first["flaky"] == ("failed", "beat: OSError('no device')")
+    assert first["robot"] == ("running", "")  # within its 0.2 s
+    assert silent[0] == "failed" and silent[1].startswith("nothing on dialogue/prompt for ")
+    assert again == {"flaky": ("running", ""), "robot": ("running", "")}

@@ -58,7 +58,9 @@ def test_the_recognisers_beam_is_live_and_applies_to_the_next_recording():
 
     speech = BrowserSpeech(Bus())
     assert speech.beam == 5  # Whisper's default
-    samples, rate = Synthesiser().synthesise("glue the outline of the rabbit at twelve millimetres per second")
+    samples, rate = Synthesiser().synthesise(
+        "glue the outline of the rabbit at twelve millimetres per second"
+    )
     wide = speech._understand(samples, rate)
     speech.beam = 1
     narrow = speech._understand(samples, rate)

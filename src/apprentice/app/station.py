@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
-from apprentice.messages import TOPIC_TYPES
+from apprentice.messages import TOPIC_TYPES, topics
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
-from apprentice.station.messages import HAND
+from apprentice.station.messages import HAND, TELEMETRY
 
 __all__ = ["Station", "StationOptions"]
 
@@ -35,6 +35,8 @@ log = logging.getLogger(__name__)
 #: servers and the dialogue share one process (and, here, two cores with other work); a pause of
 #: the whole process longer than the chat's 0.5 s is not a fault of the arm.
 HEARTBEAT_TIMEOUT_S = 1.0
+#: A unit whose topic has been silent this long is reported failed on the control page, s.
+HEARTBEATS = {"robot": (topics.ROBOT_STATE, 1.0), "telemetry": (TELEMETRY, 2.0)}
 
 
 @dataclass
@@ -153,6 +155,7 @@ class Station:
         )
         forward.source = self.hand
         self.publisher = StatePublisher(bus, session.kb)
+
         def status() -> tuple[str, float]:
             now = controller.status()
             return now.state, now.progress
@@ -189,6 +192,7 @@ class Station:
             bus,
             units=self.units,
             parameters=self._parameters(),
+            heartbeats=HEARTBEATS,
             dialogue=lambda: (
                 session.state,
                 manager.params.model_dump(exclude_none=True),

@@ -86,6 +86,17 @@ class RobotUnit(Unit):
             details=summary,
         )
 
+    @property
+    def failed(self) -> str | None:  # type: ignore[override]
+        """Why the unit fails: its own (see :class:`Unit`), or a dead state-stream thread."""
+        if self._running and self._thread is not None and not self._thread.is_alive():
+            return "the robot's state stream has ended"
+        return self._failure
+
+    @failed.setter
+    def failed(self, value: str | None) -> None:
+        self._failure = value
+
     def _poll(self, context: GoalContext) -> None:
         status = self.controller.status()
         context.feedback(status.progress, status.state)

@@ -6,8 +6,11 @@
 * :class:`LogRelay`: a logging handler that puts every record of the apprentice's loggers on
   ``station/log`` (and keeps the last ones for a page that connects later).
 * :class:`ControlUnit`: counts the messages of every bus topic and publishes, once a second,
-  ``station/status``: each unit with its state (running, stopped, failed) and parameters, the
-  topics' message rates, the dialogue's state and task.
+  ``station/status``: each unit with its state and parameters, the topics' message rates, the
+  dialogue's state and task. A unit is *failed* when it says so (its ``failed``: a dead task, a
+  periodic callback that raises, the camera's renderer that cannot start, the robot's dead
+  state thread) or when the topic that is its heartbeat has been silent too long (the robot's
+  ``robot/state``, for instance); *stopped* when it is not running; *running* otherwise.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import logging
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -161,6 +164,9 @@ class ControlUnit(Unit):
     dialogue : callable
         ``dialogue() -> (state, task parameters as dict, advice sentences)``.
     period_s : float
+    heartbeats : mapping, optional
+        Unit name -> ``(topic, longest silence in s)``: the unit is failed while it runs and
+        nothing came on its topic for longer than that (counted from this unit's start).
     """
 
     def __init__(
@@ -171,9 +177,13 @@ class ControlUnit(Unit):
         dialogue: Callable[[], tuple[str, dict, list[str]]],
         period_s: float = 1.0,
         name: str = "control",
+        heartbeats: Mapping[str, tuple[str, float]] | None = None,
     ) -> None:
         super().__init__(bus, name=name)
         self.units = units
+        self.heartbeats = dict(heartbeats or {})
+        self._seen: dict[str, float] = {}
+        self._started = time.monotonic()
         self.parameters = {(p.unit, p.name): p for p in parameters}
         self.dialogue = dialogue
         self.period_s = float(period_s)
@@ -182,6 +192,7 @@ class ControlUnit(Unit):
         self.last: StationStatus | None = None
 
     async def on_start(self) -> None:
+        self._started = time.monotonic()
         for topic in sorted(TOPIC_TYPES):
             if topic != STATUS:
                 self.subscribe(topic, self._counter(topic), inline=True, name=f"rate<-{topic}")
@@ -192,6 +203,7 @@ class ControlUnit(Unit):
 
         def count(_message: Any) -> None:
             self._counts[topic] += 1
+            self._seen[topic] = time.monotonic()
 
         return count
 
@@ -211,12 +223,25 @@ class ControlUnit(Unit):
         self.log.info("%s.%s set to %r", unit, name, value)
         return value
 
+    def unit_state(self, unit: Unit) -> tuple[str, str]:
+        """``(state, why)`` of a unit: ``("failed", reason)``, ``("stopped", "")`` or
+        ``("running", "")``."""
+        error = getattr(unit, "failed", None)
+        if isinstance(error, str) and error:
+            return "failed", error
+        if not unit.running:
+            return "stopped", ""
+        if unit.name in self.heartbeats:
+            topic, longest = self.heartbeats[unit.name]
+            silent = time.monotonic() - self._seen.get(topic, self._started)
+            if silent > longest:
+                return "failed", f"nothing on {topic} for {silent:.1f} s"
+        return "running", ""
+
     def describe_units(self) -> list[dict[str, Any]]:
         out = []
         for unit in self.units():
-            error = getattr(unit, "failed", None)
-            error = error if isinstance(error, str) else ""
-            state = "failed" if error else ("running" if unit.running else "stopped")
+            state, error = self.unit_state(unit)
             out.append(
                 {
                     "name": unit.name,
