@@ -6,10 +6,11 @@ the web face and rosbridge) over a temporary knowledge base in which the bear is
 the arm glue the bear's outline at 20 mm/s, and reads the camera's MJPEG stream over HTTP as the
 page does, for ``--seconds`` at each requested frame rate. It prints, side by side per setting:
 frames received per second, the median and 95th percentile of the gap between two frames, the
-median render time and JPEG-encode time in the renderer process, the median request-to-frame
-time and the renderer's CPU time per frame (what a frame costs whatever the load), the arm's real-time factor meanwhile (simulated seconds per wall second: 1.0 means the
-camera does not slow the control loop), and the machine's load average (1 min) when the
-setting ended: on a shared machine the figures say as much about the load as about the camera.
+median render and JPEG-encode times in the renderer process, the median request-to-frame time,
+the renderer's CPU time per frame (what a frame costs whatever the load), the arm's real-time
+factor meanwhile (simulated seconds per wall second: 1.0 means the camera does not slow the
+control loop), and the machine's 1-minute load average when the setting ended: on a shared
+machine the figures say as much about the load as about the camera.
 
     .venv/bin/python benchmarks/bench_station.py                 # 15 and 30 fps asked, 8 s each
     .venv/bin/python benchmarks/bench_station.py --fps 10 15 30 --seconds 10 --shadows

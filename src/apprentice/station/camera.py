@@ -2,9 +2,9 @@
 
 A thread of its own asks a renderer process (a GL context of its own, off the interpreter lock
 of the control loop) for a picture of the cell at the arm's latest measured joints with the glue
-laid so far, at up to ``fps`` frames per second; the process renders and encodes it as JPEG. The
-web face streams the frames (:meth:`CameraStreamer.wait_frame`) as ``multipart/x-mixed-replace`` (MJPEG), which an
-``<img>`` element shows as video.
+laid so far, at up to ``fps`` frames per second; the process renders and encodes it as JPEG.
+The web face streams the frames (:meth:`CameraStreamer.wait_frame`) as
+``multipart/x-mixed-replace`` (MJPEG), which an ``<img>`` element shows as video.
 
 What a frame costs (OSMesa's llvmpipe, 640 x 480, one idle core): about 55 ms of CPU with the
 model's 4x multisampling, 15-20 ms without it (:class:`~apprentice.robot.render.SceneRenderer`'s
@@ -24,7 +24,6 @@ import time
 from collections import deque
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-
 from typing import TYPE_CHECKING
 
 import numpy as np
