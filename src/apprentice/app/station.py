@@ -9,6 +9,12 @@ the camera, and two servers on the loopback:
 * the web face (``http://127.0.0.1:8080``): the operator page and ``/control``;
 * the rosbridge v2 endpoint (``ws://127.0.0.1:9090``) through which the pages -- and any other
   rosbridge client -- talk to the system.
+
+With ``connect`` (``apprentice station --connect ENDPOINT``) the station joins a system already
+running in other processes (``apprentice serve ... --listen ENDPOINT``) over Zenoh instead: this
+process holds only the station's own units -- the telemetry and the camera, fed by the arm's
+state stream over the bus, speech, the control unit and the two servers
+(:mod:`apprentice.station.remote`).
 """
 
 from __future__ import annotations
@@ -20,12 +26,22 @@ import signal
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+from apprentice.bus import Bus
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
 from apprentice.messages import TOPIC_TYPES, topics
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
 from apprentice.station.messages import HAND, TELEMETRY
+
+if TYPE_CHECKING:
+    from apprentice.app.session import Session
+    from apprentice.knowledge.publisher import StatePublisher
+    from apprentice.station.camera import CameraStreamer
+    from apprentice.station.hand import HandGuiding
+    from apprentice.station.remote import RemoteSystem
+    from apprentice.station.rosbridge import RosbridgeServer
+    from apprentice.station.voice import BrowserSpeech
 
 __all__ = ["Station", "StationOptions"]
 
@@ -61,6 +77,9 @@ class StationOptions:
     fps : float
     auth : bool
         Require the token for writes.
+    connect : list of str
+        Zenoh endpoints of a system already running under ``apprentice serve ... --listen``:
+        join it instead of starting one (empty: the whole system in this process).
     """
 
     host: str = "127.0.0.1"
@@ -75,6 +94,7 @@ class StationOptions:
     fps: float = 15.0
     auth: bool = True
     seed: int = 0
+    connect: list[str] = field(default_factory=list)
 
 
 class _Forward:
@@ -104,6 +124,14 @@ class Station:
         self.token: str | None = None
         self.url = self.rosbridge_url = ""
         self._stack: list[Callable] = []
+        self.session: Session | None = None
+        self.remote: RemoteSystem | None = None
+        self.hand: HandGuiding | None = None
+        self.publisher: StatePublisher | None = None
+        self.speech: BrowserSpeech | None = None
+        self.camera: CameraStreamer | None = None
+        self.rosbridge: RosbridgeServer | None = None
+        self.control: ControlUnit | None = None
 
     # ------------------------------------------------------------------ start
     async def __aenter__(self) -> Station:
@@ -115,9 +143,47 @@ class Station:
         return self
 
     async def _start(self) -> None:
+        from apprentice.auth import load_or_create_token
+
+        o = self.options
+        if o.teacher not in ("hand", "virtual"):
+            raise ValueError(f"teacher must be 'hand' or 'virtual', got {o.teacher!r}")
+        self.token = load_or_create_token(o.home) if o.auth else None
+        if o.connect:
+            await self._join(o.connect)
+        else:
+            await self._embed()
+        bus = self.bus
+        self.speech = None
+        if o.speech:
+            from apprentice.station.voice import BrowserSpeech
+
+            self.speech = BrowserSpeech(bus)
+            await self._enter(self.speech)
+        self.camera = None
+        if o.camera:
+            from apprentice.station.camera import CameraStreamer
+
+            self.camera = camera = CameraStreamer(
+                self.telemetry.joints, self.telemetry.glue, fps=o.fps
+            )
+            camera.start()
+            self._stack.append(lambda *_: camera.stop())
+        self.control = ControlUnit(
+            bus,
+            units=self.units,
+            parameters=self._parameters(),
+            heartbeats=HEARTBEATS,
+            dialogue=self._dialogue,
+        )
+        await self._enter(self.control)
+        await self._serve()
+
+    async def _embed(self) -> None:
+        """The whole system in this process: the session (knowledge base, dialogue, skill
+        server, the arm's unit and the watchdog), the operator's hand, the state publisher."""
         from apprentice.app.session import Session, SessionConfig
         from apprentice.app.sim import sim_controller
-        from apprentice.auth import load_or_create_token
         from apprentice.knowledge.publisher import StatePublisher
         from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
         from apprentice.station.hand import HandGuiding
@@ -125,9 +191,6 @@ class Station:
         from apprentice.watchdog import WatchdogConfig
 
         o = self.options
-        if o.teacher not in ("hand", "virtual"):
-            raise ValueError(f"teacher must be 'hand' or 'virtual', got {o.teacher!r}")
-        self.token = load_or_create_token(o.home) if o.auth else None
         self.controller = controller = sim_controller(time_scale=1.0)
         forward = _Forward()
         virtual = KinaestheticDemonstrations(controller, seed=o.seed)
@@ -142,10 +205,8 @@ class Station:
         self.session = session = Session(config)  # with the arm's unit and the watchdog
         await session.__aenter__()
         self._stack.append(session.__aexit__)
-        bus = session.bus
-        self.relay = LogRelay(bus)
-        logging.getLogger("apprentice").addHandler(self.relay)
-        self._stack.append(lambda *_: logging.getLogger("apprentice").removeHandler(self.relay))
+        self.bus = bus = session.bus
+        self._relay_logs()
 
         manager = session.dialogue.manager
         self.hand = HandGuiding(
@@ -172,35 +233,44 @@ class Station:
             model=session.skills._model,
             status=status,
         )
-        self.speech = None
-        if o.speech:
-            from apprentice.station.voice import BrowserSpeech
+        for unit in (self.hand, self.publisher, self.telemetry):
+            await self._enter(unit)
 
-            self.speech = BrowserSpeech(bus)
-        self.camera = None
-        if o.camera:
-            from apprentice.station.camera import CameraStreamer
+    async def _join(self, connect: list[str]) -> None:
+        """Join a system running in other processes (``apprentice serve ... --listen``): the
+        station's own units on a Zenoh bus; the arm is seen through its state stream."""
+        from apprentice.station.remote import RemoteSystem
+        from apprentice.station.telemetry import Telemetry
+        from apprentice.zenoh_transport import ZenohTransport
 
-            self.camera = CameraStreamer(self.telemetry.joints, self.telemetry.glue, fps=o.fps)
-        for unit in (self.hand, self.publisher, self.telemetry, self.speech):
-            if unit is not None:
-                await self._enter(unit)
-        if self.camera is not None:
-            self.camera.start()
-            self._stack.append(lambda *_: self.camera.stop())
-        self.control = ControlUnit(
-            bus,
-            units=self.units,
-            parameters=self._parameters(),
-            heartbeats=HEARTBEATS,
-            dialogue=lambda: (
-                session.state,
-                manager.params.model_dump(exclude_none=True),
-                self._advice(manager.params),
-            ),
+        self.bus = bus = Bus(ZenohTransport(connect=connect, name="station"))
+        await bus.start()
+        self._stack.append(lambda *_: bus.stop())
+        self._relay_logs()
+        self.remote = remote = RemoteSystem(bus, connect)
+        await self._enter(remote)
+        self.telemetry = Telemetry(
+            bus, remote.kinematics, params=remote.params, partials=list, model=None, status=None
         )
-        await self._enter(self.control)
-        await self._serve()
+        await self._enter(self.telemetry)
+        await self._enter(remote.robot)
+
+    def _relay_logs(self) -> None:
+        self.relay = relay = LogRelay(self.bus)
+        logging.getLogger("apprentice").addHandler(relay)
+        self._stack.append(lambda *_: logging.getLogger("apprentice").removeHandler(relay))
+
+    def _dialogue(self) -> tuple[str, dict, list[str]]:
+        """The dialogue's state, its task's parameters and the knowledge base's advice."""
+        if self.session is None:
+            params = self.remote.params()
+            return "in another process", params.model_dump(exclude_none=True), []
+        manager = self.session.dialogue.manager
+        return (
+            self.session.state,
+            manager.params.model_dump(exclude_none=True),
+            self._advice(manager.params),
+        )
 
     def _advice(self, params) -> list[str]:
         """The knowledge base's word on the dialogue's task: violations, recommendations."""
@@ -235,11 +305,12 @@ class Station:
         self._stack.append(unit.__aexit__)
 
     def units(self) -> list:
-        """Every unit of the system, for the control page."""
+        """Every unit of the system in this process (and, joined to a system, the robot seen
+        through its state stream), for the control page."""
         s = self.session
-        units = [s.nlu_unit, s.dialogue, *s.arm_units, self.hand, self.publisher,
-                 self.telemetry, self.speech, self.camera, getattr(self, "rosbridge", None),
-                 getattr(self, "control", None)]  # fmt: skip
+        system = ([s.nlu_unit, s.dialogue, *s.arm_units, self.hand, self.publisher]
+                  if s is not None else [self.remote.robot])  # fmt: skip
+        units = [*system, self.telemetry, self.speech, self.camera, self.rosbridge, self.control]
         return [u for u in units if u is not None]
 
     # ------------------------------------------------------------------ the servers
@@ -251,7 +322,7 @@ class Station:
 
         o = self.options
         self.rosbridge = RosbridgeServer(
-            self.session.bus,
+            self.bus,
             default_topics(writable=[GUI_TOPIC, HAND]),
             self._services(),
             host=o.host,
@@ -293,29 +364,39 @@ class Station:
     def _services(self) -> list:
         from apprentice.station.rosbridge import Service, ros_name
 
-        def stop(_args: dict) -> dict:
-            self.session.skills.stop("the operator pressed STOP")
-            self.session.bus.publish(GUI_TOPIC, GuiCommand(command="stop", urgent=True))
+        async def stop(_args: dict) -> dict:
+            reason = "the operator pressed STOP"
+            if self.session is None:
+                assert self.remote is not None
+                return {"success": True, "message": await self.remote.stop_robot(reason)}
+            self.session.skills.stop(reason)
+            self.bus.publish(GUI_TOPIC, GuiCommand(command="stop", urgent=True))
             return {"success": True, "message": "stopping at the next control cycle"}
 
         def set_parameter(args: dict) -> dict:
+            assert self.control is not None
             value = self.control.set_parameter(
                 str(args.get("unit", "")), str(args.get("name", "")), args.get("value")
             )
             return {"success": True, "message": f"{args.get('unit')}.{args.get('name')} = {value}"}
 
         async def status(_args: dict) -> dict:
+            assert self.control is not None
             return (await self.control.publish_once()).model_dump(mode="json")
 
         def logs(_args: dict) -> dict:
             return {"records": [r.model_dump(mode="json") for r in self.relay.recent]}
 
-        def tasks(_args: dict) -> dict:
+        async def tasks(_args: dict) -> dict:
             from apprentice.skills.recorded import workpiece_outline
             from apprentice.station.telemetry import path_points
 
-            kb = self.session.skills.kb
-            figurines = self.session.skills.figurines()
+            if self.session is None:
+                assert self.remote is not None
+                kb, figurines, learned = await self.remote.tasks()
+            else:
+                skills = self.session.skills
+                kb, figurines, learned = skills.kb, skills.figurines(), skills.learned_tasks()
             outlines = {}
             for name in figurines:
                 try:
@@ -324,7 +405,7 @@ class Station:
                     continue
             return {
                 "outlines": outlines,
-                "learned": self.session.skills.learned_tasks(),
+                "learned": learned,
                 "figurines": figurines,
                 "topics": {ros_name(t): c.__name__ for t, c in sorted(TOPIC_TYPES.items())},
             }
@@ -345,8 +426,34 @@ class Station:
         ]
 
     def _parameters(self) -> list[Parameter]:
-        s = self.session
+        params = self._system_parameters() if self.session is not None else []
+        speech, camera = self.speech, self.camera
+        if speech is not None:
+            params.append(
+                Parameter("speech", "beam", "int", lambda: speech.beam,
+                          lambda v: setattr(speech, "beam", v), 1, 16,
+                          "the recogniser's beam width (and n-best length): wider finds more, "
+                          "slower")
+            )  # fmt: skip
+        if camera is not None:
+
+            def camera_setter(name: str) -> Callable[[Any], None]:
+                return lambda value: setattr(camera, name, value)
+
+            params += [
+                Parameter("camera", "fps", "float", lambda: camera.fps,
+                          camera_setter("fps"), 1.0, 30.0, "most frames per second"),
+                Parameter("camera", "shadows", "bool", lambda: camera.shadows,
+                          camera_setter("shadows"), doc="cast shadows (slow with OSMesa)"),
+            ]  # fmt: skip
+        return params
+
+    def _system_parameters(self) -> list[Parameter]:
+        """The parameters of the units of a system in this process."""
+        s, hand, publisher = self.session, self.hand, self.publisher
+        assert s is not None and hand is not None and publisher is not None
         watchdog = s.watchdog
+        assert watchdog is not None
 
         def watchdog_setter(name: str) -> Callable[[Any], None]:
             def set_(value: Any) -> None:
@@ -354,14 +461,11 @@ class Station:
 
             return set_
 
-        def camera_setter(name: str) -> Callable[[Any], None]:
-            return lambda value: setattr(self.camera, name, value)
-
         def publisher_period(value: float) -> None:
-            self.publisher.period_s = value
-            self._restarting = asyncio.ensure_future(_restart(self.publisher))
+            publisher.period_s = value
+            self._restarting = asyncio.ensure_future(_restart(publisher))
 
-        params = [
+        return [
             Parameter("nlu", "threshold", "float", lambda: s.nlu_unit.nlu.threshold,
                       lambda v: setattr(s.nlu_unit.nlu, "threshold", v), 0.0, 1.0,
                       "posterior the statistical fallback needs to decide an intent"),
@@ -372,28 +476,12 @@ class Station:
             Parameter("watchdog", "min_glue_ml", "float", lambda: watchdog.config.min_glue_ml,
                       watchdog_setter("min_glue_ml"), 0.0, 50.0,
                       "glue level below which the process stops, ml"),
-            Parameter("state_publisher", "period_s", "float", lambda: self.publisher.period_s,
+            Parameter("state_publisher", "period_s", "float", lambda: publisher.period_s,
                       publisher_period, 0.1, 60.0, "time between two task-parameter snapshots, s"),
-            Parameter("hand", "stiffness", "float", lambda: self.hand.hand.stiffness,
-                      lambda v: setattr(self.hand.hand, "stiffness", v), 100.0, 5000.0,
+            Parameter("hand", "stiffness", "float", lambda: hand.hand.stiffness,
+                      lambda v: setattr(hand.hand, "stiffness", v), 100.0, 5000.0,
                       "stiffness of the operator's pull on the glue head, N/m"),
         ]  # fmt: skip
-        if self.speech is not None:
-            speech = self.speech
-            params.append(
-                Parameter("speech", "beam", "int", lambda: speech.beam,
-                          lambda v: setattr(speech, "beam", v), 1, 16,
-                          "the recogniser's beam width (and n-best length): wider finds more, "
-                          "slower")
-            )  # fmt: skip
-        if self.camera is not None:
-            params += [
-                Parameter("camera", "fps", "float", lambda: self.camera.fps,
-                          camera_setter("fps"), 1.0, 30.0, "most frames per second"),
-                Parameter("camera", "shadows", "bool", lambda: self.camera.shadows,
-                          camera_setter("shadows"), doc="cast shadows (slow with OSMesa)"),
-            ]  # fmt: skip
-        return params
 
     # ------------------------------------------------------------------ stop
     async def __aexit__(self, *exc: object) -> None:

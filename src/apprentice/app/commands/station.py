@@ -57,6 +57,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--fps", type=float, default=15.0, help="camera frames per second at most (default 15)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="join a system already running in other processes ('apprentice serve ... --listen "
+        "ENDPOINT', e.g. tcp/127.0.0.1:7447; repeatable) instead of starting one here: this "
+        "process serves the pages, the camera (rendering the arm's state from the bus) and "
+        "speech; the dialogue, knowledge base and arm stay where they run (--store, --memory, "
+        "--models and --teacher are then theirs, not the station's)",
+    )
 
 
 def _options(args: argparse.Namespace):
@@ -72,6 +83,11 @@ def _options(args: argparse.Namespace):
         raise ValueError(f"--fps must be in (0, 30], got {args.fps}")
     if args.memory and args.store:
         raise ValueError("--memory and --store exclude each other")
+    if args.connect and (args.memory or args.store or args.models):
+        raise ValueError(
+            "--connect joins a running system: its knowledge base and models are the serving "
+            "process's (--store, --memory and --models are for a station that runs the system)"
+        )
     home = default_home()
     return StationOptions(
         host=args.host,
@@ -85,6 +101,7 @@ def _options(args: argparse.Namespace):
         camera=not args.no_camera,
         fps=args.fps,
         seed=args.seed,
+        connect=list(args.connect),
     )
 
 
