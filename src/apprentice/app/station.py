@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 from apprentice.bus import Bus
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
-from apprentice.messages import TOPIC_TYPES, topics
+from apprentice.messages import TOPIC_TYPES, TaskParameters, topics
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
 from apprentice.station.messages import HAND, TELEMETRY
 
@@ -132,6 +132,7 @@ class Station:
         self.camera: CameraStreamer | None = None
         self.rosbridge: RosbridgeServer | None = None
         self.control: ControlUnit | None = None
+        self._advice_cache: tuple[str, list[str]] = ("", [])
 
     # ------------------------------------------------------------------ start
     async def __aenter__(self) -> Station:
@@ -209,12 +210,12 @@ class Station:
         self._relay_logs()
 
         manager = session.dialogue.manager
-        self.hand = HandGuiding(
+        self.hand = hand = HandGuiding(
             bus,
             controller,
             teaching=lambda: session.state in ("teaching", "adapting", "recording"),
         )
-        forward.source = self.hand
+        forward.source = hand
         self.publisher = StatePublisher(bus, session.kb)
 
         def status() -> tuple[str, float]:
@@ -227,7 +228,7 @@ class Station:
             params=lambda: manager.params,
             partials=lambda: [
                 d
-                for d in (self.hand.recorded if o.teacher == "hand" else virtual.recorded)
+                for d in (hand.recorded if o.teacher == "hand" else virtual.recorded)
                 if "/" in d.label
             ],
             model=session.skills._model,
@@ -263,6 +264,7 @@ class Station:
     def _dialogue(self) -> tuple[str, dict, list[str]]:
         """The dialogue's state, its task's parameters and the knowledge base's advice."""
         if self.session is None:
+            assert self.remote is not None
             params = self.remote.params()
             return "in another process", params.model_dump(exclude_none=True), []
         manager = self.session.dialogue.manager
@@ -272,11 +274,12 @@ class Station:
             self._advice(manager.params),
         )
 
-    def _advice(self, params) -> list[str]:
+    def _advice(self, params: TaskParameters) -> list[str]:
         """The knowledge base's word on the dialogue's task: violations, recommendations."""
         key = params.to_json()
-        if key == getattr(self, "_advice_key", None):
-            return self._advice_text
+        if key == self._advice_cache[0]:
+            return self._advice_cache[1]
+        assert self.session is not None
         skills = self.session.skills
         text: list[str] = []
         try:
@@ -297,7 +300,7 @@ class Station:
                     )
         except Exception as exc:  # the page shows it; the status goes on
             text.append(f"The knowledge base could not check the task: {exc}")
-        self._advice_key, self._advice_text = key, text
+        self._advice_cache = (key, text)
         return text
 
     async def _enter(self, unit) -> None:
@@ -308,8 +311,9 @@ class Station:
         """Every unit of the system in this process (and, joined to a system, the robot seen
         through its state stream), for the control page."""
         s = self.session
-        system = ([s.nlu_unit, s.dialogue, *s.arm_units, self.hand, self.publisher]
-                  if s is not None else [self.remote.robot])  # fmt: skip
+        system: list = [self.remote.robot] if self.remote is not None else []
+        if s is not None:
+            system = [s.nlu_unit, s.dialogue, *s.arm_units, self.hand, self.publisher]
         units = [*system, self.telemetry, self.speech, self.camera, self.rosbridge, self.control]
         return [u for u in units if u is not None]
 

@@ -1,21 +1,30 @@
 """Where on a learned path a partial demonstration belongs (the Adapt step's first half).
 
-Light on purpose (numpy and dmpplus only, no MuJoCo), so that the skill server's playback
+Light on purpose (numpy only, no MuJoCo), so that the skill server's playback
 controller can use the LAP controller's own rule without loading the simulation.
 """
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
-import dmpplus
 from apprentice.robot.demonstration import Demonstration
 
 #: Distance within which a partial demonstration's end points must lie from the learned path, mm.
 LOCATE_TOLERANCE_MM = 10.0
 
 
-def locate(model: dmpplus.DMPPlus, partial: Demonstration) -> tuple[float, float, float]:
+class LearnedPath(Protocol):
+    """What :func:`locate` reads of a learned model (a :class:`dmpplus.DMPPlus` is one)."""
+
+    def rollout(self) -> np.ndarray: ...
+
+    def default_times(self) -> np.ndarray: ...
+
+
+def locate(model: LearnedPath, partial: Demonstration) -> tuple[float, float, float]:
     """Where on the learned path a partial demonstration belongs.
 
     The learned trajectory is rolled out at its demonstration's times; the segment starts at the

@@ -87,7 +87,7 @@ class RobotUnit(Unit):
         )
 
     @property
-    def failed(self) -> str | None:  # type: ignore[override]
+    def failed(self) -> str | None:
         """Why the unit fails: its own (see :class:`Unit`), or a dead state-stream thread."""
         if self._running and self._thread is not None and not self._thread.is_alive():
             return "the robot's state stream has ended"

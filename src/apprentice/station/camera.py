@@ -240,9 +240,10 @@ class CameraStreamer:
                 lambda: (self._seq != seen and self._frame is not None) or self._halt.is_set(),
                 timeout,
             )
-            if not fresh or self._halt.is_set():
+            frame = self._frame
+            if not fresh or self._halt.is_set() or frame is None:
                 return None
-            return self._seq, self._frame
+            return self._seq, frame
 
     def snapshot(self, timeout: float = 5.0) -> bytes | None:
         """One fresh frame (None if none comes within ``timeout``)."""

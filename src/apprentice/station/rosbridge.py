@@ -24,6 +24,7 @@ naming what was wrong; it never closes the connection or the server.
 from __future__ import annotations
 
 import asyncio
+import functools
 import hashlib
 import hmac
 import json
@@ -35,7 +36,7 @@ from typing import Any, ClassVar
 
 import websockets
 from pydantic import ValidationError
-from websockets.asyncio.server import ServerConnection, serve
+from websockets.asyncio.server import Server, ServerConnection, serve
 from websockets.http11 import Request, Response
 
 from apprentice.bus import Bus, Unit
@@ -132,11 +133,23 @@ def _utterance(msg: dict) -> Utterance:
     return Utterance(text=_string_data(msg), source="gui")
 
 
+def _text(message: Message) -> dict[str, str]:
+    """A prompt or an utterance as a std_msgs/String."""
+    return {"data": str(getattr(message, "text", ""))}
+
+
 def _string_data(msg: dict) -> str:
     data = msg.get("data") if isinstance(msg, dict) else None
     if not isinstance(data, str) or not data.strip():
         raise ValueError("a std_msgs/String needs a non-empty string field 'data'")
     return data.strip()
+
+
+def _name(value: Any, field: str) -> str:
+    """A topic's or service's name from a client's message."""
+    if not isinstance(value, str) or not value:
+        raise _Failure(f"'{field}' must be a non-empty string")
+    return value
 
 
 def default_topics(writable: Iterable[str] = ()) -> list[TopicBridge]:
@@ -154,12 +167,10 @@ def default_topics(writable: Iterable[str] = ()) -> list[TopicBridge]:
             ros_name(topics.UTTERANCE),
             "std_msgs/String",
             topics.UTTERANCE,
-            lambda m: {"data": m.text},
+            _text,
             _utterance,
         ),
-        TopicBridge(
-            ros_name(topics.PROMPT), "std_msgs/String", topics.PROMPT, lambda m: {"data": m.text}
-        ),
+        TopicBridge(ros_name(topics.PROMPT), "std_msgs/String", topics.PROMPT, _text),
     ]
     for topic, cls in sorted(TOPIC_TYPES.items()):
         if topic in (topics.UTTERANCE, topics.PROMPT):
@@ -274,7 +285,7 @@ class RosbridgeServer(Unit):
         self.topics = {b.name: b for b in topics}
         self.services = {s.name: s for s in services}
         self._clients: set[_Client] = set()
-        self._server = None
+        self._server: Server | None = None
 
     @property
     def clients(self) -> int:
@@ -297,7 +308,7 @@ class RosbridgeServer(Unit):
             raise OSError(
                 f"cannot serve rosbridge on {self.host}:{self.port}: {exc.strerror}"
             ) from None
-        self.port = self._server.sockets[0].getsockname()[1]
+        self.port = next(iter(self._server.sockets)).getsockname()[1]
         self.log.info("rosbridge v2 on ws://%s:%d", self.host, self.port)
 
     async def on_stop(self) -> None:
@@ -351,7 +362,7 @@ class RosbridgeServer(Unit):
                 raise _Failure("a rosbridge message is a JSON object")
             op_id = message.get("id")
             op = message.get("op")
-            handler = self._ops.get(op)
+            handler = self._ops.get(op) if isinstance(op, str) else None
             if handler is None:
                 raise _Failure(f"unknown op {op!r}; this server knows {sorted(self._ops)}")
             handler(self, client, message)
@@ -382,9 +393,7 @@ class RosbridgeServer(Unit):
             raise _Failure(f"{what} needs authentication: send an 'auth' message first")
 
     def _topic(self, name: Any) -> TopicBridge | None:
-        if not isinstance(name, str) or not name:
-            raise _Failure("'topic' must be a non-empty string")
-        return self.topics.get(name)
+        return self.topics.get(_name(name, "topic"))
 
     def _op_advertise(self, client: _Client, m: dict) -> None:
         self._require_auth(client, "advertise")
@@ -394,11 +403,11 @@ class RosbridgeServer(Unit):
         client.advertised.add(m["topic"])
 
     def _op_unadvertise(self, client: _Client, m: dict) -> None:
-        client.advertised.discard(m.get("topic"))
+        client.advertised.discard(_name(m.get("topic"), "topic"))
 
     def _op_publish(self, client: _Client, m: dict) -> None:
         self._require_auth(client, "publish")
-        name = m.get("topic")
+        name = _name(m.get("topic"), "topic")
         bridge = self._topic(name)
         msg = m.get("msg")
         if not isinstance(msg, dict):
@@ -414,10 +423,11 @@ class RosbridgeServer(Unit):
             message = bridge.from_ros(msg)
         except (ValidationError, ValueError, TypeError) as exc:
             raise _Failure(f"bad {bridge.type} on {bridge.name}: {_first_error(exc)}") from None
+        assert bridge.bus_topic is not None  # a bridge with from_ros has a bus topic
         self.bus.publish(bridge.bus_topic, message)
 
     def _op_subscribe(self, client: _Client, m: dict) -> None:
-        name = m.get("topic")
+        name = _name(m.get("topic"), "topic")
         bridge = self._topic(name)
         rate = m.get("throttle_rate", 0) or 0
         if not isinstance(rate, int | float) or rate < 0:
@@ -430,20 +440,20 @@ class RosbridgeServer(Unit):
             return
         client.subscriptions[name] = self.bus.subscribe(
             bridge.bus_topic,
-            lambda message, b=bridge: client.forward(b, message),
+            functools.partial(client.forward, bridge),
             inline=True,
             name=f"rosbridge->{name}",
         )
 
     def _op_unsubscribe(self, client: _Client, m: dict) -> None:
-        sub = client.subscriptions.pop(m.get("topic"), None)
+        sub = client.subscriptions.pop(_name(m.get("topic"), "topic"), None)
         if sub is not None:
             sub.close()
 
     def _op_call_service(self, client: _Client, m: dict) -> None:
         name = m.get("service")
         try:
-            service = self.services.get(name)
+            service = self.services.get(_name(name, "service"))
             if service is None:
                 raise _Failure(f"unknown service {name!r}; services: {sorted(self.services)}")
             if not service.public:
