@@ -11,8 +11,27 @@ CHROMIUM = "/usr/bin/chromium"
 @contextmanager
 def chromium(microphone_wav: Path | None = None):
     """A headless Chromium (Playwright's ``Browser``); the microphone plays ``microphone_wav``."""
+    with chromiums(microphone_wav) as (browser,):
+        yield browser
+
+
+@contextmanager
+def chromiums(*microphone_wavs: Path | None):
+    """One headless Chromium per WAV (None: no fake microphone), each playing its own file."""
     from playwright.sync_api import sync_playwright
 
+    with sync_playwright() as p:
+        browsers = []
+        try:
+            for wav in microphone_wavs:
+                browsers.append(p.chromium.launch(executable_path=CHROMIUM, args=_args(wav)))
+            yield tuple(browsers)
+        finally:
+            for browser in browsers:
+                browser.close()
+
+
+def _args(microphone_wav: Path | None) -> list[str]:
     args = ["--no-sandbox", "--autoplay-policy=no-user-gesture-required"]
     if microphone_wav is not None:
         args += [
@@ -20,12 +39,7 @@ def chromium(microphone_wav: Path | None = None):
             "--use-fake-ui-for-media-stream",
             f"--use-file-for-fake-audio-capture={microphone_wav}",
         ]
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=args)
-        try:
-            yield browser
-        finally:
-            browser.close()
+    return args
 
 
 class Console:

@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from tests.station.browser import CHROMIUM, Console, chromium
+from tests.station.browser import CHROMIUM, Console, chromium, chromiums
 from tests.station.conftest import GLUE_THE_BEAR, learned_bear_home
 from tests.station.server import StationProcess
 
@@ -180,39 +180,54 @@ def test_teaching_by_dragging_the_glue_head(station):
 SPOKEN = "glue the outline at twenty millimetres per second in continuous mode"
 
 
-@pytest.fixture
-def spoken_wav(tmp_path):
-    """The operator's command as Chromium's fake microphone plays it: espeak-ng's voice, with
-    half a second of quiet before and after."""
+def _spoken(path, text: str) -> tuple:
+    """``text`` as Chromium's fake microphone plays it: espeak-ng's voice, with half a second of
+    quiet before and after; the path and how long to hold the talk button, s."""
     import soundfile as sf
 
     from apprentice.speech.tts import Synthesiser
 
-    samples, rate = Synthesiser().synthesise(SPOKEN)
+    samples, rate = Synthesiser().synthesise(text)
     quiet = np.zeros(rate // 2, dtype=np.float32)
-    path = tmp_path / "operator.wav"
     sf.write(path, np.concatenate([quiet, samples, quiet]), rate, subtype="PCM_16")
     return path, len(samples) / rate + 1.0
 
 
+@pytest.fixture
+def spoken_wav(tmp_path):
+    """The operator's command, spoken."""
+    return _spoken(tmp_path / "operator.wav", SPOKEN)
+
+
+def _hold_to_talk(page, seconds: float) -> str:
+    """Push to talk for ``seconds`` while the fake microphone plays; what the page heard."""
+    page.locator("#talk").hover()
+    page.mouse.down()  # push to talk: hold while the operator speaks
+    page.wait_for_timeout(int(1000 * (seconds + 0.5)))
+    page.mouse.up()
+    page.wait_for_selector("#heard:has-text('heard:')", timeout=60_000)
+    return page.inner_text("#heard")
+
+
 @pytest.mark.slow
-def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav):
+def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav, tmp_path):
+    """The command and its confirmation both spoken: Chromium's fake microphone plays one file
+    from its start whenever the page opens it, so the "yes" comes from a second browser (a
+    second operator page on the same station)."""
     wav, seconds = spoken_wav
-    with chromium(microphone_wav=wav) as browser:
+    yes_wav, yes_seconds = _spoken(tmp_path / "yes.wav", "yes")
+    with chromiums(wav, yes_wav) as (browser, other):
         page, console = _open(browser, station)
         _say(page, "let's glue the bear")
         page.wait_for_selector("#transcript .robot:has-text('Which part')", timeout=20_000)
-        talk = page.locator("#talk")
-        talk.hover()
-        page.mouse.down()  # push to talk: hold while the operator speaks
-        page.wait_for_timeout(int(1000 * (seconds + 0.5)))
-        page.mouse.up()
-        page.wait_for_selector("#heard:has-text('heard:')", timeout=60_000)
-        assert "twenty" in page.inner_text("#heard") or "20" in page.inner_text("#heard")
-        _confirm(page)
+        heard = _hold_to_talk(page, seconds)
+        assert "twenty" in heard or "20" in heard
+        page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=60_000)
+        second, second_console = _open(other, station)
+        assert "yes" in _hold_to_talk(second, yes_seconds).lower()
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip
         page.click("#stop")
         _wait_arm(page, "stopped", 5_000)
-        assert console.errors == []
+        assert console.errors == [] and second_console.errors == []

@@ -368,14 +368,17 @@ class Station:
     def _services(self) -> list:
         from apprentice.station.rosbridge import Service, ros_name
 
-        async def stop(_args: dict) -> dict:
-            reason = "the operator pressed STOP"
-            if self.session is None:
-                assert self.remote is not None
-                return {"success": True, "message": await self.remote.stop_robot(reason)}
+        reason = "the operator pressed STOP"
+
+        def stop(_args: dict) -> dict:  # synchronous: the arm holds at its next cycle
+            assert self.session is not None
             self.session.skills.stop(reason)
             self.bus.publish(GUI_TOPIC, GuiCommand(command="stop", urgent=True))
             return {"success": True, "message": "stopping at the next control cycle"}
+
+        async def stop_remote(_args: dict) -> dict:
+            assert self.remote is not None
+            return {"success": True, "message": await self.remote.stop_robot(reason)}
 
         def set_parameter(args: dict) -> dict:
             assert self.control is not None
@@ -419,7 +422,12 @@ class Station:
             return last.model_dump(mode="json") if last else {}
 
         return [
-            Service("/apprentice/stop", "std_srvs/Trigger", stop, public=True),
+            Service(
+                "/apprentice/stop",
+                "std_srvs/Trigger",
+                stop if self.session is not None else stop_remote,
+                public=True,
+            ),
             Service(
                 "/apprentice/station/set_parameter", "apprentice_srvs/SetParameter", set_parameter
             ),
