@@ -122,8 +122,18 @@ def main() -> int:
                 f"{v:>13.2f}" if isinstance(v, float) else f"{v!s:>13}" for v in row.values()
             )
         )
-    worst = min(r["frames/s"] for r in rows)
-    print(f"\nslowest stream: {worst:.1f} frames/s ({worst / 10:.2f}x the 10 frames/s goal)")
+    moving = [r for r in rows if r["executing"]]
+    if len(moving) < len(rows):
+        print(
+            "(executing False: the arm had finished before the setting ended; frames of a "
+            "still scene are sent again, not rendered, so they say nothing of the camera)"
+        )
+    if moving:
+        worst = min(r["frames/s"] for r in moving)
+        print(
+            f"\nslowest stream while the arm moved: {worst:.1f} frames/s "
+            f"({worst / 10:.2f}x the 10 frames/s goal)"
+        )
     return 0
 
 

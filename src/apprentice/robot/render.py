@@ -59,10 +59,12 @@ class SceneRenderer:
         Image size, pixels.
     backend : {"auto", "mujoco", "matplotlib"}
         ``"auto"`` tries MuJoCo's renderer and falls back to matplotlib.
-    antialias : bool
-        Multisample the offscreen buffer (the model's ``offsamples``, 4). Without it a frame
-        costs less than half as much with OSMesa (about 20 against 55 ms of CPU at 640 x 480),
-        for slightly jagged edges: the live camera's choice.
+    fast : bool
+        Draw for speed, the live camera's choice: no multisampling of the offscreen buffer
+        (the model's ``offsamples``, 4, halves the cost of a frame with OSMesa: about 15 against
+        55 ms of CPU at 640 x 480, for slightly jagged edges) and primitives of 8 slices and 4
+        stacks instead of 28 and 16 (a bead of 400 capsules then costs 9 instead of 70 ms; a
+        3 mm bead looks the same).
 
     Attributes
     ----------
@@ -76,11 +78,12 @@ class SceneRenderer:
         width: int = 640,
         height: int = 480,
         backend: Backend = "auto",
-        antialias: bool = True,
+        fast: bool = False,
     ) -> None:
         self.model = build_model() if model is None else model
-        if not antialias:
-            self.model.vis.quality.offsamples = 0
+        if fast:  # before the GL context is made: it holds the buffers and the primitives
+            quality = self.model.vis.quality
+            quality.offsamples, quality.numslices, quality.numstacks = 0, 8, 4
         self.data = mujoco.MjData(self.model)
         self.kinematics = Kinematics(self.model)
         self.width, self.height = int(width), int(height)

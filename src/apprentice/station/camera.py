@@ -7,8 +7,9 @@ The web face streams the frames (:meth:`CameraStreamer.wait_frame`) as
 ``multipart/x-mixed-replace`` (MJPEG), which an ``<img>`` element shows as video.
 
 What a frame costs (OSMesa's llvmpipe, 640 x 480, one idle core): about 55 ms of CPU with the
-model's 4x multisampling, 15-20 ms without it (:class:`~apprentice.robot.render.SceneRenderer`'s
-``antialias=False``, the camera's default), 1-2 ms of JPEG. llvmpipe's own rasteriser threads
+model's 4x multisampling, 15 ms without it, and a bead of 400 capsules 70 ms more at the model's
+tessellation, 9 ms at 8 slices and 4 stacks (:class:`~apprentice.robot.render.SceneRenderer`'s
+``fast``, the camera's default); 1-2 ms of JPEG. llvmpipe's own rasteriser threads
 are turned off in the renderer's process (``LP_NUM_THREADS=0``): on two busy cores handing a
 frame between threads cost more wall time than it saved. Shadows are off by default: with
 OSMesa they cost ten times the rest of a frame.
@@ -66,8 +67,8 @@ class CameraStreamer:
     shadows : bool
     backend : {"auto", "mujoco", "matplotlib"}
         As :class:`~apprentice.robot.render.SceneRenderer`'s.
-    antialias : bool
-        Multisampling (more than twice the cost of a frame with OSMesa).
+    fast : bool
+        Draw for speed (:class:`~apprentice.robot.render.SceneRenderer`'s ``fast``).
 
     Attributes
     ----------
@@ -92,7 +93,7 @@ class CameraStreamer:
         camera: str = "overview",
         shadows: bool = False,
         backend: Backend = "auto",
-        antialias: bool = False,
+        fast: bool = True,
     ) -> None:
         if not 0 < fps <= 60:
             raise ValueError(f"fps must be in (0, 60], got {fps!r}")
@@ -103,7 +104,7 @@ class CameraStreamer:
         self.camera = camera
         self.shadows = bool(shadows)
         self.backend: Backend = backend
-        self.antialias = bool(antialias)
+        self.fast = bool(fast)
         self.rendered = 0
         self.render_seconds: deque[float] = deque(maxlen=100)
         self.encode_seconds: deque[float] = deque(maxlen=100)
@@ -145,7 +146,7 @@ class CameraStreamer:
         ours, theirs = context.Pipe()
         worker = context.Process(
             target=_render_worker,
-            args=(theirs, self.width, self.height, self.backend, self.antialias),
+            args=(theirs, self.width, self.height, self.backend, self.fast),
             name="camera-renderer",
             daemon=True,
         )
@@ -272,7 +273,7 @@ def _thin(glue):
     return GlueDeposit(glue.glue_type, beads=beads, dots=glue.dots, volume_ml=glue.volume_ml)
 
 
-def _render_worker(conn, width: int, height: int, backend: Backend, antialias: bool) -> None:
+def _render_worker(conn, width: int, height: int, backend: Backend, fast: bool) -> None:
     """The renderer's process: a GL context of its own, frames on request until None comes.
 
     Rendering holds Python's interpreter lock; in a process of its own it neither slows the
@@ -283,7 +284,7 @@ def _render_worker(conn, width: int, height: int, backend: Backend, antialias: b
     try:
         from apprentice.robot.render import SceneRenderer
 
-        renderer = SceneRenderer(width=width, height=height, backend=backend, antialias=antialias)
+        renderer = SceneRenderer(width=width, height=height, backend=backend, fast=fast)
     except Exception as exc:
         conn.send(f"{type(exc).__name__}: {exc}")
         return
