@@ -14,6 +14,7 @@ from apprentice.app.cli import main
         (["--rosbridge-port", "-1"], "--rosbridge-port must be a port"),
         (["--fps", "0"], "--fps must be in (0, 30]"),
         (["--memory", "--store", "x"], "--memory and --store exclude each other"),
+        (["--connect", "tcp/127.0.0.1:7447", "--memory"], "--connect joins a running system"),
     ],
 )
 def test_station_refuses_bad_arguments_in_one_line(args, message, capsys, tmp_path, monkeypatch):
