@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from apprentice.app.languages import OperatorLanguage, no_recogniser
 from apprentice.bus import Bus
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
 from apprentice.messages import TOPIC_TYPES, TaskParameters, topics
@@ -80,6 +81,9 @@ class StationOptions:
     connect : list of str
         Zenoh endpoints of a system already running under ``apprentice serve ... --listen``:
         join it instead of starting one (empty: the whole system in this process).
+    language : OperatorLanguage or None
+        The operator's language (``--lang``): the dialogue's NLU and NLG, the robot's voice, and
+        whether the page's push-to-talk can be understood; None: English.
     """
 
     host: str = "127.0.0.1"
@@ -95,6 +99,7 @@ class StationOptions:
     auth: bool = True
     seed: int = 0
     connect: list[str] = field(default_factory=list)
+    language: OperatorLanguage | None = None
 
 
 class _Forward:
@@ -159,7 +164,7 @@ class Station:
         if o.speech:
             from apprentice.station.voice import BrowserSpeech
 
-            self.speech = BrowserSpeech(bus)
+            self.speech = BrowserSpeech(bus, **_speech_language(o.language))
             await self._enter(self.speech)
         self.camera = None
         if o.camera:
@@ -202,6 +207,8 @@ class Station:
             controller=controller,
             seed=o.seed,
             watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S),
+            nlu=o.language.nlu if o.language else None,
+            nlg=o.language.nlg if o.language else None,
         )
         self.session = session = Session(config)  # with the arm's unit and the watchdog
         await session.__aenter__()
@@ -513,6 +520,15 @@ class Station:
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, done.set)
         await done.wait()
+
+
+def _speech_language(language: OperatorLanguage | None) -> dict[str, Any]:
+    """The station's speech in the operator's language: the robot's voice, and the refusal of
+    the page's recordings when no recogniser understands the language."""
+    if language is None:
+        return {}
+    refusal = None if language.recognised else no_recogniser(language.code)
+    return {"synthesiser": language.synthesiser(), "refusal": refusal}
 
 
 async def _restart(unit) -> None:

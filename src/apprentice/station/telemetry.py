@@ -28,7 +28,7 @@ from apprentice.bus import Bus, Unit
 from apprentice.messages import RobotState, SkillEvent, TaskParameters, topics
 from apprentice.robot.glue import GlueDeposit, deposit
 from apprentice.robot.kinematics import Kinematics
-from apprentice.robot.locate import locate
+from apprentice.robot.locate import locate_on_path
 from apprentice.station.messages import PATHS, TELEMETRY, Paths
 from apprentice.station.messages import Telemetry as TelemetryMessage
 
@@ -244,26 +244,15 @@ class Telemetry(Unit):
     ) -> tuple[int, int] | None:
         """Samples [a, b) of the new path that the partial demonstration replaced.
 
-        The partial demonstration was inserted where :func:`locate` found it on the old path
-        (from ``t_start``); on the new path it lasts its own duration from there.
+        The partial demonstration was inserted where the Adapt step's rule
+        (:func:`~apprentice.robot.locate.locate`) found it on the old path (from ``t_start``);
+        on the new path it lasts its own duration from there.
         """
+        times = model.dt_ * np.arange(len(previous))
         try:
-            t_start, _t_end, _gap = locate(_Rollout(previous, model.dt_), partial)
+            t_start, _t_end, _gap = locate_on_path(previous[:, :3], times, partial)
         except ValueError:
             return None
         a = round(t_start / model.dt_)
         b = round((t_start + partial.duration) / model.dt_) + 1
         return a, min(b, model.n_samples_)
-
-
-class _Rollout:
-    """A recorded path standing in for the model it came from, for :func:`locate`."""
-
-    def __init__(self, path: np.ndarray, dt: float) -> None:
-        self._path, self._dt = path, dt
-
-    def rollout(self) -> np.ndarray:
-        return self._path
-
-    def default_times(self) -> np.ndarray:
-        return self._dt * np.arange(len(self._path))

@@ -7,6 +7,8 @@ import asyncio
 import sys
 from pathlib import Path
 
+from apprentice.app.languages import add_language_arguments, operator_language
+
 __all__ = ["add_arguments", "run"]
 
 
@@ -23,7 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "live graphs) and the control page (/control: units, parameters, logs, topics). The "
         "pages talk to the system through a rosbridge v2 endpoint that any rosbridge client "
         "can use. It prints the page's address with the access token (kept in "
-        "$APPRENTICE_HOME/token); writes need it. Ctrl-C stops it."
+        "$APPRENTICE_HOME/token); writes need it. With --lang es the operator types Spanish and "
+        "the robot answers in Spanish, on the page and in espeak-ng's Spanish voice (spoken "
+        "Spanish cannot be recognised offline: the push-to-talk says so). Ctrl-C stops it."
     )
     parser.add_argument(
         "--host",
@@ -68,6 +72,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "speech; the dialogue, knowledge base and arm stay where they run (--store, --memory, "
         "--models and --teacher are then theirs, not the station's)",
     )
+    add_language_arguments(parser)  # --lang es: typed Spanish in, Spanish text and voice out
 
 
 def _options(args: argparse.Namespace):
@@ -102,6 +107,7 @@ def _options(args: argparse.Namespace):
         fps=args.fps,
         seed=args.seed,
         connect=list(args.connect),
+        language=operator_language(args) if args.lang != "en" else None,
     )
 
 
