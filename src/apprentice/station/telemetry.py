@@ -29,6 +29,7 @@ from apprentice.messages import RobotState, SkillEvent, TaskParameters, topics
 from apprentice.robot.glue import GlueDeposit, deposit
 from apprentice.robot.kinematics import Kinematics
 from apprentice.robot.locate import locate_on_path
+from apprentice.robot.task_model import TaskModel, tool_path
 from apprentice.station.messages import PATHS, TELEMETRY, Paths
 from apprentice.station.messages import Telemetry as TelemetryMessage
 
@@ -62,7 +63,7 @@ class Telemetry(Unit):
         ``partials() -> list[Demonstration]``: the partial demonstrations given so far (the last
         one is the re-teach that an ``adapt`` event reports).
     model : callable, optional
-        ``model(task) -> DMPPlus``: the learned model of a task (the skill server's; raises
+        ``model(task) -> TaskModel``: the learned model of a task (the skill server's; raises
         KeyError, OSError or ValueError when there is none). Without it no paths are published.
     status : callable, optional
         ``status() -> (state, progress)``: the controller's; without it (the arm in another
@@ -76,7 +77,7 @@ class Telemetry(Unit):
         kinematics: Kinematics,
         params: Callable[[], TaskParameters],
         partials: Callable[[], list],
-        model: Callable[[str], dmpplus.DMPPlus] | None = None,
+        model: Callable[[str], TaskModel] | None = None,
         status: Callable[[], tuple[str, float]] | None = None,
         rate_hz: float = 20.0,
         name: str = "telemetry",
@@ -215,9 +216,9 @@ class Telemetry(Unit):
             return
         self.publish_paths(event.task, model, adapted=event.skill == "adapt")
 
-    def publish_paths(self, task: str, model: dmpplus.DMPPlus, adapted: bool = False) -> Paths:
+    def publish_paths(self, task: str, model: TaskModel, adapted: bool = False) -> Paths:
         """Publish the learned path of ``task`` (after a re-teach, beside the old one)."""
-        path = model.rollout()
+        path = tool_path(model)
         previous = self._paths.get(task) if adapted else None
         relearned = None
         partials = self.partials() if adapted else []
@@ -240,7 +241,7 @@ class Telemetry(Unit):
 
     @staticmethod
     def _relearned_span(
-        previous: np.ndarray, model: dmpplus.DMPPlus, partial
+        previous: np.ndarray, model: TaskModel, partial
     ) -> tuple[int, int] | None:
         """Samples [a, b) of the new path that the partial demonstration replaced.
 
@@ -248,11 +249,12 @@ class Telemetry(Unit):
         (:func:`~apprentice.robot.locate.locate`) found it on the old path (from ``t_start``);
         on the new path it lasts its own duration from there.
         """
-        times = model.dt_ * np.arange(len(previous))
+        position = model.dmp_ if isinstance(model, dmpplus.CartesianDMPPlus) else model
+        times = position.dt_ * np.arange(len(previous))
         try:
             t_start, _t_end, _gap = locate_on_path(previous[:, :3], times, partial)
         except ValueError:
             return None
-        a = round(t_start / model.dt_)
-        b = round((t_start + partial.duration) / model.dt_) + 1
-        return a, min(b, model.n_samples_)
+        a = round(t_start / position.dt_)
+        b = round((t_start + partial.duration) / position.dt_) + 1
+        return a, min(b, position.n_samples_)
