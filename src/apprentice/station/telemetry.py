@@ -240,9 +240,7 @@ class Telemetry(Unit):
         return message
 
     @staticmethod
-    def _relearned_span(
-        previous: np.ndarray, model: TaskModel, partial
-    ) -> tuple[int, int] | None:
+    def _relearned_span(previous: np.ndarray, model: TaskModel, partial) -> tuple[int, int] | None:
         """Samples [a, b) of the new path that the partial demonstration replaced.
 
         The partial demonstration was inserted where the Adapt step's rule
