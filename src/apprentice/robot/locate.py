@@ -34,8 +34,13 @@ def locate(model: TaskModel, partial: Demonstration) -> tuple[float, float, floa
     ValueError
         If an end point is farther than :data:`LOCATE_TOLERANCE_MM` from the learned path.
     """
-    y = tool_path(model)
-    t = default_times(model)
+    return locate_on_path(tool_path(model), default_times(model), partial)
+
+
+def locate_on_path(
+    y: np.ndarray, t: np.ndarray, partial: Demonstration
+) -> tuple[float, float, float]:
+    """:func:`locate` on a path already rolled out: ``y`` (n, 3) mm at times ``t`` (n,) s."""
     d_start = np.linalg.norm(y - partial.position[0], axis=1)
     i0 = int(np.argmin(d_start))
     d_end = np.linalg.norm(y[i0 + 1 :] - partial.position[-1], axis=1)
