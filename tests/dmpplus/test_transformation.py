@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
@@ -96,15 +96,26 @@ def test_cutting_steps_into_substeps_changes_nothing_for_a_linear_hold(n, m, see
 
 @settings(max_examples=10, deadline=None)
 @given(st.integers(5, 60), st.integers(1, 3), st.integers(0, 2**31))
+@example(8, 2, 507321547)  # the case that broke a fixed tolerance of 5e-3 of the extent
 def test_the_continuous_target_returns_the_spline_through_the_samples(n, n_dims, seed):
-    """Eq. (1b): driven by its target, eq. (1) follows the demonstration's spline."""
+    """Eq. (1b): driven by its target, eq. (1) follows the demonstration's spline.
+
+    The forcing is held linear between the grid's points, so the rollout meets the samples up
+    to an error of second order in the grid's step: halving the step quarters it.
+    """
     rng = np.random.default_rng(seed)
     t = np.r_[0.0, np.cumsum(rng.uniform(0.008, 0.012, n - 1))]  # 100 Hz with jitter
     y = rng.normal(size=(n, n_dims)).cumsum(axis=0) * 0.01
-    fine = refine(t, 8)
-    f, yd0 = target_forcing(t, y, y[-1], GAINS, at=fine)
-    y_rep, _, _ = integrate(fine, f, 1.0, y[0], yd0, y[-1], GAINS)
-    np.testing.assert_allclose(y_rep[::8], y, atol=5e-3 * np.ptp(y))
+
+    def error(m: int) -> float:
+        fine = refine(t, m)
+        f, yd0 = target_forcing(t, y, y[-1], GAINS, at=fine)
+        y_rep, _, _ = integrate(fine, f, 1.0, y[0], yd0, y[-1], GAINS)
+        return float(np.abs(y_rep[::m] - y).max())
+
+    coarse, fine = error(8), error(16)
+    assert coarse <= 1e-2 * np.ptp(y)
+    assert fine <= 0.3 * coarse + 1e-12 * np.ptp(y)
 
 
 def test_the_filter_and_the_step_loop_agree():
