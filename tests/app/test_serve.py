@@ -62,8 +62,14 @@ def test_the_scripted_gluing_session_completes_across_three_processes(tmp_path):
         through = Process(["kb", "--connect", endpoint, "learned"])
         assert through.stop_after(60) == 0, through.output
         assert "glue_figurine_one" in through.output
-        refused = Process(["kb", "--connect", endpoint, "update", "CLEAR ALL"])
-        assert refused.stop_after(60) == 2 and "read-only" in refused.output
+        # a write over the bus is signed with the user's token; another user's is refused
+        edit = Process(["kb", "--connect", endpoint, "set", "glue_new", "--speed", "21"])
+        assert edit.stop_after(60) == 0 and "speed_mm_s=21.0" in edit.output, edit.output
+        other = {"APPRENTICE_HOME": str(tmp_path / "another-user")}
+        refused = Process(["kb", "--connect", endpoint, "update", "CLEAR ALL"], env=other)
+        assert refused.stop_after(60) == 2 and "signature does not match" in refused.output
+        after = Process(["kb", "--connect", endpoint, "learned"])
+        assert after.stop_after(60) == 0 and "glue_figurine_one" in after.output
     finally:
         session.stop()
         robot.stop()

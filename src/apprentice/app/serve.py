@@ -160,6 +160,7 @@ def _robot_units(bus: Bus, args: argparse.Namespace) -> list[Unit]:
 async def _session(bus: Bus, args: argparse.Namespace):
     """The knowledge base, skill server and dialogue on ``bus``, with ``session/say``."""
     from apprentice.app.session import Session, SessionConfig
+    from apprentice.auth import load_or_create_token
     from apprentice.knowledge import default_home, default_store_path
     from apprentice.knowledge.publisher import StatePublisher
     from apprentice.knowledge.service import KnowledgeService
@@ -192,7 +193,7 @@ async def _session(bus: Bus, args: argparse.Namespace):
 
         bus.advertise(SAY_SERVICE, say)
         async with (
-            KnowledgeService(bus, session.kb),
+            KnowledgeService(bus, session.kb, token=load_or_create_token()),
             StatePublisher(bus, session.kb),
             SkillActions(bus, session.skills),
         ):

@@ -22,10 +22,13 @@ from apprentice.errors import UserError
 
 __all__ = [
     "Backend",
+    "Limits",
+    "Prefixes",
     "LocalBackend",
     "QueryLimitExceeded",
     "QueryLimits",
     "RemoteBackend",
+    "Results",
     "SparqlError",
     "StoreUnavailable",
 ]
@@ -61,6 +64,14 @@ class QueryLimits:
     rows: int = 100_000
 
 
+#: prefixes predeclared in a query or update: name -> IRI
+Prefixes = dict[str, str] | None
+#: bounds on a query, or None for none
+Limits = QueryLimits | None
+#: a query's answer: SPARQL JSON results (SELECT, ASK) or N-Triples text (CONSTRUCT, DESCRIBE)
+Results = dict[str, Any] | str
+
+
 class Backend(ABC):
     """A SPARQL 1.1 dataset: query, update, close."""
 
@@ -68,12 +79,7 @@ class Backend(ABC):
     location: str
 
     @abstractmethod
-    def query(
-        self,
-        sparql: str,
-        prefixes: dict[str, str] | None = None,
-        limits: QueryLimits | None = None,
-    ) -> dict[str, Any] | str:
+    def query(self, sparql: str, prefixes: Prefixes = None, limits: Limits = None) -> Results:
         """Run a SPARQL query; ``prefixes`` (name -> IRI) are predeclared.
 
         ``limits``, if given, bounds the query's time and result size.
@@ -93,7 +99,7 @@ class Backend(ABC):
         """
 
     @abstractmethod
-    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
+    def update(self, sparql: str, prefixes: Prefixes = None) -> None:
         """Run a SPARQL update, atomically: all of it is applied or none of it.
 
         Raises
@@ -135,12 +141,7 @@ class LocalBackend(Backend):
         except OSError as exc:
             raise StoreUnavailable(f"cannot open the store at {self.location}: {exc}") from exc
 
-    def query(
-        self,
-        sparql: str,
-        prefixes: dict[str, str] | None = None,
-        limits: QueryLimits | None = None,
-    ) -> dict[str, Any] | str:
+    def query(self, sparql: str, prefixes: Prefixes = None, limits: Limits = None) -> Results:
         """See :meth:`Backend.query`.
 
         With ``limits``, results are taken one at a time (Oxigraph evaluates lazily) and the query
@@ -160,7 +161,7 @@ class LocalBackend(Backend):
         except (OSError, RuntimeError) as exc:
             raise SparqlError(f"query failed: {exc}") from exc
 
-    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
+    def update(self, sparql: str, prefixes: Prefixes = None) -> None:
         try:
             self._store.update(sparql, prefixes=prefixes)
         except SyntaxError as exc:
@@ -228,13 +229,8 @@ class RemoteBackend(Backend):
             timeout=timeout, headers=auth_header(token) if token is not None else None
         )
 
-    def query(
-        self,
-        sparql: str,
-        prefixes: dict[str, str] | None = None,
-        limits: QueryLimits | None = None,
-    ) -> dict[str, Any] | str:
-        """See :meth:`Backend.query`; ``limits`` is left to the server."""
+    def query(self, sparql: str, prefixes: Prefixes = None, limits: Limits = None) -> Results:
+        # ``limits`` is left to the server
         response = self._post(
             self.query_url,
             _prologue(prefixes) + sparql,
@@ -245,7 +241,7 @@ class RemoteBackend(Backend):
             return response.json()
         return response.text
 
-    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
+    def update(self, sparql: str, prefixes: Prefixes = None) -> None:
         self._post(
             self.update_url, _prologue(prefixes) + sparql, "application/sparql-update", "*/*"
         )

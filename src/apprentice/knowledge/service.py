@@ -8,31 +8,59 @@ while a session runs -- reads it through :class:`BusBackend`, a
 the whole :class:`~apprentice.knowledge.store.KnowledgeBase` API (tasks, learned tasks,
 validation, recommendation, SPARQL) works unchanged on top of it.
 
-The service is read-only: SPARQL updates over the bus are refused, because the bus carries no
-credentials (the REST face, ``apprentice kb serve``, is the place for an authenticated writer).
-Changes to the knowledge base are made by the units of the owning process (the skill server).
+Writes travel on :data:`UPDATE_SERVICE`, and a server that writes needs authentication
+whatever its address: every update is signed with the user's token as the shared secret
+(:func:`apprentice.auth.sign`: HMAC-SHA256 over the service's name, a timestamp, a nonce and the
+update) and the owner checks it (:class:`apprentice.auth.RequestVerifier`), so an unsigned,
+tampered, stale or replayed update is refused with the reason, logged, and never applied; the
+owner carries on.
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import logging
 import threading
-from collections.abc import Sequence
-from typing import Any
+from collections.abc import Coroutine, Sequence
+from typing import Any, TypeVar
 
 from pydantic import Field
 
+from apprentice.auth import AuthenticationError, RequestVerifier, Signature, sign
 from apprentice.bus import Bus, ServiceError, Unit
-from apprentice.knowledge.backends import Backend, QueryLimits, SparqlError, StoreUnavailable
+from apprentice.knowledge.backends import (
+    Backend,
+    Limits,
+    Prefixes,
+    QueryLimits,
+    Results,
+    SparqlError,
+    StoreUnavailable,
+)
 from apprentice.knowledge.guard import check_sparql
 from apprentice.knowledge.store import KnowledgeBase
 from apprentice.messages import Message, register_service
 
-__all__ = ["QUERY_SERVICE", "BusBackend", "KnowledgeService", "SparqlAnswer", "SparqlQuery"]
+__all__ = [
+    "QUERY_SERVICE",
+    "UPDATE_SERVICE",
+    "BusBackend",
+    "KnowledgeService",
+    "SparqlAnswer",
+    "SparqlQuery",
+    "SparqlUpdate",
+]
+
+log = logging.getLogger(__name__)
+
+T = TypeVar("T")
 
 QUERY_SERVICE = "knowledge/query"
 """A SPARQL query to the knowledge base of the process that owns it."""
+
+UPDATE_SERVICE = "knowledge/update"
+"""A signed SPARQL update to the knowledge base of the process that owns it."""
 
 
 class SparqlQuery(Message):
@@ -62,22 +90,112 @@ class SparqlAnswer(Message):
 register_service(QUERY_SERVICE, SparqlQuery, SparqlAnswer)
 
 
+class SparqlUpdate(Message):
+    """Request on :data:`UPDATE_SERVICE`: a SPARQL update, signed.
+
+    Attributes
+    ----------
+    sparql : str
+    prefixes : dict
+    timestamp_ms, nonce, mac :
+        The :class:`~apprentice.auth.Signature` over :meth:`body` (empty: unsigned).
+    """
+
+    sparql: str
+    prefixes: dict[str, str] = Field(default_factory=dict)
+    timestamp_ms: int = 0
+    nonce: str = ""
+    mac: str = ""
+
+    def body(self) -> bytes:
+        """The bytes the signature covers: the update and its prefixes, canonical JSON."""
+        return json.dumps(
+            {"sparql": self.sparql, "prefixes": self.prefixes},
+            sort_keys=True,
+            separators=(",", ":"),
+        ).encode()
+
+    def signed(self, token: str) -> SparqlUpdate:
+        """This update with a fresh signature under ``token``."""
+        signature = sign(token, UPDATE_SERVICE, self.body())
+        return self.model_copy(
+            update={
+                "timestamp_ms": signature.timestamp_ms,
+                "nonce": signature.nonce,
+                "mac": signature.mac,
+            }
+        )
+
+    def signature(self) -> Signature | None:
+        """The signature it carries, or None if it is unsigned."""
+        return Signature(self.timestamp_ms, self.nonce, self.mac) if self.mac else None
+
+
+register_service(UPDATE_SERVICE, SparqlUpdate, SparqlAnswer)
+
+
 class KnowledgeService(Unit):
-    """Serves :data:`QUERY_SERVICE` from the knowledge base this process owns.
+    """Serves :data:`QUERY_SERVICE` and :data:`UPDATE_SERVICE` from the knowledge base this
+    process owns.
 
     Parameters
     ----------
     bus : Bus
     kb : KnowledgeBase
         The open knowledge base (the unit does not close it).
+    token : str or None
+        The shared secret updates must be signed with (the user's token,
+        :func:`apprentice.auth.load_or_create_token`); None refuses every update.
+    window_s : float
+        How far a signature's time may be from this process's clock, s.
+
+    Attributes
+    ----------
+    refused : int
+        Updates refused for their credentials so far.
     """
 
-    def __init__(self, bus: Bus, kb: KnowledgeBase, name: str = "knowledge") -> None:
+    def __init__(
+        self,
+        bus: Bus,
+        kb: KnowledgeBase,
+        name: str = "knowledge",
+        *,
+        token: str | None = None,
+        window_s: float = 30.0,
+    ) -> None:
         super().__init__(bus, name=name)
         self.kb = kb
+        self._verifier = RequestVerifier(token, window_s) if token else None
+        self.refused = 0
 
     async def on_start(self) -> None:
         self.advertise(QUERY_SERVICE, self.answer)
+        self.advertise(UPDATE_SERVICE, self.apply)
+
+    def apply(self, request: SparqlUpdate) -> SparqlAnswer:
+        """Apply one signed update; a refused or invalid one is an answer of kind ``"error"``.
+
+        The signature is checked first (nothing of an unauthenticated update is parsed), then
+        the text passes the REST face's checks; the update runs in one transaction and the
+        knowledge base's :attr:`~KnowledgeBase.changes` note it (the state publisher re-reads).
+        """
+        try:
+            if self._verifier is None:
+                raise AuthenticationError("this knowledge unit accepts no updates (no token)")
+            self._verifier.verify(UPDATE_SERVICE, request.body(), request.signature())
+        except AuthenticationError as exc:
+            self.refused += 1
+            log.warning("refused an update over the bus: %s", exc)
+            return SparqlAnswer(kind="error", error=f"refused: {exc}")
+        try:
+            check_sparql(request.sparql, update=True)
+            self.kb.backend.update(request.sparql, request.prefixes or None)
+        except SparqlError as exc:
+            return SparqlAnswer(kind="error", error=str(exc))
+        self.kb.changes.note(tasks=None, workpieces=True)
+        log.info("applied an authenticated update over the bus (%d bytes)", len(request.sparql))
+        return SparqlAnswer(kind="json", results="{}")
 
     def answer(self, request: SparqlQuery) -> SparqlAnswer:
         """Run one query; a rejected query is an answer of kind ``"error"``, not a failure.
@@ -99,7 +217,7 @@ class KnowledgeService(Unit):
 
 
 class BusBackend(Backend):
-    """A read-only backend whose queries go to the process that owns the knowledge base.
+    """A backend whose queries and updates go to the process that owns the knowledge base.
 
     Parameters
     ----------
@@ -107,6 +225,9 @@ class BusBackend(Backend):
         Zenoh endpoints of the system (``tcp/127.0.0.1:7447``).
     timeout : float
         How long to wait for the owner to appear, and for each answer, s.
+    token : str or None
+        The user's token: updates are signed with it. Without it they go unsigned, and the
+        owner refuses them.
 
     Raises
     ------
@@ -114,11 +235,14 @@ class BusBackend(Backend):
         If no process serves the knowledge base within ``timeout``.
     """
 
-    def __init__(self, connect: Sequence[str], *, timeout: float = 10.0) -> None:
+    def __init__(
+        self, connect: Sequence[str], *, timeout: float = 10.0, token: str | None = None
+    ) -> None:
         from apprentice.zenoh_transport import ZenohTransport
 
         self.location = f"the knowledge unit at {', '.join(connect)}"
         self.timeout = float(timeout)
+        self._token = token
         self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=self._loop.run_forever, name="kb-bus", daemon=True)
         self._thread.start()
@@ -133,35 +257,30 @@ class BusBackend(Backend):
         await self._bus.start()
         await self._bus.transport.wait_for_service(QUERY_SERVICE, timeout=self.timeout)
 
-    def _run(self, coro) -> Any:
+    def _run(self, coro: Coroutine[Any, Any, T]) -> T:
         return asyncio.run_coroutine_threadsafe(coro, self._loop).result(self.timeout + 5)
 
-    def query(
-        self,
-        sparql: str,
-        prefixes: dict[str, str] | None = None,
-        limits: QueryLimits | None = None,
-    ) -> dict[str, Any] | str:
-        """See :meth:`Backend.query`; the owning process applies its own limits."""
+    def _call(self, service: str, request: Message) -> SparqlAnswer:
         try:
-            answer = self._run(
-                self._bus.call(
-                    QUERY_SERVICE,
-                    SparqlQuery(sparql=sparql, prefixes=prefixes or {}),
-                    timeout=self.timeout,
-                )
-            )
+            answer = self._run(self._bus.call(service, request, timeout=self.timeout))
         except (ServiceError, TimeoutError) as exc:
             raise StoreUnavailable(f"{self.location}: {exc}") from exc
+        if not isinstance(answer, SparqlAnswer):
+            raise StoreUnavailable(f"{self.location}: unexpected answer {type(answer).__name__}")
         if answer.kind == "error":
+            if answer.error.startswith("refused: "):
+                raise StoreUnavailable(f"{self.location} {answer.error}")
             raise SparqlError(answer.error)
+        return answer
+
+    def query(self, sparql: str, prefixes: Prefixes = None, limits: Limits = None) -> Results:
+        # the owning process applies its own limits
+        answer = self._call(QUERY_SERVICE, SparqlQuery(sparql=sparql, prefixes=prefixes or {}))
         return answer.results if answer.kind == "ntriples" else json.loads(answer.results)
 
-    def update(self, sparql: str, prefixes: dict[str, str] | None = None) -> None:
-        raise StoreUnavailable(
-            f"{self.location} is read-only over the bus: changes are made by the units that own "
-            "the knowledge base (or through the authenticated REST face)"
-        )
+    def update(self, sparql: str, prefixes: Prefixes = None) -> None:
+        request = SparqlUpdate(sparql=sparql, prefixes=prefixes or {})
+        self._call(UPDATE_SERVICE, request.signed(self._token) if self._token else request)
 
     def close(self) -> None:
         if self._loop.is_closed():

@@ -11,6 +11,7 @@ Examples::
     apprentice kb --endpoint http://127.0.0.1:7878/query tasks     # a remote SPARQL server
     apprentice kb --endpoint http://127.0.0.1:8765/sparql --send-token set t --speed 20
     apprentice kb --connect tcp/127.0.0.1:7447 learned             # a running system's
+    apprentice kb --connect tcp/127.0.0.1:7447 set t --speed 20    # signed with the token
 
 The store is ``$APPRENTICE_KB``, else ``$APPRENTICE_HOME/kb``, else
 ``~/.local/share/apprentice/kb`` (``--store`` overrides). Exit status: 0 on success, 1 when
@@ -56,9 +57,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--connect",
         action="append",
         metavar="ENDPOINT",
-        help="read the knowledge base of a running system through its knowledge unit "
-        "('apprentice serve', e.g. tcp/127.0.0.1:7447); read-only: the store stays with the "
-        "process that owns it",
+        help="use the knowledge base of a running system through its knowledge unit "
+        "('apprentice serve', e.g. tcp/127.0.0.1:7447): the store stays with the process that "
+        "owns it; writes are signed with this user's token ($APPRENTICE_HOME/token)",
     )
     parser.add_argument(
         "--update-endpoint", metavar="URL", help="its update endpoint (default: .../update)"
@@ -178,9 +179,10 @@ def _open(args: argparse.Namespace) -> KnowledgeBase:
             token = load_or_create_token()
         return KnowledgeBase.remote(args.endpoint, args.update_endpoint, token=token)
     if args.connect:
+        from apprentice.auth import load_or_create_token
         from apprentice.knowledge.service import BusBackend
 
-        return KnowledgeBase(BusBackend(args.connect))
+        return KnowledgeBase(BusBackend(args.connect, token=load_or_create_token()))
     try:
         return KnowledgeBase.open(args.store)
     except StoreUnavailable as exc:
