@@ -175,7 +175,7 @@ def sign(token: str, purpose: str, body: bytes, *, now: float | None = None) -> 
     -------
     Signature
     """
-    stamp = int(round((time.time() if now is None else now) * 1000))
+    stamp = round((time.time() if now is None else now) * 1000)
     nonce = secrets.token_hex(16)
     return Signature(stamp, nonce, _mac(token, signed_text(purpose, stamp, nonce, body)))
 

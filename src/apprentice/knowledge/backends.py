@@ -23,8 +23,8 @@ from apprentice.errors import UserError
 __all__ = [
     "Backend",
     "Limits",
-    "Prefixes",
     "LocalBackend",
+    "Prefixes",
     "QueryLimitExceeded",
     "QueryLimits",
     "RemoteBackend",
