@@ -11,8 +11,8 @@ name                   carries                             direction
 ``A/result`` (topic)   :class:`ActionResult`               server -> clients
 =====================  ==================================  ===========================
 
-The goal is a :class:`~apprentice.messages.Message` of the action's own type with a ``goal_id``
-field. The server accepts or refuses a goal at once and works on it in a thread of its own;
+The goal is a :class:`Goal`, a message of the action's own type with a ``goal_id`` field.
+The server accepts or refuses a goal at once and works on it in a thread of its own;
 while it works it publishes feedback at least every ``feedback_period_s`` (a heartbeat: a client
 that hears nothing for ``lost_after_s`` takes the goal as lost, so a server whose process died
 does not leave it waiting for ever). The result ends the goal: ``succeeded``, ``aborted`` (the
@@ -43,6 +43,7 @@ __all__ = [
     "ActionResult",
     "ActionServer",
     "CancelGoal",
+    "Goal",
     "GoalContext",
     "GoalHandle",
     "GoalResponse",
@@ -51,6 +52,12 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+
+
+class Goal(Message):
+    """The base of every action's goal: what the server works on, named by ``goal_id``."""
+
+    goal_id: str
 
 
 class GoalResponse(Message):
@@ -114,10 +121,10 @@ def new_goal_id() -> str:
     return uuid.uuid4().hex
 
 
-def declare_action(name: str, goal_type: type[Message]) -> None:
+def declare_action(name: str, goal_type: type[Goal]) -> None:
     """Register the topics and services of action ``name`` with their message types."""
-    if "goal_id" not in goal_type.model_fields:
-        raise TypeError(f"the goal of action {name!r}, {goal_type.__name__}, has no goal_id field")
+    if not issubclass(goal_type, Goal):
+        raise TypeError(f"the goal of action {name!r}, {goal_type.__name__}, is not a Goal")
     register_service(f"{name}/goal", goal_type, GoalResponse)
     register_service(f"{name}/cancel", CancelGoal, GoalResponse)
     register_topic(f"{name}/feedback", ActionFeedback)
@@ -163,8 +170,8 @@ class ActionServer(Unit):
     bus : Bus
     name : str
         The action (``"robot/execute"``); its topics and services are registered here.
-    goal_type : type of Message
-        The goal's message type (with a ``goal_id`` field).
+    goal_type : type of Goal
+        The goal's message type.
     work : callable
         ``work(goal, context) -> ActionResult``; an exception it raises aborts the goal.
     on_cancel : callable, optional
@@ -181,7 +188,7 @@ class ActionServer(Unit):
         self,
         bus: Bus,
         name: str,
-        goal_type: type[Message],
+        goal_type: type[Goal],
         work: Work,
         *,
         on_cancel: Callable[[str], None] | None = None,
@@ -202,7 +209,7 @@ class ActionServer(Unit):
         self.advertise(f"{self.action}/goal", self._on_goal)
         self.advertise(f"{self.action}/cancel", self._on_cancel)
 
-    def _on_goal(self, goal: Message) -> GoalResponse:
+    def _on_goal(self, goal: Goal) -> GoalResponse:
         goal_id = goal.goal_id
         with self._lock:
             if self._current is not None:
@@ -226,7 +233,7 @@ class ActionServer(Unit):
             self.on_cancel(request.reason)
         return GoalResponse(goal_id=request.goal_id, accepted=True)
 
-    def _run(self, goal: Message, context: GoalContext) -> None:
+    def _run(self, goal: Goal, context: GoalContext) -> None:
         halt = threading.Event()
         beat = threading.Thread(target=self._beat, args=(context, halt), daemon=True)
         beat.start()
@@ -332,7 +339,7 @@ class ActionClient(Unit):
     """
 
     def __init__(
-        self, bus: Bus, name: str, goal_type: type[Message], *, lost_after_s: float = 1.0
+        self, bus: Bus, name: str, goal_type: type[Goal], *, lost_after_s: float = 1.0
     ) -> None:
         super().__init__(bus, name=f"client:{name}")
         declare_action(name, goal_type)
@@ -354,7 +361,7 @@ class ActionClient(Unit):
         if handle is not None:
             handle._finish(result)
 
-    async def send(self, goal: Message) -> GoalHandle:
+    async def send(self, goal: Goal) -> GoalHandle:
         """Send ``goal``; the handle of the accepted goal.
 
         Raises

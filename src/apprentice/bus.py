@@ -381,6 +381,26 @@ class Transport(ABC):
     def unadvertise(self, service: str) -> None:
         """Stop serving ``service``."""
 
+    async def wait_for_service(self, service: str, timeout: float = 10.0) -> None:
+        """Wait until a unit serves ``service`` (in one process: until one advertises it; a
+        network transport waits for another process to).
+
+        Raises
+        ------
+        TimeoutError
+            If none does within ``timeout`` seconds.
+        """
+        try:
+            async with asyncio.timeout(timeout):
+                while True:
+                    try:
+                        self.resolve(service)
+                        return
+                    except ServiceError:
+                        await asyncio.sleep(0.01)
+        except TimeoutError:
+            raise TimeoutError(f"no unit offered {service!r} within {timeout} s") from None
+
     @abstractmethod
     def resolve(self, service: str) -> Handler:
         """The callable that answers requests on ``service`` (for a remote service, a proxy).

@@ -40,7 +40,7 @@ import json
 import logging
 import os
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import zenoh
@@ -144,6 +144,11 @@ class ZenohTransport(InProcessTransport):
         session.close()
         log.info("zenoh session %s closed", self.name)
 
+    def _open_session(self) -> zenoh.Session:
+        if self.session is None:
+            raise RuntimeError("the transport is not started")
+        return self.session
+
     async def wait_for_subscriber(self, topic: str, timeout: float = 10.0) -> None:
         """Wait until another process subscribes to ``topic``.
 
@@ -154,7 +159,9 @@ class ZenohTransport(InProcessTransport):
         """
         key = wire.topic_key(topic, self.namespace)
         await self._wait_matching(
-            lambda: self.session.declare_publisher(key, allowed_destination=zenoh.Locality.REMOTE),
+            lambda session: session.declare_publisher(
+                key, allowed_destination=zenoh.Locality.REMOTE
+            ),
             f"a subscriber of {topic!r}",
             timeout,
         )
@@ -169,18 +176,22 @@ class ZenohTransport(InProcessTransport):
         """
         key = wire.service_key(service, self.namespace)
         await self._wait_matching(
-            lambda: self.session.declare_querier(key, allowed_destination=zenoh.Locality.REMOTE),
+            lambda session: session.declare_querier(key, allowed_destination=zenoh.Locality.REMOTE),
             f"a server of {service!r}",
             timeout,
         )
 
-    async def _wait_matching(self, declare, what: str, timeout: float) -> None:
-        if self.session is None:
-            raise RuntimeError("the transport is not started")
-        probe = declare()
+    async def _wait_matching(
+        self,
+        declare: Callable[[zenoh.Session], zenoh.Publisher | zenoh.Querier],
+        what: str,
+        timeout: float,
+    ) -> None:
+        probe = declare(self._open_session())
         try:
             async with asyncio.timeout(timeout):
-                while not probe.matching_status.matching:
+                # eclipse-zenoh 1.10's stubs say bool; it is a MatchingStatus
+                while not probe.matching_status.matching:  # type: ignore[attr-defined]
                     await asyncio.sleep(0.01)
         except TimeoutError:
             raise TimeoutError(f"no process offered {what} within {timeout} s") from None
@@ -204,7 +215,7 @@ class ZenohTransport(InProcessTransport):
         with self._lock:
             publisher = self._publishers.get(key)
             if publisher is None:
-                publisher = self.session.declare_publisher(
+                publisher = self._open_session().declare_publisher(
                     wire.topic_key(topic, self.namespace),
                     encoding=zenoh.Encoding(wire.encoding_of(message.schema_name())),
                     congestion_control=zenoh.CongestionControl.BLOCK,
@@ -236,7 +247,7 @@ class ZenohTransport(InProcessTransport):
             if message is not None:
                 super(ZenohTransport, self).publish(_topic, message)
 
-        subscriber = self.session.declare_subscriber(
+        subscriber = self._open_session().declare_subscriber(
             key, on_sample, allowed_origin=zenoh.Locality.REMOTE
         )
         with self._lock:
@@ -287,7 +298,7 @@ class ZenohTransport(InProcessTransport):
                 return
             self._answer(service, query, request)
 
-        queryable = self.session.declare_queryable(
+        queryable = self._open_session().declare_queryable(
             wire.service_key(service, self.namespace),
             on_query,
             allowed_origin=zenoh.Locality.REMOTE,
@@ -348,7 +359,9 @@ class ZenohTransport(InProcessTransport):
                 return
             reply = replies[0]
             if reply.ok is None:
-                text = reply.err.payload.to_bytes().decode(errors="replace")
+                error = reply.err
+                payload = error.payload.to_bytes() if error is not None else b"no reply"
+                text = payload.decode(errors="replace")
                 try:
                     text = json.loads(text)["error"]
                 except (ValueError, KeyError, TypeError):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import time
@@ -43,17 +44,38 @@ def _wait_subscribed(ros, topic: str, timeout: float = 30.0) -> None:
     raise AssertionError(f"nobody subscribed to {topic}")
 
 
-def _ros_available() -> bool:
+def _ros_missing() -> str:
+    """What of ROS is missing here ("" if nothing)."""
     try:
         ros_python()
-    except RuntimeError:
-        return False
-    return shutil.which("roscore") is not None
+    except RuntimeError as exc:
+        return str(exc)
+    return "" if shutil.which("roscore") else "roscore is not on the PATH"
+
+
+def _require_ros() -> None:
+    """Skip without ROS on a developer's machine; fail in CI (``$CI`` set), where
+    scripts/setup.sh installs it, so that a broken set-up is not a silent skip."""
+    missing = _ros_missing()
+    if missing and os.environ.get("CI"):
+        pytest.fail(f"ROS is missing in CI: {missing} (scripts/setup.sh installs it)")
+    if missing:
+        pytest.skip(f"{missing} (scripts/setup.sh)")
+
+
+def test_a_missing_ros_fails_in_ci_and_skips_elsewhere(monkeypatch):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="ROS is missing in CI"):
+        _require_ros()
+    monkeypatch.delenv("CI")
+    with pytest.raises(pytest.skip.Exception):
+        _require_ros()
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not _ros_available(), reason="roscore or .venv-ros missing (scripts/setup.sh)")
 def test_ros_tools_see_the_robot_the_dialogue_and_stop_it(tmp_path):
+    _require_ros()
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     ros_port = free_port()
     env = {"ROS_MASTER_URI": f"http://127.0.0.1:{ros_port}", "ROS_HOME": str(tmp_path / "ros")}

@@ -64,7 +64,10 @@ class Bridge:
     """
 
     def __init__(
-        self, connect: list[str], namespace: str = wire.DEFAULT_NAMESPACE, stop_timeout_s=2.0
+        self,
+        connect: list[str],
+        namespace: str = wire.DEFAULT_NAMESPACE,
+        stop_timeout_s: float = 2.0,
     ) -> None:
         import rospy
         import zenoh

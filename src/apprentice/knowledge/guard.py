@@ -100,6 +100,7 @@ def check_sparql(text: str, *, update: bool = False) -> None:
             depth = max(depth - 1, 0)
         elif c.isalpha() or c == "_":
             m = _WORD.match(text, i)
+            assert m is not None  # a letter or "_" always starts a word
             word = m.group().upper()
             before = text[i - 1] if i else " "
             after = text[m.end()] if m.end() < n else " "

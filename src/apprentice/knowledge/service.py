@@ -246,7 +246,8 @@ class BusBackend(Backend):
         self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=self._loop.run_forever, name="kb-bus", daemon=True)
         self._thread.start()
-        self._bus = Bus(ZenohTransport(connect=connect, name=f"kb-client-{id(self):x}"))
+        self._transport = ZenohTransport(connect=connect, name=f"kb-client-{id(self):x}")
+        self._bus = Bus(self._transport)
         try:
             self._run(self._open())
         except Exception as exc:
@@ -285,7 +286,7 @@ class BusBackend(Backend):
     def close(self) -> None:
         if self._loop.is_closed():
             return
-        if self._bus.transport.session is not None:
+        if self._transport.session is not None:
             self._run(self._bus.stop())
         self._loop.call_soon_threadsafe(self._loop.stop)
         self._thread.join(timeout=5)

@@ -37,7 +37,7 @@ import numpy as np
 
 import dmpplus
 from apprentice.messages import RobotState, StopRequest, StopResponse, TaskParameters
-from apprentice.robot import learning, planning
+from apprentice.robot import planning
 from apprentice.robot.approach import approach
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.execution import ExecutionResult, first_sample
@@ -46,7 +46,7 @@ from apprentice.robot.figurines import Figurine, figurine
 from apprentice.robot.glue import deposit
 from apprentice.robot.interface import JointState, RobotInterface
 from apprentice.robot.kinematics import Kinematics
-from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.robot.learning import DEFAULT_PHI, LearnAdapt
 from apprentice.robot.loop import ControlLoop
 from apprentice.robot.safety import Fault, SafetyLimits
 from apprentice.robot.simulation import SimulatedIiwa
@@ -92,7 +92,7 @@ class ControllerStatus:
     details: dict = field(default_factory=dict)
 
 
-class LAPController:
+class LAPController(LearnAdapt):
     """Learn, Adapt, Produce on one robot arm.
 
     Parameters
@@ -115,6 +115,8 @@ class LAPController:
         if there is none), where the glue valve opens for a part; default the shipped
         figurines. A part of a workpiece without an outline is refused before anything moves.
     """
+
+    phi: float
 
     def __init__(
         self,
@@ -143,20 +145,6 @@ class LAPController:
         self._lock = threading.Lock()
         #: every ExecutionResult produced, oldest first (for reports and a GUI)
         self.executions: list[ExecutionResult] = []
-
-    # ------------------------------------------------------------------ Learn, Adapt
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
-        """A linear-decay DMP+ of the tool path, with the fewest kernels that reach ``phi``
-        (:func:`~apprentice.robot.learning.learn`; ``phi`` in mm^2)."""
-        return learning.learn(demonstration, phi)
-
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
-        """Replace the stretch of ``model`` that ``partial_demonstration`` re-teaches
-        (:func:`~apprentice.robot.learning.adapt`, the new segment's kernels chosen with
-        :attr:`phi`)."""
-        return learning.adapt(model, partial_demonstration, phi=self.phi)
 
     # ------------------------------------------------------------------ Produce
     def plan(self, model: dmpplus.DMPPlus, speed_mm_s: float) -> tuple[np.ndarray, float]:

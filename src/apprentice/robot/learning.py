@@ -7,8 +7,9 @@
   (:func:`~apprentice.robot.locate.locate`), and inserted there with :func:`dmpplus.insert`,
   which re-learns only the kernels around the two junctions.
 
-Both robot-side controllers use them: :class:`~apprentice.robot.controller.LAPController` on the
-simulated iiwa and the skill server's playback controller without a robot.
+Every robot controller learns and adapts by them, through :class:`LearnAdapt`:
+:class:`~apprentice.robot.controller.LAPController` on the simulated iiwa, the skill server's
+playback controller without a robot, and the controller of an arm in another process.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import dmpplus
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.locate import locate
 
-__all__ = ["DEFAULT_PHI", "adapt", "learn", "load_model"]
+__all__ = ["DEFAULT_PHI", "LearnAdapt", "adapt", "learn", "load_model"]
 
 logger = logging.getLogger(__name__)
 
@@ -106,3 +107,35 @@ def load_model(path: str | os.PathLike[str]) -> dmpplus.DMPPlus:
     if not isinstance(model, dmpplus.DMPPlus):
         raise ValueError(f"{path}: a learned task needs a DMP+ model, found {type(model).__name__}")
     return model
+
+
+class LearnAdapt:
+    """Learn and Adapt of a robot controller, by :func:`learn` and :func:`adapt`.
+
+    A controller class derives from it and adds Produce, stop and status.
+
+    Attributes
+    ----------
+    phi : float or None
+        Threshold of Adapt's new segment, mm^2 (None: :func:`dmpplus.insert`'s default).
+    """
+
+    phi: float | None = DEFAULT_PHI
+
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+        """A linear-decay DMP+ of the tool path with the fewest kernels that reach ``phi``
+        (mm^2), by :func:`learn`."""
+        return learn(demonstration, phi)
+
+    def adapt(
+        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
+    ) -> dmpplus.DMPPlus:
+        """Replace the stretch of ``model`` that ``partial_demonstration`` re-teaches, by
+        :func:`adapt` with :attr:`phi`.
+
+        Raises
+        ------
+        ValueError
+            If the partial demonstration does not start and end on the learned path.
+        """
+        return adapt(model, partial_demonstration, phi=self.phi)

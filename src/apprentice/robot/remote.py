@@ -27,12 +27,10 @@ from typing import Any
 from pydantic import Field
 
 import dmpplus
-from apprentice.actions import ActionClient, ActionResult, GoalHandle, new_goal_id
+from apprentice.actions import ActionClient, ActionResult, Goal, GoalHandle, new_goal_id
 from apprentice.bus import Bus, ServiceError
-from apprentice.messages import Message, StopRequest, TaskParameters, services
-from apprentice.robot import learning
-from apprentice.robot.demonstration import Demonstration
-from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.messages import StopRequest, TaskParameters, services
+from apprentice.robot.learning import LearnAdapt
 from dmpplus.serialization import to_dict
 
 __all__ = ["EXECUTE_ACTION", "ExecuteGoal", "RemoteExecution", "RemoteRobotController"]
@@ -43,7 +41,7 @@ EXECUTE_ACTION = "robot/execute"
 """The action of Produce: :class:`ExecuteGoal` in, the execution summary as its result."""
 
 
-class ExecuteGoal(Message):
+class ExecuteGoal(Goal):
     """Goal of :data:`EXECUTE_ACTION`: glue along a learned path.
 
     Attributes
@@ -57,7 +55,6 @@ class ExecuteGoal(Message):
         Phase of the path to begin at (0: all of it; a stopped execution's ``phase_end``).
     """
 
-    goal_id: str
     model: dict[str, Any]
     params: TaskParameters
     start_phase: float = Field(default=0.0, ge=0.0, lt=1.0)
@@ -80,7 +77,7 @@ class RemoteExecution:
         return dict(self.details)
 
 
-class RemoteRobotController:
+class RemoteRobotController(LearnAdapt):
     """A :class:`~apprentice.skills.RobotController` whose arm is in another process.
 
     Parameters
@@ -103,16 +100,6 @@ class RemoteRobotController:
         self._handle: GoalHandle | None = None
         self._state = "idle"
         self._progress = 0.0
-
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
-        """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
-        return learning.learn(demonstration, phi)
-
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
-        """Insert the partial demonstration where its end points meet the learned path."""
-        return learning.adapt(model, partial_demonstration, DEFAULT_PHI)
 
     def produce(
         self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0

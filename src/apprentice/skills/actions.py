@@ -12,8 +12,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Literal
 
-from apprentice.actions import ActionResult, ActionServer, GoalContext
-from apprentice.messages import Message, TaskParameters
+from apprentice.actions import ActionResult, ActionServer, Goal, GoalContext
+from apprentice.messages import TaskParameters
 
 if TYPE_CHECKING:
     from apprentice.bus import Bus
@@ -25,10 +25,9 @@ EXECUTE_SKILL = "skills/execute"
 """The action executing a learned task: :class:`ExecuteSkillGoal` in."""
 
 
-class ExecuteSkillGoal(Message):
+class ExecuteSkillGoal(Goal):
     """Goal of :data:`EXECUTE_SKILL`: execute the learned ``task`` with ``params``."""
 
-    goal_id: str
     task: str
     params: TaskParameters
 

@@ -12,10 +12,8 @@ import numpy as np
 
 import dmpplus
 from apprentice.messages import TaskParameters
-from apprentice.robot import learning
-from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.execution import first_sample
-from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.robot.learning import LearnAdapt
 
 __all__ = ["PlaybackResult", "RecordedDemonstrationController"]
 
@@ -85,7 +83,7 @@ class PlaybackResult:
         }
 
 
-class RecordedDemonstrationController:
+class RecordedDemonstrationController(LearnAdapt):
     """A :class:`RobotController` without a robot: real DMP+ learning, adaptation and rollout.
 
     * learn: :func:`dmpplus.select_n_kernels` (linear decay) on the demonstration's tool path;
@@ -103,6 +101,9 @@ class RecordedDemonstrationController:
         Wall-clock seconds per second of path time during playback, >= 0.
     """
 
+    #: Adapt's new segment with :func:`dmpplus.insert`'s own threshold
+    phi = None
+
     def __init__(self, time_scale: float = 0.0):
         if not (isinstance(time_scale, int | float) and time_scale >= 0):
             raise ValueError(f"time_scale must be a number >= 0, got {time_scale!r}")
@@ -111,22 +112,6 @@ class RecordedDemonstrationController:
         self._lock = threading.Lock()
         self._state = "idle"
         self._progress = 0.0
-
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
-        """Fit the smallest DMP+ (linear decay) reproducing the demonstration within ``phi``."""
-        return learning.learn(demonstration, phi)
-
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
-        """Insert the partial demonstration where its end points meet the learned path.
-
-        Raises
-        ------
-        ValueError
-            If the partial demonstration does not start and end on the learned path.
-        """
-        return learning.adapt(model, partial_demonstration)
 
     def plan(
         self, model: dmpplus.DMPPlus, speed_mm_s: float
