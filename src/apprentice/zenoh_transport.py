@@ -40,16 +40,16 @@ import json
 import logging
 import os
 import threading
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Callable, Coroutine, Sequence
+from typing import Any, TypeVar
 
 import zenoh
 
 from apprentice import wire
-from apprentice.bus import Handler, InProcessTransport, ServiceError, Sink
+from apprentice.bus import Bus, Handler, InProcessTransport, ServiceError, Sink
 from apprentice.messages import SERVICE_TYPES, TOPIC_TYPES, Message, registered_type
 
-__all__ = ["ZenohTransport", "zenoh_config"]
+__all__ = ["BlockingClient", "ZenohTransport", "zenoh_config"]
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +62,9 @@ def zenoh_config(
     for key, value in wire.zenoh_settings(listen, connect, mode=mode):
         config.insert_json5(key, value)
     return config
+
+
+T = TypeVar("T")
 
 
 class ZenohTransport(InProcessTransport):
@@ -418,3 +421,64 @@ def _reply_error(query: zenoh.Query, text: str) -> None:
         )
     finally:
         query.drop()
+
+
+class BlockingClient:
+    """Service calls to other processes for synchronous code: a bus on a thread of its own.
+
+    A caller that is not a coroutine (a knowledge-base backend, a proxy of the skill server)
+    cannot await a call, and must not block the loop of the bus it would share; this client
+    opens a Zenoh session of its own, on an event loop in a daemon thread, and blocks its
+    caller -- any thread, that of another loop included -- until the answer.
+
+    Parameters
+    ----------
+    connect : sequence of str
+        Zenoh endpoints of the system.
+    name : str
+        This client's name on the network.
+    timeout : float
+        Default time a call waits for its answer, s.
+
+    Raises
+    ------
+    ServiceError, TimeoutError
+        From :meth:`call`, as :meth:`Bus.call <apprentice.bus.Bus.call>` raises them.
+    """
+
+    def __init__(self, connect: Sequence[str], name: str, timeout: float = 10.0) -> None:
+        self.timeout = float(timeout)
+        self.transport = ZenohTransport(connect=connect, name=name, service_timeout_s=timeout)
+        self.bus = Bus(self.transport)
+        self._loop = asyncio.new_event_loop()
+        self._thread = threading.Thread(target=self._loop.run_forever, name=name, daemon=True)
+        self._thread.start()
+        try:
+            self.run(self.bus.start())
+        except BaseException:
+            self.close()
+            raise
+
+    def run(self, coro: Coroutine[Any, Any, T], timeout: float | None = None) -> T:
+        """Run ``coro`` on the client's loop; its value (waits ``timeout`` + 5 s at most)."""
+        future = asyncio.run_coroutine_threadsafe(coro, self._loop)
+        return future.result((self.timeout if timeout is None else timeout) + 5)
+
+    def wait_for_service(self, service: str, timeout: float) -> None:
+        """Block until another process serves ``service`` (TimeoutError after ``timeout``)."""
+        self.run(self.transport.wait_for_service(service, timeout=timeout), timeout)
+
+    def call(self, service: str, request: Message, timeout: float | None = None) -> Any:
+        """Call ``service`` with ``request`` and block until the answer."""
+        wait = self.timeout if timeout is None else timeout
+        return self.run(self.bus.call(service, request, timeout=wait), wait)
+
+    def close(self) -> None:
+        """Close the session and end the thread (idempotent)."""
+        if self._loop.is_closed():
+            return
+        if self.transport.session is not None:
+            self.run(self.bus.stop())
+        self._loop.call_soon_threadsafe(self._loop.stop)
+        self._thread.join(timeout=5)
+        self._loop.close()

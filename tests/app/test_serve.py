@@ -1,4 +1,5 @@
-"""The system in three processes over Zenoh: robot, dialogue, chat (slow: real processes)."""
+"""The system in several processes over Zenoh: robot, knowledge, skills, dialogue, chat (slow:
+real processes)."""
 
 from __future__ import annotations
 
@@ -73,6 +74,55 @@ def test_the_scripted_gluing_session_completes_across_three_processes(tmp_path):
     finally:
         session.stop()
         robot.stop()
+
+
+def test_the_scripted_gluing_session_completes_with_each_unit_in_a_process_of_its_own(tmp_path):
+    """knowledge, robot+watchdog, skills and dialogue in four processes, chat in a fifth: the
+    knowledge queries and signed writes, the skill calls and the robot's action cross the bus."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    script = tmp_path / "session.txt"
+    script.write_text(SCRIPT)
+    env = {"APPRENTICE_HOME": str(tmp_path / "home")}
+    knowledge = Process(
+        ["serve", "--units", "knowledge", "--listen", endpoint, "--store", str(tmp_path / "kb")],
+        env=env,
+    )
+    started = [knowledge]
+    try:
+        knowledge.wait_for("ready")
+        started.append(
+            Process(
+                ["serve", "--units", "robot,watchdog", "--connect", endpoint,
+                 "--time-scale", "0.1"],
+                env=env,
+            )
+        )  # fmt: skip
+        skills = Process(
+            ["serve", "--units", "skills", "--connect", endpoint,
+             "--models", str(tmp_path / "models")],
+            env=env,
+        )  # fmt: skip
+        started.append(skills)
+        skills.wait_for("ready")
+        dialogue = Process(["serve", "--units", "dialogue", "--connect", endpoint], env=env)
+        started.append(dialogue)
+        dialogue.wait_for("ready")
+        chat = Process(["chat", "--connect", endpoint, "--script", str(script)], env=env)
+        assert chat.stop_after(300) == 0, chat.output
+        out = chat.output
+        assert "did not get" not in out and "did not understand" not in out, out
+        assert_in_order(out, STEPS)
+        assert "Alarm" not in out
+        executions = [line for line in started[1].lines if "produced" in line]
+        assert len(executions) == 3  # the robot's process glued: twice whole, once stopped
+        # the skill server's process wrote what it learned into the knowledge unit's store
+        learned = Process(["kb", "--connect", endpoint, "learned"], env=env)
+        assert learned.stop_after(60) == 0 and "glue_figurine_one" in learned.output
+        assert any("applied an authenticated update" in line for line in knowledge.lines)
+        assert not any("refused an update" in line for line in knowledge.lines)
+    finally:
+        for process in reversed(started):
+            process.stop()
 
 
 def test_a_killed_robot_process_is_noticed_told_and_rejoins(tmp_path):

@@ -136,7 +136,7 @@ async def run_dialogue(out: Path, seed: int = 0) -> DemoRun:
                     result.timings.append((line, time.perf_counter() - start))
                     progress.update()
         for task, name in ((task_name(FIRST), FIRST), (task_name(SECOND), SECOND)):
-            learned = session.skills.kb.get_learned_task(task)
+            learned = session.kb.get_learned_task(task)
             if learned is not None:
                 result.models[name] = load_model(learned.model_path)
                 result.learned_tasks.append(f"{task}: {learned.model_path}")

@@ -15,6 +15,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from apprentice.bus import Bus, Unit
 from apprentice.dialogue.nlg import NLG
@@ -29,12 +30,17 @@ from apprentice.robot.unit import RobotUnit
 from apprentice.skills import (
     DemonstrationSource,
     RecordedDemonstrationController,
+    RemoteSkills,
     RobotController,
+    Skills,
     SkillServer,
     TracedDemonstrations,
     workpiece_outline,
 )
 from apprentice.watchdog import Watchdog, WatchdogConfig
+
+if TYPE_CHECKING:
+    from apprentice.knowledge import KnowledgeBase
 
 __all__ = ["Session", "SessionConfig"]
 
@@ -71,6 +77,12 @@ class SessionConfig:
         The operator's language: by default the English NLU and NLG; for another language a
         :class:`~apprentice.dialogue.nlu.translated.TranslatingNLU` and a
         :class:`~apprentice.dialogue.nlg_localised.LocalisedNLG`.
+    knowledge : KnowledgeBase or None
+        An open knowledge base to use instead of opening ``store`` (one reached over the bus,
+        :class:`~apprentice.knowledge.service.BusBackend`); the session does not close it.
+    skills : RemoteSkills or None
+        The skill server of another process; then the session builds none (``controller`` and
+        ``demonstrations`` are not used) and runs the dialogue only.
     """
 
     store: str | os.PathLike | None = None
@@ -83,6 +95,8 @@ class SessionConfig:
     watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     nlu: NLU | None = None
     nlg: NLG | None = None
+    knowledge: KnowledgeBase | None = None
+    skills: RemoteSkills | None = None
 
 
 class Session:
@@ -122,24 +136,16 @@ class Session:
         from apprentice.knowledge import KnowledgeBase
 
         cfg = self.config
-        self.kb = KnowledgeBase.open(Path(cfg.store)) if cfg.store else KnowledgeBase.in_memory()
+        if cfg.knowledge is not None:
+            self.kb = cfg.knowledge
+        else:
+            self.kb = (
+                KnowledgeBase.open(Path(cfg.store)) if cfg.store else KnowledgeBase.in_memory()
+            )
         if self._own_bus:
             await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
-        controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
-        outlines = functools.partial(workpiece_outline, self.kb)
-        if isinstance(controller, LAPController):
-            if controller.outline is figurine:  # the arm learns the stored workpieces' outlines
-                controller.outline = outlines
-            self.watchdog = Watchdog(self.bus, cfg.watchdog)
-            self.arm_units = [RobotUnit(self.bus, controller), self.watchdog]
-        self.skills = SkillServer(
-            controller,
-            self.kb,
-            cfg.demonstrations or TracedDemonstrations(outlines),
-            Path(cfg.models_dir),
-            bus=self.bus,
-        )
+        self.skills: Skills = cfg.skills or self._skill_server()
         nlu = self._nlu or cfg.nlu
         self.nlu_unit = NLUUnit(self.bus, nlu, vocabulary=self.vocabulary())
         self.dialogue = DialogueUnit(self.bus, self.skills, cfg.nlg or NLG(seed=cfg.seed))
@@ -153,12 +159,31 @@ class Session:
             raise
         return self
 
+    def _skill_server(self) -> SkillServer:
+        """The skill server of this process, on the configured controller."""
+        cfg = self.config
+        controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
+        outlines = functools.partial(workpiece_outline, self.kb)
+        if isinstance(controller, LAPController):
+            if controller.outline is figurine:  # the arm learns the stored workpieces' outlines
+                controller.outline = outlines
+            self.watchdog = Watchdog(self.bus, cfg.watchdog)
+            self.arm_units = [RobotUnit(self.bus, controller), self.watchdog]
+        return SkillServer(
+            controller,
+            self.kb,
+            cfg.demonstrations or TracedDemonstrations(outlines),
+            Path(cfg.models_dir),
+            bus=self.bus,
+        )
+
     async def __aexit__(self, *exc) -> None:
         for unit in reversed(self.units):
             await unit.stop()
         if self._own_bus:
             await self.bus.stop()
-        self.kb.close()
+        if self.config.knowledge is None:
+            self.kb.close()
 
     def vocabulary(self) -> Vocabulary:
         """The domain vocabulary with the knowledge base's workpieces as they are now."""

@@ -45,7 +45,7 @@ from apprentice.messages import (
     SkillEvent,
     TaskParameters,
 )
-from apprentice.skills import SkillOutcome, SkillServer, task_name
+from apprentice.skills import SkillOutcome, Skills, task_name
 
 if TYPE_CHECKING:
     from apprentice.robot.demonstration import Demonstration
@@ -93,7 +93,7 @@ class DialogueManager:
 
     Parameters
     ----------
-    skills : SkillServer
+    skills : SkillServer or RemoteSkills
         The one door to the robot and the knowledge base.
     nlg : NLG, optional
         Sentence generator (seeded, so sessions replay identically).
@@ -123,7 +123,7 @@ class DialogueManager:
 
     def __init__(
         self,
-        skills: SkillServer,
+        skills: Skills,
         nlg: NLG | None = None,
         runner: Runner | None = None,
         on_say: Callable[[str], None] | None = None,

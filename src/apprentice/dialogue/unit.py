@@ -16,7 +16,7 @@ from apprentice.dialogue.frame import FRAME_TOPIC, GUI_TOPIC
 from apprentice.dialogue.manager import DialogueManager
 from apprentice.dialogue.nlg import NLG
 from apprentice.messages import Prompt, topics
-from apprentice.skills import SkillOutcome, SkillServer
+from apprentice.skills import SkillOutcome, Skills
 
 __all__ = ["DialogueUnit"]
 
@@ -34,14 +34,12 @@ class DialogueUnit(Unit):
     Parameters
     ----------
     bus : Bus
-    skills : SkillServer
+    skills : SkillServer or RemoteSkills
         Must publish its events on the same bus.
     nlg : NLG, optional
     """
 
-    def __init__(
-        self, bus: Bus, skills: SkillServer, nlg: NLG | None = None, name: str = "dialogue"
-    ):
+    def __init__(self, bus: Bus, skills: Skills, nlg: NLG | None = None, name: str = "dialogue"):
         if skills.bus is not bus:
             raise ValueError("the skill server must publish its events on the dialogue's bus")
         super().__init__(bus, name=name)

@@ -18,12 +18,9 @@ owner carries on.
 
 from __future__ import annotations
 
-import asyncio
 import json
 import logging
-import threading
-from collections.abc import Coroutine, Sequence
-from typing import Any, TypeVar
+from collections.abc import Sequence
 
 from pydantic import Field
 
@@ -53,8 +50,6 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
-
-T = TypeVar("T")
 
 QUERY_SERVICE = "knowledge/query"
 """A SPARQL query to the knowledge base of the process that owns it."""
@@ -238,32 +233,24 @@ class BusBackend(Backend):
     def __init__(
         self, connect: Sequence[str], *, timeout: float = 10.0, token: str | None = None
     ) -> None:
-        from apprentice.zenoh_transport import ZenohTransport
+        from apprentice.zenoh_transport import BlockingClient
 
         self.location = f"the knowledge unit at {', '.join(connect)}"
         self.timeout = float(timeout)
         self._token = token
-        self._loop = asyncio.new_event_loop()
-        self._thread = threading.Thread(target=self._loop.run_forever, name="kb-bus", daemon=True)
-        self._thread.start()
-        self._transport = ZenohTransport(connect=connect, name=f"kb-client-{id(self):x}")
-        self._bus = Bus(self._transport)
         try:
-            self._run(self._open())
+            self._client = BlockingClient(connect, f"kb-client-{id(self):x}", timeout)
+        except Exception as exc:
+            raise StoreUnavailable(f"{self.location} cannot be reached: {exc}") from exc
+        try:
+            self._client.wait_for_service(QUERY_SERVICE, self.timeout)
         except Exception as exc:
             self.close()
             raise StoreUnavailable(f"{self.location} did not answer: {exc}") from exc
 
-    async def _open(self) -> None:
-        await self._bus.start()
-        await self._bus.transport.wait_for_service(QUERY_SERVICE, timeout=self.timeout)
-
-    def _run(self, coro: Coroutine[Any, Any, T]) -> T:
-        return asyncio.run_coroutine_threadsafe(coro, self._loop).result(self.timeout + 5)
-
     def _call(self, service: str, request: Message) -> SparqlAnswer:
         try:
-            answer = self._run(self._bus.call(service, request, timeout=self.timeout))
+            answer = self._client.call(service, request)
         except (ServiceError, TimeoutError) as exc:
             raise StoreUnavailable(f"{self.location}: {exc}") from exc
         if not isinstance(answer, SparqlAnswer):
@@ -284,10 +271,4 @@ class BusBackend(Backend):
         self._call(UPDATE_SERVICE, request.signed(self._token) if self._token else request)
 
     def close(self) -> None:
-        if self._loop.is_closed():
-            return
-        if self._transport.session is not None:
-            self._run(self._bus.stop())
-        self._loop.call_soon_threadsafe(self._loop.stop)
-        self._thread.join(timeout=5)
-        self._loop.close()
+        self._client.close()

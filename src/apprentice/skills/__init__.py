@@ -28,6 +28,8 @@ The package's modules, one job each:
 ``server``     :class:`SkillServer`, :class:`SkillOutcome`, :func:`task_name`
 ``playback``   :class:`RecordedDemonstrationController` and its :class:`PlaybackResult`
 ``recorded``   :class:`RecordedDemonstrations`, :class:`TracedDemonstrations`
+``remote``     the server's methods over the bus: :class:`SkillService`, :class:`RemoteSkills`
+``actions``    executions as the action ``skills/execute``
 """
 
 from apprentice.robot.learning import DEFAULT_PHI
@@ -38,6 +40,7 @@ from apprentice.skills.recorded import (
     TracedDemonstrations,
     workpiece_outline,
 )
+from apprentice.skills.remote import RemoteSkills, Skills, SkillService
 from apprentice.skills.server import SkillOutcome, SkillServer, task_name
 
 __all__ = [
@@ -47,9 +50,12 @@ __all__ = [
     "PlaybackResult",
     "RecordedDemonstrationController",
     "RecordedDemonstrations",
+    "RemoteSkills",
     "RobotController",
     "SkillOutcome",
     "SkillServer",
+    "SkillService",
+    "Skills",
     "TracedDemonstrations",
     "task_name",
     "workpiece_outline",

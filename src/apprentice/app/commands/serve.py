@@ -50,7 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "Run some of the apprentice's units in this process; the processes talk over Zenoh. "
         "For instance 'serve --units robot,watchdog --listen tcp/127.0.0.1:7447' next to the "
         "arm and 'serve --units knowledge,skills,dialogue --connect tcp/127.0.0.1:7447' on a "
-        "server, then 'apprentice chat --connect tcp/127.0.0.1:7447'. Runs until interrupted "
+        "server (or each of those three in a process of its own), then 'apprentice chat "
+        "--connect tcp/127.0.0.1:7447'. Runs until interrupted "
         "(Ctrl-C or SIGTERM)."
     )
     parser.add_argument(
@@ -58,11 +59,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         required=True,
         type=_units_argument,
         metavar="LIST",
-        help=f"comma-separated units to run here, of: {', '.join(UNITS)} (knowledge, skills "
-        "and dialogue together)",
+        help=f"comma-separated units to run here, of: {', '.join(UNITS)}, in any grouping "
+        "(start the knowledge unit's process first, then the skills', then the dialogue's)",
     )
     add_network_arguments(parser)
     parser.add_argument("--name", help="this process's name on the network (default: its units)")
+    parser.add_argument(
+        "--wait",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="how long to wait for the knowledge unit, and for the skills, of other processes "
+        "(default 60 s)",
+    )
     robot = parser.add_argument_group("robot and watchdog")
     robot.add_argument(
         "--time-scale",
