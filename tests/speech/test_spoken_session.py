@@ -150,3 +150,36 @@ def test_chat_takes_the_spoken_input_options_with_speech_only(tmp_path, capsys):
     source, _ = speech_io(parser.parse_args(["--speech", "--speaker", transform]))
     assert source.pipeline.speaker == transform
     assert source.pipeline._corrector_name() == "grammar+mllr"
+
+
+@pytest.mark.slow
+def test_spoken_chat_against_a_running_system(recordings, tmp_path):
+    """``apprentice chat --connect E --speech``: the recordings are recognised in the chat's
+    process, the dialogue, skills and robot run in two others, and the robot's sentences are
+    spoken (into WAV files) where the operator is."""
+    from tests.app.processes import Process
+    from tests.knowledge.netutil import free_port
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    env = {"APPRENTICE_HOME": str(tmp_path / "home"), OUT_ENV: str(tmp_path / "robot")}
+    robot = Process(["serve", "--units", "robot,watchdog", "--listen", endpoint,
+                     "--time-scale", "0.1"], env=env)  # fmt: skip
+    session = Process(["serve", "--units", "knowledge,skills,dialogue", "--connect", endpoint,
+                       "--memory", "--models", str(tmp_path / "models")], env=env)  # fmt: skip
+    try:
+        robot.wait_for("ready")
+        session.wait_for("ready")
+        chat = Process(
+            ["chat", "--connect", endpoint, "--speech", "--recogniser", "pocketsphinx"],
+            env=env,
+            stdin="".join(f"{p}\n" for p in recordings),
+        )
+        assert chat.stop_after(300) == 0, chat.output
+        out = chat.output
+        assert "operator (heard): hello" in out
+        assert_in_order(out, GLUING_STEPS)
+        assert len(list((tmp_path / "robot").glob("robot-*.wav"))) == out.count("robot: ") > 10
+        assert any("produced" in line for line in robot.lines)  # the robot's process glued
+    finally:
+        session.stop()
+        robot.stop()

@@ -7,17 +7,24 @@ front end only carries the operator's lines to it and its sentences back, over Z
   system has reacted (and the robot has finished, unless the next line stops it); the
   transcript is printed as by the local chat;
 * typed, each line is published on ``operator/utterance`` and every sentence the system says on
-  ``dialogue/prompt`` is printed as it comes.
+  ``dialogue/prompt`` is printed as it comes;
+* spoken (``--speech``), the recogniser runs here, in the operator's process, and each line it
+  hears goes out as a typed one does -- or, from recordings (whose lines wait for the robot, as
+  the local spoken chat does), to ``session/say``; the robot's sentences are spoken here.
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+from typing import TYPE_CHECKING
 
 from apprentice.app.serve import SAY_SERVICE, SayReply, SayRequest
 from apprentice.bus import Bus
-from apprentice.messages import Utterance, topics
+from apprentice.messages import Prompt, Utterance, topics
+
+if TYPE_CHECKING:
+    from apprentice.app.chat import InputSource, OutputSink
 
 __all__ = ["run_remote", "scripted_remote"]
 
@@ -54,24 +61,44 @@ async def scripted_remote(
         return transcript
 
 
-async def _typed(connect: list[str], source, sink, wait_s: float = 30.0) -> None:
+async def _live(
+    connect: list[str], source: InputSource, sink: OutputSink, wait_s: float = 30.0
+) -> None:
+    """Carry ``source``'s lines to the remote dialogue and its sentences to ``sink``."""
     async with _bus(connect) as bus:
         await bus.transport.wait_for_service(SAY_SERVICE, timeout=wait_s)
-        bus.subscribe(topics.PROMPT, lambda prompt: sink.say(prompt.text), inline=True)
+
+        async def speak(prompt: Prompt) -> None:  # a synthesiser must not hold up the bus
+            await asyncio.to_thread(sink.say, prompt.text)
+
+        bus.subscribe(topics.PROMPT, speak, name="speaker")
         try:
             async for line in source.lines():
-                bus.publish(topics.UTTERANCE, Utterance(text=line, source="keyboard"))
+                if not source.wait_for_robot:
+                    bus.publish(topics.UTTERANCE, Utterance(text=line, source="keyboard"))
+                    continue
+                reply: SayReply = await bus.call(SAY_SERVICE, SayRequest(text=line))
+                if reply.state == "finished":
+                    break
             await asyncio.sleep(0.5)  # the last replies
         finally:
             sink.close()
 
 
-def run_remote(args: argparse.Namespace, lines: list[str] | None, source=None, sink=None) -> int:
-    """Run ``chat --connect``: the script's ``lines``, or typed lines from ``source``."""
+def run_remote(
+    args: argparse.Namespace,
+    lines: list[str] | None,
+    source: InputSource | None = None,
+    sink: OutputSink | None = None,
+) -> int:
+    """Run ``chat --connect``: the script's ``lines``, or the lines of ``source`` (typed or
+    spoken) with the replies to ``sink``."""
     if lines is not None:
         transcript = asyncio.run(scripted_remote(args.connect, lines))
         for who, text in transcript:
             print(f"{who}: {text}", flush=True)
         return 0
-    asyncio.run(_typed(args.connect, source, sink))
+    if source is None or sink is None:
+        raise ValueError("chat --connect needs a script, or an input and an output")
+    asyncio.run(_live(args.connect, source, sink))
     return 0

@@ -124,8 +124,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="ENDPOINT",
-        help="talk to a system running in other processes ('apprentice serve --units "
-        "knowledge,skills,dialogue'), e.g. tcp/127.0.0.1:7447; typed or with --script",
+        help="talk to a system running in other processes (the dialogue of 'apprentice serve'),"
+        " e.g. tcp/127.0.0.1:7447; typed, with --script, or spoken with --speech (recognised "
+        "and spoken in this process)",
     )
 
 
@@ -202,12 +203,11 @@ def run(args: argparse.Namespace) -> int:
         if args.connect:
             from apprentice.app.remote_chat import run_remote
 
-            if args.speech:
-                raise ValueError("--speech is not available with --connect yet")
             if args.robot == "sim":
                 raise ValueError("--robot sim runs the arm here: it does not go with --connect")
             lines = read_script(args.script) if args.script else None
-            return run_remote(args, lines, ConsoleInput(), PrintSink())
+            source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
+            return run_remote(args, lines, source, sink)
         config, attach = _config(args)
         if args.script:
             transcript = asyncio.run(run_scripted(config, read_script(args.script), attach))
