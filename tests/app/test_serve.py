@@ -196,3 +196,56 @@ def test_a_killed_robot_process_is_noticed_told_and_rejoins(tmp_path):
         robot.stop()
         if restarted is not None:
             restarted.stop()
+
+
+def test_teaching_by_hand_on_the_robot_process_arm_survives_the_dialogue_process(tmp_path):
+    """--demonstrations arm: start/stop teaching over the bus records what the simulated arm
+    measured while the hand guided it, in the robot's process, which learns the model and keeps
+    it; kill -9 of the dialogue's process loses nothing learned."""
+    from apprentice.app.serve import SAY_SERVICE, SayRequest
+    from apprentice.bus import Bus
+    from apprentice.robot.demonstration import Demonstration
+    from apprentice.zenoh_transport import ZenohTransport
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    env = {"APPRENTICE_HOME": str(tmp_path / "home")}
+    arm = str(tmp_path / "arm")
+    robot = Process(["serve", "--units", "robot,watchdog", "--listen", endpoint,
+                     "--time-scale", "0.1", "--models", arm], env=env)  # fmt: skip
+    session = Process(["serve", "--units", "knowledge,skills,dialogue", "--connect", endpoint,
+                       "--store", str(tmp_path / "kb"), "--models", str(tmp_path / "models"),
+                       "--demonstrations", "arm"], env=env)  # fmt: skip
+
+    async def teach() -> str:
+        async with Bus(ZenohTransport(connect=[endpoint], service_timeout_s=300)) as bus:
+            await bus.transport.wait_for_service(SAY_SERVICE, timeout=60)
+            said = []
+            for line in ("hello", "I want to glue the bear",
+                         "the head, point mode, dots 5 mm apart, 15 mm/s", "start teaching",
+                         "stop teaching", "yes"):  # fmt: skip
+                said.extend((await bus.call(SAY_SERVICE, SayRequest(text=line))).replies)
+            return " ".join(said)
+
+    try:
+        robot.wait_for("ready")
+        session.wait_for("ready")
+        said = asyncio.run(teach())
+        assert "I have learned to glue the bear" in said, said
+        robot.wait_for("taught 'figurine_one' by hand")
+        robot.wait_for("learned 'figurine_one'")
+        session.kill()
+    finally:
+        session.stop()
+        robot.stop()
+    demos = list((tmp_path / "arm" / "robot").glob("figurine_one.*.demo.csv"))
+    models = list((tmp_path / "arm" / "robot").glob("figurine_one.*.json"))
+    assert len(demos) == 1 and len(models) == 1
+    demo = Demonstration.load_csv(demos[0])
+    assert demo.joints is not None and demo.n_samples > 100  # the arm's own measurement, 50 Hz
+    assert abs(demo.sample_rate - 50.0) < 1.0
+    import dmpplus
+
+    model = dmpplus.load(models[0])
+    assert dmpplus.mse(demo.position, model.rollout()) < 0.05  # learned there, within phi
+    after = Process(["kb", "--store", str(tmp_path / "kb"), "learned"], env=env)
+    assert after.stop_after(60) == 0 and "glue_figurine_one" in after.output, after.output

@@ -13,7 +13,9 @@ The units:
 
 ``robot``      the simulated iiwa and its LAP controller (:class:`~apprentice.robot.unit.
                RobotUnit`): robot state at 50 Hz, ``robot/stop``, Produce as the action
-               ``robot/execute``
+               ``robot/execute``, kinaesthetic teaching (the hand guiding the compliant arm)
+               as the action ``robot/teach``, and Learn and Adapt (``robot/learn``,
+               ``robot/adapt``): models are learned beside the arm and kept there too
 ``watchdog``   the per-cycle health checks; beside ``robot`` they run in the robot's control
                thread (see :mod:`apprentice.bus` on what "inline" guarantees)
 ``knowledge``  the knowledge base: this process owns the store (opens and locks it) and
@@ -54,7 +56,7 @@ from apprentice.skills import Skills, SkillServer
 if TYPE_CHECKING:
     from apprentice.app.session import Session
     from apprentice.knowledge import KnowledgeBase
-    from apprentice.robot.remote import RemoteRobotController
+    from apprentice.robot.remote import RemoteDemonstrations, RemoteRobotController
 
 __all__ = [
     "SAY_SERVICE",
@@ -163,7 +165,13 @@ def _robot_units(bus: Bus, args: argparse.Namespace) -> list[Unit]:
 
         if args.time_scale < 0:
             raise ValueError(f"--time-scale must be >= 0, got {args.time_scale}")
-        units.append(RobotUnit(bus, LAPController(SimulatedIiwa(time_scale=args.time_scale))))
+        from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+
+        controller = LAPController(SimulatedIiwa(time_scale=args.time_scale))
+        hand = KinaestheticDemonstrations(controller, seed=args.seed)
+        units.append(
+            RobotUnit(bus, controller, record=hand.record, models_dir=_models(args) / "robot")
+        )
     if "watchdog" in args.units:
         from apprentice.watchdog import Watchdog, WatchdogConfig
 
@@ -222,8 +230,20 @@ async def _skill_server(
 
     robot = _remote_robot(bus, args)
     await stack.enter_async_context(robot.client)
-    outlines = functools.partial(workpiece_outline, kb)
-    return SkillServer(robot, kb, TracedDemonstrations(outlines), _models(args), bus=bus)
+    demonstrations = _taught_on_arm(bus, args)
+    if demonstrations is not None:
+        await stack.enter_async_context(demonstrations.client)
+    source = demonstrations or TracedDemonstrations(functools.partial(workpiece_outline, kb))
+    return SkillServer(robot, kb, source, _models(args), bus=bus)
+
+
+def _taught_on_arm(bus: Bus, args: argparse.Namespace) -> RemoteDemonstrations | None:
+    """With ``--demonstrations arm``, the source that has the robot's process record them."""
+    if args.demonstrations != "arm":
+        return None
+    from apprentice.robot.remote import RemoteDemonstrations
+
+    return RemoteDemonstrations(bus, lost_after_s=max(1.0, 3 * args.link_timeout))
 
 
 async def _serve_skills(stack: contextlib.AsyncExitStack, bus: Bus, server: SkillServer) -> None:
@@ -247,10 +267,13 @@ async def _session(bus: Bus, args: argparse.Namespace, kb: KnowledgeBase) -> Asy
     from apprentice.watchdog import RobotLink
 
     extra: list[Unit] = [RobotLink(bus, timeout_s=args.link_timeout)]
-    controller = remote = None
+    controller = remote = demonstrations = None
     if "skills" in args.units:
         controller = _remote_robot(bus, args)
         extra.insert(0, controller.client)
+        demonstrations = _taught_on_arm(bus, args)
+        if demonstrations is not None:
+            extra.insert(0, demonstrations.client)
     else:
         from apprentice.skills import RemoteSkills
 
@@ -258,6 +281,7 @@ async def _session(bus: Bus, args: argparse.Namespace, kb: KnowledgeBase) -> Asy
     config = SessionConfig(
         models_dir=_models(args),
         controller=controller,
+        demonstrations=demonstrations,
         seed=args.seed,
         extra_units=extra,
         knowledge=kb,

@@ -36,6 +36,7 @@ import logging
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -152,6 +153,36 @@ class Demonstration:
             f"Demonstration(label={self.label!r}, n_samples={self.n_samples}, "
             f"duration={self.duration:.3f} s, {self.sample_rate:.1f} Hz, {joints})"
         )
+
+    # ------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict[str, Any]:
+        """The demonstration as JSON-friendly data (lists of numbers); see :meth:`from_dict`."""
+        return {
+            "t": self.t.tolist(),
+            "position": self.position.tolist(),
+            "joints": None if self.joints is None else self.joints.tolist(),
+            "label": self.label,
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Demonstration:
+        """The demonstration :meth:`to_dict` made ``data`` of (every check of the constructor).
+
+        Raises
+        ------
+        ValueError
+            If a field is missing or bad.
+        """
+        try:
+            joints = data.get("joints")
+            return cls(
+                t=np.asarray(data["t"], dtype=float),
+                position=np.asarray(data["position"], dtype=float),
+                joints=None if joints is None else np.asarray(joints, dtype=float),
+                label=str(data.get("label", "")),
+            )
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"not a demonstration: {exc}") from exc
 
     # ------------------------------------------------------------------ CSV
     def save_csv(self, path: str | os.PathLike) -> Path:

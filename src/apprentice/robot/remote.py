@@ -5,13 +5,19 @@ The arm's controller runs next to the arm (``apprentice serve --units robot``: a
 elsewhere and drives it through :class:`RemoteRobotController`, a
 :class:`~apprentice.skills.RobotController`:
 
-* Learn and Adapt are computations on a demonstration (``dmpplus``), done where the skill server
-  is, by the LAP controller's own rules (:mod:`apprentice.robot.learning`);
+* Learn and Adapt are computations on a demonstration (``dmpplus``), done in the robot's process
+  by the LAP controller (the services :data:`LEARN_SERVICE` and :data:`ADAPT_SERVICE`), which
+  also keeps every model it learned and the demonstration it came from in its own directory, so
+  nothing learned is lost when another process dies;
 * Produce sends the model (``dmpplus`` JSON) and the task parameters as an :class:`ExecuteGoal`,
   follows the feedback (the progress that :meth:`RemoteRobotController.status` reports) and
   returns the result; if the robot's process falls silent the goal is *lost* and Produce fails;
 * stop cancels the running goal (the robot stops at its next control cycle) and, with no goal
   running, calls ``robot/stop``.
+
+:class:`RemoteDemonstrations` is the skill server's demonstration source when the arm is
+elsewhere: a demonstration is the action :data:`TEACH_ACTION`, in which the robot's process has
+the operator's hand guide the compliant arm and records what the arm measured.
 
 This module does not load MuJoCo.
 """
@@ -29,11 +35,25 @@ from pydantic import Field
 import dmpplus
 from apprentice.actions import ActionClient, ActionResult, Goal, GoalHandle, new_goal_id
 from apprentice.bus import Bus, ServiceError
-from apprentice.messages import StopRequest, TaskParameters, services
-from apprentice.robot.learning import LearnAdapt
-from dmpplus.serialization import to_dict
+from apprentice.messages import Message, StopRequest, TaskParameters, register_service, services
+from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.learning import DEFAULT_PHI
+from dmpplus.serialization import from_dict, to_dict
 
-__all__ = ["EXECUTE_ACTION", "ExecuteGoal", "RemoteExecution", "RemoteRobotController"]
+__all__ = [
+    "ADAPT_SERVICE",
+    "EXECUTE_ACTION",
+    "LEARN_SERVICE",
+    "TEACH_ACTION",
+    "AdaptRequest",
+    "ExecuteGoal",
+    "LearnReply",
+    "LearnRequest",
+    "RemoteDemonstrations",
+    "RemoteExecution",
+    "RemoteRobotController",
+    "TeachGoal",
+]
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +80,59 @@ class ExecuteGoal(Goal):
     start_phase: float = Field(default=0.0, ge=0.0, lt=1.0)
 
 
+TEACH_ACTION = "robot/teach"
+"""The action of a kinaesthetic demonstration: :class:`TeachGoal` in, the recording (its
+:meth:`~apprentice.robot.demonstration.Demonstration.to_dict`) as the result's
+``details["demonstration"]``."""
+
+LEARN_SERVICE = "robot/learn"
+"""Learn in the robot's process: :class:`LearnRequest` in, :class:`LearnReply` out."""
+
+ADAPT_SERVICE = "robot/adapt"
+"""Adapt in the robot's process: :class:`AdaptRequest` in, :class:`LearnReply` out."""
+
+
+class TeachGoal(Goal):
+    """Goal of :data:`TEACH_ACTION`: demonstrate ``label`` (``"F"`` or ``"F/part"``)."""
+
+    label: str
+
+
+class LearnRequest(Message):
+    """Request on :data:`LEARN_SERVICE`: a demonstration (as data) and the MSE threshold."""
+
+    demonstration: dict[str, Any]
+    phi: float = Field(default=DEFAULT_PHI, gt=0.0)
+
+
+class AdaptRequest(Message):
+    """Request on :data:`ADAPT_SERVICE`: a learned model and a partial demonstration."""
+
+    model: dict[str, Any]
+    demonstration: dict[str, Any]
+
+
+class LearnReply(Message):
+    """Reply of :data:`LEARN_SERVICE` and :data:`ADAPT_SERVICE`: the model, or why not.
+
+    Attributes
+    ----------
+    model : dict
+        The DMP+ (:func:`dmpplus.serialization.to_dict`); empty on an error.
+    path : str
+        Where the robot's process keeps it.
+    error : str
+    """
+
+    model: dict[str, Any] = Field(default_factory=dict)
+    path: str = ""
+    error: str = ""
+
+
+register_service(LEARN_SERVICE, LearnRequest, LearnReply)
+register_service(ADAPT_SERVICE, AdaptRequest, LearnReply)
+
+
 @dataclass(frozen=True)
 class RemoteExecution:
     """What a Produce on the remote robot did: an :class:`~apprentice.skills.ExecutionReport`."""
@@ -77,7 +150,7 @@ class RemoteExecution:
         return dict(self.details)
 
 
-class RemoteRobotController(LearnAdapt):
+class RemoteRobotController:
     """A :class:`~apprentice.skills.RobotController` whose arm is in another process.
 
     Parameters
@@ -100,6 +173,46 @@ class RemoteRobotController(LearnAdapt):
         self._handle: GoalHandle | None = None
         self._state = "idle"
         self._progress = 0.0
+
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+        """Learn ``demonstration`` in the robot's process (:data:`LEARN_SERVICE`); blocks.
+
+        Raises
+        ------
+        RuntimeError
+            If the robot's process cannot be reached.
+        ValueError
+            If it could not learn the demonstration (its message is kept).
+        """
+        request = LearnRequest(demonstration=demonstration.to_dict(), phi=phi)
+        return self._model(LEARN_SERVICE, request)
+
+    def adapt(
+        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
+    ) -> dmpplus.DMPPlus:
+        """Insert the partial demonstration in the robot's process (:data:`ADAPT_SERVICE`).
+
+        Raises
+        ------
+        RuntimeError, ValueError
+            As :meth:`learn`.
+        """
+        request = AdaptRequest(model=to_dict(model), demonstration=partial_demonstration.to_dict())
+        return self._model(ADAPT_SERVICE, request)
+
+    def _model(self, service: str, request: Message) -> dmpplus.DMPPlus:
+        reply = _call(self.bus, service, request, timeout=120.0)
+        if not isinstance(reply, LearnReply):
+            raise RuntimeError(f"{service} answered {type(reply).__name__}")
+        if reply.error:
+            raise ValueError(reply.error)
+        model = from_dict(reply.model, source=f"the model of {service}")
+        if not isinstance(model, dmpplus.DMPPlus):
+            raise ValueError(f"{service} answered a {type(model).__name__}, not a DMP+")
+        log.info(
+            "%s: the robot's process learned %d kernels (%s)", service, model.n_kernels_, reply.path
+        )
+        return model
 
     def produce(
         self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
@@ -174,6 +287,68 @@ class RemoteRobotController(LearnAdapt):
         with self._lock:
             self._state = state
             self._progress = progress
+
+
+class RemoteDemonstrations:
+    """Kinaesthetic demonstrations on the arm of another process (:data:`TEACH_ACTION`).
+
+    A :class:`~apprentice.skills.DemonstrationSource`: :meth:`record` sends the goal, waits
+    while the operator's hand guides the compliant arm in the robot's process, and returns what
+    the arm measured. Start :attr:`client` with the other units; call :meth:`record` from a
+    worker thread (the skill server does), never on the bus loop.
+
+    Parameters
+    ----------
+    bus : Bus
+    lost_after_s : float
+        Silence of the robot after which the demonstration is taken as lost, s.
+    """
+
+    def __init__(self, bus: Bus, lost_after_s: float = 1.0) -> None:
+        self.bus = bus
+        self.client = ActionClient(bus, TEACH_ACTION, TeachGoal, lost_after_s=lost_after_s)
+
+    def record(self, label: str) -> Demonstration:
+        """The arm's recording of a demonstration of ``label``.
+
+        Raises
+        ------
+        KeyError
+            If the robot has nothing to demonstrate under ``label``.
+        RuntimeError
+            If the robot cannot be reached, or it stopped or fell silent meanwhile.
+        """
+        loop = self.bus._loop
+        if loop is None or not loop.is_running():
+            raise RuntimeError("the bus is not running")
+        result = asyncio.run_coroutine_threadsafe(self._record(label), loop).result()
+        if result.status != "succeeded":
+            if result.message.startswith("KeyError: "):
+                raise KeyError(result.message.removeprefix("KeyError: "))
+            raise RuntimeError(f"the demonstration ended: {result.status} ({result.message})")
+        demonstration = Demonstration.from_dict(result.details["demonstration"])
+        log.info("recorded %r on the robot's arm: %r", label, demonstration)
+        return demonstration
+
+    async def _record(self, label: str) -> ActionResult:
+        try:
+            handle = await self.client.send(TeachGoal(goal_id=new_goal_id(), label=label))
+        except ServiceError as exc:
+            raise RuntimeError(f"the robot cannot be taught: {exc}") from exc
+        return await handle.result()
+
+
+def _call(bus: Bus, service: str, request: Message, timeout: float) -> Message:
+    """Call ``service`` on ``bus`` from a worker thread; blocks until the answer."""
+    loop = bus._loop
+    if loop is None or not loop.is_running():
+        raise RuntimeError("the bus is not running")
+    future = asyncio.run_coroutine_threadsafe(bus.call(service, request, timeout=timeout), loop)
+    try:
+        reply: Message = future.result(timeout + 5)
+    except (ServiceError, TimeoutError) as exc:
+        raise RuntimeError(f"the robot's process cannot be reached: {exc}") from exc
+    return reply
 
 
 def _log_failed_stop(future) -> None:

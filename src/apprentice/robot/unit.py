@@ -10,20 +10,39 @@ same way, independently of the dialogue); and
 ``robot/stop`` requests reach the controller's per-cycle stop check; and Produce is served as the
 action ``robot/execute`` (:mod:`apprentice.robot.remote`), so that a skill server in another
 process can drive the arm: progress streams as feedback, a cancel stops the arm at its next
-control cycle.
+control cycle. Given a source of kinaesthetic demonstrations, the unit also serves them as the
+action ``robot/teach`` (the operator's hand guides the compliant arm; the result is what the
+arm measured), and Learn and Adapt as the services ``robot/learn`` and ``robot/adapt``: the
+models are learned here, beside the arm, and kept in ``models_dir`` with their demonstrations,
+so a skill server or a dialogue that dies takes nothing learned with it.
 """
 
 from __future__ import annotations
 
+import asyncio
 import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
 
 import dmpplus
 from apprentice.actions import ActionResult, ActionServer, GoalContext
 from apprentice.bus import Bus, Unit
 from apprentice.messages import services, topics
 from apprentice.robot.controller import LAPController
-from apprentice.robot.remote import EXECUTE_ACTION, ExecuteGoal
-from dmpplus.serialization import from_dict
+from apprentice.robot.demonstration import Demonstration
+from apprentice.robot.remote import (
+    ADAPT_SERVICE,
+    EXECUTE_ACTION,
+    LEARN_SERVICE,
+    TEACH_ACTION,
+    AdaptRequest,
+    ExecuteGoal,
+    LearnReply,
+    LearnRequest,
+    TeachGoal,
+)
+from dmpplus.serialization import from_dict, to_dict
 
 __all__ = ["RobotUnit"]
 
@@ -38,10 +57,23 @@ class RobotUnit(Unit):
         Its ``publish`` is set to publish on ``robot/state``.
     idle_period_s : float
         Period of the resting-state publication, s.
+    record : callable, optional
+        ``record(label) -> Demonstration``: a kinaesthetic demonstration on this arm
+        (:meth:`~apprentice.robot.kinaesthetic.KinaestheticDemonstrations.record`); with it the
+        unit serves ``robot/teach``, ``robot/learn`` and ``robot/adapt``.
+    models_dir : path-like, optional
+        Where the models learned here and their demonstrations are kept.
     """
 
     def __init__(
-        self, bus: Bus, controller: LAPController, idle_period_s: float = 0.02, name: str = "robot"
+        self,
+        bus: Bus,
+        controller: LAPController,
+        idle_period_s: float = 0.02,
+        name: str = "robot",
+        *,
+        record: Callable[[str], Demonstration] | None = None,
+        models_dir: str | Path | None = None,
     ) -> None:
         super().__init__(bus, name=name)
         if not idle_period_s > 0:
@@ -58,6 +90,20 @@ class RobotUnit(Unit):
             on_cancel=controller.stop,
             poll=self._poll,
         )
+        self.record = record
+        self.models_dir = Path(models_dir) if models_dir is not None else None
+        self.teach_server = (
+            None
+            if record is None
+            else ActionServer(
+                bus,
+                TEACH_ACTION,
+                TeachGoal,
+                self._teach,
+                on_cancel=controller.stop,
+                poll=self._poll,
+            )
+        )
 
     async def on_start(self) -> None:
         self.controller.publish = lambda state: self.bus.publish(topics.ROBOT_STATE, state)
@@ -66,6 +112,72 @@ class RobotUnit(Unit):
         self._thread = threading.Thread(target=self._stream, name=f"{self.name}-state", daemon=True)
         self._thread.start()
         await self.execute_server.start()
+        if self.teach_server is not None:
+            await self.teach_server.start()
+            self.advertise(LEARN_SERVICE, self._learn)
+            self.advertise(ADAPT_SERVICE, self._adapt)
+
+    def _teach(self, goal: TeachGoal, context: GoalContext) -> ActionResult:
+        """Record a kinaesthetic demonstration of the goal's label (the action's work)."""
+        assert self.record is not None
+        try:
+            demonstration = self.record(goal.label)
+        except KeyError as exc:
+            message = exc.args[0] if exc.args else str(exc)
+            return ActionResult(
+                goal_id=goal.goal_id, status="aborted", message=f"KeyError: {message}"
+            )
+        self._keep(demonstration.label or goal.label, demonstration=demonstration)
+        self.log.info("taught %r by hand: %r", goal.label, demonstration)
+        return ActionResult(
+            goal_id=goal.goal_id,
+            status="succeeded",
+            details={"demonstration": demonstration.to_dict()},
+        )
+
+    async def _learn(self, request: LearnRequest) -> LearnReply:
+        try:
+            demonstration = Demonstration.from_dict(request.demonstration)
+            model = await asyncio.to_thread(self.controller.learn, demonstration, request.phi)
+        except ValueError as exc:
+            return LearnReply(error=str(exc))
+        path = self._keep(demonstration.label, model=model)
+        self.log.info(
+            "learned %r: %d kernels, kept in %s", demonstration.label, model.n_kernels_, path
+        )
+        return LearnReply(model=to_dict(model), path=str(path or ""))
+
+    async def _adapt(self, request: AdaptRequest) -> LearnReply:
+        try:
+            learned = from_dict(request.model, source="the request's model")
+            if not isinstance(learned, dmpplus.DMPPlus):
+                raise ValueError(f"the model must be a DMP+, got a {type(learned).__name__}")
+            partial = Demonstration.from_dict(request.demonstration)
+            model = await asyncio.to_thread(self.controller.adapt, learned, partial)
+        except ValueError as exc:
+            return LearnReply(error=str(exc))
+        path = self._keep(partial.label, model=model)
+        self.log.info("adapted %r: %d kernels, kept in %s", partial.label, model.n_kernels_, path)
+        return LearnReply(model=to_dict(model), path=str(path or ""))
+
+    def _keep(
+        self,
+        label: str,
+        model: dmpplus.DMPPlus | None = None,
+        demonstration: Demonstration | None = None,
+    ) -> Path | None:
+        """Write a model or a demonstration into :attr:`models_dir` (atomically); its path."""
+        if self.models_dir is None:
+            return None
+        self.models_dir.mkdir(parents=True, exist_ok=True)
+        stem = (label or "demonstration").replace("/", "-")
+        stamp = f"{time.strftime('%Y%m%dT%H%M%S')}.{time.monotonic_ns() % 10**6:06d}"
+        if model is not None:
+            path = self.models_dir / f"{stem}.{stamp}.json"
+            model.save(path)
+            return path
+        assert demonstration is not None
+        return demonstration.save_csv(self.models_dir / f"{stem}.{stamp}.demo.csv")
 
     def _execute(self, goal: ExecuteGoal, context: GoalContext) -> ActionResult:
         """Produce the goal's model with its parameters (the action's work, in its thread)."""
@@ -98,6 +210,8 @@ class RobotUnit(Unit):
                 self.log.exception("publishing the resting state failed")
 
     async def on_stop(self) -> None:
+        if self.teach_server is not None:
+            await self.teach_server.stop()
         await self.execute_server.stop()
         self._halt.set()
         if self._thread is not None:

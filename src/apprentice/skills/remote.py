@@ -104,14 +104,7 @@ def encode(value: Any) -> Any:
     if isinstance(value, Message):
         return {"$message": value.schema_name(), "data": value.model_dump(mode="json")}
     if isinstance(value, Demonstration):
-        return {
-            "$demonstration": {
-                "t": value.t.tolist(),
-                "position": value.position.tolist(),
-                "joints": None if value.joints is None else value.joints.tolist(),
-                "label": value.label,
-            }
-        }
+        return {"$demonstration": value.to_dict()}
     if isinstance(value, SkillOutcome):
         return {
             "$outcome": {
@@ -152,14 +145,7 @@ def decode(data: Any) -> Any:
             raise ValueError(f"a {data['$message']!r} does not cross to the skill server")
         return kind.model_validate(data["data"])
     if "$demonstration" in data:
-        d = data["$demonstration"]
-        joints = d.get("joints")
-        return Demonstration(
-            t=np.asarray(d["t"], dtype=float),
-            position=np.asarray(d["position"], dtype=float),
-            joints=None if joints is None else np.asarray(joints, dtype=float),
-            label=str(d.get("label", "")),
-        )
+        return Demonstration.from_dict(data["$demonstration"])
     if "$outcome" in data:
         o = data["$outcome"]
         return SkillOutcome(

@@ -104,7 +104,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument(
         "--memory", action="store_true", help="a throw-away in-memory knowledge base"
     )
-    session.add_argument("--models", metavar="DIR", help="where learned models are written")
+    session.add_argument(
+        "--models",
+        metavar="DIR",
+        help="where learned models are written (the robot's process keeps its own in DIR/robot)",
+    )
+    session.add_argument(
+        "--demonstrations",
+        choices=("traced", "arm"),
+        default="traced",
+        help="where the skill server's demonstrations come from: 'traced' (default) along the "
+        "workpieces' outlines; 'arm': taught by hand on the robot process's simulated arm "
+        "(the action robot/teach records what the arm measured)",
+    )
     session.add_argument("--seed", type=int, default=0, help="seed of the wording (default 0)")
 
 
