@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 
+import numpy as np
 import pytest
 
 from apprentice.bus import Bus
@@ -44,7 +45,7 @@ async def _close(robot_bus, skills_bus, robot, remote):
 
 async def _executing(remote: RemoteRobotController, fraction: float) -> asyncio.Future:
     """Start a Produce of the head in a worker thread; return once ``fraction`` of it is done."""
-    model = remote.learn(_head_model_demo(), phi=0.05)
+    model = await asyncio.to_thread(remote.learn, _head_model_demo(), 0.05)
     job = asyncio.ensure_future(asyncio.to_thread(remote.produce, model, PARAMS))
     async with asyncio.timeout(60):
         while remote.status()["progress"] < fraction:
@@ -56,7 +57,7 @@ def test_produce_runs_on_the_remote_arm_and_reports_progress():
     async def main():
         robot_bus, skills_bus, robot, remote, controller = await _robot_and_client()
         try:
-            model = remote.learn(_head_model_demo(), phi=0.05)
+            model = await asyncio.to_thread(remote.learn, _head_model_demo(), 0.05)
             progress: list[float] = []
 
             async def watch():
@@ -115,3 +116,43 @@ def _head_model_demo():
     op = VirtualOperator(figurine("figurine_one").path_3d("head"), mean_speed=60.0)
     t = [0.02 * k for k in range(int(op.duration / 0.02) + 1)]
     return Demonstration(t=t, position=op.intended(t))
+
+
+def test_teaching_and_learning_happen_in_the_robot_process_which_keeps_the_model(tmp_path):
+    """robot/teach records the simulated arm guided by the hand; robot/learn learns there (the
+    same model as learning here) and keeps it; an unknown label is a KeyError."""
+    from apprentice.robot import learning
+    from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
+    from apprentice.robot.remote import RemoteDemonstrations
+
+    async def main():
+        endpoint = f"tcp/127.0.0.1:{free_port()}"
+        async with (
+            Bus(ZenohTransport(listen=[endpoint], name="robot")) as robot_bus,
+            Bus(ZenohTransport(connect=[endpoint], name="skills")) as skills_bus,
+        ):
+            controller = LAPController(SimulatedIiwa(time_scale=0.0))
+            hand = KinaestheticDemonstrations(controller)
+            arm = RobotUnit(robot_bus, controller, record=hand.record, models_dir=tmp_path)
+            remote = RemoteRobotController(skills_bus)
+            demos = RemoteDemonstrations(skills_bus)
+            async with arm, remote.client, demos.client:
+                await skills_bus.transport.wait_for_service("robot/teach/goal")
+                demo = await asyncio.to_thread(demos.record, "figurine_one/head")
+                model = await asyncio.to_thread(remote.learn, demo, 0.05)
+                with pytest.raises(KeyError, match="cannot demonstrate"):
+                    await asyncio.to_thread(demos.record, "figurine_nine")
+                with pytest.raises(RuntimeError, match="worker thread"):
+                    remote.learn(demo, 0.05)  # on the bus's loop it would block it
+            return demo, model, hand.recorded
+
+    demo, model, recorded = asyncio.run(asyncio.wait_for(main(), 120))
+    assert len(recorded) == 1  # the arm's own recording, the one that crossed
+    assert np.array_equal(demo.position, recorded[0].position)
+    assert np.array_equal(demo.joints, recorded[0].joints)
+    local = learning.learn(demo, 0.05)
+    assert model.n_kernels_ == local.n_kernels_
+    assert np.allclose(model.rollout(), local.rollout())
+    kept = sorted(p.name for p in tmp_path.iterdir())
+    assert len(kept) == 2 and sum(n.endswith(".demo.csv") for n in kept) == 1
+    assert sum(n.endswith(".json") for n in kept) == 1

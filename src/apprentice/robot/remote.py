@@ -343,12 +343,22 @@ def _call(bus: Bus, service: str, request: Message, timeout: float) -> Message:
     loop = bus._loop
     if loop is None or not loop.is_running():
         raise RuntimeError("the bus is not running")
+    if _on(loop):
+        raise RuntimeError(f"{service} blocks: call it from a worker thread, not the bus's loop")
     future = asyncio.run_coroutine_threadsafe(bus.call(service, request, timeout=timeout), loop)
     try:
         reply: Message = future.result(timeout + 5)
     except (ServiceError, TimeoutError) as exc:
         raise RuntimeError(f"the robot's process cannot be reached: {exc}") from exc
     return reply
+
+
+def _on(loop: asyncio.AbstractEventLoop) -> bool:
+    """Whether this thread is running ``loop``."""
+    try:
+        return asyncio.get_running_loop() is loop
+    except RuntimeError:
+        return False
 
 
 def _log_failed_stop(future) -> None:

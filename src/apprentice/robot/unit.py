@@ -112,10 +112,10 @@ class RobotUnit(Unit):
         self._thread = threading.Thread(target=self._stream, name=f"{self.name}-state", daemon=True)
         self._thread.start()
         await self.execute_server.start()
+        self.advertise(LEARN_SERVICE, self._learn)
+        self.advertise(ADAPT_SERVICE, self._adapt)
         if self.teach_server is not None:
             await self.teach_server.start()
-            self.advertise(LEARN_SERVICE, self._learn)
-            self.advertise(ADAPT_SERVICE, self._adapt)
 
     def _teach(self, goal: TeachGoal, context: GoalContext) -> ActionResult:
         """Record a kinaesthetic demonstration of the goal's label (the action's work)."""
