@@ -123,8 +123,8 @@ def new_goal_id() -> str:
 
 def declare_action(name: str, goal_type: type[Goal]) -> None:
     """Register the topics and services of action ``name`` with their message types."""
-    if not issubclass(goal_type, Goal):
-        raise TypeError(f"the goal of action {name!r}, {goal_type.__name__}, is not a Goal")
+    if "goal_id" not in goal_type.model_fields:
+        raise TypeError(f"the goal of action {name!r}, {goal_type.__name__}, has no goal_id field")
     register_service(f"{name}/goal", goal_type, GoalResponse)
     register_service(f"{name}/cancel", CancelGoal, GoalResponse)
     register_topic(f"{name}/feedback", ActionFeedback)
