@@ -167,6 +167,9 @@ def test_a_killed_robot_process_is_noticed_told_and_rejoins(tmp_path):
                 while not any(kind == "robot_lost" for _, kind, _ in heard):
                     await asyncio.sleep(0.01)
             noticed = next(t for t, kind, _ in heard if kind == "robot_lost") - killed
+            async with asyncio.timeout(10):  # the dialogue's prompt comes after the alarm
+                while not any(kind == "prompt" and "Alarm" in text for _, kind, text in heard):
+                    await asyncio.sleep(0.01)
             told = next(t for t, kind, text in heard if kind == "prompt" and "Alarm" in text)
             known = await say("which tasks do you know?")
             restarted = _robot(endpoint)
