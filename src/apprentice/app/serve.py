@@ -1,9 +1,9 @@
 """Some of the system's units in this process, on a Zenoh network (``apprentice serve``).
 
 A robot cell runs its parts on several computers. Each ``apprentice serve`` process runs the
-units named by ``--units`` on a bus whose transport is :class:`~apprentice.zenoh_transport.
-ZenohTransport`; the processes find each other through ``--listen`` and ``--connect``
-endpoints::
+units named by ``--units`` on a bus whose transport is
+:class:`~apprentice.zenoh_transport.ZenohTransport`; the processes find each other through
+``--listen`` and ``--connect`` endpoints::
 
     apprentice serve --units robot,watchdog --listen tcp/127.0.0.1:7447
     apprentice serve --units knowledge,skills,dialogue --connect tcp/127.0.0.1:7447
@@ -11,11 +11,12 @@ endpoints::
 
 The units:
 
-``robot``      the simulated iiwa and its LAP controller (:class:`~apprentice.robot.unit.
-               RobotUnit`): robot state at 50 Hz, ``robot/stop``, Produce as the action
-               ``robot/execute``, kinaesthetic teaching (the hand guiding the compliant arm)
-               as the action ``robot/teach``, and Learn and Adapt (``robot/learn``,
-               ``robot/adapt``): models are learned beside the arm and kept there too
+``robot``      the simulated iiwa and its LAP controller
+               (:class:`~apprentice.robot.unit.RobotUnit`): robot state at 50 Hz,
+               ``robot/stop``, Produce as the action ``robot/execute``, kinaesthetic teaching
+               (the hand guiding the compliant arm) as the action ``robot/teach``, and Learn
+               and Adapt (``robot/learn``, ``robot/adapt``): models are learned beside the arm
+               and kept there too
 ``watchdog``   the per-cycle health checks; beside ``robot`` they run in the robot's control
                thread (see :mod:`apprentice.bus` on what "inline" guarantees)
 ``knowledge``  the knowledge base: this process owns the store (opens and locks it) and
@@ -27,6 +28,7 @@ The units:
                knowledge base over the bus when ``knowledge`` is elsewhere, serves its methods
                to a dialogue elsewhere (``skills/call``, :mod:`apprentice.skills.remote`), and
                its executions are also the action ``skills/execute``
+               (:mod:`apprentice.skills.actions`)
 ``dialogue``   NLU and dialogue manager, the ``session/say`` service of remote chats, and the
                :class:`~apprentice.watchdog.RobotLink` that tells the operator when the robot's
                process is lost and back; with ``skills`` elsewhere it drives them through
