@@ -38,6 +38,7 @@ from apprentice.bus import Bus, ServiceError
 from apprentice.messages import Message, StopRequest, TaskParameters, register_service, services
 from apprentice.robot.demonstration import Demonstration
 from apprentice.robot.learning import DEFAULT_PHI
+from apprentice.robot.task_model import TaskModel
 from dmpplus.serialization import from_dict, to_dict
 
 __all__ = [
@@ -174,7 +175,7 @@ class RemoteRobotController:
         self._state = "idle"
         self._progress = 0.0
 
-    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> dmpplus.DMPPlus:
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> TaskModel:
         """Learn ``demonstration`` in the robot's process (:data:`LEARN_SERVICE`); blocks.
 
         Raises
@@ -187,9 +188,7 @@ class RemoteRobotController:
         request = LearnRequest(demonstration=demonstration.to_dict(), phi=phi)
         return self._model(LEARN_SERVICE, request)
 
-    def adapt(
-        self, model: dmpplus.DMPPlus, partial_demonstration: Demonstration
-    ) -> dmpplus.DMPPlus:
+    def adapt(self, model: TaskModel, partial_demonstration: Demonstration) -> TaskModel:
         """Insert the partial demonstration in the robot's process (:data:`ADAPT_SERVICE`).
 
         Raises
@@ -200,22 +199,22 @@ class RemoteRobotController:
         request = AdaptRequest(model=to_dict(model), demonstration=partial_demonstration.to_dict())
         return self._model(ADAPT_SERVICE, request)
 
-    def _model(self, service: str, request: Message) -> dmpplus.DMPPlus:
+    def _model(self, service: str, request: Message) -> TaskModel:
         reply = _call(self.bus, service, request, timeout=120.0)
         if not isinstance(reply, LearnReply):
             raise RuntimeError(f"{service} answered {type(reply).__name__}")
         if reply.error:
             raise ValueError(reply.error)
         model = from_dict(reply.model, source=f"the model of {service}")
-        if not isinstance(model, dmpplus.DMPPlus):
-            raise ValueError(f"{service} answered a {type(model).__name__}, not a DMP+")
+        if not isinstance(model, dmpplus.DMPPlus | dmpplus.CartesianDMPPlus):
+            raise ValueError(f"{service} answered a {type(model).__name__}, not a task model")
         log.info(
             "%s: the robot's process learned %d kernels (%s)", service, model.n_kernels_, reply.path
         )
         return model
 
     def produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float = 0.0
+        self, model: TaskModel, params: TaskParameters, start_phase: float = 0.0
     ) -> RemoteExecution:
         """Execute ``model`` on the remote arm; blocks until the result.
 
@@ -240,7 +239,7 @@ class RemoteRobotController:
         return RemoteExecution(completed=result.status == "succeeded", details=result.details)
 
     async def _produce(
-        self, model: dmpplus.DMPPlus, params: TaskParameters, start_phase: float
+        self, model: TaskModel, params: TaskParameters, start_phase: float
     ) -> ActionResult:
         goal = ExecuteGoal(
             goal_id=new_goal_id(), model=to_dict(model), params=params, start_phase=start_phase

@@ -42,6 +42,7 @@ from apprentice.robot.remote import (
     LearnRequest,
     TeachGoal,
 )
+from apprentice.robot.task_model import TaskModel
 from dmpplus.serialization import from_dict, to_dict
 
 __all__ = ["RobotUnit"]
@@ -150,8 +151,8 @@ class RobotUnit(Unit):
     async def _adapt(self, request: AdaptRequest) -> LearnReply:
         try:
             learned = from_dict(request.model, source="the request's model")
-            if not isinstance(learned, dmpplus.DMPPlus):
-                raise ValueError(f"the model must be a DMP+, got a {type(learned).__name__}")
+            if not isinstance(learned, dmpplus.DMPPlus | dmpplus.CartesianDMPPlus):
+                raise ValueError(f"the model must be a task model, got {type(learned).__name__}")
             partial = Demonstration.from_dict(request.demonstration)
             model = await asyncio.to_thread(self.controller.adapt, learned, partial)
         except ValueError as exc:
@@ -163,7 +164,7 @@ class RobotUnit(Unit):
     def _keep(
         self,
         label: str,
-        model: dmpplus.DMPPlus | None = None,
+        model: TaskModel | None = None,
         demonstration: Demonstration | None = None,
     ) -> Path | None:
         """Write a model or a demonstration into :attr:`models_dir` (atomically); its path."""
@@ -182,7 +183,7 @@ class RobotUnit(Unit):
     def _execute(self, goal: ExecuteGoal, context: GoalContext) -> ActionResult:
         """Produce the goal's model with its parameters (the action's work, in its thread)."""
         model = from_dict(goal.model, source="the goal's model")
-        if not isinstance(model, dmpplus.DMPPlus):
+        if not isinstance(model, dmpplus.DMPPlus | dmpplus.CartesianDMPPlus):
             raise ValueError(f"the goal's model must be a DMP+, got a {type(model).__name__}")
         if context.cancelled.is_set():
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")
