@@ -101,3 +101,26 @@ def test_a_bad_call_is_a_reply_not_a_failure():
 
     bad, good = asyncio.run(main())
     assert bad.error.startswith("TypeError") and good.result == 0 and not good.error
+
+
+def test_a_demonstration_with_its_pointing_round_trips_through_json():
+    import json
+
+    from apprentice.robot.demonstration import Demonstration
+
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(20, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    demo = Demonstration(
+        t=np.linspace(0, 1, 20),
+        position=rng.normal(size=(20, 3)),
+        joints=rng.normal(size=(20, 7)),
+        label="figurine_one/head",
+        orientation=q,
+    )
+    back = Demonstration.from_dict(json.loads(json.dumps(demo.to_dict())))
+    for field in ("t", "position", "joints", "orientation"):
+        assert np.array_equal(getattr(back, field), getattr(demo, field)), field
+    assert back.label == demo.label
+    with pytest.raises(ValueError, match="not a demonstration"):
+        Demonstration.from_dict({"t": [0, 1]})

@@ -184,6 +184,7 @@ class Demonstration:
             "position": self.position.tolist(),
             "joints": None if self.joints is None else self.joints.tolist(),
             "label": self.label,
+            "orientation": None if self.orientation is None else self.orientation.tolist(),
         }
 
     @classmethod
@@ -196,12 +197,13 @@ class Demonstration:
             If a field is missing or bad.
         """
         try:
-            joints = data.get("joints")
+            joints, orientation = data.get("joints"), data.get("orientation")
             return cls(
                 t=np.asarray(data["t"], dtype=float),
                 position=np.asarray(data["position"], dtype=float),
                 joints=None if joints is None else np.asarray(joints, dtype=float),
                 label=str(data.get("label", "")),
+                orientation=None if orientation is None else np.asarray(orientation, dtype=float),
             )
         except (KeyError, TypeError) as exc:
             raise ValueError(f"not a demonstration: {exc}") from exc
