@@ -37,6 +37,7 @@ import logging
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -174,6 +175,38 @@ class Demonstration:
             f"Demonstration(label={self.label!r}, n_samples={self.n_samples}, "
             f"duration={self.duration:.3f} s, {self.sample_rate:.1f} Hz, {joints})"
         )
+
+    # ------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict[str, Any]:
+        """The demonstration as JSON-friendly data (lists of numbers); see :meth:`from_dict`."""
+        return {
+            "t": self.t.tolist(),
+            "position": self.position.tolist(),
+            "joints": None if self.joints is None else self.joints.tolist(),
+            "label": self.label,
+            "orientation": None if self.orientation is None else self.orientation.tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Demonstration:
+        """The demonstration :meth:`to_dict` made ``data`` of (every check of the constructor).
+
+        Raises
+        ------
+        ValueError
+            If a field is missing or bad.
+        """
+        try:
+            joints, orientation = data.get("joints"), data.get("orientation")
+            return cls(
+                t=np.asarray(data["t"], dtype=float),
+                position=np.asarray(data["position"], dtype=float),
+                joints=None if joints is None else np.asarray(joints, dtype=float),
+                label=str(data.get("label", "")),
+                orientation=None if orientation is None else np.asarray(orientation, dtype=float),
+            )
+        except (KeyError, TypeError) as exc:
+            raise ValueError(f"not a demonstration: {exc}") from exc
 
     # ------------------------------------------------------------------ CSV
     def save_csv(self, path: str | os.PathLike) -> Path:

@@ -13,8 +13,9 @@
   which re-learns only the kernels around the two junctions; on a pose model the new segment's
   pointing is inserted with its path.
 
-Both robot-side controllers use them: :class:`~apprentice.robot.controller.LAPController` on the
-simulated iiwa and the skill server's playback controller without a robot.
+Every robot controller learns and adapts by them, through :class:`LearnAdapt`:
+:class:`~apprentice.robot.controller.LAPController` on the simulated iiwa, the skill server's
+playback controller without a robot, and the controller of an arm in another process.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from apprentice.robot.locate import locate
 from apprentice.robot.pointing import pointing, tilt
 from apprentice.robot.task_model import TaskModel
 
-__all__ = ["DEFAULT_PHI", "VERTICAL_TOLERANCE_RAD", "adapt", "learn", "load_model"]
+__all__ = ["DEFAULT_PHI", "VERTICAL_TOLERANCE_RAD", "LearnAdapt", "adapt", "learn", "load_model"]
 
 logger = logging.getLogger(__name__)
 
@@ -154,3 +155,33 @@ def load_model(path: str | os.PathLike[str]) -> TaskModel:
     if not isinstance(model, dmpplus.DMPPlus):
         raise ValueError(f"{path}: a learned task needs a DMP+ model, found {type(model).__name__}")
     return model
+
+
+class LearnAdapt:
+    """Learn and Adapt of a robot controller, by :func:`learn` and :func:`adapt`.
+
+    A controller class derives from it and adds Produce, stop and status.
+
+    Attributes
+    ----------
+    phi : float or None
+        Threshold of Adapt's new segment, mm^2 (None: :func:`dmpplus.insert`'s default).
+    """
+
+    phi: float | None = DEFAULT_PHI
+
+    def learn(self, demonstration: Demonstration, phi: float = DEFAULT_PHI) -> TaskModel:
+        """A linear-decay DMP+ of the tool path (a pose DMP+ if the nozzle tilts) with the
+        fewest kernels that reach ``phi`` (mm^2), by :func:`learn`."""
+        return learn(demonstration, phi)
+
+    def adapt(self, model: TaskModel, partial_demonstration: Demonstration) -> TaskModel:
+        """Replace the stretch of ``model`` that ``partial_demonstration`` re-teaches, by
+        :func:`adapt` with :attr:`phi`.
+
+        Raises
+        ------
+        ValueError
+            If the partial demonstration does not start and end on the learned path.
+        """
+        return adapt(model, partial_demonstration, phi=self.phi)
