@@ -32,6 +32,7 @@ from apprentice.app.languages import OperatorLanguage, no_recogniser
 from apprentice.bus import Bus
 from apprentice.dialogue.frame import GUI_TOPIC, GuiCommand
 from apprentice.messages import TOPIC_TYPES, TaskParameters, topics
+from apprentice.skills.server import SkillServer
 from apprentice.station.control import ControlUnit, LogRelay, Parameter
 from apprentice.station.messages import HAND, TELEMETRY
 
@@ -238,11 +239,16 @@ class Station:
                 for d in (hand.recorded if o.teacher == "hand" else virtual.recorded)
                 if "/" in d.label
             ],
-            model=session.skills._model,
+            model=self._embedded_skills()._model,
             status=status,
         )
         for unit in (self.hand, self.publisher, self.telemetry):
             await self._enter(unit)
+
+    def _embedded_skills(self) -> SkillServer:
+        """The embedded session's skill server: in this process, never a remote one."""
+        assert self.session is not None and isinstance(self.session.skills, SkillServer)
+        return self.session.skills
 
     async def _join(self, connect: list[str]) -> None:
         """Join a system running in other processes (``apprentice serve ... --listen``): the
@@ -409,7 +415,7 @@ class Station:
                 assert self.remote is not None
                 kb, figurines, learned = await self.remote.tasks()
             else:
-                skills = self.session.skills
+                skills = self._embedded_skills()
                 kb, figurines, learned = skills.kb, skills.figurines(), skills.learned_tasks()
             outlines = {}
             for name in figurines:
