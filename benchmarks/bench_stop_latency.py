@@ -1,27 +1,42 @@
-"""Stop latency: from the end of a spoken "stop" to the stop order on the bus.
+"""Stop latency and false stops: from the end of a spoken stop order to the stop on the bus.
 
-Each trial is a stop order ("stop", "stop the robot", "emergency stop") said by one voice of
-espeak-ng's test voices or of Flite's (held apart), framed by a quiet room (-60 dBFS noise):
-0.5 s before, 1.2 s after. The audio is fed frame by frame (32 ms) to the live microphone's
-end-pointer (:class:`apprentice.speech.vad.SileroEndpointer`, 0.2 s hangover), as the
-microphone thread does; when it closes the utterance, the recogniser's pipeline understands it
-and its sentence is published as an ``Utterance`` on a real bus, where the NLU unit turns it into
-the stop frame. The latency of a trial is
+Each stop trial is a stop order (:data:`ORDERS`) said by one voice, framed by a quiet room: 0.5 s
+before, 1.2 s after, the speaker's pink noise (15-30 dB SNR) throughout. Three paths hear it:
 
-    (end-pointer's end - true end of the speech, in audio time)
-    + wall time of the VAD on the closing frame + of the pipeline + of the bus until the stop
-      frame arrives,
+* **spotter**: :class:`apprentice.speech.spotter.StopSpotter`, fed the audio frame by frame (32
+  ms) as the microphone thread does, one spotter for the whole run (it runs all the time); when
+  it fires, its stop order is published as an ``Utterance`` on a real bus;
+* **whisper** and **pocketsphinx grammar**: the live microphone's end-pointer
+  (:class:`apprentice.speech.vad.SileroEndpointer`, 0.2 s hangover) cuts the utterance, the
+  recogniser's pipeline understands it, and its sentence is published.
 
-the true end being the last sample within 40 dB of the speech's peak. Printed per recogniser:
-median, 90th percentile, and how many stops were taken. The recognisers: Whisper (the default)
-and pocketsphinx's grammar search (what a pocketsphinx stop spotter in front of Whisper would
-give for the stops it takes).
+The NLU unit on the bus turns the sentence into the stop frame. The latency of a trial is
 
-    .venv/bin/python benchmarks/bench_stop_latency.py        # about 2 min; machine may be shared
+    (audio time of the frame on which the path decided - true end of the speech)
+    + wall time of that decision (the frame's processing, or the recogniser's pipeline)
+    + wall time on the bus until the stop frame arrives,
+
+the true end being the last sample of the clean synthesised speech within 40 dB of its peak.
+Printed per path: stops taken, median and 90th percentile.
+
+**False stops**: the spotter then hears the dialogue's operator sentences that are not stop
+orders, and (with the held-apart voices only) the blind paraphrases that are not, each said by
+every voice in turn with 1 s of room between them, as one continuous stream; every sentence on
+which it fires is a false stop (safe, but the robot stops for nothing: a demonstration being
+taught is lost).
+
+Voices: ``--voices test`` (the default, held apart): espeak-ng's test voices and Flite's four
+voices (Flite is used for nothing else; its rows are the final figures); ``--voices train``:
+espeak-ng's 16 training voices, on which the spotter's thresholds and hangover were chosen
+(operator sentences only: the paraphrases are never looked at for tuning).
+
+    .venv/bin/python benchmarks/bench_stop_latency.py            # ~6 min; the machine may be shared
+    .venv/bin/python benchmarks/bench_stop_latency.py --spotter-only --voices train   # tuning set
 """
 
 from __future__ import annotations
 
+import argparse
 import asyncio
 import sys
 import time
@@ -38,39 +53,73 @@ from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.nlu_unit import NLUUnit
 from apprentice.messages import Utterance, topics
 from apprentice.speech.audio import to_mono_16k, to_pcm16
+from apprentice.speech.crossbench import read_paraphrases
+from apprentice.speech.domain import operator_sentences
 from apprentice.speech.flite import FLITE_VOICES, FliteSynthesiser, FliteVoice
-from apprentice.speech.pipeline import SpeechPipeline
-from apprentice.speech.tts import Synthesiser, Voice
+from apprentice.speech.spotter import StopSpotter
+from apprentice.speech.tts import Synthesiser
 from apprentice.speech.vad import FRAME, SileroEndpointer
-from apprentice.speech.voices import TEST_VOICES
+from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES, Speaker, draw_speakers, pink_noise
 
 RATE = 16000
-ORDERS = ("stop", "stop the robot", "emergency stop")
+#: The stop orders said in the latency trials.
+ORDERS = ("stop", "halt", "stop the robot", "emergency stop")
 #: The goal of issue 15.
 GOAL_S = 0.300
 
 
-def trials(rng: np.random.Generator) -> list[tuple[str, str, np.ndarray, float]]:
-    """(voice label, order, 16 kHz audio, true end of speech in s) for every voice and order."""
-    espeak, flite = Synthesiser(), FliteSynthesiser()
-    voices = [(v, espeak, Voice(v, speed=170)) for v in TEST_VOICES]
-    voices += [(f"flite:{v}", flite, FliteVoice(v)) for v in FLITE_VOICES]
-    out = []
-    for label, synth, voice in voices:
-        for order in ORDERS:
-            x, rate = synth.synthesise(order, voice)
-            x = to_mono_16k(x, rate)
-            loud = np.nonzero(np.abs(x) > 0.01 * np.abs(x).max())[0]
-            lead = int(0.5 * RATE)
-            room = rng.standard_normal(lead + x.size + int(1.2 * RATE)).astype(np.float32) * 1e-3
-            room[lead : lead + x.size] += x
-            out.append((label, order, room, (lead + loud[-1] + 1) / RATE))
-    return out
+def speakers(which: str, seed: int) -> list[Speaker]:
+    """The voices of ``--voices`` (``"test"``: espeak-ng's test voices and Flite's, held apart;
+    ``"train"``: espeak-ng's training voices), speed, pitch, noise and gain drawn from ``seed``."""
+    if which == "train":
+        return draw_speakers(TRAIN_VOICES, 1, seed)
+    rng = np.random.default_rng(seed + 31)
+    flite = [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)),
+                     float(rng.uniform(15, 30)), float(rng.uniform(-10, 0)))
+             for v in FLITE_VOICES]  # fmt: skip
+    return draw_speakers(TEST_VOICES, 1, seed) + flite
+
+
+class Speech:
+    """Renders sentences by a speaker into a quiet room, knowing where the speech ends."""
+
+    def __init__(self, seed: int) -> None:
+        self.espeak, self.flite = Synthesiser(), FliteSynthesiser()
+        self.rng = np.random.default_rng(seed)
+
+    def say(self, text: str, speaker: Speaker, before: float, after: float):
+        """(16 kHz audio, true end of the speech in s from its start)."""
+        synth = self.flite if isinstance(speaker.voice, FliteVoice) else self.espeak
+        x, rate = synth.synthesise(text, speaker.voice)  # type: ignore[arg-type]
+        x = to_mono_16k(x, rate)
+        loud = np.nonzero(np.abs(x) > 0.01 * np.abs(x).max())[0]
+        lead = int(before * RATE)
+        room = np.zeros(lead + x.size + int(after * RATE), np.float32)
+        room[lead : lead + x.size] = x
+        voiced = x[np.abs(x) > 1e-4]
+        level = np.sqrt(np.mean(voiced**2)) if voiced.size else 1e-3
+        room += pink_noise(room.size, self.rng) * level * 10 ** (-speaker.snr_db / 20)
+        room *= 10 ** (speaker.gain_db / 20)
+        return np.clip(room, -1, 1), (lead + loud[-1] + 1) / RATE
+
+
+def spot(spotter: StopSpotter, samples: np.ndarray) -> tuple[str, float, float] | None:
+    """Feed ``samples`` to the running spotter; (its stop order, audio s into ``samples`` of the
+    frame it fired on, wall s of that frame), or None."""
+    start = spotter.now
+    found = None
+    for k in range(0, samples.size - FRAME + 1, FRAME):
+        t0 = time.perf_counter()
+        out = spotter.process(samples[k : k + FRAME])
+        wall = time.perf_counter() - t0
+        if out is not None and found is None:
+            found = (out.text, spotter.now - start, wall)
+    return found
 
 
 def endpoint(samples: np.ndarray) -> tuple[np.ndarray, float, float] | None:
-    """Run the end-pointer over ``samples``; (utterance, end time in audio s, wall s of the
-    closing frame's VAD), or None if no utterance closed."""
+    """Run the microphone's end-pointer over ``samples``; (utterance, end time in audio s, wall s
+    of the closing frame's VAD), or None if no utterance closed."""
     ep, pcm, speech = SileroEndpointer(), to_pcm16(samples), []
     for k in range(0, samples.size - FRAME + 1, FRAME):
         t0 = time.perf_counter()
@@ -83,60 +132,165 @@ def endpoint(samples: np.ndarray) -> tuple[np.ndarray, float, float] | None:
     return None
 
 
-async def to_bus(text: str, bus: Bus, frames: asyncio.Queue) -> tuple[float, bool]:
-    """Publish ``text`` as the recogniser's utterance; wall s until its frame is on the bus,
-    and whether it is a stop."""
-    t0 = time.perf_counter()
-    bus.publish(topics.UTTERANCE, Utterance(text=text, source="asr"))
-    frame = await asyncio.wait_for(frames.get(), 5.0)
-    return time.perf_counter() - t0, frame.intent == "stop"
+class StopBus:
+    """A real bus with the NLU unit: sentences in, the time until their frame is out."""
+
+    async def __aenter__(self) -> StopBus:
+        self.bus = Bus()
+        await self.bus.start()
+        self.frames: asyncio.Queue = asyncio.Queue()
+        self.bus.subscribe(FRAME_TOPIC, self.frames.put_nowait, inline=True, name="bench")
+        self.unit = NLUUnit(self.bus, NLU())
+        await self.unit.start()
+        return self
+
+    async def __aexit__(self, *exc) -> None:
+        await self.unit.stop()
+        await self.bus.stop()
+
+    async def publish(self, text: str) -> tuple[float, bool]:
+        """Publish ``text`` as the recogniser's utterance; wall s until its frame is on the
+        bus, and whether it is a stop."""
+        t0 = time.perf_counter()
+        self.bus.publish(topics.UTTERANCE, Utterance(text=text, source="asr"))
+        frame = await asyncio.wait_for(self.frames.get(), 5.0)
+        return time.perf_counter() - t0, frame.intent == "stop"
 
 
-async def main() -> int:
+def family(speaker: Speaker) -> str:
+    return "flite" if isinstance(speaker.voice, FliteVoice) else "espeak-ng"
+
+
+async def latencies(args, voices: list[Speaker], speech: Speech, spotter: StopSpotter) -> dict:
+    """Run the stop trials; path -> family -> list of latencies (None for a stop not taken)."""
+    pipelines = {}
+    if not args.spotter_only:
+        from apprentice.speech.pipeline import SpeechPipeline
+
+        pipelines = {"whisper": SpeechPipeline(search="whisper"),
+                     "pocketsphinx grammar": SpeechPipeline(search="grammar")}  # fmt: skip
+        for p in pipelines.values():  # load models before timing
+            p.understand(np.zeros(RATE, np.float32) + 1e-2 * np.sin(np.arange(RATE)), RATE)
+    out: dict[str, dict[str, list]] = {}
+    async with StopBus() as bus:
+        for speaker in voices:
+            for order in ORDERS:
+                samples, true_end = speech.say(order, speaker, 0.5, 1.2)
+                fam = family(speaker)
+                heard = spot(spotter, samples)
+                latency = None
+                if heard is not None:
+                    bus_s, stop = await bus.publish(heard[0])
+                    latency = heard[1] - true_end + heard[2] + bus_s if stop else None
+                out.setdefault("spotter", {}).setdefault(fam, []).append(latency)
+                line = f"{speaker.label:34s} {order!r:17s} spotter {_ms(latency)}"
+                cut = endpoint(samples) if pipelines else None
+                for name, pipeline in pipelines.items():
+                    latency = None
+                    if cut is not None:
+                        utterance, end_s, vad_s = cut
+                        t0 = time.perf_counter()
+                        text = pipeline.understand(utterance, RATE).text
+                        recognise_s = time.perf_counter() - t0
+                        bus_s, stop = await bus.publish(text or "pardon")
+                        if stop:
+                            latency = end_s - true_end + vad_s + recognise_s + bus_s
+                    out.setdefault(name, {}).setdefault(fam, []).append(latency)
+                    line += f", {name} {_ms(latency)}"
+                print(line, flush=True)
+    return out
+
+
+def _ms(latency: float | None) -> str:
+    return "missed" if latency is None else f"{1000 * latency:.0f} ms"
+
+
+def false_stops(args, voices: list[Speaker], speech: Speech, spotter: StopSpotter) -> dict:
+    """The spotter on non-stop sentences; set -> family -> (false stops, sentences, minutes)."""
     nlu = NLU()
-    pipelines = {
-        "whisper": SpeechPipeline(search="whisper"),
-        "pocketsphinx grammar": SpeechPipeline(search="grammar"),
-    }
-    for p in pipelines.values():  # load models before timing
-        p.understand(np.zeros(RATE, np.float32) + 1e-2 * np.sin(np.arange(RATE)), RATE)
-    bus = Bus()
-    await bus.start()
-    frames: asyncio.Queue = asyncio.Queue()
-    bus.subscribe(FRAME_TOPIC, frames.put_nowait, inline=True, name="bench")
-    unit = NLUUnit(bus, nlu)
-    await unit.start()
-    latencies: dict[str, list[float]] = {name: [] for name in pipelines}
-    taken = dict.fromkeys(pipelines, 0)
-    runs = trials(np.random.default_rng(7))
-    for label, order, samples, true_end in runs:
-        cut = endpoint(samples)
-        if cut is None:
-            print(f"{label} {order!r}: the end-pointer closed no utterance")
-            continue
-        utterance, end_s, vad_s = cut
-        for name, pipeline in pipelines.items():
-            t0 = time.perf_counter()
-            text = pipeline.understand(utterance, RATE).text
-            recognise_s = time.perf_counter() - t0
-            bus_s, stop = await to_bus(text or "pardon", bus, frames)
-            if stop:
-                taken[name] += 1
-                latencies[name].append(end_s - true_end + vad_s + recognise_s + bus_s)
-            print(f"{label:14s} {order!r:18s} {name:22s} heard {text!r:22s} end-pointer "
-                  f"+{end_s - true_end:.3f} s, recognition {recognise_s:.3f} s, bus "
-                  f"{1000 * bus_s:.1f} ms", flush=True)  # fmt: skip
-    await unit.stop()
-    await bus.stop()
+    sets = {"operator sentences": [s for s in operator_sentences()
+                                   if nlu.parse(s).intent != "stop"]}  # fmt: skip
+    if args.voices == "test":
+        sets["paraphrases"] = [s for s, f in read_paraphrases() if f["intent"] != "stop"]
+    out: dict[str, dict[str, list]] = {}
+    for name, sentences in sets.items():
+        for k, sentence in enumerate(sentences):
+            if k % args.every:
+                continue
+            for speaker in voices:
+                samples, _ = speech.say(sentence, speaker, 0.3, 1.0)
+                heard = spot(spotter, samples)
+                cell = out.setdefault(name, {}).setdefault(family(speaker), [0, 0, 0.0])
+                cell[0] += heard is not None
+                cell[1] += 1
+                cell[2] += samples.size / RATE / 60
+                if heard is not None:
+                    print(f"false stop: {speaker.label} said {sentence!r}, spotter heard "
+                          f"{heard[0]!r}", flush=True)  # fmt: skip
+    return out
+
+
+def summary_rows(results: dict) -> list[tuple]:
     rows = []
-    for name, values in latencies.items():
-        v = np.array(values) if values else np.array([np.nan])
-        rows.append((name, f"{taken[name]} of {len(runs)}", f"{1000 * np.median(v):.0f}",
-                     f"{1000 * np.percentile(v, 90):.0f}",
-                     "met" if np.median(v) <= GOAL_S else "NOT met"))  # fmt: skip
+    for path, families in results.items():
+        for fam, values in [*families.items(), ("all", sum(families.values(), []))]:
+            taken = np.array([v for v in values if v is not None])
+            v = taken if taken.size else np.array([np.nan])
+            rows.append((path, fam, f"{taken.size} of {len(values)}",
+                         f"{1000 * np.median(v):.0f}", f"{1000 * np.percentile(v, 90):.0f}",
+                         "met" if np.median(v) <= GOAL_S else "NOT met"))  # fmt: skip
+    return rows
+
+
+async def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--voices", choices=("test", "train"), default="test",
+                        help="held-apart voices (test: espeak-ng test voices + Flite) or the "
+                        "tuning set (train)")  # fmt: skip
+    parser.add_argument(
+        "--spotter-only",
+        action="store_true",
+        help="time the spotter only (not Whisper and pocketsphinx)",
+    )
+    parser.add_argument(
+        "--every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="false stops on every N-th sentence only (default 1: all)",
+    )
+    parser.add_argument(
+        "--hangover",
+        type=float,
+        default=None,
+        metavar="S",
+        help="the spotter's hangover (default: StopSpotter's)",
+    )
+    parser.add_argument("--seed", type=int, default=7)
+    args = parser.parse_args(argv)
+    voices = speakers(args.voices, args.seed)
+    speech = Speech(args.seed)
+    spotter = StopSpotter() if args.hangover is None else StopSpotter(hangover_s=args.hangover)
+    results = await latencies(args, voices, speech, spotter)
+    alarms = false_stops(args, voices, speech, spotter)
     print()
-    print(table(rows, ("recogniser", "stops taken", "median ms", "p90 ms", "goal <= 300 ms")))
-    print("(wall times on a machine that may be shared; the end-pointer's part is audio time)")
+    print(f"Stop latency, {args.voices} voices (end of the spoken order -> stop frame on the bus)")
+    print(
+        table(
+            summary_rows(results),
+            ("path", "voices", "stops taken", "median ms", "p90 ms", "goal <= 300 ms"),
+        )
+    )
+    print()
+    print(f"False stops of the spotter on speech that is no stop order, {args.voices} voices")
+    rows = []
+    for name, families in alarms.items():
+        for fam, (n_false, n, minutes) in families.items():
+            rows.append((name, fam, f"{n_false} of {n}", f"{100 * n_false / n:.1f}",
+                         f"{n_false / minutes:.2f}"))  # fmt: skip
+    print(table(rows, ("sentences", "voices", "false stops", "% of sentences", "per minute")))
+    print("(wall times on a machine that may be shared; the end-pointer's and the spotter's "
+          "hangover are audio time)")  # fmt: skip
     return 0
 
 

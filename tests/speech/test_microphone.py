@@ -78,7 +78,9 @@ def test_listen_to_the_microphone(tmp_path, synth):
     env, _ = _sound_card(tmp_path / "home", _speech(["glue the head", "stop"], synth)[0])
     proc = _apprentice(["listen", "--microphone", "--vad", "silero", "--count", "2"], env)
     assert proc.returncode == 0, proc.stderr
-    results = [json.loads(line) for line in proc.stdout.splitlines()]
+    lines = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert {"spotted": "stop"} in lines  # the spotter's, before the recogniser's line
+    results = [r for r in lines if "utterance" in r]
     assert [r["utterance"] for r in results] == [1, 2]
     assert results[0]["text"] in ("glue the head", "")  # right, or refused: never a guess
     assert results[1]["text"] == "stop" and results[1]["frame"]["intent"] == "stop"
@@ -162,20 +164,15 @@ def test_say_plays_on_the_sound_device(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="known race (session 6): the ALSA file plugin delivers the whole recording at once and "
-    "the chat ends with the input, sometimes right after the last skill's transition and before "
-    "its prompts ('Learning it now', 'I have learned ...') are said; passed in one fresh-clone CI "
-    "run, failed in the next and twice locally. To be fixed in the chat's end-of-input handling",
-)
 def test_chat_from_the_microphone(tmp_path, synth):
     """``apprentice chat --speech --microphone`` teaches the gluing task from what the
     microphone hears, the robot's voice comes out of the loudspeaker, and Ctrl-C ends it.
 
-    ALSA's file plugin is not paced by a clock: the microphone's reader takes in the whole file
-    at once, so when the robot's turns fall is a race here; ``--barge-in`` takes every line
-    whenever it comes (the robot's turn is tested on its own above)."""
+    ALSA's file plugin is not paced by a clock: the microphone's reader holds itself to the
+    wall clock (it took in the whole file at once before, and answered "yes" while the robot
+    was still taking the demonstration, before it had asked). The robot's voice is not heard
+    back here, so ``--barge-in`` takes every line (the robot's turn is tested on its own
+    above)."""
     env, played = _sound_card(tmp_path / "home", _speech(TEACHING_SESSION, synth)[0])
     chat = ChatProcess(["--speech", "--recogniser", "pocketsphinx", "--microphone", "--barge-in",
                         "--memory", "--time-scale",

@@ -3,7 +3,9 @@
 :class:`SpeechInput` turns recordings into operator lines: it reads WAV file paths, one per line,
 from stdin (``ls session/*.wav | apprentice chat --speech``), or records from the microphone
 (:class:`~apprentice.speech.microphone.Microphone`) with ``--microphone``, or by default when
-stdin is a terminal and an input device exists. Each recording goes through
+stdin is a terminal and an input device exists; from the microphone, a stop order heard by the
+keyword spotter (:mod:`apprentice.speech.spotter`) is handed to the dialogue at once, and the
+recogniser's reading of the same words is not said twice. Each recording goes through
 :class:`~apprentice.speech.pipeline.SpeechPipeline` (recognise, correct, snap) and the final
 sentence is handed to the dialogue.
 
@@ -139,7 +141,14 @@ class SpeechInput:
                 item = await heard.get()
                 if isinstance(item, AudioDeviceError):
                     raise item
+                if item.spotted:  # the stop spotter's: handed over before any recognition
+                    print(f"operator (spotted): {item.spotted}", file=self.echo, flush=True)
+                    yield item.spotted
+                    continue
                 result = await asyncio.to_thread(self.pipeline.understand, item.samples, item.rate)
+                if item.stop_spotted and is_stop_order(result):
+                    log.info("stop order %r taken already from the spotter", result.text)
+                    continue
                 if not taken(result, item.over_robot):
                     log.info("not taken, heard while the robot spoke: %r", result.text)
                     continue
@@ -243,10 +252,12 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     ``--speaker``'s transform; the robot's voice on the sound device or in WAV files. With the
     microphone and ``--echo-cancel``, the robot's voice and the room go through one duplex
     stream in a process of its own that cancels the robot's echo. While the robot speaks only a
-    stop order is taken from the microphone, unless ``--barge-in``."""
+    stop order is taken from the microphone, unless ``--barge-in``. The stop-order spotter runs
+    on the microphone's stream unless ``--no-spotter``."""
     listening = args.microphone or (available("input") and sys.stdin.isatty())
     duplex = DuplexAudio(args.device) if listening and args.echo_cancel else None
-    microphone = Microphone(args.device, duplex=duplex) if listening else False
+    spotter = not getattr(args, "no_spotter", False)
+    microphone = Microphone(args.device, duplex=duplex, spotter=spotter) if listening else False
     # the duplex stream's latency delays the robot's voice, and its echo, by about that much
     tail = HalfDuplex.tail + (DUPLEX_LATENCY_S if duplex is not None else 0.0)
     floor = None if args.barge_in else HalfDuplex(tail)

@@ -29,9 +29,10 @@ from __future__ import annotations
 import logging
 import queue
 import threading
+import time
 from collections.abc import Callable, Generator
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -60,11 +61,20 @@ class Utterance:
         Sample rate, in Hz.
     over_robot : bool
         Whether it was recorded (partly) while the robot was speaking.
+    spotted : str
+        The stop order the keyword spotter heard (:mod:`apprentice.speech.spotter`): this is the
+        spotter's utterance, handed over as soon as the stop was said (``samples``: the stretch
+        of speech); ``""`` for the end-pointer's utterances.
+    stop_spotted : bool
+        An end-pointer's utterance holding a stop order the spotter has already handed over
+        (a listener drops its stop order, said once already).
     """
 
     samples: np.ndarray
     rate: int
     over_robot: bool = False
+    spotted: str = ""
+    stop_spotted: bool = False
 
 
 @dataclass
@@ -137,12 +147,18 @@ class Microphone:
         (:class:`apprentice.speech.vad.SileroEndpointer`, 0.2 s hangover, at 16 kHz). With
         Silero the chat in the virtual room took the robot's turn wrongly (``test_room.py``
         failed, it passes with pocketsphinx's), so it is not the default yet.
+    spotter : bool
+        Also run the stop-order spotter (:class:`apprentice.speech.spotter.StopSpotter`) on
+        every frame, at 16 kHz: a stop order it hears is handed over at once, as an
+        :class:`Utterance` with :attr:`~Utterance.spotted` set, before the end-pointer has cut
+        it and long before the recogniser has understood it.
     """
 
     device: int | str | None = None
     window: float = 0.3
     duplex: DuplexAudio | None = None
     vad: str = "pocketsphinx"
+    spotter: bool = False
 
     def __post_init__(self) -> None:
         if self.vad not in ("silero", "pocketsphinx"):
@@ -242,6 +258,7 @@ class Microphone:
         """Read the device until ``stop``; hand each utterance (or the error) to ``heard``."""
         endpointer = self._endpointer(rate)
         frame = endpointer.frame_bytes // 2  # samples per endpointer frame
+        spotter = _Spotting(rate) if self.spotter else None
         speech: list[np.ndarray] = []
         recorded = 0.0  # seconds read, the endpointer's clock
         robot_until = -1.0  # when the robot's turn was last heard, on that clock
@@ -254,6 +271,9 @@ class Microphone:
                     recorded += frame / rate
                     if floor is not None and floor.robot_turn(frame / rate):
                         robot_until = recorded
+                    if spotter is not None:
+                        for order in spotter.feed(samples, over_robot=robot_until >= recorded):
+                            heard(order)
                     out = endpointer.process(samples.tobytes())
                     if out is not None:
                         speech.append(np.frombuffer(out, dtype=np.int16))
@@ -262,8 +282,9 @@ class Microphone:
                                   "was last heard at %.2f s", endpointer.speech_start,
                                   endpointer.speech_end, robot_until)  # fmt: skip
                         split = round((robot_until - endpointer.speech_start) * rate)
+                        spotted = spotter is not None and spotter.since(endpointer.speech_start)
                         for part in _split_at_turn(np.concatenate(speech), rate, split):
-                            heard(part)
+                            heard(replace(part, stop_spotted=spotted))
                         speech = []
         except Exception as exc:  # PortAudioError and the like: reported to the listener
             failure = AudioDeviceError(f"the microphone failed: {exc}")
@@ -288,13 +309,70 @@ class Microphone:
         ) as stream:
             log.info("listening on input device %s at %d Hz", stream.device, rate)
 
+            pace = _RealTime(rate)
+
             def read() -> np.ndarray:
                 buf, overflowed = stream.read(frame)
                 if overflowed:
                     log.warning("the microphone's buffer overflowed: some audio was lost")
+                pace.wait(frame)
                 return np.frombuffer(buf, np.int16)
 
             yield read
+
+
+class _Spotting:
+    """The stop-order spotter beside the end-pointer: the end-pointer's frames regrouped into
+    the spotter's, and when it last spotted a stop, on the recording's clock."""
+
+    def __init__(self, rate: int) -> None:
+        from apprentice.speech.spotter import StopSpotter
+
+        if rate != TARGET_RATE:
+            raise AudioDeviceError(f"the stop spotter listens at {TARGET_RATE} Hz, the input "
+                                   f"device records at {rate} Hz: choose another device")  # fmt: skip
+        self.spotter = StopSpotter()
+        self._buffer = np.zeros(0, np.int16)
+        self._last = -np.inf  # where the stretch of the last stop spotted started
+
+    def feed(self, samples: np.ndarray, over_robot: bool) -> list[Utterance]:
+        """The stop orders spotted in the next ``samples`` (int16), as utterances."""
+        self._buffer = np.concatenate([self._buffer, samples])
+        out = []
+        n = self.spotter.frame
+        while self._buffer.size >= n:
+            found = self.spotter.process(self._buffer[:n])
+            self._buffer = self._buffer[n:]
+            if found is not None:
+                log.info("stop order spotted: %r (%.2f-%.2f s of the recording)", found.text,
+                         found.start_s, found.end_s)  # fmt: skip
+                self._last = found.start_s
+                out.append(Utterance(np.zeros(0, np.int16), TARGET_RATE, over_robot,
+                                     spotted=found.text))  # fmt: skip
+        return out
+
+    def since(self, start: float) -> bool:
+        """Whether a stop was spotted in speech that started at or after ``start`` s (less a
+        margin: the two VADs disagree by a few frames)."""
+        return self._last >= start - 0.5
+
+
+class _RealTime:
+    """Holds a reader back to the wall clock: a sound card delivers audio as it is recorded,
+    but a virtual one (ALSA's ``file`` plugin) may deliver a whole recording at once, and the
+    robot's turn (:class:`HalfDuplex`) and the operator's pauses are counted in recorded audio."""
+
+    def __init__(self, rate: int) -> None:
+        self.rate = rate
+        self.start = time.monotonic()
+        self.samples = 0
+
+    def wait(self, samples: int) -> None:
+        """``samples`` more were read: sleep until the wall clock has caught up with them."""
+        self.samples += samples
+        ahead = self.samples / self.rate - (time.monotonic() - self.start)
+        if ahead > 0.05:
+            time.sleep(ahead)
 
 
 def _split_at_turn(samples: np.ndarray, rate: int, split: int) -> list[Utterance]:

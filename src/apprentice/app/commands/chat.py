@@ -92,6 +92,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "heard (11 of 18, benchmarks/bench_barge_in.py); it needs a machine "
         "that is not busy: under load the cancelling failed",
     )
+    parser.add_argument(
+        "--no-spotter",
+        action="store_true",
+        help="with --microphone: do not run the stop-order keyword spotter beside the "
+        "recogniser (by default a spoken 'stop', 'halt', 'stop the robot' ... is taken about "
+        "0.2 s after it is said, instead of after recognition: benchmarks/bench_stop_latency.py)",
+    )
     add_device_argument(parser)
     add_language_arguments(parser)
     parser.add_argument(
@@ -190,7 +197,8 @@ def run(args: argparse.Namespace) -> int:
             if given and not args.speech:
                 raise ValueError(f"{option} is an option of spoken input: add --speech")
         for option, given in (("--device", args.device), ("--barge-in", args.barge_in),
-                              ("--echo-cancel", args.echo_cancel)):  # fmt: skip
+                              ("--echo-cancel", args.echo_cancel),
+                              ("--no-spotter", args.no_spotter)):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
         if args.lang != "en" and (args.speech or args.connect):

@@ -43,6 +43,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "Silero VAD (0.2 s hangover; docs/speech.md says why it is not the chat's default yet)",
     )
     parser.add_argument(
+        "--no-spotter",
+        action="store_true",
+        help="with --microphone: do not run the stop-order keyword spotter (by default a stop "
+        'order it hears is printed at once as {"spotted": "stop"}, before the '
+        "recogniser's line for the same words; spotted lines are not counted by --count)",
+    )
+    parser.add_argument(
         "--count",
         type=int,
         default=1,
@@ -81,24 +88,27 @@ def run(args: argparse.Namespace) -> int:
         print("apprentice listen: give WAV files or --microphone (one of the two)",
               file=sys.stderr)  # fmt: skip
         return 2
-    if not args.microphone and (args.device is not None or args.count != 1):
-        print("apprentice listen: --device and --count go with --microphone", file=sys.stderr)
+    if not args.microphone and (args.device is not None or args.count != 1 or args.no_spotter):
+        print("apprentice listen: --device, --count and --no-spotter go with --microphone",
+              file=sys.stderr)  # fmt: skip
         return 2
     if args.count < 0:
         print(f"apprentice listen: --count must be >= 0, got {args.count}", file=sys.stderr)
         return 2
-    from apprentice.speech.pipeline import SpeechPipeline
-
     search = args.search or ("grammar" if args.speaker else "whisper")
     if search == "whisper" and args.speaker:
         print("apprentice listen: --speaker is a pocketsphinx transform: use --search grammar",
               file=sys.stderr)  # fmt: skip
         return 2
+    from apprentice.speech.microphone import Microphone
+    from apprentice.speech.pipeline import SpeechPipeline
+
     pipeline = SpeechPipeline(search=search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
                               speaker=args.speaker)  # fmt: skip
     if args.microphone:
-        return _listen_to_microphone(pipeline, args.device, args.count, args.vad)
+        microphone = Microphone(args.device, vad=args.vad, spotter=not args.no_spotter)
+        return _listen_to_microphone(pipeline, microphone, args.count)
     status = 0
     for path in args.files:
         try:
@@ -111,14 +121,16 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def _listen_to_microphone(pipeline, device, count: int, vad: str) -> int:
+def _listen_to_microphone(pipeline, microphone, count: int) -> int:
     from apprentice.speech.device import AudioDeviceError
-    from apprentice.speech.microphone import Microphone
 
     heard = 0
     try:
-        with closing(Microphone(device, vad=vad).utterances()) as utterances:  # closes the stream
+        with closing(microphone.utterances()) as utterances:  # closes the stream
             for utterance in utterances:
+                if utterance.spotted:
+                    print(json.dumps({"spotted": utterance.spotted}), flush=True)
+                    continue
                 heard += 1
                 _print({"utterance": heard},
                        pipeline.understand(utterance.samples, utterance.rate))  # fmt: skip
