@@ -233,7 +233,8 @@ def false_stops(args, voices: list[Speaker], speech: Speech, spotter: StopSpotte
 def summary_rows(results: dict) -> list[tuple]:
     rows = []
     for path, families in results.items():
-        for fam, values in [*families.items(), ("all", sum(families.values(), []))]:
+        every = [v for values in families.values() for v in values]
+        for fam, values in [*families.items(), ("all", every)]:
             taken = np.array([v for v in values if v is not None])
             v = taken if taken.size else np.array([np.nan])
             rows.append((path, fam, f"{taken.size} of {len(values)}",

@@ -1,4 +1,4 @@
-"""The stop-order spotter: the coverage rule, and the real keyphrase search on synthesised speech."""
+"""The stop-order spotter: its coverage rule, and the real keyphrase search on spoken orders."""
 
 from __future__ import annotations
 
@@ -73,7 +73,7 @@ def test_a_spoken_stop_is_spotted_within_a_third_of_a_second(synth):
     for order in ("stop the robot", "halt"):
         ((text, after),) = _spotted(spotter, synth, order)
         assert text == order
-        assert 0.0 < after < 0.35  # the hangover (0.15 s) and pocketsphinx's late report
+        assert 0.0 < after < 0.4  # the hangover (0.2 s) and pocketsphinx's late report
 
 
 def test_commands_that_hold_a_stop_word_are_not_stop_orders(synth):

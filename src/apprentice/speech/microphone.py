@@ -258,7 +258,12 @@ class Microphone:
         """Read the device until ``stop``; hand each utterance (or the error) to ``heard``."""
         endpointer = self._endpointer(rate)
         frame = endpointer.frame_bytes // 2  # samples per endpointer frame
-        spotter = _Spotting(rate) if self.spotter else None
+        spotter = None
+        if self.spotter and rate == TARGET_RATE:
+            spotter = _Spotting()
+        elif self.spotter:
+            log.warning("no stop spotter: it listens at %d Hz, the device records at %d Hz",
+                        TARGET_RATE, rate)  # fmt: skip
         speech: list[np.ndarray] = []
         recorded = 0.0  # seconds read, the endpointer's clock
         robot_until = -1.0  # when the robot's turn was last heard, on that clock
@@ -325,12 +330,9 @@ class _Spotting:
     """The stop-order spotter beside the end-pointer: the end-pointer's frames regrouped into
     the spotter's, and when it last spotted a stop, on the recording's clock."""
 
-    def __init__(self, rate: int) -> None:
+    def __init__(self) -> None:
         from apprentice.speech.spotter import StopSpotter
 
-        if rate != TARGET_RATE:
-            raise AudioDeviceError(f"the stop spotter listens at {TARGET_RATE} Hz, the input "
-                                   f"device records at {rate} Hz: choose another device")  # fmt: skip
         self.spotter = StopSpotter()
         self._buffer = np.zeros(0, np.int16)
         self._last = -np.inf  # where the stretch of the last stop spotted started

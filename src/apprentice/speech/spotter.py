@@ -8,7 +8,7 @@ end-pointer has closed it, which took 1.2-1.8 s for a spoken "stop" on this mach
   in a second decoder, for the stop phrases (:data:`STOP_PHRASES`; a keyphrase search that also
   holds "stop" fires on the first word and never finishes "stop the robot"), each with its own
   detection threshold (:data:`THRESHOLDS`);
-* Silero VAD (:class:`apprentice.speech.vad.SileroEndpointer`, a shorter hangover than the
+* Silero VAD (:class:`apprentice.speech.vad.SileroEndpointer`, the hangover of the
   microphone's) cuts the stream into stretches of speech;
 * when a stretch closes, it is a stop order if the keyphrases found in it *cover* it: every part
   of the speech lies within ``tolerance_s`` of a detection. "stop", "halt", "emergency stop",
@@ -16,7 +16,7 @@ end-pointer has closed it, which took 1.2-1.8 s for a spoken "stop" on this mach
   "stop" is often found in "start") or "glue the head" are not, because speech goes on outside
   the keyword.
 
-So the stop comes one hangover (0.15 s) after the end of the speech, whatever the recogniser is
+So the stop comes one hangover (0.2 s) after the end of the speech, whatever the recogniser is
 busy with. A stretch is taken as a whole: a stop word followed by more speech after a pause
 shorter than the hangover is not a stop order (the full recogniser still hears it).
 
@@ -40,18 +40,20 @@ __all__ = ["STOP_PHRASES", "STOP_WORDS", "THRESHOLDS", "Spotted", "StopSpotter",
 #: One-word stop orders of the NLU's stop rule, spotted by one keyphrase search.
 STOP_WORDS = ("stop", "halt", "freeze", "abort", "emergency")
 #: Stop orders of several words, spotted by a second keyphrase search.
-STOP_PHRASES = ("stop the robot", "stop the arm", "stop it", "stop now")
-#: Detection threshold of each keyphrase (pocketsphinx's ``kws_threshold``: higher is stricter).
+STOP_PHRASES = ("stop the robot", "stop the arm", "emergency stop")
+#: Detection threshold of each keyphrase (pocketsphinx's ``kws_threshold``, the ratio of the
+#: keyphrase's likelihood to the phone loop's that it must exceed: lower finds more, and more
+#: falsely). Chosen on espeak-ng's training voices: "halt" was found in "that is all", "hello"
+#: and "no" at 1e-10 and "stop" missed by some voices at 1e-20.
 THRESHOLDS: dict[str, float] = {
-    "stop": 1e-20,
-    "halt": 1e-10,
+    "stop": 1e-25,
+    "halt": 1e-5,
     "freeze": 1e-20,
     "abort": 1e-20,
     "emergency": 1e-20,
-    "stop the robot": 1e-30,
-    "stop the arm": 1e-30,
-    "stop it": 1e-25,
-    "stop now": 1e-25,
+    "stop the robot": 1e-35,
+    "stop the arm": 1e-35,
+    "emergency stop": 1e-40,
 }
 #: pocketsphinx decodes at 100 frames per second.
 FRAMES_PER_S = 100.0
@@ -163,7 +165,7 @@ class StopSpotter:
     #: Samples per frame (16 kHz, int16).
     frame = FRAME
 
-    def __init__(self, thresholds: dict[str, float] | None = None, hangover_s: float = 0.15,
+    def __init__(self, thresholds: dict[str, float] | None = None, hangover_s: float = 0.2,
                  tolerance_s: float = 0.25, grace_s: float = 0.1,
                  dither_dbfs: float = -60.0, seed: int = 0) -> None:  # fmt: skip
         self.thresholds = dict(THRESHOLDS if thresholds is None else thresholds)
