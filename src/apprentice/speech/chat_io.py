@@ -257,7 +257,10 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     listening = args.microphone or (available("input") and sys.stdin.isatty())
     duplex = DuplexAudio(args.device) if listening and args.echo_cancel else None
     spotter = not getattr(args, "no_spotter", False)
-    microphone = Microphone(args.device, duplex=duplex, spotter=spotter) if listening else False
+    vad = getattr(args, "vad", "pocketsphinx")
+    microphone = (
+        Microphone(args.device, duplex=duplex, vad=vad, spotter=spotter) if listening else False
+    )
     # the duplex stream's latency delays the robot's voice, and its echo, by about that much
     tail = HalfDuplex.tail + (DUPLEX_LATENCY_S if duplex is not None else 0.0)
     floor = None if args.barge_in else HalfDuplex(tail)

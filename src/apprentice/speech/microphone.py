@@ -260,7 +260,7 @@ class Microphone:
         frame = endpointer.frame_bytes // 2  # samples per endpointer frame
         spotter = None
         if self.spotter and rate == TARGET_RATE:
-            spotter = _Spotting()
+            spotter = _Spotting(heard)
         elif self.spotter:
             log.warning("no stop spotter: it listens at %d Hz, the device records at %d Hz",
                         TARGET_RATE, rate)  # fmt: skip
@@ -277,8 +277,7 @@ class Microphone:
                     if floor is not None and floor.robot_turn(frame / rate):
                         robot_until = recorded
                     if spotter is not None:
-                        for order in spotter.feed(samples, over_robot=robot_until >= recorded):
-                            heard(order)
+                        spotter.feed(samples, over_robot=robot_until >= recorded)
                     out = endpointer.process(samples.tobytes())
                     if out is not None:
                         speech.append(np.frombuffer(out, dtype=np.int16))
@@ -295,6 +294,9 @@ class Microphone:
             failure = AudioDeviceError(f"the microphone failed: {exc}")
             failure.__cause__ = exc
             heard(failure)
+        finally:
+            if spotter is not None:
+                spotter.close()
 
     @contextmanager
     def _frames(self, rate: int, frame: int):
@@ -327,36 +329,59 @@ class Microphone:
 
 
 class _Spotting:
-    """The stop-order spotter beside the end-pointer: the end-pointer's frames regrouped into
-    the spotter's, and when it last spotted a stop, on the recording's clock."""
+    """The stop-order spotter beside the end-pointer, in a thread of its own so that the
+    reader never waits for it: the reader's frames regrouped into the spotter's, each stop it
+    hears handed to ``heard`` as an :class:`Utterance` with :attr:`~Utterance.spotted` set, and
+    when it last spotted one, on the recording's clock."""
 
-    def __init__(self) -> None:
+    def __init__(self, heard: Callable[[Utterance | AudioDeviceError], None]) -> None:
         from apprentice.speech.spotter import StopSpotter
 
         self.spotter = StopSpotter()
-        self._buffer = np.zeros(0, np.int16)
+        self.heard = heard
+        self._frames: queue.SimpleQueue = queue.SimpleQueue()
         self._last = -np.inf  # where the stretch of the last stop spotted started
+        self._thread = threading.Thread(target=self._run, name="stop-spotter", daemon=True)
+        self._thread.start()
 
-    def feed(self, samples: np.ndarray, over_robot: bool) -> list[Utterance]:
-        """The stop orders spotted in the next ``samples`` (int16), as utterances."""
-        self._buffer = np.concatenate([self._buffer, samples])
-        out = []
-        n = self.spotter.frame
-        while self._buffer.size >= n:
-            found = self.spotter.process(self._buffer[:n])
-            self._buffer = self._buffer[n:]
-            if found is not None:
-                log.info("stop order spotted: %r (%.2f-%.2f s of the recording)", found.text,
-                         found.start_s, found.end_s)  # fmt: skip
-                self._last = found.start_s
-                out.append(Utterance(np.zeros(0, np.int16), TARGET_RATE, over_robot,
-                                     spotted=found.text))  # fmt: skip
-        return out
+    def feed(self, samples: np.ndarray, over_robot: bool) -> None:
+        """The next recorded ``samples`` (int16), heard during the robot's turn or not."""
+        self._frames.put((samples, over_robot))
+
+    def close(self) -> None:
+        """Stop spotting (after the frames fed so far)."""
+        self._frames.put(None)
+        self._thread.join(2.0)
 
     def since(self, start: float) -> bool:
         """Whether a stop was spotted in speech that started at or after ``start`` s (less a
         margin: the two VADs disagree by a few frames)."""
         return self._last >= start - 0.5
+
+    def _run(self) -> None:
+        buffer = np.zeros(0, np.int16)
+        n, behind = self.spotter.frame, False
+        try:
+            while (item := self._frames.get()) is not None:
+                samples, over_robot = item
+                buffer = np.concatenate([buffer, samples])
+                while buffer.size >= n:
+                    found = self.spotter.process(buffer[:n])
+                    buffer = buffer[n:]
+                    if found is not None:
+                        log.info("stop order spotted: %r (%.2f-%.2f s of the recording)",
+                                 found.text, found.start_s, found.end_s)  # fmt: skip
+                        self._last = found.start_s
+                        self.heard(Utterance(np.zeros(0, np.int16), TARGET_RATE, over_robot,
+                                             spotted=found.text))  # fmt: skip
+                if behind != (self._frames.qsize() * samples.size > TARGET_RATE):
+                    behind = not behind
+                    log.warning("the stop spotter is %s", "over a second behind the microphone "
+                                "(a busy machine)" if behind else "back in time")  # fmt: skip
+        except Exception:  # the spotter must never take the microphone down with it
+            log.exception("the stop spotter failed: stop orders now wait for the recogniser")
+            while self._frames.get() is not None:
+                pass
 
 
 class _RealTime:

@@ -93,6 +93,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "that is not busy: under load the cancelling failed",
     )
     parser.add_argument(
+        "--vad",
+        choices=("pocketsphinx", "silero"),
+        default="pocketsphinx",
+        help="with --microphone: who cuts utterances, pocketsphinx's endpointer (the default) "
+        "or Silero VAD (docs/speech.md: 'End-pointing')",
+    )
+    parser.add_argument(
         "--no-spotter",
         action="store_true",
         help="with --microphone: do not run the stop-order keyword spotter beside the "
@@ -198,7 +205,8 @@ def run(args: argparse.Namespace) -> int:
                 raise ValueError(f"{option} is an option of spoken input: add --speech")
         for option, given in (("--device", args.device), ("--barge-in", args.barge_in),
                               ("--echo-cancel", args.echo_cancel),
-                              ("--no-spotter", args.no_spotter)):  # fmt: skip
+                              ("--no-spotter", args.no_spotter),
+                              ("--vad", args.vad != "pocketsphinx")):  # fmt: skip
             if given and not args.microphone:
                 raise ValueError(f"{option} is an option of the microphone: add --microphone")
         if args.lang != "en" and (args.speech or args.connect):
