@@ -4,11 +4,12 @@ Each trial is one operator sentence of the dialogue said by one held-apart voice
 test voices and Flite's), or one of the robot's sentences (:data:`ROBOT_LINES`, by the same
 voices: the microphone hears the robot too), in a quiet room (0.5 s before, 1.5 s after, pink
 noise at 15-30 dB SNR), fed frame by frame to each end-pointer as the microphone thread does.
-Printed per end-pointer: how many sentences came out as one utterance, how many were cut into several (a
-cut sentence reaches the recogniser in pieces, and after the robot's turn each piece is taken as
-an operator utterance of its own), how many were not heard, and the end-point delay (the close of
-the last piece - the true end of the speech, the last sample within 40 dB of the peak of the
-clean synthesised speech) as median and 90th percentile, in audio time.
+Printed per set and end-pointer: how many sentences came out as one utterance, how many were
+cut into several (a cut sentence reaches the recogniser in pieces, and after the robot's turn
+each piece is taken as an operator utterance of its own), how many were not heard, and the
+end-point delay (the close of the last piece - the true end of the speech, the last sample
+within 40 dB of the peak of the clean synthesised speech) as median and 90th percentile, in
+audio time.
 
     .venv/bin/python benchmarks/bench_endpointing.py [--every N]    # ~3 min with --every 3
 """
