@@ -65,7 +65,9 @@ def test_listen_takes_files_or_the_microphone(tmp_path, capsys):
     assert listen.run(_args(listen, ["--microphone", wav])) == 2
     assert "one of the two" in capsys.readouterr().err
     assert listen.run(_args(listen, ["--count", "2", wav])) == 2
-    assert "--device and --count go with --microphone" in capsys.readouterr().err
+    assert "--device, --count and --no-spotter go with --microphone" in capsys.readouterr().err
+    assert listen.run(_args(listen, ["--no-spotter", wav])) == 2
+    assert "go with --microphone" in capsys.readouterr().err
     assert listen.run(_args(listen, ["--microphone", "--count", "-1"])) == 2
     assert "--count must be >= 0" in capsys.readouterr().err
 

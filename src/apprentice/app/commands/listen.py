@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import queue
 import sys
-from contextlib import closing
+import time
 
 from apprentice.speech.device import add_device_argument
 
 __all__ = ["add_arguments", "run"]
+
+#: Seconds ``listen --microphone`` waits after its last utterance for a stop the spotter heard.
+SPOTTER_WAIT_S = 0.5
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -125,20 +129,33 @@ def _listen_to_microphone(pipeline, microphone, count: int) -> int:
     from apprentice.speech.device import AudioDeviceError
 
     heard = 0
+    items: queue.Queue = queue.Queue()
+    recording = microphone.listen(items.put)
     try:
-        with closing(microphone.utterances()) as utterances:  # closes the stream
-            for utterance in utterances:
-                if utterance.spotted:
-                    print(json.dumps({"spotted": utterance.spotted}), flush=True)
-                    continue
-                heard += 1
-                _print({"utterance": heard},
-                       pipeline.understand(utterance.samples, utterance.rate))  # fmt: skip
-                if heard == count:
-                    break
+        while count == 0 or heard < count:
+            item = items.get()
+            if isinstance(item, AudioDeviceError):
+                raise item
+            if item.spotted:
+                print(json.dumps({"spotted": item.spotted}), flush=True)
+                continue
+            heard += 1
+            _print({"utterance": heard}, pipeline.understand(item.samples, item.rate))
+        # the spotter runs in a thread of its own: a stop it heard in the last utterance may
+        # come just after the end-pointer's
+        deadline = time.monotonic() + SPOTTER_WAIT_S
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                item = items.get(timeout=left)
+            except queue.Empty:
+                break
+            if not isinstance(item, AudioDeviceError) and item.spotted:
+                print(json.dumps({"spotted": item.spotted}), flush=True)
     except AudioDeviceError as exc:
         print(f"apprentice listen: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         pass
+    finally:
+        recording.stop()  # closes the stream
     return 0
