@@ -25,9 +25,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 from _timing import table
-from apprentice.speech.audio import to_pcm16
 from apprentice.speech.domain import operator_sentences
-from apprentice.speech.vad import SileroEndpointer
+from apprentice.speech.vad import SileroEndpointer, spans
 from bench_stop_latency import Speech, speakers
 
 RATE = 16000
@@ -54,19 +53,6 @@ def endpointers() -> dict:
     }
 
 
-def pieces(make, samples: np.ndarray) -> list[tuple[float, float]]:
-    """The utterances (start s, end s) an end-pointer cuts from ``samples``."""
-    ep = make()
-    frame = ep.frame_bytes // 2
-    pcm, out, speaking = to_pcm16(samples), [], False
-    for k in range(0, samples.size - frame + 1, frame):
-        ep.process(pcm[2 * k : 2 * (k + frame)])
-        if speaking and not ep.in_speech:
-            out.append((ep.speech_start, ep.speech_end))
-        speaking = ep.in_speech
-    return out
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--every", type=int, default=1, metavar="N",
@@ -83,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
             for speaker in speakers("test", args.seed):
                 samples, true_end = speech.say(sentence, speaker, 0.5, 1.5)
                 for name, make in makers.items():
-                    cut = pieces(make, samples)
+                    cut = spans(make(), samples)
                     counts[name][0 if len(cut) == 1 else 1 if cut else 2] += 1
                     if cut:
                         delays[name].append(cut[-1][1] - true_end)

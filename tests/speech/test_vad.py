@@ -5,19 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from apprentice.speech.audio import to_mono_16k, to_pcm16
-from apprentice.speech.vad import FRAME, SileroEndpointer, SileroVAD, vad_model_path
-
-
-def _utterances(samples: np.ndarray, endpointer: SileroEndpointer) -> list[tuple[float, float]]:
-    pcm, spans = to_pcm16(samples), []
-    was = False
-    for k in range(0, samples.size - FRAME + 1, FRAME):
-        endpointer.process(pcm[2 * k : 2 * (k + FRAME)])
-        if was and not endpointer.in_speech:
-            spans.append((endpointer.speech_start, endpointer.speech_end))
-        was = endpointer.in_speech
-    return spans
+from apprentice.speech.audio import to_mono_16k
+from apprentice.speech.vad import FRAME, SileroEndpointer, SileroVAD, spans, vad_model_path
 
 
 @pytest.fixture(scope="module")
@@ -53,9 +42,9 @@ def test_speech_and_silence_get_the_probabilities_they_should(two_commands):
 
 def test_each_command_is_one_utterance_closed_a_hangover_after_it(two_commands):
     audio, truth = two_commands
-    spans = _utterances(audio, SileroEndpointer(hangover_s=0.2))
-    assert len(spans) == 2
-    for (start, end), (t0, t1) in zip(spans, truth, strict=True):
+    cut = spans(SileroEndpointer(hangover_s=0.2), audio)
+    assert len(cut) == 2
+    for (start, end), (t0, t1) in zip(cut, truth, strict=True):
         assert t0 - 0.35 < start < t0 + 0.05
         assert t1 + 0.1 < end < t1 + 0.45  # the hangover, and the VAD's own lag
 

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FRAME", "SileroEndpointer", "SileroVAD", "vad_model_path"]
+__all__ = ["FRAME", "SileroEndpointer", "SileroVAD", "spans", "vad_model_path"]
 
 #: Samples per frame at 16 kHz (Silero's window).
 FRAME = 512
@@ -136,3 +136,27 @@ class SileroEndpointer:
             self.in_speech, self._run = False, 0
             self.speech_end = now
         return pcm
+
+
+def spans(endpointer, samples: np.ndarray) -> list[tuple[float, float]]:
+    """The utterances ``(start s, end s)`` an end-pointer cuts from a recording, fed frame by
+    frame as the microphone does.
+
+    Parameters
+    ----------
+    endpointer : SileroEndpointer or pocketsphinx.Endpointer
+        A fresh end-pointer (anything with ``process``, ``in_speech``, ``speech_start``,
+        ``speech_end``, ``frame_bytes``).
+    samples : ndarray, shape (n_samples,)
+        16 kHz mono, float in [-1, 1].
+    """
+    from apprentice.speech.audio import to_pcm16
+
+    frame = endpointer.frame_bytes // 2
+    pcm, out, speaking = to_pcm16(samples), [], False
+    for k in range(0, samples.size - frame + 1, frame):
+        endpointer.process(pcm[2 * k : 2 * (k + frame)])
+        if speaking and not endpointer.in_speech:
+            out.append((endpointer.speech_start, endpointer.speech_end))
+        speaking = endpointer.in_speech
+    return out
