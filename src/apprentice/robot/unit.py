@@ -70,7 +70,7 @@ class RobotUnit(Unit):
     def _execute(self, goal: ExecuteGoal, context: GoalContext) -> ActionResult:
         """Produce the goal's model with its parameters (the action's work, in its thread)."""
         model = from_dict(goal.model, source="the goal's model")
-        if not isinstance(model, dmpplus.DMPPlus):
+        if not isinstance(model, dmpplus.DMPPlus | dmpplus.CartesianDMPPlus):
             raise ValueError(f"the goal's model must be a DMP+, got a {type(model).__name__}")
         if context.cancelled.is_set():
             return ActionResult(goal_id=goal.goal_id, status="canceled", message="cancelled")
@@ -85,6 +85,17 @@ class RobotUnit(Unit):
             message=result.fault.message if result.fault else "",
             details=summary,
         )
+
+    @property
+    def failed(self) -> str | None:
+        """Why the unit fails: its own (see :class:`Unit`), or a dead state-stream thread."""
+        if self._running and self._thread is not None and not self._thread.is_alive():
+            return "the robot's state stream has ended"
+        return self._failure
+
+    @failed.setter
+    def failed(self, value: str | None) -> None:
+        self._failure = value
 
     def _poll(self, context: GoalContext) -> None:
         status = self.controller.status()
