@@ -8,12 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import queue
 import sys
-from contextlib import closing
+import time
 
 from apprentice.speech.device import add_device_argument
 
 __all__ = ["add_arguments", "run"]
+
+#: Seconds ``listen --microphone`` waits after its last utterance for a stop the spotter heard.
+SPOTTER_WAIT_S = 0.5
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,6 +45,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="pocketsphinx",
         help="with --microphone: who cuts utterances, pocketsphinx's endpointer (the default) or "
         "Silero VAD (0.2 s hangover; docs/speech.md says why it is not the chat's default yet)",
+    )
+    parser.add_argument(
+        "--no-spotter",
+        action="store_true",
+        help="with --microphone: do not run the stop-order keyword spotter (by default a stop "
+        'order it hears is printed at once as {"spotted": "stop"}, before the '
+        "recogniser's line for the same words; spotted lines are not counted by --count)",
     )
     parser.add_argument(
         "--count",
@@ -81,24 +92,27 @@ def run(args: argparse.Namespace) -> int:
         print("apprentice listen: give WAV files or --microphone (one of the two)",
               file=sys.stderr)  # fmt: skip
         return 2
-    if not args.microphone and (args.device is not None or args.count != 1):
-        print("apprentice listen: --device and --count go with --microphone", file=sys.stderr)
+    if not args.microphone and (args.device is not None or args.count != 1 or args.no_spotter):
+        print("apprentice listen: --device, --count and --no-spotter go with --microphone",
+              file=sys.stderr)  # fmt: skip
         return 2
     if args.count < 0:
         print(f"apprentice listen: --count must be >= 0, got {args.count}", file=sys.stderr)
         return 2
-    from apprentice.speech.pipeline import SpeechPipeline
-
     search = args.search or ("grammar" if args.speaker else "whisper")
     if search == "whisper" and args.speaker:
         print("apprentice listen: --speaker is a pocketsphinx transform: use --search grammar",
               file=sys.stderr)  # fmt: skip
         return 2
+    from apprentice.speech.microphone import Microphone
+    from apprentice.speech.pipeline import SpeechPipeline
+
     pipeline = SpeechPipeline(search=search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
                               speaker=args.speaker)  # fmt: skip
     if args.microphone:
-        return _listen_to_microphone(pipeline, args.device, args.count, args.vad)
+        microphone = Microphone(args.device, vad=args.vad, spotter=not args.no_spotter)
+        return _listen_to_microphone(pipeline, microphone, args.count)
     status = 0
     for path in args.files:
         try:
@@ -111,22 +125,37 @@ def run(args: argparse.Namespace) -> int:
     return status
 
 
-def _listen_to_microphone(pipeline, device, count: int, vad: str) -> int:
+def _listen_to_microphone(pipeline, microphone, count: int) -> int:
     from apprentice.speech.device import AudioDeviceError
-    from apprentice.speech.microphone import Microphone
 
     heard = 0
+    items: queue.Queue = queue.Queue()
+    recording = microphone.listen(items.put)
     try:
-        with closing(Microphone(device, vad=vad).utterances()) as utterances:  # closes the stream
-            for utterance in utterances:
-                heard += 1
-                _print({"utterance": heard},
-                       pipeline.understand(utterance.samples, utterance.rate))  # fmt: skip
-                if heard == count:
-                    break
+        while count == 0 or heard < count:
+            item = items.get()
+            if isinstance(item, AudioDeviceError):
+                raise item
+            if item.spotted:
+                print(json.dumps({"spotted": item.spotted}), flush=True)
+                continue
+            heard += 1
+            _print({"utterance": heard}, pipeline.understand(item.samples, item.rate))
+        # the spotter runs in a thread of its own: a stop it heard in the last utterance may
+        # come just after the end-pointer's
+        deadline = time.monotonic() + SPOTTER_WAIT_S
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                item = items.get(timeout=left)
+            except queue.Empty:
+                break
+            if not isinstance(item, AudioDeviceError) and item.spotted:
+                print(json.dumps({"spotted": item.spotted}), flush=True)
     except AudioDeviceError as exc:
         print(f"apprentice listen: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         pass
+    finally:
+        recording.stop()  # closes the stream
     return 0
