@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from apprentice.speech.correction import Corrector, phrase_pairs
+from apprentice.speech.correction import (
+    Corrector,
+    content_words,
+    phrase_pairs,
+    phrases_sound_alike,
+)
 from apprentice.speech.ngram import WittenBellLM
 from apprentice.speech.snap import Snapper
 
@@ -118,3 +123,51 @@ def test_snapper_arguments():
         Snapper([])
     with pytest.raises(ValueError, match="max_distance"):
         Snapper(DOMAIN, max_distance=2.0)
+
+
+def _dropping_examples():
+    """A few training voices whose recogniser lost "the head" and "twenty" now and then."""
+    out = []
+    for _ in range(6):
+        out += [
+            (["glue"], "glue the head"),
+            (["teach the head"], "the head"),
+            (["twenty five"], "five"),
+            (["glue the had"], "glue the head"),
+        ]
+    return out + [(["glue the head"], "glue the head"), (["five"], "five")]
+
+
+def test_a_protected_corrector_keeps_content_words_without_acoustic_evidence(lm):
+    """Learned deletions and swaps of content words are dropped, phonetic mends are kept."""
+    free = Corrector().fit(_dropping_examples(), lm, tune=False)
+    assert free.correct(["teach the head"]).text == "the head"  # what the statistics say
+    kept = Corrector(protected=content_words()).fit(_dropping_examples(), lm, tune=False)
+    assert kept.correct(["teach the head"]).text == "teach the head"
+    assert kept.correct(["twenty five"]).text == "twenty five"
+    assert kept.correct(["glue the had"]).text == "glue the head"  # "had" sounds like "head"
+    assert kept.keeps_content(("really", "glue"), ("glue",))  # a filler may go
+    assert not kept.keeps_content(("glue", "the", "man"), ("glue",))  # other words may not
+
+
+def test_protected_words_survive_saving(lm, tmp_path):
+    kept = Corrector(protected=frozenset({"glue", "head"})).fit(_examples(), lm, tune=False)
+    kept.save(tmp_path / "c.json")
+    assert Corrector.load(tmp_path / "c.json").protected == frozenset({"glue", "head"})
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "alike"),
+    [("work these", "workpiece", True), ("to", "two", True), ("bare", "bear", True),
+     ("seventeen", "seventy", True), ("twenty five", "twenty", False),
+     ("teach the", "the", False), ("start now", "stop", False), ("put glue on", "but", False)],
+)  # fmt: skip
+def test_phrases_sound_alike(a, b, alike):
+    assert phrases_sound_alike(a.split(), b.split()) is alike
+    assert phrases_sound_alike(b.split(), a.split()) is alike  # symmetric
+
+
+def test_content_words_come_from_the_lexicon():
+    words = content_words()
+    assert {"twenty", "five", "bear", "head", "workpiece", "point", "glue", "teach"} <= words
+    assert not {"the", "please", "it"} & words

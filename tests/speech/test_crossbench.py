@@ -16,7 +16,7 @@ from apprentice.speech.crossbench import (
     read_paraphrases,
     summary,
 )
-from apprentice.speech.dataset import training_items, whisper_training_items
+from apprentice.speech.dataset import WHISPER_BATCHES, training_items, whisper_training_items
 from apprentice.speech.flite import FliteSynthesiser, FliteVoice
 from apprentice.speech.voices import TRAIN_VOICES
 
@@ -79,7 +79,8 @@ def test_flite_speaks_and_checks_its_voices():
 
 def test_the_held_apart_family_trains_nothing():
     assert not any(v.startswith("flite") for v in TRAIN_VOICES)
-    for items in (training_items(), whisper_training_items()):
+    whisper = [whisper_training_items(seed=s, voices=v) for v, s in WHISPER_BATCHES]
+    for items in (training_items(), *whisper):
         assert not any(isinstance(i.speaker.voice, FliteVoice) for i in items)
 
 

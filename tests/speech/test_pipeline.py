@@ -90,3 +90,27 @@ def test_understanding_says_whether_it_was_refused(synth):
     result = whisper.understand(noise, 16000)
     assert result.refused or not result.recognition.heard
     assert result.text == "" and result.to_dict()["refused"] == result.refused
+
+
+def test_a_sentence_with_a_word_the_domain_does_not_know_is_refused(whisper):
+    """The NLU reads "seven purple dots" as seven-millimetre point glue, skipping "purple"."""
+    assert whisper.unknown_words("seven purple dots") == ["purple"]
+    _, final, _, _, refused = whisper.decide(["seven purple dots"], [-0.5])
+    assert refused and final == ""
+    lenient = SpeechPipeline(search="whisper", refuse_unknown=False)
+    assert lenient.decide(["seven purple dots"], [-0.5])[1] == "seven purple dots"
+
+
+def test_phonetic_change_measures_how_unlike_the_hypotheses_a_sentence_is():
+    change = SpeechPipeline.phonetic_change
+    assert change(["glue the head"], "glue the head") == 0.0
+    assert change(["glue the had", "glue the head"], "glue the head") == 0.0
+    assert 0 < change(["glue the bed"], "glue the head") < 0.3
+    assert change(["well it is hard enough to add anything"], "enough") > 0.6
+    assert change([], "enough") == 1.0
+
+
+def test_a_sentence_that_sounds_like_nothing_heard_is_refused(whisper):
+    assert not whisper.decide(["glue the head"], [-0.5])[4]
+    never = SpeechPipeline(search="whisper", max_phonetic_change=-1.0)
+    assert never.decide(["glue the head"], [-0.5])[4]  # no sentence is that close

@@ -21,7 +21,8 @@ n-best output against the reference sentences. This is that system, small:
    The best-scoring output over the whole n-best list wins.
 5. **Tuning.** How many n-best entries per utterance the phrase pairs are counted from, a
    pseudo-count towards leaving each phrase unchanged (an identity prior that a rewrite must
-   out-count), and then the weights are chosen by coordinate search on a held-out part of the
+   out-count), whether to keep the content words protected (when some are given), and then
+   the weights are chosen by coordinate search on a held-out part of the
    training utterances (whole voices, when the voices are given), minimising word errors.
 """
 
@@ -123,6 +124,15 @@ class Corrector:
         for "no", "stop", "help"...).
     identity_prior : float
         Pseudo-count added to every source phrase's identity translation.
+    protected : frozenset of str
+        Content words (numbers, workpiece and part names, the intents' key verbs:
+        :func:`content_words`) that a phrase pair may neither delete, replace nor bring in
+        without acoustic evidence: a pair changing one, or dropping any word but a filler,
+        must sound like what it replaces (:func:`phrases_sound_alike`). Statistics of a few
+        training voices are no evidence that a *right* "teach" or "twenty five" was said
+        otherwise; "glue the outline" -> "the outline" turns a command into another, and
+        "take the man" -> "take" a question into a guess. Empty: no constraint. Tuning
+        drops the protection when the held-out voices make fewer word errors without it.
     seed : int
         Seed of the train/held-out split used for tuning.
     """
@@ -133,6 +143,7 @@ class Corrector:
     max_nbest: int = 5
     learn_nbest: int = 5
     identity_prior: float = 0.0
+    protected: frozenset[str] = frozenset()
     seed: int = 0
     weights: Weights = field(default_factory=Weights)
 
@@ -213,10 +224,13 @@ class Corrector:
             options = dict(counted)
             if self.identity_prior > 0:
                 options[src] = options.get(src, 0) + self.identity_prior
+            options = {t: k for t, k in options.items() if self.keeps_content(src, t)}
+            if not options:  # every rewrite seen would change a content word
+                options = {src: 1.0}
             total = sum(options.values())
             best = sorted(options.items(), key=lambda kv: -kv[1])[: self.max_options]
             table[src] = [
-                (tgt, math.log(k / total), math.log(k / tgt_totals[tgt])) for tgt, k in best
+                (tgt, math.log(k / total), math.log(k / max(tgt_totals[tgt], k))) for tgt, k in best
             ]
         self.table_ = table
         self.counts_ = {src: dict(opts) for src, opts in pair_counts.items()}
@@ -224,6 +238,16 @@ class Corrector:
         self._phonetic: dict[str, list[str]] = defaultdict(list)
         for w in self.vocabulary_:
             self._phonetic[jellyfish.metaphone(w)].append(w)
+
+    def keeps_content(self, src: Sequence[str], tgt: Sequence[str]) -> bool:
+        """Whether rewriting ``src`` as ``tgt`` leaves the :attr:`protected` words alone and
+        drops no word but fillers, or else sounds like it (:func:`phrases_sound_alike`): the
+        acoustic evidence a change of content needs. (Always true when nothing is protected.)"""
+        if not self.protected:
+            return True
+        changed = {w for w in src if w not in tgt} | {w for w in tgt if w not in src}
+        shortened = len(tgt) < len(src) and any(w not in tgt and w not in _fillers() for w in src)
+        return (not changed & self.protected and not shortened) or phrases_sound_alike(src, tgt)
 
     def _tune(self, held: Sequence[Example], train: Sequence[Example]) -> None:
         grid = {
@@ -253,6 +277,15 @@ class Corrector:
                 best = errors
             else:
                 self.identity_prior = old_prior
+        if self.protected:  # whether protecting the content words pays, on held-out voices
+            kept = self.protected
+            self.protected = frozenset()
+            self._set_table(self.counts_)
+            errors = self._errors(held)
+            if errors < best:
+                best = errors
+            else:
+                self.protected = kept
         self._set_table(self.counts_)
         for name, values in grid.items():
             for value in values:
@@ -263,9 +296,9 @@ class Corrector:
                     best = errors
                 else:
                     setattr(self.weights, name, old)
-        log.info("corrector counted from the %d best, identity prior %g, weights %s: "
-                 "%d errors on %d held out", self.learn_nbest, self.identity_prior,
-                 self.weights, best, len(held))  # fmt: skip
+        log.info("corrector counted from the %d best, identity prior %g, %d protected words, "
+                 "weights %s: %d errors on %d held out", self.learn_nbest, self.identity_prior,
+                 len(self.protected), self.weights, best, len(held))  # fmt: skip
 
     def _errors(self, held: Sequence[Example]) -> int:
         decode = cache(self._decode_one)  # the n-best lists of one sentence repeat hypotheses
@@ -285,7 +318,7 @@ class Corrector:
         out = [(src, 0.0, 0.0)]
         code = jellyfish.metaphone(word)
         for other_code, words in self._phonetic.items():
-            if Levenshtein.distance(code, other_code) <= (0 if len(code) < 3 else 1):
+            if _codes_alike(code, other_code):
                 out += [((w,), math.log(0.1), math.log(0.1)) for w in words if w != word]
         return out
 
@@ -342,7 +375,8 @@ class Corrector:
         data = {
             "config": {k: getattr(self, k) for k in ("max_phrase", "max_options", "beam",
                                                      "max_nbest", "learn_nbest",
-                                                     "identity_prior", "seed")},
+                                                     "identity_prior", "seed")}
+                      | {"protected": sorted(self.protected)},
             "weights": asdict(self.weights),
             "phrases": [[list(s), [[list(t), k] for t, k in o.items()]]
                         for s, o in self.counts_.items()],
@@ -355,8 +389,51 @@ class Corrector:
         """Read a corrector written by :meth:`save`."""
         with open(path, encoding="utf-8") as fh:
             data = json.load(fh)
-        self = cls(**data["config"], weights=Weights(**data["weights"]))
+        config = dict(data["config"])
+        config["protected"] = frozenset(config.get("protected", ()))
+        self = cls(**config, weights=Weights(**data["weights"]))
         self.lm_ = WittenBellLM.from_dict(data["lm"])
         counts = {tuple(s): {tuple(t): k for t, k in opts} for s, opts in data["phrases"]}
         self._set_table(counts)
         return self
+
+
+def _codes_alike(a: str, b: str) -> bool:
+    """Metaphone codes equal, or (codes of 3 letters or more) one edit apart."""
+    return Levenshtein.distance(a, b) <= (0 if len(a) < 3 else 1)
+
+
+def phrases_sound_alike(a: Sequence[str], b: Sequence[str]) -> bool:
+    """Whether two phrases sound alike: the metaphone codes of the words run together are at
+    most a quarter of the longer code's letters apart, or one ("to" ~ "two", "work these" ~
+    "workpiece", "work please" ~ "workpiece please", "seventeen" ~ "seventy"; not "twenty
+    five" ~ "twenty", "teach the" ~ "the", "start now" ~ "stop")."""
+    ca, cb = jellyfish.metaphone("".join(a)), jellyfish.metaphone("".join(b))
+    return Levenshtein.distance(ca, cb) <= max(1, max(len(ca), len(cb)) // 4)
+
+
+#: The key verbs and particles of the NLU's intents (its grammar, :mod:`apprentice.dialogue.
+#: nlu.grammar`): dropping or inventing one turns a command into another.
+KEY_WORDS = frozenset(
+    """glue teach reteach teaching learn learning stop start repeat again yes no not take load
+    use set increase decrease faster slower undo cancel resume restart continue finish done
+    show""".split()
+)
+
+
+@cache
+def _fillers() -> frozenset[str]:
+    """The NLU's filler words ("please", "really"...), which a corrector may drop."""
+    from apprentice.dialogue.lexicon import FILLERS
+
+    return FILLERS
+
+
+def content_words() -> frozenset[str]:
+    """The words a corrector must not change without acoustic evidence: the NLU lexicon's
+    numbers, ordinals, figurines, workpiece nouns, parts and glue types, and :data:`KEY_WORDS`."""
+    from apprentice.dialogue import lexicon
+
+    phrases = [*lexicon.NUMBER_WORDS, *lexicon.ORDINALS, *lexicon.FIGURINE_ALIASES,
+               *lexicon.FIGURINE_NOUNS, *lexicon.PARTS, *lexicon.GLUE_TYPES, "hundred"]  # fmt: skip
+    return frozenset(p for p in phrases if " " not in p) | KEY_WORDS

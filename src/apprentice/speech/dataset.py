@@ -76,13 +76,23 @@ def training_items(repetitions: int = 2, n_variants: int = 30, seed: int = 0) ->
     return items
 
 
+#: The batches of Whisper's training utterances (:func:`whisper_training_items`): the voices
+#: and the seed of their speeds, pitches and room noise. The first batch (every fourth training
+#: voice) was recorded first; the second (eight more training voices, every second speed/pitch
+#: drawn anew) was added for the corrector's phrase table and the refusal's calibration.
+WHISPER_BATCHES: tuple[tuple[tuple[str, ...], int], ...] = (
+    (TRAIN_VOICES[::4], 0),
+    (TRAIN_VOICES[1::4] + TRAIN_VOICES[2::4], 1),
+)
+
+
 def whisper_training_items(n_variants: int = 30, seed: int = 0,
                            voices: Sequence[str] = TRAIN_VOICES[::4]) -> list[Item]:  # fmt: skip
-    """The Whisper corrector's training utterances: every operator sentence and ``n_variants``
-    command-grammar variants once by each of ``voices`` (every fourth training voice: 4, for
-    the time the decoding takes), each utterance in one of the benchmark's conditions
+    """The Whisper corrector's training utterances of one batch (:data:`WHISPER_BATCHES`):
+    every operator sentence and ``n_variants`` command-grammar variants once by each of
+    ``voices``, each utterance in one of the benchmark's conditions
     (:data:`apprentice.speech.conditions.CONDITIONS`, in turn), at a speed and pitch drawn for
-    each voice."""
+    each voice from ``seed``."""
     from apprentice.speech.conditions import CONDITIONS
 
     ops = operator_sentences()
@@ -90,7 +100,7 @@ def whisper_training_items(n_variants: int = 30, seed: int = 0,
     items = []
     for k, sp in enumerate(draw_speakers(tuple(voices), 1, seed)):
         for j, s in enumerate(ops + variants):
-            condition = CONDITIONS[(k + j) % len(CONDITIONS)]
+            condition = CONDITIONS[(k + j + seed) % len(CONDITIONS)]
             speaker = Speaker(sp.voice, sp.snr_db, sp.gain_db, condition)
             items.append(Item(s, speaker, "operator" if j < len(ops) else "variant"))
     return items

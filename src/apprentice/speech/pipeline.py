@@ -11,7 +11,9 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import jellyfish
 import numpy as np
+from rapidfuzz.distance import Levenshtein
 
 from apprentice.speech.asr import ENROLLED, Recogniser, Recognition
 from apprentice.speech.correction import Corrector
@@ -27,16 +29,22 @@ DEFAULT_SEARCH = "whisper"
 #: What the robot says when it is not sure what it heard.
 NOT_CAUGHT = "Sorry, I did not catch that"
 #: Least posterior probability of the chosen frame over the n-best list for the pipeline to act
-#: on it (see :meth:`SpeechPipeline.confidence`); chosen on the training voices
-#: (``python -m apprentice.speech.train --confidence``).
+#: on it (see :meth:`SpeechPipeline.confidence`); chosen with :data:`MIN_WORD_LOGPROB` and
+#: :data:`MAX_PHONETIC_CHANGE` on the training voices, cross-validated by voice
+#: (``python -m apprentice.speech.train --whisper`` prints the sweep; docs/speech.md): the
+#: setting with the most intent+slot accuracy among those within a quarter point of the fewest
+#: confident wrong commands.
 MIN_CONFIDENCE = 0.7
 #: Least log-probability per word (total over the best hypothesis / (words + 1), the end of text
 #: counting as a word) for Whisper's best hypothesis to be believed at all: white noise comes out
 #: as "right" at -5.5 per word with every hypothesis agreeing, a clear command at -0.2 to -0.6.
-#: Chosen with :data:`MIN_CONFIDENCE` on the training voices, where at confidence 0.7 every floor
-#: from -1.5 up refused more (8.8 % of the utterances at -1.5, 25.9 % at -1.0, against 2.9 %)
-#: without fewer confident wrong commands (docs/speech.md); -3 is for noise, not for speech.
-MIN_WORD_LOGPROB = -3.0
+MIN_WORD_LOGPROB = -1.0
+#: Most phonetic change (:meth:`SpeechPipeline.phonetic_change`) from the nearest hypothesis
+#: of the n-best list to the sentence acted on: the corrector and the snapper may mend a word
+#: or two, but a sentence that sounds like none of what Whisper heard ("well it is hard enough
+#: to add anything" corrected to "enough") is a guess. Chosen with the other two on the
+#: training voices, cross-validated (``python -m apprentice.speech.train --whisper``).
+MAX_PHONETIC_CHANGE = 0.3
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
 STOP_WINDOW = 3
@@ -155,6 +163,16 @@ class SpeechPipeline:
     min_word_logprob : float
         See :data:`MIN_WORD_LOGPROB` (Whisper only: pocketsphinx's scores are not
         log-probabilities).
+    max_phonetic_change : float
+        See :data:`MAX_PHONETIC_CHANGE` (Whisper only, on which it was calibrated: a grammar
+        search's hypotheses are domain sentences already).
+    refuse_unknown : bool
+        Also refuse a sentence with a word the domain does not know (:meth:`unknown_words`):
+        the NLU reads a frame from the words it knows and skips the others, so "seven purple
+        dots" would set seven-millimetre point glue.
+    trained : Corrector, optional
+        A trained corrector to use instead of loading ``data/speech/corrector-NAME.json``
+        (the cross-validated calibration of ``speech.train`` gives each fold its own).
     """
 
     search: str = DEFAULT_SEARCH
@@ -168,6 +186,9 @@ class SpeechPipeline:
     refuse: bool = True
     min_confidence: float = MIN_CONFIDENCE
     min_word_logprob: float = MIN_WORD_LOGPROB
+    max_phonetic_change: float = MAX_PHONETIC_CHANGE
+    refuse_unknown: bool = True
+    trained: Corrector | None = None
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
     def _part(self, name: str):
@@ -184,7 +205,12 @@ class SpeechPipeline:
                 self._parts[name] = Recogniser(self.models, search=self.search,
                                                strict=self.strict, mllr=self.speaker)  # fmt: skip
             elif name == "corrector":
-                self._parts[name] = load_corrector(self._corrector_name())
+                self._parts[name] = self.trained or load_corrector(self._corrector_name())
+            elif name == "vocabulary":
+                from apprentice.dialogue.lexicon import COMMON_WORDS, FILLERS
+
+                known = {w for s in self.models.sentences("lm") for w in s.split()}
+                self._parts[name] = frozenset(known | COMMON_WORDS | FILLERS)
             elif name == "nlu":
                 from apprentice.dialogue.nlu import NLU
 
@@ -270,12 +296,41 @@ class SpeechPipeline:
             return corrected, text, snapped, confidence, False
         refused = self.refuse and (
             frame.source != "rules"
+            or (self.refuse_unknown and bool(self.unknown_words(text)))
+            or (
+                self.search == "whisper"
+                and self.phonetic_change(nbest, text) > self.max_phonetic_change
+            )
             or confidence < self.min_confidence
             or self.word_logprob(nbest, scores) < self.min_word_logprob
         )
         if refused:
             log.info("not sure what was said (%r, confidence %.2f): asking again", text, confidence)
         return corrected, "" if refused else text, snapped, confidence, refused
+
+    def unknown_words(self, text: str) -> list[str]:
+        """The words of ``text`` in neither the domain's sentences (the n-gram model's), the
+        NLU's fillers nor its list of common English words."""
+        known = self._part("vocabulary")
+        return [w for w in text.split() if w not in known]
+
+    @staticmethod
+    def phonetic_change(nbest: list[str], text: str) -> float:
+        """How unlike anything the recogniser heard ``text`` sounds: the least, over the n-best
+        list, of the edit distance between metaphone codes of the words run together, over
+        the longer code's length (0: sounds like a hypothesis; 1: like none).
+
+        .. math:: d = \\min_k \\frac{\\operatorname{lev}(m(h_k), m(t))}
+                             {\\max(|m(h_k)|, |m(t)|)}
+        """
+        code = jellyfish.metaphone(text.replace(" ", ""))
+        change = 1.0
+        for h in nbest:
+            other = jellyfish.metaphone(h.replace(" ", ""))
+            longest = max(len(code), len(other))
+            if longest:
+                change = min(change, Levenshtein.distance(code, other) / longest)
+        return change
 
     def _posteriors(self, nbest: list[str], scores: list[float]) -> np.ndarray:
         """P(hypothesis | list): Whisper's from its log-probabilities; pocketsphinx's scores

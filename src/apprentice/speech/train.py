@@ -17,6 +17,7 @@ its voice's transform (``grammar+mllr``), for the corrector of enrolled operator
 from __future__ import annotations
 
 import argparse
+import itertools
 import logging
 import multiprocessing
 import os
@@ -27,8 +28,9 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from apprentice.speech.asr import ENROLLED, merge_nbest
-from apprentice.speech.correction import Corrector
+from apprentice.speech.correction import Corrector, content_words
 from apprentice.speech.dataset import (
+    WHISPER_BATCHES,
     read_jsonl,
     record,
     training_items,
@@ -82,6 +84,14 @@ def train_correctors(
         return dict(pool.map(_fit_corrector, tasks))
 
 
+def new_corrector(search: str) -> Corrector:
+    """An untrained corrector for ``search``: Whisper's protects the content words
+    (:func:`~apprentice.speech.correction.content_words`), since Whisper writes any English
+    and its training voices are few; pocketsphinx's searches only ever give domain sentences,
+    and their correctors are as the shipped ones were trained."""
+    return Corrector(protected=content_words() if search == "whisper" else frozenset())
+
+
 def _log_to_stderr() -> None:
     """How this command logs (in the main process, and in its workers, which start bare)."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
@@ -91,7 +101,7 @@ def _fit_corrector(task) -> tuple[str, Path]:
     """Fit and save one corrector (runs in a worker process of :func:`train_correctors`)."""
     search, examples, voices, models, path = task
     t0 = time.perf_counter()
-    corrector = Corrector().fit(examples, models.language_model(), groups=voices)
+    corrector = new_corrector(search).fit(examples, models.language_model(), groups=voices)
     corrector.save(path)
     log.info("corrector for %r: %d phrases, trained in %.1f s", search,
              len(corrector.table_), time.perf_counter() - t0)  # fmt: skip
@@ -145,8 +155,12 @@ def _train_whisper(args: argparse.Namespace, models: DomainModels) -> int:
     """Generate Whisper's training n-best lists (``--generate``) and train its corrector."""
     data = args.out / WHISPER_DATA
     if args.generate:
-        items = whisper_training_items()
-        n = write_jsonl(record(items, ("whisper",), models, jobs=args.jobs), data)
+        batches = (
+            record(whisper_training_items(seed=seed, voices=voices), ("whisper",), models,
+                   seed=seed, jobs=args.jobs)
+            for voices, seed in WHISPER_BATCHES
+        )  # fmt: skip
+        n = write_jsonl(itertools.chain.from_iterable(batches), data)
         log.info("wrote %d records to %s", n, data)
     records = read_jsonl(data)
     examples = [(nbest_texts(r, "whisper"), r["reference"]) for r in records]
@@ -156,45 +170,93 @@ def _train_whisper(args: argparse.Namespace, models: DomainModels) -> int:
     return 0
 
 
-#: Thresholds :func:`print_confidence_sweep` tries: (n-best confidence, log-probability per word).
+#: Thresholds :func:`print_confidence_sweep` tries: (n-best confidence, log-probability per
+#: word, phonetic change).
 CONFIDENCE_SWEEP = tuple(
-    (c, w) for c in (0.0, 0.4, 0.5, 0.6, 0.7, 0.8) for w in (-9.0, -3.0, -1.5, -1.0, -0.7, -0.5)
+    (c, w, ch)
+    for c in (0.0, 0.5, 0.7, 0.8, 0.9)
+    for w in (-9.0, -3.0, -1.5, -1.0)
+    for ch in (0.3, 0.5, 1.0)
 )
+#: Folds of the cross-validated calibration (whole voices each).
+CALIBRATION_FOLDS = 4
 
 
-def print_confidence_sweep(records: list[dict], models: DomainModels) -> None:
-    """Refusals, confident wrong commands and intent+slot accuracy on the *training* voices for
-    each pair of thresholds of :data:`CONFIDENCE_SWEEP` (how :data:`~apprentice.speech.
-    pipeline.MIN_CONFIDENCE` and ``MIN_WORD_LOGPROB`` were chosen; the corrector has seen these
-    utterances, so the figures are optimistic)."""
+def cross_validated_decisions(records: list[dict], models: DomainModels,
+                              folds: int = CALIBRATION_FOLDS) -> list[tuple]:  # fmt: skip
+    """What the Whisper pipeline decides on every training record when its corrector was
+    trained on the *other* voices only (``folds`` groups of whole voices in turn), with
+    refusal off: one ``(frame, gold, confidence, log-prob per word, stop, rules, unknown,
+    change)`` tuple per record (frames as :func:`~apprentice.speech.pipeline._frame_key`
+    keys, None when nothing was heard; ``unknown``: a word outside the domain; ``change``:
+    the :meth:`~apprentice.speech.pipeline.SpeechPipeline.phonetic_change` of the sentence
+    acted on). So the refusal thresholds are chosen on voices the corrector has not heard."""
     from apprentice.dialogue.nlu import NLU
     from apprentice.speech.pipeline import SpeechPipeline, _frame_key
 
     nlu = NLU()
-    pipeline = SpeechPipeline(search="whisper", models=models, refuse=False)
-    seen = []  # (acted-on frame or None, gold, confidence, log-prob per word, stop, rules)
-    for rec in records:
-        texts = [t for t, _ in rec["searches"]["whisper"]["nbest"]]
-        scores = [s for _, s in rec["searches"]["whisper"]["nbest"]]
-        _, final, _, confidence, _ = pipeline.decide(texts, scores)
-        frame = nlu.parse(final) if final else None
-        gold = _frame_key(nlu.parse(rec["reference"]))
-        seen.append((None if frame is None else _frame_key(frame), gold, confidence,
-                     pipeline.word_logprob(texts, scores),
-                     frame is not None and frame.intent == "stop",
-                     frame is not None and frame.source == "rules"))  # fmt: skip
-    print("confidence  logprob/word  refused %  confident wrong %  intent+slot %  (training)")
-    for c, w in CONFIDENCE_SWEEP:
-        refused = [f is not None and not stop and (not rules or conf < c or wl < w)
-                   for f, _, conf, wl, stop, rules in seen]  # fmt: skip
-        acted = [f is not None and not r for (f, *_), r in zip(seen, refused, strict=True)]
-        right = [a and f == g for (f, g, *_), a in zip(seen, acted, strict=True)]
-        wrong = [a and f is not None and f != g and f[0] != "unknown"
-                 for (f, g, *_), a in zip(seen, acted, strict=True)]  # fmt: skip
-        n = len(seen)
-        print(f"{c:10.2f}  {w:12.2f}  {100 * sum(refused) / n:9.1f}  "
-              f"{100 * sum(wrong) / n:17.2f}  {100 * sum(right) / n:13.1f}",
-              flush=True)  # fmt: skip
+    voices = sorted({voice_of(r["speaker"]) for r in records})
+    fold_of = {v: k % folds for k, v in enumerate(voices)}
+    out: list[tuple | None] = [None] * len(records)
+    for fold in range(folds):
+        train = [r for r in records if fold_of[voice_of(r["speaker"])] != fold]
+        corrector = new_corrector("whisper").fit(
+            [(nbest_texts(r, "whisper"), r["reference"]) for r in train],
+            models.language_model(),
+            groups=[voice_of(r["speaker"]) for r in train],
+        )
+        pipeline = SpeechPipeline(search="whisper", models=models, refuse=False,
+                                  trained=corrector)  # fmt: skip
+        for i, rec in enumerate(records):
+            if fold_of[voice_of(rec["speaker"])] != fold:
+                continue
+            texts = [t for t, _ in rec["searches"]["whisper"]["nbest"]]
+            scores = [s for _, s in rec["searches"]["whisper"]["nbest"]]
+            _, final, _, confidence, _ = pipeline.decide(texts, scores)
+            frame = nlu.parse(final) if final else None
+            out[i] = (None if frame is None else _frame_key(frame),
+                      _frame_key(nlu.parse(rec["reference"])), confidence,
+                      pipeline.word_logprob(texts, scores),
+                      frame is not None and frame.intent == "stop",
+                      frame is not None and frame.source == "rules",
+                      bool(final and pipeline.unknown_words(final)),
+                      pipeline.phonetic_change(texts, final) if final else 0.0)  # fmt: skip
+        log.info("calibration fold %d of %d: %d records", fold + 1, folds,
+                 len(records) - len(train))  # fmt: skip
+    return [x for x in out if x is not None]
+
+
+def refusal_figures(seen: list[tuple], min_confidence: float, min_word_logprob: float,
+                    refuse_unknown: bool = True,
+                    max_change: float = 1.0) -> tuple[float, float, float]:  # fmt: skip
+    """(refused %, confident wrong %, intent+slot %) of :func:`cross_validated_decisions`'
+    tuples under the given thresholds (as :meth:`~apprentice.speech.pipeline.SpeechPipeline.
+    decide` applies them)."""
+    refused = [f is not None and not stop and (not rules or conf < min_confidence
+               or wl < min_word_logprob or (refuse_unknown and unknown) or change > max_change)
+               for f, _, conf, wl, stop, rules, unknown, change in seen]  # fmt: skip
+    acted = [f is not None and not r for (f, *_), r in zip(seen, refused, strict=True)]
+    right = [a and f == g for (f, g, *_), a in zip(seen, acted, strict=True)]
+    wrong = [a and f is not None and f != g and f[0] != "unknown"
+             for (f, g, *_), a in zip(seen, acted, strict=True)]  # fmt: skip
+    n = max(len(seen), 1)
+    return 100 * sum(refused) / n, 100 * sum(wrong) / n, 100 * sum(right) / n
+
+
+def print_confidence_sweep(records: list[dict], models: DomainModels) -> None:
+    """Refusals, confident wrong commands and intent+slot accuracy on the training voices,
+    cross-validated by voice (:func:`cross_validated_decisions`), for the thresholds of
+    :data:`CONFIDENCE_SWEEP`, with the unknown-word refusal (and without it, when the phonetic
+    change is not limited): how :data:`~apprentice.speech.pipeline.MIN_CONFIDENCE`,
+    ``MIN_WORD_LOGPROB`` and ``MAX_PHONETIC_CHANGE`` were chosen."""
+    seen = cross_validated_decisions(records, models)
+    print("confidence  logprob/word  change  unknown  refused %  confident wrong %  "
+          "intent+slot %  (training voices, cross-validated)")  # fmt: skip
+    for c, w, ch in CONFIDENCE_SWEEP:
+        for unknown in (False, True) if ch == 1.0 else (True,):
+            refused, wrong, right = refusal_figures(seen, c, w, unknown, ch)
+            print(f"{c:10.2f}  {w:12.2f}  {ch:6.2f}  {'refuse' if unknown else 'accept':>7}  "
+                  f"{refused:9.1f}  {wrong:17.2f}  {right:13.1f}", flush=True)  # fmt: skip
 
 
 #: Whisper's training n-best lists (in ``data/speech``).
