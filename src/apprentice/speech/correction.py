@@ -257,48 +257,41 @@ class Corrector:
             "rank": (0.0, 0.5, 1.5, 4.0),
         }
         best = self._errors(held)
-        # the shape of the phrase table first: how deep it is counted, then the identity prior
+        # the shape of the phrase table first: how deep it is counted, the identity prior, and
+        # whether protecting the content words pays; then the weights
         for depth in sorted({1, 2, self.max_nbest} - {self.learn_nbest}):
-            old_depth = self.learn_nbest
-            self.learn_nbest = depth
-            self._count(train)
-            errors = self._errors(held)
-            if errors < best:
-                best = errors
-            else:
-                self.learn_nbest = old_depth
+            best = self._keep_if_better(self, "learn_nbest", depth, held, best,
+                                        lambda: self._count(train))  # fmt: skip
         self._count(train)
+
+        def table() -> None:
+            self._set_table(self.counts_)
+
         for prior in (3.0, 10.0):
-            old_prior = self.identity_prior
-            self.identity_prior = prior
-            self._set_table(self.counts_)
-            errors = self._errors(held)
-            if errors < best:
-                best = errors
-            else:
-                self.identity_prior = old_prior
-        if self.protected:  # whether protecting the content words pays, on held-out voices
-            kept = self.protected
-            self.protected = frozenset()
-            self._set_table(self.counts_)
-            errors = self._errors(held)
-            if errors < best:
-                best = errors
-            else:
-                self.protected = kept
-        self._set_table(self.counts_)
+            best = self._keep_if_better(self, "identity_prior", prior, held, best, table)
+        if self.protected:
+            best = self._keep_if_better(self, "protected", frozenset(), held, best, table)
+        table()
         for name, values in grid.items():
             for value in values:
-                old = getattr(self.weights, name)
-                setattr(self.weights, name, value)
-                errors = self._errors(held)
-                if errors < best:
-                    best = errors
-                else:
-                    setattr(self.weights, name, old)
+                best = self._keep_if_better(self.weights, name, value, held, best)
         log.info("corrector counted from the %d best, identity prior %g, %d protected words, "
                  "weights %s: %d errors on %d held out", self.learn_nbest, self.identity_prior,
                  len(self.protected), self.weights, best, len(held))  # fmt: skip
+
+    def _keep_if_better(self, target: object, name: str, value: object,
+                        held: Sequence[Example], best: int,
+                        rebuild: Callable[[], None] = lambda: None) -> int:  # fmt: skip
+        """Set ``target.name = value`` (then ``rebuild()``), keep it if the word errors on
+        ``held`` fall below ``best`` and undo it otherwise; returns the best error count."""
+        old = getattr(target, name)
+        setattr(target, name, value)
+        rebuild()
+        errors = self._errors(held)
+        if errors < best:
+            return errors
+        setattr(target, name, old)
+        return best
 
     def _errors(self, held: Sequence[Example]) -> int:
         decode = cache(self._decode_one)  # the n-best lists of one sentence repeat hypotheses
