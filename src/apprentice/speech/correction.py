@@ -405,8 +405,9 @@ def phrases_sound_alike(a: Sequence[str], b: Sequence[str]) -> bool:
     return Levenshtein.distance(ca, cb) <= max(1, max(len(ca), len(cb)) // 4)
 
 
-#: The key verbs and particles of the NLU's intents (its grammar, :mod:`apprentice.dialogue.
-#: nlu.grammar`): dropping or inventing one turns a command into another.
+#: The key verbs and particles of the NLU's intents (of its grammar,
+#: :mod:`apprentice.dialogue.nlu.grammar`): dropping or inventing one turns a command into
+#: another.
 KEY_WORDS = frozenset(
     """glue teach reteach teaching learn learning stop start repeat again yes no not take load
     use set increase decrease faster slower undo cancel resume restart continue finish done

@@ -232,9 +232,11 @@ def cross_validated_decisions(records: list[dict], models: DomainModels,
 def refusal_figures(seen: list[tuple], min_confidence: float, min_word_logprob: float,
                     refuse_unknown: bool = True,
                     max_change: float = 1.0) -> tuple[float, float, float]:  # fmt: skip
-    """(refused %, confident wrong %, intent+slot %) of :func:`cross_validated_decisions`'
-    tuples under the given thresholds (as :meth:`~apprentice.speech.pipeline.SpeechPipeline.
-    decide` applies them)."""
+    """Refusals, confident wrong commands and intent+slot accuracy under the thresholds.
+
+    Returns (refused %, confident wrong %, intent+slot %) of the tuples of
+    :func:`cross_validated_decisions`, the thresholds applied as
+    :meth:`~apprentice.speech.pipeline.SpeechPipeline.decide` applies them."""
     refused = [f is not None and not stop and (not rules or conf < min_confidence
                or wl < min_word_logprob or (refuse_unknown and unknown) or change > max_change)
                for f, _, conf, wl, stop, rules, unknown, change in seen]  # fmt: skip
