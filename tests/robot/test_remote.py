@@ -55,7 +55,9 @@ async def _executing(remote: RemoteRobotController, fraction: float) -> asyncio.
 
 def test_produce_runs_on_the_remote_arm_and_reports_progress():
     async def main():
-        robot_bus, skills_bus, robot, remote, controller = await _robot_and_client()
+        # paced (0.25 wall s per s) so the execution lasts several feedback periods (0.1 s):
+        # unpaced, an idle machine can finish it before the first feedback after the start
+        robot_bus, skills_bus, robot, remote, controller = await _robot_and_client(0.25)
         try:
             model = await asyncio.to_thread(remote.learn, _head_model_demo(), 0.05)
             progress: list[float] = []
