@@ -304,18 +304,30 @@ def exponential_against_linear() -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument(
+        "--sections",
+        type=int,
+        nargs="+",
+        choices=range(1, 10),
+        default=list(range(1, 10)),
+        metavar="K",
+        help="run only these of the numbered sections 1-9 (default: all), e.g. --sections 5",
+    )
     args = parser.parse_args()
+    sections = {
+        1: lambda: fit_and_rollout_speed(repeats=50 if args.quick else 300),
+        2: rollout_throughput,
+        3: fit_cost_against_kernels,
+        4: accuracy_beside_peers,
+        5: lambda: step_speed(repeats=20 if args.quick else 100),
+        6: step_invariance,
+        7: end_behaviour,
+        8: several_demonstrations,
+        9: exponential_against_linear,
+    }
     print("peers installed:", available_peers(), "\n")
-    fit_and_rollout_speed(repeats=50 if args.quick else 300)
-    rollout_throughput()
-    fit_cost_against_kernels()
-    accuracy_beside_peers()
-    print()
-    step_speed(repeats=20 if args.quick else 100)
-    step_invariance()
-    end_behaviour()
-    several_demonstrations()
-    exponential_against_linear()
+    for k in sorted(set(args.sections)):
+        sections[k]()
 
 
 if __name__ == "__main__":
