@@ -224,7 +224,10 @@ def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav, t
         assert "twenty" in heard or "20" in heard
         page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=60_000)
         second, second_console = _open(other, station)
-        assert "yes" in _hold_to_talk(second, yes_seconds).lower()
+        # held for the file twice over: the fake microphone starts its (looping) file when the
+        # page opens the device, which may be before the recorder runs, so a hold of one file's
+        # length can miss the word (a fresh clone's CI once timed out here; cause not confirmed)
+        assert "yes" in _hold_to_talk(second, 2 * yes_seconds + 1.0).lower()
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("
                                "'#status dd[data-key=speed]').textContent) > 5")  # fmt: skip
