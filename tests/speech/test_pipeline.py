@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from apprentice.speech.pipeline import SpeechPipeline
+from apprentice.speech.agreement import AgreementRule
+from apprentice.speech.pipeline import WHISPER_RULE, SpeechPipeline
 
 
 @pytest.fixture(scope="module")
@@ -93,12 +94,14 @@ def test_understanding_says_whether_it_was_refused(synth):
 
 
 def test_a_sentence_with_a_word_the_domain_does_not_know_is_refused(whisper):
-    """The NLU reads "seven purple dots" as seven-millimetre point glue, skipping "purple"."""
+    """The NLU reads "seven purple dots" as seven-millimetre point glue, skipping "purple";
+    "glue the bell" as gluing, skipping "bell"."""
     assert whisper.unknown_words("seven purple dots") == ["purple"]
     _, final, _, _, refused = whisper.decide(["seven purple dots"], [-0.5])
     assert refused and final == ""
+    assert whisper.decide(["glue the bell"], [-0.5])[4]
     lenient = SpeechPipeline(search="whisper", refuse_unknown=False)
-    assert lenient.decide(["seven purple dots"], [-0.5])[1] == "seven purple dots"
+    assert lenient.decide(["glue the bell"], [-0.5])[1] == "glue the bell"
 
 
 def test_phonetic_change_measures_how_unlike_the_hypotheses_a_sentence_is():
@@ -110,7 +113,35 @@ def test_phonetic_change_measures_how_unlike_the_hypotheses_a_sentence_is():
     assert change([], "enough") == 1.0
 
 
-def test_a_sentence_that_sounds_like_nothing_heard_is_refused(whisper):
-    assert not whisper.decide(["glue the head"], [-0.5])[4]
-    never = SpeechPipeline(search="whisper", max_phonetic_change=-1.0)
-    assert never.decide(["glue the head"], [-0.5])[4]  # no sentence is that close
+def test_a_correction_that_sounds_like_nothing_heard_is_no_evidence(whisper):
+    """Flite's "glue the outline" at white 10 dB, heard as "really outline": the corrector
+    makes "glue outline" of it, a third of its sounds away from what Whisper heard."""
+    assert whisper.readings(["really outline"], [-1.0])[0].change > WHISPER_RULE.max_change
+    assert whisper.decide(["really outline"], [-1.0])[4]
+    looser = SpeechPipeline(search="whisper", agreement=AgreementRule(max_change=0.5))
+    assert looser.decide(["really outline"], [-1.0])[1] == "glue outline"
+
+
+def test_a_right_hypothesis_is_kept_as_heard_not_rewritten(whisper):
+    """Flite's decodings (seed 1 and 2, clean) that the corrector had rewritten into other
+    commands ("the outline again", a repeat) or refused: complete as heard, they are read as
+    heard."""
+    heard = ["teach the outline again", "reach the outline again", "watch the outline again",
+             "touch the outline again"]  # fmt: skip
+    _, final, _, agreement, refused = whisper.decide(heard, [-1.434, -2.526, -3.3, -4.809])
+    assert final == "teach the outline again" and not refused and agreement > 0.6
+    _, final, _, _, refused = whisper.decide(["sorry could you repeat that"], [-0.468])
+    assert final == "" and refused  # the rule covers 2 of its 5 words: a question, not a guess
+
+
+def test_a_frame_read_from_a_lone_slot_word_is_no_support(whisper):
+    """Flite (seed 1, clean) said "load the learned model for the bear"; the two "let the
+    learn(ed) model for the bear" hypotheses name only the bear, which the NLU reads as
+    switching to it: they must not outvote the complete reading."""
+    heard = ["load the learned model for the bear", "let the learn model for the bear",
+             "let the learned model for the bear", "little and model for the bear"]  # fmt: skip
+    scores = [-4.168, -4.585, -4.877, -4.648]
+    readings = whisper.readings(heard, scores)
+    assert [r.heard.coverage for r in readings[1:3]] == [0.0, 0.0]
+    _, final, _, _, _ = SpeechPipeline(search="whisper", refuse=False).decide(heard, scores)
+    assert whisper._part("nlu").parse(final).intent == "load_model"

@@ -261,16 +261,17 @@ def goal_lines(figures: dict, search: str = "whisper") -> list[str]:
 
 
 def decode(items: Sequence[Item], models, seed: int, jobs: int,
-           save: str | os.PathLike | None = None) -> list[dict]:  # fmt: skip
-    """Speak and decode ``items`` with both :data:`RECOGNISERS`; with ``save``, the records are
-    written there at the end and, as they come, to ``save + ".partial"`` (a long run that is
-    stopped keeps what it did)."""
+           save: str | os.PathLike | None = None,
+           searches: Sequence[str] = RECOGNISERS) -> list[dict]:  # fmt: skip
+    """Speak and decode ``items`` with ``searches`` (by default both :data:`RECOGNISERS`); with
+    ``save``, the records are written there at the end and, as they come, to
+    ``save + ".partial"`` (a long run that is stopped keeps what it did)."""
     from apprentice.speech.dataset import record, write_jsonl
 
     records = []
     partial = Path(f"{save}.partial") if save else None
     with open(partial or os.devnull, "w", encoding="utf-8") as fh:
-        for rec in record(items, RECOGNISERS, models, seed=seed, jobs=jobs):
+        for rec in record(items, tuple(searches), models, seed=seed, jobs=jobs):
             records.append(rec)
             fh.write(json.dumps(rec) + "\n")
             fh.flush()
@@ -280,16 +281,21 @@ def decode(items: Sequence[Item], models, seed: int, jobs: int,
     return records
 
 
+def recognisers_of(records: Sequence[dict]) -> tuple[str, ...]:
+    """Those of :data:`RECOGNISERS` that every record was decoded with."""
+    return tuple(s for s in RECOGNISERS if records and all(s in r["searches"] for r in records))
+
+
 def report(records: list[dict], models, file=None) -> dict:
-    """Score ``records`` through each recogniser's pipeline, print the tables and the goals;
-    returns ``{"figures", "goals"}``."""
+    """Score ``records`` through the pipeline of each recogniser they were decoded with
+    (:func:`recognisers_of`), print the tables and the goals; returns ``{"figures", "goals"}``."""
     from apprentice.dialogue.nlu import NLU
     from apprentice.speech.pipeline import SpeechPipeline
 
     nlu = NLU()
     results = {
         search: outcomes(records, search, SpeechPipeline(search=search, models=models), nlu)
-        for search in RECOGNISERS
+        for search in recognisers_of(records)
     }
     figures = tables(results)
     print_tables(figures, file=file)

@@ -15,6 +15,7 @@ import jellyfish
 import numpy as np
 from rapidfuzz.distance import Levenshtein
 
+from apprentice.speech.agreement import AgreementRule, Parse, Reading, agree
 from apprentice.speech.asr import ENROLLED, Recogniser, Recognition
 from apprentice.speech.correction import Corrector
 from apprentice.speech.domain import DATA_DIR, DomainModels
@@ -28,23 +29,18 @@ log = logging.getLogger(__name__)
 DEFAULT_SEARCH = "whisper"
 #: What the robot says when it is not sure what it heard.
 NOT_CAUGHT = "Sorry, I did not catch that"
-#: Least posterior probability of the chosen frame over the n-best list for the pipeline to act
-#: on it (see :meth:`SpeechPipeline.confidence`); chosen with :data:`MIN_WORD_LOGPROB` and
-#: :data:`MAX_PHONETIC_CHANGE` on the training voices, cross-validated by voice
-#: (``python -m apprentice.speech.train --whisper`` prints the sweep; docs/speech.md): the
-#: setting with the most intent+slot accuracy among those within a quarter point of the fewest
-#: confident wrong commands.
+#: Least posterior probability of the chosen frame over a pocketsphinx n-best list for the
+#: pipeline to act on it (see :meth:`SpeechPipeline.confidence`; its scores are no
+#: log-probabilities, so this asks whether the corrector kept the 1-best's frame).
 MIN_CONFIDENCE = 0.7
-#: Least log-probability per word (total over the best hypothesis / (words + 1), the end of text
-#: counting as a word) for Whisper's best hypothesis to be believed at all: white noise comes out
-#: as "right" at -5.5 per word with every hypothesis agreeing, a clear command at -0.2 to -0.6.
-MIN_WORD_LOGPROB = -1.0
-#: Most phonetic change (:meth:`SpeechPipeline.phonetic_change`) from the nearest hypothesis
-#: of the n-best list to the sentence acted on: the corrector and the snapper may mend a word
-#: or two, but a sentence that sounds like none of what Whisper heard ("well it is hard enough
-#: to add anything" corrected to "enough") is a guess. Chosen with the other two on the
-#: training voices, cross-validated (``python -m apprentice.speech.train --whisper``).
-MAX_PHONETIC_CHANGE = 0.3
+#: Whisper's decision (:mod:`apprentice.speech.agreement`): act on the frame most of the n-best
+#: mass agrees on. Chosen on the development data (Flite seed 2 and the espeak-ng training
+#: voices cross-validated by voice; docs/speech.md, "session 8"): the most intent+slot accuracy
+#: among the settings with no more confident wrong commands than the rule it replaced.
+WHISPER_RULE = AgreementRule(
+    min_agreement=0.5, min_word_logprob=-1.0, min_coverage=0.6, corrected_weight=1.0,
+    max_change=0.3,
+)  # fmt: skip
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
 STOP_WINDOW = 3
@@ -156,16 +152,14 @@ class SpeechPipeline:
         own, and for the grammar search with a speaker transform the one trained on enrolled
         voices (``"grammar+mllr"``).
     refuse : bool
-        Honest refusal: give no sentence (``Understanding.refused``) when the frame's
-        confidence is under ``min_confidence`` or the NLU rules do not accept the sentence.
+        Honest refusal: give no sentence (``Understanding.refused``) when the pipeline is not
+        sure: for Whisper, when the n-best list does not agree on a complete frame
+        (``agreement``); for pocketsphinx, when the frame's confidence is under
+        ``min_confidence`` or the NLU rules do not accept the sentence.
     min_confidence : float
-        See :data:`MIN_CONFIDENCE`.
-    min_word_logprob : float
-        See :data:`MIN_WORD_LOGPROB` (Whisper only: pocketsphinx's scores are not
-        log-probabilities).
-    max_phonetic_change : float
-        See :data:`MAX_PHONETIC_CHANGE` (Whisper only, on which it was calibrated: a grammar
-        search's hypotheses are domain sentences already).
+        See :data:`MIN_CONFIDENCE` (pocketsphinx).
+    agreement : AgreementRule
+        Whisper's decision, :data:`WHISPER_RULE` (:mod:`apprentice.speech.agreement`).
     refuse_unknown : bool
         Also refuse a sentence with a word the domain does not know (:meth:`unknown_words`):
         the NLU reads a frame from the words it knows and skips the others, so "seven purple
@@ -185,8 +179,7 @@ class SpeechPipeline:
     corrector: str | None = None
     refuse: bool = True
     min_confidence: float = MIN_CONFIDENCE
-    min_word_logprob: float = MIN_WORD_LOGPROB
-    max_phonetic_change: float = MAX_PHONETIC_CHANGE
+    agreement: AgreementRule = WHISPER_RULE
     refuse_unknown: bool = True
     trained: Corrector | None = None
     _parts: dict = field(default_factory=dict, init=False, repr=False)
@@ -277,12 +270,15 @@ class SpeechPipeline:
         return self._finish(self._part("recogniser").recognise_file(path))
 
     def decide(self, nbest: list[str], scores: list[float]) -> tuple[str, str, bool, float, bool]:
-        """:meth:`post_process`, then whether to act: ``(corrected, final, snapped,
-        confidence, refused)``; when refused, ``final`` is ``""``.
+        """Whether to act, and on what: ``(corrected, final, snapped, confidence, refused)``;
+        when refused, ``final`` is ``""``.
 
         A bare stop order among the :data:`STOP_WINDOW` best hypotheses is acted on at once,
         without the corrector (the answer :meth:`post_process` would give with ``safe_stop``,
         sooner: the stop latency); its confidence is then the posterior of those orders.
+        Whisper's lists are decided by the agreement of their readings
+        (:meth:`readings`, :func:`apprentice.speech.agreement.agree`; ``confidence`` is the
+        agreement); pocketsphinx's by :meth:`post_process` and :meth:`confidence`.
         """
         if self.safe_stop and self.snap and nbest:
             self._part("snapper")  # loads the models the stop check reads
@@ -291,27 +287,77 @@ class SpeechPipeline:
                 post = self._posteriors(nbest, scores)
                 bare = [self._stop_order([h]) is not None for h in nbest]
                 return stop, stop, False, float(np.sum(post[np.array(bare)])), False
+        if self.search == "whisper":
+            return self._decide_by_agreement(nbest, scores)
         corrected, text, snapped = self.post_process(nbest)
         if not text:
             return corrected, text, snapped, 0.0, False
-        nlu = self._part("nlu")
-        frame = nlu.parse(text)
+        frame = self._part("nlu").parse(text)
         confidence = self.confidence(frame, nbest, scores)
         if self._is_stop(text):  # a needless stop costs a restart; a missed one can hurt
             return corrected, text, snapped, confidence, False
         refused = self.refuse and (
             frame.source != "rules"
             or (self.refuse_unknown and bool(self.unknown_words(text)))
-            or (
-                self.search == "whisper"
-                and self.phonetic_change(nbest, text) > self.max_phonetic_change
-            )
             or confidence < self.min_confidence
-            or self.word_logprob(nbest, scores) < self.min_word_logprob
         )
         if refused:
             log.info("not sure what was said (%r, confidence %.2f): asking again", text, confidence)
         return corrected, "" if refused else text, snapped, confidence, refused
+
+    def _decide_by_agreement(self, nbest: list[str], scores: list[float]):
+        """:meth:`decide` for Whisper: the frame most of the n-best mass agrees on."""
+        if not nbest:
+            return "", "", False, 0.0, False
+        readings = self.readings(nbest, scores)
+        verdict = agree(readings, self.agreement)
+        if verdict.parse is None:  # no hypothesis reads as a complete in-domain command
+            corrected, text, snapped = self.post_process(nbest)
+            if self.refuse and not self._is_stop(text):
+                log.info("nothing in-domain heard in %r: asking again", nbest[:3])
+                return corrected, "", snapped, 0.0, True
+            return corrected, text, snapped, 0.0, False
+        text = verdict.parse.text
+        snapped = any(r.corrected is verdict.parse and r.snapped for r in readings)
+        refused = self.refuse and not verdict.act and not self._is_stop(text)
+        if refused:
+            log.info("not sure what was said (%r, agreement %.2f, %.2f per word): asking again",
+                     text, verdict.agreement, verdict.word_logprob)  # fmt: skip
+        return text, "" if refused else text, snapped, verdict.agreement, refused
+
+    def parse(self, text: str) -> Parse:
+        """The NLU's reading of ``text`` for :mod:`apprentice.speech.agreement`: its frame,
+        whether its rules gave it, whether every word is known (always, with
+        ``refuse_unknown`` off), and its coverage: the fraction of its tokens (after the NLU's
+        normalisation and delexicalisation) that the matched rule spans, 0 for a frame read
+        from slot words alone. (Counting the slot values outside the span as covered too was
+        measured worse: a wrong hypothesis has slot words as often as a right one.)"""
+        analysis = self._part("nlu").analyse(text)
+        frame = analysis.frame
+        assert frame is not None  # analyse always decides one
+        tokens = max(1, len(analysis.delexicalised))
+        covered = analysis.matches[0].covered / tokens if analysis.matches else 0.0
+        known = not (self.refuse_unknown and self.unknown_words(text))
+        rules = frame.source == "rules" and frame.intent != "unknown"
+        return Parse(text, _frame_key(frame), rules, known, min(1.0, covered))
+
+    def readings(self, nbest: list[str], scores: list[float]) -> list[Reading]:
+        """Each hypothesis of a Whisper n-best list with its posterior, its log-probability
+        per word, the NLU's reading of it as heard and, when that differs, of its correction
+        (corrected alone and snapped; :meth:`post_process`). Hypotheses under 1e-4 are left
+        out."""
+        post = self._posteriors(nbest, scores)
+        out = []
+        for h, score, p in zip(nbest, scores, post, strict=True):
+            if p < 1e-4:
+                continue
+            heard = self.parse(h)
+            _, fixed, snapped = self.post_process([h])
+            corrected = self.parse(fixed) if fixed and fixed != h else None
+            change = self.phonetic_change([h], fixed) if corrected else 0.0
+            logprob = score / (len(h.split()) + 1)
+            out.append(Reading(float(p), logprob, heard, corrected, change, snapped))
+        return out
 
     def unknown_words(self, text: str) -> list[str]:
         """The words of ``text`` in neither the domain's sentences (the n-gram model's), the
@@ -347,12 +393,6 @@ class SpeechPipeline:
         if self.search != "whisper":
             return np.eye(len(nbest))[0]
         return posteriors([Hypothesis(t, s) for t, s in zip(nbest, scores, strict=True)])
-
-    def word_logprob(self, nbest: list[str], scores: list[float]) -> float:
-        """Whisper's log-probability per word of its best hypothesis (0 for pocketsphinx)."""
-        if self.search != "whisper" or not nbest:
-            return 0.0
-        return scores[0] / (len(nbest[0].split()) + 1)
 
     def confidence(self, frame, nbest: list[str], scores: list[float]) -> float:
         """Posterior probability of ``frame`` (intent and slots) over the n-best list.

@@ -173,34 +173,22 @@ def _train_whisper(args: argparse.Namespace, models: DomainModels) -> int:
     return 0
 
 
-#: Thresholds :func:`print_confidence_sweep` tries: (n-best confidence, log-probability per
-#: word, phonetic change).
-CONFIDENCE_SWEEP = tuple(
-    (c, w, ch)
-    for c in (0.0, 0.5, 0.7, 0.8, 0.9)
-    for w in (-9.0, -3.0, -1.5, -1.0)
-    for ch in (0.3, 0.5, 1.0)
-)
 #: Folds of the cross-validated calibration (whole voices each).
 CALIBRATION_FOLDS = 4
 
 
-def cross_validated_decisions(records: list[dict], models: DomainModels,
-                              folds: int = CALIBRATION_FOLDS) -> list[tuple]:  # fmt: skip
-    """What the Whisper pipeline decides on every training record when its corrector was
-    trained on the *other* voices only (``folds`` groups of whole voices in turn), with
-    refusal off: one ``(frame, gold, confidence, log-prob per word, stop, rules, unknown,
-    change)`` tuple per record (frames as :func:`~apprentice.speech.pipeline._frame_key`
-    keys, None when nothing was heard; ``unknown``: a word outside the domain; ``change``:
-    the :meth:`~apprentice.speech.pipeline.SpeechPipeline.phonetic_change` of the sentence
-    acted on). So the refusal thresholds are chosen on voices the corrector has not heard."""
-    from apprentice.dialogue.nlu import NLU
-    from apprentice.speech.pipeline import SpeechPipeline, _frame_key
+def cross_validated_cases(records: list[dict], models: DomainModels,
+                          folds: int = CALIBRATION_FOLDS) -> list:  # fmt: skip
+    """Every training record read by a Whisper pipeline whose corrector was trained on the
+    *other* voices only (``folds`` groups of whole voices in turn): one
+    :class:`~apprentice.speech.agreement.Case` per record, so that the agreement rule's
+    thresholds are chosen on voices the corrector has not heard."""
+    from apprentice.speech.calibration import cases_of
+    from apprentice.speech.pipeline import SpeechPipeline
 
-    nlu = NLU()
     voices = sorted({voice_of(r["speaker"]) for r in records})
     fold_of = {v: k % folds for k, v in enumerate(voices)}
-    out: list[tuple | None] = [None] * len(records)
+    out: list = [None] * len(records)
     for fold in range(folds):
         train = [r for r in records if fold_of[voice_of(r["speaker"])] != fold]
         corrector = new_corrector("whisper").fit(
@@ -208,60 +196,24 @@ def cross_validated_decisions(records: list[dict], models: DomainModels,
             models.language_model(),
             groups=[voice_of(r["speaker"]) for r in train],
         )
-        pipeline = SpeechPipeline(search="whisper", models=models, refuse=False,
-                                  trained=corrector)  # fmt: skip
-        for i, rec in enumerate(records):
-            if fold_of[voice_of(rec["speaker"])] != fold:
-                continue
-            texts = [t for t, _ in rec["searches"]["whisper"]["nbest"]]
-            scores = [s for _, s in rec["searches"]["whisper"]["nbest"]]
-            _, final, _, confidence, _ = pipeline.decide(texts, scores)
-            frame = nlu.parse(final) if final else None
-            out[i] = (None if frame is None else _frame_key(frame),
-                      _frame_key(nlu.parse(rec["reference"])), confidence,
-                      pipeline.word_logprob(texts, scores),
-                      frame is not None and frame.intent == "stop",
-                      frame is not None and frame.source == "rules",
-                      bool(final and pipeline.unknown_words(final)),
-                      pipeline.phonetic_change(texts, final) if final else 0.0)  # fmt: skip
-        log.info("calibration fold %d of %d: %d records", fold + 1, folds,
-                 len(records) - len(train))  # fmt: skip
-    return [x for x in out if x is not None]
-
-
-def refusal_figures(seen: list[tuple], min_confidence: float, min_word_logprob: float,
-                    refuse_unknown: bool = True,
-                    max_change: float = 1.0) -> tuple[float, float, float]:  # fmt: skip
-    """Refusals, confident wrong commands and intent+slot accuracy under the thresholds.
-
-    Returns (refused %, confident wrong %, intent+slot %) of the tuples of
-    :func:`cross_validated_decisions`, the thresholds applied as
-    :meth:`~apprentice.speech.pipeline.SpeechPipeline.decide` applies them."""
-    refused = [f is not None and not stop and (not rules or conf < min_confidence
-               or wl < min_word_logprob or (refuse_unknown and unknown) or change > max_change)
-               for f, _, conf, wl, stop, rules, unknown, change in seen]  # fmt: skip
-    acted = [f is not None and not r for (f, *_), r in zip(seen, refused, strict=True)]
-    right = [a and f == g for (f, g, *_), a in zip(seen, acted, strict=True)]
-    wrong = [a and f is not None and f != g and f[0] != "unknown"
-             for (f, g, *_), a in zip(seen, acted, strict=True)]  # fmt: skip
-    n = max(len(seen), 1)
-    return 100 * sum(refused) / n, 100 * sum(wrong) / n, 100 * sum(right) / n
+        pipeline = SpeechPipeline(search="whisper", models=models, trained=corrector)
+        held = [i for i, r in enumerate(records) if fold_of[voice_of(r["speaker"])] == fold]
+        for i, case in zip(held, cases_of([records[i] for i in held], pipeline), strict=True):
+            out[i] = case
+        log.info("calibration fold %d of %d: %d records", fold + 1, folds, len(held))
+    return out
 
 
 def print_confidence_sweep(records: list[dict], models: DomainModels) -> None:
-    """Refusals, confident wrong commands and intent+slot accuracy on the training voices,
-    cross-validated by voice (:func:`cross_validated_decisions`), for the thresholds of
-    :data:`CONFIDENCE_SWEEP`, with the unknown-word refusal (and without it, when the phonetic
-    change is not limited): how :data:`~apprentice.speech.pipeline.MIN_CONFIDENCE`,
-    ``MIN_WORD_LOGPROB`` and ``MAX_PHONETIC_CHANGE`` were chosen."""
-    seen = cross_validated_decisions(records, models)
-    print("confidence  logprob/word  change  unknown  refused %  confident wrong %  "
-          "intent+slot %  (training voices, cross-validated)")  # fmt: skip
-    for c, w, ch in CONFIDENCE_SWEEP:
-        for unknown in (False, True) if ch == 1.0 else (True,):
-            refused, wrong, right = refusal_figures(seen, c, w, unknown, ch)
-            print(f"{c:10.2f}  {w:12.2f}  {ch:6.2f}  {'refuse' if unknown else 'accept':>7}  "
-                  f"{refused:9.1f}  {wrong:17.2f}  {right:13.1f}", flush=True)  # fmt: skip
+    """Intent+slot accuracy, refusals and confident wrong commands on the training voices,
+    cross-validated by voice (:func:`cross_validated_cases`), for the settings of
+    :data:`apprentice.speech.calibration.SWEEP` (its frontier): with the development family's
+    sweep (``apprentice speech-bench --records FILE --sweep``), how
+    :data:`~apprentice.speech.pipeline.WHISPER_RULE` was chosen."""
+    from apprentice.speech.calibration import print_sweep, sweep
+
+    cases = cross_validated_cases(records, models)
+    print_sweep(sweep(cases), "training voices, cross-validated by voice")
 
 
 #: Whisper's training n-best lists (in ``data/speech``).

@@ -63,7 +63,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="reuse decoded test records instead of speaking and decoding anew",
     )
     parser.add_argument("--save", metavar="FILE.jsonl", help="save the decoded test records")
+    parser.add_argument(
+        "--recognisers",
+        nargs="+",
+        choices=("grammar", "whisper"),
+        default=("grammar", "whisper"),
+        help="decode with these only (default both; --records scores those the records hold)",
+    )
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    parser.add_argument(
+        "--misses",
+        action="store_true",
+        help="also print where Whisper's pipeline loses utterances, per family "
+        "(apprentice.speech.misses)",
+    )
+    parser.add_argument(
+        "--sweep",
+        action="store_true",
+        help="also print Whisper's agreement rule swept over its thresholds, per family "
+        "(apprentice.speech.calibration; for development data only, never the held-apart "
+        "family's)",
+    )
     parser.add_argument(
         "--limit", type=int, default=0, help="use only the first N test utterances (0 = all)"
     )
@@ -126,13 +146,40 @@ def run(args: argparse.Namespace) -> int:
         items = crossbench.bench_items(seed=args.seed, every=args.every)
         if args.limit:
             items = items[:: max(1, len(items) // args.limit)][: args.limit]
-        records = crossbench.decode(items, models, args.seed, args.jobs, args.save)
+        records = crossbench.decode(
+            items, models, args.seed, args.jobs, args.save, searches=args.recognisers
+        )
     result = crossbench.report(records, models)
+    if args.misses or args.sweep:
+        _print_diagnostics(records, models, args.misses, args.sweep)
     print("(real-time factors: CPU time of decoding / audio time, one CPU thread per recogniser "
           f"in each of {args.jobs} processes, on a machine that may be shared)")  # fmt: skip
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     return 0
+
+
+def _print_diagnostics(records: list[dict], models, misses: bool, sweep: bool) -> None:
+    """``--misses`` and ``--sweep``: per family, of the records decoded by Whisper."""
+    from apprentice.dialogue.nlu import NLU
+    from apprentice.speech import calibration
+    from apprentice.speech.crossbench import FAMILIES, family_of
+    from apprentice.speech.misses import breakdown, print_breakdown
+    from apprentice.speech.pipeline import SpeechPipeline
+
+    nlu = NLU()
+    pipeline = SpeechPipeline(search="whisper", models=models)
+    for family in FAMILIES:
+        chosen = [r for r in records if family_of(r["speaker"]) == family
+                  and "whisper" in r["searches"]]  # fmt: skip
+        if not chosen:
+            continue
+        if misses:
+            counts = breakdown(chosen, pipeline, nlu)
+            print_breakdown(counts, len(chosen), f"where Whisper's pipeline loses {family}")
+        if sweep:
+            rows = calibration.sweep(calibration.cases_of(chosen, pipeline))
+            calibration.print_sweep(rows, f"{family}, agreement rule swept")
 
 
 def _run_classic(args: argparse.Namespace) -> int:

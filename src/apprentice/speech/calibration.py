@@ -1,0 +1,84 @@
+"""Choosing Whisper's agreement rule: decoded records -> cases -> a sweep of the thresholds.
+
+The pipeline reads every record's n-best list once (:meth:`~apprentice.speech.pipeline.
+SpeechPipeline.readings`); each setting of :data:`SWEEP` then only re-runs the arithmetic of
+:func:`apprentice.speech.agreement.figures`, so a few hundred settings take seconds. Used on
+development data only: the training voices cross-validated by voice (``python -m
+apprentice.speech.train --whisper``) and the development family's records (``apprentice
+speech-bench --records FILE --sweep``).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+from apprentice.speech.agreement import AgreementRule, Case, figures
+
+#: The settings tried: agreement, log-probability per word, coverage, corrected weight,
+#: phonetic change.
+SWEEP = tuple(
+    AgreementRule(a, w, c, lam, ch)
+    for a, w, c, lam, ch in itertools.product(
+        (0.5, 0.6, 0.7, 0.8, 0.9),
+        (-9.0, -1.5, -1.0, -0.7),
+        (0.0, 0.3, 0.5, 0.6, 0.7),
+        (0.0, 0.5, 1.0),
+        (0.3, 0.5),
+    )
+)
+
+
+def gold_key(record: dict, nlu) -> tuple:
+    """The frame that was said: the record's hand label, or the NLU's frame of its reference."""
+    from apprentice.speech.pipeline import _frame_key
+
+    frame = record.get("frame")
+    if frame is None:
+        return _frame_key(nlu.parse(record["reference"]))
+    return frame["intent"], tuple(sorted((k, str(v)) for k, v in frame["slots"].items()))
+
+
+def cases_of(records: Sequence[dict], pipeline, search: str = "whisper") -> list[Case]:
+    """One :class:`~apprentice.speech.agreement.Case` per record, read by ``pipeline``."""
+    from apprentice.speech.pipeline import STOP_WINDOW, _frame_key
+
+    nlu = pipeline._part("nlu")
+    pipeline._part("snapper")  # loads the models the stop check reads
+    out = []
+    for rec in records:
+        nbest = rec["searches"][search]["nbest"]
+        texts, scores = [t for t, _ in nbest], [s for _, s in nbest]
+        stop = pipeline._stop_order(texts[:STOP_WINDOW]) if pipeline.safe_stop else None
+        out.append(Case(
+            tuple(pipeline.readings(texts, scores)) if texts else (), gold_key(rec, nlu),
+            stop is not None, _frame_key(nlu.parse(stop)) if stop else None,
+        ))  # fmt: skip
+    return out
+
+
+def sweep(cases: Sequence[Case], rules: Sequence[AgreementRule] = SWEEP) -> list[tuple]:
+    """``(rule, intent+slot %, refused %, confident wrong %)`` for every rule."""
+    return [(rule, *figures(cases, rule)) for rule in rules]
+
+
+def frontier(rows: Sequence[tuple]) -> list[tuple]:
+    """The rows no other row beats on both intent+slot and confident wrong, fewest confident
+    wrong first."""
+    out, best = [], -1.0
+    for row in sorted(rows, key=lambda r: (r[3], -r[1])):
+        if row[1] > best:
+            out.append(row)
+            best = row[1]
+    return out
+
+
+def print_sweep(rows: Sequence[tuple], title: str, file=None) -> None:
+    """The frontier of a sweep, one setting a line."""
+    print(f"\n{title}: the settings no other beats on both counts", file=file)
+    print("agreement  logprob/word  coverage  corrected  change  int+slot %  refused %  "
+          "confident wrong %", file=file)  # fmt: skip
+    for rule, right, refused, wrong in frontier(rows):
+        print(f"{rule.min_agreement:9.2f}  {rule.min_word_logprob:12.2f}  "
+              f"{rule.min_coverage:8.2f}  {rule.corrected_weight:9.2f}  {rule.max_change:6.2f}  "
+              f"{right:10.1f}  {refused:9.1f}  {wrong:17.2f}", file=file)  # fmt: skip
