@@ -115,21 +115,27 @@ def test_phonetic_change_measures_how_unlike_the_hypotheses_a_sentence_is():
 
 def test_a_correction_that_sounds_like_nothing_heard_is_no_evidence(whisper):
     """Flite's "glue the outline" at white 10 dB, heard as "really outline": the corrector
-    makes "glue outline" of it, a third of its sounds away from what Whisper heard."""
-    assert whisper.readings(["really outline"], [-1.0])[0].change > WHISPER_RULE.max_change
-    assert whisper.decide(["really outline"], [-1.0])[4]
-    looser = SpeechPipeline(search="whisper", agreement=AgreementRule(max_change=0.5))
-    assert looser.decide(["really outline"], [-1.0])[1] == "glue outline"
+    makes "glue outline" of it, a third of its sounds away from what Whisper heard: evidence
+    under the shipped rule (at most half), none under a stricter one."""
+    change = whisper.readings(["really outline"], [-1.0])[0].change
+    assert 0.3 < change <= WHISPER_RULE.max_change
+    assert whisper.decide(["really outline"], [-1.0])[1] == "glue outline"
+    strict = SpeechPipeline(search="whisper", agreement=AgreementRule(max_change=0.3))
+    assert strict.decide(["really outline"], [-1.0])[4]
 
 
 def test_a_right_hypothesis_is_kept_as_heard_not_rewritten(whisper):
-    """Flite's decodings (seed 1 and 2, clean) that the corrector had rewritten into other
-    commands ("the outline again", a repeat) or refused: complete as heard, they are read as
-    heard."""
-    heard = ["teach the outline again", "reach the outline again", "watch the outline again",
+    """Flite's "teach the outline again" (seeds 1 and 2, clean), which the corrector had turned
+    into "the outline again" (a repeat, acted on): complete as heard, it is read as heard, and
+    acted on when the list agrees (seed 2) or asked about when a third of it says "reach"
+    (seed 1); never the repeat."""
+    agreed = ["teach the outline again", "reach the outline again", "touch the outline again"]
+    _, final, _, agreement, refused = whisper.decide(agreed, [-0.677, -3.545, -3.767])
+    assert final == "teach the outline again" and not refused and agreement > 0.9
+    split = ["teach the outline again", "reach the outline again", "watch the outline again",
              "touch the outline again"]  # fmt: skip
-    _, final, _, agreement, refused = whisper.decide(heard, [-1.434, -2.526, -3.3, -4.809])
-    assert final == "teach the outline again" and not refused and agreement > 0.6
+    _, final, _, agreement, refused = whisper.decide(split, [-1.434, -2.526, -3.3, -4.809])
+    assert refused and final == "" and 0.6 < agreement < WHISPER_RULE.min_agreement
     _, final, _, _, refused = whisper.decide(["sorry could you repeat that"], [-0.468])
     assert final == "" and refused  # the rule covers 2 of its 5 words: a question, not a guess
 

@@ -29,6 +29,27 @@ SWEEP = tuple(
 )
 
 
+#: How many refusals one confident wrong command is counted as when a rule is chosen
+#: (:func:`choose`): a robot that asks again loses a turn; one that acts on a misheard
+#: command does the wrong thing, and the operator must notice and undo it.
+WRONG_COMMAND_COST = 5.0
+
+
+def utility(right: float, wrong: float, cost: float = WRONG_COMMAND_COST) -> float:
+    """Intent+slot accuracy minus ``cost`` times the confident wrong commands (both in %)."""
+    return right - cost * wrong
+
+
+def choose(sweeps: Sequence[Sequence[tuple]], cost: float = WRONG_COMMAND_COST) -> int:
+    """Index of the rule with the most :func:`utility` summed over several sweeps of the same
+    rules (one per development set); on a tie the first."""
+    n = len(sweeps[0])
+    if any(len(rows) != n for rows in sweeps):
+        raise ValueError("every sweep must try the same rules")
+    return max(range(n), key=lambda i: sum(utility(rows[i][1], rows[i][3], cost)
+                                           for rows in sweeps))  # fmt: skip
+
+
 def gold_key(record: dict, nlu) -> tuple:
     """The frame that was said: the record's hand label, or the NLU's frame of its reference."""
     from apprentice.speech.pipeline import _frame_key

@@ -33,13 +33,14 @@ NOT_CAUGHT = "Sorry, I did not catch that"
 #: pipeline to act on it (see :meth:`SpeechPipeline.confidence`; its scores are no
 #: log-probabilities, so this asks whether the corrector kept the 1-best's frame).
 MIN_CONFIDENCE = 0.7
-#: Whisper's decision (:mod:`apprentice.speech.agreement`): act on the frame most of the n-best
-#: mass agrees on. Chosen on the development data (Flite seed 2 and the espeak-ng training
-#: voices cross-validated by voice; docs/speech.md, "session 8"): the most intent+slot accuracy
-#: among the settings with no more confident wrong commands than the rule it replaced.
+#: Whisper's decision (:mod:`apprentice.speech.agreement`): act on the frame at least 70 % of
+#: the n-best mass agrees on. Chosen on the development data (the espeak-ng training voices
+#: cross-validated by voice, and the espeak-ng test and Flite voices of ``speech-bench --seed
+#: 2``) by ``benchmarks/bench_agreement.py``: the most intent+slot accuracy minus five times the
+#: confident wrong commands, summed over the three (docs/speech.md, "session 8").
 WHISPER_RULE = AgreementRule(
-    min_agreement=0.5, min_word_logprob=-1.0, min_coverage=0.6, corrected_weight=1.0,
-    max_change=0.3,
+    min_agreement=0.7, min_word_logprob=-1.5, min_coverage=0.6, corrected_weight=1.0,
+    max_change=0.5,
 )  # fmt: skip
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
