@@ -86,48 +86,60 @@ def accuracy_against_batch(n_pairs: int) -> None:
         pairs = random_pairs(len(chars), n_pairs, seed=1)
         cases = list(uji_cases(chars, n_pairs, seed=1))
         for n in (10, 20, 50):
-            join, floor, acc, ins = [], [], [], []
+            ratios: dict[str, list[float]] = {k: [] for k in COLUMNS}
+            below = 0
             for i, j in pairs:
                 models = tuple(dmpplus.DMPPlus(n).fit(chars[k].t, chars[k].y) for k in (i, j))
                 r = join_pair(chars[i], chars[j], n_kernels=n, models=models)
-                join.append(r["mse_join"] / r["mse_batch"])
-                floor.append(dmpplus.mse(r["y"], end_to_end(*models)) / r["mse_batch"])
-                acc.append(r["rough_join"]["peak_acc"] / r["rough_batch"]["peak_acc"])
+                inputs = dmpplus.mse(r["y"], end_to_end(*models))
+                for key in ("join", "oracle", "floor", "batch_layout"):
+                    ratios[key.removeprefix("batch_")].append(r[f"mse_{key}"] / r["mse_batch"])
+                ratios["inputs"].append(inputs / r["mse_batch"])
+                ratios["join / layout"].append(r["mse_join"] / r["mse_batch_layout"])
+                ratios["acc"].append(r["rough_join"]["peak_acc"] / r["rough_batch"]["peak_acc"])
+                # the bounds' order: floor <= oracle (any forcing) <= join (the same kernels)
+                below += r["mse_floor"] > r["mse_oracle"] * (1 + 1e-6)
+                below += r["mse_oracle"] > r["mse_join"] * (1 + 1e-6)
             for c in cases:
                 d = c["target"]
                 n_new = max(3, round(n * len(c["piece"]) / len(d.t)))  # as dense as the old
                 r = insert_case(d.t, d.y, c["i1"], c["i2"], c["piece"], n, n_new)
-                ins.append(r["mse_insert"] / r["mse_batch"])
+                ratios["insert"].append(r["mse_insert"] / r["mse_batch"])
+            if below:
+                raise AssertionError(f"floor <= oracle <= join fails {below} times (N = {n})")
             rows.append(
-                (
-                    name,
-                    n,
-                    f"{np.median(join):.3f}",
-                    f"{np.median(floor):.3f}",
-                    f"{np.median(ins):.3f}",
-                    f"{np.median(acc):.2f}",
-                )
+                (name, n, *(f"{np.median(ratios[k]):{f}}" for k, (_, f) in COLUMNS.items()))
             )
     print(f"1. against batch learning on UJI ({n_pairs} pairs and {n_pairs} insertions per set)")
+    print(table(rows, ("characters", "N", *(head for head, _ in COLUMNS.values()))))
     print(
-        table(
-            rows,
-            (
-                "characters",
-                "N",
-                "join / batch MSE",
-                "inputs / batch",
-                "insert / batch MSE",
-                "junction acc",
-            ),
-        )
+        "   medians of per-pair ratios; targets: join / batch <= 1.0, insert / batch <= 1.0,\n"
+        "   junction acc <= 1.3 (held-apart writers). Two batch models of the concatenation:\n"
+        "   'batch', DMPPlus.fit with the joined model's kernel count laid out evenly (eq. 8),\n"
+        "   and 'layout', DMPPlus.fit's own regression on the joined model's kernels (each\n"
+        "   input's N kernels over its own duration).\n"
+        "   inputs: the two models' own reproductions placed end to end (what join follows).\n"
+        "   oracle: join's re-learned kernels fitted to the demonstration itself (eq. 10 at\n"
+        "   the samples, no jerk term; joining.join_oracle): the least MSE any lines of those\n"
+        "   kernels reach, knowing what join does not.\n"
+        "   floor: the part of join's MSE that no re-learning of its re-learned kernels can\n"
+        "   change (the error before their support, and after it up to the best free response\n"
+        "   of eq. 1; inside it counted as exact; joining.join_floor): a lower bound of join\n"
+        "   with any forcing on the junction. Checked on every pair: floor <= oracle <= join\n"
     )
-    print("   targets: <= 1.0, <= 1.0 and <= 1.3 (held-apart writers)")
-    print(
-        "   inputs / batch: the two models' own reproductions placed end to end (what join\n"
-        "   follows, knowing no demonstration) against batch learning: join cannot do much\n"
-        "   better than this, since it keeps every kernel away from the junction\n"
-    )
+
+
+#: the columns of section 1: key -> (heading, format of the median)
+COLUMNS = {
+    "join": ("join / batch", ".3f"),
+    "inputs": ("inputs / batch", ".3f"),
+    "oracle": ("oracle / batch", ".3f"),
+    "floor": ("floor / batch", ".3f"),
+    "layout": ("layout / batch", ".3f"),
+    "join / layout": ("join / layout", ".3f"),
+    "insert": ("insert / batch", ".3f"),
+    "acc": ("junction acc", ".2f"),
+}
 
 
 def end_to_end(first: dmpplus.DMPPlus, second: dmpplus.DMPPlus) -> np.ndarray:
@@ -139,9 +151,20 @@ def end_to_end(first: dmpplus.DMPPlus, second: dmpplus.DMPPlus) -> np.ndarray:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer UJI cases")
+    parser.add_argument(
+        "--sections",
+        type=int,
+        nargs="+",
+        choices=(1, 2),
+        default=[1, 2],
+        metavar="K",
+        help="run only these of the numbered sections 1-2 (default: both), e.g. --sections 1",
+    )
     args = parser.parse_args()
-    accuracy_against_batch(40 if args.quick else 200)
-    cost_against_kernels()
+    if 1 in args.sections:
+        accuracy_against_batch(40 if args.quick else 200)
+    if 2 in args.sections:
+        cost_against_kernels()
 
 
 def cost_against_kernels() -> None:

@@ -11,6 +11,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+#: The largest extent (range in one dimension) of the positions that dmpplus learns: the target
+#: forcing term, the reproduction and its squared error (eq. 7, and the normal equations of
+#: the least-squares fits) multiply it by the gains and by itself, and stay finite in double
+#: precision (about 1.8e308) below this.
+MAX_EXTENT = 1e150
+
 
 def as_trajectory(
     t: ArrayLike, y: ArrayLike, *, min_samples: int = 3
@@ -44,6 +50,7 @@ def as_trajectory(
     if y.shape[1] < 1:
         raise ValueError("y must have at least one dimension")
     check_finite(y, "y")
+    check_extent(y, "y")
     return t, y
 
 
@@ -115,6 +122,18 @@ def check_finite(a: np.ndarray, name: str) -> None:
         index = tuple(int(i) for i in np.argwhere(bad)[0])
         where = ", ".join(map(str, index))
         raise ValueError(f"{name} must be finite: {name}[{where}] is {float(a[index])}")
+
+
+def check_extent(y: np.ndarray, name: str) -> None:
+    """Raise if the positions ``y`` (n, n_dims) span more than :data:`MAX_EXTENT` in a dimension."""
+    with np.errstate(over="ignore"):  # a range beyond the largest float is inf: too large
+        extent = float(np.max(np.max(y, axis=0) - np.min(y, axis=0)))
+    if not extent <= MAX_EXTENT:
+        raise ValueError(
+            f"{name} holds positions up to {float(np.abs(y).max()):.3g}, which span more than "
+            f"the {MAX_EXTENT:.0e} that dmpplus can integrate and square in floating point; "
+            "give them in a smaller unit"
+        )
 
 
 def check_vector(value: ArrayLike, n_dims: int, name: str) -> np.ndarray:

@@ -49,6 +49,27 @@ def test_bad_hyper_parameters_are_named_at_fit(kwargs, message):
         model.fit(T, Y)
 
 
+@pytest.mark.parametrize(
+    "model",
+    [dmpplus.DMPPlus(5), dmpplus.DMPPlus(5, decay="exponential"), dmpplus.ClassicDMP(5)],
+    ids=type,
+)
+@pytest.mark.parametrize("y", [1.7e308 * np.sign(Y - 0.5), 1e151 * Y, 1e200 + 1e190 * Y])
+def test_positions_too_large_to_integrate_are_refused(model, y):
+    # the first spans more than the largest float; the others are finite but their target
+    # forcing, reproduction or squared error would overflow
+    with pytest.raises(ValueError, match=r"^y holds positions up to .* span more than the 1e\+150"):
+        model.fit(T, y)
+
+
+def test_the_largest_extent_learns_a_finite_model():
+    scale = 0.9 * dmpplus._validation.MAX_EXTENT / float(np.ptp(Y, axis=0).max())
+    model = dmpplus.DMPPlus(5).fit(T, scale * Y)
+    error = dmpplus.mse(scale * Y, model.rollout())
+    assert np.isfinite(error) and error < 1e-2 * (scale * float(np.ptp(Y))) ** 2
+    assert np.isfinite(model.rollout(tau=0.5)).all()
+
+
 def test_classic_dmp_checks_too():
     with pytest.raises(ValueError, match="n_kernels must be at least 2"):
         dmpplus.ClassicDMP(n_kernels=0).fit(T, Y)

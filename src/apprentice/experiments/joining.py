@@ -8,6 +8,7 @@ model has to that concatenation; both are rolled out at its times and scored wit
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -18,11 +19,17 @@ from apprentice.experiments.report import Section, fmt, md_table
 from apprentice.experiments.stats import paired_ratio, summary, wilcoxon_paired
 from apprentice.experiments.uji import Demo
 from apprentice.fileio import save_figure
+from dmpplus.kernels import TRUNCATION_SLACK, Kernels
+from dmpplus.relearning import fit_through_integrator
+from dmpplus.transformation import discretise
 
 __all__ = [
     "CLAIM",
     "JOIN_TARGET",
+    "LaidOutDMPPlus",
     "concatenate",
+    "join_floor",
+    "join_oracle",
     "join_pair",
     "joining_section",
     "junction_roughness",
@@ -99,6 +106,103 @@ def junction_roughness(y: np.ndarray, dt: float, index: int) -> dict[str, float]
     }
 
 
+class LaidOutDMPPlus(dmpplus.DMPPlus):
+    """DMP+ (linear decay) learned as :meth:`dmpplus.DMPPlus.fit` learns, on a given kernel layout.
+
+    Batch learning "with the same kernels" as a joined model: its centres, widths and radii
+    (in phase, over the whole movement) instead of eq. (8)'s even layout. dmpplus takes no
+    layout in ``fit``; this subclass replaces the layout step only (``_start_learning``), so
+    the regression, the target and the rollout are the library's own.
+
+    Parameters
+    ----------
+    layout : Kernels
+        Centres, widths and radii, each (N,), centres increasing.
+    """
+
+    def __init__(self, layout: Kernels):
+        super().__init__(n_kernels=int(layout.centers.shape[0]), decay="linear")
+        self.layout = layout
+
+    def _start_learning(self) -> None:
+        super()._start_learning()
+        self.centers_ = np.array(self.layout.centers, dtype=float)
+        self.widths_ = np.array(self.layout.widths, dtype=float)
+        self.radii_ = np.array(self.layout.radii, dtype=float)
+
+
+def join_floor(joined: dmpplus.DMPPlus, t: np.ndarray, y: np.ndarray, y_join: np.ndarray) -> float:
+    """The part of a join's MSE that no re-learning of its re-learned kernels can change, m².
+
+    Before the re-learned kernels' support ``[t_a, t_b]`` (in time) the joined rollout does
+    not depend on their lines: its error there is fixed. After ``t_b`` the forcing does not
+    either, so any re-learning changes the rollout only by a free response of eq. (1) from
+    the state it leaves at ``t_b``, ``C exp(A (t - t_b)) z``, ``z`` (2, D) free. The floor is
+
+    .. math:: \\frac{1}{P}\\Big(\\sum_{t_k < t_a} \\lVert e_k \\rVert^2 +
+       \\min_z \\sum_{t_k > t_b} \\lVert e_k - C e^{A (t_k - t_b)} z \\rVert^2\\Big),
+       \\qquad e = y - y_{join}
+
+    with the samples inside the support counted as exact: a lower bound of the MSE of any
+    forcing whatever on ``[t_a, t_b]``, the re-learned kernels' lines included.
+
+    Parameters
+    ----------
+    joined : DMPPlus
+        From :func:`dmpplus.join` (``relearned_kernels_`` set, ``tau = 1``).
+    t : array, shape (P,)
+        Times from the start of the joined movement.
+    y, y_join : array, shape (P, D)
+        The concatenated demonstration and the joined model's rollout at ``t``.
+
+    Returns
+    -------
+    float
+    """
+    free = joined.relearned_kernels_
+    reach = joined.radii_[free] * (1.0 + TRUNCATION_SLACK)
+    start, period = joined.phase_start_, joined.phase_period_
+    t_a = float((start - joined.centers_[free] - reach).min() * period)
+    t_b = float((start - joined.centers_[free] + reach).max() * period)
+    e = np.asarray(y, float) - np.asarray(y_join, float)
+    before = float(np.sum(e[t < t_a] ** 2))
+    after = t > t_b
+    if not after.any():
+        return before / e.shape[0]
+    phi = discretise(t[after] - t_b, joined.gains)[0]  # (n_after, 2, 2)
+    response = phi[:, 0, :]  # position of the free response to each state component
+    z, *_ = np.linalg.lstsq(response, e[after], rcond=None)
+    return (before + float(np.sum((e[after] - response @ z) ** 2))) / e.shape[0]
+
+
+def join_oracle(joined: dmpplus.DMPPlus, t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """The joined model with its re-learned kernels fitted to the demonstration itself.
+
+    Eq. (10) of :mod:`dmpplus.relearning` without the jerk term, summed at the samples of the
+    concatenated demonstration instead of the two reproductions: the least MSE any lines of
+    the same kernels can reach (an oracle: join knows no demonstration).
+
+    Parameters
+    ----------
+    joined : DMPPlus
+        From :func:`dmpplus.join`.
+    t : array, shape (P,)
+        Times from the start of the joined movement.
+    y : array, shape (P, D)
+        The concatenated demonstration.
+
+    Returns
+    -------
+    array, shape (P, D)
+        The oracle's rollout at ``t``.
+    """
+    oracle = copy.deepcopy(joined)
+    free = joined.relearned_kernels_
+    w, b = fit_through_integrator(oracle, free, t, y, quadrature=False, smoothing=0.0)
+    oracle.weights_[free], oracle.biases_[free] = w, b
+    return oracle.rollout(t=t)
+
+
 def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | None = None) -> dict:
     """Join two characters and batch-learn their concatenation.
 
@@ -114,9 +218,13 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | No
     -------
     dict
         ``t``, ``y`` (the concatenation), ``y_join``, ``y_batch`` (rollouts at ``t``),
-        ``mse_join``, ``mse_batch``, ``n_kernels`` (of the joined model), ``relearned``
-        (number of kernels re-learned by the join), ``junction`` (sample index) and the
-        :func:`junction_roughness` of both rollouts.
+        ``mse_join``, ``mse_batch``, ``mse_batch_layout`` (batch learning on the joined
+        model's own kernel layout, :class:`LaidOutDMPPlus`), ``mse_floor`` (the part of the
+        join's MSE no re-learning of its re-learned kernels can change, :func:`join_floor`),
+        ``mse_oracle`` (those kernels fitted to the demonstration, :func:`join_oracle`),
+        ``n_kernels`` (of the joined model), ``relearned`` (number of kernels re-learned by
+        the join), ``junction`` (sample index) and the :func:`junction_roughness` of both
+        rollouts.
     """
     if models is None:
         models = tuple(
@@ -129,6 +237,7 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | No
     batch = dmpplus.DMPPlus(n_kernels=n, decay="linear").fit(t, y)
     y_join = joined.rollout(t=t)
     y_batch = batch.rollout()
+    laid_out = LaidOutDMPPlus(joined.kernels_).fit(t, y)
     dt = float(t[1] - t[0])
     k = len(first.t) - 1
     return {
@@ -138,6 +247,9 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | No
         "y_batch": y_batch,
         "mse_join": float(dmpplus.mse(y, y_join)),
         "mse_batch": float(dmpplus.mse(y, y_batch)),
+        "mse_batch_layout": float(dmpplus.mse(y, laid_out.rollout(t=t))),
+        "mse_floor": join_floor(joined, t - t[0], y, y_join),
+        "mse_oracle": float(dmpplus.mse(y, join_oracle(joined, t - t[0], y))),
         "n_kernels": n,
         "relearned": len(getattr(joined, "relearned_kernels_", [])),
         "junction": k,

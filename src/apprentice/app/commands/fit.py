@@ -195,31 +195,31 @@ def _check_steps(
         )
 
 
-def fit_once(t, y, n_kernels: int, decay: str) -> dmpplus.DMPPlus:
+def fit_once(t, y, n_kernels: int, decay: str, source: Path | str | None = None) -> dmpplus.DMPPlus:
     """A DMP+ with ``n_kernels`` fitted to ``(t, y)``, with ``mse_`` set to its reproduction MSE.
+
+    ``source`` (the demonstration's file) prefixes the message of a demonstration that
+    :meth:`dmpplus.DMPPlus.fit` refuses.
 
     Raises
     ------
     ValueError
-        If the reproduction overflows (positions too large to integrate in floating point).
+        From :meth:`dmpplus.DMPPlus.fit`, e.g. positions too large to integrate in floating
+        point.
     """
     import dmpplus  # imported here: SciPy takes seconds to load, a bad input is said at once
 
-    overflow = ValueError(
-        f"the DMP+ reproduction overflows: positions up to {np.abs(y).max():.3g} are too large "
-        "to integrate; give them in a smaller unit"
-    )
-    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is reported below
-        if not np.isfinite(np.ptp(y, axis=0)).all():  # differences of the positions overflow
-            raise overflow
+    try:
         model = dmpplus.DMPPlus(n_kernels=n_kernels, decay=decay).fit(t, y)
-        model.mse_ = dmpplus.mse(y, model.rollout())
-    if not math.isfinite(model.mse_):
-        raise overflow
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}" if source is not None else str(exc)) from None
+    model.mse_ = dmpplus.mse(y, model.rollout())
     return model
 
 
-def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS):
+def search_kernels(
+    t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS, source: Path | str | None = None
+):
     """The DMP+ with about the fewest kernels whose reproduction MSE, eq. (7), is below ``phi``.
 
     N is doubled from 2 until the MSE is below ``phi``, then bisected between the last N that
@@ -234,6 +234,8 @@ def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS)
     decay : {"linear", "exponential"}
     max_kernels : int
         The largest N tried (at most ``2 n_samples`` are tried in any case).
+    source : Path or str, optional
+        The demonstration's file, named in the message of a demonstration dmpplus refuses.
 
     Returns
     -------
@@ -253,7 +255,7 @@ def search_kernels(t, y, phi: float, decay: str, max_kernels: int = MAX_KERNELS)
     tried: dict[int, dmpplus.DMPPlus] = {}
 
     def attempt(n: int) -> bool:
-        model = fit_once(t, y, n, decay)
+        model = fit_once(t, y, n, decay, source)
         tried[n] = model
         logger.info(
             "N = %d: MSE %.3g (%s phi = %g)",
@@ -371,14 +373,14 @@ def run(args: argparse.Namespace) -> int:
     if args.kernels is not None and args.kernels < 2:
         raise ValueError(f"--kernels must be at least 2, got {args.kernels}")
     t, y, names = read_demonstration_csv(args.csv, columns)
+    if args.kernels is not None and args.kernels > 2 * len(t):
+        raise ValueError(
+            f"--kernels {args.kernels} is more than twice the {len(t)} samples of {args.csv}"
+        )
     if args.kernels is not None:
-        if args.kernels > 2 * len(t):
-            raise ValueError(
-                f"--kernels {args.kernels} is more than twice the {len(t)} samples of {args.csv}"
-            )
-        model = fit_once(t, y, args.kernels, args.decay)
+        model = fit_once(t, y, args.kernels, args.decay, source=args.csv)
     else:
-        model = search_kernels(t, y, args.phi, args.decay, args.max_kernels)
+        model = search_kernels(t, y, args.phi, args.decay, args.max_kernels, source=args.csv)
     mse = model.mse_
     model.save(out)
     logger.info(
