@@ -1,8 +1,11 @@
 """Tests of the joining experiment (Fig. 3)."""
 
+import copy
+
 import numpy as np
 import pytest
 
+import dmpplus
 from apprentice.experiments import joining, uji
 
 
@@ -57,3 +60,35 @@ def test_joining_section(demos, tmp_path):
     assert sec.numbers["n_pairs"] + sec.numbers["n_failed"] == 6
     assert (tmp_path / "fig3_join.png").exists()
     assert ("**supported**" in sec.verdict) == sec.numbers["supported"]
+
+
+def test_laid_out_batch_on_the_even_layout_is_the_ordinary_fit(demos):
+    d = demos[2]
+    plain = dmpplus.DMPPlus(12).fit(d.t, d.y)
+    laid_out = joining.LaidOutDMPPlus(plain.kernels_).fit(d.t, d.y)
+    np.testing.assert_allclose(laid_out.weights_, plain.weights_, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(laid_out.rollout(), plain.rollout(), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [10, 20])
+def test_no_line_of_the_relearned_kernels_beats_the_floor(demos, n):
+    first, second = demos[0], demos[3]
+    joined = dmpplus.join(*(dmpplus.DMPPlus(n).fit(d.t, d.y) for d in (first, second)))
+    t, y = joining.concatenate(first.t, first.y, second.t, second.y)
+    t = t - t[0]
+    y_join = joined.rollout(t=t)
+    floor = joining.join_floor(joined, t, y, y_join)
+    oracle = dmpplus.mse(y, joining.join_oracle(joined, t, y))
+    assert 0 < floor <= oracle <= dmpplus.mse(y, y_join)
+    # the floor depends only on what the re-learned kernels cannot reach
+    assert joining.join_floor(joined, t, y, joining.join_oracle(joined, t, y)) == pytest.approx(
+        floor, rel=1e-6
+    )
+    rng = np.random.default_rng(n)
+    free = joined.relearned_kernels_
+    for _ in range(5):
+        other = copy.deepcopy(joined)
+        other.weights_[free] += rng.normal(0, 1, other.weights_[free].shape)
+        other.biases_[free] += rng.normal(0, 1, other.biases_[free].shape)
+        assert dmpplus.mse(y, other.rollout(t=t)) >= oracle >= floor
+    assert joining.join_floor(joined, t, y_join, y_join) == 0.0
