@@ -1,6 +1,6 @@
 """Orientation and pose DMP+ beside movement_primitives' CartesianDMP, on held-apart poses.
 
-Run: ``.venv/bin/python benchmarks/bench_orientation.py [--poses 200]``
+Run: ``.venv/bin/python benchmarks/bench_orientation.py [--poses 200] [--sections 1 2 3]``
 
 **The data.** There is no recorded orientation data set in the project, so poses are made from
 real handwriting as the Riemannian LASA data set makes orientations from LASA's 2-D shapes (by
@@ -17,8 +17,12 @@ on it; join and insert are measured on it).
 then with N):
 the median orientation error (mean squared angle between reproduced and demonstrated
 quaternions, rad^2) and position MSE (m^2) over the poses, the median of the per-pose ratio
-ours / theirs, and the median fit + rollout time of each. Then join and insert on the
-orientations: median MSE ratio to batch learning of the same poses with the same kernels.
+ours / theirs, and the median fit + rollout time of each (section 1). Then join and insert on
+the orientations: median MSE ratio to batch learning of the same poses with the same number of
+kernels (section 2). Then the cost of the pose model's fit (section 3), on a smooth 20 s pose
+at 2,500 and 20,001 samples: the fit as run, and its least squares on the reproduction (eq. 10
+of ``dmpplus.relearning``, every kernel free) by the sums at the samples and by the quadrature
+(eq. 10'), side by side, with the reproduction MSE each gives.
 
 Timings are medians on a shared, loaded machine: read the ratios, not the absolute values.
 """
@@ -26,6 +30,7 @@ Timings are medians on a shared, loaded machine: read the ratios, not the absolu
 from __future__ import annotations
 
 import argparse
+import copy
 import sys
 import time
 from pathlib import Path
@@ -35,10 +40,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import dmpplus
-from _timing import table
+from _timing import median_seconds, table
 from apprentice.experiments.peers import MovementPrimitivesCartesianDMP
 from apprentice.experiments.uji import single_stroke_demos
-from dmpplus import quaternion
+from dmpplus import quaternion, relearning
 
 #: Writers whose characters the benchmark uses: the project's held-apart writers (the core's
 #: constants were tuned on 1-8, the orientation models developed on 1 and 2).
@@ -189,13 +194,61 @@ def poses_of(writers, count: int, seed: int = 0) -> list[tuple[np.ndarray, np.nd
     return [make_pose(demos[i], demos[j]) for i, j in pairs]
 
 
+def fit_cost() -> None:
+    """Section 3: the pose fit's least squares by the sums and by the quadrature."""
+    rows = []
+    for n_samples in (2_500, 20_001):
+        t = np.linspace(0.0, 20.0, n_samples)
+        rotation = np.c_[0.6 * np.sin(0.4 * t), 0.3 * np.cos(0.3 * t), 0.2 * np.sin(0.5 * t)]
+        q = quaternion.exp(rotation / 2)
+        pose = np.c_[np.sin(t), np.cos(0.7 * t), 0.1 * t, q]
+        chart = np.c_[
+            pose[:, :3], 2 * quaternion.log(quaternion.multiply(q[-1], quaternion.conjugate(q)))
+        ]
+        for n in (10, 50, 300):
+            model = dmpplus.CartesianDMPPlus(n).fit(t, pose)
+            free = np.arange(n)
+            fit = median_seconds(lambda n=n, t=t, y=pose: dmpplus.CartesianDMPPlus(n).fit(t, y), 5)
+            cells = [f"{fit * 1e3:.0f}"]
+            for quadrature in (False, True):
+
+                def solve(m=model.dmp_, f=free, t=t, y=chart, qd=quadrature):
+                    return relearning.fit_through_integrator(m, f, t, y, quadrature=qd)
+
+                seconds = median_seconds(solve, 5, warmup=1)
+                probe = copy.deepcopy(model.dmp_)
+                probe.weights_, probe.biases_ = solve()
+                cells += [f"{seconds * 1e3:.0f}", f"{dmpplus.mse(chart, probe.rollout(t=t)):.3g}"]
+            way = "quadrature" if relearning.prefers_quadrature(model.dmp_, free, t) else "samples"
+            rows.append((f"{n_samples:,}", n, way, *cells))
+    header = ("samples", "N", "way as run", "fit ms", "sums ms", "sums MSE", "quadrature ms")
+    print(table(rows, (*header, "quadrature MSE")))
+    print(
+        "   (medians of 5; MSE of the chart's reproduction, position and 2 log(g q̄), with the\n"
+        "   lines of each way; the fit takes the quadrature when its grid, 64 points per kernel\n"
+        "   spacing, is under half the samples it would otherwise integrate)"
+    )
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--poses", type=int, default=200, help="held-apart poses (200)")
     parser.add_argument(
         "--tuning-poses", type=int, default=100, help="poses of the tuning set (100)"
     )
+    parser.add_argument(
+        "--sections",
+        type=int,
+        nargs="+",
+        choices=(1, 2, 3),
+        default=[1, 2, 3],
+        metavar="K",
+        help="run only these sections: 1 beside CartesianDMP, 2 surgery, 3 the fit's cost",
+    )
     args = parser.parse_args(argv)
+    if args.sections == [3]:
+        fit_cost()
+        return
     sets = {
         "tuning 1-8": poses_of(TUNING_WRITERS, args.tuning_poses, seed=1),
         "held apart 9-11": poses_of(HELD_APART_WRITERS, args.poses),
@@ -206,12 +259,17 @@ def main(argv: list[str] | None = None) -> None:
             f"{name}: {len(poses)} poses, {min(lengths)}-{max(lengths)} samples "
             f"(median {int(np.median(lengths))}) at 100 Hz"
         )
-    print("\nCartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N weights per dim)")
-    compare_peers(sets, (5, 10, 15, 20))
-    print("\nthe same with as many weights per dimension as we have kernels")
-    compare_peers(sets, (5, 10, 20), factor=1)
-    print("\nQuaternionDMPPlus surgery against batch learning with the same kernels (held apart)")
-    surgery_ratios(sets["held apart 9-11"], (10, 20, 50))
+    if 1 in args.sections:
+        print("\n1. CartesianDMPPlus (N kernels) vs movement_primitives CartesianDMP (2N per dim)")
+        compare_peers(sets, (5, 10, 15, 20))
+        print("\nthe same with as many weights per dimension as we have kernels")
+        compare_peers(sets, (5, 10, 20), factor=1)
+    if 2 in args.sections:
+        print("\n2. QuaternionDMPPlus surgery against batch learning, same N (held apart)")
+        surgery_ratios(sets["held apart 9-11"], (10, 20, 50))
+    if 3 in args.sections:
+        print("\n3. the pose fit's cost: least squares on the reproduction, two ways")
+        fit_cost()
 
 
 if __name__ == "__main__":

@@ -142,3 +142,20 @@ def test_quadrature_grid_does_not_grow_with_the_samples():
         for n in (1601, 16001)
     }
     assert sizes[1601] == sizes[16001] < 1601
+
+
+@settings(max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n_kernels=st.sampled_from([6, 15, 30]))
+def test_full_fit_by_quadrature_agrees_with_the_sums(seed, n_kernels):
+    """The orientation models' fit re-learns every kernel (eq. 10, all free): over dense
+    samples the quadrature, whose cost does not depend on them, takes the same least squares
+    as the sums at the samples."""
+    t = np.linspace(0.0, 4.0, 16001)
+    y = _curve(t, np.random.default_rng(seed).normal(size=(2, 3, 2)))
+    model = dmpplus.DMPPlus(n_kernels).fit(t, y)
+    free = np.arange(n_kernels)
+    assert relearning.prefers_quadrature(model, free, t)  # what the fit takes by default
+    at_samples = fit_through_integrator(model, free, t, y, quadrature=False, smoothing=0.0)
+    by_quadrature = fit_through_integrator(model, free, t, y, quadrature=True, smoothing=0.0)
+    for direct, quadrature in zip(at_samples, by_quadrature, strict=True):
+        np.testing.assert_allclose(quadrature, direct, atol=1e-2 * np.abs(direct).max())

@@ -67,3 +67,28 @@ def test_reproduce_on_a_subset(tmp_path):
         assert results["joining"]["n_pairs"] + results["joining"]["n_failed"] == 20
     else:
         assert rc == 1 and "Could not be run here" in results["joining"]["verdict"]
+
+
+def test_only_runs_the_experiments_asked_and_those_they_need(tmp_path, capsys):
+    rc, out = run(tmp_path, "--only", "joining", "--limit", "6", "--pairs", "4", "--rates", "100")
+    results = json.loads((out / "results.json").read_text())
+    assert rc == 0 and "joining" in results
+    assert not {"accuracy", "insertion", "speed"} & set(results)
+    text = (out / "report.md").read_text()
+    assert results["joining"]["verdict"] in text and "Fig. 2" not in text
+    assert "floor / batch" in text and "kernel layout" in text
+
+
+def test_only_names_every_experiment_and_refuses_another(tmp_path, capsys):
+    from apprentice.experiments.reproduce import SECTIONS, _wanted
+
+    assert _wanted(["speed"]) == {"speed", "accuracy", "kernels_sweep"}
+    with pytest.raises(SystemExit):
+        cli.main(["reproduce", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert all(key in help_text for key in SECTIONS)
+    rc = cli.main(["reproduce", "--out", str(tmp_path / "o"), "--only", "joinning"])
+    assert rc != 0
+    assert (
+        "--only: no experiment 'joinning'; the experiments are accuracy" in capsys.readouterr().err
+    )

@@ -368,6 +368,9 @@ def joining_section(
         for k in (
             "mse_join",
             "mse_batch",
+            "mse_batch_layout",
+            "mse_oracle",
+            "mse_floor",
             "relearned",
             "acc_join",
             "acc_batch",
@@ -382,8 +385,9 @@ def joining_section(
         except Exception as exc:  # reported in the section, not fatal
             failures.append((demos[i].key, demos[j].key, f"{type(exc).__name__}: {exc}"))
         else:
-            for k in ("mse_join", "mse_batch", "relearned"):
+            for k in ("mse_join", "mse_batch", "mse_batch_layout", "mse_oracle", "mse_floor"):
                 rows[k].append(r[k])
+            rows["relearned"].append(r["relearned"])
             for who in ("join", "batch"):
                 rows[f"acc_{who}"].append(r[f"rough_{who}"]["peak_acc"])
                 rows[f"jump_{who}"].append(r[f"rough_{who}"]["peak_jump"])
@@ -393,6 +397,9 @@ def joining_section(
         raise RuntimeError(f"every join failed, e.g. {failures[:1]}")
     mse_ratio = paired_ratio(rows["mse_join"], rows["mse_batch"])
     test = wilcoxon_paired(rows["mse_join"], rows["mse_batch"])
+    layout_ratio = paired_ratio(rows["mse_join"], rows["mse_batch_layout"])
+    oracle_ratio = paired_ratio(rows["mse_oracle"], rows["mse_batch"])
+    floor_ratio = paired_ratio(rows["mse_floor"], rows["mse_batch"])
     acc_ratio = paired_ratio(rows["acc_join"], rows["acc_batch"])
     jump_ratio = paired_ratio(rows["jump_join"], rows["jump_batch"])
     relearned = summary(rows["relearned"])
@@ -442,6 +449,24 @@ def joining_section(
         [
             ["MSE ratio", mse_ratio["median"], mse_ratio["q1"], mse_ratio["q3"]],
             [
+                "MSE ratio, batch on the joined model's kernel layout",
+                layout_ratio["median"],
+                layout_ratio["q1"],
+                layout_ratio["q3"],
+            ],
+            [
+                "MSE ratio oracle / batch (re-learned kernels fitted to the demonstration)",
+                oracle_ratio["median"],
+                oracle_ratio["q1"],
+                oracle_ratio["q3"],
+            ],
+            [
+                "MSE ratio floor / batch (what no re-learning of them can change)",
+                floor_ratio["median"],
+                floor_ratio["q1"],
+                floor_ratio["q3"],
+            ],
+            [
                 "peak |acceleration| ratio near junction",
                 acc_ratio["median"],
                 acc_ratio["q1"],
@@ -483,6 +508,9 @@ def joining_section(
         "n_kernels_each": n_kernels,
         "seed": seed,
         "mse_ratio": mse_ratio,
+        "mse_ratio_layout": layout_ratio,
+        "oracle_ratio": oracle_ratio,
+        "floor_ratio": floor_ratio,
         "wilcoxon": test,
         "peak_acc_ratio": acc_ratio,
         "peak_jump_ratio": jump_ratio,
@@ -498,8 +526,13 @@ def joining_section(
     }
     notes = [
         f"Each character is learned with N = {n_kernels} (DMP+ linear); the batch model "
-        "has the joined model's number of kernels. Accelerations are finite differences of "
-        "the rollouts."
+        "has the joined model's number of kernels, laid out evenly (eq. 8); the second batch "
+        "model learns the same way on the joined model's own kernels (each character's N over "
+        "its own duration). The oracle fits the join's re-learned kernels to the "
+        "demonstration (eq. 10 of dmpplus.relearning, no jerk term), which join does not "
+        "know; the floor is the error before those kernels' support and after it up to the "
+        "best free response of eq. (1), a lower bound for any forcing on the junction. "
+        "Accelerations are finite differences of the rollouts."
     ]
     if failures:
         notes.append(f"{len(failures)} joins failed, e.g. {failures[0]}.")

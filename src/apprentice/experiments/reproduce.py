@@ -35,7 +35,14 @@ from apprentice.experiments.report import Section, render_report, write_results
 from apprentice.experiments.uji import DEFAULT_RATE_HZ, load_uji, single_stroke_demos
 from apprentice.fileio import write_text_atomic
 
-__all__ = ["ACCURACY_KERNELS", "EQUAL_N", "SWEEP_KERNELS", "Reproduction", "reproduce"]
+__all__ = [
+    "ACCURACY_KERNELS",
+    "EQUAL_N",
+    "SECTIONS",
+    "SWEEP_KERNELS",
+    "Reproduction",
+    "reproduce",
+]
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +58,16 @@ ACCURACY_KERNELS = {
 SWEEP_KERNELS = (4, 6, 10, 15, 20, 30, 40)
 #: the sweep's N at which the speed experiment also compares every method
 EQUAL_N = 20
+#: the experiments' keys, in the report's order; each with the others it needs
+SECTIONS = {
+    "accuracy": (),
+    "kernels_sweep": (),
+    "joining": (),
+    "insertion": (),
+    "continuous": (),
+    "choosing_n": (),
+    "speed": ("accuracy", "kernels_sweep"),
+}
 
 
 @dataclass(frozen=True)
@@ -102,6 +119,18 @@ def _guarded(key: str, title: str, claim: str, work: Callable[[], Section]) -> S
     return section
 
 
+def _wanted(only: Sequence[str] | None) -> set[str]:
+    """The experiments to run: ``only`` (all by default) and those they need."""
+    if only is None:
+        return set(SECTIONS)
+    unknown = [k for k in only if k not in SECTIONS]
+    if unknown:
+        raise ValueError(
+            f"--only: no experiment {unknown[0]!r}; the experiments are {', '.join(SECTIONS)}"
+        )
+    return set(only).union(*(SECTIONS[k] for k in only))
+
+
 def _versions(missing: list[str]) -> dict[str, str]:
     import importlib.metadata as md
 
@@ -127,8 +156,9 @@ def reproduce(
     seed: int = 0,
     progress: bool = True,
     command: str | None = None,
+    only: Sequence[str] | None = None,
 ) -> Reproduction:
-    """Run every experiment and write ``out/report.md`` and ``out/results.json``.
+    """Run the experiments and write ``out/report.md`` and ``out/results.json``.
 
     Parameters
     ----------
@@ -151,10 +181,14 @@ def reproduce(
         Show a progress bar on stderr.
     command : str, optional
         The command line, for the report's preamble.
+    only : sequence of str, optional
+        Run only these experiments (keys of :data:`SECTIONS`) and those they need; all by
+        default.
     """
     from tqdm import tqdm
 
     started = time.perf_counter()
+    wanted = _wanted(only)
     rates = list(rates)
     out.mkdir(parents=True, exist_ok=True)
     if len(set(rates)) != len(rates):
@@ -171,15 +205,15 @@ def reproduce(
     specs = [(m, ACCURACY_KERNELS[m.name]) for m in methods]
     n_pairs = pairs
     n_cases = cases
-    total = (
-        len(demos) * len(specs) * len(rates)
-        + len(sweep_demos) * len(methods) * len(SWEEP_KERNELS)
-        + len(demos)
-        + n_pairs
-        + n_cases
-        + len(demos) * len(phis)
-        + 5
-    )
+    work = {
+        "accuracy": len(demos) * len(specs) * len(rates),
+        "kernels_sweep": len(sweep_demos) * len(methods) * len(SWEEP_KERNELS),
+        "joining": len(demos) + n_pairs,
+        "insertion": n_cases,
+        "choosing_n": len(demos) * len(phis),
+        "continuous": 5,
+    }
+    total = sum(v for k, v in work.items() if k in wanted)
     log.info(
         "%d single-stroke characters at %s Hz; methods: %s",
         len(demos),
@@ -206,7 +240,11 @@ def reproduce(
             measured[rate] = accuracy.measure(per_rate[rate], specs, step(f"accuracy {rate:g} Hz"))
         return accuracy.accuracy_section(measured, out)
 
-    sections.append(_guarded("accuracy", "Fig. 2 — accuracy", accuracy.CLAIM, run_accuracy))
+    def add(key: str, title: str, claim: str, work: Callable[[], Section]) -> None:
+        if key in wanted:
+            sections.append(_guarded(key, title, claim, work))
+
+    add("accuracy", "Fig. 2 — accuracy", accuracy.CLAIM, run_accuracy)
 
     swept: dict[str, dict[int, accuracy.Measurement]] = {}
 
@@ -214,62 +252,52 @@ def reproduce(
         swept.update(accuracy.sweep_kernels(sweep_demos, methods, SWEEP_KERNELS, step("MSE vs N")))
         return accuracy.kernels_sweep_section(swept, methods, len(sweep_demos), out)
 
-    sections.append(_guarded("kernels_sweep", "MSE as N grows", accuracy.SWEEP_CLAIM, run_sweep))
-    sections.append(
-        _guarded(
-            "joining",
-            "Fig. 3 — joining",
-            joining.CLAIM,
-            lambda: joining.joining_section(
-                demos,
-                out,
-                n_pairs=n_pairs,
-                seed=seed,
-                tick=step("joining"),
-                pair=joining.pick_pair(every[main_rate]),
-            ),
-        )
+    add("kernels_sweep", "MSE as N grows", accuracy.SWEEP_CLAIM, run_sweep)
+    add(
+        "joining",
+        "Fig. 3 — joining",
+        joining.CLAIM,
+        lambda: joining.joining_section(
+            demos,
+            out,
+            n_pairs=n_pairs,
+            seed=seed,
+            tick=step("joining"),
+            pair=joining.pick_pair(every[main_rate]),
+        ),
     )
-    sections.append(
-        _guarded(
-            "insertion",
-            "Fig. 6 — insertion",
-            insertion.CLAIM,
-            lambda: insertion.insertion_section(
-                demos, out, n_cases=n_cases, seed=seed, tick=step("insertion")
-            ),
-        )
+    add(
+        "insertion",
+        "Fig. 6 — insertion",
+        insertion.CLAIM,
+        lambda: insertion.insertion_section(
+            demos, out, n_cases=n_cases, seed=seed, tick=step("insertion")
+        ),
     )
-    sections.append(
-        _guarded(
-            "continuous",
-            "A curve in time, and nothing after the end",
-            continuous.CLAIM,
-            lambda: continuous.continuous_section(demos, tick=step("continuous time")),
-        )
+    add(
+        "continuous",
+        "A curve in time, and nothing after the end",
+        continuous.CLAIM,
+        lambda: continuous.continuous_section(demos, tick=step("continuous time")),
     )
-    sections.append(
-        _guarded(
-            "choosing_n",
-            "Choosing N",
-            kernels.CLAIM,
-            lambda: kernels.choosing_n_section(
-                kernels.choose_n(demos, phis, tick=step("choosing N")), out
-            ),
-        )
+    add(
+        "choosing_n",
+        "Choosing N",
+        kernels.CLAIM,
+        lambda: kernels.choosing_n_section(
+            kernels.choose_n(demos, phis, tick=step("choosing N")), out
+        ),
     )
-    sections.append(
-        _guarded(
-            "speed",
-            "Speed",
-            speed.CLAIM,
-            lambda: speed.speed_section(
-                measured[main_rate],
-                main_rate,
-                missing,
-                {name: per_n[EQUAL_N] for name, per_n in swept.items() if EQUAL_N in per_n},
-            ),
-        )
+    add(
+        "speed",
+        "Speed",
+        speed.CLAIM,
+        lambda: speed.speed_section(
+            measured[main_rate],
+            main_rate,
+            missing,
+            {name: per_n[EQUAL_N] for name, per_n in swept.items() if EQUAL_N in per_n},
+        ),
     )
     bar.close()
 

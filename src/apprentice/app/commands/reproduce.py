@@ -90,6 +90,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="MSE thresholds for choosing N, m² (1e-7 1e-8 1e-9)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the random pairs and cases")
+    parser.add_argument(
+        "--only",
+        nargs="+",
+        metavar="EXPERIMENT",
+        help="run only these experiments, e.g. --only joining, and those they need (speed "
+        "needs accuracy and kernels_sweep); the experiments are accuracy, kernels_sweep, "
+        "joining, insertion, continuous, choosing_n and speed",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -113,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         progress=not args.no_progress,
         command=command,
+        only=args.only,
     )
     failed = f"; experiments that could not run: {done.failed}" if done.failed else ""
     print(
