@@ -24,7 +24,9 @@ error rather than the reproduction's; on poses made from handwriting (``bench_or
 its rotation error at N = 10 was 2 to 3 times that of movement_primitives' CartesianDMP with 20
 weights per dimension, and the least squares bring it to 0.15-0.2 times. The price is the fit's
 cost, which grows as ``n_samples * N`` (a dense least-squares problem) instead of
-``n_samples + N``.
+``n_samples + N``, except on samples dense enough for the quadrature of eq. (10') of
+:mod:`dmpplus.relearning`, which :func:`~dmpplus.relearning.fit_through_integrator` then
+takes, at a cost set by the kernels alone (``bench_orientation.py --sections 3``).
 
 The chart covers every orientation except the one at ``2 pi`` from the goal (``g * q̄ = -1``): a
 recording is first made sign-continuous (``q`` and ``-q`` are one rotation; consecutive samples
@@ -459,7 +461,9 @@ def _fit_on_position(model: DMPPlus, t: ArrayLike, y: FloatArray) -> DMPPlus:
     :meth:`DMPPlus.fit` sets the start, goal, starting velocity and phase; the lines are then
     those that bring the reproduction closest to the demonstration, eq. (10) of
     :mod:`dmpplus.relearning` with every kernel free, rather than the locally weighted
-    regression of the target forcing (see the module notes, *Learning*).
+    regression of the target forcing (see the module notes, *Learning*): by the sums at the
+    samples, or by quadrature where :func:`~dmpplus.relearning.prefers_quadrature` says it is
+    cheaper (dense samples).
     """
     model.fit(t, y)
     times = as_time_grid(t, name="t")

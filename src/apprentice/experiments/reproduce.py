@@ -322,7 +322,7 @@ def reproduce(
         f"{main_rate:g} Hz"
         + (
             " (accuracy repeated at " + ", ".join(f"{r:g}" for r in rates[1:]) + " Hz)"
-            if len(rates) > 1
+            if len(rates) > 1 and "accuracy" in wanted
             else ""
         )
         + ". MSE is eq. (7) in m².",
