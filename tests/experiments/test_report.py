@@ -28,6 +28,9 @@ def test_fmt(value, text):
 def test_md_table():
     table = report.md_table(["a", "b"], [["x", 1.5e-8], ["y", None]])
     assert table.splitlines() == ["| a | b |", "|---|---|", "| x | 1.50e-08 |", "| y | - |"]
+    # a bar in a cell would be a column of its own
+    piped = report.md_table(["|x| ratio", "b"], [["peak |a|", 1.0]]).splitlines()
+    assert piped[0] == "| \\|x\\| ratio | b |" and piped[2] == "| peak \\|a\\| | 1 |"
 
 
 def test_write_results_turns_nan_into_null_and_arrays_into_lists(tmp_path):

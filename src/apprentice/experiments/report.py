@@ -71,12 +71,12 @@ def fmt(x, digits: int = 3) -> str:
 
 
 def md_table(header: Sequence[str], rows: Sequence[Sequence]) -> str:
-    """A markdown table; numbers are formatted with :func:`fmt`."""
+    """A markdown table; numbers are formatted with :func:`fmt`, a ``|`` in a cell escaped."""
 
     def cell(v):
-        return v if isinstance(v, str) else fmt(v)
+        return v.replace("|", "\\|") if isinstance(v, str) else fmt(v)
 
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in rows]
     return "\n".join(lines)
 
