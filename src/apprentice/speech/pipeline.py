@@ -88,7 +88,8 @@ class Understanding:
     recognition : Recognition
         The recogniser's n-best list and levels.
     corrected : str
-        The corrector's sentence ("" if nothing was heard).
+        The corrector's sentence ("" if nothing was heard); for Whisper, the reading the
+        decision chose (a hypothesis as heard, or its correction).
     text : str
         The final sentence, after snapping.
     snapped : bool
@@ -96,8 +97,10 @@ class Understanding:
     frame : dict or None
         The NLU frame (``{"intent": ..., "slots": ...}``), None if nothing was heard.
     confidence : float
-        Posterior probability of the frame over the n-best list (:meth:`SpeechPipeline.
-        confidence`), 0 when nothing was heard.
+        For Whisper, the agreement of the n-best list on the frame (the posterior mass of the
+        hypotheses whose reading gives it, :func:`apprentice.speech.agreement.agree`); for
+        pocketsphinx, the frame's posterior (:meth:`SpeechPipeline.confidence`); 0 when
+        nothing was heard.
     refused : bool
         The pipeline was not confident enough to act: ``text`` is ``""`` and the robot should
         say :data:`NOT_CAUGHT`.
