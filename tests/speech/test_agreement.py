@@ -5,7 +5,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from apprentice.speech.agreement import AgreementRule, Case, Parse, Reading, agree, figures
-from apprentice.speech.calibration import frontier
+from apprentice.speech.calibration import choose, frontier
 
 HEAD = ("execute", (("part", "head"),))
 BODY = ("execute", (("part", "body"),))
@@ -131,3 +131,13 @@ def test_the_frontier_keeps_the_rows_no_other_beats_on_both_counts():
     rows = [("a", 50.0, 40.0, 5.0), ("b", 45.0, 50.0, 2.0), ("c", 40.0, 55.0, 3.0),
             ("d", 60.0, 30.0, 9.0)]  # fmt: skip
     assert [r[0] for r in frontier(rows)] == ["b", "a", "d"]
+
+
+def test_the_choice_weighs_a_wrong_command_as_five_refusals():
+    # (rule, intent+slot %, refused %, confident wrong %) of two rules on two sets
+    cautious = [("a", 50.0, 48.0, 2.0), ("b", 56.0, 40.0, 4.0)]
+    other = [("a", 40.0, 59.0, 1.0), ("b", 44.0, 54.0, 2.0)]
+    assert choose([cautious, other]) == 0  # 50 - 10 + 40 - 5 = 75 against 56 - 20 + 44 - 10
+    assert choose([cautious, other], cost=1.0) == 1
+    with pytest.raises(ValueError, match="same rules"):
+        choose([cautious, other[:1]])
