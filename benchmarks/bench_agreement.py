@@ -36,6 +36,9 @@ def main() -> None:
     sets = {"training voices (cross-validated)": cross_validated_cases(
         read_jsonl(DATA_DIR / WHISPER_DATA), models)}  # fmt: skip
     for family in sorted({family_of(r["speaker"]) for r in records}):
+        if family not in calibration.DEVELOPMENT_FAMILIES:
+            print(f"{family}: left out (not a development family: it tunes nothing)")
+            continue
         chosen = [r for r in records if family_of(r["speaker"]) == family]
         sets[f"{family} ({args.records})"] = calibration.cases_of(chosen, pipeline)
     sweeps = {name: calibration.sweep(cases) for name, cases in sets.items()}

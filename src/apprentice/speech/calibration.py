@@ -15,6 +15,9 @@ from collections.abc import Sequence
 
 from apprentice.speech.agreement import AgreementRule, Case, figures
 
+#: The synthesiser families the rule may be tuned on (session 8: Flite became a development
+#: family when Piper was held apart). Any other family's records are never swept.
+DEVELOPMENT_FAMILIES = ("espeak-ng", "flite")
 #: The settings tried: agreement, log-probability per word, coverage, corrected weight,
 #: phonetic change.
 SWEEP = tuple(

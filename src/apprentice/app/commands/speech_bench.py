@@ -80,9 +80,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--sweep",
         action="store_true",
-        help="also print Whisper's agreement rule swept over its thresholds, per family "
-        "(apprentice.speech.calibration; for development data only, never the held-apart "
-        "family's)",
+        help="also print Whisper's agreement rule swept over its thresholds, per development "
+        "family (apprentice.speech.calibration; the held-apart family is never swept)",
     )
     parser.add_argument(
         "--limit", type=int, default=0, help="use only the first N test utterances (0 = all)"
@@ -177,7 +176,9 @@ def _print_diagnostics(records: list[dict], models, misses: bool, sweep: bool) -
         if misses:
             counts = breakdown(chosen, pipeline, nlu)
             print_breakdown(counts, len(chosen), f"where Whisper's pipeline loses {family}")
-        if sweep:
+        if sweep and family not in calibration.DEVELOPMENT_FAMILIES:
+            print(f"\n{family}: not swept (not a development family: it tunes nothing)")
+        elif sweep:
             rows = calibration.sweep(calibration.cases_of(chosen, pipeline))
             calibration.print_sweep(rows, f"{family}, agreement rule swept")
 
