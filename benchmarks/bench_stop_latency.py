@@ -20,17 +20,19 @@ the true end being the last sample of the clean synthesised speech within 40 dB 
 Printed per path: stops taken, median and 90th percentile.
 
 **False stops**: the spotter then hears the dialogue's operator sentences that are not stop
-orders, and (with the held-apart voices only) the blind paraphrases that are not, each said by
+orders, and (with the test voices only) the blind paraphrases that are not, each said by
 every voice in turn with 1 s of room between them, as one continuous stream; every sentence on
 which it fires is a false stop (safe, but the robot stops for nothing: a demonstration being
 taught is lost).
 
-Voices: ``--voices test`` (the default, held apart): espeak-ng's test voices and Flite's four
-voices (Flite is used for nothing else; its rows are the final figures); ``--voices train``:
-espeak-ng's 16 training voices, on which the spotter's thresholds and hangover were chosen
-(operator sentences only: the paraphrases are never looked at for tuning).
+Voices: ``--voices test`` (the default): espeak-ng's test voices, Flite's four voices (the
+development family since session 8: it may be tuned on) and four renditions of Piper's neural
+voice (:mod:`apprentice.speech.piper`: **held apart**, used for nothing else; its rows are the
+final figures); ``--voices train``: espeak-ng's 16 training voices, on which the spotter's
+thresholds and hangover were chosen (operator sentences only: the paraphrases are never looked
+at for tuning).
 
-    .venv/bin/python benchmarks/bench_stop_latency.py            # ~6 min; the machine may be shared
+    .venv/bin/python benchmarks/bench_stop_latency.py     # ~10 min; the machine may be shared
     .venv/bin/python benchmarks/bench_stop_latency.py --spotter-only --voices train   # tuning set
 """
 
@@ -52,14 +54,29 @@ from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import NLU
 from apprentice.dialogue.nlu_unit import NLUUnit
 from apprentice.messages import Utterance, topics
-from apprentice.speech.audio import to_mono_16k, to_pcm16
-from apprentice.speech.crossbench import read_paraphrases
+from apprentice.speech.audio import to_pcm16
+from apprentice.speech.crossbench import (
+    DEVELOPMENT,
+    HELD_APART,
+    PIPER_RENDITIONS,
+    family_of,
+    piper_voice,
+    read_paraphrases,
+)
 from apprentice.speech.domain import operator_sentences
-from apprentice.speech.flite import FLITE_VOICES, FliteSynthesiser, FliteVoice
+from apprentice.speech.flite import FLITE_VOICES, FliteVoice
+from apprentice.speech.piper import PIPER_VOICES
 from apprentice.speech.spotter import StopSpotter
 from apprentice.speech.tts import Synthesiser
 from apprentice.speech.vad import FRAME, SileroEndpointer
-from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES, Speaker, draw_speakers, pink_noise
+from apprentice.speech.voices import (
+    TEST_VOICES,
+    TRAIN_VOICES,
+    Speaker,
+    draw_speakers,
+    pink_noise,
+    speak,
+)
 
 RATE = 16000
 #: The stop orders said in the latency trials.
@@ -69,29 +86,31 @@ GOAL_S = 0.300
 
 
 def speakers(which: str, seed: int) -> list[Speaker]:
-    """The voices of ``--voices`` (``"test"``: espeak-ng's test voices and Flite's, held apart;
-    ``"train"``: espeak-ng's training voices), speed, pitch, noise and gain drawn from ``seed``."""
+    """The voices of ``--voices`` (``"test"``: espeak-ng's test voices, Flite's and Piper's;
+    ``"train"``: espeak-ng's training voices), speed, pitch (Piper's scales), noise and gain
+    drawn from ``seed``."""
     if which == "train":
         return draw_speakers(TRAIN_VOICES, 1, seed)
     rng = np.random.default_rng(seed + 31)
     flite = [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)),
                      float(rng.uniform(15, 30)), float(rng.uniform(-10, 0)))
              for v in FLITE_VOICES]  # fmt: skip
-    return draw_speakers(TEST_VOICES, 1, seed) + flite
+    rng = np.random.default_rng(seed + 47)
+    piper = [Speaker(piper_voice(v, rng), float(rng.uniform(15, 30)), float(rng.uniform(-10, 0)))
+             for v in PIPER_VOICES for _ in range(PIPER_RENDITIONS)]  # fmt: skip
+    return draw_speakers(TEST_VOICES, 1, seed) + flite + piper
 
 
 class Speech:
     """Renders sentences by a speaker into a quiet room, knowing where the speech ends."""
 
     def __init__(self, seed: int) -> None:
-        self.espeak, self.flite = Synthesiser(), FliteSynthesiser()
+        self.espeak = Synthesiser()
         self.rng = np.random.default_rng(seed)
 
     def say(self, text: str, speaker: Speaker, before: float, after: float):
         """(16 kHz audio, true end of the speech in s from its start)."""
-        synth = self.flite if isinstance(speaker.voice, FliteVoice) else self.espeak
-        x, rate = synth.synthesise(text, speaker.voice)  # type: ignore[arg-type]
-        x = to_mono_16k(x, rate)
+        x = speak(text, speaker.voice, self.espeak)
         loud = np.nonzero(np.abs(x) > 0.01 * np.abs(x).max())[0]
         lead = int(before * RATE)
         room = np.zeros(lead + x.size + int(after * RATE), np.float32)
@@ -158,7 +177,10 @@ class StopBus:
 
 
 def family(speaker: Speaker) -> str:
-    return "flite" if isinstance(speaker.voice, FliteVoice) else "espeak-ng"
+    """The speaker's synthesiser family, tagged ``(held apart)`` or ``(development)``."""
+    name = family_of(speaker.voice.label)
+    tag = {HELD_APART: " (held apart)", DEVELOPMENT: " (development)"}.get(name, "")
+    return name + tag
 
 
 async def latencies(args, voices: list[Speaker], speech: Speech, spotter: StopSpotter) -> dict:
@@ -246,8 +268,8 @@ def summary_rows(results: dict) -> list[tuple]:
 async def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--voices", choices=("test", "train"), default="test",
-                        help="held-apart voices (test: espeak-ng test voices + Flite) or the "
-                        "tuning set (train)")  # fmt: skip
+                        help="test voices (espeak-ng test voices, Flite, and Piper held apart) "
+                        "or the tuning set (train)")  # fmt: skip
     parser.add_argument(
         "--spotter-only",
         action="store_true",

@@ -1,17 +1,20 @@
 """The benchmark that cannot flatter: recognisers across synthesiser families, noise and rooms.
 
-Every sentence of two sets is spoken by two synthesiser families in six acoustic conditions and
-decoded by both recognisers:
+Every sentence of two sets is spoken by three synthesiser families in several acoustic
+conditions and decoded by both recognisers:
 
 * sentences: the dialogue's operator sentences (:func:`apprentice.speech.domain.
   operator_sentences`) and the blind paraphrase set ``data/speech/paraphrases.tsv`` (written by
   hand, with hand-labelled frames; those the speech models' sentences contain are counted apart,
   :func:`in_models`);
 * families: espeak-ng's :data:`~apprentice.speech.voices.TEST_VOICES` (voices the correctors
-  never heard, of the family they were trained on) and Flite's voices
-  (:mod:`apprentice.speech.flite`: **held apart**, used for nothing else);
+  never heard, of the family they were trained on); Flite's voices
+  (:mod:`apprentice.speech.flite`), the **development** family, looked at in several sessions
+  and now the one the recognisers may be tuned on; and Piper's neural voice
+  (:mod:`apprentice.speech.piper`), **held apart**, used for nothing else;
 * conditions: :data:`apprentice.speech.conditions.CONDITIONS` (clean, white and babble noise at
-  20 and 10 dB SNR, a reverberant room);
+  20 and 10 dB SNR, a reverberant room) for the held-apart family, the clean, 10 dB and room
+  conditions for the others (:data:`FAMILY_CONDITIONS`);
 * recognisers: pocketsphinx's grammar search and Whisper tiny.en, each followed by its own
   corrector, snapping and the pipeline's decision to act or to say "Sorry, I did not catch
   that" (:meth:`apprentice.speech.pipeline.SpeechPipeline.decide`).
@@ -37,20 +40,24 @@ from apprentice.speech.conditions import CONDITIONS
 from apprentice.speech.dataset import Item
 from apprentice.speech.domain import DATA_DIR, operator_sentences
 from apprentice.speech.flite import FLITE_VOICES, FliteVoice
+from apprentice.speech.piper import PIPER_VOICES, PiperVoice
 from apprentice.speech.voices import TEST_VOICES, Speaker, draw_speakers
 
 #: The blind paraphrase set.
 PARAPHRASES = DATA_DIR / "paraphrases.tsv"
-#: Synthesiser families; the held-apart one is used for nothing but this benchmark.
-FAMILIES = ("espeak-ng", "flite")
-HELD_APART = "flite"
-#: The conditions each family is heard in: all of them for the held-apart family; for espeak-ng
-#: the clean, 10 dB and room conditions (the 20 dB ones left out to keep the benchmark's time
-#: within about 20 minutes on a shared 2-core machine).
-FAMILY_CONDITIONS = {
-    "espeak-ng": ("clean", "white 10 dB", "babble 10 dB", "reverb"),
-    "flite": CONDITIONS,
-}
+#: Synthesiser families; the held-apart one is used for nothing but this benchmark, the
+#: development one may be tuned on (Flite was held apart until session 8, and looked at since).
+FAMILIES = ("espeak-ng", "flite", "piper")
+HELD_APART = "piper"
+DEVELOPMENT = "flite"
+#: The conditions each family is heard in: all of them for the held-apart family; for the
+#: others the clean, 10 dB and room conditions (the 20 dB ones left out to keep the benchmark's
+#: time within about an hour on a shared 2-core machine; Flite lost them in session 8, when
+#: Piper came).
+_SHORT = ("clean", "white 10 dB", "babble 10 dB", "reverb")
+FAMILY_CONDITIONS = {"espeak-ng": _SHORT, "flite": _SHORT, "piper": CONDITIONS}
+#: Renditions of each Piper voice in the benchmark (its one speaker, with scales drawn anew).
+PIPER_RENDITIONS = 4
 #: Recognisers compared (pipeline searches).
 RECOGNISERS = ("grammar", "whisper")
 #: The issue's goals on the held-apart family.
@@ -89,12 +96,29 @@ def in_models(sentences: Sequence[str]) -> set[str]:
 
 
 def family_speakers(family: str, seed: int) -> list[Speaker]:
-    """The test speakers of a family, speed (and pitch) drawn from ``seed``."""
+    """The test speakers of a family, speed (and pitch, or Piper's noise scales) drawn from
+    ``seed``: espeak-ng's 3 test voices, Flite's 4 voices, Piper's one voice
+    :data:`PIPER_RENDITIONS` times (length scale 0.85-1.2, noise scale 0.5-0.9, duration noise
+    0.6-1.0 around the voice's 0.667 and 0.8)."""
     if family == "espeak-ng":
         return draw_speakers(TEST_VOICES, 1, seed)
-    rng = np.random.default_rng(seed + 31)
-    return [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)), 0.0, 0.0)
-            for v in FLITE_VOICES]  # fmt: skip
+    if family == "flite":
+        rng = np.random.default_rng(seed + 31)
+        return [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)), 0.0, 0.0)
+                for v in FLITE_VOICES]  # fmt: skip
+    if family == "piper":
+        rng = np.random.default_rng(seed + 47)
+        return [Speaker(piper_voice(name, rng), 0.0, 0.0)
+                for name in PIPER_VOICES for _ in range(PIPER_RENDITIONS)]  # fmt: skip
+    raise ValueError(f"unknown synthesiser family {family!r}: one of {FAMILIES}")
+
+
+def piper_voice(name: str, rng: np.random.Generator) -> PiperVoice:
+    """Piper voice ``name`` with its three scales drawn from ``rng`` (see
+    :func:`family_speakers`)."""
+    return PiperVoice(name, round(float(rng.uniform(0.85, 1.2)), 2),
+                      round(float(rng.uniform(0.5, 0.9)), 2),
+                      round(float(rng.uniform(0.6, 1.0)), 2))  # fmt: skip
 
 
 def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
@@ -103,7 +127,9 @@ def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
     :data:`FAMILY_CONDITIONS`), the family's voices taking turns (so each voice says each
     sentence in some condition), gain -6..0 dB; the held-apart family first. With ``every``
     = N, sentence k is said only in the conditions c with (k + c) % N == 0 (each condition
-    then has every N-th sentence, each sentence is heard in 1/N of the conditions)."""
+    then has every N-th sentence, each sentence is heard in 1/N of the conditions), by voice
+    (k + c) // N (so that every voice still speaks: with (k + c) and N = 2, a family of four
+    voices had heard only its first and third before session 8)."""
     rng = np.random.default_rng(seed)
     sentences: list[tuple[str, dict | None, str]]
     sentences = [(s, None, "operator") for s in operator_sentences()]
@@ -115,15 +141,19 @@ def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
             for k, (text, frame, kind) in enumerate(sentences):
                 if (k + c) % every:
                     continue
-                sp = speakers[(k + c) % len(speakers)]
+                sp = speakers[(k + c) // every % len(speakers)]
                 gain = float(rng.uniform(-6, 0))
                 items.append(Item(text, Speaker(sp.voice, 0.0, gain, condition), kind, frame))
     return items
 
 
 def family_of(speaker_label: str) -> str:
-    """``"flite"`` for a Flite speaker's label, else ``"espeak-ng"``."""
-    return "flite" if speaker_label.startswith("flite:") else "espeak-ng"
+    """The family of a speaker's label: ``"flite"`` for ``"flite:..."``, ``"piper"`` for
+    ``"piper:..."``, else ``"espeak-ng"`` (whose voice names have no colon)."""
+    prefix, colon, _ = speaker_label.partition(":")
+    if colon and prefix in FAMILIES and prefix != "espeak-ng":
+        return prefix
+    return "espeak-ng"
 
 
 def condition_of(speaker_label: str) -> str:
@@ -223,7 +253,8 @@ def print_tables(figures: dict, file=None) -> None:
                      f"{'RTF':>5s} {'n':>4s}" for _ in searches)  # fmt: skip
     for family in FAMILIES:
         for kind in ("operator", "paraphrase", "all"):
-            tag = " (HELD APART)" if family == HELD_APART else ""
+            tag = {HELD_APART: " (HELD APART)",
+                   DEVELOPMENT: " (DEVELOPMENT: may be tuned on)"}.get(family, "")  # fmt: skip
             print(f"\n== {family}{tag}, {kind} sentences (%) ==", file=file)
             print(f"{'':14s}{head}", file=file)
             print(f"{'condition':14s}{cols}", file=file)

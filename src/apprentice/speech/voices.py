@@ -14,6 +14,7 @@ from scipy.signal import lfilter
 
 from apprentice.speech import audio
 from apprentice.speech.flite import FliteSynthesiser, FliteVoice
+from apprentice.speech.piper import PiperSynthesiser, PiperVoice
 from apprentice.speech.tts import Synthesiser, Voice
 
 #: Accent + voice variant of the training speakers (espeak-ng ``-v``): seven accents (American,
@@ -36,8 +37,8 @@ class Speaker:
 
     Attributes
     ----------
-    voice : Voice or FliteVoice
-        espeak-ng voice, speed and pitch (or a Flite voice, for evaluation only).
+    voice : Voice, FliteVoice or PiperVoice
+        espeak-ng voice, speed and pitch (or a Flite or Piper voice, for evaluation only).
     snr_db : float
         Speech-to-noise ratio of the added pink noise, in dB.
     gain_db : float
@@ -47,14 +48,15 @@ class Speaker:
         :data:`apprentice.speech.conditions.CONDITIONS` (``snr_db`` is then ignored).
     """
 
-    voice: Voice | FliteVoice
+    voice: Voice | FliteVoice | PiperVoice
     snr_db: float
     gain_db: float
     condition: str | None = None
 
     @property
     def label(self) -> str:
-        """E.g. ``"en-gb+f3/s150/p60/snr22"``, or ``"flite:slt/x1.10/white 10 dB"``."""
+        """E.g. ``"en-gb+f3/s150/p60/snr22"``, ``"flite:slt/x1.10/white 10 dB"`` or
+        ``"piper:joe/x1.10/n0.67/w0.80/reverb"``."""
         if self.condition is not None:
             return f"{self.voice.label}/{self.condition}"
         return f"{self.voice.label}/snr{self.snr_db:.0f}"
@@ -91,10 +93,29 @@ def _flite() -> FliteSynthesiser:
     return FliteSynthesiser()
 
 
+@cache
+def _piper() -> PiperSynthesiser:
+    return PiperSynthesiser()
+
+
+def speak(text: str, voice: Voice | FliteVoice | PiperVoice, synth: Synthesiser) -> np.ndarray:
+    """``text`` in ``voice``, clean, as 16 kHz mono float32, shape (n_samples,): espeak-ng
+    voices by ``synth``, a :class:`FliteVoice` by Flite, a :class:`PiperVoice` by Piper (one
+    synthesiser of each per process)."""
+    if isinstance(voice, FliteVoice):
+        speech, rate = _flite().synthesise(text, voice)
+    elif isinstance(voice, PiperVoice):
+        speech, rate = _piper().synthesise(text, voice)
+    else:
+        speech, rate = synth.synthesise(text, voice)
+    return audio.to_mono_16k(speech, rate)
+
+
 def render(text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Generator) -> np.ndarray:
     """Speak ``text`` as ``speaker`` would into a microphone.
 
-    ``synth`` speaks espeak-ng voices; a :class:`FliteVoice` is spoken by Flite.
+    ``synth`` speaks espeak-ng voices; Flite and Piper voices are spoken by theirs
+    (:func:`speak`).
 
     Returns
     -------
@@ -105,12 +126,7 @@ def render(text: str, speaker: Speaker, synth: Synthesiser, rng: np.random.Gener
     """
     from apprentice.speech import conditions
 
-    voice = speaker.voice
-    if isinstance(voice, FliteVoice):
-        speech, rate = _flite().synthesise(text, voice)
-    else:
-        speech, rate = synth.synthesise(text, voice)
-    x = audio.to_mono_16k(speech, rate)
+    x = speak(text, speaker.voice, synth)
     pad = np.zeros(int(0.3 * audio.TARGET_RATE), np.float32)
     x = np.concatenate([pad, x, pad])
     if speaker.condition is not None:

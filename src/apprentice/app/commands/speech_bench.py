@@ -1,9 +1,10 @@
 """``apprentice speech-bench``: the recognisers across synthesiser families, noise and rooms.
 
 By default, the benchmark of :mod:`apprentice.speech.crossbench`: operator sentences and the
-blind paraphrases, spoken by espeak-ng's test voices and by Flite (held apart), clean, in white
-and babble noise at 20 and 10 dB SNR and in a reverberant room, decoded by pocketsphinx and by
-Whisper, side by side.
+blind paraphrases, spoken by espeak-ng's test voices, by Flite (the development family, which
+may be tuned on) and by Piper's neural voice (held apart), decoded by pocketsphinx and by
+Whisper, side by side. Piper is heard clean, in white and babble noise at 20 and 10 dB SNR and
+in a reverberant room; espeak-ng and Flite clean, at 10 dB and in the room only (time).
 
 ``--classic``: the earlier pocketsphinx tables. Builds the test set
 (:func:`apprentice.speech.dataset.test_items`: every operator sentence and 30 grammar sentences
@@ -39,10 +40,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Arguments of ``apprentice speech-bench``."""
     parser.description = __doc__.split("\n\n")[0] + (
         " Prints WER, intent and intent+slot accuracy, refusals, confident wrong commands and "
-        "real-time factors per condition; goals on the held-apart family (Flite): intent+slot "
+        "real-time factors per condition; goals on the held-apart family (Piper): intent+slot "
         ">= 95 %% clean and >= 90 %% at 10 dB SNR, confident wrong commands <= 1 %%, "
-        "real-time factor <= 0.5. About 40 min with 2 processes on a shared machine "
-        "(--every 2: half)."
+        "real-time factor <= 0.5. Flite is the development family (it may be tuned on; its "
+        "20 dB conditions are left out for time, as espeak-ng's are). About an hour with 2 "
+        "processes on a shared machine (--every 2: half; --families piper: the held-apart "
+        "family alone, 40 %% of it)."
     )
     parser.add_argument(
         "--every",
@@ -50,6 +53,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=1,
         metavar="N",
         help="each sentence in every N-th condition only (N times faster; default 1: all)",
+    )
+    parser.add_argument(
+        "--families",
+        default="espeak-ng,flite,piper",
+        metavar="LIST",
+        help="comma-separated synthesiser families to speak (default: all three, "
+        "espeak-ng,flite,piper; the held-apart family's utterances are the same whichever "
+        "others are chosen)",
     )
     parser.add_argument(
         "--classic",
@@ -119,11 +130,26 @@ def run(args: argparse.Namespace) -> int:
     if args.every < 1:
         print(f"apprentice speech-bench: --every must be >= 1, got {args.every}", file=sys.stderr)
         return 2
+    families = [f.strip() for f in args.families.split(",") if f.strip()]
+    unknown = sorted(set(families) - set(crossbench.FAMILIES)) or ([] if families else ["none"])
+    if unknown:
+        print(f"apprentice speech-bench: --families: unknown family {', '.join(unknown)} "
+              f"(choose from {','.join(crossbench.FAMILIES)})", file=sys.stderr)  # fmt: skip
+        return 2
     models = DomainModels.default()
     if args.records:
         records = read_jsonl(args.records)
     else:
-        items = crossbench.bench_items(seed=args.seed, every=args.every)
+        if "piper" in families:  # a missing or wrong voice is one line, before a long run
+            from apprentice.speech.piper import PiperSynthesiser
+            from apprentice.speech.tts import SynthesisError
+
+            try:
+                PiperSynthesiser().check()
+            except SynthesisError as exc:
+                print(f"apprentice speech-bench: {exc}", file=sys.stderr)
+                return 1
+        items = crossbench.bench_items(seed=args.seed, families=families, every=args.every)
         if args.limit:
             items = items[:: max(1, len(items) // args.limit)][: args.limit]
         records = crossbench.decode(items, models, args.seed, args.jobs, args.save)
