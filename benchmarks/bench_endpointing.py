@@ -1,7 +1,7 @@
 """End-pointing: pocketsphinx's endpointer against Silero VAD, on whole operator sentences.
 
 Each trial is one operator sentence of the dialogue said by one held-apart voice (espeak-ng's
-test voices and Flite's), or one of the robot's sentences (:data:`ROBOT_LINES`, by the same
+test voices, Flite's and Piper's), or one of the robot's sentences (:data:`ROBOT_LINES`, by the same
 voices: the microphone hears the robot too), in a quiet room (0.5 s before, 1.5 s after, pink
 noise at 15-30 dB SNR), fed frame by frame to each end-pointer as the microphone thread does.
 Printed per set and end-pointer: how many sentences came out as one utterance, how many were

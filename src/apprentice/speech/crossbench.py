@@ -252,6 +252,8 @@ def print_tables(figures: dict, file=None) -> None:
     cols = "  ".join(f"{'WER':>6s} {'int':>5s} {'int+sl':>6s} {'refus':>5s} {'cwrong':>6s} "
                      f"{'RTF':>5s} {'n':>4s}" for _ in searches)  # fmt: skip
     for family in FAMILIES:
+        if not any(family in figures[s] for s in searches):
+            continue  # not spoken in these records (speech-bench --families)
         for kind in ("operator", "paraphrase", "all"):
             tag = {HELD_APART: " (HELD APART)",
                    DEVELOPMENT: " (DEVELOPMENT: may be tuned on)"}.get(family, "")  # fmt: skip

@@ -41,11 +41,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = __doc__.split("\n\n")[0] + (
         " Prints WER, intent and intent+slot accuracy, refusals, confident wrong commands and "
         "real-time factors per condition; goals on the held-apart family (Piper): intent+slot "
-        ">= 95 %% clean and >= 90 %% at 10 dB SNR, confident wrong commands <= 1 %%, "
+        ">= 95 % clean and >= 90 % at 10 dB SNR, confident wrong commands <= 1 %, "
         "real-time factor <= 0.5. Flite is the development family (it may be tuned on; its "
-        "20 dB conditions are left out for time, as espeak-ng's are). About an hour with 2 "
-        "processes on a shared machine (--every 2: half; --families piper: the held-apart "
-        "family alone, 40 %% of it)."
+        "20 dB conditions are left out for time, as espeak-ng's are). Time with 2 processes "
+        "at a load of 4-6 on 2 cores: --every 2 --families piper 9 min (348 utterances), "
+        "--every 2 about 21 min (812), all 1624 utterances about 45 min; more under load."
     )
     parser.add_argument(
         "--every",
