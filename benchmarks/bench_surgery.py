@@ -5,7 +5,8 @@ Run: ``.venv/bin/python benchmarks/bench_surgery.py`` (``--quick`` for fewer UJI
 1. On UJI characters, at N = 10, 20 and 50: the median MSE ratio of join / batch learning
    (pairs of characters) and insert / batch learning (a middle segment replaced by a piece of
    another character, 0.5 to 2 times as long), and the median ratio of the junction's peak
-   acceleration, join / batch (targets: <= 1.0, <= 1.0, <= 1.3). Two figures each: writers 1-8,
+   acceleration, join / batch (targets: <= 1.0, <= 1.0, <= 1.3), for join from the two models
+   alone and join given the two demonstrations. Two figures each: writers 1-8,
    on which the constants were tuned, and writers 9-11, held apart. Beside join, the MSE of
    what it follows: the two models' own reproductions end to end.
 2. On fixed trajectories (20 s, 2-D, 1,001 to 20,001 samples), for N = 10, 100, 1000: the
@@ -92,21 +93,24 @@ def accuracy_against_batch(n_pairs: int) -> None:
                 models = tuple(dmpplus.DMPPlus(n).fit(chars[k].t, chars[k].y) for k in (i, j))
                 r = join_pair(chars[i], chars[j], n_kernels=n, models=models)
                 inputs = dmpplus.mse(r["y"], end_to_end(*models))
-                for key in ("join", "oracle", "floor", "batch_layout"):
+                for key in ("join", "join_demos", "oracle", "floor", "batch_layout"):
                     ratios[key.removeprefix("batch_")].append(r[f"mse_{key}"] / r["mse_batch"])
                 ratios["inputs"].append(inputs / r["mse_batch"])
                 ratios["join / layout"].append(r["mse_join"] / r["mse_batch_layout"])
-                ratios["acc"].append(r["rough_join"]["peak_acc"] / r["rough_batch"]["peak_acc"])
+                for who in ("join", "join_demos"):
+                    acc = r[f"rough_{who}"]["peak_acc"] / r["rough_batch"]["peak_acc"]
+                    ratios[f"acc {who}"].append(acc)
                 # the bounds' order: floor <= oracle (any forcing) <= join (the same kernels)
                 below += r["mse_floor"] > r["mse_oracle"] * (1 + 1e-6)
                 below += r["mse_oracle"] > r["mse_join"] * (1 + 1e-6)
+                below += r["mse_oracle"] > r["mse_join_demos"] * (1 + 1e-4)  # + the jerk term
             for c in cases:
                 d = c["target"]
                 n_new = max(3, round(n * len(c["piece"]) / len(d.t)))  # as dense as the old
                 r = insert_case(d.t, d.y, c["i1"], c["i2"], c["piece"], n, n_new)
                 ratios["insert"].append(r["mse_insert"] / r["mse_batch"])
             if below:
-                raise AssertionError(f"floor <= oracle <= join fails {below} times (N = {n})")
+                raise AssertionError(f"floor <= oracle <= joins fails {below} times (N = {n})")
             rows.append(
                 (name, n, *(f"{np.median(ratios[k]):{f}}" for k, (_, f) in COLUMNS.items()))
             )
@@ -118,27 +122,33 @@ def accuracy_against_batch(n_pairs: int) -> None:
         "   'batch', DMPPlus.fit with the joined model's kernel count laid out evenly (eq. 8),\n"
         "   and 'layout', DMPPlus.fit's own regression on the joined model's kernels (each\n"
         "   input's N kernels over its own duration).\n"
+        "   join with demos: dmpplus.join(..., demonstrations=), the junction re-learned on\n"
+        "   the two demonstrations (eq. 10 at their samples, relearning.DEMONSTRATION_SMOOTHING\n"
+        "   chosen on writers 1-8); join: from the two models alone.\n"
         "   inputs: the two models' own reproductions placed end to end (what join follows).\n"
         "   oracle: join's re-learned kernels fitted to the demonstration itself (eq. 10 at\n"
         "   the samples, no jerk term; joining.join_oracle): the least MSE any lines of those\n"
-        "   kernels reach, knowing what join does not.\n"
+        "   kernels reach without the jerk term.\n"
         "   floor: the part of join's MSE that no re-learning of its re-learned kernels can\n"
         "   change (the error before their support, and after it up to the best free response\n"
         "   of eq. 1; inside it counted as exact; joining.join_floor): a lower bound of join\n"
         "   with any forcing on the junction. Checked on every pair: floor <= oracle <= join\n"
+        "   and oracle <= join with demos (which adds the jerk term).\n"
     )
 
 
 #: the columns of section 1: key -> (heading, format of the median)
 COLUMNS = {
     "join": ("join / batch", ".3f"),
+    "join_demos": ("join with demos / batch", ".3f"),
     "inputs": ("inputs / batch", ".3f"),
     "oracle": ("oracle / batch", ".3f"),
     "floor": ("floor / batch", ".3f"),
     "layout": ("layout / batch", ".3f"),
     "join / layout": ("join / layout", ".3f"),
     "insert": ("insert / batch", ".3f"),
-    "acc": ("junction acc", ".2f"),
+    "acc join": ("junction acc", ".2f"),
+    "acc join_demos": ("junction acc with demos", ".2f"),
 }
 
 

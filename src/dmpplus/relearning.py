@@ -51,6 +51,12 @@ SMOOTHING = 0.1
 #: starts with its own velocity): a smoother junction for a little position (writers 1-8).
 JOIN_SMOOTHING = 0.3
 
+#: The same for join given the demonstrations (:func:`fit_to_demonstration`), chosen on UJI
+#: writers 1-8 (120 pairs): 0.2 / 0.3 / 0.4 / 0.5 gave the junction's peak acceleration
+#: 1.37 / 1.28 / 1.21 / 1.17x batch learning at N = 10 for join / batch 0.88 / 0.89 / 0.92 /
+#: 0.96 (0.93 at N = 50 with 0.4): the most even margin to both goals (<= 1.3, <= 1.0).
+DEMONSTRATION_SMOOTHING = 0.4
+
 #: How long after the free kernels stop their responses are followed at the samples, in time
 #: constants ``1 / sqrt(alpha_z beta_z)`` (the response has then fallen below 1e-7 of its size).
 TAIL = 20.0
@@ -112,6 +118,107 @@ def fit_through_integrator(
         quadrature = prefers_quadrature(model, free, t)
     rows = _quadrature_rows if quadrature else _sample_rows
     a, r = rows(_Problem(model, free, t, y, weights, biases, smoothing))
+    return _solve(model, free, a, r)
+
+
+def fit_to_demonstration(
+    model: DMPPlus,
+    free: np.ndarray,
+    t: np.ndarray,
+    y: np.ndarray,
+    reference: tuple[np.ndarray, np.ndarray],
+    smoothing: float = DEMONSTRATION_SMOOTHING,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The lines of kernels ``free`` that make ``model``'s rollout closest to a demonstration.
+
+    Eq. (10) summed at the demonstration's own samples, which need not be a rollout of the
+    other kernels (unlike :func:`fit_through_integrator`'s curve): ``reference`` is.
+
+    Parameters
+    ----------
+    model : DMPPlus
+        Fitted, linear decay, ``tau = 1``; the lines of ``free`` are ignored (treated as zero).
+    free : ndarray of int, shape (n_free,)
+        Kernels to re-learn.
+    t : ndarray, shape (n_samples,)
+        The demonstration's times from the start, any spacing.
+    y : ndarray, shape (n_samples, n_dims)
+        The demonstration.
+    reference : (ndarray, ndarray), each shape (n_samples, n_dims)
+        Positions and velocities at ``t`` of a curve whose forcing is ``model``'s (the free
+        lines zero) outside the free kernels' support, started in ``model``'s state: for
+        join, the two models' reproductions placed end to end.
+    smoothing : float
+        ``lambda`` of eq. (10), in units of the narrowest kernel's time scale cubed.
+
+    Returns
+    -------
+    weights, biases : ndarray, shape (n_free, n_dims)
+
+    Notes
+    -----
+    Only the samples the free kernels can affect are read, so the cost does not grow with N
+    nor with the samples outside a window of fixed length. Before the support ``[t_a, t_b]``
+    the rollout does not depend on the free lines: those samples add a constant to (10) and
+    are skipped, the fixed part starting at the last sample ``k_a`` before ``t_a`` in the
+    reference's state there. Over ``[t_{k_a}, t_{k_b}]`` (``k_b`` the first sample after
+    ``t_b``) the fixed part and the responses are integrated with the forcing refined to its
+    step: the support is as wide as ``floor(2q/p)`` kernels whatever N, so that is a fixed
+    number of forcing steps. After ``t_{k_b}`` the forcing is the reference's, so the fixed
+    part is the reference plus the free response ``C e^{As}`` of their difference of state at
+    ``t_{k_b}``, and each response a free response too: read at the samples in closed form
+    (no integration), for :data:`TAIL` time constants, after which they are below 1e-7 of
+    their size. The jerk term covers the refined support, as :func:`_sample_rows`.
+    """
+    if model.decay != "linear":
+        raise ValueError("fit_to_demonstration needs the linear phase")
+    weights, biases = model.weights_.copy(), model.biases_.copy()
+    weights[free], biases[free] = 0.0, 0.0
+    kernels, gains = model.kernels_, model.gains
+    on, off = _support_times(model, kernels)
+    n = t.shape[0]
+    k_a = max(int(np.searchsorted(t, float(on[free].min()), side="right")) - 1, 0)
+    k_b = max(min(int(np.searchsorted(t, float(off[free].max()))), n - 1), k_a + 1)
+    window = t[k_a : k_b + 1]
+    m = max(1, math.ceil(float(np.diff(window).max()) / model._forcing_step(1.0) - 1e-9))
+    fine = refine(window, m)
+    x = model._phase(fine, 1.0)
+    near = _near(kernels, x[[0, -1]])
+    local = Kernels(*(v[near] for v in (model.centers_, model.widths_, model.radii_)))
+    y_ref, yd_ref = reference
+    f_fixed = forcing(x, local, weights[near], biases[near])
+    y_fixed, v_fixed, a_fixed = integrate(
+        fine, f_fixed, 1.0, y_ref[k_a], yd_ref[k_a], model.goal_, gains
+    )
+    column = np.cumsum(near) - 1
+    response, v_response, accel = integrate(
+        fine, _basis(x, local, column[free]), 1.0, *_rest(2 * free.shape[0]), gains
+    )
+    a, r = response[::m], y[k_a : k_b + 1] - y_fixed[::m]
+    tail = TAIL / math.sqrt(gains.alpha_z * gains.beta_z)
+    end = int(np.searchsorted(t, t[k_b] + tail, side="right"))
+    if end > k_b + 1:  # after the support: free responses from the state at t[k_b]
+        position = discretise(t[k_b + 1 : end] - t[k_b], gains)[0][:, 0, :]  # (n_after, 2)
+        d = np.array([y_fixed[-1] - y_ref[k_b], v_fixed[-1] - yd_ref[k_b]])  # (2, n_dims)
+        z = np.array([response[-1], v_response[-1]])  # (2, 2 n_free)
+        a = np.vstack([a, position @ z])
+        r = np.vstack([r, y[k_b + 1 : end] - y_ref[k_b + 1 : end] - position @ d])
+    if smoothing > 0:
+        weight = np.sqrt(1.0 / m) * np.ones(fine.shape[0])
+        jerk_a, jerk_r = _jerk_rows(model, fine, accel, a_fixed, weight, smoothing)
+        a, r = np.vstack([a, jerk_a]), np.vstack([r, jerk_r])
+    return _solve(model, free, a, r)
+
+
+def _solve(
+    model: DMPPlus, free: np.ndarray, a: np.ndarray, r: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The lines ``(weights, biases)`` (each (n_free, n_dims)) of rows ``a`` and ``r``.
+
+    ``a`` (n_rows, 2 n_free), columns slope and intercept about each free kernel's centre
+    (:func:`_basis`); ``r`` (n_rows, n_dims). Columns are scaled to unit norm and a relative
+    :data:`RIDGE` is added to the normal equations.
+    """
     scale = np.sqrt((a * a).sum(axis=0)) + np.finfo(float).tiny
     a = a / scale
     normal = a.T @ a

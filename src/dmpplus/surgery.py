@@ -53,7 +53,13 @@ from scipy.interpolate import CubicSpline
 from ._validation import as_trajectory, check_n_kernels, check_positive
 from .dmp_plus import DMPPlus
 from .orientation import CartesianDMPPlus, QuaternionDMPPlus, _ChartPrimitive
-from .relearning import JOIN_SMOOTHING, SMOOTHING, fit_through_integrator
+from .relearning import (
+    DEMONSTRATION_SMOOTHING,
+    JOIN_SMOOTHING,
+    SMOOTHING,
+    fit_through_integrator,
+    fit_to_demonstration,
+)
 from .selection import select_n_kernels
 
 #: Default tolerance for the ends of an inserted segment, as a fraction of the movement's extent.
@@ -62,6 +68,9 @@ END_TOLERANCE = 0.10
 #: Kernels re-learned around a junction: those whose support, widened by this many kernel
 #: spacings, reaches it.
 JUNCTION_MARGIN = 0.0
+
+#: A demonstration: times (n,) and positions (n, n_dims).
+_Trajectory = tuple[np.ndarray, np.ndarray]
 
 _KERNEL_ARRAYS = ("centers_", "widths_", "radii_", "weights_", "biases_")
 
@@ -136,7 +145,13 @@ def _scaled_right(model: DMPPlus, r: float) -> DMPPlus:
     )
 
 
-def join(first: _Model, second: _Model, *, smoothing: float | None = None) -> _Model:
+def join(
+    first: _Model,
+    second: _Model,
+    *,
+    demonstrations: tuple[tuple[ArrayLike, ArrayLike], tuple[ArrayLike, ArrayLike]] | None = None,
+    smoothing: float | None = None,
+) -> _Model:
     """One primitive after the other, the second starting at the first's goal (Algorithm 3).
 
     The joined model runs on ``xd = -1 / (T1 + T2)``, eq. (9): the first model scaled left by
@@ -147,18 +162,33 @@ def join(first: _Model, second: _Model, *, smoothing: float | None = None) -> _M
     (eq. 10 of :mod:`dmpplus.relearning`) on the two reproductions placed end to end:
     ``floor(2q/p)`` kernels (3 by default) whatever N.
 
+    Given the two demonstrations the models were learned from, the re-learned kernels follow
+    them instead (:func:`~dmpplus.relearning.fit_to_demonstration`): the concatenation, the
+    second moved by the same offset as the second model (its start onto the first's goal),
+    its times offset by the first model's duration, its first sample dropped. Away from the
+    junction the joined model still reproduces the two models, so a join from models alone
+    cannot be more accurate than their reproductions end to end; with the demonstrations the
+    junction can (median MSE against batch learning 0.83 / 0.67 / 0.74 instead of
+    1.19 / 1.01 / 0.82 at N = 10 / 20 / 50, see ``docs/dmpplus.md``). Use them when the
+    recordings are kept; the result is otherwise the same model (same kernels, same count).
+
     Parameters
     ----------
     first, second : DMPPlus
         Fitted, linear decay, same gains and dimensions (any sampling steps), each fresh from
         :meth:`DMPPlus.fit`, :func:`join` or :func:`insert` (phase from 1 to 0 over its length).
+    demonstrations : ((t1, y1), (t2, y2)), optional
+        What ``first`` and ``second`` were learned from: times (n_i,), strictly increasing, any
+        spacing, lasting the model's ``duration_``; positions (n_i,) or (n_i, n_dims). Position
+        models only.
 
     smoothing : float, optional
         Weight of the jerk against the position in eq. (10) of :mod:`dmpplus.relearning`. By
         default :data:`~dmpplus.relearning.JOIN_SMOOTHING` for positions (a smoother
-        junction) and :data:`~dmpplus.relearning.SMOOTHING` for orientation and pose models
-        (learned by least squares on their reproduction, which the heavier smoothing made
-        less accurate: join / batch 1.40 / 1.22 / 5.5 instead of 1.26 / 1.11 / 2.6 at
+        junction), :data:`~dmpplus.relearning.DEMONSTRATION_SMOOTHING` with
+        ``demonstrations``, and :data:`~dmpplus.relearning.SMOOTHING` for orientation and
+        pose models (learned by least squares on their reproduction, which the heavier
+        smoothing made less accurate: join / batch 1.40 / 1.22 / 5.5 instead of 1.26 / 1.11 / 2.6 at
         N = 10 / 20 / 50, UJI writers 1-8).
 
     Returns
@@ -169,10 +199,16 @@ def join(first: _Model, second: _Model, *, smoothing: float | None = None) -> _M
         as :mod:`dmpplus.orientation` describes.
     """
     if isinstance(first, _ChartPrimitive):
+        if demonstrations is not None:
+            raise ValueError(
+                "demonstrations: join takes them for position models (DMPPlus) only, "
+                f"not {type(first).__name__}"
+            )
         return first._joined(second, SMOOTHING if smoothing is None else smoothing)
     _check_linear(first, "first")
     _check_linear(second, "second")
     _check_compatible(first, second)
+    demos = None if demonstrations is None else _check_demonstrations(demonstrations, first, second)
     t1, t2 = first.duration_, second.duration_
     r1 = t1 / (t1 + t2)
     delta = second.goal_ - second.y0_
@@ -192,6 +228,7 @@ def join(first: _Model, second: _Model, *, smoothing: float | None = None) -> _M
     y = np.vstack(
         [first.rollout(t=t_first), second.rollout(t=t_second)[1:] + (goal - second.goal_)]
     )
+    default = JOIN_SMOOTHING if demos is None else DEMONSTRATION_SMOOTHING
     return _relearn(
         first,
         parts,
@@ -200,8 +237,63 @@ def join(first: _Model, second: _Model, *, smoothing: float | None = None) -> _M
         goal=goal,
         junctions=(junction,),
         extra={"y0_": first.y0_.copy(), "yd0_": first.yd0_.copy()},
-        smoothing=JOIN_SMOOTHING if smoothing is None else _check_smoothing(smoothing),
+        smoothing=default if smoothing is None else _check_smoothing(smoothing),
+        demonstration=None if demos is None else _joined_demonstration(first, second, *demos),
     )
+
+
+def _joined_demonstration(
+    first: DMPPlus, second: DMPPlus, one: _Trajectory, two: _Trajectory
+) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """The demonstrations end to end as :func:`join` places the models, and the reference.
+
+    Returns the times (n,) from the start, the positions (n, n_dims) and, at those times,
+    the positions and velocities of the two models' reproductions placed the same way (what
+    the joined model follows outside its re-learned kernels' support).
+    """
+    (t1, y1), (t2, y2) = one, two
+    s1, s2 = t1 - t1[0], t2 - t2[0]
+    offset = first.goal_ - second.y0_  # join moves the second model by this
+    t = np.concatenate([s1, first.duration_ + s2[1:]])
+    y = np.vstack([y1, y2[1:] + offset])
+    a, b = first.simulate(t=s1), second.simulate(t=s2)
+    reference = (np.vstack([a.y, b.y[1:] + offset]), np.vstack([a.yd, b.yd[1:]]))
+    return t, y, reference
+
+
+def _check_demonstrations(
+    demonstrations: Any, first: DMPPlus, second: DMPPlus
+) -> tuple[_Trajectory, _Trajectory]:
+    """``((t1, y1), (t2, y2))`` as float arrays, each lasting its model's ``duration_``."""
+    try:
+        pair = tuple(demonstrations)
+        valid = len(pair) == 2 and all(len(tuple(d)) == 2 for d in pair)
+    except TypeError:
+        valid = False
+    if not valid:
+        raise ValueError(
+            "demonstrations must be ((t1, y1), (t2, y2)), the times and positions the two "
+            f"models were learned from, got {type(demonstrations).__name__}"
+        )
+    out = []
+    for i, ((t_i, y_i), model) in enumerate(zip(pair, (first, second), strict=True)):
+        try:
+            t_i, y_i = as_trajectory(t_i, y_i)
+        except ValueError as exc:
+            raise ValueError(f"demonstrations[{i}]: {exc}") from None
+        if y_i.shape[1] != model.n_dims_:
+            raise ValueError(
+                f"demonstrations[{i}] has {y_i.shape[1]} dimensions but the model has "
+                f"{model.n_dims_}"
+            )
+        length = float(t_i[-1] - t_i[0])
+        if abs(length - model.duration_) > 1e-6 * model.duration_:
+            raise ValueError(
+                f"demonstrations[{i}] lasts {length:.6g} s but its model was learned over "
+                f"{model.duration_:.6g} s: pass the demonstration the model was learned from"
+            )
+        out.append((t_i, y_i))
+    return out[0], out[1]
 
 
 def insert(
@@ -362,10 +454,13 @@ def _relearn(
     extra: dict[str, np.ndarray],
     always: np.ndarray | None = None,
     smoothing: float = SMOOTHING,
+    demonstration: tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> DMPPlus:
     """Assemble a model that should follow ``y`` (n, n_dims) at times ``t`` (n,), and re-learn
     the kernels around ``junctions`` (and ``always``) by least squares on position, eq. (10),
-    with the jerk weighted by ``smoothing``.
+    with the jerk weighted by ``smoothing``: on ``y`` itself or, if given, on a
+    ``demonstration`` (times, positions, reference) for
+    :func:`~dmpplus.relearning.fit_to_demonstration`.
 
     The re-learned kernels are those whose support, widened by :data:`JUNCTION_MARGIN`
     spacings, reaches a junction: a number that does not depend on the model's size.
@@ -395,7 +490,10 @@ def _relearn(
         n_samples_=int(t.shape[0]),
     )
     free = np.sort(rank[which])
-    w, b = fit_through_integrator(result, free, t - t[0], y, smoothing=smoothing)
+    if demonstration is None:
+        w, b = fit_through_integrator(result, free, t - t[0], y, smoothing=smoothing)
+    else:
+        w, b = fit_to_demonstration(result, free, *demonstration, smoothing=smoothing)
     result.weights_[free], result.biases_[free] = w, b
     result.relearned_kernels_ = free
     if always is not None:

@@ -222,9 +222,11 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | No
         model's own kernel layout, :class:`LaidOutDMPPlus`), ``mse_floor`` (the part of the
         join's MSE no re-learning of its re-learned kernels can change, :func:`join_floor`),
         ``mse_oracle`` (those kernels fitted to the demonstration, :func:`join_oracle`),
-        ``n_kernels`` (of the joined model), ``relearned`` (number of kernels re-learned by
-        the join), ``junction`` (sample index) and the :func:`junction_roughness` of both
-        rollouts.
+        ``mse_join_demos`` and ``y_join_demos`` (the join given the two demonstrations,
+        ``dmpplus.join(..., demonstrations=)``), ``n_kernels`` (of the joined model),
+        ``relearned`` (number of kernels re-learned by the join), ``junction`` (sample index)
+        and the :func:`junction_roughness` of the three rollouts (``rough_join``,
+        ``rough_join_demos``, ``rough_batch``).
     """
     if models is None:
         models = tuple(
@@ -232,10 +234,12 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | No
             for d in (first, second)
         )
     joined = dmpplus.join(*models)
+    with_demos = dmpplus.join(*models, demonstrations=((first.t, first.y), (second.t, second.y)))
     t, y = concatenate(first.t, first.y, second.t, second.y)
     n = n_kernels_of(joined)
     batch = dmpplus.DMPPlus(n_kernels=n, decay="linear").fit(t, y)
     y_join = joined.rollout(t=t)
+    y_join_demos = with_demos.rollout(t=t)
     y_batch = batch.rollout()
     laid_out = LaidOutDMPPlus(joined.kernels_).fit(t, y)
     dt = float(t[1] - t[0])
@@ -244,16 +248,19 @@ def join_pair(first: Demo, second: Demo, n_kernels: int = 10, models: tuple | No
         "t": t,
         "y": y,
         "y_join": y_join,
+        "y_join_demos": y_join_demos,
         "y_batch": y_batch,
         "mse_join": float(dmpplus.mse(y, y_join)),
         "mse_batch": float(dmpplus.mse(y, y_batch)),
         "mse_batch_layout": float(dmpplus.mse(y, laid_out.rollout(t=t))),
         "mse_floor": join_floor(joined, t - t[0], y, y_join),
         "mse_oracle": float(dmpplus.mse(y, join_oracle(joined, t - t[0], y))),
+        "mse_join_demos": float(dmpplus.mse(y, y_join_demos)),
         "n_kernels": n,
         "relearned": len(getattr(joined, "relearned_kernels_", [])),
         "junction": k,
         "rough_join": junction_roughness(y_join, dt, k),
+        "rough_join_demos": junction_roughness(y_join_demos, dt, k),
         "rough_batch": junction_roughness(y_batch, dt, k),
     }
 
@@ -367,12 +374,14 @@ def joining_section(
         k: []
         for k in (
             "mse_join",
+            "mse_join_demos",
             "mse_batch",
             "mse_batch_layout",
             "mse_oracle",
             "mse_floor",
             "relearned",
             "acc_join",
+            "acc_join_demos",
             "acc_batch",
             "jump_join",
             "jump_batch",
@@ -385,9 +394,17 @@ def joining_section(
         except Exception as exc:  # reported in the section, not fatal
             failures.append((demos[i].key, demos[j].key, f"{type(exc).__name__}: {exc}"))
         else:
-            for k in ("mse_join", "mse_batch", "mse_batch_layout", "mse_oracle", "mse_floor"):
+            for k in (
+                "mse_join",
+                "mse_join_demos",
+                "mse_batch",
+                "mse_batch_layout",
+                "mse_oracle",
+                "mse_floor",
+            ):
                 rows[k].append(r[k])
             rows["relearned"].append(r["relearned"])
+            rows["acc_join_demos"].append(r["rough_join_demos"]["peak_acc"])
             for who in ("join", "batch"):
                 rows[f"acc_{who}"].append(r[f"rough_{who}"]["peak_acc"])
                 rows[f"jump_{who}"].append(r[f"rough_{who}"]["peak_jump"])
@@ -398,6 +415,8 @@ def joining_section(
     mse_ratio = paired_ratio(rows["mse_join"], rows["mse_batch"])
     test = wilcoxon_paired(rows["mse_join"], rows["mse_batch"])
     layout_ratio = paired_ratio(rows["mse_join"], rows["mse_batch_layout"])
+    demos_ratio = paired_ratio(rows["mse_join_demos"], rows["mse_batch"])
+    demos_acc_ratio = paired_ratio(rows["acc_join_demos"], rows["acc_batch"])
     oracle_ratio = paired_ratio(rows["mse_oracle"], rows["mse_batch"])
     floor_ratio = paired_ratio(rows["mse_floor"], rows["mse_batch"])
     acc_ratio = paired_ratio(rows["acc_join"], rows["acc_batch"])
@@ -455,6 +474,18 @@ def joining_section(
                 layout_ratio["q3"],
             ],
             [
+                "MSE ratio, join given the two demonstrations (join(..., demonstrations=))",
+                demos_ratio["median"],
+                demos_ratio["q1"],
+                demos_ratio["q3"],
+            ],
+            [
+                "peak |acceleration| ratio near junction, join given the demonstrations",
+                demos_acc_ratio["median"],
+                demos_acc_ratio["q1"],
+                demos_acc_ratio["q3"],
+            ],
+            [
                 "MSE ratio oracle / batch (re-learned kernels fitted to the demonstration)",
                 oracle_ratio["median"],
                 oracle_ratio["q1"],
@@ -509,6 +540,8 @@ def joining_section(
         "seed": seed,
         "mse_ratio": mse_ratio,
         "mse_ratio_layout": layout_ratio,
+        "join_demos_ratio": demos_ratio,
+        "join_demos_peak_acc_ratio": demos_acc_ratio,
         "oracle_ratio": oracle_ratio,
         "floor_ratio": floor_ratio,
         "wilcoxon": test,
@@ -528,11 +561,13 @@ def joining_section(
         f"Each character is learned with N = {n_kernels} (DMP+ linear); the batch model "
         "has the joined model's number of kernels, laid out evenly (eq. 8); the second batch "
         "model learns the same way on the joined model's own kernels (each character's N over "
-        "its own duration). The oracle fits the join's re-learned kernels to the "
-        "demonstration (eq. 10 of dmpplus.relearning, no jerk term), which join does not "
-        "know; the floor is the error before those kernels' support and after it up to the "
-        "best free response of eq. (1), a lower bound for any forcing on the junction. "
-        "Accelerations are finite differences of the rollouts."
+        "its own duration). Join given the demonstrations re-learns the same kernels on the "
+        "two demonstrations (eq. 10 with the jerk term, relearning.DEMONSTRATION_SMOOTHING); "
+        "the plain join knows only the two models. The oracle fits the join's re-learned "
+        "kernels to the demonstration (eq. 10 of dmpplus.relearning, no jerk term), which the "
+        "plain join does not know; the floor is the error before those kernels' support "
+        "and after it up to the best free response of eq. (1), a lower bound for any "
+        "forcing on the junction. Accelerations are finite differences of the rollouts."
     ]
     if failures:
         notes.append(f"{len(failures)} joins failed, e.g. {failures[0]}.")
