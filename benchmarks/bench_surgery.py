@@ -43,31 +43,41 @@ KERNELS = (10, 100, 1000)
 
 
 class RelearnCall:
-    """Records the arguments of the surgery module's re-learning call, to time it alone."""
+    """Records the arguments of the surgery module's re-learning call, to time it alone.
 
-    def __init__(self):
+    ``name`` is the function: ``fit_through_integrator`` (from the models' curves) or
+    ``fit_to_demonstration`` (join given the demonstrations, summed at their samples in a
+    window: no quadrature to choose).
+    """
+
+    def __init__(self, name: str = "fit_through_integrator"):
+        self.name = name
         self.args: tuple = ()
         self.kwargs: dict = {}
-        self._fit = surgery.fit_through_integrator
+        self._fit = getattr(surgery, name)
 
     def __enter__(self):
         def recorded(*args, **kwargs):
             self.args, self.kwargs = args, kwargs
             return self._fit(*args, **kwargs)
 
-        surgery.fit_through_integrator = recorded
+        setattr(surgery, self.name, recorded)
         return self
 
     def __exit__(self, *exc):
-        surgery.fit_through_integrator = self._fit
+        setattr(surgery, self.name, self._fit)
 
     def seconds(self, quadrature: bool | None) -> float:
         """Best time of the recorded call, at the samples (False) or as chosen (None)."""
-        kwargs = {**self.kwargs, "quadrature": quadrature}
+        kwargs = dict(self.kwargs)
+        if self.name == "fit_through_integrator":
+            kwargs["quadrature"] = quadrature
         return best_seconds(lambda: self._fit(*self.args, **kwargs), 9)
 
     def chosen(self) -> str:
-        """Which way the re-learning took the sums: "quadrature" or "samples"."""
+        """Which way the re-learning took the sums: "quadrature", "samples" or "window"."""
+        if self.name == "fit_to_demonstration":
+            return "window"
         model, free, t = self.args[:3]
         return "quadrature" if relearning.prefers_quadrature(model, free, t) else "samples"
 
@@ -191,15 +201,20 @@ def cost_against_kernels() -> None:
             old = first.rollout()
             s = np.linspace(0, 1, n_samples // 10 + 1)[:, None]
             seg = old[k_a] + (old[k_b] - old[k_a]) * s + 0.3 * np.sin(np.pi * s)
+            demos = ((t, y1), (t, y2))
             operations = {
                 "join": lambda a=first, b=second: dmpplus.join(a, b),
+                "join with demos": lambda a=first, b=second, d=demos: dmpplus.join(
+                    a, b, demonstrations=d
+                ),
                 "insert": lambda a=first, g=seg, ka=k_a, kb=k_b, tt=t: dmpplus.insert(
                     a, tt[ka], tt[kb], tt[: len(g)], g, n_kernels=10
                 ),
             }
             for name, op in operations.items():
                 total = median_seconds(op, 5, warmup=1)
-                with RelearnCall() as call:
+                fit = "fit_to_demonstration" if name == "join with demos" else None
+                with RelearnCall(*([fit] if fit else [])) as call:
                     result = op()
                 rows.append(
                     (
@@ -222,8 +237,11 @@ def cost_against_kernels() -> None:
     print(
         "re-learning at the samples (eq. 10 summed over them) and as run (by quadrature where\n"
         "the samples are denser than the forcing step, eq. 10'); insert re-learns its 10 new\n"
-        "kernels plus the old ones reaching a junction. The total is O(samples + N): the\n"
-        "copy of the kernels and the reproductions of the inputs"
+        "kernels plus the old ones reaching a junction. Join with demos sums at the\n"
+        "demonstrations' samples in a window (the free kernels' support, refined to the\n"
+        "forcing step, then 20 time constants of free responses in closed form), whichever\n"
+        "column. The total is O(samples + N): the copy of the kernels and the reproductions\n"
+        "of the inputs"
     )
 
 

@@ -44,7 +44,7 @@ forcing term: ``G - y`` there equals ``g_2 - y_2`` of the second model.
 from __future__ import annotations
 
 import math
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -225,9 +225,13 @@ def join(
     parts["biases_"][n_right:] -= gains.alpha_z * gains.beta_z * delta  # the goal shift
     t_first, t_second = first.default_times(), second.default_times()
     t = np.concatenate([t_first, t1 + t_second[1:]])
-    y = np.vstack(
-        [first.rollout(t=t_first), second.rollout(t=t_second)[1:] + (goal - second.goal_)]
-    )
+    y: np.ndarray | _Demonstration
+    if demos is None:
+        y = np.vstack(
+            [first.rollout(t=t_first), second.rollout(t=t_second)[1:] + (goal - second.goal_)]
+        )
+    else:
+        y = _joined_demonstration(first, second, *demos)
     default = JOIN_SMOOTHING if demos is None else DEMONSTRATION_SMOOTHING
     return _relearn(
         first,
@@ -238,13 +242,21 @@ def join(
         junctions=(junction,),
         extra={"y0_": first.y0_.copy(), "yd0_": first.yd0_.copy()},
         smoothing=default if smoothing is None else _check_smoothing(smoothing),
-        demonstration=None if demos is None else _joined_demonstration(first, second, *demos),
     )
+
+
+class _Demonstration(NamedTuple):
+    """What :func:`~dmpplus.relearning.fit_to_demonstration` follows: a curve that is not a
+    rollout of the model's other kernels, and one that is (``reference``)."""
+
+    t: np.ndarray  # (n,) from the start, any spacing
+    y: np.ndarray  # (n, n_dims)
+    reference: tuple[np.ndarray, np.ndarray]  # positions and velocities at t, (n, n_dims) each
 
 
 def _joined_demonstration(
     first: DMPPlus, second: DMPPlus, one: _Trajectory, two: _Trajectory
-) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+) -> _Demonstration:
     """The demonstrations end to end as :func:`join` places the models, and the reference.
 
     Returns the times (n,) from the start, the positions (n, n_dims) and, at those times,
@@ -258,7 +270,7 @@ def _joined_demonstration(
     y = np.vstack([y1, y2[1:] + offset])
     a, b = first.simulate(t=s1), second.simulate(t=s2)
     reference = (np.vstack([a.y, b.y[1:] + offset]), np.vstack([a.yd, b.yd[1:]]))
-    return t, y, reference
+    return _Demonstration(t, y, reference)
 
 
 def _check_demonstrations(
@@ -448,19 +460,21 @@ def _relearn(
     template: DMPPlus,
     parts: dict[str, np.ndarray],
     t: np.ndarray,
-    y: np.ndarray,
+    y: np.ndarray | _Demonstration,
     goal: np.ndarray,
     junctions: tuple[float, ...],
     extra: dict[str, np.ndarray],
     always: np.ndarray | None = None,
     smoothing: float = SMOOTHING,
-    demonstration: tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> DMPPlus:
-    """Assemble a model that should follow ``y`` (n, n_dims) at times ``t`` (n,), and re-learn
-    the kernels around ``junctions`` (and ``always``) by least squares on position, eq. (10),
-    with the jerk weighted by ``smoothing``: on ``y`` itself or, if given, on a
-    ``demonstration`` (times, positions, reference) for
-    :func:`~dmpplus.relearning.fit_to_demonstration`.
+    """Assemble a model of ``t.shape[0]`` samples at times ``t`` (n,) that should follow ``y``,
+    and re-learn the kernels around ``junctions`` (and ``always``) by least squares on
+    position, eq. (10), with the jerk weighted by ``smoothing``.
+
+    ``y`` is either positions (n, n_dims) at ``t`` that outside the re-learned kernels'
+    support are the rollout of the other kernels
+    (:func:`~dmpplus.relearning.fit_through_integrator`), or a :class:`_Demonstration`
+    (:func:`~dmpplus.relearning.fit_to_demonstration`).
 
     The re-learned kernels are those whose support, widened by :data:`JUNCTION_MARGIN`
     spacings, reaches a junction: a number that does not depend on the model's size.
@@ -490,10 +504,10 @@ def _relearn(
         n_samples_=int(t.shape[0]),
     )
     free = np.sort(rank[which])
-    if demonstration is None:
-        w, b = fit_through_integrator(result, free, t - t[0], y, smoothing=smoothing)
+    if isinstance(y, _Demonstration):
+        w, b = fit_to_demonstration(result, free, *y, smoothing=smoothing)
     else:
-        w, b = fit_to_demonstration(result, free, *demonstration, smoothing=smoothing)
+        w, b = fit_through_integrator(result, free, t - t[0], y, smoothing=smoothing)
     result.weights_[free], result.biases_[free] = w, b
     result.relearned_kernels_ = free
     if always is not None:

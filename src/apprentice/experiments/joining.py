@@ -443,6 +443,9 @@ def joining_section(
             if meets and test["p_value"] < 0.05 and test["n_a_less"] < test["n"] / 2
             else "."
         )
+        + f" Given the two demonstrations (join(..., demonstrations=)) the median ratio is "
+        f"{fmt(demos_ratio['median'])}, the junction's peak acceleration "
+        f"{fmt(demos_acc_ratio['median'])}x batch's."
         + f" Around the junction (±{WINDOW} samples) the median ratio join/batch of peak "
         f"acceleration is {fmt(acc_ratio['median'])} and of the peak change of acceleration "
         f"{fmt(jump_ratio['median'])}: "
