@@ -370,15 +370,18 @@ def joining_section(
         if tick:
             tick()
     pairs = random_pairs(len(demos), n_pairs, seed)
+    errors = (
+        "mse_join",
+        "mse_join_demos",
+        "mse_batch",
+        "mse_batch_layout",
+        "mse_oracle",
+        "mse_floor",
+    )
     rows: dict[str, list[float]] = {
         k: []
         for k in (
-            "mse_join",
-            "mse_join_demos",
-            "mse_batch",
-            "mse_batch_layout",
-            "mse_oracle",
-            "mse_floor",
+            *errors,
             "relearned",
             "acc_join",
             "acc_join_demos",
@@ -394,14 +397,7 @@ def joining_section(
         except Exception as exc:  # reported in the section, not fatal
             failures.append((demos[i].key, demos[j].key, f"{type(exc).__name__}: {exc}"))
         else:
-            for k in (
-                "mse_join",
-                "mse_join_demos",
-                "mse_batch",
-                "mse_batch_layout",
-                "mse_oracle",
-                "mse_floor",
-            ):
+            for k in errors:
                 rows[k].append(r[k])
             rows["relearned"].append(r["relearned"])
             rows["acc_join_demos"].append(r["rough_join_demos"]["peak_acc"])
