@@ -26,6 +26,11 @@ it approximates, ``sum_k e_k^2 ~ int e^2 dt / dt``: :func:`fit_through_integrato
 by quadrature on a grid set by the kernels' widths over the free kernels' support, and after
 the support, where the error is a free response of eq. (1), as a quadratic form of the
 observability Gramian (eq. 10' of :func:`_quadrature_rows`); no other sample is read.
+
+**On a demonstration.** A curve that is not the rollout of the other kernels outside the
+support (join's concatenated demonstrations) is followed by :func:`fit_to_demonstration`:
+(10) at its own samples, only those the free kernels can affect, the fixed part taken from a
+reference curve that is such a rollout (the two models' reproductions).
 """
 
 from __future__ import annotations
