@@ -44,6 +44,7 @@ from apprentice.messages import (
     services,
     topics,
 )
+from tests.waiting import until
 
 
 def run(coro):
@@ -320,6 +321,37 @@ def test_unit_lifecycle_releases_everything():
     unit, count, ticks_at_stop = run(main())
     assert count >= 3 and unit.ticks == ticks_at_stop
     assert unit.seen == ["a"] and unit.stopped_hook and not unit.running
+
+
+def test_a_units_stop_waits_for_its_worker_threads():
+    # a cancelled task cannot stop a thread: the unit's stop returns only once it has returned,
+    # so what the thread uses may be closed after the stop (the station's knowledge base)
+    release, started, finished = threading.Event(), [], []
+
+    def blocking(tag):
+        started.append(tag)
+        release.wait(10)
+        finished.append(tag)
+        return tag
+
+    async def main():
+        async with Bus() as bus:
+            unit = Unit(bus)
+            await unit.start()
+            assert await unit.to_thread(lambda: threading.current_thread().name) != (
+                threading.current_thread().name
+            )
+            for tag in ("a", "b"):
+                unit.spawn(unit.to_thread(blocking, tag))
+            await until(lambda: len(started) == 2, "both threads under way")
+            stopping = asyncio.ensure_future(unit.stop())
+            await asyncio.sleep(0.2)  # time for a stop that did not wait to return
+            assert not stopping.done() and finished == []
+            release.set()
+            await asyncio.wait_for(stopping, 10)
+            assert sorted(finished) == ["a", "b"]
+
+    run(main())
 
 
 def test_every_rejects_bad_period():

@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextvars
 import inspect
 import logging
 import threading
@@ -57,7 +58,7 @@ from collections import deque
 from collections.abc import Awaitable, Callable, Iterable, Mapping
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, TypeVar
 
 from apprentice.messages import SERVICE_TYPES, TOPIC_TYPES, Message
 
@@ -79,6 +80,8 @@ Handler = Callable[[Any], Any]
 """A subscriber or service handler: a function of the message, sync or async. Its argument is
 the topic's (or the service's request) type, a :class:`Message` subclass, which the bus checks
 when a message is published; so a handler is typed with the message type it takes."""
+
+T = TypeVar("T")
 
 Sink = Callable[[str, Message], None]
 """What a transport calls to hand a message of a topic to the local side."""
@@ -747,6 +750,10 @@ async def _await_service(result: Awaitable[Any], service: str) -> Any:
 
 #: Late ticks of one timer within this many seconds are logged as one summary line.
 LATE_SUMMARY_S = 5.0
+#: How long :meth:`Unit.stop` waits for the unit's worker threads to return, s.
+THREAD_JOIN_S = 30.0
+#: Most worker threads of one unit at a time (:meth:`Unit.to_thread`).
+UNIT_WORKERS = 4
 
 
 @dataclass
@@ -771,7 +778,10 @@ class Unit:
 
     Subclasses override :meth:`on_start` (subscribe, advertise, spawn periodic work) and, if they
     hold other resources, :meth:`on_stop`. Whatever they made through :meth:`subscribe`,
-    :meth:`advertise`, :meth:`spawn` and :meth:`every` is undone by :meth:`stop` automatically.
+    :meth:`advertise`, :meth:`spawn` and :meth:`every` is undone by :meth:`stop` automatically,
+    and blocking work started with :meth:`to_thread` has returned when :meth:`stop` returns (a
+    cancelled task cannot stop a thread, so the unit waits for it: whatever the thread uses --
+    a knowledge base, a controller -- may be closed after the unit's stop, not before).
 
     Parameters
     ----------
@@ -797,6 +807,8 @@ class Unit:
         self._subscriptions: list[Subscription] = []
         self._services: list[str] = []
         self._tasks: set[asyncio.Task[Any]] = set()
+        self._workers: concurrent.futures.ThreadPoolExecutor | None = None
+        self._threads: set[concurrent.futures.Future[Any]] = set()
 
     @property
     def running(self) -> bool:
@@ -832,10 +844,24 @@ class Unit:
             for task in tasks:
                 task.cancel()
             await asyncio.gather(*tasks, return_exceptions=True)
+            await self._join_threads()
             self._subscriptions.clear()
             self._services.clear()
             self._tasks.clear()
             self.log.debug("stopped")
+
+    async def _join_threads(self) -> None:
+        """Wait (at most :data:`THREAD_JOIN_S`) for the threads of :meth:`to_thread` to return."""
+        workers, self._workers = self._workers, None
+        running = [asyncio.wrap_future(f) for f in list(self._threads) if not f.done()]
+        if running:
+            self.log.debug("waiting for %d worker thread(s) to return", len(running))
+            _, late = await asyncio.wait(running, timeout=THREAD_JOIN_S)
+            if late:
+                self.log.error("%d worker thread(s) still running %.0f s after the stop",
+                               len(late), THREAD_JOIN_S)  # fmt: skip
+        if workers is not None:
+            workers.shutdown(wait=False)
 
     async def __aenter__(self) -> Unit:
         await self.start()
@@ -872,6 +898,23 @@ class Unit:
         self._tasks.add(task)
         task.add_done_callback(self._task_done)
         return task
+
+    async def to_thread(self, function: Callable[..., T], /, *args: Any) -> T:
+        """Run blocking ``function(*args)`` in one of the unit's worker threads; await its result.
+
+        As :func:`asyncio.to_thread` (the context variables go along), except that :meth:`stop`
+        waits for the thread to return: cancelling the awaiting task does not stop a thread, and
+        what the thread uses is released only after the unit's stop.
+        """
+        if self._workers is None:
+            self._workers = concurrent.futures.ThreadPoolExecutor(
+                UNIT_WORKERS, thread_name_prefix=f"unit-{self.name}"
+            )
+        context = contextvars.copy_context()
+        future = self._workers.submit(context.run, function, *args)
+        self._threads.add(future)
+        future.add_done_callback(self._threads.discard)
+        return await asyncio.wrap_future(future)
 
     def _task_done(self, task: asyncio.Task[Any]) -> None:
         self._tasks.discard(task)

@@ -17,7 +17,7 @@ from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import parse
 from apprentice.knowledge import KnowledgeBase
 from apprentice.messages import Alarm, topics
-from apprentice.skills import RecordedDemonstrations
+from apprentice.skills import RecordedDemonstrations, SkillServer
 from tests.waiting import until
 
 SCRIPT = """\
@@ -232,3 +232,26 @@ def test_nlu_cli_prints_the_frame(capsys):
     explained = json.loads(capsys.readouterr().out)
     assert explained["rule"] == "correct_no"
     assert explained["delexicalised"] == "no <glue_type> gluing"
+
+
+def test_leaving_a_session_mid_execution_stops_the_arm_before_closing_the_store(tmp_path, caplog):
+    # the execution's worker thread used to outlive the session and write to the closed store
+    async def main():
+        config = SessionConfig(store=tmp_path / "kb", models_dir=tmp_path, time_scale=0.05)
+        async with Session(config) as s:
+            await s.run_script(
+                ["the bear, the outline, continuous, 20 mm/s", "start teaching", "stop teaching"]
+            )
+            await s.say("yes")
+            await s.say("yes", wait_for_robot=False)
+            await s.until_moving()
+            assert isinstance(s.skills, SkillServer)
+            controller = s.skills.controller
+        # the stop waited for the execution's thread, which the arm's stop ended early
+        assert controller.status()["state"] == "stopped"
+        assert controller.status()["progress"] < 1.0
+
+    caplog.set_level("WARNING")
+    _run(main())
+    errors = [r for r in caplog.records if r.levelname in ("ERROR", "CRITICAL")]
+    assert not errors, [r.getMessage() for r in errors]

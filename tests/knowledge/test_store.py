@@ -7,7 +7,7 @@ import rdflib
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from apprentice.knowledge import KnowledgeBase, SparqlError, StoreUnavailable
+from apprentice.knowledge import KnowledgeBase, SparqlError, StoreClosed, StoreUnavailable
 from apprentice.knowledge.store import (
     ONTOLOGY_IRI,
     default_home,
@@ -163,6 +163,20 @@ def test_raw_sparql_query_update_and_errors(kb):
 def test_store_is_locked_while_open(tmp_path):
     with KnowledgeBase.open(tmp_path / "kb"), pytest.raises(StoreUnavailable, match="cannot open"):
         KnowledgeBase.open(tmp_path / "kb")
+
+
+@pytest.mark.parametrize("on_disk", [True, False])
+def test_a_closed_store_says_so_and_releases_its_lock(tmp_path, on_disk):
+    kb = KnowledgeBase.open(tmp_path / "kb") if on_disk else KnowledgeBase.in_memory()
+    assert kb.figurines()
+    kb.close()
+    kb.close()  # closing twice is harmless
+    for use in (kb.figurines, lambda: kb.update("INSERT DATA { ap:x ap:y ap:z }")):
+        with pytest.raises(StoreClosed, match="the knowledge base is closed"):
+            use()
+    if on_disk:  # the lock went with the store: the directory opens again
+        with KnowledgeBase.open(tmp_path / "kb") as again:
+            assert again.figurines()
 
 
 def test_default_locations(monkeypatch, tmp_path):

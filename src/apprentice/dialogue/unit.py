@@ -54,7 +54,7 @@ class DialogueUnit(Unit):
 
     def _run_skill(self, skill: str, function: Callable[..., SkillOutcome], *args: Any) -> None:
         self.inflight += 1
-        task = self.spawn(asyncio.to_thread(function, *args), name=skill)
+        task = self.spawn(self.to_thread(function, *args), name=skill)
         task.add_done_callback(self._skill_finished)
 
     def _skill_finished(self, _task: asyncio.Task[Any]) -> None:
@@ -79,6 +79,13 @@ class DialogueUnit(Unit):
         )
         self.spawn(self._consume(self.inbox), name="inbox")
         self.manager.start()
+
+    async def on_stop(self) -> None:
+        # a skill under way runs in a worker thread, which the stop waits for: the arm is
+        # stopped so that an execution ends at its next cycle instead of running to its end
+        if self.inflight:
+            self.log.info("stopping: %d skill(s) under way, stopping the robot", self.inflight)
+            self.manager.skills.stop("the dialogue is stopping")
 
     async def _consume(self, inbox: Subscription) -> None:
         async for delivery in inbox:

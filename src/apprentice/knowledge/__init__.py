@@ -11,7 +11,7 @@
 See ``docs/knowledge.md``.
 """
 
-from apprentice.knowledge.backends import SparqlError, StoreUnavailable
+from apprentice.knowledge.backends import SparqlError, StoreClosed, StoreUnavailable
 from apprentice.knowledge.store import (
     KnowledgeBase,
     LearnedTask,
@@ -23,6 +23,7 @@ __all__ = [
     "KnowledgeBase",
     "LearnedTask",
     "SparqlError",
+    "StoreClosed",
     "StoreUnavailable",
     "default_home",
     "default_store_path",

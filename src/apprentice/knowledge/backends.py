@@ -30,6 +30,7 @@ __all__ = [
     "RemoteBackend",
     "Results",
     "SparqlError",
+    "StoreClosed",
     "StoreUnavailable",
 ]
 
@@ -42,6 +43,10 @@ class SparqlError(ValueError):
 
 class StoreUnavailable(UserError, RuntimeError):
     """The store could not be opened or reached (locked by another process, server down ...)."""
+
+
+class StoreClosed(StoreUnavailable):
+    """The knowledge base was closed and is used again (a thread that outlived its owner)."""
 
 
 class QueryLimitExceeded(SparqlError):
@@ -137,9 +142,16 @@ class LocalBackend(Backend):
     def __init__(self, path: str | Path | None = None) -> None:
         self.location = str(path) if path is not None else ":memory:"
         try:
-            self._store = ox.Store(str(path)) if path is not None else ox.Store()
+            self._store: ox.Store | None = ox.Store(str(path)) if path is not None else ox.Store()
         except OSError as exc:
             raise StoreUnavailable(f"cannot open the store at {self.location}: {exc}") from exc
+
+    def _open_store(self) -> ox.Store:
+        """The store, or :class:`StoreClosed` once :meth:`close` has released it."""
+        store = self._store
+        if store is None:
+            raise StoreClosed(f"the knowledge base is closed ({self.location})")
+        return store
 
     def query(self, sparql: str, prefixes: Prefixes = None, limits: Limits = None) -> Results:
         """See :meth:`Backend.query`.
@@ -149,8 +161,9 @@ class LocalBackend(Backend):
         spends its time before its first result (a sort or a count over a huge join) is only
         stopped at that first result.
         """
+        store = self._open_store()
         try:
-            result = self._store.query(sparql, prefixes=prefixes)
+            result = store.query(sparql, prefixes=prefixes)
             if limits is not None and not isinstance(result, ox.QueryBoolean):
                 return _bounded(result, limits)
             if isinstance(result, ox.QueryTriples):
@@ -162,19 +175,20 @@ class LocalBackend(Backend):
             raise SparqlError(f"query failed: {exc}") from exc
 
     def update(self, sparql: str, prefixes: Prefixes = None) -> None:
+        store = self._open_store()
         try:
-            self._store.update(sparql, prefixes=prefixes)
+            store.update(sparql, prefixes=prefixes)
         except SyntaxError as exc:
             raise SparqlError(f"invalid SPARQL update: {exc}") from exc
         except (OSError, RuntimeError) as exc:
             raise SparqlError(f"update failed: {exc}") from exc
 
     def close(self) -> None:
-        # flush() writes the memtables out; dropping the object releases the RocksDB lock.
-        if getattr(self, "_store", None) is not None:
-            if self.location != ":memory:":
-                self._store.flush()
-            del self._store  # the lock goes with the last reference
+        # flush() writes the memtables out; dropping the object releases the RocksDB lock (a
+        # query running in another thread holds its own reference until it ends).
+        store, self._store = self._store, None
+        if store is not None and self.location != ":memory:":
+            store.flush()
 
 
 def _serialized(result: Any, format: Any) -> bytes:

@@ -24,7 +24,6 @@ sends the difference from what it sent before.
 
 from __future__ import annotations
 
-import asyncio
 import time
 
 from apprentice.bus import Bus, Unit
@@ -107,8 +106,8 @@ class StatePublisher(Unit):
     async def on_start(self) -> None:
         self.published = self._changes_sent = 0
         self._revision = self.kb.changes.revision
-        self._known = await asyncio.to_thread(self._read_all)
-        message = await asyncio.to_thread(workpieces, self.kb)
+        self._known = await self.to_thread(self._read_all)
+        message = await self.to_thread(workpieces, self.kb)
         self._workpieces = message.workpieces
         self.bus.publish(topics.WORKPIECES, message)
         self.subscribe(topics.SKILL_EVENTS, self._on_skill_event, inline=True)
@@ -124,9 +123,9 @@ class StatePublisher(Unit):
         stamp = time.time()
         changes = self.kb.changes.since(self._revision)
         if not changes.empty:
-            await asyncio.to_thread(self._catch_up, changes, stamp)
+            await self.to_thread(self._catch_up, changes, stamp)
         task = self.active_task
-        parameters = await asyncio.to_thread(self.kb.get_task_parameters, task) if task else None
+        parameters = await self.to_thread(self.kb.get_task_parameters, task) if task else None
         beat = ActiveTask(
             stamp=stamp,
             seq=self.published,
@@ -178,7 +177,7 @@ class StatePublisher(Unit):
             self._changes_sent += 1
 
     async def _serve(self, query: TaskQuery) -> TaskPage:
-        return await asyncio.to_thread(self._answer, query)
+        return await self.to_thread(self._answer, query)
 
     def _answer(self, query: TaskQuery) -> TaskPage:
         if query.name is not None:

@@ -19,7 +19,6 @@ so a skill server or a dialogue that dies takes nothing learned with it.
 
 from __future__ import annotations
 
-import asyncio
 import threading
 import time
 from collections.abc import Callable
@@ -139,7 +138,7 @@ class RobotUnit(Unit):
     async def _learn(self, request: LearnRequest) -> LearnReply:
         try:
             demonstration = Demonstration.from_dict(request.demonstration)
-            model = await asyncio.to_thread(self.controller.learn, demonstration, request.phi)
+            model = await self.to_thread(self.controller.learn, demonstration, request.phi)
         except ValueError as exc:
             return LearnReply(error=str(exc))
         path = self._keep(demonstration.label, model=model)
@@ -154,7 +153,7 @@ class RobotUnit(Unit):
             if not isinstance(learned, dmpplus.DMPPlus | dmpplus.CartesianDMPPlus):
                 raise ValueError(f"the model must be a task model, got {type(learned).__name__}")
             partial = Demonstration.from_dict(request.demonstration)
-            model = await asyncio.to_thread(self.controller.adapt, learned, partial)
+            model = await self.to_thread(self.controller.adapt, learned, partial)
         except ValueError as exc:
             return LearnReply(error=str(exc))
         path = self._keep(partial.label, model=model)

@@ -17,7 +17,6 @@ runs, as it does in one process; stop is a call of its own, answered at once.
 
 from __future__ import annotations
 
-import asyncio
 import logging
 from collections.abc import Sequence
 from typing import Any
@@ -186,7 +185,7 @@ class SkillService(Unit):
             return SkillReply(error=f"the skill server has no method {request.method!r}")
         try:
             args = decode(request.args)
-            result = await asyncio.to_thread(self._call, request.method, args)
+            result = await self.to_thread(self._call, request.method, args)
             return SkillReply(result=encode(result))
         except (ValueError, KeyError, TypeError, RuntimeError, OSError) as exc:
             log.warning("skills/call %s failed: %s", request.method, exc)

@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import asyncio
 import logging
 import threading
 import time
@@ -257,7 +256,7 @@ class ControlUnit(Unit):
     async def publish_once(self) -> StationStatus:
         """Publish the status now (the dialogue's advice is computed in a worker thread: the
         knowledge base's validation must not hold up the bus)."""
-        state, task, advice = await asyncio.to_thread(self.dialogue)
+        state, task, advice = await self.to_thread(self.dialogue)
         now = time.monotonic()
         span = max(now - self._since, 1e-6)
         rates = {t: round(n / span, 1) for t, n in sorted(self._counts.items())}

@@ -16,7 +16,6 @@ Zenoh bus. :class:`RemoteSystem` is what the station needs of the others, throug
 
 from __future__ import annotations
 
-import asyncio
 from collections.abc import Sequence
 from typing import Any
 
@@ -70,7 +69,7 @@ class RemoteSystem(Unit):
 
     async def on_stop(self) -> None:
         if self._kb is not None:
-            await asyncio.to_thread(self._kb.close)
+            await self.to_thread(self._kb.close)
             self._kb = None
 
     def _on_beat(self, beat: ActiveTask) -> None:
@@ -110,7 +109,7 @@ class RemoteSystem(Unit):
         StoreUnavailable
             If no process serves the knowledge base.
         """
-        return await asyncio.to_thread(self._read_tasks)
+        return await self.to_thread(self._read_tasks)
 
     def _read_tasks(self) -> tuple[Any, dict[str, list[str]], list[str]]:
         if self._kb is None:

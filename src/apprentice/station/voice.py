@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import asyncio
 import io
 import itertools
 from collections import OrderedDict
@@ -123,7 +122,7 @@ class BrowserSpeech(Unit):
         if self.refusal:
             raise SpeechInputError(self.refusal)
         samples, rate = read_recording(wav)
-        understanding = await asyncio.to_thread(self._understand, samples, rate)
+        understanding = await self.to_thread(self._understand, samples, rate)
         text = understanding.text
         self.heard += 1
         if text:
@@ -139,7 +138,7 @@ class BrowserSpeech(Unit):
         if not self.voice:
             return
         try:
-            wav = await asyncio.to_thread(self._synthesise, prompt.text)
+            wav = await self.to_thread(self._synthesise, prompt.text)
         except Exception as exc:  # no voice is no reason to stop the dialogue
             self.log.warning("cannot synthesise %r: %s", prompt.text, exc)
             return
