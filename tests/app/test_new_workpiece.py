@@ -133,16 +133,35 @@ def test_a_new_workpiece_is_taught_executed_and_retaught_in_a_scripted_session(t
 
 
 def test_the_sessions_arm_takes_a_new_workpiece_outline_from_the_knowledge_base(tmp_path):
-    from apprentice.robot.controller import LAPController
-    from apprentice.robot.simulation import SimulatedIiwa
+    from apprentice.app.session import open_knowledge
+    from apprentice.app.sim import sim_controller
 
-    controller = LAPController(SimulatedIiwa())
+    # the composition root gives the arm the knowledge base's outlines when it makes it; the
+    # session leaves the arm's attributes alone
+    with open_knowledge(tmp_path / "kb") as kb:
+        controller = sim_controller(0.0, kb)
+        outline = controller.outline
 
-    async def scenario():
-        async with Session(SessionConfig(models_dir=tmp_path / "m", controller=controller)) as s:
-            shape = add_cat(s.kb)
-            return shape, controller.outline("cat")
+        async def scenario():
+            config = SessionConfig(models_dir=tmp_path / "m", controller=controller, knowledge=kb)
+            async with Session(config) as s:
+                shape = add_cat(s.kb)
+                return shape, controller.outline("cat")
 
-    shape, seen = asyncio.run(scenario())
+        shape, seen = asyncio.run(scenario())
+        assert controller.outline is outline
     assert dict(seen.parts) == dict(shape.parts)
     np.testing.assert_allclose(seen.points, shape.points, atol=0.1)  # mm: stored, read back
+
+
+def test_the_session_leaves_the_arms_outlines_as_they_were_made(tmp_path):
+    from apprentice.app.sim import sim_controller
+    from apprentice.robot.figurines import figurine
+
+    controller = sim_controller(0.0)  # no knowledge base: the shipped figurines' outlines
+
+    async def scenario():
+        async with Session(SessionConfig(models_dir=tmp_path / "m", controller=controller)):
+            return controller.outline
+
+    assert asyncio.run(scenario()) is figurine

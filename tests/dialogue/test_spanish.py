@@ -23,6 +23,7 @@ from apprentice.dialogue.nlu.translated import TranslatingNLU
 from apprentice.dialogue.nlu_unit import NLUUnit
 from apprentice.messages import Utterance, topics
 from apprentice.translation import ApertiumTranslator
+from tests.loop_pauses import LoopPauses
 
 DEV = Path(__file__).parent / "dev_es.jsonl"
 
@@ -160,27 +161,16 @@ def test_a_translated_line_does_not_hold_up_the_bus_loop():
         unit = NLUUnit(bus, TranslatingNLU(ApertiumTranslator(), "es"))
         await unit.start()
         frames = bus.subscribe(FRAME_TOPIC, name="frames")
-        gaps, done = [], asyncio.Event()
-
-        async def tick():
-            last = time.monotonic()
-            while not done.is_set():
-                await asyncio.sleep(0.005)
-                gaps.append(time.monotonic() - last)
-                last = time.monotonic()
-
-        ticker = asyncio.ensure_future(tick())
-        start = time.monotonic()
-        bus.publish(topics.UTTERANCE, Utterance(text="pega la cabeza", source="test"))
-        await asyncio.sleep(0.05)
-        busy = unit.pending  # counted while it is parsed (the chat's settle waits for it)
-        delivery = await asyncio.wait_for(frames.get(), 60)
-        took = time.monotonic() - start
-        done.set()
-        await ticker
+        async with LoopPauses() as pauses:
+            start = time.monotonic()
+            bus.publish(topics.UTTERANCE, Utterance(text="pega la cabeza", source="test"))
+            await asyncio.sleep(0.05)
+            busy = unit.pending  # counted while it is parsed (the chat's settle waits for it)
+            delivery = await asyncio.wait_for(frames.get(), 60)
+            took = time.monotonic() - start
         await unit.stop()
         await bus.stop()
-        return delivery.message, took, max(gaps), busy
+        return delivery.message, took, pauses.longest, busy
 
     frame, took, gap, busy = asyncio.run(run())
     assert frame.intent == "execute" and frame.slots["part"] == "head"

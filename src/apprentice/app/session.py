@@ -25,7 +25,6 @@ from apprentice.dialogue.unit import DialogueUnit
 from apprentice.dialogue.vocabulary import Vocabulary
 from apprentice.messages import Prompt, Utterance, topics
 from apprentice.robot.controller import LAPController
-from apprentice.robot.figurines import figurine
 from apprentice.robot.unit import RobotUnit
 from apprentice.skills import (
     DemonstrationSource,
@@ -42,9 +41,16 @@ from apprentice.watchdog import Watchdog, WatchdogConfig
 if TYPE_CHECKING:
     from apprentice.knowledge import KnowledgeBase
 
-__all__ = ["Session", "SessionConfig"]
+__all__ = ["Session", "SessionConfig", "open_knowledge"]
 
 log = logging.getLogger(__name__)
+
+
+def open_knowledge(store: str | os.PathLike | None) -> KnowledgeBase:
+    """The persistent knowledge base in directory ``store``, or an in-memory one for None."""
+    from apprentice.knowledge import KnowledgeBase
+
+    return KnowledgeBase.open(Path(store)) if store else KnowledgeBase.in_memory()
 
 
 @dataclass
@@ -61,7 +67,11 @@ class SessionConfig:
         Source of demonstrations; by default traced along the workpieces' outlines (the
         shipped figurines' and those stored with workpieces added to the knowledge base).
     controller : RobotController or None
-        The robot controller; by default :class:`RecordedDemonstrationController`.
+        The robot controller; by default :class:`RecordedDemonstrationController`. An arm
+        (:class:`~apprentice.robot.controller.LAPController`) opens its glue valve along the
+        outlines it was made with: the composition root opens the knowledge base, gives it here
+        as ``knowledge`` and the arm its workpieces' outlines
+        (:func:`apprentice.app.sim.sim_controller`).
     time_scale : float
         Playback clock of the default controller (wall seconds per path second).
     seed : int
@@ -133,21 +143,19 @@ class Session:
         self.arm_units: list[Unit] = []
 
     async def __aenter__(self) -> Session:
-        from apprentice.knowledge import KnowledgeBase
-
         cfg = self.config
+        # opening the store and reading it are done in a worker thread: the loop runs on
         if cfg.knowledge is not None:
             self.kb = cfg.knowledge
         else:
-            self.kb = (
-                KnowledgeBase.open(Path(cfg.store)) if cfg.store else KnowledgeBase.in_memory()
-            )
+            self.kb = await asyncio.to_thread(open_knowledge, cfg.store)
         if self._own_bus:
             await self.bus.start()
         self.bus.subscribe(topics.PROMPT, self._on_prompt, inline=True, name="transcript")
         self.skills: Skills = cfg.skills or self._skill_server()
         nlu = self._nlu or cfg.nlu
-        self.nlu_unit = NLUUnit(self.bus, nlu, vocabulary=self.vocabulary())
+        vocabulary = await asyncio.to_thread(self.vocabulary)
+        self.nlu_unit = NLUUnit(self.bus, nlu, vocabulary=vocabulary)
         self.dialogue = DialogueUnit(self.bus, self.skills, cfg.nlg or NLG(seed=cfg.seed))
         self.units = [*self.arm_units, self.nlu_unit, self.dialogue, *cfg.extra_units]
         try:
@@ -165,8 +173,6 @@ class Session:
         controller = cfg.controller or RecordedDemonstrationController(time_scale=cfg.time_scale)
         outlines = functools.partial(workpiece_outline, self.kb)
         if isinstance(controller, LAPController):
-            if controller.outline is figurine:  # the arm learns the stored workpieces' outlines
-                controller.outline = outlines
             self.watchdog = Watchdog(self.bus, cfg.watchdog)
             self.arm_units = [RobotUnit(self.bus, controller), self.watchdog]
         return SkillServer(

@@ -3,18 +3,27 @@
 Used by ``apprentice station`` and ``apprentice chat --robot sim``; the session puts the arm on
 its bus and starts the watchdog itself (:class:`apprentice.app.session.Session`)::
 
-    controller = sim_controller()
-    source = KinaestheticDemonstrations(controller)
-    config = SessionConfig(controller=controller, demonstrations=source,
-                           watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S))
-    async with Session(config) as session:
-        ...
+    with open_knowledge(store) as kb:
+        controller = sim_controller(kb=kb)
+        source = KinaestheticDemonstrations(controller)
+        config = SessionConfig(knowledge=kb, controller=controller, demonstrations=source,
+                               watchdog=WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S))
+        async with Session(config) as session:
+            ...
 """
 
 from __future__ import annotations
 
+import functools
+from typing import TYPE_CHECKING
+
 from apprentice.robot.controller import LAPController
+from apprentice.robot.figurines import figurine
 from apprentice.robot.simulation import SimulatedIiwa
+from apprentice.skills import workpiece_outline
+
+if TYPE_CHECKING:
+    from apprentice.knowledge import KnowledgeBase
 
 __all__ = ["HEARTBEAT_TIMEOUT_S", "sim_controller"]
 
@@ -23,6 +32,11 @@ __all__ = ["HEARTBEAT_TIMEOUT_S", "sim_controller"]
 HEARTBEAT_TIMEOUT_S = 0.5
 
 
-def sim_controller(time_scale: float = 1.0) -> LAPController:
-    """The LAP controller of a MuJoCo iiwa paced at ``time_scale`` wall seconds per second."""
-    return LAPController(SimulatedIiwa(time_scale=time_scale))
+def sim_controller(time_scale: float = 1.0, kb: KnowledgeBase | None = None) -> LAPController:
+    """The LAP controller of a MuJoCo iiwa paced at ``time_scale`` wall seconds per second.
+
+    Its glue valve opens along the outlines of the workpieces of ``kb`` (those added to it
+    included); without one, along the shipped figurines'.
+    """
+    outline = figurine if kb is None else functools.partial(workpiece_outline, kb)
+    return LAPController(SimulatedIiwa(time_scale=time_scale), outline=outline)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import importlib
 import logging
 import signal
 from collections.abc import Callable
@@ -55,6 +56,23 @@ log = logging.getLogger(__name__)
 HEARTBEAT_TIMEOUT_S = 1.0
 #: A unit whose topic has been silent this long is reported failed on the control page, s.
 HEARTBEATS = {"robot": (topics.ROBOT_STATE, 1.0), "telemetry": (TELEMETRY, 2.0)}
+#: The modules the station is made of, imported in a worker thread before it starts (FastAPI
+#: and pydantic's schemas, MuJoCo, the NLU's grammar: about a second of the loop otherwise).
+PARTS = (
+    "uvicorn",
+    "apprentice.station.web",
+    "apprentice.station.rosbridge",
+    "apprentice.station.telemetry",
+)
+#: ... and those of the system in this process, or of the station joined to one elsewhere
+EMBEDDED_PARTS = (
+    "apprentice.app.session",
+    "apprentice.app.sim",
+    "apprentice.knowledge.publisher",
+    "apprentice.robot.kinaesthetic",
+    "apprentice.station.hand",
+)
+JOINED_PARTS = ("apprentice.station.remote", "apprentice.zenoh_transport")
 
 
 @dataclass
@@ -156,6 +174,9 @@ class Station:
         if o.teacher not in ("hand", "virtual"):
             raise ValueError(f"teacher must be 'hand' or 'virtual', got {o.teacher!r}")
         self.token = load_or_create_token(o.home) if o.auth else None
+        # what blocks for long is done in worker threads, so that the loop (and with it the
+        # bus: a stop, the watchdog's heartbeat) runs on while the station starts
+        await asyncio.to_thread(_import, _parts(o))
         if o.connect:
             await self._join(o.connect)
         else:
@@ -189,7 +210,7 @@ class Station:
     async def _embed(self) -> None:
         """The whole system in this process: the session (knowledge base, dialogue, skill
         server, the arm's unit and the watchdog), the operator's hand, the state publisher."""
-        from apprentice.app.session import Session, SessionConfig
+        from apprentice.app.session import Session, SessionConfig, open_knowledge
         from apprentice.app.sim import sim_controller
         from apprentice.knowledge.publisher import StatePublisher
         from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
@@ -198,11 +219,15 @@ class Station:
         from apprentice.watchdog import WatchdogConfig
 
         o = self.options
-        self.controller = controller = sim_controller(time_scale=1.0)
+        # the knowledge base is opened here, closed after every unit that uses it: the arm
+        # takes the workpieces' outlines from it, the session everything else
+        kb = await asyncio.to_thread(open_knowledge, o.store)
+        self._stack.append(lambda *_: kb.close())
+        self.controller = controller = await asyncio.to_thread(sim_controller, 1.0, kb)
         forward = _Forward()
         virtual = KinaestheticDemonstrations(controller, seed=o.seed)
         config = SessionConfig(
-            store=o.store,
+            knowledge=kb,
             models_dir=o.models_dir,
             demonstrations=forward if o.teacher == "hand" else virtual,
             controller=controller,
@@ -353,7 +378,8 @@ class Station:
         origins = {f"http://{h}:{app_port}" for h in ("127.0.0.1", "localhost", o.host)}
         self.rosbridge.allowed_origins = origins
         await self._enter(self.rosbridge)
-        app = create_app(
+        app = await asyncio.to_thread(  # FastAPI makes the routes' models: a worker thread
+            create_app,
             self.camera,
             self.speech,
             rosbridge_port=self.rosbridge.port,
@@ -535,6 +561,22 @@ def _speech_language(language: OperatorLanguage | None) -> dict[str, Any]:
         return {}
     refusal = None if language.recognised else no_recogniser(language.code)
     return {"synthesiser": language.synthesiser(), "refusal": refusal}
+
+
+def _parts(options: StationOptions) -> list[str]:
+    """The modules a station started with ``options`` is made of (see :data:`PARTS`)."""
+    parts = [*PARTS, *(JOINED_PARTS if options.connect else EMBEDDED_PARTS)]
+    if options.speech:
+        parts += ["apprentice.station.voice", "apprentice.speech.whisper"]
+    if options.camera:
+        parts.append("apprentice.station.camera")
+    return parts
+
+
+def _import(modules: list[str]) -> None:
+    """Import ``modules`` (in a worker thread: the import lock makes that safe)."""
+    for name in modules:
+        importlib.import_module(name)
 
 
 async def _restart(unit) -> None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import asyncio
-
 from apprentice.bus import Bus, Subscription, Unit
 from apprentice.dialogue.frame import FRAME_TOPIC
 from apprentice.dialogue.nlu import NLU
@@ -52,10 +50,16 @@ class NLUUnit(Unit):
         return self._nlu
 
     async def on_start(self) -> None:
-        if self.vocabulary is not None:
-            self.nlu.reload(self.vocabulary)
+        await self.to_thread(self._prepare)  # the grammar is compiled off the loop
         self.subscription = self.subscribe(topics.UTTERANCE, self._on_utterance)
         self.subscribe(topics.WORKPIECES, self._on_workpieces, inline=True)
+
+    def _prepare(self) -> None:
+        """Make the parser (if none was given) and load the vocabulary into it."""
+        if self.vocabulary is not None:
+            self.nlu.reload(self.vocabulary)
+        else:
+            _ = self.nlu
 
     def _on_workpieces(self, message: Workpieces) -> None:
         self.vocabulary = Vocabulary.from_workpieces(message.workpieces)
@@ -72,7 +76,7 @@ class NLUUnit(Unit):
         if self.nlu.waits:
             self._parsing += 1
             try:
-                frame = await asyncio.to_thread(self.nlu.parse, utterance.text)
+                frame = await self.to_thread(self.nlu.parse, utterance.text)
             finally:
                 self._parsing -= 1
         else:

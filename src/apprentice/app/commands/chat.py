@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import importlib
 import sys
 from typing import TYPE_CHECKING
@@ -175,11 +176,15 @@ def _config(args: argparse.Namespace) -> tuple[SessionConfig, Attach | None]:
     )
     if args.robot != "sim":
         return config, None
+    from apprentice.app.session import open_knowledge
     from apprentice.app.sim import HEARTBEAT_TIMEOUT_S, sim_controller
     from apprentice.robot.kinaesthetic import KinaestheticDemonstrations
     from apprentice.watchdog import WatchdogConfig
 
-    controller = sim_controller(time_scale=0.0 if args.script else 1.0)
+    # the arm takes the workpieces' outlines from the knowledge base: it is opened here (and
+    # closed by run()), and the session is given it
+    config.knowledge = open_knowledge(config.store)
+    controller = sim_controller(0.0 if args.script else 1.0, config.knowledge)
     config.controller = controller
     config.demonstrations = KinaestheticDemonstrations(controller, seed=args.seed)
     config.watchdog = WatchdogConfig(heartbeat_timeout_s=HEARTBEAT_TIMEOUT_S)
@@ -245,15 +250,19 @@ def run(args: argparse.Namespace) -> int:
             lines = read_script(args.script) if args.script else None
             source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
             return run_remote(args, lines, source, sink)
+        lines = read_script(args.script) if args.script else None
         config, attach = _config(args)
-        if args.script:
-            transcript = asyncio.run(run_scripted(config, read_script(args.script), attach))
-            for who, text in transcript:
-                print(f"{who}: {text}")
+        with contextlib.ExitStack() as opened:
+            if config.knowledge is not None:
+                opened.callback(config.knowledge.close)
+            if lines is not None:
+                transcript = asyncio.run(run_scripted(config, lines, attach))
+                for who, text in transcript:
+                    print(f"{who}: {text}")
+                return 0
+            source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
+            asyncio.run(run_interactive(config, source, sink, attach))
             return 0
-        source, sink = _speech_io(args) if args.speech else (ConsoleInput(), PrintSink())
-        asyncio.run(run_interactive(config, source, sink, attach))
-        return 0
     # OSError: missing files; RuntimeError: also a missing translation engine or pair
     except (ValueError, OSError, RuntimeError, TimeoutError) as exc:
         print(f"apprentice chat: {exc}", file=sys.stderr)
