@@ -49,10 +49,15 @@ class Condition:
     --speech --microphone`` sets them up (with or without ``--echo-cancel``)."""
 
     def __init__(self, echo_cancel: bool, synth: Synthesiser) -> None:
+        from apprentice.app.commands import chat
         from apprentice.speech.chat_io import speech_io
 
-        options = argparse.Namespace(microphone=True, echo_cancel=echo_cancel,
-                                     device=None, barge_in=False, speaker=None)  # fmt: skip
+        # the chat command's own options, so that none is missing when the chat gains one
+        parser = argparse.ArgumentParser()
+        chat.add_arguments(parser)
+        options = parser.parse_args(
+            ["--speech", "--microphone", *(["--echo-cancel"] if echo_cancel else [])]
+        )
         source, self.sink = speech_io(options)
         self.sink.synth, self.sink.echo = synth, io.StringIO()
         self.pipeline = source.pipeline
@@ -65,6 +70,7 @@ class Condition:
         """The robot says ``sentence``, the operator says stop ``offset`` s into it (or not):
         how many stop orders the chat took."""
         from apprentice.speech.chat_io import is_stop_order, taken
+        from apprentice.speech.microphone import StopOrders
 
         self.heard.clear()
         self.sink.say(sentence)
@@ -76,8 +82,12 @@ class Condition:
         for item in self.heard:
             if isinstance(item, Exception):
                 raise item
-        results = [(self.pipeline.understand(u.samples, u.rate), u.over_robot) for u in self.heard]
-        return sum(taken(r, over) and is_stop_order(r) for r, over in results)
+        orders, once = 0, StopOrders()  # as the chat takes them: the spotter's, or the
+        for u in self.heard:  # recogniser's in the robot's turn, once per stretch of speech
+            if u.spotted or (taken(r := self.pipeline.understand(u.samples, u.rate), u.over_robot)
+                             and is_stop_order(r)):  # fmt: skip
+                orders += once.first(u)
+        return orders
 
     def close(self) -> None:
         self.recording.stop()

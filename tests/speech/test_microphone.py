@@ -147,6 +147,56 @@ def test_during_the_robots_turn_only_a_stop_order_is_taken():
     assert not taken(nothing, over_robot=True)
 
 
+def test_a_stop_heard_by_the_spotter_and_the_recogniser_is_one_order():
+    from apprentice.speech.microphone import StopOrders, Utterance
+
+    def heard(start, end, spotted=""):
+        return Utterance(np.zeros(0, np.int16), RATE, spotted=spotted, start_s=start, end_s=end)
+
+    # the spotter's stretch ends when it judged it (0.2-0.3 s after the speech), the
+    # end-pointer's a few frames off its start: the same words
+    stops = StopOrders()
+    assert stops.first(heard(1.02, 2.0, spotted="stop the robot"))
+    assert not stops.first(heard(0.96, 1.75))  # the recogniser's "stop the robot"
+    assert stops.first(heard(2.75, 3.1))  # a second stop, after a pause: an order again
+    assert not stops.first(heard(2.7, 3.4, spotted="stop"))  # ... spotted after it, once
+    # a busy machine: the recogniser's first, the spotter's late, and then a later stop
+    stops = StopOrders()
+    assert stops.first(heard(5.0, 5.6)) and not stops.first(heard(5.05, 6.0, spotted="stop"))
+    assert stops.first(heard(7.0, 7.5, spotted="halt"))
+
+
+def test_a_spoken_stop_reaches_the_chat_once(tmp_path, synth):
+    """The spotter hands a stop over at once and the recogniser hears the same words later:
+    the chat takes one order per stop said, whichever comes first (the microphone's reader,
+    here ALSA's file plugin, is not paced by a sound card: the spotter's thread falls behind the
+    end-pointer, which made the two arrive in either order)."""
+    said = ["stop the robot", "glue the head", "stop"]
+    env, _ = _sound_card(tmp_path / "home", _speech(said, synth)[0])
+    code = (
+        "import asyncio, io\n"
+        "from apprentice.speech.chat_io import SpeechInput\n"
+        "from apprentice.speech.microphone import Microphone\n"
+        "from apprentice.speech.pipeline import SpeechPipeline\n"
+        "async def main():\n"
+        "    source = SpeechInput(SpeechPipeline(search='grammar'), echo=io.StringIO(),\n"
+        "                         microphone=Microphone(vad='silero', spotter=True))\n"
+        "    lines = []\n"
+        "    async def take():\n"
+        "        async for line in source.lines():\n"
+        "            lines.append(line)\n"
+        "    try:\n"
+        "        await asyncio.wait_for(take(), 14)\n"
+        "    except TimeoutError:\n"
+        "        pass\n"
+        "    print('\\n'.join(lines))\n"
+        "asyncio.run(main())\n"
+    )
+    lines = _python(code, env)
+    stops = [line for line in lines if "stop" in line or "halt" in line]
+    assert stops == ["stop the robot", "stop"], lines
+
+
 def test_a_missing_microphone_is_named(tmp_path):
     env, _ = _sound_card(tmp_path / "home", None)  # the device plays but records nothing
     proc = _apprentice(["listen", "--microphone", "--device", "no such microphone"], env)

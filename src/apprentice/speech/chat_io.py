@@ -31,7 +31,7 @@ from apprentice.home import default_home
 from apprentice.speech.asr import NOTHING_HEARD
 from apprentice.speech.device import AudioDeviceError, available, play
 from apprentice.speech.duplex import DUPLEX_LATENCY_S, DuplexAudio
-from apprentice.speech.microphone import HalfDuplex, Microphone
+from apprentice.speech.microphone import HalfDuplex, Microphone, StopOrders
 from apprentice.speech.pipeline import NOT_CAUGHT, SpeechPipeline, Understanding
 from apprentice.speech.tts import Synthesiser, Voice
 
@@ -135,6 +135,7 @@ class SpeechInput:
             loop.call_soon_threadsafe(heard.put_nowait, item)
 
         recording = microphone.listen(hand_over, self.floor)
+        stops = StopOrders()  # the spotter's and the recogniser's stop are one order
         print("(listening)", file=self.echo, flush=True)
         try:
             while True:
@@ -142,11 +143,14 @@ class SpeechInput:
                 if isinstance(item, AudioDeviceError):
                     raise item
                 if item.spotted:  # the stop spotter's: handed over before any recognition
+                    if not stops.first(item):
+                        log.info("stop order %r taken already from the recogniser", item.spotted)
+                        continue
                     print(f"operator (spotted): {item.spotted}", file=self.echo, flush=True)
                     yield item.spotted
                     continue
                 result = await asyncio.to_thread(self.pipeline.understand, item.samples, item.rate)
-                if item.stop_spotted and is_stop_order(result):
+                if is_stop_order(result) and not stops.first(item):
                     log.info("stop order %r taken already from the spotter", result.text)
                     continue
                 if not taken(result, item.over_robot):

@@ -30,6 +30,7 @@ import logging
 import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Generator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -40,7 +41,14 @@ from apprentice.speech.audio import TARGET_RATE
 from apprentice.speech.device import AudioDeviceError, sounddevice
 from apprentice.speech.duplex import DuplexAudio
 
-__all__ = ["ENDPOINTER_RATES", "HalfDuplex", "Microphone", "Recording", "Utterance"]
+__all__ = [
+    "ENDPOINTER_RATES",
+    "HalfDuplex",
+    "Microphone",
+    "Recording",
+    "StopOrders",
+    "Utterance",
+]
 
 log = logging.getLogger(__name__)
 
@@ -63,18 +71,46 @@ class Utterance:
         Whether it was recorded (partly) while the robot was speaking.
     spotted : str
         The stop order the keyword spotter heard (:mod:`apprentice.speech.spotter`): this is the
-        spotter's utterance, handed over as soon as the stop was said (``samples``: the stretch
-        of speech); ``""`` for the end-pointer's utterances.
-    stop_spotted : bool
-        An end-pointer's utterance holding a stop order the spotter has already handed over
-        (a listener drops its stop order, said once already).
+        spotter's utterance, handed over as soon as the stop was said (``samples`` is empty);
+        ``""`` for the end-pointer's utterances.
+    start_s, end_s : float
+        Where the stretch of speech lies in the recording, s since it started (the spotter's
+        and the end-pointer's VADs cut the same speech a few frames apart): a stop order
+        heard by both is one order (:class:`StopOrders`).
     """
 
     samples: np.ndarray
     rate: int
     over_robot: bool = False
     spotted: str = ""
-    stop_spotted: bool = False
+    start_s: float = 0.0
+    end_s: float = 0.0
+
+
+class StopOrders:
+    """Takes each spoken stop order once: the spotter hands it over at once and the recogniser
+    hears the same words later (or, on a busy machine, first); the second for the same
+    stretch of speech is not an order of its own. A later stop, in speech of its own, is.
+
+    Parameters
+    ----------
+    margin_s : float
+        Two stretches closer than this are the same speech, s (the two VADs disagree by a few
+        frames; the spotter's stretch ends when it judged it, up to 0.3 s after the speech).
+    """
+
+    def __init__(self, margin_s: float = 0.3) -> None:
+        self.margin_s = margin_s
+        self._taken: deque[tuple[float, float]] = deque(maxlen=16)
+
+    def first(self, utterance: Utterance) -> bool:
+        """Whether ``utterance``'s stop order is the first for its stretch of speech (then it
+        is taken: a later one for the same stretch is not)."""
+        a, b, m = utterance.start_s, utterance.end_s, self.margin_s
+        if any(a <= end + m and start <= b + m for start, end in self._taken):
+            return False
+        self._taken.append((a, b))
+        return True
 
 
 @dataclass
@@ -286,9 +322,11 @@ class Microphone:
                                   "was last heard at %.2f s", endpointer.speech_start,
                                   endpointer.speech_end, robot_until)  # fmt: skip
                         split = round((robot_until - endpointer.speech_start) * rate)
-                        spotted = spotter is not None and spotter.since(endpointer.speech_start)
+                        start = endpointer.speech_start
                         for part in _split_at_turn(np.concatenate(speech), rate, split):
-                            heard(replace(part, stop_spotted=spotted))
+                            end = start + part.samples.size / rate
+                            heard(replace(part, start_s=start, end_s=end))
+                            start = end
                         speech = []
         except Exception as exc:  # PortAudioError and the like: reported to the listener
             failure = AudioDeviceError(f"the microphone failed: {exc}")
@@ -331,8 +369,8 @@ class Microphone:
 class _Spotting:
     """The stop-order spotter beside the end-pointer, in a thread of its own so that the
     reader never waits for it: the reader's frames regrouped into the spotter's, each stop it
-    hears handed to ``heard`` as an :class:`Utterance` with :attr:`~Utterance.spotted` set, and
-    when it last spotted one, on the recording's clock."""
+    hears handed to ``heard`` as an :class:`Utterance` with :attr:`~Utterance.spotted` set and
+    its stretch of speech on the recording's clock."""
 
     def __init__(self, heard: Callable[[Utterance | AudioDeviceError], None]) -> None:
         from apprentice.speech.spotter import StopSpotter
@@ -340,7 +378,6 @@ class _Spotting:
         self.spotter = StopSpotter()
         self.heard = heard
         self._frames: queue.SimpleQueue = queue.SimpleQueue()
-        self._last = -np.inf  # where the stretch of the last stop spotted started
         self._thread = threading.Thread(target=self._run, name="stop-spotter", daemon=True)
         self._thread.start()
 
@@ -352,11 +389,6 @@ class _Spotting:
         """Stop spotting (after the frames fed so far)."""
         self._frames.put(None)
         self._thread.join(2.0)
-
-    def since(self, start: float) -> bool:
-        """Whether a stop was spotted in speech that started at or after ``start`` s (less a
-        margin: the two VADs disagree by a few frames)."""
-        return self._last >= start - 0.5
 
     def _run(self) -> None:
         buffer = np.zeros(0, np.int16)
@@ -371,9 +403,9 @@ class _Spotting:
                     if found is not None:
                         log.info("stop order spotted: %r (%.2f-%.2f s of the recording)",
                                  found.text, found.start_s, found.end_s)  # fmt: skip
-                        self._last = found.start_s
                         self.heard(Utterance(np.zeros(0, np.int16), TARGET_RATE, over_robot,
-                                             spotted=found.text))  # fmt: skip
+                                             spotted=found.text, start_s=found.start_s,
+                                             end_s=found.end_s))  # fmt: skip
                 if behind != (self._frames.qsize() * samples.size > TARGET_RATE):
                     behind = not behind
                     log.warning("the stop spotter is %s", "over a second behind the microphone "
