@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import time
 
@@ -58,6 +59,41 @@ def _confirm(page) -> None:
     # more than 20 s in a fresh clone's CI run)
     page.wait_for_selector("#transcript .robot:has-text('Shall I glue')", timeout=60_000)
     _say(page, "yes")
+
+
+@pytest.mark.station_args("--no-camera", "--no-speech")
+def test_the_page_takes_orders_as_soon_as_it_is_connected(station):
+    """The knowledge base's answer (the workpieces' outlines) is held back: the conversation
+    works all the same. The page wired its input after that answer, so an order given as soon
+    as it showed "connected" -- a push-to-talk, a STOP, a typed line -- was lost (the cause of
+    the spoken end-to-end test's timeout waiting for the second page's "heard:")."""
+    held: list = []
+
+    def route(ws) -> None:  # between the page and the station's rosbridge endpoint
+        server = ws.connect_to_server()
+
+        def to_page(message) -> None:
+            if "/apprentice/station/tasks" in str(message):
+                held.append((ws, message))  # the knowledge base has not answered yet
+            else:
+                ws.send(message)
+
+        server.on_message(to_page)
+        ws.on_message(server.send)
+
+    with chromium() as browser:
+        page = browser.new_page()
+        console = Console(page)
+        page.route_web_socket(re.compile(r"^ws://"), route)
+        page.goto(station.page("/"))
+        page.wait_for_selector("#connection.ok")
+        _say(page, "hello")
+        page.wait_for_selector("#transcript .robot", timeout=20_000)
+        assert held, "the tasks' answer was not held back"
+        for ws, message in held:
+            ws.send(message)
+        page.wait_for_function("() => document.querySelectorAll('#task option').length > 1")
+        assert console.errors == []
 
 
 def test_both_pages_work_without_console_errors(station):

@@ -154,17 +154,6 @@ const glue = new Series($("glue"), 120, [["#e0a800"]], 0.1);
     audio.play().catch(() => {});  // the browser may refuse sound before the first click
   });
 
-  const tasks = await ros.call("/apprentice/station/tasks");
-  workpiece.outlines = tasks.outlines;
-  for (const name of Object.keys(tasks.figurines)) {
-    const option = document.createElement("option");
-    option.value = name;
-    option.textContent = `${name}${tasks.learned.includes("glue_" + name) ? " (learned)" : ""}`;
-    $("task").appendChild(option);
-  }
-  const paths = await ros.call("/apprentice/station/paths");
-  if (paths.learned) { workpiece.learned = paths.learned; workpiece.previous = paths.previous; workpiece.relearned = paths.relearned; }
-
   // -- the operator's input
   $("say").addEventListener("submit", (event) => {
     event.preventDefault();
@@ -244,6 +233,19 @@ const glue = new Series($("glue"), 120, [["#e0a800"]], 0.1);
     workpiece.draw(); speed.draw(); glue.draw();
     requestAnimationFrame(frame);
   })();
+
+  // what is stored is fetched last: every control above works as soon as the page is connected
+  // (a STOP or a push-to-talk pressed while the knowledge base is read was lost before)
+  const tasks = await ros.call("/apprentice/station/tasks");
+  workpiece.outlines = tasks.outlines;
+  for (const name of Object.keys(tasks.figurines)) {
+    const option = document.createElement("option");
+    option.value = name;
+    option.textContent = `${name}${tasks.learned.includes("glue_" + name) ? " (learned)" : ""}`;
+    $("task").appendChild(option);
+  }
+  const paths = await ros.call("/apprentice/station/paths");
+  if (paths.learned) { workpiece.learned = paths.learned; workpiece.previous = paths.previous; workpiece.relearned = paths.relearned; }
 })();
 
 function setStatus(entries) {
