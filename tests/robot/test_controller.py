@@ -181,3 +181,35 @@ def test_watchdog_stop_over_the_bus(sim, model):
     assert len(seen) == 40  # not one more cycle ran
     assert controller.status().state == "stopped"
     assert seen[0].executing and len(seen[0].joint_positions) == 7
+
+
+def test_teaching_counts_only_its_recording_cycles_as_the_loops():
+    """What the teaching computes after its cycles (the recording's kinematics, its deviation
+    from the path) is not a control cycle: the loop is not 'running' then, so the state stream
+    reads the arm afresh. It was, and under load the re-sent heartbeat fell 0.5 s behind and
+    the watchdog stopped the chat's arm after a successful demonstration."""
+    import logging
+
+    controller = LAPController(SimulatedIiwa())
+    seen: list[bool] = []
+
+    class Taught(logging.Handler):  # the teaching logs its recording once it is computed
+        def emit(self, record: logging.LogRecord) -> None:
+            if record.getMessage().startswith("taught "):
+                seen.append(controller.loop.running)
+
+    handler, teaching = Taught(), logging.getLogger("apprentice.robot.teaching")
+    teaching.addHandler(handler)
+    level = teaching.level
+    teaching.setLevel(logging.INFO)
+    cycling: list[bool] = []
+    controller.publish = lambda state: cycling.append(controller.loop.running)
+    try:
+        op = VirtualOperator(figurine("figurine_one").path_3d("head"), mean_speed=60.0)
+        demo = controller.teach(op, "figurine_one/head")
+    finally:
+        teaching.removeHandler(handler)
+        teaching.setLevel(level)
+    assert demo.n_samples > 10
+    assert seen == [False]  # computed outside the loop's cycles
+    assert any(cycling)  # ... which did run, and published

@@ -262,7 +262,9 @@ def test_a_spoken_command_moves_the_arm_and_stop_stops_it(station, spoken_wav, t
         second, second_console = _open(other, station)
         # held for the file twice over: the fake microphone starts its (looping) file when the
         # page opens the device, which may be before the recorder runs, so a hold of one file's
-        # length can miss the word (a fresh clone's CI once timed out here; cause not confirmed)
+        # length can miss the word. (A fresh clone's CI once timed out here waiting for
+        # "heard:": the page wired push-to-talk only after reading the knowledge base, so a
+        # press right after "connected" was lost; test_the_page_takes_orders_as_soon_as_...)
         assert "yes" in _hold_to_talk(second, 2 * yes_seconds + 1.0).lower()
         _wait_arm(page, "executing")
         page.wait_for_function("() => parseFloat(document.querySelector("

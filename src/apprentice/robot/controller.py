@@ -312,8 +312,10 @@ class LAPController(LearnAdapt):
         if fault is not None:
             self._set("fault" if fault.kind != "stop_request" else "stopped", fault=fault)
             raise RobotFault(fault)
-        with self.loop.cycling():
-            result = teach(robot, operator, label=label, on_cycle=self._teaching_check())
+        # only the recording's cycles are the loop's: its set-up and the recording's
+        # kinematics after it are computed with the arm held, the state read afresh
+        result = teach(robot, operator, label=label, on_cycle=self._teaching_check(),
+                       cycling=self.loop.cycling)  # fmt: skip
         self._set("idle")
         return result.demonstration
 

@@ -19,7 +19,9 @@ from __future__ import annotations
 import logging
 import threading
 from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -170,6 +172,7 @@ def teach(
     label: str,
     rest_s: float = 0.3,
     on_cycle: Callable[[JointState], None] | None = None,
+    cycling: Callable[[], AbstractContextManager[Any]] = nullcontext,
 ) -> TeachingResult:
     """Record a kinaesthetic demonstration of ``operator``'s path at the control rate (50 Hz).
 
@@ -190,6 +193,12 @@ def teach(
     on_cycle : callable, optional
         Called with every measured state (safety checks, state publishing); an exception it
         raises ends the session and propagates.
+    cycling : callable, optional
+        A context manager entered around the recording's control cycles only
+        (:meth:`~apprentice.robot.loop.ControlLoop.cycling`): the set-up before them and the
+        computation of the recording after them are not cycles, and the controller's state
+        stream then reads the arm afresh (the loop's heartbeat would fall behind, and the
+        watchdog stop the arm, while the recording's kinematics are computed).
     """
     kin = robot.kinematics
     start = kin.solve(operator.path_mm[0], robot.read_state().q)
@@ -219,16 +228,17 @@ def teach(
     t, q = np.empty(n_cycles), np.empty((n_cycles, 7))
     state = robot.read_state()
     t0 = state.stamp
-    try:
-        for k in range(n_cycles):
-            t[k], q[k] = state.stamp - t0, state.q
-            if on_cycle is not None:
-                on_cycle(state)
-            if k + 1 < n_cycles:
-                state = robot.wait_cycle()
-    finally:
-        robot.external_wrench = None
-        robot.set_mode("position")
+    with cycling():
+        try:
+            for k in range(n_cycles):
+                t[k], q[k] = state.stamp - t0, state.q
+                if on_cycle is not None:
+                    on_cycle(state)
+                if k + 1 < n_cycles:
+                    state = robot.wait_cycle()
+        finally:
+            robot.external_wrench = None
+            robot.set_mode("position")
     demo = _recording(kin, t, q, label)
     position = demo.position
     intended = op.intended(t + t0 - t_start)
