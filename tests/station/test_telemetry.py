@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+
 import numpy as np
 import pytest
 
@@ -82,3 +84,22 @@ def test_the_live_bead_is_where_the_valve_was_open_and_its_glue_is_counted_once(
     telemetry._on_state(_state(kin, [5.0, 0.0, 5.0], k + 2, True, True, 100.0 - live))
     fresh = telemetry.glue()
     assert fresh is not None and fresh.beads[0][-1][0] == pytest.approx(5.0, abs=1e-6)
+
+
+def test_the_telemetry_says_whether_the_tool_lays_glue():
+    # the page draws the tool's path as glue only where the valve is open: the approach to the
+    # path's start was drawn as glue before
+    kin = Kinematics(build_model())
+
+    async def main():
+        async with Bus() as bus:
+            telemetry = Telemetry(bus, kin, params=TaskParameters, partials=list)
+            said = []
+            for k, (x, valve) in enumerate([(-40.0, False), (0.0, True), (30.0, True)]):
+                telemetry._on_state(_state(kin, [x, 0.0, 5.0], k, True, valve, 100.0))
+                message = telemetry.publish_once()
+                assert message is not None
+                said.append(message.valve_open)
+            return said
+
+    assert asyncio.run(main()) == [False, True, True]

@@ -51,6 +51,9 @@ class Telemetry(Message):
         ``"idle"``, ``"executing"``, ``"teaching"``, ``"stopped"`` or ``"fault"``.
     progress : float
         Fraction of the current execution done.
+    valve_open : bool
+        Whether the glue valve was open at the last state: the tool lays glue (the page draws
+        its path as glue only then, not the approach to the path's start).
     """
 
     stamp: float
@@ -60,6 +63,7 @@ class Telemetry(Message):
     glue_used_ml: float = 0.0
     mode: str = "idle"
     progress: float = 0.0
+    valve_open: bool = False
 
 
 class Paths(Message):

@@ -124,6 +124,11 @@ class Telemetry(Unit):
             self._tips.append(self._kin.to_workpiece(np.array(state.tool_position)))
             self._valve.append(state.valve_open)
 
+    def valve_open(self) -> bool:
+        """Whether the glue valve was open at the last measured state."""
+        with self._lock:
+            return bool(self._states) and self._states[-1].valve_open
+
     def tool_mm(self) -> np.ndarray | None:
         """The last measured nozzle tip on the workpiece, mm, shape (3,)."""
         with self._lock:
@@ -194,6 +199,7 @@ class Telemetry(Unit):
             glue_used_ml=round(self.glue_used_ml(), 4),
             mode=mode,
             progress=round(float(progress), 3),
+            valve_open=self.valve_open(),
         )
         self.last = message
         self.bus.publish(TELEMETRY, message)

@@ -35,7 +35,7 @@ function listItem(list, text, keep = 8) {
 // ---------------------------------------------------------------- the workpiece view
 const workpiece = {
   canvas: $("workpiece"), outlines: {}, learned: [], previous: [], relearned: null,
-  trace: [], tool: null, figurine: null, dragging: false,
+  trace: [[]], tool: null, figurine: null, dragging: false,  // trace: the glue's strokes
   // workpiece frame (mm): x right in [-150, 150], y up in [-170, 170]
   toPx([x, y]) { return [x + 150, 170 - y]; },
   toMm(px, py) {
@@ -59,7 +59,7 @@ const workpiece = {
     this.polyline(ctx, this.previous, "#aaa", 2);
     this.polyline(ctx, this.learned, "#1f6feb", 2);
     if (this.relearned) this.polyline(ctx, this.learned.slice(...this.relearned), "#d1242f", 3);
-    this.polyline(ctx, this.trace, "#e0a800", 2);
+    for (const stroke of this.trace) this.polyline(ctx, stroke, "#e0a800", 2);
     if (this.tool) {
       const [u, v] = this.toPx(this.tool);
       ctx.fillStyle = this.dragging ? "#d1242f" : "#333";
@@ -114,13 +114,23 @@ const glue = new Series($("glue"), 120, [["#e0a800"]], 0.1);
   });
   ros.subscribe(T.alarm, (a) => listItem($("events"), `ALARM ${a.kind}: ${a.message}`));
 
-  let lastMode = "idle";
+  let lastMode = "idle", lastValve = false;
   ros.subscribe(T.telemetry, (m) => {
     workpiece.tool = m.tool_mm;
     if (m.mode === "executing" || m.mode === "teaching") {
-      if (lastMode !== m.mode) workpiece.trace = [];
-      workpiece.trace.push(m.tool_mm);
-      if (workpiece.trace.length > 3000) workpiece.trace.shift();
+      if (lastMode !== m.mode) workpiece.trace = [[]];
+      // executing, the glue is drawn where the valve was open (not the approach to the path's
+      // start, nor the way back); teaching, the whole path the hand guided
+      const laying = m.mode === "teaching" || m.valve_open;
+      if (laying) {
+        if (!lastValve && workpiece.trace.at(-1).length) workpiece.trace.push([]);
+        workpiece.trace.at(-1).push(m.tool_mm);
+        if (workpiece.trace.reduce((n, s) => n + s.length, 0) > 3000) {
+          workpiece.trace[0].shift();
+          if (!workpiece.trace[0].length && workpiece.trace.length > 1) workpiece.trace.shift();
+        }
+      }
+      lastValve = laying;
     }
     lastMode = m.mode;
     speed.push(m.stamp, [m.speed_mm_s, m.set_speed_mm_s]);
