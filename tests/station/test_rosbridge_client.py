@@ -55,6 +55,13 @@ def _authenticate(ros: roslibpy.Ros, token: str) -> None:
                      "user", end)  # fmt: skip
 
 
+def _handled(ros: roslibpy.Ros) -> None:
+    """Wait until the station has handled what ``ros`` sent so far (its subscriptions): it takes
+    one connection's operations in order, so a service's answer comes after them."""
+    status = roslibpy.Service(ros, "/apprentice/station/status", "apprentice_srvs/Status")
+    status.call(roslibpy.ServiceRequest({}), timeout=30)
+
+
 @pytest.fixture(scope="module")
 def ros(bear_station):
     ros = _client(bear_station, bear_station.token)
@@ -66,10 +73,10 @@ def test_a_client_without_the_token_cannot_publish(bear_station, ros):
     stranger = _client(bear_station)
     prompts = Collector()
     roslibpy.Topic(ros, "/apprentice/dialogue/prompt", "std_msgs/String").subscribe(prompts)
-    time.sleep(0.5)
+    _handled(ros)
     talk = roslibpy.Topic(stranger, "/apprentice/operator/utterance", "std_msgs/String")
     talk.publish(roslibpy.Message({"data": "what are you doing"}))
-    time.sleep(2.0)
+    time.sleep(2.0)  # what is tested is that nothing comes: a bounded wait
     stranger.close()
     assert not prompts.messages, "an unauthenticated utterance reached the dialogue"
 
@@ -80,7 +87,7 @@ def test_utterances_in_prompts_out_and_stop_on_a_moving_arm(bear_station, ros):
     roslibpy.Topic(ros, "/apprentice/operator/utterance", "std_msgs/String").subscribe(utterances)
     roslibpy.Topic(ros, "/apprentice/station/telemetry", "apprentice_msgs/Telemetry",
                    throttle_rate=50).subscribe(telemetry)  # fmt: skip
-    time.sleep(0.5)
+    _handled(ros)
     talk = roslibpy.Topic(ros, "/apprentice/operator/utterance", "std_msgs/String")
     talk.advertise()
     talk.publish(roslibpy.Message({"data": "hello"}))
@@ -101,7 +108,7 @@ def test_utterances_in_prompts_out_and_stop_on_a_moving_arm(bear_station, ros):
     n = len(telemetry.messages)
     stopped = telemetry.wait_for(lambda m: m["mode"] == "stopped", 5)
     assert telemetry.messages.index(stopped) >= n - 1 or stopped
-    time.sleep(0.5)
+    time.sleep(0.5)  # the arm stays where it stopped: watched for a second
     still = telemetry.messages[-1]
     assert still["mode"] == "stopped" and still["speed_mm_s"] < 1.0
     time.sleep(0.5)
