@@ -752,8 +752,10 @@ async def _await_service(result: Awaitable[Any], service: str) -> Any:
 LATE_SUMMARY_S = 5.0
 #: How long :meth:`Unit.stop` waits for the unit's worker threads to return, s.
 THREAD_JOIN_S = 30.0
-#: Most worker threads of one unit at a time (:meth:`Unit.to_thread`).
-UNIT_WORKERS = 4
+#: Most worker threads of one unit at a time (:meth:`Unit.to_thread`; made as needed): more
+#: than the default executor's on a small machine, so that a long call (an execution served
+#: over ``skills/call``) never leaves a stop waiting for a thread.
+UNIT_WORKERS = 16
 
 
 @dataclass
