@@ -23,6 +23,7 @@ import pytest
 from apprentice.auth import auth_header
 from apprentice.knowledge import KnowledgeBase, StoreUnavailable
 from apprentice.messages import TaskParameters
+from tests.waiting import wait_until
 
 from .netutil import free_port, stop, wait_until_up
 
@@ -291,7 +292,8 @@ def test_slow_queries_leave_health_answered_and_sigterm_stops_the_server(tmp_pat
     try:
         with ThreadPoolExecutor(45) as pool:
             answers = [pool.submit(s.get, "/sparql", params={"query": slow}) for _ in range(45)]
-            time.sleep(2.0)
+            # the server is saturated once those it cannot take are answered "busy" at once
+            wait_until(lambda: sum(a.done() for a in answers) >= 35, "the busy answers", 60)
             health = []
             for _ in range(5):
                 start = time.monotonic()
