@@ -41,6 +41,14 @@ async def _recv(ws, op: str, timeout: float = 5.0) -> dict:
                 return message
 
 
+async def _handled(ws) -> None:
+    """Wait until the server has handled what ``ws`` sent so far (it takes one connection's
+    operations in order): the answer to a service call sent after them."""
+    await ws.send(json.dumps({"op": "call_service", "id": "handled", "service": "/none"}))
+    while (await _recv(ws, "service_response"))["id"] != "handled":
+        pass
+
+
 def test_publish_needs_a_valid_token_and_then_reaches_the_bus():
     async def body(bus, server, url):
         heard = []
@@ -56,7 +64,7 @@ def test_publish_needs_a_valid_token_and_then_reaches_the_bus():
             assert "authentication failed" in (await _recv(ws, "status"))["msg"]
             await ws.send(json.dumps(_auth()))
             await ws.send(json.dumps(publish))
-            await asyncio.sleep(0.2)
+            await _handled(ws)
         assert [u.text for u in heard] == ["hello"] and heard[0].source == "gui"
 
     asyncio.run(_with_server(body))
@@ -68,12 +76,12 @@ def test_subscribers_get_bus_messages_as_ros_messages_throttled():
             await ws.send(json.dumps({"op": "subscribe", "topic": "/apprentice/dialogue/prompt"}))
             await ws.send(json.dumps({"op": "subscribe", "topic": "/apprentice/operator/utterance",
                                       "throttle_rate": 10_000}))  # fmt: skip
-            await asyncio.sleep(0.1)
+            await _handled(ws)
             bus.publish(topics.PROMPT, Prompt(text="Hello!"))
             for k in range(3):
                 bus.publish(topics.UTTERANCE, Utterance(text=f"u{k}"))
             got = [await _recv(ws, "publish") for _ in range(2)]
-            await asyncio.sleep(0.2)
+            await asyncio.sleep(0.2)  # nothing more comes: a bounded watch
             with pytest.raises(TimeoutError):
                 await _recv(ws, "publish", timeout=0.3)
         assert got[0] == {"op": "publish", "topic": "/apprentice/dialogue/prompt",
@@ -102,7 +110,7 @@ def test_bad_messages_get_an_error_status_and_the_connection_stays():
                 await ws.send(raw)
                 assert expected in (await _recv(ws, "status"))["msg"], raw
             await ws.send(json.dumps({"op": "subscribe", "topic": "/apprentice/dialogue/prompt"}))
-            await asyncio.sleep(0.1)
+            await _handled(ws)
             bus.publish(topics.PROMPT, Prompt(text="still here"))
             assert (await _recv(ws, "publish"))["msg"]["data"] == "still here"
 
@@ -139,7 +147,7 @@ def test_client_topics_are_relayed_between_clients():
             await a.send(json.dumps(_auth()))
             await b.send(json.dumps({"op": "subscribe", "topic": "/chat"}))
             await a.send(json.dumps({"op": "advertise", "topic": "/chat", "type": "x/Y"}))
-            await asyncio.sleep(0.1)
+            await _handled(b)
             await a.send(json.dumps({"op": "publish", "topic": "/chat", "msg": {"n": 1}}))
             assert (await _recv(b, "publish"))["msg"] == {"n": 1}
 
