@@ -71,9 +71,10 @@ def test_killed_task_writer_leaves_complete_tasks_only(tmp_path):
         tasks = {t.name: t for t in kb.learned_tasks()}
         # every acknowledged task survived ...
         assert {f"task{i}" for i in range(acked + 1)} <= set(tasks)
-        # ... and every task present is complete (the one being written when killed is either
-        # complete or absent)
-        assert len(tasks) in (acked + 1, acked + 2)
+        # ... the tasks present are the first ones written, with no gap (the writer may have
+        # committed a few more between its last ack read here and the kill landing) ...
+        assert set(tasks) == {f"task{i}" for i in range(len(tasks))}
+        # ... and every task present is complete
         for name, t in tasks.items():
             i = int(name[4:])
             assert t.model_path == f"/models/{name}.json" and t.n_kernels == i
