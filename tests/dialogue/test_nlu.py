@@ -239,3 +239,11 @@ def test_fuzz_domain_word_salad(words):
 
 
 _FUZZ_NLU = NLU()
+
+
+def test_a_match_knows_the_first_token_it_spans():
+    from apprentice.dialogue.nlu.rules import RuleMatcher
+
+    match = RuleMatcher().best("okay you can start gluing for me".split())
+    assert match is not None and match.rule.name == "execute_go"
+    assert (match.start, match.covered) == (1, 3)  # "you can start"

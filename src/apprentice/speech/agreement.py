@@ -5,7 +5,12 @@ only when that reading is not a *complete* in-domain parse, after correction and
 reading is complete when the NLU's rules (not its fallback classifier) give it an intent, it has
 no word the domain does not know, and the rule that matched covers at least
 :attr:`AgreementRule.min_coverage` of its tokens (a frame read from a lone slot word, "let the
-learn model for the bear" -> switch to the bear, covers nothing). Each hypothesis supports the
+learn model for the bear" -> switch to the bear, covers nothing), or, short of that, when it is
+*loose*: its rule spans at least :attr:`AgreementRule.min_loose_span` tokens and its content
+coverage (:mod:`apprentice.speech.coverage`: "could you", "for me", slot values outside the
+span do not count against it) reaches :attr:`AgreementRule.min_content_coverage`; a frame of
+:data:`MOVING_INTENTS` that loose readings support needs
+:attr:`AgreementRule.loose_moving_agreement`; only a hypothesis as heard may be loose. Each hypothesis supports the
 frame of its reading with its posterior probability, a corrected reading with
 :attr:`AgreementRule.corrected_weight` of it:
 
@@ -31,6 +36,8 @@ from dataclasses import dataclass
 
 #: A frame as a comparable key: ``(intent, ((slot, value), ...))``.
 FrameKey = Hashable
+#: Intents whose command moves the arm (it glues, or goes on gluing).
+MOVING_INTENTS = frozenset({"execute", "restart", "resume", "repeat"})
 
 
 @dataclass(frozen=True)
@@ -51,6 +58,11 @@ class Parse:
     coverage : float
         Fraction of the sentence's tokens the matched rule spans (0 for a frame read from slot
         words alone), in [0, 1].
+    content_coverage : float
+        The same over content words only (:func:`apprentice.speech.coverage.content_coverage`:
+        "could you", "for me", "a bit" outside the span do not count), in [coverage, 1].
+    span : int
+        How many tokens the matched rule spans.
     """
 
     text: str
@@ -58,6 +70,13 @@ class Parse:
     rules: bool
     known: bool
     coverage: float
+    content_coverage: float = 0.0
+    span: int = 0
+
+    @property
+    def intent(self) -> str:
+        """The frame's intent (the first element of :attr:`key`)."""
+        return _intent(self.key)
 
 
 @dataclass(frozen=True)
@@ -105,6 +124,15 @@ class AgreementRule:
         :math:`\\lambda`, the weight of a reading made complete by the corrector.
     max_change : float
         Most phonetic change a corrected reading may have from its hypothesis.
+    min_content_coverage : float or None
+        A reading short of ``min_coverage`` is complete (*loose*) when its content coverage
+        reaches this; None: no reading is loose.
+    loose_moving_agreement : float
+        Least agreement to act on a frame of :data:`MOVING_INTENTS` that loose readings
+        support (a command that moves the arm is not acted on a loose guess).
+    min_loose_span : int
+        Least tokens a loose reading's rule must span (one word, "start", "again", explains
+        little of a longer sentence).
     """
 
     min_agreement: float = 0.5
@@ -112,9 +140,17 @@ class AgreementRule:
     min_coverage: float = 0.6
     corrected_weight: float = 1.0
     max_change: float = 0.3
+    min_content_coverage: float | None = None
+    loose_moving_agreement: float = 0.9
+    min_loose_span: int = 2
 
     def complete(self, parse: Parse | None) -> bool:
-        """Whether ``parse`` is a complete in-domain reading under this rule."""
+        """Whether ``parse`` is a complete in-domain reading under this rule (strict or
+        loose)."""
+        return self.strict(parse) or self.loose(parse)
+
+    def strict(self, parse: Parse | None) -> bool:
+        """Whether ``parse`` is complete by its token coverage."""
         return (
             parse is not None
             and parse.rules
@@ -122,11 +158,26 @@ class AgreementRule:
             and parse.coverage >= self.min_coverage
         )
 
+    def loose(self, parse: Parse | None) -> bool:
+        """Whether ``parse`` is complete by its content coverage only."""
+        return (
+            self.min_content_coverage is not None
+            and parse is not None
+            and parse.rules
+            and parse.known
+            and parse.coverage < self.min_coverage
+            and parse.span >= self.min_loose_span
+            and parse.content_coverage >= self.min_content_coverage
+        )
+
     def support(self, reading: Reading) -> tuple[Parse | None, float]:
-        """The parse a hypothesis supports and its weight :math:`w_k` (None, 0: none)."""
+        """The parse a hypothesis supports and its weight :math:`w_k` (None, 0: none). Only a
+        hypothesis as heard may be loose: a correction is complete by its token coverage or
+        not at all ("sorry could you repeat that", corrected into "contour could you repeat
+        that", would ask again about the outline)."""
         if self.complete(reading.heard):
             return reading.heard, 1.0
-        if self.complete(reading.corrected) and reading.change <= self.max_change:
+        if self.strict(reading.corrected) and reading.change <= self.max_change:
             return reading.corrected, self.corrected_weight
         return None, 0.0
 
@@ -158,10 +209,13 @@ def agree(readings: Sequence[Reading], rule: AgreementRule) -> Verdict:
     mass: dict[FrameKey, float] = {}
     best: dict[FrameKey, tuple[float, Parse]] = {}  # strongest support and its parse
     logprob: dict[FrameKey, float] = {}
+    loose: set[FrameKey] = set()
     for reading in readings:
         parse, weight = rule.support(reading)
         if parse is None or weight <= 0:
             continue
+        if rule.loose(parse):
+            loose.add(parse.key)
         w = reading.posterior * weight
         mass[parse.key] = mass.get(parse.key, 0.0) + w
         if parse.key not in best or w > best[parse.key][0]:
@@ -170,7 +224,10 @@ def agree(readings: Sequence[Reading], rule: AgreementRule) -> Verdict:
     if not mass:
         return Verdict(None, 0.0, -float("inf"), False)
     key = max(mass, key=lambda k: (mass[k], best[k][0]))
-    act = mass[key] >= rule.min_agreement and logprob[key] >= rule.min_word_logprob
+    least = rule.min_agreement
+    if key in loose and best[key][1].intent in MOVING_INTENTS:
+        least = max(least, rule.loose_moving_agreement)
+    act = mass[key] >= least and logprob[key] >= rule.min_word_logprob
     return Verdict(best[key][1], mass[key], logprob[key], act)
 
 
@@ -185,13 +242,18 @@ class Case:
 
 
 def outcome(case: Case, rule: AgreementRule) -> str:
-    """``"right"``, ``"refused"`` or ``"wrong"`` (a confident wrong command) for ``case``."""
+    """``"right"``, ``"refused"`` or ``"wrong"`` (a confident wrong command) for ``case``; a
+    refusal of what is no command (gold intent ``"unknown"``) is right."""
     if case.stop:
         return "right" if case.stop_key == case.gold else "wrong"
     verdict = agree(case.readings, rule)
     if not verdict.act or verdict.parse is None:
-        return "refused"
+        return "right" if _intent(case.gold) == "unknown" else "refused"
     return "right" if verdict.parse.key == case.gold else "wrong"
+
+
+def _intent(key: FrameKey) -> str:
+    return str(key[0]) if isinstance(key, tuple) and key else ""
 
 
 def figures(cases: Iterable[Case], rule: AgreementRule) -> tuple[float, float, float]:

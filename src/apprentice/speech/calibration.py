@@ -10,10 +10,11 @@ speech-bench --records FILE --sweep``).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Sequence
 
-from apprentice.speech.agreement import AgreementRule, Case, figures
+from apprentice.speech.agreement import AgreementRule, Case, agree, figures
 
 #: The synthesiser families the rule may be tuned on (session 8: Flite became a development
 #: family when Piper was held apart). Any other family's records are never swept.
@@ -32,6 +33,25 @@ SWEEP = tuple(
 )
 
 
+def loose_sweep(base: AgreementRule) -> tuple[AgreementRule, ...]:
+    """The settings of the loose readings tried around ``base`` (session 9): least agreement,
+    content coverage (None: no loose readings), the moving commands' agreement and the least
+    span; ``base``'s other thresholds kept."""
+    return tuple(
+        dataclasses.replace(
+            base,
+            min_agreement=a,
+            min_content_coverage=c,
+            loose_moving_agreement=m,
+            min_loose_span=n,
+        )
+        for a, c, m, n in itertools.product(
+            (0.5, 0.6, 0.7, 0.8), (None, 0.6, 0.7, 0.8, 1.0), (0.7, 0.8, 0.9, 1.01), (1, 2, 3)
+        )
+        if c is not None or (m, n) == (0.9, 2)  # without loose readings those two do nothing
+    )
+
+
 #: How many refusals one confident wrong command is counted as when a rule is chosen
 #: (:func:`choose`): a robot that asks again loses a turn; one that acts on a misheard
 #: command does the wrong thing, and the operator must notice and undo it.
@@ -43,14 +63,25 @@ def utility(right: float, wrong: float, cost: float = WRONG_COMMAND_COST) -> flo
     return right - cost * wrong
 
 
-def choose(sweeps: Sequence[Sequence[tuple]], cost: float = WRONG_COMMAND_COST) -> int:
+def choose(sweeps: Sequence[Sequence[tuple]], cost: float = WRONG_COMMAND_COST,
+           ceiling: Sequence[float] | None = None) -> int:  # fmt: skip
     """Index of the rule with the most :func:`utility` summed over several sweeps of the same
-    rules (one per development set); on a tie the first."""
+    rules (one per development set); on a tie the first. With ``ceiling`` (a confident-wrong
+    rate per sweep, in %), only rules at or under it on every set are chosen from (none:
+    ValueError)."""
     n = len(sweeps[0])
     if any(len(rows) != n for rows in sweeps):
         raise ValueError("every sweep must try the same rules")
-    return max(range(n), key=lambda i: sum(utility(rows[i][1], rows[i][3], cost)
-                                           for rows in sweeps))  # fmt: skip
+    allowed = [
+        i
+        for i in range(n)
+        if ceiling is None
+        or all(rows[i][3] <= top + 1e-9 for rows, top in zip(sweeps, ceiling, strict=True))
+    ]
+    if not allowed:
+        raise ValueError("no rule stays under the ceiling of confident wrong commands")
+    return max(allowed, key=lambda i: sum(utility(rows[i][1], rows[i][3], cost)
+                                          for rows in sweeps))  # fmt: skip
 
 
 def gold_key(record: dict, nlu) -> tuple:
@@ -100,9 +131,35 @@ def frontier(rows: Sequence[tuple]) -> list[tuple]:
 def print_sweep(rows: Sequence[tuple], title: str, file=None) -> None:
     """The frontier of a sweep, one setting a line."""
     print(f"\n{title}: the settings no other beats on both counts", file=file)
-    print("agreement  logprob/word  coverage  corrected  change  int+slot %  refused %  "
-          "confident wrong %", file=file)  # fmt: skip
+    print("agreement  logprob/word  coverage  corrected  change  content  moving  span  "
+          "int+slot %  refused %  confident wrong %", file=file)  # fmt: skip
     for rule, right, refused, wrong in frontier(rows):
+        content = "-" if rule.min_content_coverage is None else f"{rule.min_content_coverage:.2f}"
         print(f"{rule.min_agreement:9.2f}  {rule.min_word_logprob:12.2f}  "
               f"{rule.min_coverage:8.2f}  {rule.corrected_weight:9.2f}  {rule.max_change:6.2f}  "
+              f"{content:>7s}  {rule.loose_moving_agreement:6.2f}  {rule.min_loose_span:4d}  "
               f"{right:10.1f}  {refused:9.1f}  {wrong:17.2f}", file=file)  # fmt: skip
+
+
+#: Why an utterance was refused (:func:`refusal_reason`), in the order they are checked.
+REFUSAL_REASONS = ("nothing heard", "no rule", "unknown word", "coverage", "agreement", "log-prob")
+
+
+def refusal_reason(case: Case, rule: AgreementRule) -> str | None:
+    """Why ``rule`` refuses ``case`` (one of :data:`REFUSAL_REASONS`), None if it acts. When no
+    hypothesis is complete, the reason is that of the most probable one as heard: the NLU's
+    rules do not read it, it has a word outside the domain, or its rule covers too little."""
+    if case.stop:
+        return None
+    verdict = agree(case.readings, rule)
+    if verdict.act:
+        return None
+    if verdict.parse is None:
+        if not case.readings:
+            return "nothing heard"
+        heard = max(case.readings, key=lambda r: r.posterior).heard
+        if not heard.rules:
+            return "no rule"
+        return "unknown word" if not heard.known else "coverage"
+    low = verdict.agreement >= rule.min_agreement and verdict.word_logprob < rule.min_word_logprob
+    return "log-prob" if low else "agreement"  # (or under the moving commands' threshold)

@@ -95,13 +95,15 @@ def in_models(sentences: Sequence[str]) -> set[str]:
     return set(sentences) & set(corpus_sentences(N_LM_VARIANTS))
 
 
-def family_speakers(family: str, seed: int) -> list[Speaker]:
+def family_speakers(
+    family: str, seed: int, espeak_voices: tuple[str, ...] = TEST_VOICES
+) -> list[Speaker]:
     """The test speakers of a family, speed (and pitch, or Piper's noise scales) drawn from
-    ``seed``: espeak-ng's 3 test voices, Flite's 4 voices, Piper's one voice
-    :data:`PIPER_RENDITIONS` times (length scale 0.85-1.2, noise scale 0.5-0.9, duration noise
-    0.6-1.0 around the voice's 0.667 and 0.8)."""
+    ``seed``: espeak-ng's ``espeak_voices`` (its 3 test voices unless told), Flite's 4 voices,
+    Piper's one voice :data:`PIPER_RENDITIONS` times (length scale 0.85-1.2, noise scale
+    0.5-0.9, duration noise 0.6-1.0 around the voice's 0.667 and 0.8)."""
     if family == "espeak-ng":
-        return draw_speakers(TEST_VOICES, 1, seed)
+        return draw_speakers(espeak_voices, 1, seed)
     if family == "flite":
         rng = np.random.default_rng(seed + 31)
         return [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)), 0.0, 0.0)
@@ -121,9 +123,26 @@ def piper_voice(name: str, rng: np.random.Generator) -> PiperVoice:
                       round(float(rng.uniform(0.6, 1.0)), 2))  # fmt: skip
 
 
+def bench_sentences(path: str | Path | None = None) -> list[tuple[str, dict | None, str]]:
+    """``(sentence, frame, kind)`` of the benchmark: the operator sentences (frame None: the
+    NLU's frame of the sentence) and the blind paraphrases; with ``path`` (``speech-bench
+    --sentences``), the operator sentences alone (``"operator"``) or that paraphrase file's
+    lines alone (a development set)."""
+    sentences: list[tuple[str, dict | None, str]]
+    sentences = [(s, None, "operator") for s in operator_sentences()]
+    if path == "operator":
+        return sentences
+    if path is not None:
+        return [(s, f, "paraphrase") for s, f in read_paraphrases(path)]
+    return sentences + [(s, f, "paraphrase") for s, f in read_paraphrases()]
+
+
 def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
-                conditions: Sequence[str] | None = None, every: int = 1) -> list[Item]:  # fmt: skip
-    """Every sentence once per family and condition (``conditions``, or the family's
+                conditions: Sequence[str] | None = None, every: int = 1,
+                sentences: Sequence[tuple[str, dict | None, str]] | None = None,
+                espeak_voices: tuple[str, ...] = TEST_VOICES) -> list[Item]:  # fmt: skip
+    """Every sentence (``sentences``, by default :func:`bench_sentences`) once per family and
+    condition (``conditions`` where the family has them, or the family's
     :data:`FAMILY_CONDITIONS`), the family's voices taking turns (so each voice says each
     sentence in some condition), gain -6..0 dB; the held-apart family first. With ``every``
     = N, sentence k is said only in the conditions c with (k + c) % N == 0 (each condition
@@ -131,12 +150,10 @@ def bench_items(seed: int = 1, families: Sequence[str] = FAMILIES,
     (k + c) // N (so that every voice still speaks: with (k + c) and N = 2, a family of four
     voices had heard only its first and third before session 8)."""
     rng = np.random.default_rng(seed)
-    sentences: list[tuple[str, dict | None, str]]
-    sentences = [(s, None, "operator") for s in operator_sentences()]
-    sentences += [(s, f, "paraphrase") for s, f in read_paraphrases()]
+    sentences = bench_sentences() if sentences is None else sentences
     items = []
     for family in sorted(families, key=lambda f: f != HELD_APART):
-        speakers = family_speakers(family, seed)
+        speakers = family_speakers(family, seed, espeak_voices)
         for c, condition in enumerate(conditions or FAMILY_CONDITIONS[family]):
             for k, (text, frame, kind) in enumerate(sentences):
                 if (k + c) % every:

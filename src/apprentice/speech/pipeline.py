@@ -18,6 +18,7 @@ from rapidfuzz.distance import Levenshtein
 from apprentice.speech.agreement import AgreementRule, Parse, Reading, agree
 from apprentice.speech.asr import ENROLLED, Recogniser, Recognition
 from apprentice.speech.correction import Corrector
+from apprentice.speech.coverage import content_coverage, template_words
 from apprentice.speech.domain import DATA_DIR, DomainModels
 from apprentice.speech.snap import Snapper
 
@@ -37,10 +38,14 @@ MIN_CONFIDENCE = 0.7
 #: the n-best mass agrees on. Chosen on the development data (the espeak-ng training voices
 #: cross-validated by voice, and the espeak-ng test and Flite voices of ``speech-bench --seed
 #: 2``) by ``benchmarks/bench_agreement.py``: the most intent+slot accuracy minus five times the
-#: confident wrong commands, summed over the three (docs/speech.md, "session 8").
+#: confident wrong commands, summed over the three (docs/speech.md, "session 8"). Session 9
+#: added the loose readings (content coverage >= 0.8, a span of two tokens or more, 0.9 for a
+#: command that moves the arm), chosen with the development paraphrases
+#: (``data/speech/dev_paraphrases.tsv``) as the most utility with no development set's
+#: confident wrong commands above the strict rule's (docs/speech.md, "Loose phrasings").
 WHISPER_RULE = AgreementRule(
     min_agreement=0.7, min_word_logprob=-1.5, min_coverage=0.6, corrected_weight=1.0,
-    max_change=0.5,
+    max_change=0.5, min_content_coverage=0.8, loose_moving_agreement=0.9, min_loose_span=2,
 )  # fmt: skip
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
@@ -332,18 +337,26 @@ class SpeechPipeline:
     def parse(self, text: str) -> Parse:
         """The NLU's reading of ``text`` for :mod:`apprentice.speech.agreement`: its frame,
         whether its rules gave it, whether every word is known (always, with
-        ``refuse_unknown`` off), and its coverage: the fraction of its tokens (after the NLU's
+        ``refuse_unknown`` off), its coverage: the fraction of its tokens (after the NLU's
         normalisation and delexicalisation) that the matched rule spans, 0 for a frame read
-        from slot words alone. (Counting the slot values outside the span as covered too was
-        measured worse: a wrong hypothesis has slot words as often as a right one.)"""
+        from slot words alone (counting the slot values outside the span as covered too was
+        measured worse: a wrong hypothesis has slot words as often as a right one), and its
+        content coverage (:func:`apprentice.speech.coverage.content_coverage`), which the
+        rule's loose readings use."""
         analysis = self._part("nlu").analyse(text)
         frame = analysis.frame
         assert frame is not None  # analyse always decides one
         tokens = max(1, len(analysis.delexicalised))
-        covered = analysis.matches[0].covered / tokens if analysis.matches else 0.0
+        match = analysis.matches[0] if analysis.matches else None
+        covered = match.covered / tokens if match else 0.0
+        content = 0.0
+        if match:
+            own = template_words(match.template)
+            content = content_coverage(analysis.delexicalised, match.start, match.covered, own)
         known = not (self.refuse_unknown and self.unknown_words(text))
         rules = frame.source == "rules" and frame.intent != "unknown"
-        return Parse(text, _frame_key(frame), rules, known, min(1.0, covered))
+        return Parse(text, _frame_key(frame), rules, known, min(1.0, covered),
+                     min(1.0, max(content, covered)), match.covered if match else 0)  # fmt: skip
 
     def readings(self, nbest: list[str], scores: list[float]) -> list[Reading]:
         """Each hypothesis of a Whisper n-best list with its posterior, its log-probability

@@ -63,6 +63,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "others are chosen)",
     )
     parser.add_argument(
+        "--sentences",
+        metavar="FILE.tsv",
+        help="speak this paraphrase file's lines instead of the operator sentences and the blind "
+        "paraphrases (sentence, intent, slots as JSON, tab-separated; e.g. the development set "
+        "data/speech/dev_paraphrases.tsv), or, with 'operator', the operator sentences alone",
+    )
+    parser.add_argument(
+        "--espeak-voices",
+        choices=("test", "train"),
+        default="test",
+        help="espeak-ng's test voices (default) or its training voices (for development sets: "
+        "the voices the correctors were trained on)",
+    )
+    parser.add_argument(
+        "--conditions",
+        metavar="LIST",
+        help="comma-separated acoustic conditions, for every family (default: each family's own; "
+        "choose from clean, white 20 dB, white 10 dB, babble 20 dB, babble 10 dB, reverb)",
+    )
+    parser.add_argument(
         "--classic",
         action="store_true",
         help="the earlier pocketsphinx-only tables (espeak-ng test voices, pink noise; "
@@ -168,7 +188,25 @@ def run(args: argparse.Namespace) -> int:
             except SynthesisError as exc:
                 print(f"apprentice speech-bench: {exc}", file=sys.stderr)
                 return 1
-        items = crossbench.bench_items(seed=args.seed, families=families, every=args.every)
+        from apprentice.speech.conditions import CONDITIONS
+        from apprentice.speech.voices import TEST_VOICES, TRAIN_VOICES
+
+        conditions = [c.strip() for c in args.conditions.split(",")] if args.conditions else None
+        bad = sorted(set(conditions or ()) - set(CONDITIONS))
+        if bad:
+            print(f"apprentice speech-bench: --conditions: unknown condition {', '.join(bad)} "
+                  f"(choose from {', '.join(CONDITIONS)})", file=sys.stderr)  # fmt: skip
+            return 2
+        try:
+            sentences = crossbench.bench_sentences(args.sentences) if args.sentences else None
+        except (OSError, ValueError) as exc:
+            print(f"apprentice speech-bench: --sentences: {exc}", file=sys.stderr)
+            return 2
+        items = crossbench.bench_items(
+            seed=args.seed, families=families, every=args.every, conditions=conditions,
+            sentences=sentences,
+            espeak_voices=TRAIN_VOICES if args.espeak_voices == "train" else TEST_VOICES,
+        )  # fmt: skip
         if args.limit:
             items = items[:: max(1, len(items) // args.limit)][: args.limit]
         records = crossbench.decode(

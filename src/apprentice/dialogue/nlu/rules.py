@@ -20,11 +20,14 @@ class Match:
         The template that matched.
     covered : int
         Number of tokens the match spans.
+    start : int
+        Index of the first token it spans.
     """
 
     rule: Rule
     template: str
     covered: int
+    start: int = 0
 
     @property
     def key(self) -> tuple[bool, int, int]:
@@ -62,7 +65,7 @@ class RuleMatcher:
             for m in spans:
                 covered = m.group().count(" ")
                 if covered and (rule.name not in best or covered > best[rule.name].covered):
-                    best[rule.name] = Match(rule, source, covered)
+                    best[rule.name] = Match(rule, source, covered, text[: m.start()].count(" "))
         order = {r.name: k for k, r in enumerate(self.rules)}
         return sorted(best.values(), key=lambda m: (*(-k for k in m.key), order[m.rule.name]))
 

@@ -1,0 +1,67 @@
+"""How much of what was said the NLU reads, counted over content words.
+
+An operator says "okay could you glue the body of the duck for me": the rule that reads it
+spans "glue the body" (the NLU's normaliser has dropped its fillers, "please", "now", "just"),
+three of nine tokens, but the others carry no command the frame misses: "could you", "for me"
+are politeness, and "the duck" is a slot value the frame holds. The *content coverage* counts
+a token outside the rule's span against the reading only when it is *unexplained*: not one of
+:data:`FUNCTION_WORDS` (pronouns, auxiliaries, determiners, prepositions, politeness, hedges),
+not a slot value (a delexicalised ``<slot>`` token), and not a word of the template that
+matched ("go ahead and run the job": ``run`` of "(execute | run | perform | carry out) ..."
+where it matched ``run the job`` is explained; the words of the rule's *other* templates are
+not, measured: "you go twenty millimetres per second" was read as a speed setting with the
+``go`` of "go to {glue_type}"):
+
+.. math:: c_{\\text{content}} = \\frac{n_{\\text{span}}}
+          {n_{\\text{span}} + |\\{t \\notin \\text{span} : t \\text{ unexplained}\\}|}
+
+Negations ("not", "no", "never"), numbers and every other word stay content words, so "do not
+glue the bear" is not explained by "glue the bear". A frame read from slot words alone spans
+nothing and covers nothing (0).
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from collections.abc import Sequence
+
+#: Words that, outside a rule's span, carry no command: the politeness, hedging and grammar
+#: around an order ("could you ... for me", "okay so ... a bit"). Not "want", "need", "like":
+#: "i want to change task" is no order to switch the figurine (measured, development).
+FUNCTION_WORDS: frozenset[str] = frozenset(
+    """
+    i you me we us it my your our this that these those there here
+    can could would will shall should may might must do does did is are am was be been
+    let a an the some any of for to on in at by from with about and or so
+    okay ok well oh hey yeah alright
+    bit little lot time thing way
+    """.split()
+)
+
+
+@functools.lru_cache(maxsize=512)
+def template_words(template: str) -> frozenset[str]:
+    """The words of a rule's template (its slot placeholders ``{name}`` left out)."""
+    return frozenset(re.findall(r"[a-z]+", re.sub(r"\{[a-z_]+\}", " ", template)))
+
+
+def content_coverage(
+    tokens: Sequence[str], start: int, covered: int, own: frozenset[str] = frozenset()
+) -> float:
+    """:math:`c_{\\text{content}}` of the module docstring, in [0, 1].
+
+    Parameters
+    ----------
+    tokens : sequence of str
+        The sentence's tokens as the rule matcher saw them (normalised, delexicalised).
+    start, covered : int
+        Index of the first token the rule spans, and how many it spans (0: none).
+    own : frozenset of str
+        The matched template's words (:func:`template_words`).
+    """
+    if covered <= 0 or not tokens:
+        return 0.0
+    outside = (t for k, t in enumerate(tokens) if not start <= k < start + covered)
+    unexplained = sum(not (t in FUNCTION_WORDS or t in own or t.startswith("<")) for t in outside)
+    return covered / (covered + unexplained)
