@@ -10,8 +10,9 @@ learn model for the bear" -> switch to the bear, covers nothing), or, short of t
 coverage (:mod:`apprentice.speech.coverage`: "could you", "for me", slot values outside the
 span do not count against it) reaches :attr:`AgreementRule.min_content_coverage`; a frame of
 :data:`MOVING_INTENTS` that loose readings support needs
-:attr:`AgreementRule.loose_moving_agreement`; only a hypothesis as heard may be loose. Each hypothesis supports the
-frame of its reading with its posterior probability, a corrected reading with
+:attr:`AgreementRule.loose_moving_agreement`; only a hypothesis as heard may be loose. Each
+hypothesis supports the frame of its reading with its posterior probability, a corrected reading
+with
 :attr:`AgreementRule.corrected_weight` of it:
 
 .. math:: A(F) = \\sum_k P(h_k \\mid \\text{list}) \\, w_k \\, [F(r_k) = F],
