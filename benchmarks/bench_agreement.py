@@ -6,7 +6,7 @@ by voice), and each development family (:data:`apprentice.speech.calibration.
 DEVELOPMENT_FAMILIES`, espeak-ng and Flite) of every ``speech-bench --save`` file given. Two
 sweeps: every setting of :data:`~apprentice.speech.calibration.SWEEP` (strict readings only),
 and :func:`~apprentice.speech.calibration.loose_sweep` around the shipped rule (the loose
-readings of session 9). Printed are each set's frontier, the setting
+readings of session 8, second round). Printed are each set's frontier, the setting
 :func:`~apprentice.speech.calibration.choose` picks (most intent+slot accuracy minus five times
 the confident wrong commands, summed over the sets; for the loose sweep, with no set's confident
 wrong commands above the shipped strict rule's), and the figures of the shipped
