@@ -273,7 +273,11 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     if args.speaker and args.recogniser == "whisper":
         raise ValueError("--speaker is a pocketsphinx transform: use --recogniser pocketsphinx")
     search = "grammar" if pocketsphinx else "whisper"
+    model = getattr(args, "whisper_model", "tiny.en")
+    if pocketsphinx and model != "tiny.en":
+        raise ValueError("--whisper-model is Whisper's: it does not go with pocketsphinx")
     sink = SpeechOutput(floor=floor, duplex=duplex)
-    source = SpeechInput(SpeechPipeline(search=search, speaker=args.speaker),
+    pipeline = SpeechPipeline(search=search, speaker=args.speaker, whisper_model=model)
+    source = SpeechInput(pipeline,
                          microphone=microphone, floor=floor, ask_again=sink.say)  # fmt: skip
     return source, sink

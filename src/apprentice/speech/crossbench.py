@@ -15,7 +15,8 @@ conditions and decoded by both recognisers:
 * conditions: :data:`apprentice.speech.conditions.CONDITIONS` (clean, white and babble noise at
   20 and 10 dB SNR, a reverberant room) for the held-apart family, the clean, 10 dB and room
   conditions for the others (:data:`FAMILY_CONDITIONS`);
-* recognisers: pocketsphinx's grammar search and Whisper tiny.en, each followed by its own
+* recognisers: pocketsphinx's grammar search and Whisper tiny.en (and on request Whisper base,
+  ``whisper-base``, which shares tiny.en's corrector and agreement rule), each followed by its own
   corrector, snapping and the pipeline's decision to act or to say "Sorry, I did not catch
   that" (:meth:`apprentice.speech.pipeline.SpeechPipeline.decide`).
 
@@ -58,8 +59,9 @@ _SHORT = ("clean", "white 10 dB", "babble 10 dB", "reverb")
 FAMILY_CONDITIONS = {"espeak-ng": _SHORT, "flite": _SHORT, "piper": CONDITIONS}
 #: Renditions of each Piper voice in the benchmark (its one speaker, with scales drawn anew).
 PIPER_RENDITIONS = 4
-#: Recognisers compared (pipeline searches).
-RECOGNISERS = ("grammar", "whisper")
+#: Recognisers compared: pocketsphinx's grammar search and Whisper tiny.en (the default ones),
+#: and Whisper base (``--recognisers ... whisper-base``).
+RECOGNISERS = ("grammar", "whisper", "whisper-base")
 #: The issue's goals on the held-apart family.
 GOALS = {"clean": 0.95, "white 10 dB": 0.90, "babble 10 dB": 0.90}
 MAX_CONFIDENT_WRONG = 0.01
@@ -341,12 +343,15 @@ def report(records: list[dict], models, file=None) -> dict:
     (:func:`recognisers_of`), print the tables and the goals; returns ``{"figures", "goals"}``."""
     from apprentice.dialogue.nlu import NLU
     from apprentice.speech.pipeline import SpeechPipeline
+    from apprentice.speech.whisper import RECOGNISER_MODELS
 
     nlu = NLU()
-    results = {
-        search: outcomes(records, search, SpeechPipeline(search=search, models=models), nlu)
-        for search in recognisers_of(records)
-    }
+    results = {}
+    for name in recognisers_of(records):
+        model = RECOGNISER_MODELS.get(name)
+        pipeline = SpeechPipeline(search="whisper" if model else name, models=models,
+                                  whisper_model=model or "tiny.en")  # fmt: skip
+        results[name] = outcomes(records, name, pipeline, nlu)
     figures = tables(results)
     print_tables(figures, file=file)
     goals = goal_lines(figures)

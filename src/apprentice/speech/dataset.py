@@ -44,6 +44,7 @@ from apprentice.speech.voices import (
     render,
     voice_of,
 )
+from apprentice.speech.whisper import RECOGNISER_MODELS
 
 log = logging.getLogger(__name__)
 
@@ -181,16 +182,17 @@ def record(
 
 
 _WORKERS: dict[tuple[Path, str | None], tuple[Synthesiser, Recogniser]] = {}
-_WHISPER: list = []
+_WHISPER: dict = {}
 
 
-def _whisper():
-    """This process's Whisper recogniser (one CPU thread: the workers share the cores)."""
-    if not _WHISPER:
+def _whisper(name: str = "tiny.en"):
+    """This process's Whisper recogniser of model ``name`` (one CPU thread: the workers share
+    the cores)."""
+    if name not in _WHISPER:
         from apprentice.speech.whisper import WhisperRecogniser
 
-        _WHISPER.append(WhisperRecogniser(threads=1))
-    return _WHISPER[0]
+        _WHISPER[name] = WhisperRecogniser(name=name, threads=1)
+    return _WHISPER[name]
 
 
 def _worker(models: DomainModels, mllr: str | None = None) -> tuple[Synthesiser, Recogniser]:
@@ -221,8 +223,8 @@ def _record_unit(unit) -> list[dict]:
         for name in searches:
             search = name.removesuffix(ENROLLED)
             decoder = recogniser
-            if search == "whisper":
-                decoder = _whisper()
+            if search in RECOGNISER_MODELS:  # "whisper", "whisper-base"
+                decoder, search = _whisper(RECOGNISER_MODELS[search]), "whisper"
             elif search != name:
                 decoder = _worker(models, transforms[voice_of(item.speaker.label)])[1]
             result = decoder.recognise(samples, 16000, search=search)

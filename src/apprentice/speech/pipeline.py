@@ -176,6 +176,10 @@ class SpeechPipeline:
     trained : Corrector, optional
         A trained corrector to use instead of loading ``data/speech/corrector-NAME.json``
         (the cross-validated calibration of ``speech.train`` gives each fold its own).
+    whisper_model : str
+        With ``search="whisper"``: ``"tiny.en"`` (the default) or ``"base"``
+        (:data:`apprentice.speech.whisper.MODELS`); both use the Whisper corrector and
+        agreement rule, fitted on tiny.en's n-best lists.
     """
 
     search: str = DEFAULT_SEARCH
@@ -191,6 +195,7 @@ class SpeechPipeline:
     agreement: AgreementRule = WHISPER_RULE
     refuse_unknown: bool = True
     trained: Corrector | None = None
+    whisper_model: str = "tiny.en"
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
     def _part(self, name: str):
@@ -202,7 +207,7 @@ class SpeechPipeline:
 
                 if self.speaker is not None:
                     raise ValueError("a speaker transform is for pocketsphinx, not for whisper")
-                self._parts[name] = WhisperRecogniser(strict=self.strict)
+                self._parts[name] = WhisperRecogniser(name=self.whisper_model, strict=self.strict)
             elif name == "recogniser":
                 self._parts[name] = Recogniser(self.models, search=self.search,
                                                strict=self.strict, mllr=self.speaker)  # fmt: skip

@@ -25,6 +25,7 @@ from apprentice.app.languages import (
     robot_synthesiser,
 )
 from apprentice.speech.device import add_device_argument
+from apprentice.speech.whisper import add_model_argument
 
 if TYPE_CHECKING:
     from apprentice.app.chat import Attach, InputSource, OutputSink
@@ -76,6 +77,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --speech: Whisper tiny.en (the default) or pocketsphinx's command grammar "
         "(better on espeak-ng voices, worse on others and on new phrasings: docs/speech.md)",
     )
+    add_model_argument(parser, "with --speech and Whisper: ")
     parser.add_argument(
         "--microphone",
         action="store_true",
@@ -223,7 +225,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         for option, given in (("--speaker", args.speaker), ("--microphone", args.microphone),
                               ("--device", args.device),
-                              ("--recogniser", args.recogniser)):  # fmt: skip
+                              ("--recogniser", args.recogniser),
+                              ("--whisper-model", args.whisper_model != "tiny.en")):  # fmt: skip
             if given and not args.speech:
                 raise ValueError(f"{option} is an option of spoken input: add --speech")
         for option, given in (("--device", args.device), ("--barge-in", args.barge_in),

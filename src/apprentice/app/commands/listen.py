@@ -13,6 +13,7 @@ import sys
 import time
 
 from apprentice.speech.device import add_device_argument
+from apprentice.speech.whisper import ModelError, add_model_argument
 
 __all__ = ["add_arguments", "run"]
 
@@ -68,6 +69,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "with their n-best lists merged (the default with --speaker: grammar; see "
         "docs/speech.md)",
     )
+    add_model_argument(parser, "with --search whisper: ")
     parser.add_argument("--no-correct", action="store_true", help="skip the statistical corrector")
     parser.add_argument("--no-snap", action="store_true", help="skip snapping onto the domain")
     parser.add_argument(
@@ -104,12 +106,17 @@ def run(args: argparse.Namespace) -> int:
         print("apprentice listen: --speaker is a pocketsphinx transform: use --search grammar",
               file=sys.stderr)  # fmt: skip
         return 2
+    if search != "whisper" and args.whisper_model != "tiny.en":
+        print(f"apprentice listen: --whisper-model is Whisper's, not --search {search}'s",
+              file=sys.stderr)  # fmt: skip
+        return 2
     from apprentice.speech.microphone import Microphone
     from apprentice.speech.pipeline import SpeechPipeline
 
     pipeline = SpeechPipeline(search=search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
-                              speaker=args.speaker)  # fmt: skip
+                              speaker=args.speaker,
+                              whisper_model=args.whisper_model)  # fmt: skip
     if args.microphone:
         microphone = Microphone(args.device, vad=args.vad, spotter=not args.no_spotter)
         return _listen_to_microphone(pipeline, microphone, args.count)
@@ -117,6 +124,9 @@ def run(args: argparse.Namespace) -> int:
     for path in args.files:
         try:
             result = pipeline.understand_file(path)
+        except ModelError as exc:  # the same for every file
+            print(f"apprentice listen: {exc}", file=sys.stderr)
+            return 1
         except (FileNotFoundError, ValueError) as exc:
             print(f"apprentice listen: {path}: {exc}", file=sys.stderr)
             status = 2

@@ -97,9 +97,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--recognisers",
         nargs="+",
-        choices=("grammar", "whisper"),
+        choices=("grammar", "whisper", "whisper-base"),
         default=("grammar", "whisper"),
-        help="decode with these only (default both; --records scores those the records hold)",
+        help="decode with these (default grammar and whisper, Whisper tiny.en; whisper-base is "
+        "Whisper base, about twice as slow, side by side on the same audio; --records scores "
+        "those the records hold)",
     )
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument(
