@@ -124,3 +124,18 @@ def test_summary_counts_refusals_as_wrong_and_wrong_actions_as_confident_wrong()
     assert s["intent_slot_acc"] == pytest.approx(1 / 3)
     assert s["refused"] == pytest.approx(1 / 3) and s["confident_wrong"] == pytest.approx(1 / 3)
     assert s["wer"] == pytest.approx(0.25) and s["rtf"] == pytest.approx(0.1)
+
+
+def test_whisper_base_is_scored_beside_tiny_en_through_whispers_pipeline(models, capsys):
+    from apprentice.speech.crossbench import recognisers_of, report
+
+    nbest = {"nbest": [["glue the head of the bear", -0.4]], "decode_s": 0.5, "cpu_s": 0.3}
+    rec = {"reference": "glue the head of the bear", "speaker": "flite:slt/x0.91/clean",
+           "kind": "operator", "duration_s": 1.5,
+           "searches": {"whisper": nbest, "whisper-base": {**nbest, "cpu_s": 0.6}}}  # fmt: skip
+    assert recognisers_of([rec]) == ("whisper", "whisper-base")
+    figures = report([rec], models)["figures"]
+    tiny, base = (figures[s]["flite"]["all"]["clean"] for s in ("whisper", "whisper-base"))
+    assert tiny["intent_slot_acc"] == base["intent_slot_acc"] == 1.0  # the same decision
+    assert (tiny["rtf"], base["rtf"]) == (pytest.approx(0.2), pytest.approx(0.4))
+    assert "whisper-base" in capsys.readouterr().out

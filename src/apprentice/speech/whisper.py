@@ -212,7 +212,7 @@ def prepare(name: str = DEFAULT_MODEL, cache: str | os.PathLike | None = None) -
         with open(tmp, "wb") as out:
             for part in parts:
                 with open(part, "rb") as fh:
-                    for block in iter(lambda fh=fh: fh.read(1 << 20), b""):
+                    while block := fh.read(1 << 20):
                         digest.update(block)
                         out.write(block)
         if digest.hexdigest() != spec.sha256:
