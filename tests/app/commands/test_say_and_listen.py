@@ -94,3 +94,25 @@ def test_the_robots_voice_goes_under_the_apprentice_home(tmp_path, monkeypatch):
     monkeypatch.delenv(OUT_ENV, raising=False)
     monkeypatch.setenv("APPRENTICE_HOME", str(tmp_path / "home"))
     assert SpeechOutput().out_dir == tmp_path / "home" / "speech-out"
+
+
+def test_listen_with_whisper_base_assembles_it_under_the_home_and_hears(tmp_path, synth, capsys,
+                                                                       monkeypatch):  # fmt: skip
+    from apprentice.speech import whisper
+
+    monkeypatch.setenv("APPRENTICE_HOME", str(tmp_path / "home"))
+    wav = tmp_path / "stop.wav"
+    synth.to_wav("stop the robot", wav)
+    assert listen.run(_args(listen, [str(wav), "--whisper-model", "base"])) == 0
+    assert json.loads(capsys.readouterr().out)["text"] == "stop the robot"
+    assert (tmp_path / "home" / "models" / "whisper-base" / "model.bin").is_file()
+    assert listen.run(_args(listen, [str(wav), "--whisper-model", "base", "--search", "lm"])) == 2
+    assert "--whisper-model is Whisper's" in capsys.readouterr().err
+    missing = whisper.PackagedModel(("no-such-part==1.0",), "no_such_part/data", ("x/y",), "0")
+    monkeypatch.setitem(whisper.MODELS, "base", missing)
+    assert listen.run(_args(listen, [str(wav), str(wav), "--whisper-model", "base"])) == 1
+    err = capsys.readouterr().err.strip()
+    assert (
+        err
+        == "apprentice listen: the Whisper model is not installed: pip install no-such-part==1.0"
+    )
