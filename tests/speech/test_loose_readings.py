@@ -1,4 +1,4 @@
-"""Loose readings (session 8, second round): content coverage, and the rule that takes loose phrasings."""
+"""Loose readings (session 8, round 2): content coverage, and the rule taking loose phrasings."""
 
 import dataclasses
 

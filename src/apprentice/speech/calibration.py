@@ -34,7 +34,7 @@ SWEEP = tuple(
 
 
 def loose_sweep(base: AgreementRule) -> tuple[AgreementRule, ...]:
-    """The settings of the loose readings tried around ``base`` (session 8, second round): least agreement,
+    """The settings of the loose readings tried around ``base`` (session 8): least agreement,
     content coverage (None: no loose readings), the moving commands' agreement and the least
     span; ``base``'s other thresholds kept."""
     return tuple(

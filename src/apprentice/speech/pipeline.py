@@ -38,7 +38,7 @@ MIN_CONFIDENCE = 0.7
 #: the n-best mass agrees on. Chosen on the development data (the espeak-ng training voices
 #: cross-validated by voice, and the espeak-ng test and Flite voices of ``speech-bench --seed
 #: 2``) by ``benchmarks/bench_agreement.py``: the most intent+slot accuracy minus five times the
-#: confident wrong commands, summed over the three (docs/speech.md, "session 8"). Session 8, second round
+#: confident wrong commands, summed over the three (docs/speech.md, "session 8"). Round 2
 #: added the loose readings (content coverage >= 0.8, a span of two tokens or more, 0.9 for a
 #: command that moves the arm), chosen with the development paraphrases
 #: (``data/speech/dev_paraphrases.tsv``) as the most utility with no development set's
