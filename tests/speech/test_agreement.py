@@ -84,8 +84,9 @@ def test_agreement_is_the_largest_supported_mass_and_at_most_one(raw, coverage, 
     rule = AgreementRule(0.0, -99.0, coverage, weight, 1.0)
     verdict = agree(readings, rule)
     mass = {}
+    heard = frozenset(r.heard.key for r in readings if rule.complete(r.heard))
     for r in readings:
-        p, w = rule.support(r)
+        p, w = rule.support(r, heard)
         if p is not None:
             mass[p.key] = mass.get(p.key, 0.0) + r.posterior * w
     assert verdict.agreement == pytest.approx(max(mass.values(), default=0.0))

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from apprentice.speech.agreement import AgreementRule, Case, Parse, Reading, agree, outcome
 from apprentice.speech.calibration import choose, loose_sweep, refusal_reason
 from apprentice.speech.coverage import FUNCTION_WORDS, content_coverage, template_words
+from apprentice.speech.pipeline import SpeechPipeline
 
 EXECUTE = ("execute", (("part", "body"),))
 HELP = ("help", ())
@@ -121,3 +122,37 @@ def test_the_development_paraphrases_cover_every_intent_and_non_commands():
     assert sum(frame["intent"] == "unknown" for _, frame, _ in lines) >= 15
     assert all(kind == "paraphrase" for *_, kind in lines)
     assert all(kind == "operator" for *_, kind in bench_sentences("operator"))
+
+
+@pytest.mark.parametrize(
+    "sentence",
+    [
+        "glue the outline at twenty millimetres per second in continuous mode",
+        "glue the head in point mode with five millimetre spacing",
+        "glue the bear figurine at ten millimetres per second",
+        "use point glue",
+    ],
+)
+def test_a_noun_naming_the_slot_before_it_is_explained(sentence):
+    """A command with several slots is read whole: "continuous mode", "point glue" and "the
+    bear figurine" name their slot, and the real pipeline's NLU gives each full content
+    coverage (a noun after another slot, or alone, still counts against the reading)."""
+    pipeline = SpeechPipeline()
+    assert pipeline.parse(sentence).content_coverage == 1.0
+    assert content_coverage(["<part>", "mode"], 0, 1) == 0.5
+    assert content_coverage(["<glue_type>", "mode"], 0, 1) == 1.0
+
+
+def test_a_loose_correction_counts_only_for_a_frame_heard_complete_in_the_list():
+    """The 1-best, heard right, is a command with several slots (loose by token coverage);
+    the 2nd is heard wrong ("outside") and corrected into the 1-best's frame: the correction
+    adds to it. Alone, the same loose correction supports nothing: it cannot make a command."""
+    first = Reading(0.7, -0.3, loose_parse(EXECUTE))
+    wrong = Parse("u", ("set_parameters", ()), True, True, 0.4, 0.6, 3)
+    second = Reading(0.3, -0.3, wrong, loose_parse(EXECUTE), 0.1)
+    rule = dataclasses.replace(LOOSE, loose_moving_agreement=0.9)
+    assert agree([first, second], rule).agreement == pytest.approx(1.0)
+    assert agree([first, second], rule).act
+    assert agree([second], rule).parse is None
+    strict_correction = dataclasses.replace(second, corrected=loose_parse(EXECUTE, coverage=0.7))
+    assert agree([strict_correction], rule).agreement == pytest.approx(0.3)

@@ -171,15 +171,24 @@ class AgreementRule:
             and parse.content_coverage >= self.min_content_coverage
         )
 
-    def support(self, reading: Reading) -> tuple[Parse | None, float]:
+    def support(
+        self, reading: Reading, heard: frozenset[FrameKey] = frozenset()
+    ) -> tuple[Parse | None, float]:
         """The parse a hypothesis supports and its weight :math:`w_k` (None, 0: none). Only a
-        hypothesis as heard may be loose: a correction is complete by its token coverage or
-        not at all ("sorry could you repeat that", corrected into "contour could you repeat
-        that", would ask again about the outline)."""
+        hypothesis as heard may be loose on its own: a correction is complete by its token
+        coverage ("sorry could you repeat that", corrected into "contour could you repeat
+        that", would ask again about the outline), or loosely when it gives a frame that some
+        hypothesis of the list, as heard, already gives completely (``heard``): it then only
+        adds to what was heard, never makes a new command (a command with several slots is
+        loose by token coverage: "glue the outside at ... in continuous mode", corrected into
+        the 1-best "glue the outline at ...", counts for it)."""
         if self.complete(reading.heard):
             return reading.heard, 1.0
-        if self.strict(reading.corrected) and reading.change <= self.max_change:
-            return reading.corrected, self.corrected_weight
+        corrected = reading.corrected
+        if corrected is None or reading.change > self.max_change:
+            return None, 0.0
+        if self.strict(corrected) or (self.complete(corrected) and corrected.key in heard):
+            return corrected, self.corrected_weight
         return None, 0.0
 
 
@@ -211,8 +220,9 @@ def agree(readings: Sequence[Reading], rule: AgreementRule) -> Verdict:
     best: dict[FrameKey, tuple[float, Parse]] = {}  # strongest support and its parse
     logprob: dict[FrameKey, float] = {}
     loose: set[FrameKey] = set()
+    heard = frozenset(r.heard.key for r in readings if rule.complete(r.heard))
     for reading in readings:
-        parse, weight = rule.support(reading)
+        parse, weight = rule.support(reading, heard)
         if parse is None or weight <= 0:
             continue
         if rule.loose(parse):

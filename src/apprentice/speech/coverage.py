@@ -6,7 +6,8 @@ three of nine tokens, but the others carry no command the frame misses: "could y
 are politeness, and "the duck" is a slot value the frame holds. The *content coverage* counts
 a token outside the rule's span against the reading only when it is *unexplained*: not one of
 :data:`FUNCTION_WORDS` (pronouns, auxiliaries, determiners, prepositions, politeness, hedges),
-not a slot value (a delexicalised ``<slot>`` token), and not a word of the template that
+not a slot value (a delexicalised ``<slot>`` token) or a noun naming the slot just before it
+(:data:`SLOT_NOUNS`: "continuous mode"), and not a word of the template that
 matched ("go ahead and run the job": ``run`` of "(execute | run | perform | carry out) ..."
 where it matched ``run the job`` is explained; the words of the rule's *other* templates are
 not, measured: "you go twenty millimetres per second" was read as a speed setting with the
@@ -33,11 +34,32 @@ FUNCTION_WORDS: frozenset[str] = frozenset(
     """
     i you me we us it my your our this that these those there here
     can could would will shall should may might must do does did is are am was be been
-    let a an the some any of for to on in at by from with about and or so
+    let a an the some any of for to on in at by from with using about and or so
     okay ok well oh hey yeah alright
     bit little lot time thing way
     """.split()
 )
+
+
+#: Nouns that name the kind of the slot value just before them ("continuous mode", "point glue",
+#: "the bear figurine", "ten millimetre spacing"): they are explained by that slot, as the value
+#: itself is. Without them a command with several slots was read as partial and refused ("glue
+#: the outline at twenty millimetres per second in continuous mode", the station's spoken test).
+SLOT_NOUNS: dict[str, frozenset[str]] = {
+    "<glue_type>": frozenset({"mode", "glue", "gluing", "type", "style", "line", "pattern"}),
+    "<part>": frozenset({"part"}),
+    "<figurine>": frozenset({"figurine", "figure", "one"}),
+    "<speed_mm_s>": frozenset({"speed"}),
+    "<point_spacing_mm>": frozenset({"spacing", "apart", "gap"}),
+    "<parameter>": frozenset(),
+}
+
+
+def _explained(tokens: Sequence[str], k: int, own: frozenset[str]) -> bool:
+    """Whether token ``k`` outside the rule's span carries nothing the frame misses."""
+    t = tokens[k]
+    after_slot = k > 0 and t in SLOT_NOUNS.get(tokens[k - 1], frozenset())
+    return t in FUNCTION_WORDS or t in own or t.startswith("<") or after_slot
 
 
 @functools.lru_cache(maxsize=512)
@@ -62,6 +84,6 @@ def content_coverage(
     """
     if covered <= 0 or not tokens:
         return 0.0
-    outside = (t for k, t in enumerate(tokens) if not start <= k < start + covered)
-    unexplained = sum(not (t in FUNCTION_WORDS or t in own or t.startswith("<")) for t in outside)
+    outside = (k for k in range(len(tokens)) if not start <= k < start + covered)
+    unexplained = sum(not _explained(tokens, k, own) for k in outside)
     return covered / (covered + unexplained)

@@ -39,13 +39,15 @@ MIN_CONFIDENCE = 0.7
 #: cross-validated by voice, and the espeak-ng test and Flite voices of ``speech-bench --seed
 #: 2``) by ``benchmarks/bench_agreement.py``: the most intent+slot accuracy minus five times the
 #: confident wrong commands, summed over the three (docs/speech.md, "session 8"). Round 2
-#: added the loose readings (content coverage >= 0.8, a span of two tokens or more, 0.9 for a
-#: command that moves the arm), chosen with the development paraphrases
-#: (``data/speech/dev_paraphrases.tsv``) as the most utility with no development set's
-#: confident wrong commands above the strict rule's (docs/speech.md, "Loose phrasings").
+#: added the loose readings (content coverage >= 0.8, a span of two tokens or more), chosen
+#: with the development paraphrases (``data/speech/dev_paraphrases.tsv``) as the most utility
+#: with no development set's confident wrong commands above the strict rule's (docs/speech.md,
+#: "Loose phrasings"). A loose reading of a command that moves the arm needs the same 0.7 as
+#: the sweep chose: 0.9 refused "glue the outline at twenty millimetres per second in
+#: continuous mode" heard right at 0.72, and a spoken execution is proposed before it moves.
 WHISPER_RULE = AgreementRule(
     min_agreement=0.7, min_word_logprob=-1.5, min_coverage=0.6, corrected_weight=1.0,
-    max_change=0.5, min_content_coverage=0.8, loose_moving_agreement=0.9, min_loose_span=2,
+    max_change=0.5, min_content_coverage=0.8, loose_moving_agreement=0.7, min_loose_span=2,
 )  # fmt: skip
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
