@@ -9,6 +9,8 @@ import threading
 import time
 from pathlib import Path
 
+from tests.terminal import default_interrupt
+
 #: The command-line entry point of the virtual environment the tests run in.
 APPRENTICE = str(Path(sys.executable).with_name("apprentice"))
 
@@ -40,6 +42,7 @@ class ChatProcess:
             text=True,
             stdout=subprocess.PIPE,
             stderr=log_path.open("w"),
+            preexec_fn=default_interrupt,  # the operator's Ctrl-C reaches it
         )
         self.lines: list[str] = []
         self._reader = threading.Thread(target=lambda: self.lines.extend(self.proc.stdout),

@@ -12,6 +12,8 @@ import threading
 import time
 from pathlib import Path
 
+from tests.terminal import default_interrupt
+
 URL = re.compile(r"operator station: (http://\S+)/#token=(\S+)")
 ROSBRIDGE = re.compile(r"rosbridge v2: ws://([\d.]+):(\d+)")
 
@@ -43,6 +45,7 @@ class StationProcess:
             [sys.executable, "-m", "apprentice.app.cli", "station", "--port", "0",
              "--rosbridge-port", "0", *self.args],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+            preexec_fn=default_interrupt,  # stopped with SIGINT, as from a terminal
         )  # fmt: skip
         self._reader = threading.Thread(target=self._read, daemon=True)
         self._reader.start()
