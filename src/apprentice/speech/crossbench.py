@@ -60,7 +60,7 @@ FAMILY_CONDITIONS = {"espeak-ng": _SHORT, "flite": _SHORT, "piper": CONDITIONS}
 #: Renditions of each Piper voice in the benchmark (its one speaker, with scales drawn anew).
 PIPER_RENDITIONS = 4
 #: Recognisers compared: pocketsphinx's grammar search and Whisper tiny.en (the default ones),
-#: and Whisper base (``--recognisers ... whisper-base``).
+#: and Whisper base when ``--recognisers`` names ``whisper-base``.
 RECOGNISERS = ("grammar", "whisper", "whisper-base")
 #: The issue's goals on the held-apart family.
 GOALS = {"clean": 0.95, "white 10 dB": 0.90, "babble 10 dB": 0.90}
