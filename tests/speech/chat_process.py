@@ -68,10 +68,15 @@ class ChatProcess:
             time.sleep(0.1)
 
     def interrupt(self) -> int:
-        """Press Ctrl-C; returns its exit status."""
+        """Press Ctrl-C; returns its exit status. A chat that does not end within 30 s is killed
+        (the test fails on the timeout; the process must not outlive it)."""
         self.proc.send_signal(signal.SIGINT)
         try:
             return self.proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(timeout=10)
+            raise
         finally:
             self._timer.cancel()
             self._reader.join(timeout=5)

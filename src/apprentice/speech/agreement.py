@@ -32,11 +32,19 @@ pipeline (:meth:`apprentice.speech.pipeline.SpeechPipeline.readings`) found for 
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Iterable, Sequence
+from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 #: A frame as a comparable key: ``(intent, ((slot, value), ...))``.
 FrameKey = Hashable
+
+
+def frame_key(intent: str, slots: Mapping[str, object]) -> tuple:
+    """A frame as a :data:`FrameKey`: its intent and its slots sorted, values as strings (so
+    ``20`` and ``20.0`` read from different sentences compare as the NLU wrote them)."""
+    return intent, tuple(sorted((k, str(v)) for k, v in slots.items()))
+
+
 #: Intents whose command moves the arm (it glues, or goes on gluing).
 MOVING_INTENTS = frozenset({"execute", "restart", "resume", "repeat"})
 
@@ -50,7 +58,7 @@ class Parse:
     text : str
         The sentence read.
     key : hashable
-        Its frame's intent and slots (``pipeline._frame_key``).
+        Its frame's intent and slots (:func:`frame_key`).
     rules : bool
         The NLU's rules gave the intent (not its fallback classifier), and it is not
         ``"unknown"``.

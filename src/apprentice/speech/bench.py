@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from apprentice.speech.agreement import frame_key
+
 __all__ = ["STAGES", "dither_table", "evaluate", "real_time_factors"]
 
 STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
@@ -16,7 +18,7 @@ STAGES = ("raw 1-best", "oracle n-best", "corrected", "corrected+snapped")
 
 def _frame_key(nlu, text: str) -> tuple:
     frame = nlu.parse(text).to_dict()
-    return frame["intent"], tuple(sorted((k, str(v)) for k, v in frame["slots"].items()))
+    return frame_key(frame["intent"], frame["slots"])
 
 
 def evaluate(records: list[dict], search: str, pipeline, nlu) -> dict[str, dict[str, float]]:

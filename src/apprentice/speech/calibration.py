@@ -14,7 +14,7 @@ import dataclasses
 import itertools
 from collections.abc import Sequence
 
-from apprentice.speech.agreement import AgreementRule, Case, agree, figures
+from apprentice.speech.agreement import AgreementRule, Case, agree, figures, frame_key
 
 #: The synthesiser families the rule may be tuned on (session 8: Flite became a development
 #: family when Piper was held apart). Any other family's records are never swept.
@@ -91,7 +91,7 @@ def gold_key(record: dict, nlu) -> tuple:
     frame = record.get("frame")
     if frame is None:
         return _frame_key(nlu.parse(record["reference"]))
-    return frame["intent"], tuple(sorted((k, str(v)) for k, v in frame["slots"].items()))
+    return frame_key(frame["intent"], frame["slots"])
 
 
 def cases_of(records: Sequence[dict], pipeline, search: str = "whisper") -> list[Case]:

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from apprentice.speech.agreement import frame_key
 from apprentice.speech.conditions import CONDITIONS
 from apprentice.speech.dataset import Item
 from apprentice.speech.domain import DATA_DIR, operator_sentences
@@ -213,7 +214,9 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
         gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
         _, final, _, _, refused = pipeline.decide(texts, scores)
         frame = nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
-        frame_ok = frame["intent"] == gold["intent"] and _slots(frame) == _slots(gold)
+        frame_ok = frame_key(frame["intent"], frame["slots"]) == frame_key(
+            gold["intent"], gold["slots"]
+        )
         acted = bool(final) and frame["intent"] != "unknown"
         ref = rec["reference"].split()
         out.append(Outcome(
@@ -224,10 +227,6 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
             rec["duration_s"],
         ))  # fmt: skip
     return out
-
-
-def _slots(frame: dict) -> dict:
-    return {k: str(v) for k, v in frame["slots"].items()}
 
 
 def summary(rows: Sequence[Outcome]) -> dict[str, float]:

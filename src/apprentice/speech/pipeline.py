@@ -15,7 +15,7 @@ import jellyfish
 import numpy as np
 from rapidfuzz.distance import Levenshtein
 
-from apprentice.speech.agreement import AgreementRule, Parse, Reading, agree
+from apprentice.speech.agreement import AgreementRule, Parse, Reading, agree, frame_key
 from apprentice.speech.asr import ENROLLED, Recogniser, Recognition
 from apprentice.speech.correction import Corrector
 from apprentice.speech.coverage import content_coverage, template_words
@@ -449,5 +449,5 @@ class SpeechPipeline:
 
 
 def _frame_key(frame) -> tuple:
-    """Intent and slots of an NLU frame, comparable (the slots' values as strings)."""
-    return frame.intent, tuple(sorted((k, str(v)) for k, v in frame.slots.items()))
+    """An NLU frame's :func:`~apprentice.speech.agreement.frame_key`."""
+    return frame_key(frame.intent, frame.slots)
