@@ -34,6 +34,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -213,7 +214,9 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
         texts, scores = [t for t, _ in nbest], [s for _, s in nbest]
         gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
         _, final, _, _, refused = pipeline.decide(texts, scores)
-        frame = nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
+        frame: dict[str, Any] = (
+            nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
+        )
         frame_ok = frame_key(frame["intent"], frame["slots"]) == frame_key(
             gold["intent"], gold["slots"]
         )
