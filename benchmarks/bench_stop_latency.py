@@ -57,6 +57,7 @@ from apprentice.messages import Utterance, topics
 from apprentice.speech.audio import to_pcm16
 from apprentice.speech.crossbench import (
     DEVELOPMENT,
+    FAMILIES,
     HELD_APART,
     PIPER_RENDITIONS,
     family_of,
@@ -85,20 +86,25 @@ ORDERS = ("stop", "halt", "stop the robot", "emergency stop")
 GOAL_S = 0.300
 
 
-def speakers(which: str, seed: int) -> list[Speaker]:
-    """The voices of ``--voices`` (``"test"``: espeak-ng's test voices, Flite's and Piper's;
-    ``"train"``: espeak-ng's training voices), speed, pitch (Piper's scales), noise and gain
-    drawn from ``seed``."""
+def speakers(which: str, seed: int, families: tuple[str, ...] = FAMILIES) -> list[Speaker]:
+    """The voices of ``--voices`` (``"test"``: espeak-ng's test voices, Flite's and Piper's, of
+    ``families`` only; ``"train"``: espeak-ng's training voices), speed, pitch (Piper's
+    scales), noise and gain drawn from ``seed`` (each family's from a seed of its own, so a
+    voice is the same whichever families are chosen)."""
     if which == "train":
         return draw_speakers(TRAIN_VOICES, 1, seed)
-    rng = np.random.default_rng(seed + 31)
-    flite = [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)),
-                     float(rng.uniform(15, 30)), float(rng.uniform(-10, 0)))
-             for v in FLITE_VOICES]  # fmt: skip
-    rng = np.random.default_rng(seed + 47)
-    piper = [Speaker(piper_voice(v, rng), float(rng.uniform(15, 30)), float(rng.uniform(-10, 0)))
-             for v in PIPER_VOICES for _ in range(PIPER_RENDITIONS)]  # fmt: skip
-    return draw_speakers(TEST_VOICES, 1, seed) + flite + piper
+    out = draw_speakers(TEST_VOICES, 1, seed) if "espeak-ng" in families else []
+    if "flite" in families:
+        rng = np.random.default_rng(seed + 31)
+        out += [Speaker(FliteVoice(v, round(float(rng.uniform(0.85, 1.2)), 2)),
+                        float(rng.uniform(15, 30)), float(rng.uniform(-10, 0)))
+                for v in FLITE_VOICES]  # fmt: skip
+    if "piper" in families:
+        rng = np.random.default_rng(seed + 47)
+        out += [Speaker(piper_voice(v, rng), float(rng.uniform(15, 30)),
+                        float(rng.uniform(-10, 0)))
+                for v in PIPER_VOICES for _ in range(PIPER_RENDITIONS)]  # fmt: skip
+    return out
 
 
 class Speech:
@@ -289,9 +295,22 @@ async def main(argv: list[str] | None = None) -> int:
         metavar="S",
         help="the spotter's hangover (default: StopSpotter's)",
     )
+    parser.add_argument(
+        "--families",
+        default=",".join(FAMILIES),
+        metavar="LIST",
+        help="with --voices test: comma-separated synthesiser families to speak (default all "
+        f"three, {','.join(FAMILIES)}; espeak-ng,flite for the development families only, "
+        "leaving the held-apart one unheard)",
+    )
     parser.add_argument("--seed", type=int, default=7)
     args = parser.parse_args(argv)
-    voices = speakers(args.voices, args.seed)
+    families = tuple(f.strip() for f in args.families.split(",") if f.strip())
+    unknown = sorted(set(families) - set(FAMILIES))
+    if unknown or not families:
+        parser.error(f"--families: unknown family {', '.join(unknown) or '(none)'} "
+                     f"(choose from {', '.join(FAMILIES)})")  # fmt: skip
+    voices = speakers(args.voices, args.seed, families)
     speech = Speech(args.seed)
     spotter = StopSpotter() if args.hangover is None else StopSpotter(hangover_s=args.hangover)
     results = await latencies(args, voices, speech, spotter)
