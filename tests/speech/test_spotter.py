@@ -22,6 +22,18 @@ def test_a_stretch_is_covered_only_when_no_speech_lies_outside_the_keyphrases():
     assert not covered([], 0.5, 0.8, 0.25)
 
 
+def test_no_speech_may_come_before_the_first_keyphrase():
+    """The VAD starts a stretch late: a stop order's keyphrase begins before it; a word before
+    the keyphrase ("that is" before a "halt" found in "all") leaves speech uncovered."""
+    assert covered([(0.4, 0.7)], 0.45, 0.72, 0.25, lead=0.0)  # "halt"
+    assert not covered([(0.59, 1.0)], 0.38, 1.02, 0.25, lead=0.0)  # "that is all"
+    assert covered([(0.59, 1.0)], 0.38, 1.02, 0.25)  # as before: the lead is the tolerance
+    assert not covered([(0.55, 0.8), (1.0, 1.5)], 0.35, 1.37, 0.25, lead=0.0)  # "yes please.."
+    # a keyphrase that ended before the stretch began covers none of it ("freeze" in the
+    # room's noise before a short "no", which lay within the tolerance of the end)
+    assert not covered([(-0.04, 0.6)], 0.61, 0.86, 0.25)
+
+
 @given(st.lists(st.tuples(st.floats(0, 10), st.floats(0.05, 2)), min_size=1, max_size=6),
        st.floats(0, 0.3))  # fmt: skip
 def test_coverage_is_the_union_of_the_intervals(pieces, tolerance):
@@ -42,6 +54,9 @@ def test_the_keyphrases_inside_a_longer_one_are_dropped():
     found = [("stop", 0.5, 0.7), ("stop the robot", 0.5, 1.3), ("halt", 1.0, 1.3)]
     assert _outermost(found) == ("stop the robot",)
     assert _outermost([("emergency", 0.4, 0.9), ("stop", 0.9, 1.2)]) == ("emergency", "stop")
+    # "stop" found again at the end of "stop the robot", running on a little past it
+    assert _outermost([*found, ("stop", 1.2, 1.36)]) == ("stop the robot",)
+    assert _outermost([("stop", 0.5, 0.8), ("stop", 0.9, 1.2)]) == ("stop", "stop")
 
 
 def test_every_keyphrase_is_a_stop_order_of_the_nlu():

@@ -11,10 +11,12 @@ end-pointer has closed it, which took 1.2-1.8 s for a spoken "stop" on this mach
 * Silero VAD (:class:`apprentice.speech.vad.SileroEndpointer`, the hangover of the
   microphone's) cuts the stream into stretches of speech;
 * when a stretch closes, it is a stop order if the keyphrases found in it *cover* it: every part
-  of the speech lies within ``tolerance_s`` of a detection. "stop", "halt", "emergency stop",
-  "stop stop stop" and "stop the robot" are covered; "stop teaching", "start teaching mode" (a
-  "stop" is often found in "start") or "glue the head" are not, because speech goes on outside
-  the keyword.
+  of the speech lies within ``tolerance_s`` of a detection, and none of it before the first
+  (``lead_s``: the VAD starts a stretch late, so a stop order's keyphrase begins before it).
+  "stop", "halt", "emergency stop", "stop stop stop" and "stop the robot" are covered; "stop
+  teaching", "start teaching mode" (a "stop" is often found in "start"), "that is all" ("halt"
+  found in "is all") or "yes please do that" ("freeze stop") are not, because speech goes on
+  outside the keyphrases.
 
 So the stop comes one hangover (0.2 s) after the end of the speech, whatever the recogniser is
 busy with. A stretch is taken as a whole: a stop word followed by more speech after a pause
@@ -83,10 +85,11 @@ class Spotted:
 
 
 def covered(
-    detections: list[tuple[float, float]], start: float, end: float, tolerance: float
-) -> bool:
+    detections: list[tuple[float, float]], start: float, end: float, tolerance: float,
+    lead: float | None = None,
+) -> bool:  # fmt: skip
     """Whether the intervals ``detections`` cover ``[start, end]`` with gaps of at most
-    ``tolerance`` (also at either end).
+    ``tolerance`` (between them and at the end) and at most ``lead`` before the first.
 
     Parameters
     ----------
@@ -95,16 +98,18 @@ def covered(
     start, end : float
         The stretch of speech.
     tolerance : float
-        Seconds of speech that may lie outside every detection, at each gap.
+        Seconds of speech that may lie outside every detection, at each gap and at the end.
+    lead : float, optional
+        Seconds of speech that may lie before the first detection (default ``tolerance``).
     """
-    if not detections:
-        return False
-    reach = start  # speech up to here is accounted for
+    lead = tolerance if lead is None else lead
+    reach, slack = start, lead  # speech up to ``reach`` is accounted for
     for a, b in sorted(detections):
-        if a > reach + tolerance:
+        if a > reach + slack:
             return False
-        reach = max(reach, b)
-    return reach >= end - tolerance
+        if b > reach:
+            reach, slack = b, tolerance
+    return reach > start and reach >= end - tolerance
 
 
 class _Keyphrases:
@@ -121,25 +126,26 @@ class _Keyphrases:
             self._decoder = Decoder(hmm=get_model_path("en-us/en-us"), kws=keyfile,
                                     samprate=audio.TARGET_RATE, loglevel="FATAL")  # fmt: skip
         #: Seconds of audio before the current pocketsphinx utterance.
-        self.offset = 0.0  # seconds of audio before the current pocketsphinx utterance
-        self._seen = 0
+        self.offset = 0.0
         self._decoder.start_utt()
 
     def process(self, pcm: bytes) -> list[tuple[str, float, float]]:
-        """Decode one frame; the keyphrases newly found, (phrase, start s, end s)."""
+        """Decode one frame; every keyphrase found in the current utterance so far, (phrase,
+        start s, end s). pocketsphinx moves a detection's end on, in place, while the
+        keyphrase's score still grows: a "stop" is first reported when its final state
+        passes the threshold, often in the vowel, and ends with the "p" some frames later."""
         self._decoder.process_raw(pcm, False, False)
         if self._decoder.hyp() is None:
             return []
-        found = list(self._decoder.seg())
-        new, self._seen = found[self._seen :], len(found)
         return [(s.word.strip(), self.offset + s.start_frame / FRAMES_PER_S,
-                 self.offset + s.end_frame / FRAMES_PER_S) for s in new]  # fmt: skip
+                 self.offset + s.end_frame / FRAMES_PER_S)
+                for s in self._decoder.seg()]  # fmt: skip
 
     def restart(self, now: float) -> None:
         """Start a new utterance at ``now`` (seconds of audio since the spotter started)."""
         self._decoder.end_utt()
         self._decoder.start_utt()
-        self.offset, self._seen = now, 0
+        self.offset = now
 
 
 class StopSpotter:
@@ -153,7 +159,14 @@ class StopSpotter:
     hangover_s : float
         Seconds of non-speech that close a stretch of speech (the spotter's latency).
     tolerance_s : float
-        Seconds of a stretch that may lie outside the keyphrases found, at each gap.
+        Seconds of a stretch that may lie outside the keyphrases found, between them and at
+        the end.
+    lead_s : float
+        Seconds of a stretch that may lie before the first keyphrase found. The VAD starts a
+        stretch late (two frames above its threshold), so a stop order's keyphrase begins
+        before it (by 0.02-0.6 s on the 16 training voices); in "that is all" ("halt"), "good
+        morning" ("abort") or "yes please do that" ("freeze stop") a word of its own comes
+        first (0.05-0.2 s of speech before the first keyphrase).
     grace_s : float
         Seconds after the VAD's close during which a late keyphrase may still cover it.
     dither_dbfs : float
@@ -166,7 +179,7 @@ class StopSpotter:
     frame = FRAME
 
     def __init__(self, thresholds: dict[str, float] | None = None, hangover_s: float = 0.2,
-                 tolerance_s: float = 0.25, grace_s: float = 0.1,
+                 tolerance_s: float = 0.25, lead_s: float = 0.0, grace_s: float = 0.1,
                  dither_dbfs: float = -60.0, seed: int = 0) -> None:  # fmt: skip
         self.thresholds = dict(THRESHOLDS if thresholds is None else thresholds)
         missing = [p for p in (*STOP_WORDS, *STOP_PHRASES) if p not in self.thresholds]
@@ -174,13 +187,15 @@ class StopSpotter:
             raise ValueError(f"thresholds has no value for {missing}")
         self.hangover_s = hangover_s
         self.tolerance_s = tolerance_s
+        self.lead_s = lead_s
         self.grace_s = grace_s
         self.dither_dbfs = dither_dbfs
         self._rng = np.random.default_rng(seed)
         self._searches = [_Keyphrases(STOP_WORDS, self.thresholds),
                           _Keyphrases(STOP_PHRASES, self.thresholds)]  # fmt: skip
         self._vad = SileroEndpointer(hangover_s=hangover_s, pre_roll_s=0.0)
-        self._found: list[tuple[str, float, float]] = []
+        self._found: list[tuple[str, float, float]] = []  # of the searches' current utterances
+        self._since = 0.0  # detections ending before this are of an earlier stretch
         self._pending: tuple[float, float] | None = None  # a closed stretch being judged
         self._now = 0.0
 
@@ -201,14 +216,12 @@ class StopSpotter:
             raise ValueError(f"a spotter frame has shape ({FRAME},), got {x.shape}")
         x = x.astype(np.float32) / 32768.0 if x.dtype == np.int16 else x.astype(np.float32)
         dithered = audio.to_pcm16(audio.dither(x, self.dither_dbfs, self._rng))
-        for search in self._searches:
-            self._found += search.process(dithered)
+        self._found = [d for search in self._searches for d in search.process(dithered)]
         was_in_speech = self._vad.in_speech
         self._vad.process(audio.to_pcm16(x))
         self._now += FRAME / audio.TARGET_RATE
         if self._vad.in_speech and not was_in_speech:  # a new stretch: forget the last one
-            self._pending = None
-            self._found = [d for d in self._found if d[2] > self._vad.speech_start - 1.0]
+            self._pending, self._since = None, self._vad.speech_start - 1.0
         if was_in_speech and not self._vad.in_speech:
             self._pending = (self._vad.speech_start, self._vad.speech_end - self.hangover_s)
         if self._pending is None:
@@ -216,8 +229,8 @@ class StopSpotter:
                 self._restart()  # a long silence: keep the detection lists short
             return None
         start, end = self._pending
-        inside = [d for d in self._found if d[2] > start - self.tolerance_s]
-        if covered([(a, b) for _, a, b in inside], start, end, self.tolerance_s):
+        inside = [d for d in self._found if d[2] > max(start - self.tolerance_s, self._since)]
+        if covered([(a, b) for _, a, b in inside], start, end, self.tolerance_s, self.lead_s):
             self._restart()
             return Spotted(_outermost(inside), start, self._now)
         if self._now > end + self.hangover_s + self.grace_s:
@@ -231,9 +244,14 @@ class StopSpotter:
 
 
 def _outermost(found: list[tuple[str, float, float]]) -> tuple[str, ...]:
-    """The keyphrases of ``found`` (phrase, start, end) that lie inside no other, in order."""
+    """The keyphrases of ``found`` (phrase, start, end) that lie in no longer one (by more than
+    half their length: "stop" found again in the end of "stop the robot"), in order."""
+
+    def inside(a: float, b: float, a2: float, b2: float) -> bool:
+        return b2 - a2 > b - a and min(b, b2) - max(a, a2) > 0.5 * (b - a)
+
     return tuple(
         w
         for w, a, b in sorted(found, key=lambda d: d[1])
-        if not any(a2 <= a and b <= b2 and (a2, b2) != (a, b) for _, a2, b2 in found)
+        if not any(inside(a, b, a2, b2) for _, a2, b2 in found)
     )
