@@ -69,7 +69,7 @@ class Condition:
               offset: float = 0.0) -> int:  # fmt: skip
         """The robot says ``sentence``, the operator says stop ``offset`` s into it (or not):
         how many stop orders the chat took."""
-        from apprentice.speech.chat_io import is_stop_order, taken
+        from apprentice.speech.chat_io import is_stop_order, spotted_taken, taken
         from apprentice.speech.microphone import StopOrders
 
         self.heard.clear()
@@ -84,8 +84,10 @@ class Condition:
                 raise item
         orders, once = 0, StopOrders()  # as the chat takes them: the spotter's, or the
         for u in self.heard:  # recogniser's in the robot's turn, once per stretch of speech
-            if u.spotted or (taken(r := self.pipeline.understand(u.samples, u.rate), u.over_robot)
-                             and is_stop_order(r)):  # fmt: skip
+            if u.spotted:
+                orders += spotted_taken(u) and once.first(u)
+            elif taken(r := self.pipeline.understand(u.samples, u.rate), u.over_robot) and \
+                    is_stop_order(r):  # fmt: skip
                 orders += once.first(u)
         return orders
 

@@ -22,6 +22,14 @@ order would be taken). Three front ends, side by side on the same recordings:
 
 False stops: the robot alone saying :data:`CONTROLS` (three of them contain "stop") in every
 room, through each front end. The canceller's CPU cost is printed as a real-time factor.
+
+The stop spotter (:class:`~apprentice.speech.spotter.StopSpotter`, one per front end, running
+through the whole benchmark as in a session) hears the same recordings: its stops taken and
+false stops, as the chat took them before (every spotted stop) and as it takes them now
+(:func:`~apprentice.speech.chat_io.spotted_taken`: not a stop made of the words the robot is
+saying). Its stops are counted a second time with the operator's "stop" said over the robot's
+sentence that says "say 'stop' at any time" (:data:`SAYS_STOP`), where that rule drops a stop
+made of the robot's own word.
 Offline, with the canceller the chat runs (``benchmarks/bench_barge_in.py`` measures the chat's
 own audio path in real time, in a room without reverberation).
 """
@@ -58,6 +66,8 @@ CONTROLS = (
     ROBOT_SENTENCE,
 )
 FRONT_ENDS = ("none", "cancelled (cold)", "cancelled (session)")
+#: The robot's sentence that says "stop", over which the operator's stop is counted apart.
+SAYS_STOP = CONTROLS[2]
 
 
 def room_response(rng: np.random.Generator) -> np.ndarray:
@@ -122,6 +132,33 @@ def stop_orders(pipeline: SpeechPipeline, samples: np.ndarray) -> int:
     return stops
 
 
+class Spotting:
+    """A stop spotter that runs all through the benchmark, as in a session; its stops counted
+    as the chat took them before (``"every"``) and takes them now (``"rule"``:
+    :func:`~apprentice.speech.chat_io.spotted_taken`, all of it heard during the robot's
+    turn)."""
+
+    def __init__(self) -> None:
+        from apprentice.speech.spotter import StopSpotter
+
+        self.spotter = StopSpotter()
+
+    def stops(self, samples: np.ndarray, robot_text: str) -> dict[str, int]:
+        """Spotted stops in ``samples`` (int16) while the robot says ``robot_text``."""
+        from apprentice.speech.chat_io import spotted_taken
+        from apprentice.speech.microphone import Utterance, words_of
+
+        n, robot, found = self.spotter.frame, words_of(robot_text), {"every": 0, "rule": 0}
+        for i in range(0, samples.size - n + 1, n):
+            out = self.spotter.process(samples[i : i + n])
+            if out is not None:
+                heard = Utterance(np.zeros(0, np.int16), RATE, over_robot=True,
+                                  spotted=out.text, robot_words=robot)  # fmt: skip
+                found["every"] += 1
+                found["rule"] += spotted_taken(heard)
+        return found
+
+
 def add_room_arguments(parser: argparse.ArgumentParser, relative_to: str) -> None:
     """The trials' ``--offsets`` and ``--levels``, shared with ``bench_barge_in``.
 
@@ -155,30 +192,49 @@ def main(argv: list[str] | None = None) -> int:
     controls = [audio.to_mono_16k(*synth.synthesise(text)) for text in CONTROLS]
     taken = {(name, level): 0 for name in FRONT_ENDS for level in args.levels}
     false = dict.fromkeys(FRONT_ENDS, 0)
+    spotters = {name: Spotting() for name in FRONT_ENDS}
+    spotted = {(name, what, rule): 0 for name in FRONT_ENDS for rule in ("every", "rule")
+               for what in ("taken", "taken over 'stop'", "false")}  # fmt: skip
+    says_stop = audio.to_mono_16k(*synth.synthesise(SAYS_STOP))
+    over_stop_rng = np.random.default_rng(args.seed + 1)
     cancel_cpu = audio_s = 0.0
     trials = [(level, k, offset) for level in args.levels for k in range(len(TEST_VOICES))
               for offset in args.offsets]  # fmt: skip
+
+    def count(what: str, name: str, samples: np.ndarray, text: str, limit: int = 99) -> None:
+        for rule, n in spotters[name].stops(samples, text).items():
+            spotted[name, what, rule] += min(n, limit)
+
     for level, k, offset in tqdm(trials, desc="trials", unit="trial"):
         h = room_response(rng)
         session = EchoCanceller(FRAME, RATE)
-        for sentence in controls:  # the robot alone, earlier in the session
+        for text, sentence in zip(CONTROLS, controls, strict=True):  # the robot alone, earlier
             mic, played = recording(sentence, h, rng)
             c0 = time.process_time()
             out = cancel(session, mic, played)
             cancel_cpu, audio_s = cancel_cpu + time.process_time() - c0, audio_s + mic.size / RATE
             if offset == args.offsets[0]:  # each room's controls counted once
+                cold = cancel(EchoCanceller(FRAME, RATE), mic, played)
                 false["none"] += stop_orders(pipeline, mic)
-                false["cancelled (cold)"] += stop_orders(pipeline,
-                                                         cancel(EchoCanceller(FRAME, RATE),
-                                                                mic, played))  # fmt: skip
+                false["cancelled (cold)"] += stop_orders(pipeline, cold)
                 false["cancelled (session)"] += stop_orders(pipeline, out)
+                for name, samples in (("none", mic), ("cancelled (cold)", cold),
+                                      ("cancelled (session)", out)):  # fmt: skip
+                    count("false", name, samples, text)
         voice = Speaker(Voice(TEST_VOICES[k], speed=160), 30.0, 0.0)
         stop = render("stop", voice, synth, rng)
-        mic, played = recording(robot, h, rng, stop, offset, level)
-        fronts = {"none": mic, "cancelled (cold)": cancel(EchoCanceller(FRAME, RATE), mic, played),
-                  "cancelled (session)": cancel(session, mic, played)}  # fmt: skip
-        for name, samples in fronts.items():
-            taken[name, level] += stop_orders(pipeline, samples) > 0
+        for robot_text, robot_voice, what, noise in (
+            (ROBOT_SENTENCE, robot, "taken", rng),
+            (SAYS_STOP, says_stop, "taken over 'stop'", over_stop_rng),  # the others' as before
+        ):
+            mic, played = recording(robot_voice, h, noise, stop, offset, level)
+            fronts = {"none": mic,
+                      "cancelled (cold)": cancel(EchoCanceller(FRAME, RATE), mic, played),
+                      "cancelled (session)": cancel(session, mic, played)}  # fmt: skip
+            for name, samples in fronts.items():
+                if what == "taken":
+                    taken[name, level] += stop_orders(pipeline, samples) > 0
+                count(what, name, samples, robot_text, limit=1)
     per_level = len(TEST_VOICES) * len(args.offsets)
     rooms = len(args.levels) * len(TEST_VOICES)
     header = "".join(f"{f'at {level:+.0f} dB':>12s}" for level in args.levels)
@@ -194,6 +250,17 @@ def main(argv: list[str] | None = None) -> int:
             f"{name:22s}{cells}{f'{total} of {per_level * len(args.levels)}':>12s}"
             f"{false[name]:>14d}"
         )
+    print(f"\nthe stop spotter: stops taken over the robot's opening sentence, over its sentence "
+          f"that says 'stop' ({per_level * len(args.levels)} each), false stops (robot alone); "
+          "as the chat took spotted stops before (every one) and now (not one made of the "
+          "robot's own words):")  # fmt: skip
+    print(f"{'front end':22s}{'rule':>8s}{'taken':>8s}{'over stop':>11s}{'false stops':>13s}")
+    for name in FRONT_ENDS:
+        for rule in ("every", "rule"):
+            print(f"{name:22s}{'before' if rule == 'every' else 'now':>8s}"
+                  f"{spotted[name, 'taken', rule]:>8d}"
+                  f"{spotted[name, 'taken over ' + repr('stop'), rule]:>11d}"
+                  f"{spotted[name, 'false', rule]:>13d}")  # fmt: skip
     print(
         f"\ncanceller CPU real-time factor: {cancel_cpu / audio_s:.3f} "
         f"(tail {EchoCanceller(FRAME, RATE).tail_s} s)"

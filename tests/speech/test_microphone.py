@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from apprentice.speech.tts import Voice
-from apprentice.speech.voices import TEST_VOICES, Speaker, render
+from apprentice.speech.voices import TEST_VOICES, Speaker, render, speak
 
 from .chat_process import APPRENTICE, TEACHING_SESSION, ChatProcess, assert_in_order
 
@@ -107,6 +107,29 @@ def test_what_is_heard_during_the_robots_turn_is_marked(tmp_path, synth):
     assert _python(code, env) == ["glue the head True", "stop False"]
 
 
+def test_a_stop_spotted_during_the_robots_turn_carries_the_robots_words(tmp_path, synth):
+    """The spotter on the real device: a stop heard during the robot's turn is marked, with the
+    words the robot was saying (the chat drops it when they hold it: the robot's own voice);
+    one heard after the turn is not."""
+    recorded, starts = _speech(["stop", "stop"], synth)
+    env, _ = _sound_card(tmp_path / "home", recorded)
+    code = (
+        "from apprentice.speech.microphone import HalfDuplex, Microphone\n"
+        "floor = HalfDuplex(tail=0.0)\n"
+        f"floor.robot_speaks({starts[1] - 0.5}, \"Say 'stop' at any time.\")\n"
+        "utterances = Microphone(vad='silero', spotter=True).utterances(floor)\n"
+        "spotted = []\n"
+        "while len(spotted) < 2:\n"
+        "    heard = next(utterances)\n"
+        "    if heard.spotted:\n"
+        "        spotted.append(heard)\n"
+        "        print(heard.spotted.split()[0], heard.over_robot,\n"
+        "              ' '.join(sorted(heard.robot_words)))\n"
+        "utterances.close()\n"
+    )
+    assert _python(code, env) == ["stop True any at say stop time", "stop False "]
+
+
 def test_half_duplex_counts_the_robots_turn_in_recorded_audio():
     from apprentice.speech.microphone import HalfDuplex
 
@@ -118,6 +141,39 @@ def test_half_duplex_counts_the_robots_turn_in_recorded_audio():
     assert turn == [True] * 8 + [False] * 2
     with pytest.raises(ValueError, match="seconds must be >= 0"):
         floor.robot_speaks(-1.0)
+
+
+def test_half_duplex_knows_the_words_of_the_robots_turn():
+    from apprentice.speech.microphone import HalfDuplex
+
+    floor = HalfDuplex(tail=0.5)
+    assert floor.words == frozenset()
+    floor.robot_speaks(1.0, "I am gluing right now.")
+    floor.robot_speaks(1.0, "Say 'stop' if you want me to stop.")  # the same turn
+    assert {"gluing", "say", "stop", "if"} <= floor.words and "'stop'" not in floor.words
+    while floor.robot_turn(0.25):
+        pass
+    assert floor.words == frozenset()  # the turn is over
+    floor.robot_speaks(1.0, "Hello.")  # a new turn has only its own words
+    assert floor.words == {"hello"}
+
+
+def test_a_spotted_stop_made_of_the_robots_own_words_is_not_taken():
+    from apprentice.speech.chat_io import spotted_taken
+    from apprentice.speech.microphone import Utterance, words_of
+
+    def spotted(order, over_robot, robot_says=""):
+        return Utterance(np.zeros(0, np.int16), RATE, over_robot, spotted=order,
+                         robot_words=words_of(robot_says))  # fmt: skip
+
+    says_stop = "You can ask me for a recommendation, or say 'stop' at any time."
+    assert not spotted_taken(spotted("stop", True, says_stop))  # the robot's own voice
+    assert not spotted_taken(spotted("stop", True, "I have stopped. Shall I continue?"))
+    assert not spotted_taken(spotted("stop stop", True, says_stop))
+    assert not spotted_taken(spotted("stop the arm", True, says_stop))  # a "stop" heard long
+    assert spotted_taken(spotted("halt", True, says_stop))
+    assert spotted_taken(spotted("stop", True, "Shall we glue the bear or the rabbit today?"))
+    assert spotted_taken(spotted("stop", False))  # outside the robot's turn: always
 
 
 def test_an_utterance_running_on_past_the_robots_turn_is_cut_there():
@@ -195,6 +251,66 @@ def test_a_spoken_stop_reaches_the_chat_once(tmp_path, synth):
     lines = _python(code, env)
     stops = [line for line in lines if "stop" in line or "halt" in line]
     assert stops == ["stop the robot", "stop"], lines
+
+
+def _spoken(text: str, synth) -> np.ndarray:
+    """``text`` by ``synth``, 16 kHz, without the silence before and after the speech."""
+    x = speak(text, synth.voice, synth)
+    loud = np.nonzero(np.abs(x) > 0.01 * np.abs(x).max())[0]
+    return x[loud[0] : loud[-1] + 1]
+
+
+#: A long command: Whisper takes over a second to recognise it on 2 cores.
+LONG_COMMAND = (
+    "glue the head of the rabbit at twenty millimetres per second in point mode with glue "
+    "points ten millimetres apart and then glue the body of the bear at fifteen millimetres "
+    "per second in continuous mode and then the outline of the rabbit at ten millimetres per "
+    "second"
+)
+
+
+@pytest.mark.slow
+def test_a_stop_spotted_during_a_recognition_is_taken_at_once(tmp_path, synth):
+    """The operator says "stop" right after a long command, while Whisper is still
+    recognising the command: the spotted stop reaches the dialogue at once, not after the
+    recognition (before, the chat's loop waited for each recognition, and the stop behind it),
+    and the command, said before the stop and understood after it, is not taken."""
+    rng = np.random.default_rng(5)
+    command, stop = _spoken(LONG_COMMAND, synth), _spoken("stop", synth)
+    recorded = np.concatenate([_room(1.0, rng), command, _room(0.35, rng), stop,
+                               _room(60.0, rng)])  # fmt: skip
+    recorded += 1e-3 * rng.standard_normal(recorded.size)
+    env, _ = _sound_card(tmp_path / "home", recorded)
+    seconds = (recorded.size / RATE - 60.0) + 8.0  # the speech, and time to recognise it
+    code = (
+        "import asyncio, io, logging, sys\n"
+        "import numpy as np\n"
+        "logging.basicConfig(level=logging.INFO, stream=sys.stderr)\n"
+        "from apprentice.speech.chat_io import SpeechInput\n"
+        "from apprentice.speech.microphone import Microphone\n"
+        "from apprentice.speech.pipeline import SpeechPipeline\n"
+        "async def main():\n"
+        "    pipeline = SpeechPipeline(search='whisper')\n"
+        "    pipeline.understand(0.01 * np.sin(np.arange(16000.0)), 16000)  # loads Whisper\n"
+        "    echo = io.StringIO()\n"
+        "    source = SpeechInput(pipeline, echo=echo,\n"
+        "                         microphone=Microphone(vad='silero', spotter=True))\n"
+        "    async def take():\n"
+        "        async for line in source.lines():\n"
+        "            echo.write(f'line: {line}\\n')\n"
+        "    try:\n"
+        f"        await asyncio.wait_for(take(), {seconds:.1f})\n"
+        "    except TimeoutError:\n"
+        "        pass\n"
+        "    print(echo.getvalue())\n"
+        "asyncio.run(main())\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          timeout=180, check=False)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if line]
+    assert lines == ["(listening)", "operator (spotted): stop", "line: stop"], proc.stderr
+    assert "said before the stop spotted after it: 'glue the head" in proc.stderr, proc.stderr
 
 
 def test_a_missing_microphone_is_named(tmp_path):

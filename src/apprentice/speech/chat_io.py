@@ -31,11 +31,11 @@ from apprentice.home import default_home
 from apprentice.speech.asr import NOTHING_HEARD
 from apprentice.speech.device import AudioDeviceError, available, play
 from apprentice.speech.duplex import DUPLEX_LATENCY_S, DuplexAudio
-from apprentice.speech.microphone import HalfDuplex, Microphone, StopOrders
+from apprentice.speech.microphone import HalfDuplex, Microphone, StopOrders, Utterance
 from apprentice.speech.pipeline import NOT_CAUGHT, SpeechPipeline, Understanding
 from apprentice.speech.tts import Synthesiser, Voice
 
-__all__ = ["SpeechInput", "SpeechOutput", "is_stop_order", "speech_io", "taken"]
+__all__ = ["SpeechInput", "SpeechOutput", "is_stop_order", "speech_io", "spotted_taken", "taken"]
 
 log = logging.getLogger(__name__)
 
@@ -128,44 +128,94 @@ class SpeechInput:
                     yield heard
 
     async def _microphone(self, microphone: Microphone) -> AsyncIterator[str]:
+        """Lines from the microphone: a spotted stop order at once, even while an earlier
+        utterance is being recognised (recognitions run one at a time in a task of their own);
+        an utterance said before a stop and still being recognised when it was taken is
+        dropped, as the stop came after it (a "yes" recognised after the stop would start
+        what the operator stopped)."""
         loop = asyncio.get_running_loop()
-        heard: asyncio.Queue = asyncio.Queue()
+        heard: asyncio.Queue = asyncio.Queue()  # from the microphone, and recognitions done
+        waiting: asyncio.Queue = asyncio.Queue()  # the end-pointer's utterances to recognise
 
         def hand_over(item) -> None:  # runs in the microphone's thread
             loop.call_soon_threadsafe(heard.put_nowait, item)
 
+        async def recognise() -> None:
+            while True:
+                item = await waiting.get()
+                try:
+                    result = await asyncio.to_thread(self.pipeline.understand, item.samples,
+                                                     item.rate)  # fmt: skip
+                except Exception as exc:  # raised by lines(), as before
+                    heard.put_nowait(exc)
+                    return
+                heard.put_nowait((item, result))
+
         recording = microphone.listen(hand_over, self.floor)
+        recogniser = asyncio.create_task(recognise())
         stops = StopOrders()  # the spotter's and the recogniser's stop are one order
+        stopped_at = -1.0  # where the last spotted stop began, s of the recording
         print("(listening)", file=self.echo, flush=True)
         try:
             while True:
                 item = await heard.get()
-                if isinstance(item, AudioDeviceError):
+                if isinstance(item, Exception):
                     raise item
-                if item.spotted:  # the stop spotter's: handed over before any recognition
+                if isinstance(item, tuple):
+                    text = self._recognised(*item, stops, stopped_at)
+                    if text:
+                        yield text
+                elif item.spotted:  # the stop spotter's: handed over before any recognition
+                    if not spotted_taken(item):
+                        log.info("not taken, the robot's own words heard while it spoke: %r",
+                                 item.spotted)  # fmt: skip
+                        continue
                     if not stops.first(item):
                         log.info("stop order %r taken already from the recogniser", item.spotted)
                         continue
+                    stopped_at = max(stopped_at, item.start_s)
                     print(f"operator (spotted): {item.spotted}", file=self.echo, flush=True)
                     yield item.spotted
-                    continue
-                result = await asyncio.to_thread(self.pipeline.understand, item.samples, item.rate)
-                if is_stop_order(result) and not stops.first(item):
-                    log.info("stop order %r taken already from the spotter", result.text)
-                    continue
-                if not taken(result, item.over_robot):
-                    log.info("not taken, heard while the robot spoke: %r", result.text)
-                    continue
-                text = self._heard(result)
-                if text:
-                    yield text
+                else:
+                    waiting.put_nowait(item)
         finally:
+            recogniser.cancel()
             recording.stop()
+
+    def _recognised(self, item: Utterance, result: Understanding, stops: StopOrders,
+                    stopped_at: float) -> str | None:  # fmt: skip
+        """The line of a recognised utterance of the microphone, or None if it is not taken:
+        a stop order taken already, speech that ended before a spotted stop (``stopped_at``, s
+        of the recording), or what was heard during the robot's turn and is no stop order."""
+        if is_stop_order(result) and not stops.first(item):
+            log.info("stop order %r taken already from the spotter", result.text)
+            return None
+        if item.end_s <= stopped_at:
+            log.info("not taken, said before the stop spotted after it: %r",
+                     result.text or result.recognition.text)  # fmt: skip
+            return None
+        if not taken(result, item.over_robot):
+            log.info("not taken, heard while the robot spoke: %r", result.text)
+            return None
+        return self._heard(result)
 
 
 def is_stop_order(result: Understanding) -> bool:
     """Whether ``result`` is an order to stop."""
     return result.frame is not None and result.frame.get("intent") == "stop"
+
+
+def spotted_taken(item: Utterance) -> bool:
+    """Whether the chat takes a stop order the spotter heard: not one heard during the robot's
+    turn with a stop word in it that the robot was saying, or a word of the robot's begins with
+    ("stop" in "say 'stop' at any time", "I have stopped"; the spotter may hear a "stop" as
+    "stop the arm"): that is most likely the robot's own voice (a needless stop). An
+    operator's stop said over such a sentence is then left to the recogniser."""
+    from apprentice.speech.spotter import STOP_WORDS
+
+    said = item.robot_words if item.over_robot else frozenset()
+    return not any(w.startswith(word) for word in item.spotted.split() if word in STOP_WORDS
+                   for w in said)  # fmt: skip
 
 
 def taken(result: Understanding, over_robot: bool) -> bool:
@@ -216,7 +266,7 @@ class SpeechOutput:
             if self._on_device():
                 samples, rate = self.synth.synthesise(text)
                 if self.floor is not None:
-                    self.floor.robot_speaks(samples.size / rate)
+                    self.floor.robot_speaks(samples.size / rate, text)
                 self._playlist.put((samples, rate))
             else:
                 self.synth.to_wav(text, self.out_dir / f"robot-{self.count:03d}.wav")

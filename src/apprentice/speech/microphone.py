@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import logging
 import queue
+import re
 import threading
 import time
 from collections import deque
@@ -48,6 +49,7 @@ __all__ = [
     "Recording",
     "StopOrders",
     "Utterance",
+    "words_of",
 ]
 
 log = logging.getLogger(__name__)
@@ -77,6 +79,10 @@ class Utterance:
         Where the stretch of speech lies in the recording, s since it started (the spotter's
         and the end-pointer's VADs cut the same speech a few frames apart): a stop order
         heard by both is one order (:class:`StopOrders`).
+    robot_words : frozenset of str
+        For a spotted stop heard during the robot's turn: the words of what the robot was
+        saying (:attr:`HalfDuplex.words`), which the spotter may have heard ("say 'stop' at any
+        time").
     """
 
     samples: np.ndarray
@@ -85,6 +91,13 @@ class Utterance:
     spotted: str = ""
     start_s: float = 0.0
     end_s: float = 0.0
+    robot_words: frozenset[str] = frozenset()
+
+
+def words_of(text: str) -> frozenset[str]:
+    """The words of ``text``, lower case, without punctuation (``"Say 'stop'."`` ->
+    ``{"say", "stop"}``)."""
+    return frozenset(re.findall(r"[a-z]+", text.lower()))
 
 
 class StopOrders:
@@ -125,14 +138,24 @@ class HalfDuplex:
 
     tail: float = 0.5
     _left: float = field(default=0.0, init=False, repr=False)
+    _words: frozenset[str] = field(default=frozenset(), init=False, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, init=False, repr=False)
 
-    def robot_speaks(self, seconds: float) -> None:
-        """The robot starts saying something ``seconds`` long (after what it is still saying)."""
+    def robot_speaks(self, seconds: float, text: str = "") -> None:
+        """The robot starts saying ``text``, ``seconds`` long (after what it is still saying)."""
         if not seconds >= 0:
             raise ValueError(f"seconds must be >= 0, got {seconds!r}")
         with self._lock:
+            if self._left <= 0.0:  # a new turn
+                self._words = frozenset()
             self._left = max(self._left - self.tail, 0.0) + seconds + self.tail
+            self._words |= words_of(text)
+
+    @property
+    def words(self) -> frozenset[str]:
+        """The words of the robot's sentences in its current turn (empty outside it)."""
+        with self._lock:
+            return self._words if self._left > 0.0 else frozenset()
 
     @property
     def left(self) -> float:
@@ -310,10 +333,11 @@ class Microphone:
                     if samples is None:
                         continue
                     recorded += frame / rate
+                    words = floor.words if floor is not None else frozenset()
                     if floor is not None and floor.robot_turn(frame / rate):
                         robot_until = recorded
                     if spotter is not None:
-                        spotter.feed(samples, over_robot=robot_until >= recorded)
+                        spotter.feed(samples, words if robot_until >= recorded else None)
                     out = endpointer.process(samples.tobytes())
                     if out is not None:
                         speech.append(np.frombuffer(out, dtype=np.int16))
@@ -369,8 +393,9 @@ class Microphone:
 class _Spotting:
     """The stop-order spotter beside the end-pointer, in a thread of its own so that the
     reader never waits for it: the reader's frames regrouped into the spotter's, each stop it
-    hears handed to ``heard`` as an :class:`Utterance` with :attr:`~Utterance.spotted` set and
-    its stretch of speech on the recording's clock."""
+    hears handed to ``heard`` as an :class:`Utterance` with :attr:`~Utterance.spotted` set, its
+    stretch of speech on the recording's clock, and, when the stretch began before the robot's
+    turn ended, :attr:`~Utterance.over_robot` and the robot's words."""
 
     def __init__(self, heard: Callable[[Utterance | AudioDeviceError], None]) -> None:
         from apprentice.speech.spotter import StopSpotter
@@ -381,9 +406,10 @@ class _Spotting:
         self._thread = threading.Thread(target=self._run, name="stop-spotter", daemon=True)
         self._thread.start()
 
-    def feed(self, samples: np.ndarray, over_robot: bool) -> None:
-        """The next recorded ``samples`` (int16), heard during the robot's turn or not."""
-        self._frames.put((samples, over_robot))
+    def feed(self, samples: np.ndarray, robot_words: frozenset[str] | None) -> None:
+        """The next recorded ``samples`` (int16), and the words the robot was saying if they
+        were recorded during its turn (else None)."""
+        self._frames.put((samples, robot_words))
 
     def close(self) -> None:
         """Stop spotting (after the frames fed so far)."""
@@ -393,9 +419,13 @@ class _Spotting:
     def _run(self) -> None:
         buffer = np.zeros(0, np.int16)
         n, behind = self.spotter.frame, False
+        fed, turn_until, turn_words = 0.0, -1.0, frozenset[str]()  # seconds of the recording
         try:
             while (item := self._frames.get()) is not None:
-                samples, over_robot = item
+                samples, robot_words = item
+                fed += samples.size / TARGET_RATE
+                if robot_words is not None:
+                    turn_until, turn_words = fed, robot_words
                 buffer = np.concatenate([buffer, samples])
                 while buffer.size >= n:
                     found = self.spotter.process(buffer[:n])
@@ -403,9 +433,11 @@ class _Spotting:
                     if found is not None:
                         log.info("stop order spotted: %r (%.2f-%.2f s of the recording)",
                                  found.text, found.start_s, found.end_s)  # fmt: skip
-                        self.heard(Utterance(np.zeros(0, np.int16), TARGET_RATE, over_robot,
+                        over = turn_until > found.start_s  # it began in the robot's turn
+                        words = turn_words if over else frozenset()
+                        self.heard(Utterance(np.zeros(0, np.int16), TARGET_RATE, over,
                                              spotted=found.text, start_s=found.start_s,
-                                             end_s=found.end_s))  # fmt: skip
+                                             end_s=found.end_s, robot_words=words))  # fmt: skip
                 if behind != (self._frames.qsize() * samples.size > TARGET_RATE):
                     behind = not behind
                     log.warning("the stop spotter is %s", "over a second behind the microphone "
