@@ -26,10 +26,9 @@ room, through each front end. The canceller's CPU cost is printed as a real-time
 The stop spotter (:class:`~apprentice.speech.spotter.StopSpotter`, one per front end, running
 through the whole benchmark as in a session) hears the same recordings: its stops taken and
 false stops, as the chat took them before (every spotted stop) and as it takes them now
-(:func:`~apprentice.speech.chat_io.spotted_taken`: not a stop made of the words the robot is
-saying). Its stops are counted a second time with the operator's "stop" said over the robot's
-sentence that says "say 'stop' at any time" (:data:`SAYS_STOP`), where that rule drops a stop
-made of the robot's own word.
+(:func:`~apprentice.speech.chat_io.spotted_taken`: not a stop with a stop word the robot is
+saying at about that time). Its stops are counted a second time with the operator's "stop"
+said over the robot's sentence that ends "or say 'stop' at any time" (:data:`SAYS_STOP`).
 Offline, with the canceller the chat runs (``benchmarks/bench_barge_in.py`` measures the chat's
 own audio path in real time, in a room without reverberation).
 """
@@ -143,17 +142,25 @@ class Spotting:
 
         self.spotter = StopSpotter()
 
-    def stops(self, samples: np.ndarray, robot_text: str) -> dict[str, int]:
-        """Spotted stops in ``samples`` (int16) while the robot says ``robot_text``."""
+    def stops(self, samples: np.ndarray, robot_text: str, robot_s: float) -> dict[str, int]:
+        """Spotted stops in a recording (int16) in which the robot says ``robot_text``,
+        ``robot_s`` long, from half a second on (:func:`recording`); its words timed as the
+        chat's :class:`~apprentice.speech.microphone.HalfDuplex` times them."""
         from apprentice.speech.chat_io import spotted_taken
-        from apprentice.speech.microphone import Utterance, words_of
+        from apprentice.speech.microphone import HalfDuplex, Utterance
 
-        n, robot, found = self.spotter.frame, words_of(robot_text), {"every": 0, "rule": 0}
+        n, found = self.spotter.frame, {"every": 0, "rule": 0}
+        floor, said = HalfDuplex(), []
         for i in range(0, samples.size - n + 1, n):
+            if i == RATE // 2 // n * n:
+                floor.robot_speaks(robot_s, robot_text)
+            said.append((self.spotter.now, floor.words()))
+            floor.robot_turn(n / RATE)
             out = self.spotter.process(samples[i : i + n])
             if out is not None:
+                words = frozenset().union(*(w for t, w in said if t >= out.start_s))
                 heard = Utterance(np.zeros(0, np.int16), RATE, over_robot=True,
-                                  spotted=out.text, robot_words=robot)  # fmt: skip
+                                  spotted=out.text, robot_words=words)  # fmt: skip
                 found["every"] += 1
                 found["rule"] += spotted_taken(heard)
         return found
@@ -201,8 +208,9 @@ def main(argv: list[str] | None = None) -> int:
     trials = [(level, k, offset) for level in args.levels for k in range(len(TEST_VOICES))
               for offset in args.offsets]  # fmt: skip
 
-    def count(what: str, name: str, samples: np.ndarray, text: str, limit: int = 99) -> None:
-        for rule, n in spotters[name].stops(samples, text).items():
+    def count(what: str, name: str, samples: np.ndarray, text: str, robot_s: float,
+              limit: int = 99) -> None:  # fmt: skip
+        for rule, n in spotters[name].stops(samples, text, robot_s).items():
             spotted[name, what, rule] += min(n, limit)
 
     for level, k, offset in tqdm(trials, desc="trials", unit="trial"):
@@ -220,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
                 false["cancelled (session)"] += stop_orders(pipeline, out)
                 for name, samples in (("none", mic), ("cancelled (cold)", cold),
                                       ("cancelled (session)", out)):  # fmt: skip
-                    count("false", name, samples, text)
+                    count("false", name, samples, text, sentence.size / RATE)
         voice = Speaker(Voice(TEST_VOICES[k], speed=160), 30.0, 0.0)
         stop = render("stop", voice, synth, rng)
         for robot_text, robot_voice, what, noise in (
@@ -234,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
             for name, samples in fronts.items():
                 if what == "taken":
                     taken[name, level] += stop_orders(pipeline, samples) > 0
-                count(what, name, samples, robot_text, limit=1)
+                count(what, name, samples, robot_text, robot_voice.size / RATE, limit=1)
     per_level = len(TEST_VOICES) * len(args.offsets)
     rooms = len(args.levels) * len(TEST_VOICES)
     header = "".join(f"{f'at {level:+.0f} dB':>12s}" for level in args.levels)
@@ -252,8 +260,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     print(f"\nthe stop spotter: stops taken over the robot's opening sentence, over its sentence "
           f"that says 'stop' ({per_level * len(args.levels)} each), false stops (robot alone); "
-          "as the chat took spotted stops before (every one) and now (not one made of the "
-          "robot's own words):")  # fmt: skip
+          "as the chat took spotted stops before (every one) and now (not one with a stop word "
+          "the robot was saying then):")  # fmt: skip
     print(f"{'front end':22s}{'rule':>8s}{'taken':>8s}{'over stop':>11s}{'false stops':>13s}")
     for name in FRONT_ENDS:
         for rule in ("every", "rule"):

@@ -113,7 +113,7 @@ def test_a_stop_spotted_during_the_robots_turn_carries_the_robots_words(tmp_path
     one heard after the turn is not."""
     recorded, starts = _speech(["stop", "stop"], synth)
     env, _ = _sound_card(tmp_path / "home", recorded)
-    code = (
+    code = (  # the robot's "stop" said at about 0.4-0.8 s, the operator's at 1-1.5 s
         "from apprentice.speech.microphone import HalfDuplex, Microphone\n"
         "floor = HalfDuplex(tail=0.0)\n"
         f"floor.robot_speaks({starts[1] - 0.5}, \"Say 'stop' at any time.\")\n"
@@ -143,19 +143,26 @@ def test_half_duplex_counts_the_robots_turn_in_recorded_audio():
         floor.robot_speaks(-1.0)
 
 
-def test_half_duplex_knows_the_words_of_the_robots_turn():
+def test_half_duplex_knows_the_words_the_robot_is_saying():
     from apprentice.speech.microphone import HalfDuplex
 
     floor = HalfDuplex(tail=0.5)
-    assert floor.words == frozenset()
-    floor.robot_speaks(1.0, "I am gluing right now.")
-    floor.robot_speaks(1.0, "Say 'stop' if you want me to stop.")  # the same turn
-    assert {"gluing", "say", "stop", "if"} <= floor.words and "'stop'" not in floor.words
+    assert floor.words() == frozenset()
+    floor.robot_speaks(2.2, "I am gluing right now.")
+    floor.robot_speaks(3.4, "Say 'stop' if you want me to stop.")  # after it, from 2.2 s on
+    # "stop" is said at 2.7-3.1 s and 5.1-5.5 s of the turn (its characters' place)
+    heard = {}
+    for k in range(24):
+        heard[k / 4] = floor.words(margin=0.2)
+        assert floor.robot_turn(0.25)
+    assert "stop" not in heard[1.0] and "gluing" in heard[1.0] and "'stop'" not in heard[3.0]
+    assert "stop" in heard[2.75] and "stop" in heard[3.0] and "stop" in heard[5.25]
+    assert "stop" not in heard[4.0] and "want" in heard[4.0]
     while floor.robot_turn(0.25):
         pass
-    assert floor.words == frozenset()  # the turn is over
-    floor.robot_speaks(1.0, "Hello.")  # a new turn has only its own words
-    assert floor.words == {"hello"}
+    assert floor.words() == frozenset()  # the turn is over
+    floor.robot_speaks(1.0, "Hello.")  # a new turn, on a clock of its own
+    assert floor.words() == {"hello"}
 
 
 def test_a_spotted_stop_made_of_the_robots_own_words_is_not_taken():

@@ -161,8 +161,9 @@ class SpeechInput:
                 item = await heard.get()
                 if isinstance(item, Exception):
                     raise item
-                if isinstance(item, tuple):
-                    text = self._recognised(*item, stops, stopped_at)
+                if isinstance(item, tuple):  # a recognition done
+                    utterance, result = item
+                    text = self._recognised(utterance, result, stops, stopped_at)
                     if text:
                         yield text
                 elif item.spotted:  # the stop spotter's: handed over before any recognition
@@ -207,10 +208,11 @@ def is_stop_order(result: Understanding) -> bool:
 
 def spotted_taken(item: Utterance) -> bool:
     """Whether the chat takes a stop order the spotter heard: not one heard during the robot's
-    turn with a stop word in it that the robot was saying, or a word of the robot's begins with
-    ("stop" in "say 'stop' at any time", "I have stopped"; the spotter may hear a "stop" as
-    "stop the arm"): that is most likely the robot's own voice (a needless stop). An
-    operator's stop said over such a sentence is then left to the recogniser."""
+    turn with a stop word in it that the robot was saying at about that time, or that begins a
+    word it was saying (:attr:`~apprentice.speech.microphone.Utterance.robot_words`: "stop" in
+    "or say 'stop' at any time", "I have stopped"; the spotter may hear a "stop" as "stop the
+    arm"): that is most likely the robot's own voice (a needless stop). An operator's stop
+    said over those words of the robot is left to the recogniser."""
     from apprentice.speech.spotter import STOP_WORDS
 
     said = item.robot_words if item.over_robot else frozenset()

@@ -58,6 +58,10 @@ log = logging.getLogger(__name__)
 ENDPOINTER_RATES = (8000, 16000, 32000, 48000)
 #: The shortest stretch of an utterance after the robot's turn heard as an utterance of its own.
 MIN_AFTER_TURN_S = 0.3
+#: Seconds around the estimated time of a word of the robot's within which it counts as being
+#: said (the estimate is the word's place in the sentence's characters; the loudspeaker starts
+#: a sentence up to the duplex stream's latency late).
+WORD_MARGIN_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -80,9 +84,9 @@ class Utterance:
         and the end-pointer's VADs cut the same speech a few frames apart): a stop order
         heard by both is one order (:class:`StopOrders`).
     robot_words : frozenset of str
-        For a spotted stop heard during the robot's turn: the words of what the robot was
-        saying (:attr:`HalfDuplex.words`), which the spotter may have heard ("say 'stop' at any
-        time").
+        For a spotted stop heard during the robot's turn: the words the robot was saying
+        meanwhile (:meth:`HalfDuplex.words`), which the spotter may have heard ("say 'stop' at
+        any time").
     """
 
     samples: np.ndarray
@@ -138,7 +142,8 @@ class HalfDuplex:
 
     tail: float = 0.5
     _left: float = field(default=0.0, init=False, repr=False)
-    _words: frozenset[str] = field(default=frozenset(), init=False, repr=False)
+    _elapsed: float = field(default=0.0, init=False, repr=False)  # of the turn, recorded s
+    _said: list[tuple[float, float, str]] = field(default_factory=list, init=False, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, init=False, repr=False)
 
     def robot_speaks(self, seconds: float, text: str = "") -> None:
@@ -147,15 +152,19 @@ class HalfDuplex:
             raise ValueError(f"seconds must be >= 0, got {seconds!r}")
         with self._lock:
             if self._left <= 0.0:  # a new turn
-                self._words = frozenset()
+                self._elapsed, self._said = 0.0, []
+            begins = self._elapsed + max(self._left - self.tail, 0.0)
             self._left = max(self._left - self.tail, 0.0) + seconds + self.tail
-            self._words |= words_of(text)
+            self._said += _timed_words(text, begins, seconds)
 
-    @property
-    def words(self) -> frozenset[str]:
-        """The words of the robot's sentences in its current turn (empty outside it)."""
+    def words(self, margin: float = WORD_MARGIN_S) -> frozenset[str]:
+        """The words the robot is saying about now, in its turn (within ``margin`` seconds of
+        their time, which is estimated from their place in the sentence); empty outside it."""
         with self._lock:
-            return self._words if self._left > 0.0 else frozenset()
+            if self._left <= 0.0:
+                return frozenset()
+            now = self._elapsed
+            return frozenset(w for a, b, w in self._said if a - margin <= now <= b + margin)
 
     @property
     def left(self) -> float:
@@ -170,7 +179,16 @@ class HalfDuplex:
             if self._left <= 0.0:
                 return False
             self._left -= seconds
+            self._elapsed += seconds
             return True
+
+
+def _timed_words(text: str, begins: float, seconds: float) -> list[tuple[float, float, str]]:
+    """The words of a sentence ``seconds`` long said from ``begins`` on, (start s, end s,
+    word) each, placed in proportion to their characters' place in ``text``."""
+    scale = seconds / max(len(text), 1)
+    return [(begins + m.start() * scale, begins + m.end() * scale, m.group())
+            for m in re.finditer(r"[a-z]+", text.lower())]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -333,7 +351,7 @@ class Microphone:
                     if samples is None:
                         continue
                     recorded += frame / rate
-                    words = floor.words if floor is not None else frozenset()
+                    words = floor.words() if floor is not None else frozenset()
                     if floor is not None and floor.robot_turn(frame / rate):
                         robot_until = recorded
                     if spotter is not None:
@@ -419,13 +437,17 @@ class _Spotting:
     def _run(self) -> None:
         buffer = np.zeros(0, np.int16)
         n, behind = self.spotter.frame, False
-        fed, turn_until, turn_words = 0.0, -1.0, frozenset[str]()  # seconds of the recording
+        fed, turn_until = 0.0, -1.0  # seconds of the recording
+        turn: deque[tuple[float, frozenset[str]]] = deque()  # (fed, the robot's words) recently
         try:
             while (item := self._frames.get()) is not None:
                 samples, robot_words = item
                 fed += samples.size / TARGET_RATE
                 if robot_words is not None:
-                    turn_until, turn_words = fed, robot_words
+                    turn_until = fed
+                    turn.append((fed, robot_words))
+                while turn and turn[0][0] < fed - 10.0:
+                    turn.popleft()
                 buffer = np.concatenate([buffer, samples])
                 while buffer.size >= n:
                     found = self.spotter.process(buffer[:n])
@@ -434,7 +456,7 @@ class _Spotting:
                         log.info("stop order spotted: %r (%.2f-%.2f s of the recording)",
                                  found.text, found.start_s, found.end_s)  # fmt: skip
                         over = turn_until > found.start_s  # it began in the robot's turn
-                        words = turn_words if over else frozenset()
+                        words = frozenset().union(*(w for t, w in turn if t > found.start_s))
                         self.heard(Utterance(np.zeros(0, np.int16), TARGET_RATE, over,
                                              spotted=found.text, start_s=found.start_s,
                                              end_s=found.end_s, robot_words=words))  # fmt: skip
