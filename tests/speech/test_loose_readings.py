@@ -23,24 +23,23 @@ def loose_parse(key, coverage=0.4, content=1.0, span=3):
 def test_function_words_outside_the_span_do_not_count_but_content_words_do():
     # "could you glue the <part> of the <figurine> for me": span "glue the <part>"
     tokens = "could you glue the <part> of the <figurine> for me".split()
-    assert content_coverage(tokens, 2, 3) == 1.0
+    assert content_coverage(tokens, range(2, 5)) == 1.0
     # "do not glue the <part>": the negation is a content word
-    assert content_coverage("do not glue the <part>".split(), 2, 3) == pytest.approx(3 / 4)
+    assert content_coverage("do not glue the <part>".split(), range(2, 5)) == pytest.approx(3 / 4)
     # a word of the matched template outside its span is explained, another word is not
     help_tokens = "i need some help here".split()
-    assert content_coverage(help_tokens, 3, 1) == pytest.approx(1 / 2)
-    assert content_coverage(help_tokens, 3, 1, frozenset({"need"})) == 1.0
-    assert content_coverage(help_tokens, 0, 0) == 0.0  # nothing spanned: nothing covered
+    assert content_coverage(help_tokens, {3}) == pytest.approx(1 / 2)
+    assert content_coverage(help_tokens, {3}, frozenset({"need"})) == 1.0
+    assert content_coverage(help_tokens, ()) == 0.0  # nothing spanned: nothing covered
 
 
 @given(st.lists(st.sampled_from(["glue", "the", "not", "you", "<part>", "bear", "for"]),
                 min_size=1, max_size=8), st.data())  # fmt: skip
 def test_content_coverage_is_a_fraction_at_least_the_token_coverage(tokens, data):
-    start = data.draw(st.integers(0, len(tokens) - 1))
-    covered = data.draw(st.integers(1, len(tokens) - start))
-    c = content_coverage(tokens, start, covered)
-    assert covered / len(tokens) <= c <= 1.0
-    if all(t in FUNCTION_WORDS for k, t in enumerate(tokens) if not start <= k < start + covered):
+    spanned = data.draw(st.sets(st.integers(0, len(tokens) - 1), min_size=1))
+    c = content_coverage(tokens, spanned)
+    assert len(spanned) / len(tokens) <= c <= 1.0
+    if all(t in FUNCTION_WORDS for k, t in enumerate(tokens) if k not in spanned):
         assert c == 1.0
 
 
@@ -139,8 +138,8 @@ def test_a_noun_naming_the_slot_before_it_is_explained(sentence):
     coverage (a noun after another slot, or alone, still counts against the reading)."""
     pipeline = SpeechPipeline()
     assert pipeline.parse(sentence).content_coverage == 1.0
-    assert content_coverage(["<part>", "mode"], 0, 1) == 0.5
-    assert content_coverage(["<glue_type>", "mode"], 0, 1) == 1.0
+    assert content_coverage(["<part>", "mode"], {0}) == 0.5
+    assert content_coverage(["<glue_type>", "mode"], {0}) == 1.0
 
 
 def test_a_loose_correction_counts_only_for_a_frame_heard_complete_in_the_list():

@@ -27,8 +27,9 @@ RECORDS = {
             ["touch the outline again", -3.767],
         ],
     ),
-    "refused, the 1-best as heard was right": record(
-        "sorry could you repeat that", [["sorry could you repeat that", -0.468]]
+    "refused, the 1-best as heard was right": record(  # the rule spans 3 of its 10 words
+        "okay so what i want you to do is glue the head",
+        [["okay so what i want you to do is glue the head", -0.468]],
     ),
     "refused, a lower hypothesis as heard was right": record(
         "yes", [["us", -1.963], ["uos", -5.335], ["u s", -5.726], ["yes", -5.39]]

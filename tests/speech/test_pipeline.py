@@ -114,14 +114,16 @@ def test_phonetic_change_measures_how_unlike_the_hypotheses_a_sentence_is():
 
 
 def test_a_correction_that_sounds_like_nothing_heard_is_no_evidence(whisper):
-    """Flite's "glue the outline" at white 10 dB, heard as "really outline": the corrector
-    makes "glue outline" of it, a third of its sounds away from what Whisper heard: evidence
-    under the shipped rule (at most half), none under a stricter one."""
-    change = whisper.readings(["really outline"], [-1.0])[0].change
+    """ "glue the outline" heard as "really out line" (Flite at white 10 dB gave "really
+    outline", which since session 9 reads as heard: the normaliser drops "really", and the
+    outline alone is an answer): the corrector makes "glue outline" of it, a third of its
+    sounds away from what Whisper heard: evidence under the shipped rule (at most half), none
+    under a stricter one."""
+    change = whisper.readings(["really out line"], [-1.0])[0].change
     assert 0.3 < change <= WHISPER_RULE.max_change
-    assert whisper.decide(["really outline"], [-1.0])[1] == "glue outline"
+    assert whisper.decide(["really out line"], [-1.0])[1] == "glue outline"
     strict = SpeechPipeline(search="whisper", agreement=AgreementRule(max_change=0.3))
-    assert strict.decide(["really outline"], [-1.0])[4]
+    assert strict.decide(["really out line"], [-1.0])[4]
 
 
 def test_a_right_hypothesis_is_kept_as_heard_not_rewritten(whisper):
@@ -136,8 +138,11 @@ def test_a_right_hypothesis_is_kept_as_heard_not_rewritten(whisper):
              "touch the outline again"]  # fmt: skip
     _, final, _, agreement, refused = whisper.decide(split, [-1.434, -2.526, -3.3, -4.809])
     assert refused and final == "" and 0.6 < agreement < WHISPER_RULE.min_agreement
-    _, final, _, _, refused = whisper.decide(["sorry could you repeat that"], [-0.468])
-    assert final == "" and refused  # the rule covers 2 of its 5 words: a question, not a guess
+    heard = "okay so what i want you to do is glue the head"
+    _, final, _, _, refused = whisper.decide([heard], [-0.468])
+    assert final == "" and refused  # the rule covers 3 of its 10 words: a question, not a guess
+    # ... but both stretches of "sorry could you repeat that" ask to hear it again
+    assert whisper.decide(["sorry could you repeat that"], [-0.468])[1]
 
 
 def test_a_frame_read_from_a_lone_slot_word_is_no_support(whisper):

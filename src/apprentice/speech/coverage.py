@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import functools
 import re
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 #: Words that, outside a rule's span, carry no command: the politeness, hedging and grammar
 #: around an order ("could you ... for me", "okay so ... a bit"). Not "want", "need", "like":
@@ -69,7 +69,7 @@ def template_words(template: str) -> frozenset[str]:
 
 
 def content_coverage(
-    tokens: Sequence[str], start: int, covered: int, own: frozenset[str] = frozenset()
+    tokens: Sequence[str], spanned: Collection[int], own: frozenset[str] = frozenset()
 ) -> float:
     """:math:`c_{\\text{content}}` of the module docstring, in [0, 1].
 
@@ -77,13 +77,15 @@ def content_coverage(
     ----------
     tokens : sequence of str
         The sentence's tokens as the rule matcher saw them (normalised, delexicalised).
-    start, covered : int
-        Index of the first token the rule spans, and how many it spans (0: none).
+    spanned : collection of int
+        The indices of the tokens the reading's rules span
+        (:attr:`apprentice.dialogue.nlu.parser.Analysis.explaining`; empty: none).
     own : frozenset of str
-        The matched template's words (:func:`template_words`).
+        The matched templates' words (:func:`template_words`).
     """
-    if covered <= 0 or not tokens:
+    n_span = len(spanned)
+    if not n_span or not tokens:
         return 0.0
-    outside = (k for k in range(len(tokens)) if not start <= k < start + covered)
+    outside = (k for k in range(len(tokens)) if k not in spanned)
     unexplained = sum(not _explained(tokens, k, own) for k in outside)
-    return covered / (covered + unexplained)
+    return n_span / (n_span + unexplained)

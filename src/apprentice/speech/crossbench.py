@@ -45,6 +45,7 @@ from apprentice.speech.domain import DATA_DIR, operator_sentences
 from apprentice.speech.flite import FLITE_VOICES, FliteVoice
 from apprentice.speech.piper import PIPER_VOICES, PiperVoice
 from apprentice.speech.voices import TEST_VOICES, Speaker, draw_speakers
+from apprentice.speech.whisper import merged_hypotheses
 
 #: The blind paraphrase set.
 PARAPHRASES = DATA_DIR / "paraphrases.tsv"
@@ -211,6 +212,8 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
         if kind == "paraphrase" and rec["reference"] in generated:
             kind = "paraphrase (in models)"
         nbest = rec["searches"][search]["nbest"]
+        if search.startswith("whisper"):  # in the spoken form of today's normalisation
+            nbest = [(h.text, h.score) for h in merged_hypotheses(map(tuple, nbest))]
         texts, scores = [t for t, _ in nbest], [s for _, s in nbest]
         gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
         _, final, _, _, refused = pipeline.decide(texts, scores)

@@ -217,9 +217,11 @@ class SpeechPipeline:
                 self._parts[name] = self.trained or load_corrector(self._corrector_name())
             elif name == "vocabulary":
                 from apprentice.dialogue.lexicon import COMMON_WORDS, FILLERS
+                from apprentice.speech.whisper import domain_vocabulary
 
+                # the grammar's every word, not only those of the n-gram model's sample of it
                 known = {w for s in self.models.sentences("lm") for w in s.split()}
-                self._parts[name] = frozenset(known | COMMON_WORDS | FILLERS)
+                self._parts[name] = frozenset(known | domain_vocabulary() | COMMON_WORDS | FILLERS)
             elif name == "nlu":
                 from apprentice.dialogue.nlu import NLU
 
@@ -345,7 +347,8 @@ class SpeechPipeline:
         """The NLU's reading of ``text`` for :mod:`apprentice.speech.agreement`: its frame,
         whether its rules gave it, whether every word is known (always, with
         ``refuse_unknown`` off), its coverage: the fraction of its tokens (after the NLU's
-        normalisation and delexicalisation) that the matched rule spans, 0 for a frame read
+        normalisation and delexicalisation) that the rules explaining its frame span
+        (:attr:`apprentice.dialogue.nlu.parser.Analysis.explaining`), 0 for a frame read
         from slot words alone (counting the slot values outside the span as covered too was
         measured worse: a wrong hypothesis has slot words as often as a right one), and its
         content coverage (:func:`apprentice.speech.coverage.content_coverage`), which the
@@ -353,17 +356,14 @@ class SpeechPipeline:
         analysis = self._part("nlu").analyse(text)
         frame = analysis.frame
         assert frame is not None  # analyse always decides one
-        tokens = max(1, len(analysis.delexicalised))
-        match = analysis.matches[0] if analysis.matches else None
-        covered = match.covered / tokens if match else 0.0
-        content = 0.0
-        if match:
-            own = template_words(match.template)
-            content = content_coverage(analysis.delexicalised, match.start, match.covered, own)
+        spanned = {k for m in analysis.explaining for k in m.tokens}
+        covered = len(spanned) / max(1, len(analysis.delexicalised))
+        own = frozenset().union(*(template_words(m.template) for m in analysis.explaining))
+        content = content_coverage(analysis.delexicalised, spanned, own)
         known = not (self.refuse_unknown and self.unknown_words(text))
         rules = frame.source == "rules" and frame.intent != "unknown"
         return Parse(text, _frame_key(frame), rules, known, min(1.0, covered),
-                     min(1.0, max(content, covered)), match.covered if match else 0)  # fmt: skip
+                     min(1.0, max(content, covered)), len(spanned))  # fmt: skip
 
     def readings(self, nbest: list[str], scores: list[float]) -> list[Reading]:
         """Each hypothesis of a Whisper n-best list with its posterior, its log-probability

@@ -116,6 +116,12 @@ _CONTRACTIONS = {
     "that's": "that is", "it's": "it is", "what's": "what is", "there's": "there is",
     "i'm": "i am", "i'll": "i will", "we'll": "we will", "you're": "you are",
     "we're": "we are", "i've": "i have", "don't": "do not", "doesn't": "does not",
+    "let's": "let us", "can't": "can not", "won't": "will not", "isn't": "is not",
+    "aren't": "are not", "wasn't": "was not", "didn't": "did not", "shouldn't": "should not",
+    "couldn't": "could not", "wouldn't": "would not", "you'll": "you will",
+    "it'll": "it will", "that'll": "that will", "they're": "they are", "i'd": "i would",
+    "we'd": "we would", "you'd": "you would", "we've": "we have", "you've": "you have",
+    "here's": "here is", "where's": "where is", "how's": "how is", "who's": "who is",
 }  # fmt: skip
 #: Longest transcript in tokens, after the prompt (a command is under 30).
 MAX_TOKENS = 64
@@ -453,15 +459,25 @@ class WhisperRecogniser:
             return_scores=True,
             max_length=len(p["prefix"]) + MAX_TOKENS,  # counts the prompt too
         )[0]
-        merged: dict[str, float] = {}
-        vocab = domain_vocabulary()
-        for ids, score in zip(result.sequences_ids, result.scores, strict=True):
-            # generate's score is the log-probability divided by the length (length_penalty 1)
-            total = score * max(1, len(ids) + 1)
-            text = normalise(p["tokenizer"].decode(ids), vocab)
-            if text:
-                merged[text] = _logaddexp(merged[text], total) if text in merged else total
-        return tuple(Hypothesis(t, s) for t, s in merged.items())
+        # generate's score is the log-probability divided by the length (length_penalty 1)
+        return merged_hypotheses(
+            (p["tokenizer"].decode(ids), score * max(1, len(ids) + 1))
+            for ids, score in zip(result.sequences_ids, result.scores, strict=True)
+        )
+
+
+def merged_hypotheses(written: Iterable[tuple[str, float]]) -> tuple[Hypothesis, ...]:
+    """Transcripts with their total log-probabilities -> distinct hypotheses in spoken form
+    (:func:`normalise`), best first as given; transcripts that normalise alike are one
+    hypothesis, whose probability is their sum. Applied again to hypotheses already in spoken
+    form (a ``speech-bench --save`` file), it gives what today's normalisation makes of them."""
+    merged: dict[str, float] = {}
+    vocab = domain_vocabulary()
+    for transcript, total in written:
+        text = normalise(transcript, vocab)
+        if text:
+            merged[text] = _logaddexp(merged[text], total) if text in merged else total
+    return tuple(Hypothesis(t, s) for t, s in merged.items())
 
 
 def _logaddexp(a: float, b: float) -> float:

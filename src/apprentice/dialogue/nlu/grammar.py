@@ -102,6 +102,9 @@ _MODEL_ADJ = "(learned | learnt | saved | stored | trained | previous | old | ex
 _MODEL_NOUN = "(model | task | skill | path | program | movement | trajectory)"
 _FIG_NOUN = "(task | figurine | figure | workpiece | piece)"
 _WHO = "(i | we)"
+#: What an operator may put before an order ("let us start teaching"): a rule whose order can
+#: follow it takes it too, or "let us start" of ``execute_go`` spans more and wins.
+_LEAD_IN = "[you can | you may | we can | let us | let me | i want to | i would like to]"
 
 RULES: tuple[Rule, ...] = (
     # ---------------------------------------------------------------- social
@@ -110,9 +113,16 @@ RULES: tuple[Rule, ...] = (
         "greet",
         (
             "(hello | hi | hey | hiya | howdy | greetings"
-            " | good (morning | afternoon | evening | day))",
+            " | good (morning | afternoon | evening | day)) [again | there | everyone | all]",
         ),
         priority=0,
+    ),
+    Rule(
+        "greet_time",
+        "greet",
+        ("(morning | afternoon | evening) [again | there | everyone | all]",),
+        priority=0,
+        anchored=True,
     ),
     Rule(
         "greet_how",
@@ -138,7 +148,7 @@ RULES: tuple[Rule, ...] = (
         "affirm_word",
         "affirm",
         (
-            "(yes | yeah | yep | yup | yes sir | sure | okay | ok | alright | all right | correct"
+            "(yes | yeah | yep | yup | sure | okay | ok | alright | all right | correct"
             " | right | exactly | affirmative | indeed | of course | certainly | absolutely | fine"
             " | perfect | great | good | agreed | definitely | aye)",
         ),
@@ -152,21 +162,30 @@ RULES: tuple[Rule, ...] = (
             "(sounds | looks) (good | fine | right | great)",
             "go ahead",
             "(do it | do that)",
-            "please do",
             "[yes] (i | we) confirm",
             "confirmed",
             "that works",
             "why not",
             "(i | we) agree",
-            "(yes | okay) (please | go | do it)",
+            "(yes | okay) (go | do it)",
         ),
         priority=0,
     ),
     Rule(
+        # what is left of "please do" and "not really" once the normaliser drops "please" and
+        # "really" (a lone "do" or "not" in a longer sentence is no answer)
+        "answer_bare",
+        "affirm",
+        ("[yes | okay | sure] do [so]",),
+        priority=0,
+        anchored=True,
+    ),
+    Rule("deny_bare", "deny", ("not",), priority=0, anchored=True),
+    Rule(
         "deny_word",
         "deny",
         (
-            "(no | nope | nah | negative | wrong | incorrect | never mind | not really | no way"
+            "(no | nope | nah | negative | wrong | incorrect | never mind | no way"
             " | not at all | not yet)",
         ),
         priority=0,
@@ -215,8 +234,8 @@ RULES: tuple[Rule, ...] = (
         "set_parameters",
         (
             "(set | change | make | put | adjust | switch | fix | update) [the] {parameter}"
-            " (to | at | as | on) [the] {value}",
-            "[the] {parameter} (is | should be | must be | to | =) [the] {value}",
+            " [to | at | as | on] [the] {value}",
+            "[the] {parameter} [is | should be | must be | to | =] [the] {value}",
             "[with] [a | the] {parameter} of {value}",
         ),
         priority=1,
@@ -225,8 +244,10 @@ RULES: tuple[Rule, ...] = (
         "set_use",
         "set_parameters",
         (
-            "(use | using | with | apply | choose | select | prefer | go with | make it | set"
-            " | let us use | we need | i want) [the | a] {value}",
+            "(use | using | with | apply | choose | select | prefer | go with | let us go with"
+            " | make it | set | let us use | let us have | (i | we) (need | want | would like"
+            " | would prefer) | (can | could) (i | we) (have | get) | give me) [the | a | some]"
+            " {value}",
             "(at | with) [a] {speed_mm_s}",
             "[at] {speed_mm_s} [please]",
         ),
@@ -237,14 +258,25 @@ RULES: tuple[Rule, ...] = (
         "set_parameters",
         (
             "{glue_type} (mode | gluing | glue | application | dispensing | pattern | style)",
-            "(in | with) {glue_type} [mode]",
-            "(switch | change | go) to {glue_type} [mode]",
-            "(every | each) {point_spacing_mm}",
-            "{point_spacing_mm} (apart | between [the] (points | dots) | spacing | intervals)",
+            "(in | with) [a] {glue_type} [mode]",
+            "(switch | change | go) to [a | the] {glue_type} [mode]",
+            "[{glue_type}] (every | each) {point_spacing_mm}",
+            "[(put | place | space | set) [the] {glue_type}] {point_spacing_mm} (apart"
+            " | between [the] (points | dots) | spacing | intervals)",
             "[glue] only [the] {part}",
             "(on | for | along) the {part}",
         ),
         priority=1,
+    ),
+    Rule(
+        "value_answer",
+        "set_parameters",
+        (
+            "[the | a] {value} [[and] [at] [the | a] {value} [[and] [at] [the | a] {value}]]",
+            "{number}",
+        ),
+        priority=1,
+        anchored=True,
     ),
     Rule(
         "increase",
@@ -253,6 +285,8 @@ RULES: tuple[Rule, ...] = (
             "[a] [bit | little] faster",
             "speed [it] up",
             "(increase | raise) the {parameter}",
+            "(bump | turn | crank | push) [the] {parameter} up",
+            "(bump | turn | crank | push) up [the] {parameter}",
             "(more | higher | bigger | larger) {parameter}",
             "(too | very) slow",
         ),
@@ -266,6 +300,8 @@ RULES: tuple[Rule, ...] = (
             "[a] [bit | little] slower",
             "slow [it] down",
             "(decrease | reduce | lower) the {parameter}",
+            "(turn | bring | take) [the] {parameter} down",
+            "(turn | bring | take) down [the] {parameter}",
             "(less | lower | smaller) {parameter}",
             "(too | very) fast",
         ),
@@ -306,8 +342,8 @@ RULES: tuple[Rule, ...] = (
         "restart",
         (
             "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
-            "start (again | over | from the (beginning | start))",
-            "(try | start) [it] again",
+            _LEAD_IN + " start (again | over | from the (beginning | start | top))",
+            _LEAD_IN + " (try | start) [it] again",
             "[go | glue it] from the (beginning | start)",
         ),
     ),
@@ -317,7 +353,7 @@ RULES: tuple[Rule, ...] = (
         (
             "(resume | continue) [the] [" + _TASK_NOUN + "]",
             "(carry on | keep going | go on)",
-            "(continue | resume | carry on | go on | start) from where (you | we | it)"
+            "(continue | resume | carry on | go on | start) [from] where (you | we | it)"
             " (stopped | left off | were | was)",
             "(finish | do | glue) the rest [of it | of the " + _TASK_NOUN + "]",
             "pick up where (you | we | it) left off",
@@ -353,14 +389,14 @@ RULES: tuple[Rule, ...] = (
         "repeat",
         (
             "(repeat | redo) [it | the (task | gluing | job | last task | same | execution)]",
-            "(do | glue) (it | that | the same) again",
+            "(do | glue) (it | that | the same) (again | once more | one more time)",
         ),
     ),
     Rule(
         "repeat_again",
         "repeat",
         (
-            "[once | one] more (time | round)",
+            "(once more | one more (time | round))",
             "again",
             "(same | the same) (again | thing)",
             "another (one | round | run | time)",
@@ -386,7 +422,8 @@ RULES: tuple[Rule, ...] = (
         "teach_mode",
         "teach_start",
         (
-            "(start | begin | enter | switch to | go to | activate | turn on) [the | a] [new] "
+            _LEAD_IN
+            + " (start | begin | enter | switch to | go to | activate | turn on) [the | a] [new] "
             + _TEACH_NOUN
             + " [mode]",
             _TEACH_NOUN + " mode",
@@ -398,10 +435,10 @@ RULES: tuple[Rule, ...] = (
         (
             "(teach | show) you [a | the | this] [new] [task | path | way | movement | how]",
             "(let me | i will | i want to | i am going to | i would like to) (show | teach"
-            " | demonstrate) [you]",
+            " | demonstrate) [you] [how (it is done | to do it | it goes)]",
             "(learn | record) [a | the | this] [new] (task | path | movement | demonstration"
             " | trajectory)",
-            "watch (me | this | how)",
+            "watch (me | this | how | what i do)",
             "(i will | let me) guide you",
             "new demonstration",
         ),
@@ -446,9 +483,9 @@ RULES: tuple[Rule, ...] = (
         "stop",
         (
             "(stop | halt | freeze | abort | emergency | brake)",
-            "stop [the] " + _ROBOT_NOUN,
+            "stop [the] [" + _ROBOT_NOUN[1:-1] + "]",
             "(emergency | e) stop",
-            "stop [right] (now | there)",
+            "stop [right] [there]",
             "(do not | never) move",
         ),
         priority=3,
@@ -465,10 +502,10 @@ RULES: tuple[Rule, ...] = (
         "switch_task",
         (
             "(switch | change | go | move | turn) (to | over to) [the] {figurine}",
-            "(take | work on | let us do | let us try | next [is] | now) [the] {figurine}",
+            "(take | work on | let us do | let us try | next [is]) [the] {figurine}",
             "(switch | change) [the] " + _FIG_NOUN,
             "(next | another | different | other | new) " + _FIG_NOUN,
-            "[the] {figurine} (now | next | please)",
+            "[the] {figurine} next",
         ),
     ),
     Rule(
@@ -588,7 +625,7 @@ RULES: tuple[Rule, ...] = (
         (
             "help [me]",
             "what can (i | you) (say | do | tell you)",
-            _WHO + " (need | want) help",
+            _WHO + " (need | want) [some] help [here]",
             "how does (this | it) work",
             "(what are | list) [the] (options | commands)",
             "i do not know what to (say | do)",
@@ -611,7 +648,10 @@ RULES: tuple[Rule, ...] = (
     Rule(
         "finish",
         "finish",
-        ("(finish | quit | exit | goodbye | good bye | bye | farewell | see you [later])",),
+        (
+            "(finish | quit | exit | goodbye | good bye | bye [bye] | farewell | see you [later])"
+            " [for [today]]",
+        ),
     ),
     Rule(
         "finish_done",
@@ -619,10 +659,10 @@ RULES: tuple[Rule, ...] = (
         (
             "(that is | that will be) all",
             "(no | nothing) more [tasks | work | gluing | for today]",
-            _WHO + " (am | are) (done | finished | through) [for (today | now)]",
+            _WHO + " (am | are) (done | finished | through) [for [today]]",
             "(done | finished)",
-            "(that is | it is) enough [for (today | now)]",
-            "enough [for (today | now)]",
+            "(that is | it is) enough [for [today]]",
+            "enough [for [today]]",
             "call it a day",
         ),
     ),

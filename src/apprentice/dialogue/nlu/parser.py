@@ -33,6 +33,9 @@ class Analysis:
     slots: dict
     refused: list[Refusal] = field(default_factory=list)
     matches: list[Match] = field(default_factory=list)
+    #: the stretches the frame's reading explains (:func:`explaining`), for the speech
+    #: recogniser's judgement of how much of a sentence was understood
+    explaining: list[Match] = field(default_factory=list)
     classifier: tuple[str, float] | None = None
     frame: Frame | None = None
     #: the English that was parsed, when ``text`` was translated into it
@@ -108,8 +111,11 @@ class NLU:
             raise TypeError(f"text must be a str, got {type(text).__name__}")
         tokens = self.normalise(text[:_MAX_CHARS])
         delex, slots, refused = extract(tokens, self.vocabulary)
+        spans = self.matcher.spans(delex)
         analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.matches(delex))
         frame = self._decide(analysis)
+        if analysis.matches and frame.source == "rules":
+            analysis.explaining = explaining(spans, analysis.matches[0], frame)
         if refused:
             frame = frame.model_copy(update={"refused": [r.to_dict() for r in refused]})
         analysis.frame = frame
@@ -163,6 +169,22 @@ class NLU:
                     urgent=intent == "stop",
                 )
         return Frame(intent="unknown", slots=slots, text=a.text, source="none", confidence=0.0)
+
+
+def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
+    """The stretches of ``spans`` that the frame read from the ``best`` match explains: the best
+    match's own, first, and every other stretch of a rule of its intent whose constant slots the
+    frame holds (a thing said twice: "that is too fast, slow it down"; "go ahead and run the
+    job"). Measured on the development speech records (session 9), neither the settings said
+    with a command ("glue the head | at thirty millimetres per second") nor social asides
+    ("okay", "thanks") are counted: they made misheard sentences complete ("thanks enough for
+    that" read as the end of the session) more often than they helped.
+    """
+
+    def fits(m: Match) -> bool:
+        return m.rule.intent == best.rule.intent and m.rule.slots.items() <= frame.slots.items()
+
+    return [best] + [m for m in spans if m != best and fits(m)]
 
 
 def _only_figurine(slots: dict) -> bool:

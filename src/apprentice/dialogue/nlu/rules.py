@@ -30,6 +30,11 @@ class Match:
     start: int = 0
 
     @property
+    def tokens(self) -> range:
+        """The indices of the tokens it spans."""
+        return range(self.start, self.start + self.covered)
+
+    @property
     def key(self) -> tuple[bool, int, int]:
         """Sort key: safety first, then coverage, then priority (see the grammar's docstring)."""
         return self.rule.priority >= 3, self.covered, self.rule.priority
@@ -52,10 +57,12 @@ class RuleMatcher:
         self.rules = rules
         self._compiled = [(r, t.source, t.regex) for r in rules for t in r.parsed]
 
-    def matches(self, delexicalised: list[str]) -> list[Match]:
-        """Every rule that matches, best first."""
+    def spans(self, delexicalised: list[str]) -> list[Match]:
+        """Every stretch a template matches (each template's non-overlapping matches, left to
+        right), in the order of the rules: "that is too fast, slow it down" holds two of the
+        rule ``decrease``."""
         text = " ".join(delexicalised) + " " if delexicalised else ""
-        best: dict[str, Match] = {}
+        found = []
         for rule, source, regex in self._compiled:
             if rule.anchored:
                 m = regex.fullmatch(text)
@@ -63,9 +70,16 @@ class RuleMatcher:
             else:
                 spans = list(regex.finditer(text))
             for m in spans:
-                covered = m.group().count(" ")
-                if covered and (rule.name not in best or covered > best[rule.name].covered):
-                    best[rule.name] = Match(rule, source, covered, text[: m.start()].count(" "))
+                if covered := m.group().count(" "):
+                    found.append(Match(rule, source, covered, text[: m.start()].count(" ")))
+        return found
+
+    def matches(self, delexicalised: list[str]) -> list[Match]:
+        """Every rule that matches, by its longest stretch, best first."""
+        best: dict[str, Match] = {}
+        for m in self.spans(delexicalised):
+            if m.rule.name not in best or m.covered > best[m.rule.name].covered:
+                best[m.rule.name] = m
         order = {r.name: k for k, r in enumerate(self.rules)}
         return sorted(best.values(), key=lambda m: (*(-k for k in m.key), order[m.rule.name]))
 

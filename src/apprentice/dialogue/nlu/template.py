@@ -110,8 +110,22 @@ def _regex(node) -> str:
     if isinstance(node, Seq):
         return "".join(_regex(i) for i in node.items)
     if isinstance(node, Alt):
-        return "(?:" + "|".join(_regex(o) for o in node.options) + ")"
+        # the longest alternative first: a regular expression takes the first one that fits, and
+        # "(go | go for it)" would match "go" of "go for it" and leave "for it" unexplained
+        options = sorted(node.options, key=_longest, reverse=True)
+        return "(?:" + "|".join(_regex(o) for o in options) + ")"
     return "(?:" + _regex(node.item) + ")?"
+
+
+def _longest(node) -> int:
+    """The most tokens an expansion of ``node`` has."""
+    if isinstance(node, Word | Slot):
+        return 1
+    if isinstance(node, Seq):
+        return sum(_longest(i) for i in node.items)
+    if isinstance(node, Alt):
+        return max(_longest(o) for o in node.options)
+    return _longest(node.item)
 
 
 def _sample(node, rng: random.Random, p_optional: float) -> list[str]:

@@ -1,0 +1,150 @@
+"""The NLU on loose phrasings (session 9): what the rules span, not only which intent they give.
+
+The speech recogniser acts on a reading only when the rules explain most of the sentence
+(:mod:`apprentice.speech.agreement`), so these tests check the stretch a reading explains
+(:attr:`~apprentice.dialogue.nlu.parser.Analysis.explaining`) as well as its frame.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from apprentice.dialogue.lexicon import FILLERS
+from apprentice.dialogue.nlu import NLU, RULES
+from apprentice.dialogue.nlu.rules import RuleMatcher
+from apprentice.dialogue.nlu.template import Template
+
+
+@pytest.fixture(scope="module")
+def nlu() -> NLU:
+    return NLU()
+
+
+def explained(nlu: NLU, text: str) -> tuple[str, dict, float]:
+    """The frame's intent and slots, and the fraction of the tokens its rules span."""
+    a = nlu.analyse(text)
+    spanned = {k for m in a.explaining for k in m.tokens}
+    return a.frame.intent, a.frame.slots, len(spanned) / max(1, len(a.delexicalised))
+
+
+def test_the_longest_alternative_is_taken():
+    # a regular expression takes the first alternative that fits: "go" of "go for it"
+    template = Template.parse("(go | let us go | go for it)")
+    match = template.regex.match("go for it ")
+    assert match is not None and match.group() == "go for it "
+    assert RuleMatcher().best("go for it".split()).covered == 3
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("thirty", "set_parameters", {"number": 30.0}),
+        ("the head", "set_parameters", {"part": "head"}),
+        ("continuous", "set_parameters", {"glue_type": "continuous"}),
+        ("the rabbit please", "switch_task", {"figurine": "figurine_two"}),
+        ("the body and twenty millimetres per second", "set_parameters",
+         {"part": "body", "speed_mm_s": 20.0}),
+    ],
+)  # fmt: skip
+def test_a_bare_value_is_an_answer_read_whole(nlu, text, intent, slots):
+    """What an operator answers to "Which part?" or "What speed?"."""
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_a_value_inside_a_longer_sentence_is_no_answer(nlu):
+    a = nlu.analyse("the head looks a bit odd today")
+    assert all(m.rule.name != "value_answer" for m in a.matches)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent"),
+    [
+        ("please do", "affirm"),
+        ("not really", "deny"),
+        ("stop right now", "stop"),
+        ("okay bye for now", "finish"),
+        ("that is enough for now", "finish"),
+    ],
+)
+def test_what_is_left_once_the_fillers_are_dropped_is_still_read(nlu, text, intent):
+    """The normaliser drops "please", "really" and "now" before the rules see the sentence."""
+    got, _, coverage = explained(nlu, text)
+    assert got == intent and coverage >= 0.6
+
+
+def _filled(words: list[str]) -> str:
+    """A sampled expansion as the matcher sees it: slot placeholders as ``<slot>`` tokens."""
+    tokens = [re.sub(r"^\{(?:value|([a-z_]+))\}$", lambda m: f"<{m[1] or 'part'}>", w)
+              for w in words]  # fmt: skip
+    return " ".join(tokens) + " "
+
+
+def test_no_template_needs_a_word_the_normaliser_drops():
+    """Every expansion of every template, once its filler words are dropped (as the normaliser
+    drops them), is still matched whole by that template: a template such as "please do"
+    could never match what reaches it ("do")."""
+    rng = random.Random(0)
+    dead = []
+    for rule in RULES:
+        for template in rule.parsed:
+            for _ in range(40):
+                words = [w for w in template.sample(rng) if w not in FILLERS]
+                if not words or not template.regex.fullmatch(_filled(words)):
+                    dead.append((rule.name, template.source))
+                    break
+    assert not dead
+
+
+@pytest.mark.parametrize(
+    ("text", "spanned"),
+    [
+        ("that is too fast slow it down", "too fast slow it down"),
+        ("go ahead and run the job", "go run the job"),
+        ("stop stop stop", "stop stop stop"),
+    ],
+)
+def test_a_thing_said_twice_is_explained_twice(nlu, text, spanned):
+    a = nlu.analyse(text)
+    tokens = sorted({k for m in a.explaining for k in m.tokens})
+    assert " ".join(a.delexicalised[k] for k in tokens) == spanned
+
+
+def test_settings_and_asides_are_not_counted_as_explained(nlu):
+    # "a bit faster" sets adjust=increase, a constant slot the execution's frame lacks; the
+    # aside "okay" is counted by the recogniser's content coverage, not here
+    intent, slots, coverage = explained(nlu, "glue the head a bit faster")
+    assert intent == "execute" and "adjust" not in slots and coverage == pytest.approx(3 / 6)
+    assert explained(nlu, "okay glue the head")[2] == pytest.approx(3 / 4)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent"),
+    [
+        ("let us start teaching", "teach_start"),
+        ("you can start recording now", "teach_start"),
+        ("let us start again", "restart"),
+        ("let us start over from the beginning", "restart"),
+        ("let us start", "execute"),
+    ],
+)
+def test_a_lead_in_does_not_turn_an_order_into_an_execution(nlu, text, intent):
+    """ "let us start" alone is an execution, but not when teaching or "again" follows."""
+    assert nlu.parse(text).intent == intent
+
+
+@given(st.lists(st.sampled_from(["glue", "the", "head", "stop", "again", "okay", "too", "fast",
+                                 "slow", "down", "thirty", "bear", "not"]), max_size=10))  # fmt: skip
+def test_the_explained_stretches_lie_inside_the_sentence_and_start_with_the_best_match(words):
+    a = _FUZZ.analyse(" ".join(words))
+    if a.explaining:
+        assert a.explaining[0] == a.matches[0]
+        assert all(0 <= k < len(a.delexicalised) for m in a.explaining for k in m.tokens)
+        assert all(m.rule.intent == a.matches[0].rule.intent for m in a.explaining)
+
+
+_FUZZ = NLU()
