@@ -111,17 +111,49 @@ def test_the_pipeline_reads_a_polite_order_loosely_and_a_negated_one_not():
     assert not (negated.intent == "execute" and WHISPER_RULE.complete(negated))
 
 
-def test_the_development_paraphrases_cover_every_intent_and_non_commands():
+@pytest.mark.parametrize("name", ["dev_paraphrases.tsv", "dev2_paraphrases.tsv"])
+def test_the_development_paraphrases_cover_every_intent_and_non_commands(name):
     from apprentice.dialogue.nlu.grammar import RULES
     from apprentice.speech.crossbench import bench_sentences
     from apprentice.speech.domain import DATA_DIR
 
-    lines = bench_sentences(DATA_DIR / "dev_paraphrases.tsv")
+    lines = bench_sentences(DATA_DIR / name)
     intents = {frame["intent"] for _, frame, _ in lines}
     assert intents == {r.intent for r in RULES} | {"unknown"}
     assert sum(frame["intent"] == "unknown" for _, frame, _ in lines) >= 15
     assert all(kind == "paraphrase" for *_, kind in lines)
     assert all(kind == "operator" for *_, kind in bench_sentences("operator"))
+
+
+def test_the_second_development_set_writes_its_frames_as_the_nlu_does():
+    """Gold slots of ``dev2_paraphrases.tsv`` (session 9) in the NLU's names and value types:
+    numbers as floats (``frame_key`` compares ``str`` of them), canonical words from the
+    lexicon; no command carries no slots."""
+    from apprentice.dialogue import lexicon
+    from apprentice.speech.crossbench import read_paraphrases
+    from apprentice.speech.domain import DATA_DIR
+
+    words = {
+        "glue_type": set(lexicon.GLUE_TYPES.values()),
+        "part": set(lexicon.PARTS.values()),
+        "figurine": set(lexicon.FIGURINE_NAMES),
+        "parameter": set(lexicon.PARAMETER_WORDS.values()),
+        "adjust": {"increase", "decrease"},
+        "derive_order": {"source_first", "target_first"},
+    }
+    pairs = read_paraphrases(DATA_DIR / "dev2_paraphrases.tsv")
+    assert len(pairs) >= 120
+    for sentence, frame in pairs:
+        slots = frame["slots"]
+        assert sentence == sentence.lower().strip() and "," not in sentence, sentence
+        assert frame["intent"] != "unknown" or not slots, sentence
+        for slot, value in slots.items():
+            if slot in ("speed_mm_s", "point_spacing_mm", "number"):
+                assert isinstance(value, float) and value > 0, sentence
+            elif slot == "figurines":
+                assert len(value) == 2 and set(value) <= words["figurine"], sentence
+            else:
+                assert value in words[slot], sentence
 
 
 @pytest.mark.parametrize(
