@@ -137,8 +137,11 @@ def test_a_lead_in_does_not_turn_an_order_into_an_execution(nlu, text, intent):
     assert nlu.parse(text).intent == intent
 
 
-@given(st.lists(st.sampled_from(["glue", "the", "head", "stop", "again", "okay", "too", "fast",
-                                 "slow", "down", "thirty", "bear", "not"]), max_size=10))  # fmt: skip
+_WORDS = ["glue", "the", "head", "stop", "again", "okay", "too", "fast", "slow", "down", "thirty",
+          "bear", "not"]  # fmt: skip
+
+
+@given(st.lists(st.sampled_from(_WORDS), max_size=10))
 def test_the_explained_stretches_lie_inside_the_sentence_and_start_with_the_best_match(words):
     a = _FUZZ.analyse(" ".join(words))
     if a.explaining:
