@@ -46,16 +46,18 @@ STOP_PHRASES = ("stop the robot", "stop the arm", "emergency stop")
 #: Detection threshold of each keyphrase (pocketsphinx's ``kws_threshold``, the ratio of the
 #: keyphrase's likelihood to the phone loop's that it must exceed: lower finds more, and more
 #: falsely). Chosen on espeak-ng's training voices: "halt" was found in "that is all", "hello"
-#: and "no" at 1e-10 and "stop" missed by some voices at 1e-20.
+#: and "no" at 1e-10 and "stop" missed by some voices at 1e-20; once no speech may come before
+#: the first keyphrase (session 9), "stop", "emergency" and the phrases were lowered 1e5-fold
+#: (every third training sentence: 36 -> 39 of 64 stop orders taken, 2 -> 4 false stops of 768).
 THRESHOLDS: dict[str, float] = {
-    "stop": 1e-25,
+    "stop": 1e-30,
     "halt": 1e-5,
     "freeze": 1e-20,
     "abort": 1e-20,
-    "emergency": 1e-20,
-    "stop the robot": 1e-35,
-    "stop the arm": 1e-35,
-    "emergency stop": 1e-40,
+    "emergency": 1e-25,
+    "stop the robot": 1e-40,
+    "stop the arm": 1e-40,
+    "emergency stop": 1e-45,
 }
 #: pocketsphinx decodes at 100 frames per second.
 FRAMES_PER_S = 100.0
