@@ -120,6 +120,10 @@ def test_settings_and_asides_are_not_counted_as_explained(nlu):
     intent, slots, coverage = explained(nlu, "glue the head a bit faster")
     assert intent == "execute" and "adjust" not in slots and coverage == pytest.approx(3 / 6)
     assert explained(nlu, "okay glue the head")[2] == pytest.approx(3 / 4)
+    # two settings said together are not one reading: here a command whose verb was misheard
+    a = nlu.analyse("glue the outside at twenty millimetres per second in continuous mode")
+    assert a.frame.intent == "set_parameters"
+    assert {m.rule.name for m in a.explaining} == {"set_mode"}  # not "at <speed_mm_s>" too
 
 
 @pytest.mark.parametrize(

@@ -241,7 +241,8 @@ def _hold_to_talk(page, seconds: float) -> str:
     page.mouse.down()  # push to talk: hold while the operator speaks
     page.wait_for_timeout(int(1000 * (seconds + 0.5)))
     page.mouse.up()
-    page.wait_for_selector("#heard:has-text('heard:')", timeout=60_000)
+    # what was heard, or that nothing was ("heard nothing": the recogniser was not sure)
+    page.wait_for_selector("#heard:has-text('heard')", timeout=60_000)
     return page.inner_text("#heard")
 
 

@@ -173,16 +173,24 @@ class NLU:
 
 def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
     """The stretches of ``spans`` that the frame read from the ``best`` match explains: the best
-    match's own, first, and every other stretch of a rule of its intent whose constant slots the
-    frame holds (a thing said twice: "that is too fast, slow it down"; "go ahead and run the
-    job"). Measured on the development speech records (session 9), neither the settings said
-    with a command ("glue the head | at thirty millimetres per second") nor social asides
-    ("okay", "thanks") are counted: they made misheard sentences complete ("thanks enough for
-    that" read as the end of the session) more often than they helped.
+    match's own, first, every other stretch of its rule (a thing said twice: "that is too fast,
+    slow it down"), and of the other rules of its intent whose constant slots the frame holds
+    ("go ahead and run the job"), except the settings' rules: settings said together are often
+    a command whose verb was misheard ("glue the outside at twenty millimetres per second in
+    continuous mode" would be two complete settings). Measured on the development speech records
+    (session 9), neither the settings said with a command ("glue the head | at thirty
+    millimetres per second") nor social asides ("okay", "thanks") are counted either: they made
+    misheard sentences complete ("thanks enough for that" read as the end of the session) more
+    often than they helped.
     """
 
     def fits(m: Match) -> bool:
-        return m.rule.intent == best.rule.intent and m.rule.slots.items() <= frame.slots.items()
+        if m.rule is best.rule:
+            return True
+        return (
+            m.rule.intent == best.rule.intent != "set_parameters"
+            and m.rule.slots.items() <= frame.slots.items()
+        )
 
     return [best] + [m for m in spans if m != best and fits(m)]
 
