@@ -18,6 +18,7 @@ import random
 import tempfile
 from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -84,17 +85,16 @@ def _nlu() -> NLU:
     return NLU()
 
 
-@functools.cache
-def _bear(models: str) -> tuple[RecordedDemonstrations, Path]:
-    """The synthetic demonstrations and the bear's learned model file (taught once)."""
+@pytest.fixture(scope="module")
+def bear(tmp_path_factory) -> tuple[RecordedDemonstrations, Path]:
+    """The synthetic demonstrations and the bear's learned model file (taught once, in a
+    directory of the module's that pytest removes)."""
     demos = RecordedDemonstrations.synthetic(heads_from={"figurine_one": "figurine_two"})
     with KnowledgeBase.in_memory() as kb:
-        skills = SkillServer(RecordedDemonstrationController(), kb, demos, Path(models))
+        models = tmp_path_factory.mktemp("confirmation-models")
+        skills = SkillServer(RecordedDemonstrationController(), kb, demos, models)
         skills.teach(task_name("figurine_one"), demos.record("figurine_one"))
         return demos, Path(kb.get_learned_task(task_name("figurine_one")).model_path)
-
-
-_MODELS = tempfile.mkdtemp(prefix="apprentice-confirmation-")
 
 
 def _stated(question: str, params: TaskParameters, start_phase: float) -> bool:
@@ -111,9 +111,10 @@ def _stated(question: str, params: TaskParameters, start_phase: float) -> bool:
     return stated
 
 
-def converse(utterances) -> list[tuple[TaskParameters, float]]:
-    """Play ``utterances`` to a fresh manager, checking the invariant; returns the motions."""
-    demos, model = _bear(_MODELS)
+def converse(bear, utterances) -> list[tuple[TaskParameters, float]]:
+    """Play ``utterances`` to a fresh manager over the taught ``bear`` (the fixture), checking
+    the invariant; returns the motions."""
+    demos, model = bear
     with tempfile.TemporaryDirectory() as models, KnowledgeBase.in_memory() as kb:
         kb.add_learned_task(
             task_name("figurine_one"), model, TaskParameters(figurine="figurine_one")
@@ -147,11 +148,11 @@ def converse(utterances) -> list[tuple[TaskParameters, float]]:
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
 @given(st.lists(st.sampled_from(UTTERANCES), min_size=1, max_size=30))
-def test_no_motion_without_a_confirmation_that_states_every_value(utterances):
-    converse(utterances)
+def test_no_motion_without_a_confirmation_that_states_every_value(bear, utterances):
+    converse(bear, utterances)
 
 
-def test_random_conversations_reach_motions_and_resumes():
+def test_random_conversations_reach_motions_and_resumes(bear):
     """The invariant is not checked in vain: conversations biased towards yes move the arm,
     and some resume a stopped execution."""
     rng = random.Random(0)
@@ -161,6 +162,6 @@ def test_random_conversations_reach_motions_and_resumes():
         *["continue from where you stopped"] * 3,
         "glue the head of the bear at 25 mm/s continuously",
     ]
-    motions = [m for _ in range(30) for m in converse(rng.choices(pool, k=30))]
+    motions = [m for _ in range(30) for m in converse(bear, rng.choices(pool, k=30))]
     assert len(motions) >= 10
     assert any(start_phase > 0 for _, start_phase in motions)

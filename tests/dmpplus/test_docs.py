@@ -4,6 +4,7 @@ import doctest
 import importlib
 import pkgutil
 import re
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,13 @@ import dmpplus
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "dmpplus.md"
 MODULES = sorted(m.name for m in pkgutil.iter_modules(dmpplus.__path__, "dmpplus."))
+
+
+@pytest.fixture(autouse=True)
+def temporary_files_in_tmp_path(tmp_path, monkeypatch):
+    """The examples make their files with ``tempfile.mkdtemp()``, as a reader would: here they
+    go into the test's own directory, which pytest removes, instead of piling up in /tmp."""
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
 
 
 @pytest.mark.parametrize("name", ["dmpplus", *MODULES])

@@ -56,7 +56,13 @@ def _sound_card(home: Path, recorded: np.ndarray | None) -> tuple[dict, Path]:
         f'  file "{played}"\n' + (f'  infile "{mic}"\n' if recorded is not None else "")
         + '  format "raw"\n}\n'
     )  # fmt: skip
-    env = {**os.environ, "HOME": str(home), "APPRENTICE_HOME": str(home / "apprentice"),
+    # PortAudio loads every ALSA plugin, PulseAudio's too, whose client makes its runtime
+    # directory in $XDG_RUNTIME_DIR or else a new /tmp/pulse-* (linked from this $HOME) that
+    # nobody removes: it goes into the test's directory
+    run = home / "run"
+    run.mkdir(mode=0o700, exist_ok=True)
+    env = {**os.environ, "HOME": str(home), "XDG_RUNTIME_DIR": str(run),
+           "APPRENTICE_HOME": str(home / "apprentice"),
            "APPRENTICE_LOG": str(home / "apprentice.log")}  # fmt: skip
     return env, played
 

@@ -12,6 +12,7 @@ if TYPE_CHECKING:  # numpy is not imported for the commands that only take --dev
     import numpy as np
 
 __all__ = [
+    "PLAY_LATENCY_S",
     "AudioDeviceError",
     "add_device_argument",
     "available",
@@ -63,17 +64,38 @@ def require(kind: str) -> None:
         ) from exc
 
 
+#: Output latency of :func:`play`, in seconds: how much the stream buffers ahead of the
+#: loudspeaker (the robot's turn, :class:`~apprentice.speech.microphone.HalfDuplex`, lasts 0.5 s
+#: longer than its voice).
+PLAY_LATENCY_S = 0.2
+
+
 def play(samples: np.ndarray, rate: int, blocking: bool = True) -> None:
     """Play mono float samples, shape (n_samples,), on the default output device.
+
+    Blocking, the samples go to the stream in one write, during which PortAudio runs without
+    Python's interpreter lock, and the call returns once they have been played. A callback
+    (``sounddevice.play``, which ``blocking=False`` uses) needs the lock for every block: while
+    another thread holds it (a recognition holds it for tenths of a second, seconds on a busy
+    machine) the loudspeaker runs empty and the voice goes on later than it should, past the
+    robot's turn. Measured in the virtual room beside a thread recognising speech all the time:
+    5.7 s of speech took 60 to 93 s to play through the callback, 5.3 to 5.7 s written.
 
     Raises
     ------
     AudioDeviceError
         When ``sounddevice``, PortAudio or an output device is missing, or it fails.
     """
+    import numpy as np
+
     sd = sounddevice()
     try:
-        sd.play(samples, rate, blocking=blocking)
+        if not blocking:
+            sd.play(samples, rate)
+            return
+        with sd.OutputStream(samplerate=rate, channels=1, dtype="float32",
+                             latency=PLAY_LATENCY_S) as stream:  # fmt: skip
+            stream.write(np.ascontiguousarray(samples, np.float32).reshape(-1))
     except Exception as exc:  # PortAudioError has no stable import path
         raise AudioDeviceError(f"cannot play on the sound device: {exc}") from exc
 
