@@ -19,6 +19,7 @@ import pytest
 from apprentice.speech.room import VirtualRoom
 from apprentice.speech.tts import Voice, write_wav
 from apprentice.speech.voices import TEST_VOICES, Speaker, render
+from tests.waiting import wait_until
 
 from .chat_process import TEACHING_SESSION, ChatProcess
 
@@ -94,3 +95,45 @@ def test_the_loudspeaker_plays_every_sentence_and_tells_the_floor(room):
     turn, heard_s = map(float, proc.stdout.split()[-2:])
     assert 2.0 < turn < 3.0  # the two sentences' lengths (1.2 s each)
     assert heard_s > 0.75 * turn  # both were played (one alone is under half)
+
+
+def _loud_span(raw: bytes, rate: int = 16000) -> float:
+    """Seconds from the first to the last loud 50 ms block (above -40 dBFS) of s16le audio."""
+    x = np.frombuffer(raw[: len(raw) // 1600 * 1600], "<i2").astype(np.float64) / 32768
+    level = 10 * np.log10(np.mean(x.reshape(-1, rate // 20) ** 2, axis=1) + 1e-12)
+    loud = np.flatnonzero(level > -40)
+    return (loud[-1] - loud[0] + 1) / 20 if loud.size else 0.0
+
+
+def test_the_voice_plays_on_while_another_thread_holds_the_interpreter(room, tmp_path):
+    """A recognition holds Python's interpreter lock for tenths of a second (seconds on a busy
+    machine) while the robot speaks: the voice must not wait for it, or it goes on past the
+    robot's turn and the microphone takes its tail for the operator (a 2 s tone played through
+    sounddevice's callback beside this spinning thread filled 33 s of the room)."""
+    code = (
+        "import sys, threading\n"
+        "import numpy as np\n"
+        "from apprentice.speech.device import play\n"
+        "tone = 0.3 * np.sin(2 * np.pi * 440 * np.arange(32000) / 16000)\n"
+        "def spin():\n"
+        "    while True:\n"
+        "        pass\n"
+        "sys.setswitchinterval(0.2)  # the spinning thread keeps the lock for 0.2 s at a time\n"
+        "threading.Thread(target=spin, daemon=True).start()\n"
+        "play(tone, 16000)\n"
+    )
+    recorded = tmp_path / "room.raw"
+    with recorded.open("wb") as out:
+        ear = subprocess.Popen(["parec", "--raw", "--format=s16le", "--channels=1", "--rate=16000",
+                                "--latency-msec=50", "-d", "room.monitor"], env=room.env,
+                               stdout=out)  # fmt: skip
+        try:
+            wait_until(lambda: recorded.stat().st_size > 0, timeout=30)  # the ear listens
+            proc = subprocess.run([sys.executable, "-c", code], env=room.env,
+                                  capture_output=True, text=True, timeout=120)  # fmt: skip
+            room.wait_until_quiet(for_s=1.0)
+        finally:
+            ear.terminate()
+            ear.wait(timeout=10)
+    assert proc.returncode == 0, proc.stderr
+    assert 1.8 <= _loud_span(recorded.read_bytes()) <= 2.5
