@@ -60,6 +60,13 @@ class ChatProcess:
         """How many lines it printed that start with ``prefix``."""
         return sum(line.startswith(prefix) for line in self.lines)
 
+    def wait_until_played(self, count: int, timeout: float = 120) -> None:
+        """Wait until it has played ``count`` sentences on the loudspeaker (by its log)."""
+        deadline = time.monotonic() + timeout
+        while self.log_path.read_text().count("played a sentence of") < count:
+            assert self.proc.poll() is None and time.monotonic() < deadline, self.transcript
+            time.sleep(0.1)
+
     def wait_for(self, prefix: str, count: int = 1, timeout: float = 120) -> None:
         """Wait until it has printed ``count`` lines starting with ``prefix``."""
         deadline = time.monotonic() + timeout

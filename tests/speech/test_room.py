@@ -55,10 +55,12 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     )
     chat.wait_for("(listening)")  # after the robot's greeting
     for wav in lines:
-        # the robot has finished speaking, as an operator would wait (its voice may begin a
-        # second after its sentence is printed: synthesis, and the output stream's start)
-        room.wait_until_quiet(for_s=2.0)
+        # the robot has finished speaking, as an operator would wait: every sentence it printed
+        # has been played (its voice begins after its sentence is printed: synthesis, and the
+        # output stream's start), and the room is quiet
         answers = chat.said("robot: ")
+        chat.wait_until_played(answers)
+        room.wait_until_quiet(for_s=2.0)
         room.play(wav)
         chat.wait_for("robot: ", count=answers + 1)  # and it answers
     chat.wait_for("robot: I have learned")

@@ -248,6 +248,8 @@ class SpeechOutput:
                 player(*item)
             except AudioDeviceError as exc:
                 log.error("%s", exc)
+            else:
+                log.debug("played a sentence of %.1f s", item[0].size / item[1])
 
 
 def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
