@@ -57,10 +57,12 @@ def test_chat_in_a_room_hears_the_operator_not_itself(room, tmp_path, synth):
     for wav in lines:
         # the robot has finished speaking, as an operator would wait: every sentence it printed
         # has been played (its voice begins after its sentence is printed: synthesis, and the
-        # output stream's start), and the room is quiet
-        answers = chat.said("robot: ")
-        chat.wait_until_played(answers)
+        # output stream's start), and the room has been quiet since; its answer so far is
+        # counted then (counted before, an answer of two sentences could be counted as one, and
+        # its second taken for the answer to the next line)
+        chat.wait_until_played(chat.said("robot: "))
         room.wait_until_quiet(for_s=2.0)
+        answers = chat.said("robot: ")
         room.play(wav)
         chat.wait_for("robot: ", count=answers + 1)  # and it answers
     chat.wait_for("robot: I have learned")
