@@ -54,6 +54,9 @@ def test_idle_heartbeat_stop_service_and_watchdog():
             sim.safety_break = True
             await until(lambda: watchdog.alarms, "the safety-break alarm")
             assert [a.kind for a in watchdog.alarms] == ["safety_break"]
+            # the alarm is recorded, then the stop asked for: wait for both (the check that
+            # raised it may run on another thread than this test's)
+            await until(lambda: watchdog.stop_requests, "the watchdog's stop request")
             assert watchdog.stop_requests == 1
             await watchdog.stop()
             await robot.stop()
