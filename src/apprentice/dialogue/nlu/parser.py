@@ -111,8 +111,8 @@ class NLU:
             raise TypeError(f"text must be a str, got {type(text).__name__}")
         tokens = self.normalise(text[:_MAX_CHARS])
         delex, slots, refused = extract(tokens, self.vocabulary)
-        spans = self.matcher.spans(delex)
-        analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.matches(delex))
+        spans = self.matcher.spans(delex)  # every template's regex runs once per sentence
+        analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.ranked(spans))
         frame = self._decide(analysis)
         if analysis.matches and frame.source == "rules":
             analysis.explaining = explaining(spans, analysis.matches[0], frame)

@@ -55,6 +55,7 @@ class RuleMatcher:
         if duplicates:
             raise ValueError(f"rule names must be unique, repeated: {duplicates}")
         self.rules = rules
+        self._order = {r.name: k for k, r in enumerate(rules)}  # on equal score, the earlier
         self._compiled = [(r, t.source, t.regex) for r in rules for t in r.parsed]
 
     def spans(self, delexicalised: list[str]) -> list[Match]:
@@ -76,11 +77,15 @@ class RuleMatcher:
 
     def matches(self, delexicalised: list[str]) -> list[Match]:
         """Every rule that matches, by its longest stretch, best first."""
+        return self.ranked(self.spans(delexicalised))
+
+    def ranked(self, spans: list[Match]) -> list[Match]:
+        """Each rule's longest stretch among ``spans`` (from :meth:`spans`), best first."""
         best: dict[str, Match] = {}
-        for m in self.spans(delexicalised):
+        for m in spans:
             if m.rule.name not in best or m.covered > best[m.rule.name].covered:
                 best[m.rule.name] = m
-        order = {r.name: k for k, r in enumerate(self.rules)}
+        order = self._order
         return sorted(best.values(), key=lambda m: (*(-k for k in m.key), order[m.rule.name]))
 
     def best(self, delexicalised: list[str]) -> Match | None:
