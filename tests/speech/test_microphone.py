@@ -287,7 +287,13 @@ def test_a_stop_spotted_during_a_recognition_is_taken_at_once(tmp_path, synth):
     """The operator says "stop" right after a long command, while Whisper is still
     recognising the command: the spotted stop reaches the dialogue at once, not after the
     recognition (before, the chat's loop waited for each recognition, and the stop behind it),
-    and the command, said before the stop and understood after it, is not taken."""
+    and the command, said before the stop and understood after it, is not taken.
+
+    Whether Whisper is still at work when the spotter, on a thread of its own, reaches the
+    stop depends on the machine's load (a quiet CI machine once recognised the command first),
+    so the test's pipeline hands the long command's recognition back only once the stop has
+    reached the dialogue: a chat that waited for the recognition would never get there (the
+    wait gives up after 20 s) and print the recognition before the stop."""
     rng = np.random.default_rng(5)
     command, stop = _spoken(LONG_COMMAND, synth), _spoken("stop", synth)
     recorded = np.concatenate([_room(1.0, rng), command, _room(0.35, rng), stop,
@@ -296,16 +302,28 @@ def test_a_stop_spotted_during_a_recognition_is_taken_at_once(tmp_path, synth):
     env, _ = _sound_card(tmp_path / "home", recorded)
     seconds = (recorded.size / RATE - 60.0) + 8.0  # the speech, and time to recognise it
     code = (
-        "import asyncio, io, logging, sys\n"
+        "import asyncio, io, logging, sys, threading\n"
         "import numpy as np\n"
         "logging.basicConfig(level=logging.INFO, stream=sys.stderr)\n"
         "from apprentice.speech.chat_io import SpeechInput\n"
         "from apprentice.speech.microphone import Microphone\n"
         "from apprentice.speech.pipeline import SpeechPipeline\n"
+        "class Echo(io.StringIO):\n"
+        "    spotted = threading.Event()\n"
+        "    def write(self, text):\n"
+        "        if 'spotted' in text:\n"
+        "            self.spotted.set()\n"
+        "        return super().write(text)\n"
+        "class AfterTheStop(SpeechPipeline):\n"
+        "    def understand(self, samples, rate):\n"
+        "        result = super().understand(samples, rate)\n"
+        "        if samples.size > 5 * rate:  # the long command\n"
+        "            Echo.spotted.wait(20)\n"
+        "        return result\n"
         "async def main():\n"
-        "    pipeline = SpeechPipeline(search='whisper')\n"
+        "    pipeline = AfterTheStop(search='whisper')\n"
         "    pipeline.understand(0.01 * np.sin(np.arange(16000.0)), 16000)  # loads Whisper\n"
-        "    echo = io.StringIO()\n"
+        "    echo = Echo()\n"
         "    source = SpeechInput(pipeline, echo=echo,\n"
         "                         microphone=Microphone(vad='silero', spotter=True))\n"
         "    async def take():\n"
