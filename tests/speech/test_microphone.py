@@ -93,6 +93,42 @@ def test_listen_to_the_microphone(tmp_path, synth):
     assert "listening on input device" in Path(env["APPRENTICE_LOG"]).read_text()  # the log
 
 
+@pytest.mark.slow
+def test_listen_prints_a_spotted_stop_while_a_recognition_is_under_way(tmp_path, synth):
+    """``listen --microphone`` prints the spotter's stop at once, not behind the recognition of
+    the command said before it: the test's pipeline hands the first recognition back only once
+    the stop is printed (a loop that waited for the recognition would print it after, when the
+    wait gave up, 20 s on)."""
+    env, _ = _sound_card(tmp_path / "home", _speech(["glue the head", "stop"], synth)[0])
+    code = (
+        "import sys, threading\n"
+        "from apprentice.app.commands.listen import _listen_to_microphone\n"
+        "from apprentice.speech.microphone import Microphone\n"
+        "from apprentice.speech.pipeline import SpeechPipeline\n"
+        "class Watched:\n"
+        "    spotted = threading.Event()\n"
+        "    def __init__(self, out):\n"
+        "        self.out = out\n"
+        "    def write(self, text):\n"
+        "        if 'spotted' in text:\n"
+        "            self.spotted.set()\n"
+        "        return self.out.write(text)\n"
+        "    def flush(self):\n"
+        "        self.out.flush()\n"
+        "class AfterTheStop(SpeechPipeline):\n"
+        "    def understand(self, samples, rate):\n"
+        "        result = super().understand(samples, rate)\n"
+        "        Watched.spotted.wait(20)\n"
+        "        return result\n"
+        "sys.stdout = Watched(sys.stdout)\n"
+        "microphone = Microphone(vad='silero', spotter=True)\n"
+        "sys.exit(_listen_to_microphone(AfterTheStop(search='grammar'), microphone, 2))\n"
+    )
+    lines = [json.loads(line) for line in _python(code, env)]
+    assert lines[0] == {"spotted": "stop"}, lines
+    assert [r.get("utterance") for r in lines[1:]] == [1, 2], lines
+
+
 def test_what_is_heard_during_the_robots_turn_is_marked(tmp_path, synth):
     """Half duplex on the real device: the robot's turn covers the first command, not the
     second."""

@@ -10,6 +10,7 @@ import argparse
 import json
 import queue
 import sys
+import threading
 import time
 
 from apprentice.speech.device import add_device_argument
@@ -136,31 +137,34 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _listen_to_microphone(pipeline, microphone, count: int) -> int:
+    """Print the recogniser's line of each utterance, and a stop the spotter heard at once,
+    from the recording thread (not behind a recognition under way)."""
     from apprentice.speech.device import AudioDeviceError
 
     heard = 0
-    items: queue.Queue = queue.Queue()
-    recording = microphone.listen(items.put)
+    utterances: queue.Queue = queue.Queue()
+    printing = threading.Lock()  # the spotter's lines and the recogniser's, one whole at a time
+
+    def take(item) -> None:  # runs in the recording thread
+        if isinstance(item, AudioDeviceError) or not item.spotted:
+            utterances.put(item)
+            return
+        with printing:
+            print(json.dumps({"spotted": item.spotted}), flush=True)
+
+    recording = microphone.listen(take)
     try:
         while count == 0 or heard < count:
-            item = items.get()
+            item = utterances.get()
             if isinstance(item, AudioDeviceError):
                 raise item
-            if item.spotted:
-                print(json.dumps({"spotted": item.spotted}), flush=True)
-                continue
             heard += 1
-            _print({"utterance": heard}, pipeline.understand(item.samples, item.rate))
+            result = pipeline.understand(item.samples, item.rate)
+            with printing:
+                _print({"utterance": heard}, result)
         # the spotter runs in a thread of its own: a stop it heard in the last utterance may
         # come just after the end-pointer's
-        deadline = time.monotonic() + SPOTTER_WAIT_S
-        while (left := deadline - time.monotonic()) > 0:
-            try:
-                item = items.get(timeout=left)
-            except queue.Empty:
-                break
-            if not isinstance(item, AudioDeviceError) and item.spotted:
-                print(json.dumps({"spotted": item.spotted}), flush=True)
+        time.sleep(SPOTTER_WAIT_S)
     except AudioDeviceError as exc:
         print(f"apprentice listen: {exc}", file=sys.stderr)
         return 2
