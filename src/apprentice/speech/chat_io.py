@@ -241,7 +241,8 @@ class SpeechOutput:
     echo : TextIO, optional
         Where the sentences are printed (default stdout).
     floor : HalfDuplex, optional
-        Told how long each sentence on the sound device lasts (the robot's turn).
+        Told how long each sentence on the sound device lasts (the robot's turn), as it
+        begins to play.
     duplex : DuplexAudio, optional
         Play on the microphone's duplex stream, which cancels the robot's echo (instead of on
         an output stream of its own).
@@ -267,9 +268,7 @@ class SpeechOutput:
         try:
             if self._on_device():
                 samples, rate = self.synth.synthesise(text)
-                if self.floor is not None:
-                    self.floor.robot_speaks(samples.size / rate, text)
-                self._playlist.put((samples, rate))
+                self._playlist.put((samples, rate, text))
             else:
                 self.synth.to_wav(text, self.out_dir / f"robot-{self.count:03d}.wav")
         except Exception as exc:  # the dialogue must go on without a voice
@@ -294,14 +293,20 @@ class SpeechOutput:
         return self._device
 
     def _play(self) -> None:
+        """Play the sentences in turn; the floor is told of each as it begins to play (told
+        when it was synthesised, a sentence queued behind another, or played late by a busy
+        machine, would end the robot's turn before its voice did)."""
         player = play if self.duplex is None else self.duplex.play
         while (item := self._playlist.get()) is not None:
+            samples, rate, text = item
+            if self.floor is not None:
+                self.floor.robot_speaks(samples.size / rate, text)
             try:
-                player(*item)
+                player(samples, rate)
             except AudioDeviceError as exc:
                 log.error("%s", exc)
             else:
-                log.debug("played a sentence of %.1f s", item[0].size / item[1])
+                log.debug("played a sentence of %.1f s", samples.size / rate)
 
 
 def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
