@@ -268,8 +268,18 @@ def normalise(text: str, vocabulary: Iterable[str] = ()) -> str:
     text = text.replace("\u2019", "'")
     text = re.sub(r"([a-z]+)-([a-z]+)", lambda m: _join(m, vocab), text.lower())
     text = re.sub(r"(\d),(\d{3})", r"\1\2", text)  # 1,000 -> 1000
-    words = [_CONTRACTIONS.get(w, _SPELLING.get(w, w)) for w in spoken_words(text)]
+    words = [_spoken_form(w) for w in spoken_words(text)]
     return " ".join(collapse_repeats(" ".join(words).split()))
+
+
+def _spoken_form(word: str) -> str:
+    """``word`` as the NLU reads it: contractions written out, a possessive's ``'s`` dropped
+    ("the duck's body" -> "the duck body", as the NLU's normaliser does), the British spelling."""
+    if word in _CONTRACTIONS:
+        return _CONTRACTIONS[word]
+    if re.fullmatch(r"[a-z]{3,}'s", word):
+        word = word[:-2]
+    return _SPELLING.get(word, word)
 
 
 def collapse_repeats(words: list[str]) -> list[str]:
