@@ -155,3 +155,93 @@ def test_the_explained_stretches_lie_inside_the_sentence_and_start_with_the_best
 
 
 _FUZZ = NLU()
+
+
+# ---------------------------------------------------------------- session 10 (dev3's kinds)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        (
+            "would it be possible to switch to the duck",
+            "switch_task",
+            {"figurine": "figurine_three"},
+        ),
+        ("do you think you could restart the job", "restart", {}),
+        ("i was wondering if you could load the saved model", "load_model", {}),
+        ("we need to reconfigure the task", "reconfigure", {}),
+        ("i think we should go with dots", "set_parameters", {"glue_type": "point"}),
+        ("is it okay to resume the gluing", "resume", {}),
+        ("i would like you to stop teaching", "teach_stop", {}),
+    ],
+)
+def test_a_request_frame_is_read_with_the_order(nlu, text, intent, slots):
+    """Requests, wishes and suggestions around an order ("could you", "would it be possible to",
+    "i think we should") are spanned by the order's match."""
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_a_request_frame_lets_the_longer_order_win(nlu):
+    # "i would like to show you" (teaching) against "show you the body again" (re-teaching)
+    assert nlu.parse("i would like to show you the body again").intent == "adapt"
+
+
+@pytest.mark.parametrize(
+    ("text", "verb"),
+    [
+        ("would you mind restarting the job", "restart"),
+        ("how about using dots", "use"),
+        ("would you mind stopping", "stop"),
+    ],
+)
+def test_a_gerund_after_a_request_is_its_verb(nlu, text, verb):
+    assert verb in nlu.normalise(text)
+
+
+def test_a_gerund_elsewhere_stays_as_it_is(nlu):
+    assert nlu.normalise("start gluing") == ["start", "gluing"]
+
+
+@pytest.mark.parametrize(
+    "text", ["do not glue the head", "never start the job", "could you not run the task"]
+)
+def test_a_negated_order_is_a_refusal_not_the_order(nlu, text):
+    intent, slots, coverage = explained(nlu, text)
+    assert intent == "deny" and slots == {} and coverage == 1.0
+
+
+def test_a_negation_does_not_cancel_a_stop_order(nlu):
+    assert nlu.parse("stop, do not move").intent == "stop"
+    assert nlu.parse("do not stop the robot").intent == "stop"
+
+
+@pytest.mark.parametrize(
+    ("text", "intent"),
+    [
+        ("thank you, that looked really good", "thanks"),
+        ("yes that is what i wanted", "affirm"),
+        ("whoops, i meant the head", "correct"),
+        ("dots placed 6 mm apart", "set_parameters"),
+        ("i want the body glued", "set_parameters"),
+        ("start over from scratch", "restart"),
+        ("run it again from the beginning", "restart"),
+        ("keep going where you left off", "resume"),
+        ("the same as before", "repeat"),
+        ("the rabbit is like the duck, only the head is different", "derive_task"),
+        ("glue the bear like the rabbit but change the body", "derive_task"),
+        ("tweak the settings first", "reconfigure"),
+        ("move on to the third figurine", "switch_task"),
+        ("do you have any suggestions for the spacing", "ask_recommendation"),
+        ("take what you recommended", "accept_recommendation"),
+        ("pull up the stored model", "load_model"),
+        ("list all the stored tasks", "list_tasks"),
+        ("what is the present spacing", "status"),
+        ("which speed is currently set", "status"),
+        ("what words do you understand", "help"),
+        ("you can power off", "finish"),
+    ],
+)
+def test_the_kinds_of_english_dev3_found_are_read_whole(nlu, text, intent):
+    got, _, coverage = explained(nlu, text)
+    assert (got, coverage) == (intent, 1.0)

@@ -103,7 +103,7 @@ def test_out_of_domain_is_unknown_or_low_confidence(nlu):
     ("text", "intent"),
     [
         ("teaching is complete", "teach_stop"),
-        ("i am going to guide the arm", "teach_start"),
+        ("time for a demonstration", "teach_start"),  # "guide the arm" is read (session 10)
         ("please proceed with the adhesive job", "execute"),
     ],
 )
@@ -245,5 +245,5 @@ def test_a_match_knows_the_first_token_it_spans():
     from apprentice.dialogue.nlu.rules import RuleMatcher
 
     match = RuleMatcher().best("okay you can start gluing for me".split())
-    assert match is not None and match.rule.name == "execute_go"
-    assert (match.start, match.covered) == (1, 3)  # "you can start"
+    assert match is not None and match.rule.name == "execute_glue"
+    assert (match.start, match.covered) == (1, 4)  # "you can | start gluing": its request frame

@@ -156,7 +156,7 @@ ORDINALS: dict[str, int] = {"first": 1, "second": 2, "third": 3}
 FILLERS: frozenset[str] = frozenset(
     {"please", "uh", "uhh", "um", "umm", "uhm", "er", "erm", "hmm", "ah", "eh", "kindly",
      "just", "maybe", "perhaps", "quickly", "now", "then", "robot", "apprentice", "kuka",
-     "mate", "buddy", "pls", "plz", "really", "basically", "sir", "yo"}
+     "mate", "buddy", "pls", "plz", "really", "basically", "sir", "yo", "oops", "whoops"}
 )  # fmt: skip
 
 #: common English words outside the grammar; spelling correction leaves them alone, so that

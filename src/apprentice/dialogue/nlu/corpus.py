@@ -30,7 +30,7 @@ from apprentice.dialogue.lexicon import (
     PARTS,
 )
 from apprentice.dialogue.nlu.entities import VALUE_SLOTS
-from apprentice.dialogue.nlu.grammar import RULES
+from apprentice.dialogue.nlu.grammar import REQUEST_FRAME, RULES
 
 __all__ = [
     "HAND_WRITTEN_VARIANTS",
@@ -354,6 +354,7 @@ def vocabulary() -> set[str]:
     for rule in RULES:
         for template in rule.parsed:
             words |= template.words
+    words |= REQUEST_FRAME.words
     for table in (GLUE_TYPES, PARTS, FIGURINE_ALIASES, PARAMETER_WORDS, NUMBER_WORDS, ORDINALS):
         for phrase in table:
             words.update(phrase.split())

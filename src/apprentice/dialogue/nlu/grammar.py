@@ -23,7 +23,7 @@ from functools import cached_property
 
 from apprentice.dialogue.nlu.template import Template
 
-__all__ = ["INTENTS", "RULES", "Rule"]
+__all__ = ["INTENTS", "NEGATED_ORDER", "REQUEST_FRAME", "RULES", "Rule"]
 
 #: intent -> what the operator means by it (documentation and NLG)
 INTENTS: dict[str, str] = {
@@ -102,9 +102,36 @@ _MODEL_ADJ = "(learned | learnt | saved | stored | trained | previous | old | ex
 _MODEL_NOUN = "(model | task | skill | path | program | movement | trajectory)"
 _FIG_NOUN = "(task | figurine | figure | workpiece | piece)"
 _WHO = "(i | we)"
+_GO_ON = "(continue | resume | carry on | go on | keep going)"
+_FROM_START = "from (the (beginning | start | top) | scratch)"
+#: the part a derived task changes ("but with a different head", "only the body is different")
+_OTHER_PART = (
+    "([but | only | except] [with] (another | a different | a new | an other | its own) {part}"
+    " | [but | only | except] [the] {part} (is | being) different"
+    " | [but | and | only] change [the] {part})"
+)
 #: What an operator may put before an order ("let us start teaching"): a rule whose order can
 #: follow it takes it too, or "let us start" of ``execute_go`` spans more and wins.
 _LEAD_IN = "[you can | you may | we can | let us | let me | i want to | i would like to]"
+
+#: The frames an operator wraps any order or setting in: a request ("could you", "would you
+#: mind", "is it possible to"), a wish ("i would like you to", "we need to"), a suggestion ("i
+#: think we should", "let us try to", "how about"). A match of a rule of priority 1 or more
+#: takes the frames right before it (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`),
+#: so that "could you reconfigure the task" is read whole and "i want to teach the head again"
+#: is the re-teaching of ``adapt`` (six tokens), not the teaching of "i want to teach" (four).
+REQUEST_FRAME = Template.parse(
+    "[i think | i guess | so | and | maybe]"
+    " ((would | will | do) you mind"
+    " | (can | could | would | will | may) (you | we | i) [please]"
+    " | (i | we) (would like | want | need) [you | us] to"
+    " | (i | we) (would like | want | need | would prefer)"
+    " | (is | would) it [be] (possible | ok | okay) [for (you | us | me)] to"
+    " | do you think (you | we) (can | could)"
+    " | (i | we) (was | were | am) wondering if (you | we) (can | could)"
+    " | (we | you) (should | could | can | might | must | need to | have to | ought to)"
+    " | [let us] try [to] | (how | what) about)"
+)
 
 RULES: tuple[Rule, ...] = (
     # ---------------------------------------------------------------- social
@@ -138,7 +165,9 @@ RULES: tuple[Rule, ...] = (
         "thanks",
         "thanks",
         (
-            "(thank you | thanks | cheers | much appreciated) [very much | a lot | so much]",
+            "(thank you | thanks | cheers | much appreciated) [very much | a lot | so much]"
+            " [(that | it) (was | is | looks | looked) [really | very] (great | good | nice"
+            " | perfect | lovely | fine | brilliant)]",
             "(good | nice | great) (job | work)",
             "well done",
         ),
@@ -158,7 +187,8 @@ RULES: tuple[Rule, ...] = (
         "affirm_phrase",
         "affirm",
         (
-            "that is (right | correct | fine | good | it | ok | okay | perfect | what i want)",
+            "that is (right | correct | fine | good | it | ok | okay | perfect"
+            " | what i (want | wanted | meant | said | asked for))",
             "(sounds | looks) (good | fine | right | great)",
             "go ahead",
             "(do it | do that)",
@@ -235,7 +265,8 @@ RULES: tuple[Rule, ...] = (
         (
             "(set | change | make | put | adjust | switch | fix | update) [the] {parameter}"
             " [to | at | as | on] [the] {value}",
-            "[the] {parameter} [is | should be | must be | to | =] [the] {value}",
+            "[the] {parameter} [is | should be | must be | to be | to | =] [the] {value}",
+            "[the] (glue | gluing) (is | should be | must be | to be) [a | the] {glue_type}",
             "[with] [a | the] {parameter} of {value}",
         ),
         priority=1,
@@ -261,9 +292,11 @@ RULES: tuple[Rule, ...] = (
             "(in | with) [a] {glue_type} [mode]",
             "(switch | change | go) to [a | the] {glue_type} [mode]",
             "[{glue_type}] (every | each) {point_spacing_mm}",
-            "[(put | place | space | set) [the] {glue_type}] {point_spacing_mm} (apart"
+            "[[(put | place | space | set | use) [the]] {glue_type} [spaced | placed]]"
+            " {point_spacing_mm} (apart"
             " | between [the] (points | dots) | spacing | intervals)",
             "[glue] only [the] {part}",
+            "[the] [whole | entire] {part} (glued | done)",
             "(on | for | along) the {part}",
         ),
         priority=1,
@@ -342,9 +375,9 @@ RULES: tuple[Rule, ...] = (
         "restart",
         (
             "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
-            _LEAD_IN + " start (again | over | from the (beginning | start | top))",
-            _LEAD_IN + " (try | start) [it] again",
-            "[go | glue it] from the (beginning | start)",
+            _LEAD_IN + " (start | begin) (again | [all] over [again] | " + _FROM_START + ")",
+            _LEAD_IN + " (try | start | begin) [it] again",
+            "[go | glue it | do it | run it] [again] " + _FROM_START,
         ),
     ),
     Rule(
@@ -353,7 +386,7 @@ RULES: tuple[Rule, ...] = (
         (
             "(resume | continue) [the] [" + _TASK_NOUN + "]",
             "(carry on | keep going | go on)",
-            "(continue | resume | carry on | go on | start) [from] where (you | we | it)"
+            "(" + _GO_ON[1:-1] + " | start) [from] where (you | we | it)"
             " (stopped | left off | were | was)",
             "(finish | do | glue) the rest [of it | of the " + _TASK_NOUN + "]",
             "pick up where (you | we | it) left off",
@@ -363,16 +396,20 @@ RULES: tuple[Rule, ...] = (
         "derive_like",
         "derive_task",
         (
-            "[the] {figurine} is [just] [like | the same as] [the] {figurine} [but] with"
-            " (another | a different | a new | an other | its own) {part}",
+            "[the] {figurine} is [just] [like | the same as] [the] {figurine} " + _OTHER_PART,
             "[the] {figurine} is [just] (like | the same as) [the] {figurine}",
+            "(do | make | glue) [the] {figurine} (like | the same as) [the] {figurine}"
+            " [" + _OTHER_PART + "]",
         ),
         slots={"derive_order": "target_first"},
     ),
     Rule(
         "derive_from",
         "derive_task",
-        ("(make | build | start | derive) [the] {figurine} from [the] {figurine}",),
+        (
+            "(make | build | start | derive) [the] {figurine} [task] from [the] {figurine} [task]"
+            " [" + _OTHER_PART + "]",
+        ),
         slots={"derive_order": "target_first"},
     ),
     Rule(
@@ -399,6 +436,7 @@ RULES: tuple[Rule, ...] = (
             "(once more | one more (time | round))",
             "again",
             "(same | the same) (again | thing)",
+            "[do] [the] same as (last time | before | the last (one | time | task))",
             "another (one | round | run | time)",
             "(do | make) another [one]",
         ),
@@ -407,8 +445,9 @@ RULES: tuple[Rule, ...] = (
         "reconfigure",
         "reconfigure",
         (
-            "(reconfigure | re configure | reset | change | modify | redo | edit) [the] (parameters"
-            " | settings | configuration | setup | config)",
+            "(reconfigure | re configure | reset | change | modify | redo | edit | adjust | tweak"
+            " | alter | update) [the] (parameters | settings | configuration | setup | config)"
+            " [first | before (we start | starting | running it | we run it | we begin)]",
             "(new | different | other) (parameters | settings | configuration)",
             "[re] configure [the] [task | parameters | gluing]",
             "reconfigure [the] [task | it]",
@@ -439,7 +478,7 @@ RULES: tuple[Rule, ...] = (
             "(learn | record) [a | the | this] [new] (task | path | movement | demonstration"
             " | trajectory)",
             "watch (me | this | how | what i do)",
-            "(i will | let me) guide you",
+            "[i will | let me] guide [you | the [arm | machine]]",
             "new demonstration",
         ),
     ),
@@ -501,7 +540,7 @@ RULES: tuple[Rule, ...] = (
         "switch_task",
         "switch_task",
         (
-            "(switch | change | go | move | turn) (to | over to) [the] {figurine}",
+            "(switch | change | go | move | turn) [on] (to | over to) [the] {figurine}",
             "(take | work on | let us do | let us try | next [is]) [the] {figurine}",
             "(switch | change) [the] " + _FIG_NOUN,
             "(next | another | different | other | new) " + _FIG_NOUN,
@@ -520,7 +559,7 @@ RULES: tuple[Rule, ...] = (
         "load_known",
         "load_model",
         (
-            "(use | take | recall | open | retrieve | get | restore) [the] "
+            "(use | take | recall | open | retrieve | get | restore | bring up | pull up) [the] "
             + _MODEL_ADJ
             + " "
             + _MODEL_NOUN,
@@ -534,7 +573,8 @@ RULES: tuple[Rule, ...] = (
         (
             "(what | which) (tasks | figurines | models | skills) (do you know | have you learned"
             " | are there | can you do | do you have)",
-            "(list | show) [me] [the] [learned] (tasks | figurines | models | skills)",
+            "(list | show) [me] [all] [the] [" + _MODEL_ADJ[1:-1] + "] (tasks | figurines | models"
+            " | skills)",
             "what (can you glue | have you learned | do you know)",
         ),
     ),
@@ -556,6 +596,8 @@ RULES: tuple[Rule, ...] = (
         "ask_recommendation",
         (
             "(any | your) (recommendation | suggestion | advice | recommendations | suggestions)",
+            "do you have [a | any] (recommendation | suggestion | advice | recommendations"
+            " | suggestions) [for [the] {parameter}]",
             "what (do | would) you (recommend | suggest | propose | advise)",
             "(help me | can you help me) (choose | decide | pick)",
             "what should " + _WHO + " use",
@@ -581,6 +623,8 @@ RULES: tuple[Rule, ...] = (
             "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
             "(i will | we will) (take | use) (that | it | those | your advice)",
             "(use | take) (that | it | those) [value | values]",
+            "(go with | use | take | do) what you (suggested | recommended | proposed | suggest"
+            " | recommend | propose)",
         ),
     ),
     Rule(
@@ -592,6 +636,15 @@ RULES: tuple[Rule, ...] = (
             "status [report]",
             "where are (we | you)",
             "are you (done | ready | finished)",
+        ),
+    ),
+    Rule(
+        "status_parameter",
+        "status",
+        (
+            "what is the (current | present | actual) {parameter} [now | at the moment]",
+            "(what | which) {parameter} (is | are) [currently] (set | selected | configured"
+            " | active | in use)",
         ),
     ),
     Rule(
@@ -617,6 +670,8 @@ RULES: tuple[Rule, ...] = (
         (
             "(what | which) (are | is) the [current] (parameters | settings | configuration)",
             "what (task | figurine) (is | are) (loaded | selected | active)",
+            "how is [the | it] [task | gluing] (configured | set up) [at the moment | currently"
+            " | right]",
         ),
     ),
     Rule(
@@ -628,6 +683,8 @@ RULES: tuple[Rule, ...] = (
             _WHO + " (need | want) [some] help [here]",
             "how does (this | it) work",
             "(what are | list) [the] (options | commands)",
+            "(what | which) (commands | options | words) (do you (understand | know | accept)"
+            " | can i (use | say | give))",
             "i do not know what to (say | do)",
             "(options | commands)",
         ),
@@ -664,6 +721,7 @@ RULES: tuple[Rule, ...] = (
             "(that is | it is) enough [for [today]]",
             "enough [for [today]]",
             "call it a day",
+            "[you can] (shut | power | switch) (down | off)",
         ),
     ),
     Rule(
@@ -676,3 +734,9 @@ RULES: tuple[Rule, ...] = (
         priority=3,
     ),
 )
+
+#: A command said after a negation ("do not glue the head", "never start the job"): the rule
+#: matcher reads it as this refusal (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`),
+#: whose span is the negation and the command's. Not among :data:`RULES`: it has no sentences of
+#: its own for the corpus, its template is only the negation.
+NEGATED_ORDER = Rule("negated_order", "deny", ("(do not | never | not)",))

@@ -20,6 +20,11 @@ The steps, in order:
    ``twelve point five`` -> ``12.5``; a lone ``one`` stays a word unless a number is clearly
    meant ("figurine one", "one millimetre"); ``minus``/``negative`` before a number is its sign;
 7. filler words (``please``, ``uh``, ``just``, ...) are dropped.
+
+Between steps 3 and 4, a gerund after a request that takes one (``would you mind``, ``how
+about``, ``what about``) becomes its verb when the vocabulary has it, so that the order's rule
+reads it: "would you mind restarting the job" -> "would you mind restart the job" (before the
+spelling step, which would make "restarting" the known "starting").
 """
 
 from __future__ import annotations
@@ -104,6 +109,8 @@ _UNIT_PHRASES: tuple[tuple[re.Pattern, str], ...] = tuple(
 _SCALES = {"hundred": 100, "thousand": 1000}
 _UNIT_TOKENS = frozenset({"mm/s", "cm/s", "m/s", "in/s", "mm/min", "mm", "cm"})
 _ONE_CONTEXT = frozenset({*FIGURINE_NOUNS, "task", "model", "number", "skill"})
+#: words after which an order is said as a gerund ("would you mind gluing", "how about using")
+_GERUND_TAKERS = frozenset({"mind", "about"})
 
 
 def tokenise(text: str) -> list[str]:
@@ -271,9 +278,25 @@ class Normaliser:
 
     def __call__(self, text: str) -> list[str]:
         """Normalised tokens of ``text`` (all seven steps)."""
-        tokens = [self.correct(t) for t in tokenise(text)]
+        tokens = [self.correct(t) for t in self._verbs(tokenise(text))]
         joined = " ".join(tokens)
         for pattern, repl in _UNIT_PHRASES:
             joined = pattern.sub(repl, joined)
         tokens = _signed(_digit_decimals(_words_to_numbers(joined.split())))
         return [t for t in tokens if t not in FILLERS]
+
+    def _verbs(self, tokens: list[str]) -> list[str]:
+        """Each gerund right after a word of :data:`_GERUND_TAKERS` as its verb."""
+        return [
+            self._verb(t) if k and tokens[k - 1] in _GERUND_TAKERS else t
+            for k, t in enumerate(tokens)
+        ]
+
+    def _verb(self, word: str) -> str:
+        """The verb of the gerund ``word`` ("using" -> "use", "starting" -> "start",
+        "stopping" -> "stop") if the vocabulary has it, else ``word``."""
+        if not word.endswith("ing"):
+            return word
+        stem = word[:-3]
+        doubled = stem[:-1] if len(stem) > 2 and stem[-1] == stem[-2] else stem
+        return next((v for v in (stem + "e", stem, doubled) if v in self._vocab), word)

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
 
-from apprentice.dialogue.nlu.grammar import RULES, Rule
+from apprentice.dialogue.nlu.grammar import NEGATED_ORDER, REQUEST_FRAME, RULES, Rule
 
 __all__ = ["Match", "RuleMatcher"]
+
+#: words that, right before a command, forbid it: "do not glue the head" orders nothing
+_NEGATIONS = frozenset({"not", "never"})
+#: auxiliaries of a negation ("do not", "can not")
+_AUXILIARIES = frozenset({"do", "does", "did", "can", "could", "should", "would", "will", "must"})
 
 
 @dataclass(frozen=True)
@@ -55,14 +61,21 @@ class RuleMatcher:
         if duplicates:
             raise ValueError(f"rule names must be unique, repeated: {duplicates}")
         self.rules = rules
-        self._order = {r.name: k for k, r in enumerate(rules)}  # on equal score, the earlier
+        # on equal score, the earlier
+        self._order = {r.name: k for k, r in enumerate((*rules, NEGATED_ORDER))}
         self._compiled = [(r, t.source, t.regex) for r in rules for t in r.parsed]
+        self._frames = re.compile(f"(?:{REQUEST_FRAME.regex.pattern})+")
 
     def spans(self, delexicalised: list[str]) -> list[Match]:
         """Every stretch a template matches (each template's non-overlapping matches, left to
         right), in the order of the rules: "that is too fast, slow it down" holds two of the
-        rule ``decrease``."""
+        rule ``decrease``. A match of a rule of priority 1 or more that is not anchored spans the
+        request frames right before it too (:data:`~apprentice.dialogue.nlu.grammar.REQUEST_FRAME`:
+        "could you | glue the head"). A command (priority 2) right after a negation is read, with
+        the negation, as :data:`~apprentice.dialogue.nlu.grammar.NEGATED_ORDER`: "do not glue the
+        head" orders nothing, it refuses (a stop order is always one)."""
         text = " ".join(delexicalised) + " " if delexicalised else ""
+        framed = self._framed(text)
         found = []
         for rule, source, regex in self._compiled:
             if rule.anchored:
@@ -72,8 +85,14 @@ class RuleMatcher:
                 spans = list(regex.finditer(text))
             for m in spans:
                 if covered := m.group().count(" "):
-                    found.append(Match(rule, source, covered, text[: m.start()].count(" ")))
+                    match = Match(rule, source, covered, text[: m.start()].count(" "))
+                    found.append(_widened(match, delexicalised, framed))
         return found
+
+    def _framed(self, text: str) -> dict[int, int]:
+        """Token index right after each run of request frames in ``text`` -> the run's length."""
+        runs = self._frames.finditer(text)
+        return {text[: m.end()].count(" "): m.group().count(" ") for m in runs}
 
     def matches(self, delexicalised: list[str]) -> list[Match]:
         """Every rule that matches, by its longest stretch, best first."""
@@ -92,3 +111,25 @@ class RuleMatcher:
         """The best match, or None."""
         found = self.matches(delexicalised)
         return found[0] if found else None
+
+
+def _widened(match: Match, tokens: list[str], framed: dict[int, int]) -> Match:
+    """``match`` with what is said right before it: a command's negation, then the request
+    frames (``framed``, from :meth:`RuleMatcher._framed`) of a rule of priority 1 or more."""
+    rule = match.rule
+    if rule.priority == 2:
+        match = _negation_of(match, tokens)
+    lead = framed.get(match.start, 0) if rule.priority and not rule.anchored else 0
+    return replace(match, covered=match.covered + lead, start=match.start - lead)
+
+
+def _negation_of(match: Match, tokens: list[str]) -> Match:
+    """``match`` itself, or, when a negation ("not", "do not", "never") is right before it, the
+    refusal :data:`~apprentice.dialogue.nlu.grammar.NEGATED_ORDER` spanning both (its template
+    the command's, whose words the sentence said)."""
+    k = match.start - 1
+    if k < 0 or tokens[k] not in _NEGATIONS:
+        return match
+    if tokens[k] == "not" and k > 0 and tokens[k - 1] in _AUXILIARIES:
+        k -= 1
+    return Match(NEGATED_ORDER, match.template, match.covered + match.start - k, k)
