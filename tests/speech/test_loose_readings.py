@@ -105,12 +105,15 @@ def test_the_pipeline_reads_a_polite_order_loosely_and_a_negated_one_not():
     pipeline = SpeechPipeline(search="whisper")
     polite = pipeline.parse("okay could you glue the body of the duck for me")
     assert polite.coverage < WHISPER_RULE.min_coverage <= polite.content_coverage == 1.0
-    assert WHISPER_RULE.loose(polite) and polite.intent == "execute" and polite.span == 3
+    # "could you | glue the body": the request frame is spanned with the order (session 10)
+    assert WHISPER_RULE.loose(polite) and polite.intent == "execute" and polite.span == 5
     negated = pipeline.parse("do not glue the body of the duck")
     assert not (negated.intent == "execute" and WHISPER_RULE.complete(negated))
 
 
-@pytest.mark.parametrize("name", ["dev_paraphrases.tsv", "dev2_paraphrases.tsv"])
+@pytest.mark.parametrize(
+    "name", ["dev_paraphrases.tsv", "dev2_paraphrases.tsv", "dev3_paraphrases.tsv"]
+)
 def test_the_development_paraphrases_cover_every_intent_and_non_commands(name):
     from apprentice.dialogue.nlu.grammar import RULES
     from apprentice.speech.crossbench import bench_sentences

@@ -69,6 +69,9 @@ def test_normalise_writes_the_spoken_form():
     assert normalise("Set it to 20 millimeters per second.", vocab).endswith(
         "millimetres per second"
     )
+    # a possessive is read as the NLU reads it; a contraction is still written out
+    assert normalise("Load the second figurine's model.", vocab) == "load the second figurine model"
+    assert normalise("It's the rabbit's turn.", vocab) == "it is the rabbit turn"
 
 
 def test_collapse_repeats_keeps_one_copy_of_a_phrase_said_over_and_over():
