@@ -33,6 +33,14 @@ def test_function_words_outside_the_span_do_not_count_but_content_words_do():
     assert content_coverage(help_tokens, ()) == 0.0  # nothing spanned: nothing covered
 
 
+def test_a_request_frame_is_explained_but_not_counted_as_read():
+    # "would you mind | glue the <part> a bit slower": "mind" is explained by the frame, the
+    # frame's three tokens do not outweigh the unexplained "slower"
+    tokens = "would you mind glue the <part> a bit slower".split()
+    assert content_coverage(tokens, range(3, 6), framed=range(3)) == pytest.approx(3 / 4)
+    assert content_coverage(tokens, range(3, 6)) == pytest.approx(3 / 5)  # "mind" unexplained
+
+
 @given(st.lists(st.sampled_from(["glue", "the", "not", "you", "<part>", "bear", "for"]),
                 min_size=1, max_size=8), st.data())  # fmt: skip
 def test_content_coverage_is_a_fraction_at_least_the_token_coverage(tokens, data):
@@ -105,8 +113,8 @@ def test_the_pipeline_reads_a_polite_order_loosely_and_a_negated_one_not():
     pipeline = SpeechPipeline(search="whisper")
     polite = pipeline.parse("okay could you glue the body of the duck for me")
     assert polite.coverage < WHISPER_RULE.min_coverage <= polite.content_coverage == 1.0
-    # "could you | glue the body": the request frame is spanned with the order (session 10)
-    assert WHISPER_RULE.loose(polite) and polite.intent == "execute" and polite.span == 5
+    # "could you | glue the body": the request frame is explained, but not counted as read
+    assert WHISPER_RULE.loose(polite) and polite.intent == "execute" and polite.span == 3
     negated = pipeline.parse("do not glue the body of the duck")
     assert not (negated.intent == "execute" and WHISPER_RULE.complete(negated))
 

@@ -69,7 +69,10 @@ def template_words(template: str) -> frozenset[str]:
 
 
 def content_coverage(
-    tokens: Sequence[str], spanned: Collection[int], own: frozenset[str] = frozenset()
+    tokens: Sequence[str],
+    spanned: Collection[int],
+    own: frozenset[str] = frozenset(),
+    framed: Collection[int] = (),
 ) -> float:
     """:math:`c_{\\text{content}}` of the module docstring, in [0, 1].
 
@@ -82,10 +85,14 @@ def content_coverage(
         (:attr:`apprentice.dialogue.nlu.parser.Analysis.explaining`; empty: none).
     own : frozenset of str
         The matched templates' words (:func:`template_words`).
+    framed : collection of int
+        The indices of the request frames around the order ("could you", "would you mind":
+        :attr:`apprentice.dialogue.nlu.rules.Match.lead`): explained, but neither spanned
+        nor counted against the reading, like function words.
     """
     n_span = len(spanned)
     if not n_span or not tokens:
         return 0.0
-    outside = (k for k in range(len(tokens)) if k not in spanned)
+    outside = (k for k in range(len(tokens)) if k not in spanned and k not in framed)
     unexplained = sum(not _explained(tokens, k, own) for k in outside)
     return n_span / (n_span + unexplained)

@@ -352,14 +352,17 @@ class SpeechPipeline:
         from slot words alone (counting the slot values outside the span as covered too was
         measured worse: a wrong hypothesis has slot words as often as a right one), and its
         content coverage (:func:`apprentice.speech.coverage.content_coverage`), which the
-        rule's loose readings use."""
+        rule's loose readings use. A request frame spanned with the order ("could you | glue
+        the head") is neither: its tokens are left out of both counts and of the span, so that
+        politeness makes a sentence neither more nor less complete."""
         analysis = self._part("nlu").analyse(text)
         frame = analysis.frame
         assert frame is not None  # analyse always decides one
-        spanned = {k for m in analysis.explaining for k in m.tokens}
-        covered = len(spanned) / max(1, len(analysis.delexicalised))
+        spanned = {k for m in analysis.explaining for k in m.order}
+        framed = {k for m in analysis.explaining for k in m.tokens} - spanned
+        covered = len(spanned) / max(1, len(analysis.delexicalised) - len(framed))
         own = frozenset().union(*(template_words(m.template) for m in analysis.explaining))
-        content = content_coverage(analysis.delexicalised, spanned, own)
+        content = content_coverage(analysis.delexicalised, spanned, own, framed)
         known = not (self.refuse_unknown and self.unknown_words(text))
         rules = frame.source == "rules" and frame.intent != "unknown"
         return Parse(text, _frame_key(frame), rules, known, min(1.0, covered),

@@ -9,7 +9,8 @@ from apprentice.dialogue.nlu.grammar import NEGATED_ORDER, REQUEST_FRAME, RULES,
 
 __all__ = ["Match", "RuleMatcher"]
 
-#: words that, right before a command, forbid it: "do not glue the head" orders nothing
+#: words that, right before a command or a setting, forbid it: "do not glue the head" orders
+#: nothing, "do not use dots" sets nothing
 _NEGATIONS = frozenset({"not", "never"})
 #: auxiliaries of a negation ("do not", "can not")
 _AUXILIARIES = frozenset({"do", "does", "did", "can", "could", "should", "would", "will", "must"})
@@ -28,17 +29,26 @@ class Match:
         Number of tokens the match spans.
     start : int
         Index of the first token it spans.
+    lead : int
+        How many of its first tokens are request frames ("could you", "i would like you to")
+        around the order, not the order.
     """
 
     rule: Rule
     template: str
     covered: int
     start: int = 0
+    lead: int = 0
 
     @property
     def tokens(self) -> range:
         """The indices of the tokens it spans."""
         return range(self.start, self.start + self.covered)
+
+    @property
+    def order(self) -> range:
+        """The indices of the tokens it spans after its request frames."""
+        return range(self.start + self.lead, self.start + self.covered)
 
     @property
     def key(self) -> tuple[bool, int, int]:
@@ -71,9 +81,10 @@ class RuleMatcher:
         right), in the order of the rules: "that is too fast, slow it down" holds two of the
         rule ``decrease``. A match of a rule of priority 1 or more that is not anchored spans the
         request frames right before it too (:data:`~apprentice.dialogue.nlu.grammar.REQUEST_FRAME`:
-        "could you | glue the head"). A command (priority 2) right after a negation is read, with
-        the negation, as :data:`~apprentice.dialogue.nlu.grammar.NEGATED_ORDER`: "do not glue the
-        head" orders nothing, it refuses (a stop order is always one)."""
+        "could you | glue the head"). A command or a setting (priority 2 or 1, not anchored)
+        right after a negation is read, with the negation, as
+        :data:`~apprentice.dialogue.nlu.grammar.NEGATED_ORDER`: "do not glue the head" orders
+        nothing, it refuses (a stop order is always one)."""
         text = " ".join(delexicalised) + " " if delexicalised else ""
         framed = self._framed(text)
         found = []
@@ -114,13 +125,14 @@ class RuleMatcher:
 
 
 def _widened(match: Match, tokens: list[str], framed: dict[int, int]) -> Match:
-    """``match`` with what is said right before it: a command's negation, then the request
-    frames (``framed``, from :meth:`RuleMatcher._framed`) of a rule of priority 1 or more."""
+    """``match`` with what is said right before it: the negation of a command or a setting,
+    then the request frames (``framed``, from :meth:`RuleMatcher._framed`) of a rule of
+    priority 1 or more."""
     rule = match.rule
-    if rule.priority == 2:
+    if rule.priority in (1, 2) and not rule.anchored:
         match = _negation_of(match, tokens)
     lead = framed.get(match.start, 0) if rule.priority and not rule.anchored else 0
-    return replace(match, covered=match.covered + lead, start=match.start - lead)
+    return replace(match, covered=match.covered + lead, start=match.start - lead, lead=lead)
 
 
 def _negation_of(match: Match, tokens: list[str]) -> Match:
