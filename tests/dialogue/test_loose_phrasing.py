@@ -245,3 +245,60 @@ def test_a_negation_does_not_cancel_a_stop_order(nlu):
 def test_the_kinds_of_english_dev3_found_are_read_whole(nlu, text, intent):
     got, _, coverage = explained(nlu, text)
     assert (got, coverage) == (intent, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("too quick", "set_parameters", {"adjust": "decrease"}),
+        ("speed it up", "set_parameters", {"parameter": "speed_mm_s", "adjust": "increase"}),
+        ("do not move the machine yet", "stop", {}),
+        ("hold on right there", "stop", {}),
+        ("let us get started", "execute", {}),
+        ("glue around the head", "execute", {"part": "head"}),
+        ("put some glue along the outline", "execute", {"part": "outline"}),
+        ("thirty mm/s is fine", "set_parameters", {"speed_mm_s": 30.0}),
+        ("which spacing works best", "ask_recommendation", {"parameter": "point_spacing_mm"}),
+        ("any ideas about the speed", "ask_recommendation", {"parameter": "speed_mm_s"}),
+        ("we will go with that", "accept_recommendation", {}),
+        ("what jobs do you know", "list_tasks", {}),
+        ("how far along are we", "status", {}),
+        ("i did not get you", "say_again", {}),
+        ("that is it for the day", "finish", {}),
+        ("wrap it up", "finish", {}),
+        ("pick up from where we stopped", "resume", {}),
+        ("continue with the job", "resume", {}),
+        ("the body turned out ugly", "adapt", {"part": "body"}),
+        ("next up the rabbit", "switch_task", {"figurine": "figurine_two"}),
+        ("open the bear model", "load_model", {"figurine": "figurine_one"}),
+        ("sorry, 20 mm/s not 30", "correct", {"speed_mm_s": 20.0}),
+        ("would you be able to glue the head", "execute", {"part": "head"}),
+        ("could you tell me what you are doing", "status", {}),
+        ("i reckon we should use dots", "set_parameters", {"glue_type": "point"}),
+    ],
+)
+def test_more_kinds_of_operator_english_are_read_whole(nlu, text, intent, slots):
+    """Synonyms, appraisals, embedded questions and request frames found on hand-written
+    development lines (session 10), each pinned with a sentence of its own."""
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("do not use a line", "deny", {}),
+        ("not on the head, on the body", "correct", {"part": "body"}),
+    ],
+)
+def test_a_negated_setting_sets_nothing(nlu, text, intent, slots):
+    frame = nlu.parse(text)
+    assert (frame.intent, frame.slots) == (intent, slots)
+
+
+def test_no_template_needs_a_word_the_slot_extractor_takes():
+    # "speed [it] up" never matched: the extractor reads "speed" as the parameter first
+    from apprentice.dialogue.lexicon import FIGURINE_ALIASES, GLUE_TYPES, PARAMETER_WORDS, PARTS
+
+    slot_words = {w for t in (PARAMETER_WORDS, PARTS, GLUE_TYPES, FIGURINE_ALIASES) for w in t}
+    taken = [(r.name, t.source) for r in RULES for t in r.parsed if t.words & slot_words]
+    assert not taken

@@ -63,16 +63,22 @@ def operator_sentences() -> list[str]:
     return list(dict.fromkeys(spoken(s) for s in corpus.operator_sentences()))
 
 
+#: words no sentence ends on (:func:`variant_sentences`)
+_ARTICLES = frozenset({"the", "a", "an"})
+
+
 def variant_sentences(n: int, seed: int, exclude: Iterable[str] = ()) -> list[str]:
     """``n`` distinct sentences (spoken form, at most 14 words) generated from the NLU grammar,
-    none of them in ``exclude``."""
+    none of them in ``exclude``, none ending on an article: a template's optional noun left out
+    ("stop [the] [robot]" -> "stop the") makes a fragment, which the grammar search would then
+    take for a whole sentence (its n-best lists hold such paths inside longer sentences)."""
     from apprentice.dialogue.nlu import corpus
 
     banned = set(exclude)
     out: dict[str, None] = {}
     for text, _ in corpus.generate_utterances(30 * n, seed, spoken=True):
         s = spoken(text)
-        if s and s not in banned and len(s.split()) <= 14:
+        if s and s not in banned and len(s.split()) <= 14 and s.split()[-1] not in _ARTICLES:
             out[s] = None
             if len(out) == n:
                 break

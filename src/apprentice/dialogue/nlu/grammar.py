@@ -121,13 +121,15 @@ _LEAD_IN = "[you can | you may | we can | let us | let me | i want to | i would 
 #: so that "could you reconfigure the task" is read whole and "i want to teach the head again"
 #: is the re-teaching of ``adapt`` (six tokens), not the teaching of "i want to teach" (four).
 REQUEST_FRAME = Template.parse(
-    "[i think | i guess | so | and | maybe]"
+    "[i think | i guess | i reckon | i suppose | i believe | so | and | maybe]"
     " ((would | will | do) you mind"
     " | (can | could | would | will | may) (you | we | i) [please]"
     " | (i | we) (would like | want | need) [you | us] to"
     " | (i | we) (would like | want | need | would prefer)"
     " | (is | would) it [be] (possible | ok | okay) [for (you | us | me)] to"
     " | do you think (you | we) (can | could)"
+    " | ((would | will) you be | are you) able to"
+    " | (can | could | would) you tell me | let me know"
     " | (i | we) (was | were | am) wondering if (you | we) (can | could)"
     " | (we | you) (should | could | can | might | must | need to | have to | ought to)"
     " | [let us] try [to] | (how | what) about)"
@@ -250,7 +252,8 @@ RULES: tuple[Rule, ...] = (
         "correct",
         (
             "i (meant | said | mean | wanted | asked for) [the] {value}",
-            "(actually | rather | instead | sorry | correction) [make it | use | the] {value}",
+            "(actually | rather | instead | sorry | correction) [make it | use | the] {value}"
+            " [not [the] ({value} | {number})]",
             "{value} (instead | rather) [of {value}]",
             "not {value} but [the] {value}",
             "make that {value}",
@@ -294,7 +297,7 @@ RULES: tuple[Rule, ...] = (
             "[{glue_type}] (every | each) {point_spacing_mm}",
             "[[(put | place | space | set | use) [the]] {glue_type} [spaced | placed]]"
             " {point_spacing_mm} (apart"
-            " | between [the] (points | dots) | spacing | intervals)",
+            " | between [the] {glue_type} | {parameter} | intervals)",
             "[glue] only [the] {part}",
             "[the] [whole | entire] {part} (glued | done)",
             "(on | for | along) the {part}",
@@ -305,7 +308,9 @@ RULES: tuple[Rule, ...] = (
         "value_answer",
         "set_parameters",
         (
-            "[the | a] {value} [[and] [at] [the | a] {value} [[and] [at] [the | a] {value}]]",
+            "[the | a] {value} [[and] [at] [the | a] {value} [[and] [at] [the | a] {value}]]"
+            " [(would be | is | sounds | seems) (good | fine | better | great | best | right"
+            " | perfect)]",
             "{number}",
         ),
         priority=1,
@@ -316,12 +321,12 @@ RULES: tuple[Rule, ...] = (
         "set_parameters",
         (
             "[a] [bit | little] faster",
-            "speed [it] up",
+            "{parameter} [it] up",
             "(increase | raise) the {parameter}",
             "(bump | turn | crank | push) [the] {parameter} up",
             "(bump | turn | crank | push) up [the] {parameter}",
             "(more | higher | bigger | larger) {parameter}",
-            "(too | very) slow",
+            "(too | very) (slow | sluggish)",
         ),
         priority=1,
         slots={"adjust": "increase"},
@@ -336,7 +341,7 @@ RULES: tuple[Rule, ...] = (
             "(turn | bring | take) [the] {parameter} down",
             "(turn | bring | take) down [the] {parameter}",
             "(less | lower | smaller) {parameter}",
-            "(too | very) fast",
+            "(too | very) (fast | quick | rapid)",
         ),
         priority=1,
         slots={"adjust": "decrease"},
@@ -346,8 +351,8 @@ RULES: tuple[Rule, ...] = (
         "execute_glue",
         "execute",
         (
-            "(glue | apply glue (to | on | along) | put glue (on | along)"
-            " | dispense glue (on | along))"
+            "(glue [along | on | around] | apply [some] glue (to | on | along)"
+            " | put [some] glue (on | along) | dispense [some] glue (on | along))"
             " [the] ({part} | {figurine} | it | this | that | one)",
             "do the ({part} | {figurine})",
             "(start | begin) (to glue | gluing)",
@@ -368,6 +373,8 @@ RULES: tuple[Rule, ...] = (
             "(you can | you may | let us) (start | begin | go | glue)",
             "(start | glue | begin)",
             "(go | let us go | off you go | go for it)",
+            "[let us] get (going | started | gluing)",
+            "time to (glue | start | get going | go)",
         ),
     ),
     Rule(
@@ -384,12 +391,11 @@ RULES: tuple[Rule, ...] = (
         "resume",
         "resume",
         (
-            "(resume | continue) [the] [" + _TASK_NOUN + "]",
+            "(resume | continue) [with] [the] [" + _TASK_NOUN + "]",
             "(carry on | keep going | go on)",
-            "(" + _GO_ON[1:-1] + " | start) [from] where (you | we | it)"
+            "(" + _GO_ON[1:-1] + " | start | pick up) [from] where (you | we | it)"
             " (stopped | left off | were | was)",
             "(finish | do | glue) the rest [of it | of the " + _TASK_NOUN + "]",
-            "pick up where (you | we | it) left off",
         ),
     ),
     Rule(
@@ -506,14 +512,15 @@ RULES: tuple[Rule, ...] = (
             " | change | modify | update | repair) [the] [path | movement | trajectory] [of | for]"
             " [the] {part}",
             "(teach | show) [you] [the] {part} again",
-            "[the] {part} (is | was | looks | went)"
+            "[the] {part} (is | was | looks | went | came out | turned out)"
             " (wrong | bad | not good | off | not right | crooked"
             " | incorrect | ugly)",
             "(let me | i will | i want to) (redo | reteach | show you | teach you) [the] {part}",
             "[the] {part} needs (to be (taught | shown | done | redone) again | another"
-            " (demonstration | try) | fixing | redoing)",
+            " (demonstration | try | go | attempt | pass) | fixing | redoing)",
+            "(let me | i will | i want to) (redo | reteach | fix) (it | that)",
             "(partial | partly) (reteaching | re teaching | teaching | demonstration)",
-            "(reteach | re teach) [a | one] (part | segment)",
+            "(reteach | re teach) [a | one] {parameter}",
         ),
     ),
     # ---------------------------------------------------------------- stop (pre-empts)
@@ -525,14 +532,14 @@ RULES: tuple[Rule, ...] = (
             "stop [the] [" + _ROBOT_NOUN[1:-1] + "]",
             "(emergency | e) stop",
             "stop [right] [there]",
-            "(do not | never) move",
+            "(do not | never) move [it | the (arm | machine)] [yet]",
         ),
         priority=3,
     ),
     Rule(
         "stop_wait",
         "stop",
-        ("(wait | hold on | hold it | pause | careful | watch out | look out)",),
+        ("(wait | hold on | hold it | pause | careful | watch out | look out) [right] [there]",),
         anchored=True,
     ),
     # ---------------------------------------------------------------- tasks and models
@@ -541,7 +548,7 @@ RULES: tuple[Rule, ...] = (
         "switch_task",
         (
             "(switch | change | go | move | turn) [on] (to | over to) [the] {figurine}",
-            "(take | work on | let us do | let us try | next [is]) [the] {figurine}",
+            "(take | work on | let us do | let us try | next [is | up]) [the] {figurine}",
             "(switch | change) [the] " + _FIG_NOUN,
             "(next | another | different | other | new) " + _FIG_NOUN,
             "[the] {figurine} next",
@@ -552,7 +559,7 @@ RULES: tuple[Rule, ...] = (
         "load_model",
         (
             "load [the] [" + _MODEL_ADJ + "] " + _MODEL_NOUN + " [for | of] [the] [{figurine}]",
-            "load [the] {figurine} [" + _MODEL_NOUN + "]",
+            "(load | open | recall | retrieve | restore) [the] {figurine} [" + _MODEL_NOUN + "]",
         ),
     ),
     Rule(
@@ -571,10 +578,11 @@ RULES: tuple[Rule, ...] = (
         "list_tasks",
         "list_tasks",
         (
-            "(what | which) (tasks | figurines | models | skills) (do you know | have you learned"
-            " | are there | can you do | do you have)",
+            "(what | which) (tasks | figurines | models | skills | jobs | programs) (do you know"
+            " | have you learned | are there | can you do | do you have | have you got [saved"
+            " | stored])",
             "(list | show) [me] [all] [the] [" + _MODEL_ADJ[1:-1] + "] (tasks | figurines | models"
-            " | skills)",
+            " | skills) [[that] you (have learned | learned | know | have)]",
             "what (can you glue | have you learned | do you know)",
         ),
     ),
@@ -584,7 +592,9 @@ RULES: tuple[Rule, ...] = (
         "ask_recommendation",
         (
             "(what | which) {parameter} (do | would | can | could) you (recommend | suggest"
-            " | propose | advise)",
+            " | propose | advise | reckon)",
+            "(what | which) {parameter} (is | would be | works) (best | ideal | right | good"
+            " | better)",
             "(recommend | suggest | propose) [me] [a | the | some] [good] {parameter}",
             "what (is | would be) [the | a] (best | good | recommended | right | optimal | ideal"
             " | default | usual | standard | proper | suitable) {parameter}",
@@ -595,10 +605,12 @@ RULES: tuple[Rule, ...] = (
         "ask_advice",
         "ask_recommendation",
         (
-            "(any | your) (recommendation | suggestion | advice | recommendations | suggestions)",
+            "(any | your) (recommendation | suggestion | advice | recommendations | suggestions"
+            " | tips | tip | ideas) [(for | on | about) [the] {parameter}]",
             "do you have [a | any] (recommendation | suggestion | advice | recommendations"
             " | suggestions) [for [the] {parameter}]",
-            "what (do | would) you (recommend | suggest | propose | advise)",
+            "what (do you | would you | you would | you) (recommend | suggest | propose | advise"
+            " | reckon)",
             "(help me | can you help me) (choose | decide | pick)",
             "what should " + _WHO + " use",
             "(give me | i need | i want) [a] (recommendation | suggestion)",
@@ -621,7 +633,7 @@ RULES: tuple[Rule, ...] = (
             " {parameter})",
             "as you (recommend | suggest | said | recommended | suggested)",
             "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
-            "(i will | we will) (take | use) (that | it | those | your advice)",
+            "(i will | we will) (take | use | go with) (that | it | those | your advice)",
             "(use | take) (that | it | those) [value | values]",
             "(go with | use | take | do) what you (suggested | recommended | proposed | suggest"
             " | recommend | propose)",
@@ -631,7 +643,9 @@ RULES: tuple[Rule, ...] = (
         "status",
         "status",
         (
-            "what are you doing",
+            "what (are you | you are) doing",
+            "what is going on",
+            "how far [along] are (you | we)",
             "(what is | tell me) [the | your] (status | state | progress)",
             "status [report]",
             "where are (we | you)",
@@ -697,7 +711,8 @@ RULES: tuple[Rule, ...] = (
             "(say | repeat) (that | it) again",
             "repeat (that | what you said | the question | yourself)",
             "come again",
-            "(i did not | i can not) (hear | understand | catch) [you | that | it]",
+            "(i did not | i can not) (hear | understand | catch | get) [you | that | it]",
+            "what was that",
             "(pardon | excuse me | sorry) [what]",
         ),
     ),
@@ -706,7 +721,8 @@ RULES: tuple[Rule, ...] = (
         "finish",
         "finish",
         (
-            "(finish | quit | exit | goodbye | good bye | bye [bye] | farewell | see you [later])"
+            "(finish | quit | exit | goodbye | good bye | bye [bye] | farewell"
+            " | see you [later | tomorrow])"
             " [for [today]]",
         ),
     ),
@@ -722,6 +738,8 @@ RULES: tuple[Rule, ...] = (
             "enough [for [today]]",
             "call it a day",
             "[you can] (shut | power | switch) (down | off)",
+            "(that is | that will be) it for [today | the day]",
+            "[let us] wrap [it | things] up",
         ),
     ),
     Rule(
@@ -735,8 +753,9 @@ RULES: tuple[Rule, ...] = (
     ),
 )
 
-#: A command said after a negation ("do not glue the head", "never start the job"): the rule
-#: matcher reads it as this refusal (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`),
-#: whose span is the negation and the command's. Not among :data:`RULES`: it has no sentences of
-#: its own for the corpus, its template is only the negation.
+#: A command or a setting said after a negation ("do not glue the head", "never start the job",
+#: "do not use dots"): the rule matcher reads it as this refusal
+#: (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`), whose span is the negation and the
+#: order's. Not among :data:`RULES`: it has no sentences of its own for the corpus, its template
+#: is only the negation.
 NEGATED_ORDER = Rule("negated_order", "deny", ("(do not | never | not)",))
