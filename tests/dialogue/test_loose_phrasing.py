@@ -302,3 +302,27 @@ def test_no_template_needs_a_word_the_slot_extractor_takes():
     slot_words = {w for t in (PARAMETER_WORDS, PARTS, GLUE_TYPES, FIGURINE_ALIASES) for w in t}
     taken = [(r.name, t.source) for r in RULES for t in r.parsed if t.words & slot_words]
     assert not taken
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("ta very much", "thanks", {}),
+        ("leave it as it is", "deny", {}),
+        ("i said the head, not the body", "correct", {"part": "head"}),
+        ("the spacing has to be smaller", "set_parameters",
+         {"parameter": "point_spacing_mm", "adjust": "decrease"}),
+        ("move a bit faster", "set_parameters", {"adjust": "increase"}),
+        ("it is moving too slow", "set_parameters", {"adjust": "increase"}),
+        ("rerun the entire job", "restart", {}),
+        ("recording finished", "teach_stop", {}),
+        ("no more demonstration", "teach_stop", {}),
+        ("how can i use it", "help", {}),
+        ("wrong, it is the duck", "correct", {"figurine": "figurine_three"}),
+        ("that was the demonstration", "teach_stop", {}),
+    ],
+)  # fmt: skip
+def test_kinds_the_check_lines_found_are_read_whole(nlu, text, intent, slots):
+    """The third round's kinds (a corrected value with the one it replaces, a setting that
+    "needs to be" lower, the teaching noun before "done", ...), each with a sentence of its own."""
+    assert explained(nlu, text) == (intent, slots, 1.0)

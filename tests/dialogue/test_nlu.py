@@ -102,7 +102,7 @@ def test_out_of_domain_is_unknown_or_low_confidence(nlu):
 @pytest.mark.parametrize(
     ("text", "intent"),
     [
-        ("teaching is complete", "teach_stop"),
+        ("the lesson is complete", "teach_stop"),  # "teaching is complete" is read (session 10)
         ("time for a demonstration", "teach_start"),  # "guide the arm" is read (session 10)
         ("please proceed with the adhesive job", "execute"),
     ],

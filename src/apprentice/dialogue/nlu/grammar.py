@@ -102,6 +102,8 @@ _MODEL_ADJ = "(learned | learnt | saved | stored | trained | previous | old | ex
 _MODEL_NOUN = "(model | task | skill | path | program | movement | trajectory)"
 _FIG_NOUN = "(task | figurine | figure | workpiece | piece)"
 _WHO = "(i | we)"
+#: what a correction may add after the value: the value it replaces ("dots, not a line")
+_NOT_THAT = "[but] not [a | the] ({value} | {number})"
 _GO_ON = "(continue | resume | carry on | go on | keep going)"
 _FROM_START = "from (the (beginning | start | top) | scratch)"
 #: the part a derived task changes ("but with a different head", "only the body is different")
@@ -167,7 +169,7 @@ RULES: tuple[Rule, ...] = (
         "thanks",
         "thanks",
         (
-            "(thank you | thanks | cheers | much appreciated) [very much | a lot | so much]"
+            "(thank you | thanks | cheers | ta | much appreciated) [very much | a lot | so much]"
             " [(that | it) (was | is | looks | looked) [really | very] (great | good | nice"
             " | perfect | lovely | fine | brilliant)]",
             "(good | nice | great) (job | work)",
@@ -233,6 +235,7 @@ RULES: tuple[Rule, ...] = (
             "(i | we) do not (want | think so | agree)",
             "(i | we) (changed | change) my mind",
             "not like that",
+            "leave it [as it is | like that | alone]",
             "(no | not) (thanks | thank you)",
         ),
         priority=0,
@@ -242,7 +245,8 @@ RULES: tuple[Rule, ...] = (
         "correct_no",
         "correct",
         (
-            "(no | nope | wrong | not) [i (said | meant | mean | wanted)] [the] {value}",
+            "(no | nope | wrong | not) [i (said | meant | mean | wanted) | it (should be | is)]"
+            " [the] {value}",
             "no [it should be | make it | i want | use] [the] {value}",
         ),
         priority=1,
@@ -251,9 +255,9 @@ RULES: tuple[Rule, ...] = (
         "correct_meant",
         "correct",
         (
-            "i (meant | said | mean | wanted | asked for) [the] {value}",
+            "i (meant | said | mean | wanted | asked for) [the] {value} [" + _NOT_THAT + "]",
             "(actually | rather | instead | sorry | correction) [make it | use | the] {value}"
-            " [not [the] ({value} | {number})]",
+            " [" + _NOT_THAT + "]",
             "{value} (instead | rather) [of {value}]",
             "not {value} but [the] {value}",
             "make that {value}",
@@ -320,13 +324,15 @@ RULES: tuple[Rule, ...] = (
         "increase",
         "set_parameters",
         (
-            "[a] [bit | little] faster",
+            "[go | move] [a] [bit | little] faster",
+            "[the] {parameter} (needs to be | should be | must be | has to be) (higher | bigger"
+            " | larger | faster)",
             "{parameter} [it] up",
             "(increase | raise) the {parameter}",
             "(bump | turn | crank | push) [the] {parameter} up",
             "(bump | turn | crank | push) up [the] {parameter}",
             "(more | higher | bigger | larger) {parameter}",
-            "(too | very) (slow | sluggish)",
+            "[(you are | it is) (going | moving)] (too | very) (slow | sluggish)",
         ),
         priority=1,
         slots={"adjust": "increase"},
@@ -335,13 +341,15 @@ RULES: tuple[Rule, ...] = (
         "decrease",
         "set_parameters",
         (
-            "[a] [bit | little] slower",
+            "[go | move] [a] [bit | little] slower",
+            "[the] {parameter} (needs to be | should be | must be | has to be) (lower | smaller"
+            " | slower)",
             "slow [it] down",
             "(decrease | reduce | lower) the {parameter}",
             "(turn | bring | take) [the] {parameter} down",
             "(turn | bring | take) down [the] {parameter}",
             "(less | lower | smaller) {parameter}",
-            "(too | very) (fast | quick | rapid)",
+            "[(you are | it is) (going | moving)] (too | very) (fast | quick | rapid)",
         ),
         priority=1,
         slots={"adjust": "decrease"},
@@ -381,7 +389,7 @@ RULES: tuple[Rule, ...] = (
         "restart",
         "restart",
         (
-            "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
+            "(restart | re start | rerun) [the] [whole | entire] [" + _TASK_NOUN + "]",
             _LEAD_IN + " (start | begin) (again | [all] over [again] | " + _FROM_START + ")",
             _LEAD_IN + " (try | start | begin) [it] again",
             "[go | glue it | do it | run it] [again] " + _FROM_START,
@@ -498,7 +506,9 @@ RULES: tuple[Rule, ...] = (
             " demonstration)",
             "[the] (demonstration | recording) is (done | finished | complete | over)",
             "end of [the] (demonstration | recording)",
-            "that is the (demonstration | path | whole path | movement)",
+            _TEACH_NOUN + " [is] (done | finished | over | complete)",
+            "no more " + _TEACH_NOUN,
+            "that (is | was) the (demonstration | path | whole path | movement)",
             "(done | finished) (showing | demonstrating)",
         ),
         priority=3,
@@ -696,6 +706,7 @@ RULES: tuple[Rule, ...] = (
             "what can (i | you) (say | do | tell you)",
             _WHO + " (need | want) [some] help [here]",
             "how does (this | it) work",
+            "how (do | can) (i | we) (use | work) (this | it | you)",
             "(what are | list) [the] (options | commands)",
             "(what | which) (commands | options | words) (do you (understand | know | accept)"
             " | can i (use | say | give))",
