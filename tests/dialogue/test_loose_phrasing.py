@@ -326,3 +326,17 @@ def test_kinds_the_check_lines_found_are_read_whole(nlu, text, intent, slots):
     """The third round's kinds (a corrected value with the one it replaces, a setting that
     "needs to be" lower, the teaching noun before "done", ...), each with a sentence of its own."""
     assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_numbers_said_in_a_row_are_not_one_number(nlu):
+    # a self-correction "thirty, twenty" was read as fifty
+    assert nlu.normalise("thirty twenty") == ["30", "20"]
+    assert nlu.normalise("one hundred twenty five") == ["125"]
+    frame = nlu.parse("not forty, thirty millimetres per second")
+    assert (frame.intent, frame.slots) == ("correct", {"speed_mm_s": 30.0})
+
+
+def test_a_negated_setting_does_not_outrank_a_correction(nlu):
+    # "not <speed_mm_s>" is both a correction's start and a negated speed setting
+    assert nlu.parse("no, not 20 mm/s").intent == "correct"
+    assert nlu.parse("what have you learnt").intent == "list_tasks"  # the British spelling

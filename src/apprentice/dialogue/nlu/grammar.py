@@ -23,7 +23,7 @@ from functools import cached_property
 
 from apprentice.dialogue.nlu.template import Template
 
-__all__ = ["INTENTS", "NEGATED_ORDER", "REQUEST_FRAME", "RULES", "Rule"]
+__all__ = ["INTENTS", "NEGATED", "REQUEST_FRAME", "RULES", "Rule"]
 
 #: intent -> what the operator means by it (documentation and NLG)
 INTENTS: dict[str, str] = {
@@ -259,7 +259,7 @@ RULES: tuple[Rule, ...] = (
             "(actually | rather | instead | sorry | correction) [make it | use | the] {value}"
             " [" + _NOT_THAT + "]",
             "{value} (instead | rather) [of {value}]",
-            "not {value} but [the] {value}",
+            "not ({value} | {number}) [but] [the] {value}",
             "make that {value}",
             "{value} not {value}",
         ),
@@ -589,11 +589,11 @@ RULES: tuple[Rule, ...] = (
         "list_tasks",
         (
             "(what | which) (tasks | figurines | models | skills | jobs | programs) (do you know"
-            " | have you learned | are there | can you do | do you have | have you got [saved"
-            " | stored])",
+            " | have you (learned | learnt) | are there | can you do | do you have"
+            " | have you got [saved | stored])",
             "(list | show) [me] [all] [the] [" + _MODEL_ADJ[1:-1] + "] (tasks | figurines | models"
-            " | skills) [[that] you (have learned | learned | know | have)]",
-            "what (can you glue | have you learned | do you know)",
+            " | skills) [[that] you (have learned | have learnt | learned | learnt | know | have)]",
+            "what (can you glue | have you (learned | learnt) | do you know)",
         ),
     ),
     # ---------------------------------------------------------------- questions
@@ -765,8 +765,12 @@ RULES: tuple[Rule, ...] = (
 )
 
 #: A command or a setting said after a negation ("do not glue the head", "never start the job",
-#: "do not use dots"): the rule matcher reads it as this refusal
-#: (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`), whose span is the negation and the
-#: order's. Not among :data:`RULES`: it has no sentences of its own for the corpus, its template
-#: is only the negation.
-NEGATED_ORDER = Rule("negated_order", "deny", ("(do not | never | not)",))
+#: "do not use dots"): the rule matcher reads it as one of these refusals, of the negated rule's
+#: priority (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`), whose span is the negation
+#: and the order's; a negated setting does not outrank a correction ("not thirty, twenty"). Not
+#: among :data:`RULES`: they have no sentences of their own for the corpus, their template is
+#: only the negation.
+NEGATED: tuple[Rule, ...] = (
+    Rule("negated_order", "deny", ("(do not | never | not)",)),
+    Rule("negated_setting", "deny", ("(do not | never | not)",), priority=1),
+)

@@ -152,7 +152,7 @@ def _words_to_numbers(tokens: list[str]) -> list[str]:
         total, current, j = 0, 0, i
         while j < n:
             w = tokens[j]
-            if w in NUMBER_WORDS:
+            if w in NUMBER_WORDS and _continues(current, NUMBER_WORDS[w]):
                 current += NUMBER_WORDS[w]
             elif w in _SCALES:
                 current = max(current, 1) * _SCALES[w]
@@ -194,6 +194,14 @@ def _words_to_numbers(tokens: list[str]) -> list[str]:
             out.append(_format(value))
         i = j
     return out
+
+
+def _continues(current: int, word: int) -> bool:
+    """Whether the number word of value ``word`` continues the number ``current`` said so far:
+    after nothing or a hundred, any ("one hundred and five"); after a tens word, a unit
+    ("twenty five"); else it starts another number ("thirty, twenty": two numbers, not 50)."""
+    rest = current % 100
+    return rest == 0 or (rest % 10 == 0 and rest >= 20 and word < 10)
 
 
 def _digit_decimals(tokens: list[str]) -> list[str]:

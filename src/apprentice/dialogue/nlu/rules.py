@@ -5,13 +5,15 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, replace
 
-from apprentice.dialogue.nlu.grammar import NEGATED_ORDER, REQUEST_FRAME, RULES, Rule
+from apprentice.dialogue.nlu.grammar import NEGATED, REQUEST_FRAME, RULES, Rule
 
 __all__ = ["Match", "RuleMatcher"]
 
 #: words that, right before a command or a setting, forbid it: "do not glue the head" orders
 #: nothing, "do not use dots" sets nothing
 _NEGATIONS = frozenset({"not", "never"})
+#: the refusal a negated rule is read as, by the rule's priority
+_NEGATED = {r.priority: r for r in NEGATED}
 #: auxiliaries of a negation ("do not", "can not")
 _AUXILIARIES = frozenset({"do", "does", "did", "can", "could", "should", "would", "will", "must"})
 
@@ -72,7 +74,7 @@ class RuleMatcher:
             raise ValueError(f"rule names must be unique, repeated: {duplicates}")
         self.rules = rules
         # on equal score, the earlier
-        self._order = {r.name: k for k, r in enumerate((*rules, NEGATED_ORDER))}
+        self._order = {r.name: k for k, r in enumerate((*rules, *NEGATED))}
         self._compiled = [(r, t.source, t.regex) for r in rules for t in r.parsed]
         self._frames = re.compile(f"(?:{REQUEST_FRAME.regex.pattern})+")
 
@@ -83,7 +85,7 @@ class RuleMatcher:
         request frames right before it too (:data:`~apprentice.dialogue.nlu.grammar.REQUEST_FRAME`:
         "could you | glue the head"). A command or a setting (priority 2 or 1, not anchored)
         right after a negation is read, with the negation, as
-        :data:`~apprentice.dialogue.nlu.grammar.NEGATED_ORDER`: "do not glue the head" orders
+        :data:`~apprentice.dialogue.nlu.grammar.NEGATED`: "do not glue the head" orders
         nothing, it refuses (a stop order is always one)."""
         text = " ".join(delexicalised) + " " if delexicalised else ""
         framed = self._framed(text)
@@ -137,11 +139,12 @@ def _widened(match: Match, tokens: list[str], framed: dict[int, int]) -> Match:
 
 def _negation_of(match: Match, tokens: list[str]) -> Match:
     """``match`` itself, or, when a negation ("not", "do not", "never") is right before it, the
-    refusal :data:`~apprentice.dialogue.nlu.grammar.NEGATED_ORDER` spanning both (its template
+    refusal of :data:`~apprentice.dialogue.nlu.grammar.NEGATED` spanning both (its template
     the command's, whose words the sentence said)."""
     k = match.start - 1
     if k < 0 or tokens[k] not in _NEGATIONS:
         return match
     if tokens[k] == "not" and k > 0 and tokens[k - 1] in _AUXILIARIES:
         k -= 1
-    return Match(NEGATED_ORDER, match.template, match.covered + match.start - k, k)
+    refusal = _NEGATED[match.rule.priority]
+    return Match(refusal, match.template, match.covered + match.start - k, k)
