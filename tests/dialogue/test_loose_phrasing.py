@@ -340,3 +340,26 @@ def test_a_negated_setting_does_not_outrank_a_correction(nlu):
     # "not <speed_mm_s>" is both a correction's start and a negated speed setting
     assert nlu.parse("no, not 20 mm/s").intent == "correct"
     assert nlu.parse("what have you learnt").intent == "list_tasks"  # the British spelling
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("go on from where we were", "resume", {}),
+        ("absolutely not", "deny", {}),
+        ("glue the entire duck", "execute", {"figurine": "figurine_three", "part": "outline"}),
+        ("begin the job all over again", "restart", {}),
+        ("go for dots", "set_parameters", {"glue_type": "point"}),
+        ("say 15 mm/s", "set_parameters", {"speed_mm_s": 15.0}),
+        ("the head is wrong, let me teach it again", "adapt", {"part": "head"}),
+        ("let us reconfigure the task", "reconfigure", {}),
+    ],
+)
+def test_the_second_check_lines_kinds_are_read_whole(nlu, text, intent, slots):
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_were_is_no_contraction(nlu):
+    # "(you|we|they)'?re" wrote "were" out as "we are"
+    assert nlu.normalise("you were right") == ["you", "were", "right"]
+    assert nlu.normalise("we're done") == ["we", "are", "done"]

@@ -220,7 +220,7 @@ RULES: tuple[Rule, ...] = (
         "deny",
         (
             "(no | nope | nah | negative | wrong | incorrect | never mind | no way"
-            " | not at all | not yet)",
+            " | not at all | not yet | (definitely | certainly | absolutely | of course) not)",
         ),
         priority=0,
     ),
@@ -282,11 +282,12 @@ RULES: tuple[Rule, ...] = (
         "set_use",
         "set_parameters",
         (
-            "(use | using | with | apply | choose | select | prefer | go with | let us go with"
-            " | make it | set | let us use | let us have | (i | we) (need | want | would like"
-            " | would prefer) | (can | could) (i | we) (have | get) | give me) [the | a | some]"
-            " {value}",
+            "(use | using | with | apply | choose | select | prefer | go with | go for"
+            " | let us go with | make it | set | let us use | let us have | (i | we) (need | want"
+            " | would like | would prefer) | (can | could) (i | we) (have | get) | give me)"
+            " [the | a | some] {value}",
             "(at | with) [a] {speed_mm_s}",
+            "[let us] say [a | the] {value}",
             "[at] {speed_mm_s} [please]",
         ),
         priority=1,
@@ -361,7 +362,7 @@ RULES: tuple[Rule, ...] = (
         (
             "(glue [along | on | around] | apply [some] glue (to | on | along)"
             " | put [some] glue (on | along) | dispense [some] glue (on | along))"
-            " [the] ({part} | {figurine} | it | this | that | one)",
+            " [the] [whole | entire] ({part} | {figurine} | it | this | that | one)",
             "do the ({part} | {figurine})",
             "(start | begin) (to glue | gluing)",
         ),
@@ -390,7 +391,12 @@ RULES: tuple[Rule, ...] = (
         "restart",
         (
             "(restart | re start | rerun) [the] [whole | entire] [" + _TASK_NOUN + "]",
-            _LEAD_IN + " (start | begin) (again | [all] over [again] | " + _FROM_START + ")",
+            _LEAD_IN
+            + " (start | begin) [it | the "
+            + _TASK_NOUN
+            + "] (again | [all] over [again] | "
+            + _FROM_START
+            + ")",
             _LEAD_IN + " (try | start | begin) [it] again",
             "[go | glue it | do it | run it] [again] " + _FROM_START,
         ),
@@ -464,7 +470,7 @@ RULES: tuple[Rule, ...] = (
             " [first | before (we start | starting | running it | we run it | we begin)]",
             "(new | different | other) (parameters | settings | configuration)",
             "[re] configure [the] [task | parameters | gluing]",
-            "reconfigure [the] [task | it]",
+            _LEAD_IN + " reconfigure [the] [task | it]",
             "(i | we) (want | would like | need) to change (something | the settings | a parameter"
             " | the parameters)",
             "change something",
@@ -528,7 +534,8 @@ RULES: tuple[Rule, ...] = (
             "(let me | i will | i want to) (redo | reteach | show you | teach you) [the] {part}",
             "[the] {part} needs (to be (taught | shown | done | redone) again | another"
             " (demonstration | try | go | attempt | pass) | fixing | redoing)",
-            "(let me | i will | i want to) (redo | reteach | fix) (it | that)",
+            "(let me | i will | i want to) (redo | reteach | fix | show [you] | teach [you])"
+            " (it | that) [again]",
             "(partial | partly) (reteaching | re teaching | teaching | demonstration)",
             "(reteach | re teach) [a | one] {parameter}",
         ),

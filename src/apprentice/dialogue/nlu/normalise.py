@@ -78,7 +78,7 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern[str], str | Callable[[re.Match[str]], str
         (r"\bwon'?t\b", "will not"),
         (r"\b(do|does|did|is|are|was|were|should|could|would|have|has|must)n'?t\b", r"\1 not"),
         (r"\b(i|you|we|they|it|that)'ll\b", r"\1 will"),
-        (r"\b(you|we|they)'?re\b", r"\1 are"),
+        (r"\b(you|they)'?re\b|\b(we)'re\b", lambda m: f"{m[1] or m[2]} are"),  # not "were"
         (r"\b(i|you|we|they)'ve\b", r"\1 have"),
         (r"\b(i|you|we|they)'d\b", r"\1 would"),
         (r"\b([a-z]{3,})'s\b", r"\1"),  # possessive (after the "what's" -> "what is" above)
