@@ -479,6 +479,7 @@ def test_questions_small_talk_and_misunderstanding(make):
     assert "1 learned task." in t("what are you doing")
     assert "10.0 millilitres of glue" in t("how much glue is left?")
     assert t("what are the current settings") == "The task so far: the bear."
+    assert t("what is the current speed") == "The task so far: the bear."  # one setting asked
     assert "welcome" in t("thanks").lower() or "glad" in t("thanks").lower()
     reply = t("xyzzy plugh")
     assert "did not" in reply and question in reply

@@ -794,7 +794,7 @@ class DialogueManager:
         rule = self.frame.rule if self.frame is not None else None
         if rule == "status_glue":
             return self.nlg.glue_left(self.skills.glue_level_ml())
-        if rule == "status_configuration":
+        if rule in ("status_configuration", "status_parameter"):  # "what is the current speed"
             return self.nlg.configuration(self.params)
         if rule == "status_glue_points":
             return self.nlg.glue_points(self.skills.glue_points(self.params), self.params)
