@@ -155,3 +155,211 @@ def test_the_explained_stretches_lie_inside_the_sentence_and_start_with_the_best
 
 
 _FUZZ = NLU()
+
+
+# ---------------------------------------------------------------- session 10 (dev3's kinds)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        (
+            "would it be possible to switch to the duck",
+            "switch_task",
+            {"figurine": "figurine_three"},
+        ),
+        ("do you think you could restart the job", "restart", {}),
+        ("i was wondering if you could load the saved model", "load_model", {}),
+        ("we need to reconfigure the task", "reconfigure", {}),
+        ("i think we should go with dots", "set_parameters", {"glue_type": "point"}),
+        ("is it okay to resume the gluing", "resume", {}),
+        ("i would like you to stop teaching", "teach_stop", {}),
+    ],
+)
+def test_a_request_frame_is_read_with_the_order(nlu, text, intent, slots):
+    """Requests, wishes and suggestions around an order ("could you", "would it be possible to",
+    "i think we should") are spanned by the order's match."""
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_a_request_frame_lets_the_longer_order_win(nlu):
+    # "i would like to show you" (teaching) against "show you the body again" (re-teaching)
+    assert nlu.parse("i would like to show you the body again").intent == "adapt"
+
+
+@pytest.mark.parametrize(
+    ("text", "verb"),
+    [
+        ("would you mind restarting the job", "restart"),
+        ("how about using dots", "use"),
+        ("would you mind stopping", "stop"),
+    ],
+)
+def test_a_gerund_after_a_request_is_its_verb(nlu, text, verb):
+    assert verb in nlu.normalise(text)
+
+
+def test_a_gerund_elsewhere_stays_as_it_is(nlu):
+    assert nlu.normalise("start gluing") == ["start", "gluing"]
+
+
+@pytest.mark.parametrize(
+    "text", ["do not glue the head", "never start the job", "could you not run the task"]
+)
+def test_a_negated_order_is_a_refusal_not_the_order(nlu, text):
+    intent, slots, coverage = explained(nlu, text)
+    assert intent == "deny" and slots == {} and coverage == 1.0
+
+
+def test_a_negation_does_not_cancel_a_stop_order(nlu):
+    assert nlu.parse("stop, do not move").intent == "stop"
+    assert nlu.parse("do not stop the robot").intent == "stop"
+
+
+@pytest.mark.parametrize(
+    ("text", "intent"),
+    [
+        ("thank you, that looked really good", "thanks"),
+        ("yes that is what i wanted", "affirm"),
+        ("whoops, i meant the head", "correct"),
+        ("dots placed 6 mm apart", "set_parameters"),
+        ("i want the body glued", "set_parameters"),
+        ("start over from scratch", "restart"),
+        ("run it again from the beginning", "restart"),
+        ("keep going where you left off", "resume"),
+        ("the same as before", "repeat"),
+        ("the rabbit is like the duck, only the head is different", "derive_task"),
+        ("glue the bear like the rabbit but change the body", "derive_task"),
+        ("tweak the settings first", "reconfigure"),
+        ("move on to the third figurine", "switch_task"),
+        ("do you have any suggestions for the spacing", "ask_recommendation"),
+        ("take what you recommended", "accept_recommendation"),
+        ("pull up the stored model", "load_model"),
+        ("list all the stored tasks", "list_tasks"),
+        ("what is the present spacing", "status"),
+        ("which speed is currently set", "status"),
+        ("what words do you understand", "help"),
+        ("you can power off", "finish"),
+    ],
+)
+def test_the_kinds_of_english_dev3_found_are_read_whole(nlu, text, intent):
+    got, _, coverage = explained(nlu, text)
+    assert (got, coverage) == (intent, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("too quick", "set_parameters", {"adjust": "decrease"}),
+        ("speed it up", "set_parameters", {"parameter": "speed_mm_s", "adjust": "increase"}),
+        ("do not move the machine yet", "stop", {}),
+        ("hold on right there", "stop", {}),
+        ("let us get started", "execute", {}),
+        ("glue around the head", "execute", {"part": "head"}),
+        ("put some glue along the outline", "execute", {"part": "outline"}),
+        ("thirty mm/s is fine", "set_parameters", {"speed_mm_s": 30.0}),
+        ("which spacing works best", "ask_recommendation", {"parameter": "point_spacing_mm"}),
+        ("any ideas about the speed", "ask_recommendation", {"parameter": "speed_mm_s"}),
+        ("we will go with that", "accept_recommendation", {}),
+        ("what jobs do you know", "list_tasks", {}),
+        ("how far along are we", "status", {}),
+        ("i did not get you", "say_again", {}),
+        ("that is it for the day", "finish", {}),
+        ("wrap it up", "finish", {}),
+        ("pick up from where we stopped", "resume", {}),
+        ("continue with the job", "resume", {}),
+        ("the body turned out ugly", "adapt", {"part": "body"}),
+        ("next up the rabbit", "switch_task", {"figurine": "figurine_two"}),
+        ("open the bear model", "load_model", {"figurine": "figurine_one"}),
+        ("sorry, 20 mm/s not 30", "correct", {"speed_mm_s": 20.0}),
+        ("would you be able to glue the head", "execute", {"part": "head"}),
+        ("could you tell me what you are doing", "status", {}),
+        ("i reckon we should use dots", "set_parameters", {"glue_type": "point"}),
+    ],
+)
+def test_more_kinds_of_operator_english_are_read_whole(nlu, text, intent, slots):
+    """Synonyms, appraisals, embedded questions and request frames found on hand-written
+    development lines (session 10), each pinned with a sentence of its own."""
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("do not use a line", "deny", {}),
+        ("not on the head, on the body", "correct", {"part": "body"}),
+    ],
+)
+def test_a_negated_setting_sets_nothing(nlu, text, intent, slots):
+    frame = nlu.parse(text)
+    assert (frame.intent, frame.slots) == (intent, slots)
+
+
+def test_no_template_needs_a_word_the_slot_extractor_takes():
+    # "speed [it] up" never matched: the extractor reads "speed" as the parameter first
+    from apprentice.dialogue.lexicon import FIGURINE_ALIASES, GLUE_TYPES, PARAMETER_WORDS, PARTS
+
+    slot_words = {w for t in (PARAMETER_WORDS, PARTS, GLUE_TYPES, FIGURINE_ALIASES) for w in t}
+    taken = [(r.name, t.source) for r in RULES for t in r.parsed if t.words & slot_words]
+    assert not taken
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("ta very much", "thanks", {}),
+        ("leave it as it is", "deny", {}),
+        ("i said the head, not the body", "correct", {"part": "head"}),
+        ("the spacing has to be smaller", "set_parameters",
+         {"parameter": "point_spacing_mm", "adjust": "decrease"}),
+        ("move a bit faster", "set_parameters", {"adjust": "increase"}),
+        ("it is moving too slow", "set_parameters", {"adjust": "increase"}),
+        ("rerun the entire job", "restart", {}),
+        ("recording finished", "teach_stop", {}),
+        ("no more demonstration", "teach_stop", {}),
+        ("how can i use it", "help", {}),
+        ("wrong, it is the duck", "correct", {"figurine": "figurine_three"}),
+        ("that was the demonstration", "teach_stop", {}),
+    ],
+)  # fmt: skip
+def test_kinds_the_check_lines_found_are_read_whole(nlu, text, intent, slots):
+    """The third round's kinds (a corrected value with the one it replaces, a setting that
+    "needs to be" lower, the teaching noun before "done", ...), each with a sentence of its own."""
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_numbers_said_in_a_row_are_not_one_number(nlu):
+    # a self-correction "thirty, twenty" was read as fifty
+    assert nlu.normalise("thirty twenty") == ["30", "20"]
+    assert nlu.normalise("one hundred twenty five") == ["125"]
+    frame = nlu.parse("not forty, thirty millimetres per second")
+    assert (frame.intent, frame.slots) == ("correct", {"speed_mm_s": 30.0})
+
+
+def test_a_negated_setting_does_not_outrank_a_correction(nlu):
+    # "not <speed_mm_s>" is both a correction's start and a negated speed setting
+    assert nlu.parse("no, not 20 mm/s").intent == "correct"
+    assert nlu.parse("what have you learnt").intent == "list_tasks"  # the British spelling
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("go on from where we were", "resume", {}),
+        ("absolutely not", "deny", {}),
+        ("glue the entire duck", "execute", {"figurine": "figurine_three", "part": "outline"}),
+        ("begin the job all over again", "restart", {}),
+        ("go for dots", "set_parameters", {"glue_type": "point"}),
+        ("say 15 mm/s", "set_parameters", {"speed_mm_s": 15.0}),
+        ("the head is wrong, let me teach it again", "adapt", {"part": "head"}),
+        ("let us reconfigure the task", "reconfigure", {}),
+    ],
+)
+def test_the_second_check_lines_kinds_are_read_whole(nlu, text, intent, slots):
+    assert explained(nlu, text) == (intent, slots, 1.0)
+
+
+def test_were_is_no_contraction(nlu):
+    # "(you|we|they)'?re" wrote "were" out as "we are"
+    assert nlu.normalise("you were right") == ["you", "were", "right"]
+    assert nlu.normalise("we're done") == ["we", "are", "done"]

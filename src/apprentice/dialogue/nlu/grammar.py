@@ -23,7 +23,7 @@ from functools import cached_property
 
 from apprentice.dialogue.nlu.template import Template
 
-__all__ = ["INTENTS", "RULES", "Rule"]
+__all__ = ["INTENTS", "NEGATED", "REQUEST_FRAME", "RULES", "Rule"]
 
 #: intent -> what the operator means by it (documentation and NLG)
 INTENTS: dict[str, str] = {
@@ -102,9 +102,40 @@ _MODEL_ADJ = "(learned | learnt | saved | stored | trained | previous | old | ex
 _MODEL_NOUN = "(model | task | skill | path | program | movement | trajectory)"
 _FIG_NOUN = "(task | figurine | figure | workpiece | piece)"
 _WHO = "(i | we)"
+#: what a correction may add after the value: the value it replaces ("dots, not a line")
+_NOT_THAT = "[but] not [a | the] ({value} | {number})"
+_GO_ON = "(continue | resume | carry on | go on | keep going)"
+_FROM_START = "from (the (beginning | start | top) | scratch)"
+#: the part a derived task changes ("but with a different head", "only the body is different")
+_OTHER_PART = (
+    "([but | only | except] [with] (another | a different | a new | an other | its own) {part}"
+    " | [but | only | except] [the] {part} (is | being) different"
+    " | [but | and | only] change [the] {part})"
+)
 #: What an operator may put before an order ("let us start teaching"): a rule whose order can
 #: follow it takes it too, or "let us start" of ``execute_go`` spans more and wins.
 _LEAD_IN = "[you can | you may | we can | let us | let me | i want to | i would like to]"
+
+#: The frames an operator wraps any order or setting in: a request ("could you", "would you
+#: mind", "is it possible to"), a wish ("i would like you to", "we need to"), a suggestion ("i
+#: think we should", "let us try to", "how about"). A match of a rule of priority 1 or more
+#: takes the frames right before it (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`),
+#: so that "could you reconfigure the task" is read whole and "i want to teach the head again"
+#: is the re-teaching of ``adapt`` (six tokens), not the teaching of "i want to teach" (four).
+REQUEST_FRAME = Template.parse(
+    "[i think | i guess | i reckon | i suppose | i believe | so | and | maybe]"
+    " ((would | will | do) you mind"
+    " | (can | could | would | will | may) (you | we | i) [please]"
+    " | (i | we) (would like | want | need) [you | us] to"
+    " | (i | we) (would like | want | need | would prefer)"
+    " | (is | would) it [be] (possible | ok | okay) [for (you | us | me)] to"
+    " | do you think (you | we) (can | could)"
+    " | ((would | will) you be | are you) able to"
+    " | (can | could | would) you tell me | let me know"
+    " | (i | we) (was | were | am) wondering if (you | we) (can | could)"
+    " | (we | you) (should | could | can | might | must | need to | have to | ought to)"
+    " | [let us] try [to] | (how | what) about)"
+)
 
 RULES: tuple[Rule, ...] = (
     # ---------------------------------------------------------------- social
@@ -138,7 +169,9 @@ RULES: tuple[Rule, ...] = (
         "thanks",
         "thanks",
         (
-            "(thank you | thanks | cheers | much appreciated) [very much | a lot | so much]",
+            "(thank you | thanks | cheers | ta | much appreciated) [very much | a lot | so much]"
+            " [(that | it) (was | is | looks | looked) [really | very] (great | good | nice"
+            " | perfect | lovely | fine | brilliant)]",
             "(good | nice | great) (job | work)",
             "well done",
         ),
@@ -158,7 +191,8 @@ RULES: tuple[Rule, ...] = (
         "affirm_phrase",
         "affirm",
         (
-            "that is (right | correct | fine | good | it | ok | okay | perfect | what i want)",
+            "that is (right | correct | fine | good | it | ok | okay | perfect"
+            " | what i (want | wanted | meant | said | asked for))",
             "(sounds | looks) (good | fine | right | great)",
             "go ahead",
             "(do it | do that)",
@@ -186,7 +220,7 @@ RULES: tuple[Rule, ...] = (
         "deny",
         (
             "(no | nope | nah | negative | wrong | incorrect | never mind | no way"
-            " | not at all | not yet)",
+            " | not at all | not yet | (definitely | certainly | absolutely | of course) not)",
         ),
         priority=0,
     ),
@@ -201,6 +235,7 @@ RULES: tuple[Rule, ...] = (
             "(i | we) do not (want | think so | agree)",
             "(i | we) (changed | change) my mind",
             "not like that",
+            "leave it [as it is | like that | alone]",
             "(no | not) (thanks | thank you)",
         ),
         priority=0,
@@ -210,7 +245,8 @@ RULES: tuple[Rule, ...] = (
         "correct_no",
         "correct",
         (
-            "(no | nope | wrong | not) [i (said | meant | mean | wanted)] [the] {value}",
+            "(no | nope | wrong | not) [i (said | meant | mean | wanted) | it (should be | is)]"
+            " [the] {value}",
             "no [it should be | make it | i want | use] [the] {value}",
         ),
         priority=1,
@@ -219,10 +255,11 @@ RULES: tuple[Rule, ...] = (
         "correct_meant",
         "correct",
         (
-            "i (meant | said | mean | wanted | asked for) [the] {value}",
-            "(actually | rather | instead | sorry | correction) [make it | use | the] {value}",
+            "i (meant | said | mean | wanted | asked for) [the] {value} [" + _NOT_THAT + "]",
+            "(actually | rather | instead | sorry | correction) [make it | use | the] {value}"
+            " [" + _NOT_THAT + "]",
             "{value} (instead | rather) [of {value}]",
-            "not {value} but [the] {value}",
+            "not ({value} | {number}) [but] [the] {value}",
             "make that {value}",
             "{value} not {value}",
         ),
@@ -235,7 +272,8 @@ RULES: tuple[Rule, ...] = (
         (
             "(set | change | make | put | adjust | switch | fix | update) [the] {parameter}"
             " [to | at | as | on] [the] {value}",
-            "[the] {parameter} [is | should be | must be | to | =] [the] {value}",
+            "[the] {parameter} [is | should be | must be | to be | to | =] [the] {value}",
+            "[the] (glue | gluing) (is | should be | must be | to be) [a | the] {glue_type}",
             "[with] [a | the] {parameter} of {value}",
         ),
         priority=1,
@@ -244,11 +282,12 @@ RULES: tuple[Rule, ...] = (
         "set_use",
         "set_parameters",
         (
-            "(use | using | with | apply | choose | select | prefer | go with | let us go with"
-            " | make it | set | let us use | let us have | (i | we) (need | want | would like"
-            " | would prefer) | (can | could) (i | we) (have | get) | give me) [the | a | some]"
-            " {value}",
+            "(use | using | with | apply | choose | select | prefer | go with | go for"
+            " | let us go with | make it | set | let us use | let us have | (i | we) (need | want"
+            " | would like | would prefer) | (can | could) (i | we) (have | get) | give me)"
+            " [the | a | some] {value}",
             "(at | with) [a] {speed_mm_s}",
+            "[let us] say [a | the] {value}",
             "[at] {speed_mm_s} [please]",
         ),
         priority=1,
@@ -261,9 +300,11 @@ RULES: tuple[Rule, ...] = (
             "(in | with) [a] {glue_type} [mode]",
             "(switch | change | go) to [a | the] {glue_type} [mode]",
             "[{glue_type}] (every | each) {point_spacing_mm}",
-            "[(put | place | space | set) [the] {glue_type}] {point_spacing_mm} (apart"
-            " | between [the] (points | dots) | spacing | intervals)",
+            "[[(put | place | space | set | use) [the]] {glue_type} [spaced | placed]]"
+            " {point_spacing_mm} (apart"
+            " | between [the] {glue_type} | {parameter} | intervals)",
             "[glue] only [the] {part}",
+            "[the] [whole | entire] {part} (glued | done)",
             "(on | for | along) the {part}",
         ),
         priority=1,
@@ -272,7 +313,9 @@ RULES: tuple[Rule, ...] = (
         "value_answer",
         "set_parameters",
         (
-            "[the | a] {value} [[and] [at] [the | a] {value} [[and] [at] [the | a] {value}]]",
+            "[the | a] {value} [[and] [at] [the | a] {value} [[and] [at] [the | a] {value}]]"
+            " [(would be | is | sounds | seems) (good | fine | better | great | best | right"
+            " | perfect)]",
             "{number}",
         ),
         priority=1,
@@ -282,13 +325,15 @@ RULES: tuple[Rule, ...] = (
         "increase",
         "set_parameters",
         (
-            "[a] [bit | little] faster",
-            "speed [it] up",
+            "[go | move] [a] [bit | little] faster",
+            "[the] {parameter} (needs to be | should be | must be | has to be) (higher | bigger"
+            " | larger | faster)",
+            "{parameter} [it] up",
             "(increase | raise) the {parameter}",
             "(bump | turn | crank | push) [the] {parameter} up",
             "(bump | turn | crank | push) up [the] {parameter}",
             "(more | higher | bigger | larger) {parameter}",
-            "(too | very) slow",
+            "[(you are | it is) (going | moving)] (too | very) (slow | sluggish)",
         ),
         priority=1,
         slots={"adjust": "increase"},
@@ -297,13 +342,15 @@ RULES: tuple[Rule, ...] = (
         "decrease",
         "set_parameters",
         (
-            "[a] [bit | little] slower",
+            "[go | move] [a] [bit | little] slower",
+            "[the] {parameter} (needs to be | should be | must be | has to be) (lower | smaller"
+            " | slower)",
             "slow [it] down",
             "(decrease | reduce | lower) the {parameter}",
             "(turn | bring | take) [the] {parameter} down",
             "(turn | bring | take) down [the] {parameter}",
             "(less | lower | smaller) {parameter}",
-            "(too | very) fast",
+            "[(you are | it is) (going | moving)] (too | very) (fast | quick | rapid)",
         ),
         priority=1,
         slots={"adjust": "decrease"},
@@ -313,9 +360,9 @@ RULES: tuple[Rule, ...] = (
         "execute_glue",
         "execute",
         (
-            "(glue | apply glue (to | on | along) | put glue (on | along)"
-            " | dispense glue (on | along))"
-            " [the] ({part} | {figurine} | it | this | that | one)",
+            "(glue [along | on | around] | apply [some] glue (to | on | along)"
+            " | put [some] glue (on | along) | dispense [some] glue (on | along))"
+            " [the] [whole | entire] ({part} | {figurine} | it | this | that | one)",
             "do the ({part} | {figurine})",
             "(start | begin) (to glue | gluing)",
         ),
@@ -335,44 +382,54 @@ RULES: tuple[Rule, ...] = (
             "(you can | you may | let us) (start | begin | go | glue)",
             "(start | glue | begin)",
             "(go | let us go | off you go | go for it)",
+            "[let us] get (going | started | gluing)",
+            "time to (glue | start | get going | go)",
         ),
     ),
     Rule(
         "restart",
         "restart",
         (
-            "(restart | re start | rerun) [the] [" + _TASK_NOUN + "]",
-            _LEAD_IN + " start (again | over | from the (beginning | start | top))",
-            _LEAD_IN + " (try | start) [it] again",
-            "[go | glue it] from the (beginning | start)",
+            "(restart | re start | rerun) [the] [whole | entire] [" + _TASK_NOUN + "]",
+            _LEAD_IN
+            + " (start | begin) [it | the "
+            + _TASK_NOUN
+            + "] (again | [all] over [again] | "
+            + _FROM_START
+            + ")",
+            _LEAD_IN + " (try | start | begin) [it] again",
+            "[go | glue it | do it | run it] [again] " + _FROM_START,
         ),
     ),
     Rule(
         "resume",
         "resume",
         (
-            "(resume | continue) [the] [" + _TASK_NOUN + "]",
+            "(resume | continue) [with] [the] [" + _TASK_NOUN + "]",
             "(carry on | keep going | go on)",
-            "(continue | resume | carry on | go on | start) [from] where (you | we | it)"
+            "(" + _GO_ON[1:-1] + " | start | pick up) [from] where (you | we | it)"
             " (stopped | left off | were | was)",
             "(finish | do | glue) the rest [of it | of the " + _TASK_NOUN + "]",
-            "pick up where (you | we | it) left off",
         ),
     ),
     Rule(
         "derive_like",
         "derive_task",
         (
-            "[the] {figurine} is [just] [like | the same as] [the] {figurine} [but] with"
-            " (another | a different | a new | an other | its own) {part}",
+            "[the] {figurine} is [just] [like | the same as] [the] {figurine} " + _OTHER_PART,
             "[the] {figurine} is [just] (like | the same as) [the] {figurine}",
+            "(do | make | glue) [the] {figurine} (like | the same as) [the] {figurine}"
+            " [" + _OTHER_PART + "]",
         ),
         slots={"derive_order": "target_first"},
     ),
     Rule(
         "derive_from",
         "derive_task",
-        ("(make | build | start | derive) [the] {figurine} from [the] {figurine}",),
+        (
+            "(make | build | start | derive) [the] {figurine} [task] from [the] {figurine} [task]"
+            " [" + _OTHER_PART + "]",
+        ),
         slots={"derive_order": "target_first"},
     ),
     Rule(
@@ -399,6 +456,7 @@ RULES: tuple[Rule, ...] = (
             "(once more | one more (time | round))",
             "again",
             "(same | the same) (again | thing)",
+            "[do] [the] same as (last time | before | the last (one | time | task))",
             "another (one | round | run | time)",
             "(do | make) another [one]",
         ),
@@ -407,11 +465,12 @@ RULES: tuple[Rule, ...] = (
         "reconfigure",
         "reconfigure",
         (
-            "(reconfigure | re configure | reset | change | modify | redo | edit) [the] (parameters"
-            " | settings | configuration | setup | config)",
+            "(reconfigure | re configure | reset | change | modify | redo | edit | adjust | tweak"
+            " | alter | update) [the] (parameters | settings | configuration | setup | config)"
+            " [first | before (we start | starting | running it | we run it | we begin)]",
             "(new | different | other) (parameters | settings | configuration)",
             "[re] configure [the] [task | parameters | gluing]",
-            "reconfigure [the] [task | it]",
+            _LEAD_IN + " reconfigure [the] [task | it]",
             "(i | we) (want | would like | need) to change (something | the settings | a parameter"
             " | the parameters)",
             "change something",
@@ -439,7 +498,7 @@ RULES: tuple[Rule, ...] = (
             "(learn | record) [a | the | this] [new] (task | path | movement | demonstration"
             " | trajectory)",
             "watch (me | this | how | what i do)",
-            "(i will | let me) guide you",
+            "[i will | let me] guide [you | the [arm | machine]]",
             "new demonstration",
         ),
     ),
@@ -453,7 +512,9 @@ RULES: tuple[Rule, ...] = (
             " demonstration)",
             "[the] (demonstration | recording) is (done | finished | complete | over)",
             "end of [the] (demonstration | recording)",
-            "that is the (demonstration | path | whole path | movement)",
+            _TEACH_NOUN + " [is] (done | finished | over | complete)",
+            "no more " + _TEACH_NOUN,
+            "that (is | was) the (demonstration | path | whole path | movement)",
             "(done | finished) (showing | demonstrating)",
         ),
         priority=3,
@@ -467,14 +528,16 @@ RULES: tuple[Rule, ...] = (
             " | change | modify | update | repair) [the] [path | movement | trajectory] [of | for]"
             " [the] {part}",
             "(teach | show) [you] [the] {part} again",
-            "[the] {part} (is | was | looks | went)"
+            "[the] {part} (is | was | looks | went | came out | turned out)"
             " (wrong | bad | not good | off | not right | crooked"
             " | incorrect | ugly)",
             "(let me | i will | i want to) (redo | reteach | show you | teach you) [the] {part}",
             "[the] {part} needs (to be (taught | shown | done | redone) again | another"
-            " (demonstration | try) | fixing | redoing)",
+            " (demonstration | try | go | attempt | pass) | fixing | redoing)",
+            "(let me | i will | i want to) (redo | reteach | fix | show [you] | teach [you])"
+            " (it | that) [again]",
             "(partial | partly) (reteaching | re teaching | teaching | demonstration)",
-            "(reteach | re teach) [a | one] (part | segment)",
+            "(reteach | re teach) [a | one] {parameter}",
         ),
     ),
     # ---------------------------------------------------------------- stop (pre-empts)
@@ -486,14 +549,14 @@ RULES: tuple[Rule, ...] = (
             "stop [the] [" + _ROBOT_NOUN[1:-1] + "]",
             "(emergency | e) stop",
             "stop [right] [there]",
-            "(do not | never) move",
+            "(do not | never) move [it | the (arm | machine)] [yet]",
         ),
         priority=3,
     ),
     Rule(
         "stop_wait",
         "stop",
-        ("(wait | hold on | hold it | pause | careful | watch out | look out)",),
+        ("(wait | hold on | hold it | pause | careful | watch out | look out) [right] [there]",),
         anchored=True,
     ),
     # ---------------------------------------------------------------- tasks and models
@@ -501,8 +564,8 @@ RULES: tuple[Rule, ...] = (
         "switch_task",
         "switch_task",
         (
-            "(switch | change | go | move | turn) (to | over to) [the] {figurine}",
-            "(take | work on | let us do | let us try | next [is]) [the] {figurine}",
+            "(switch | change | go | move | turn) [on] (to | over to) [the] {figurine}",
+            "(take | work on | let us do | let us try | next [is | up]) [the] {figurine}",
             "(switch | change) [the] " + _FIG_NOUN,
             "(next | another | different | other | new) " + _FIG_NOUN,
             "[the] {figurine} next",
@@ -513,14 +576,14 @@ RULES: tuple[Rule, ...] = (
         "load_model",
         (
             "load [the] [" + _MODEL_ADJ + "] " + _MODEL_NOUN + " [for | of] [the] [{figurine}]",
-            "load [the] {figurine} [" + _MODEL_NOUN + "]",
+            "(load | open | recall | retrieve | restore) [the] {figurine} [" + _MODEL_NOUN + "]",
         ),
     ),
     Rule(
         "load_known",
         "load_model",
         (
-            "(use | take | recall | open | retrieve | get | restore) [the] "
+            "(use | take | recall | open | retrieve | get | restore | bring up | pull up) [the] "
             + _MODEL_ADJ
             + " "
             + _MODEL_NOUN,
@@ -532,10 +595,12 @@ RULES: tuple[Rule, ...] = (
         "list_tasks",
         "list_tasks",
         (
-            "(what | which) (tasks | figurines | models | skills) (do you know | have you learned"
-            " | are there | can you do | do you have)",
-            "(list | show) [me] [the] [learned] (tasks | figurines | models | skills)",
-            "what (can you glue | have you learned | do you know)",
+            "(what | which) (tasks | figurines | models | skills | jobs | programs) (do you know"
+            " | have you (learned | learnt) | are there | can you do | do you have"
+            " | have you got [saved | stored])",
+            "(list | show) [me] [all] [the] [" + _MODEL_ADJ[1:-1] + "] (tasks | figurines | models"
+            " | skills) [[that] you (have learned | have learnt | learned | learnt | know | have)]",
+            "what (can you glue | have you (learned | learnt) | do you know)",
         ),
     ),
     # ---------------------------------------------------------------- questions
@@ -544,7 +609,9 @@ RULES: tuple[Rule, ...] = (
         "ask_recommendation",
         (
             "(what | which) {parameter} (do | would | can | could) you (recommend | suggest"
-            " | propose | advise)",
+            " | propose | advise | reckon)",
+            "(what | which) {parameter} (is | would be | works) (best | ideal | right | good"
+            " | better)",
             "(recommend | suggest | propose) [me] [a | the | some] [good] {parameter}",
             "what (is | would be) [the | a] (best | good | recommended | right | optimal | ideal"
             " | default | usual | standard | proper | suitable) {parameter}",
@@ -555,8 +622,12 @@ RULES: tuple[Rule, ...] = (
         "ask_advice",
         "ask_recommendation",
         (
-            "(any | your) (recommendation | suggestion | advice | recommendations | suggestions)",
-            "what (do | would) you (recommend | suggest | propose | advise)",
+            "(any | your) (recommendation | suggestion | advice | recommendations | suggestions"
+            " | tips | tip | ideas) [(for | on | about) [the] {parameter}]",
+            "do you have [a | any] (recommendation | suggestion | advice | recommendations"
+            " | suggestions) [for [the] {parameter}]",
+            "what (do you | would you | you would | you) (recommend | suggest | propose | advise"
+            " | reckon)",
             "(help me | can you help me) (choose | decide | pick)",
             "what should " + _WHO + " use",
             "(give me | i need | i want) [a] (recommendation | suggestion)",
@@ -579,19 +650,32 @@ RULES: tuple[Rule, ...] = (
             " {parameter})",
             "as you (recommend | suggest | said | recommended | suggested)",
             "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
-            "(i will | we will) (take | use) (that | it | those | your advice)",
+            "(i will | we will) (take | use | go with) (that | it | those | your advice)",
             "(use | take) (that | it | those) [value | values]",
+            "(go with | use | take | do) what you (suggested | recommended | proposed | suggest"
+            " | recommend | propose)",
         ),
     ),
     Rule(
         "status",
         "status",
         (
-            "what are you doing",
+            "what (are you | you are) doing",
+            "what is going on",
+            "how far [along] are (you | we)",
             "(what is | tell me) [the | your] (status | state | progress)",
             "status [report]",
             "where are (we | you)",
             "are you (done | ready | finished)",
+        ),
+    ),
+    Rule(
+        "status_parameter",
+        "status",
+        (
+            "what is the (current | present | actual) {parameter} [now | at the moment]",
+            "(what | which) {parameter} (is | are) [currently] (set | selected | configured"
+            " | active | in use)",
         ),
     ),
     Rule(
@@ -617,6 +701,8 @@ RULES: tuple[Rule, ...] = (
         (
             "(what | which) (are | is) the [current] (parameters | settings | configuration)",
             "what (task | figurine) (is | are) (loaded | selected | active)",
+            "how is [the | it] [task | gluing] (configured | set up) [at the moment | currently"
+            " | right]",
         ),
     ),
     Rule(
@@ -627,7 +713,10 @@ RULES: tuple[Rule, ...] = (
             "what can (i | you) (say | do | tell you)",
             _WHO + " (need | want) [some] help [here]",
             "how does (this | it) work",
+            "how (do | can) (i | we) (use | work) (this | it | you)",
             "(what are | list) [the] (options | commands)",
+            "(what | which) (commands | options | words) (do you (understand | know | accept)"
+            " | can i (use | say | give))",
             "i do not know what to (say | do)",
             "(options | commands)",
         ),
@@ -640,7 +729,8 @@ RULES: tuple[Rule, ...] = (
             "(say | repeat) (that | it) again",
             "repeat (that | what you said | the question | yourself)",
             "come again",
-            "(i did not | i can not) (hear | understand | catch) [you | that | it]",
+            "(i did not | i can not) (hear | understand | catch | get) [you | that | it]",
+            "what was that",
             "(pardon | excuse me | sorry) [what]",
         ),
     ),
@@ -649,7 +739,8 @@ RULES: tuple[Rule, ...] = (
         "finish",
         "finish",
         (
-            "(finish | quit | exit | goodbye | good bye | bye [bye] | farewell | see you [later])"
+            "(finish | quit | exit | goodbye | good bye | bye [bye] | farewell"
+            " | see you [later | tomorrow])"
             " [for [today]]",
         ),
     ),
@@ -664,6 +755,9 @@ RULES: tuple[Rule, ...] = (
             "(that is | it is) enough [for [today]]",
             "enough [for [today]]",
             "call it a day",
+            "[you can] (shut | power | switch) (down | off)",
+            "(that is | that will be) it for [today | the day]",
+            "[let us] wrap [it | things] up",
         ),
     ),
     Rule(
@@ -675,4 +769,15 @@ RULES: tuple[Rule, ...] = (
         ),
         priority=3,
     ),
+)
+
+#: A command or a setting said after a negation ("do not glue the head", "never start the job",
+#: "do not use dots"): the rule matcher reads it as one of these refusals, of the negated rule's
+#: priority (:meth:`apprentice.dialogue.nlu.rules.RuleMatcher.spans`), whose span is the negation
+#: and the order's; a negated setting does not outrank a correction ("not thirty, twenty"). Not
+#: among :data:`RULES`: they have no sentences of their own for the corpus, their template is
+#: only the negation.
+NEGATED: tuple[Rule, ...] = (
+    Rule("negated_order", "deny", ("(do not | never | not)",)),
+    Rule("negated_setting", "deny", ("(do not | never | not)",), priority=1),
 )

@@ -20,6 +20,11 @@ The steps, in order:
    ``twelve point five`` -> ``12.5``; a lone ``one`` stays a word unless a number is clearly
    meant ("figurine one", "one millimetre"); ``minus``/``negative`` before a number is its sign;
 7. filler words (``please``, ``uh``, ``just``, ...) are dropped.
+
+Between steps 3 and 4, a gerund after a request that takes one (``would you mind``, ``how
+about``, ``what about``) becomes its verb when the vocabulary has it, so that the order's rule
+reads it: "would you mind restarting the job" -> "would you mind restart the job" (before the
+spelling step, which would make "restarting" the known "starting").
 """
 
 from __future__ import annotations
@@ -73,7 +78,7 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern[str], str | Callable[[re.Match[str]], str
         (r"\bwon'?t\b", "will not"),
         (r"\b(do|does|did|is|are|was|were|should|could|would|have|has|must)n'?t\b", r"\1 not"),
         (r"\b(i|you|we|they|it|that)'ll\b", r"\1 will"),
-        (r"\b(you|we|they)'?re\b", r"\1 are"),
+        (r"\b(you|they)'?re\b|\b(we)'re\b", lambda m: f"{m[1] or m[2]} are"),  # not "were"
         (r"\b(i|you|we|they)'ve\b", r"\1 have"),
         (r"\b(i|you|we|they)'d\b", r"\1 would"),
         (r"\b([a-z]{3,})'s\b", r"\1"),  # possessive (after the "what's" -> "what is" above)
@@ -104,6 +109,8 @@ _UNIT_PHRASES: tuple[tuple[re.Pattern, str], ...] = tuple(
 _SCALES = {"hundred": 100, "thousand": 1000}
 _UNIT_TOKENS = frozenset({"mm/s", "cm/s", "m/s", "in/s", "mm/min", "mm", "cm"})
 _ONE_CONTEXT = frozenset({*FIGURINE_NOUNS, "task", "model", "number", "skill"})
+#: words after which an order is said as a gerund ("would you mind gluing", "how about using")
+_GERUND_TAKERS = frozenset({"mind", "about"})
 
 
 def tokenise(text: str) -> list[str]:
@@ -145,7 +152,7 @@ def _words_to_numbers(tokens: list[str]) -> list[str]:
         total, current, j = 0, 0, i
         while j < n:
             w = tokens[j]
-            if w in NUMBER_WORDS:
+            if w in NUMBER_WORDS and _continues(current, NUMBER_WORDS[w]):
                 current += NUMBER_WORDS[w]
             elif w in _SCALES:
                 current = max(current, 1) * _SCALES[w]
@@ -187,6 +194,14 @@ def _words_to_numbers(tokens: list[str]) -> list[str]:
             out.append(_format(value))
         i = j
     return out
+
+
+def _continues(current: int, word: int) -> bool:
+    """Whether the number word of value ``word`` continues the number ``current`` said so far:
+    after nothing or a hundred, any ("one hundred and five"); after a tens word, a unit
+    ("twenty five"); else it starts another number ("thirty, twenty": two numbers, not 50)."""
+    rest = current % 100
+    return rest == 0 or (rest % 10 == 0 and rest >= 20 and word < 10)
 
 
 def _digit_decimals(tokens: list[str]) -> list[str]:
@@ -271,9 +286,25 @@ class Normaliser:
 
     def __call__(self, text: str) -> list[str]:
         """Normalised tokens of ``text`` (all seven steps)."""
-        tokens = [self.correct(t) for t in tokenise(text)]
+        tokens = [self.correct(t) for t in self._verbs(tokenise(text))]
         joined = " ".join(tokens)
         for pattern, repl in _UNIT_PHRASES:
             joined = pattern.sub(repl, joined)
         tokens = _signed(_digit_decimals(_words_to_numbers(joined.split())))
         return [t for t in tokens if t not in FILLERS]
+
+    def _verbs(self, tokens: list[str]) -> list[str]:
+        """Each gerund right after a word of :data:`_GERUND_TAKERS` as its verb."""
+        return [
+            self._verb(t) if k and tokens[k - 1] in _GERUND_TAKERS else t
+            for k, t in enumerate(tokens)
+        ]
+
+    def _verb(self, word: str) -> str:
+        """The verb of the gerund ``word`` ("using" -> "use", "starting" -> "start",
+        "stopping" -> "stop") if the vocabulary has it, else ``word``."""
+        if not word.endswith("ing"):
+            return word
+        stem = word[:-3]
+        doubled = stem[:-1] if len(stem) > 2 and stem[-1] == stem[-2] else stem
+        return next((v for v in (stem + "e", stem, doubled) if v in self._vocab), word)

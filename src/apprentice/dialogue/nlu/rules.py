@@ -2,11 +2,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
 
-from apprentice.dialogue.nlu.grammar import RULES, Rule
+from apprentice.dialogue.nlu.grammar import NEGATED, REQUEST_FRAME, RULES, Rule
 
 __all__ = ["Match", "RuleMatcher"]
+
+#: words that, right before a command or a setting, forbid it: "do not glue the head" orders
+#: nothing, "do not use dots" sets nothing
+_NEGATIONS = frozenset({"not", "never"})
+#: the refusal a negated rule is read as, by the rule's priority
+_NEGATED = {r.priority: r for r in NEGATED}
+#: auxiliaries of a negation ("do not", "can not")
+_AUXILIARIES = frozenset({"do", "does", "did", "can", "could", "should", "would", "will", "must"})
 
 
 @dataclass(frozen=True)
@@ -22,17 +31,26 @@ class Match:
         Number of tokens the match spans.
     start : int
         Index of the first token it spans.
+    lead : int
+        How many of its first tokens are request frames ("could you", "i would like you to")
+        around the order, not the order.
     """
 
     rule: Rule
     template: str
     covered: int
     start: int = 0
+    lead: int = 0
 
     @property
     def tokens(self) -> range:
         """The indices of the tokens it spans."""
         return range(self.start, self.start + self.covered)
+
+    @property
+    def order(self) -> range:
+        """The indices of the tokens it spans after its request frames."""
+        return range(self.start + self.lead, self.start + self.covered)
 
     @property
     def key(self) -> tuple[bool, int, int]:
@@ -55,14 +73,22 @@ class RuleMatcher:
         if duplicates:
             raise ValueError(f"rule names must be unique, repeated: {duplicates}")
         self.rules = rules
-        self._order = {r.name: k for k, r in enumerate(rules)}  # on equal score, the earlier
+        # on equal score, the earlier
+        self._order = {r.name: k for k, r in enumerate((*rules, *NEGATED))}
         self._compiled = [(r, t.source, t.regex) for r in rules for t in r.parsed]
+        self._frames = re.compile(f"(?:{REQUEST_FRAME.regex.pattern})+")
 
     def spans(self, delexicalised: list[str]) -> list[Match]:
         """Every stretch a template matches (each template's non-overlapping matches, left to
         right), in the order of the rules: "that is too fast, slow it down" holds two of the
-        rule ``decrease``."""
+        rule ``decrease``. A match of a rule of priority 1 or more that is not anchored spans the
+        request frames right before it too (:data:`~apprentice.dialogue.nlu.grammar.REQUEST_FRAME`:
+        "could you | glue the head"). A command or a setting (priority 2 or 1, not anchored)
+        right after a negation is read, with the negation, as
+        :data:`~apprentice.dialogue.nlu.grammar.NEGATED`: "do not glue the head" orders
+        nothing, it refuses (a stop order is always one)."""
         text = " ".join(delexicalised) + " " if delexicalised else ""
+        framed = self._framed(text)
         found = []
         for rule, source, regex in self._compiled:
             if rule.anchored:
@@ -72,8 +98,14 @@ class RuleMatcher:
                 spans = list(regex.finditer(text))
             for m in spans:
                 if covered := m.group().count(" "):
-                    found.append(Match(rule, source, covered, text[: m.start()].count(" ")))
+                    match = Match(rule, source, covered, text[: m.start()].count(" "))
+                    found.append(_widened(match, delexicalised, framed))
         return found
+
+    def _framed(self, text: str) -> dict[int, int]:
+        """Token index right after each run of request frames in ``text`` -> the run's length."""
+        runs = self._frames.finditer(text)
+        return {text[: m.end()].count(" "): m.group().count(" ") for m in runs}
 
     def matches(self, delexicalised: list[str]) -> list[Match]:
         """Every rule that matches, by its longest stretch, best first."""
@@ -92,3 +124,27 @@ class RuleMatcher:
         """The best match, or None."""
         found = self.matches(delexicalised)
         return found[0] if found else None
+
+
+def _widened(match: Match, tokens: list[str], framed: dict[int, int]) -> Match:
+    """``match`` with what is said right before it: the negation of a command or a setting,
+    then the request frames (``framed``, from :meth:`RuleMatcher._framed`) of a rule of
+    priority 1 or more."""
+    rule = match.rule
+    if rule.priority in (1, 2) and not rule.anchored:
+        match = _negation_of(match, tokens)
+    lead = framed.get(match.start, 0) if rule.priority and not rule.anchored else 0
+    return replace(match, covered=match.covered + lead, start=match.start - lead, lead=lead)
+
+
+def _negation_of(match: Match, tokens: list[str]) -> Match:
+    """``match`` itself, or, when a negation ("not", "do not", "never") is right before it, the
+    refusal of :data:`~apprentice.dialogue.nlu.grammar.NEGATED` spanning both (its template
+    the command's, whose words the sentence said)."""
+    k = match.start - 1
+    if k < 0 or tokens[k] not in _NEGATIONS:
+        return match
+    if tokens[k] == "not" and k > 0 and tokens[k - 1] in _AUXILIARIES:
+        k -= 1
+    refusal = _NEGATED[match.rule.priority]
+    return Match(refusal, match.template, match.covered + match.start - k, k)
