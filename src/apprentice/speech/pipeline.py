@@ -448,6 +448,9 @@ class SpeechPipeline:
             [h.text for h in rec.nbest], [h.score for h in rec.nbest]
         )
         frame = self._part("nlu").parse(text).to_dict() if text else None
+        log.debug("heard %r (best of %d), corrected %r, understood %r (confidence %.2f%s)",
+                  rec.text, len(rec.nbest), corrected, text, confidence,
+                  ", refused" if refused else "")  # fmt: skip
         return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
 
 
