@@ -9,9 +9,10 @@ demo: setup
 
 # pytest exits 5 when it collected no tests: that is a failure, not a pass. The tests run in a
 # random order (pytest-randomly prints its seed; `pytest -p randomly --randomly-seed=N` replays
-# it, `-p no:randomly` keeps the file order), and the coverage of src/ is measured (pytest-cov).
+# it, `-p no:randomly` keeps the file order), the coverage of src/ is measured (pytest-cov) and
+# the 20 slowest tests are listed (where the suite's time goes, in every CI log).
 test: setup
-	@.venv/bin/python -m pytest --cov --cov-report=term; s=$$?; \
+	@.venv/bin/python -m pytest --cov --cov-report=term --durations=20; s=$$?; \
 	if [ $$s -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$s
 
 test-fast: setup
