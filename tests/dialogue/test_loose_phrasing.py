@@ -363,3 +363,20 @@ def test_were_is_no_contraction(nlu):
     # "(you|we|they)'?re" wrote "were" out as "we are"
     assert nlu.normalise("you were right") == ["you", "were", "right"]
     assert nlu.normalise("we're done") == ["we", "are", "done"]
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("shall we move onto the bear", "switch_task", {"figurine": "figurine_one"}),
+        ("points one millimetre apart", "set_parameters",
+         {"glue_type": "point", "point_spacing_mm": 1.0}),
+        ("glue the body at twelve millimeter per second", "execute",
+         {"part": "body", "speed_mm_s": 12.0}),
+    ],
+)  # fmt: skip
+def test_onto_and_singular_units_are_read(nlu, text, intent, slots):
+    # Whisper writes "onto" where the templates say "on to", and a unit in the singular as often
+    # as not; the recogniser knows the singular unit words too (tests/speech/test_pipeline.py)
+    frame = nlu.parse(text)
+    assert (frame.intent, frame.slots) == (intent, slots)

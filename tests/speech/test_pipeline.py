@@ -97,6 +97,7 @@ def test_a_sentence_with_a_word_the_domain_does_not_know_is_refused(whisper):
     """The NLU reads "seven purple dots" as seven-millimetre point glue, skipping "purple";
     "glue the bell" as gluing, skipping "bell"."""
     assert whisper.unknown_words("seven purple dots") == ["purple"]
+    assert whisper.unknown_words("one millimetre or centimeter") == []  # units the NLU reads
     _, final, _, _, refused = whisper.decide(["seven purple dots"], [-0.5])
     assert refused and final == ""
     assert whisper.decide(["glue the bell"], [-0.5])[4]

@@ -164,11 +164,17 @@ HAND_WRITTEN_VARIANTS: tuple[tuple[str, str], ...] = (
 
 _SPEEDS = (5, 8, 10, 12, 15, 20, 25, 30, 35, 40, 45, 50, 60, 70, 75, 80, 100, 120, 12.5, 22.5)
 _SPACINGS = (2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 2.5)
+#: the unit words the normaliser reads (``normalise._UNIT_PHRASES``), singular ones too ("one
+#: millimetre"; Whisper writes "twenty millimetre per second" as often as not)
 _UNIT_WORDS = (
     "millimetres",
     "millimeters",
+    "millimetre",
+    "millimeter",
     "centimetres",
     "centimeters",
+    "centimetre",
+    "centimeter",
     "per",
     "second",
     "a",

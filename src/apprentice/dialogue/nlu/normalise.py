@@ -82,6 +82,7 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern[str], str | Callable[[re.Match[str]], str
         (r"\b(i|you|we|they)'ve\b", r"\1 have"),
         (r"\b(i|you|we|they)'d\b", r"\1 would"),
         (r"\b([a-z]{3,})'s\b", r"\1"),  # possessive (after the "what's" -> "what is" above)
+        (r"\bonto\b", "on to"),  # "move onto the rabbit", as the templates say it
         (r"\bgonna\b", "going to"),
         (r"\bwanna\b", "want to"),
     )
