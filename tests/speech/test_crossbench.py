@@ -117,12 +117,16 @@ def test_every_sentence_is_said_once_per_family_and_condition():
 
 
 def test_summary_counts_refusals_as_wrong_and_wrong_actions_as_confident_wrong():
-    def row(ok, refused, wrong):
-        return Outcome("flite", "clean", "operator", 1, 4, ok, ok, refused, wrong, 0.2, 0.1, 1.0)
+    def row(ok, refused, wrong, moving=False):
+        return Outcome("flite", "clean", "operator", 1, 4, ok, ok, refused, wrong, 0.2, 0.1, 1.0,
+                       moving)  # fmt: skip
 
-    s = summary([row(True, False, False), row(False, True, False), row(False, False, True)])
-    assert s["intent_slot_acc"] == pytest.approx(1 / 3)
-    assert s["refused"] == pytest.approx(1 / 3) and s["confident_wrong"] == pytest.approx(1 / 3)
+    rows = [row(True, False, False), row(False, True, False), row(False, False, True),
+            row(False, False, True, moving=True)]  # fmt: skip
+    s = summary(rows)
+    assert s["intent_slot_acc"] == pytest.approx(1 / 4)
+    assert s["refused"] == pytest.approx(1 / 4) and s["confident_wrong"] == pytest.approx(2 / 4)
+    assert s["moving_wrong"] == pytest.approx(1 / 4)
     assert s["wer"] == pytest.approx(0.25) and s["rtf"] == pytest.approx(0.1)
 
 

@@ -22,7 +22,10 @@ conditions and decoded by both recognisers:
 
 Per cell: WER of the recogniser's 1-best, intent accuracy and intent+slot accuracy of what the
 pipeline acts on (a refusal counts as wrong), how often it refused, the rate of **confident wrong
-commands** (acted on a frame that was not said), and the real-time factor (CPU seconds of the
+commands** (acted on a frame that was not said) and of those among them that move the arm
+(``moving``: an execution, restart, resume or repeat; a needless stop, which the pipeline takes
+at once when any of the best hypotheses orders it, is a confident wrong command too, but a
+safe one), and the real-time factor (CPU seconds of the
 decoding process / audio seconds, so that other users of a shared machine do not count; the
 wall-clock figure is in the JSON).
 """
@@ -38,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from apprentice.speech.agreement import frame_key
+from apprentice.speech.agreement import MOVING_INTENTS, frame_key
 from apprentice.speech.conditions import CONDITIONS
 from apprentice.speech.dataset import Item
 from apprentice.speech.domain import DATA_DIR, operator_sentences
@@ -199,6 +202,9 @@ class Outcome:
     decode_s: float
     cpu_s: float
     duration_s: float
+    #: a confident wrong command that moves the arm (:data:`~apprentice.speech.agreement.
+    #: MOVING_INTENTS`: it glues, or goes on gluing), the share of them that can do harm
+    moving_wrong: bool = False
 
 
 def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
@@ -230,7 +236,7 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
             word_errors((texts[0] if texts else "").split(), ref), len(ref),
             frame["intent"] == gold["intent"], frame_ok, refused, acted and not frame_ok,
             rec["searches"][search]["decode_s"], rec["searches"][search]["cpu_s"],
-            rec["duration_s"],
+            rec["duration_s"], acted and not frame_ok and frame["intent"] in MOVING_INTENTS,
         ))  # fmt: skip
     return out
 
@@ -247,6 +253,7 @@ def summary(rows: Sequence[Outcome]) -> dict[str, float]:
         "intent_slot_acc": sum(r.frame_ok for r in rows) / n,
         "refused": sum(r.refused for r in rows) / n,
         "confident_wrong": sum(r.confident_wrong for r in rows) / n,
+        "moving_wrong": sum(r.moving_wrong for r in rows) / n,
         "rtf": sum(r.cpu_s for r in rows) / max(1e-9, sum(r.duration_s for r in rows)),
         "rtf_wall": sum(r.decode_s for r in rows) / max(1e-9, sum(r.duration_s for r in rows)),
     }
@@ -272,9 +279,9 @@ def tables(results: dict[str, list[Outcome]]) -> dict:
 def print_tables(figures: dict, file=None) -> None:
     """The tables, recognisers side by side, one block per family and sentence kind."""
     searches = list(figures)
-    head = "  ".join(f"{s:>43s}" for s in searches)
+    head = "  ".join(f"{s:>50s}" for s in searches)
     cols = "  ".join(f"{'WER':>6s} {'int':>5s} {'int+sl':>6s} {'refus':>5s} {'cwrong':>6s} "
-                     f"{'RTF':>5s} {'n':>4s}" for _ in searches)  # fmt: skip
+                     f"{'moving':>6s} {'RTF':>5s} {'n':>4s}" for _ in searches)  # fmt: skip
     for family in FAMILIES:
         if not any(family in figures[s] for s in searches):
             continue  # not spoken in these records (speech-bench --families)
@@ -289,11 +296,12 @@ def print_tables(figures: dict, file=None) -> None:
                 for s in searches:
                     m = figures[s].get(family, {}).get(kind, {}).get(condition)
                     if m is None:
-                        cells.append(f"{'-':>43s}")
+                        cells.append(f"{'-':>50s}")
                         continue
                     cells.append(f"{100 * m['wer']:6.1f} {100 * m['intent_acc']:5.1f} "
                                  f"{100 * m['intent_slot_acc']:6.1f} {100 * m['refused']:5.1f} "
-                                 f"{100 * m['confident_wrong']:6.2f} {m['rtf']:5.2f} "
+                                 f"{100 * m['confident_wrong']:6.2f} "
+                                 f"{100 * m['moving_wrong']:6.2f} {m['rtf']:5.2f} "
                                  f"{m['n']:4d}")  # fmt: skip
                 print(f"{condition:14s}" + "  ".join(cells), file=file)
 
@@ -312,6 +320,8 @@ def goal_lines(figures: dict, search: str = "whisper") -> list[str]:
         cw, rtf = held["all"]["confident_wrong"], held["all"]["rtf"]
         lines.append(f"{search} {HELD_APART} all conditions: confident wrong commands "
                      f"{100 * cw:.2f} % (goal <= 1 %): {'met' if cw <= MAX_CONFIDENT_WRONG else 'NOT met'}")  # noqa: E501  # fmt: skip
+        lines.append(f"{search} {HELD_APART} all conditions: of which commands that move the arm "
+                     f"{100 * held['all']['moving_wrong']:.2f} %")  # fmt: skip
         lines.append(f"{search} {HELD_APART} all conditions: real-time factor {rtf:.2f} "
                      f"(goal <= 0.5): {'met' if rtf <= MAX_RTF else 'NOT met'}")  # fmt: skip
     return lines
