@@ -207,6 +207,35 @@ class Outcome:
     moving_wrong: bool = False
 
 
+@dataclass(frozen=True)
+class Judgement:
+    """What the pipeline's decision made of one n-best list, against the frame that was said."""
+
+    frame: dict
+    intent_ok: bool
+    frame_ok: bool
+    refused: bool
+    confident_wrong: bool
+    moving_wrong: bool
+
+
+def judge(texts: Sequence[str], scores: Sequence[float], gold: dict, pipeline,
+          nlu) -> Judgement:  # fmt: skip
+    """``pipeline.decide`` on one n-best list, and the frame ``nlu`` reads from what it acts on
+    (``{"intent": "unknown", "slots": {}}`` when it refused or heard nothing), judged against
+    ``gold``: a command acted on that is not ``gold`` is a confident wrong command."""
+    _, final, _, _, refused = pipeline.decide(list(texts), list(scores))
+    frame: dict[str, Any] = (
+        nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
+    )
+    frame_ok = frame_key(frame["intent"], frame["slots"]) == frame_key(
+        gold["intent"], gold["slots"]
+    )
+    wrong = bool(final) and frame["intent"] != "unknown" and not frame_ok
+    return Judgement(frame, frame["intent"] == gold["intent"], frame_ok, refused, wrong,
+                     wrong and frame["intent"] in MOVING_INTENTS)  # fmt: skip
+
+
 def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
     """Score every record for ``search`` through ``pipeline`` (its ``decide``)."""
     from apprentice.speech.align import word_errors
@@ -222,21 +251,14 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
             nbest = [(h.text, h.score) for h in merged_hypotheses(map(tuple, nbest))]
         texts, scores = [t for t, _ in nbest], [s for _, s in nbest]
         gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
-        _, final, _, _, refused = pipeline.decide(texts, scores)
-        frame: dict[str, Any] = (
-            nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
-        )
-        frame_ok = frame_key(frame["intent"], frame["slots"]) == frame_key(
-            gold["intent"], gold["slots"]
-        )
-        acted = bool(final) and frame["intent"] != "unknown"
+        j = judge(texts, scores, gold, pipeline, nlu)
         ref = rec["reference"].split()
         out.append(Outcome(
             family_of(rec["speaker"]), condition_of(rec["speaker"]), kind,
             word_errors((texts[0] if texts else "").split(), ref), len(ref),
-            frame["intent"] == gold["intent"], frame_ok, refused, acted and not frame_ok,
+            j.intent_ok, j.frame_ok, j.refused, j.confident_wrong,
             rec["searches"][search]["decode_s"], rec["searches"][search]["cpu_s"],
-            rec["duration_s"], acted and not frame_ok and frame["intent"] in MOVING_INTENTS,
+            rec["duration_s"], j.moving_wrong,
         ))  # fmt: skip
     return out
 

@@ -14,9 +14,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from apprentice.speech.agreement import frame_key
+from apprentice.speech.crossbench import judge, read_paraphrases
 from apprentice.speech.whisper import merged_hypotheses
 
 __all__ = ["TypedOutcome", "read_labelled", "summary", "typed_outcomes"]
@@ -44,7 +43,6 @@ def read_labelled(path: str | Path) -> list[tuple[str, dict]]:
         Naming the file and line of a malformed record.
     """
     from apprentice.dialogue.nlu.evaluation import load_labelled
-    from apprentice.speech.crossbench import read_paraphrases
 
     if str(path).endswith(".jsonl"):
         return [(r["text"], {"intent": r["intent"], "slots": r["slots"]})
@@ -54,21 +52,15 @@ def read_labelled(path: str | Path) -> list[tuple[str, dict]]:
 
 def typed_outcomes(pairs: Iterable[tuple[str, dict]], pipeline, nlu) -> list[TypedOutcome]:
     """Each ``(sentence, gold frame)`` of ``pairs`` through ``pipeline.decide`` as a
-    one-hypothesis Whisper list; the frame acted on is ``nlu``'s reading of the decision's text
-    (``{"intent": "unknown", "slots": {}}`` when refused or empty)."""
+    one-hypothesis Whisper list, judged as the speech benchmark judges a decoding
+    (:func:`apprentice.speech.crossbench.judge`)."""
     out = []
     for sentence, gold in pairs:
         hypotheses = merged_hypotheses([(sentence.lower().strip(" .?!"), 0.0)])
-        _, final, _, _, refused = pipeline.decide([h.text for h in hypotheses],
-                                                  [h.score for h in hypotheses])  # fmt: skip
-        frame: dict[str, Any] = (
-            nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
-        )
-        right = frame_key(frame["intent"], frame["slots"]) == frame_key(
-            gold["intent"], gold["slots"]
-        )
-        acted = bool(final) and frame["intent"] != "unknown"
-        out.append(TypedOutcome(sentence, gold, frame, right, refused, acted and not right))
+        j = judge([h.text for h in hypotheses], [h.score for h in hypotheses], gold, pipeline,
+                  nlu)  # fmt: skip
+        out.append(TypedOutcome(sentence, gold, j.frame, j.frame_ok, j.refused,
+                                j.confident_wrong))  # fmt: skip
     return out
 
 
