@@ -48,6 +48,9 @@ RECORDS = {
     ),
     "nothing heard": record("hello", []),
 }
+#: A sentence that is no command, refused: right, as the benchmark scores it.
+OUT_OF_DOMAIN = record("my back hurts a bit", [["my back hurts a bit", -0.4]],
+                       {"intent": "unknown", "slots": {}})  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +61,10 @@ def whisper():
 @pytest.mark.parametrize("box", list(RECORDS))
 def test_each_miss_lands_in_its_box(whisper, box):
     assert box_of(RECORDS[box], whisper, whisper._part("nlu"))[0] == box
+
+
+def test_a_refused_sentence_that_is_no_command_is_right(whisper):
+    assert box_of(OUT_OF_DOMAIN, whisper, whisper._part("nlu"))[0] == "right"
 
 
 def test_the_boxes_add_up_to_every_record(whisper):

@@ -37,8 +37,11 @@ TAGS = ("  of which the 1-best has a word the domain does not know",
 
 
 def box_of(record: dict, pipeline, nlu, search: str = "whisper") -> tuple[str, list[str]]:
-    """The box of one record and its tags (see the module docstring)."""
+    """The box of one record and its tags (see the module docstring). *Right* is the
+    benchmark's judgement (:func:`apprentice.speech.crossbench.judge`): a refused sentence
+    that is no command (its label ``"unknown"``) is right."""
     from apprentice.speech.calibration import gold_key
+    from apprentice.speech.crossbench import judge
     from apprentice.speech.pipeline import _frame_key
 
     texts = [t for t, _ in record["searches"][search]["nbest"]]
@@ -51,12 +54,14 @@ def box_of(record: dict, pipeline, nlu, search: str = "whisper") -> tuple[str, l
 
     if not texts:
         return "nothing heard", []
-    _, final, _, _, refused = pipeline.decide(texts, scores)
-    if final and key(final) == gold:
+    said = record.get("frame") or nlu.parse(record["reference"]).to_dict()
+    judgement = judge(texts, scores, said, pipeline, nlu)
+    if judgement.frame_ok:
         return "right", []
     if key(record["reference"]) != gold:
         return "the NLU misreads the sentence itself", []
-    how = "refused" if refused or not final else "acted wrong"
+    acted = not judgement.refused and judgement.frame["intent"] != "unknown"
+    how = "acted wrong" if acted else "refused"
     heard = [key(t) for t in texts]
     if heard[0] == gold:
         return f"{how}, the 1-best as heard was right", []
