@@ -371,8 +371,8 @@ class SpeechPipeline:
     def readings(self, nbest: list[str], scores: list[float]) -> list[Reading]:
         """Each hypothesis of a Whisper n-best list with its posterior, its log-probability
         per word, the NLU's reading of it as heard and, when that differs, of its correction
-        (corrected alone and snapped; :meth:`post_process`). Hypotheses under 1e-4 are left
-        out."""
+        (corrected alone and snapped; :meth:`post_process`), unless the correction writes a
+        sentence of its own (:func:`_rewrites`). Hypotheses under 1e-4 are left out."""
         post = self._posteriors(nbest, scores)
         out = []
         for h, score, p in zip(nbest, scores, post, strict=True):
@@ -380,7 +380,8 @@ class SpeechPipeline:
                 continue
             heard = self.parse(h)
             _, fixed, snapped = self.post_process([h])
-            corrected = self.parse(fixed) if fixed and fixed != h else None
+            mended = fixed and fixed != h and not _rewrites(heard, fixed)
+            corrected = self.parse(fixed) if mended else None
             change = self.phonetic_change([h], fixed) if corrected else 0.0
             logprob = score / (len(h.split()) + 1)
             out.append(Reading(float(p), logprob, heard, corrected, change, snapped))
@@ -452,6 +453,17 @@ class SpeechPipeline:
                   rec.text, len(rec.nbest), corrected, text, confidence,
                   ", refused" if refused else "")  # fmt: skip
         return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
+
+
+def _rewrites(heard: Parse, fixed: str) -> bool:
+    """Whether the correction ``fixed`` of a hypothesis no rule reads (``heard``) drops or adds
+    whole words, beyond two heard words made one ("is pacing" -> "spacing"): the corrector then
+    writes a command of its own instead of mending a misheard one ("the rabbit ears are cute"
+    -> "the rabbit robot", a switch of task; "lovely job" -> "launch the job")."""
+    if heard.span:
+        return False
+    words, fixed_words = len(heard.text.split()), len(fixed.split())
+    return not words - 1 <= fixed_words <= words
 
 
 def _frame_key(frame) -> tuple:

@@ -9,7 +9,7 @@ from functools import lru_cache
 from apprentice.dialogue.frame import Frame
 from apprentice.dialogue.nlu.classifier import NaiveBayesIntentClassifier
 from apprentice.dialogue.nlu.entities import VALUE_SLOTS, extract
-from apprentice.dialogue.nlu.grammar import RULES
+from apprentice.dialogue.nlu.grammar import NEGATED, RULES
 from apprentice.dialogue.nlu.normalise import Normaliser
 from apprentice.dialogue.nlu.rules import Match, RuleMatcher
 from apprentice.dialogue.quantities import Refusal
@@ -129,6 +129,9 @@ class NLU:
 
     def _decide(self, a: Analysis) -> Frame:
         slots = dict(a.slots)
+        if a.matches and a.matches[0].rule in NEGATED:
+            if _all_values_within(a.delexicalised, a.matches[0]):
+                slots = {}  # "do not load the duck model": the duck is what is refused
         has_value = any(s in slots for s in VALUE_SLOTS)
         if a.matches:
             best = a.matches[0]
@@ -193,6 +196,14 @@ def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
         )
 
     return [best] + [m for m in spans if m != best and fits(m)]
+
+
+def _all_values_within(delexicalised: list[str], match: Match) -> bool:
+    """Whether every slot value said lies within ``match``'s span: a negated order refuses
+    the values it holds, but a value said outside it is a correction ("not on the head, on the
+    body")."""
+    inside = set(match.tokens)
+    return all(k in inside for k, t in enumerate(delexicalised) if t.startswith("<"))
 
 
 def _only_figurine(slots: dict) -> bool:

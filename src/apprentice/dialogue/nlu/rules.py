@@ -7,15 +7,41 @@ from dataclasses import dataclass, replace
 
 from apprentice.dialogue.nlu.grammar import NEGATED, REQUEST_FRAME, RULES, Rule
 
-__all__ = ["Match", "RuleMatcher"]
+__all__ = ["NEGATABLE", "Match", "RuleMatcher", "refusals"]
 
-#: words that, right before a command or a setting, forbid it: "do not glue the head" orders
-#: nothing, "do not use dots" sets nothing
-_NEGATIONS = frozenset({"not", "never"})
-#: the refusal a negated rule is read as, by the rule's priority
-_NEGATED = {r.priority: r for r in NEGATED}
-#: auxiliaries of a negation ("do not", "can not")
-_AUXILIARIES = frozenset({"do", "does", "did", "can", "could", "should", "would", "will", "must"})
+#: The priorities of the rules a negation right before them refuses: commands and settings
+#: ("do not glue the head" orders nothing, "do not use dots" sets nothing; a stop order is one).
+NEGATABLE = (1, 2)
+#: What says that the order after it is not wanted: a negation, with its auxiliary ("do not",
+#: "can not", "never"), then perhaps a wish ("do not want you to", "would not like to") or "no
+#: need to"; matched at the end of the text before the order.
+_NEGATION = re.compile(
+    r"(?:(?:(?:do|does|did|can|could|should|would|will|must) )?(?:not|never) "
+    r"(?:(?:want|need|like|wish|mean) (?:you |us |me |it )?to )?"
+    r"|no need (?:for (?:you|us) )?to )$"
+)
+
+
+def refusals(negated: tuple[Rule, ...] = NEGATED) -> dict[int, Rule]:
+    """The refusal of ``negated`` a negated rule is read as, by the rule's priority.
+
+    Raises
+    ------
+    ValueError
+        If a priority of :data:`NEGATABLE` has no refusal (at import, for the grammar's own
+        :data:`~apprentice.dialogue.nlu.grammar.NEGATED`, not at the first negated order).
+    """
+    by_priority = {r.priority: r for r in negated}
+    missing = [p for p in NEGATABLE if p not in by_priority]
+    if missing:
+        raise ValueError(
+            f"no refusal (grammar.NEGATED) for the negated rules of priority {missing}: "
+            "a negated order of that priority could not be read"
+        )
+    return by_priority
+
+
+_NEGATED = refusals()
 
 
 @dataclass(frozen=True)
@@ -131,20 +157,21 @@ def _widened(match: Match, tokens: list[str], framed: dict[int, int]) -> Match:
     then the request frames (``framed``, from :meth:`RuleMatcher._framed`) of a rule of
     priority 1 or more."""
     rule = match.rule
-    if rule.priority in (1, 2) and not rule.anchored:
+    if rule.priority in NEGATABLE and not rule.anchored:
         match = _negation_of(match, tokens)
     lead = framed.get(match.start, 0) if rule.priority and not rule.anchored else 0
     return replace(match, covered=match.covered + lead, start=match.start - lead, lead=lead)
 
 
 def _negation_of(match: Match, tokens: list[str]) -> Match:
-    """``match`` itself, or, when a negation ("not", "do not", "never") is right before it, the
-    refusal of :data:`~apprentice.dialogue.nlu.grammar.NEGATED` spanning both (its template
-    the command's, whose words the sentence said)."""
-    k = match.start - 1
-    if k < 0 or tokens[k] not in _NEGATIONS:
+    """``match`` itself, or, when a negation (:data:`_NEGATION`: "not", "do not", "never", "i do
+    not want you to") is right before it, the refusal of
+    :data:`~apprentice.dialogue.nlu.grammar.NEGATED` spanning both (its template the
+    command's, whose words the sentence said)."""
+    before = " ".join(tokens[: match.start]) + " "
+    negation = _NEGATION.search(before)
+    if negation is None or match.start == 0:
         return match
-    if tokens[k] == "not" and k > 0 and tokens[k - 1] in _AUXILIARIES:
-        k -= 1
+    k = before[: negation.start()].count(" ")
     refusal = _NEGATED[match.rule.priority]
     return Match(refusal, match.template, match.covered + match.start - k, k)
