@@ -151,7 +151,13 @@ def test_the_explained_stretches_lie_inside_the_sentence_and_start_with_the_best
     if a.explaining:
         assert a.explaining[0] == a.matches[0]
         assert all(0 <= k < len(a.delexicalised) for m in a.explaining for k in m.tokens)
-        assert all(m.rule.intent == a.matches[0].rule.intent for m in a.explaining)
+        best = a.matches[0]
+        end = best.start + best.covered
+        # of the best match's intent, or a correction said after it ("glue the body, no, the head")
+        assert all(
+            m.rule.intent == best.rule.intent or (m.rule.intent == "correct" and m.start >= end)
+            for m in a.explaining
+        )
 
 
 _FUZZ = NLU()

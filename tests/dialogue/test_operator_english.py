@@ -47,3 +47,56 @@ def test_a_grammar_without_a_refusal_for_a_negatable_priority_fails_at_once():
     settings_only = tuple(r for r in NEGATED if r.priority != 2)
     with pytest.raises(ValueError, match=r"priority \[2\]"):
         refusals(settings_only)
+
+
+def explained(nlu: NLU, text: str) -> tuple[str, dict, float]:
+    """The frame's intent and slots, and the fraction of the tokens its rules span."""
+    a = nlu.analyse(text)
+    spanned = {k for m in a.explaining for k in m.tokens}
+    return a.frame.intent, a.frame.slots, len(spanned) / max(1, len(a.delexicalised))
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("glue the body, no, the head", "execute", {"part": "head"}),
+        ("glue the head of the rabbit, i mean the duck", "execute",
+         {"part": "head", "figurine": "figurine_three"}),
+        ("re-teach the head, actually the body", "adapt", {"part": "body"}),
+        ("dots, no, continuous", "set_parameters", {"glue_type": "continuous"}),
+        ("set the speed to forty, sorry, fourteen", "set_parameters", {"speed_mm_s": 14.0}),
+    ],
+)  # fmt: skip
+def test_an_order_corrected_in_the_same_sentence_is_the_order_with_the_later_value(
+    nlu, text, intent, slots
+):
+    """A correction said after an order corrects the order, not something said before."""
+    got, got_slots, coverage = explained(nlu, text)
+    assert (got, got_slots) == (intent, slots) and coverage >= 0.6
+
+
+def test_a_correction_that_opens_the_sentence_is_still_one(nlu):
+    assert frame(nlu, "sorry, i meant the body, not the head") == ("correct", {"part": "body"})
+    assert frame(nlu, "no, the head") == ("correct", {"part": "head"})
+
+
+def test_only_a_derived_task_lists_the_figurines_named(nlu):
+    assert frame(nlu, "load the rabbit, er, the bear model") == (
+        "load_model",
+        {"figurine": "figurine_one"},
+    )
+    assert frame(nlu, "the duck is like the bear")[1]["figurines"] == [
+        "figurine_three",
+        "figurine_one",
+    ]
+
+
+@pytest.mark.parametrize(
+    ("text", "slots"),
+    [
+        ("glue the head at 30", {"part": "head", "speed_mm_s": 30.0}),  # was a bare number
+        ("glue the outline at thirty, make that twenty", {"part": "outline", "speed_mm_s": 20.0}),
+    ],
+)
+def test_a_number_after_at_is_a_speed(nlu, text, slots):
+    assert frame(nlu, text) == ("execute", slots)

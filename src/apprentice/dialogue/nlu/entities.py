@@ -44,6 +44,8 @@ __all__ = ["VALUE_SLOTS", "extract"]
 #: slots that carry a task parameter value (``parameter`` and ``number`` are not among them)
 VALUE_SLOTS: tuple[str, ...] = ("speed_mm_s", "point_spacing_mm", "glue_type", "part", "figurine")
 
+#: the slots whose value is a number said with or without its unit
+_NUMBER_SLOTS = frozenset({"speed_mm_s", "point_spacing_mm"})
 _SPEED_UNIT_TOKENS = {f"{u}/s": f for u, f in SPEED_UNITS.items()} | {"mm/min": 1.0 / 60.0}
 _SPEED_WORDS = frozenset({"speed", "velocity", "pace", "at", "fast", "feed"})
 _SPACING_WORDS = frozenset(
@@ -81,8 +83,13 @@ _CONNECTORS = frozenset(
         "rate",
         "=",
         "on",
+        "up",
+        "down",
     }
 )
+#: words after which a bare number replaces the number said before it, in its slot: "set the
+#: speed to forty, sorry, fourteen"; "at thirty, make that twenty"
+_SELF_CORRECTIONS = frozenset({"no", "sorry", "mean", "meant", "actually", "rather", "that"})
 _NEGATIONS = frozenset({"not", "never", "except", "without"})
 _WHOLE = frozenset({"whole", "entire", "complete", "full"})
 _NEGATING_PAIRS = frozenset({("instead", "of"), ("rather", "than")})
@@ -121,7 +128,7 @@ def _number_slot(tokens: list[str], i: int, value: float) -> tuple[str, float, i
             return "point_spacing_mm", value * LENGTH_UNITS[nxt], 2
         return "speed_mm_s", value * LENGTH_UNITS[nxt], 2
     prev = _previous_word(tokens, i)
-    if prev in _SPEED_WORDS or (prev is None and i > 0 and tokens[i - 1] == "at"):
+    if prev in _SPEED_WORDS or (i > 0 and tokens[i - 1] == "at" and prev not in _SPACING_WORDS):
         return "speed_mm_s", value, 1
     if prev in _SPACING_WORDS:
         return "point_spacing_mm", value, 1
@@ -166,6 +173,8 @@ def extract(
         refusal = None
         if value_num is not None:
             slot, value, span = _number_slot(tokens, i, value_num)
+            if slot == "number" and i > 0 and tokens[i - 1] in _SELF_CORRECTIONS:
+                slot = next((s for s in reversed(slots) if s in _NUMBER_SLOTS), slot)
             if not QUANTITIES[slot].admits(value):
                 unit = tokens[i + 1] if span == 2 else None
                 finite = value_num if math.isfinite(value_num) else None

@@ -20,6 +20,11 @@ __all__ = ["NLU", "Analysis", "default_nlu", "parse"]
 log = logging.getLogger(__name__)
 
 _MAX_CHARS = 2000
+#: the intents of an order or a setting that a correction may follow in one sentence
+_ORDERS = frozenset(
+    {"set_parameters", "execute", "restart", "resume", "repeat", "teach_start", "adapt",
+     "switch_task", "load_model", "derive_task", "ask_recommendation"}
+)  # fmt: skip
 _DENIALS = frozenset({"no", "nope", "not", "wrong", "actually", "rather"})
 
 
@@ -112,7 +117,8 @@ class NLU:
         tokens = self.normalise(text[:_MAX_CHARS])
         delex, slots, refused = extract(tokens, self.vocabulary)
         spans = self.matcher.spans(delex)  # every template's regex runs once per sentence
-        analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.ranked(spans))
+        matches = _self_corrected(self.matcher.ranked(spans))
+        analysis = Analysis(text, tokens, delex, slots, refused, matches)
         frame = self._decide(analysis)
         if analysis.matches and frame.source == "rules":
             analysis.explaining = explaining(spans, analysis.matches[0], frame)
@@ -137,7 +143,9 @@ class NLU:
             best = a.matches[0]
             intent = best.rule.intent
             slots.update(best.rule.slots)
-            if (
+            if intent == "correct" and _values_before(a.delexicalised, best.start):
+                intent = "set_parameters"  # "dots, no, continuous": one setting, said twice
+            elif (
                 has_value
                 and intent in ("deny", "affirm", "set_parameters")
                 and (intent == "deny" or (a.tokens and a.tokens[0] in _DENIALS))
@@ -147,6 +155,8 @@ class NLU:
                 intent = "set_parameters"
             if intent == "set_parameters" and _only_figurine(slots):
                 intent = "switch_task"
+            if intent != "derive_task":
+                slots.pop("figurines", None)  # "load the rabbit, er, the bear model": one
             return Frame(
                 intent=intent,
                 slots=slots,
@@ -184,11 +194,12 @@ def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
     (session 9), neither the settings said with a command ("glue the head | at thirty
     millimetres per second") nor social asides ("okay", "thanks") are counted either: they made
     misheard sentences complete ("thanks enough for that" read as the end of the session) more
-    often than they helped.
+    often than they helped. A correction said after the order explains the value the order
+    holds ("glue the body, no, the head": :func:`_self_corrected`).
     """
 
     def fits(m: Match) -> bool:
-        if m.rule is best.rule:
+        if m.rule is best.rule or _corrects(m, best):
             return True
         return (
             m.rule.intent == best.rule.intent != "set_parameters"
@@ -196,6 +207,33 @@ def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
         )
 
     return [best] + [m for m in spans if m != best and fits(m)]
+
+
+def _corrects(later: Match, order: Match) -> bool:
+    """Whether ``later`` is a correction said after ``order`` ("glue the body | no, the
+    head")."""
+    return later.rule.intent == "correct" and later.start >= order.start + order.covered
+
+
+def _self_corrected(matches: list[Match]) -> list[Match]:
+    """``matches`` with the order first when the best match is a correction of it said in the
+    same sentence: "glue the body, no, the head" orders the head's gluing (the later value
+    wins, :func:`~apprentice.dialogue.nlu.entities.extract`); it corrects nothing said
+    before."""
+    if not matches or matches[0].rule.intent != "correct":
+        return matches
+    orders = [m for m in matches[1:] if m.rule.intent in _ORDERS and _corrects(matches[0], m)]
+    return [orders[0], *(m for m in matches if m is not orders[0])] if orders else matches
+
+
+def _values_before(delexicalised: list[str], start: int) -> bool:
+    """Whether the sentence opens with slot values alone before a correction that starts
+    at ``start`` with a denial: "dots, no, continuous" gives one setting, said twice."""
+    return (
+        start > 0
+        and delexicalised[start] in _DENIALS | {"sorry"}
+        and all(t.startswith("<") for t in delexicalised[:start])
+    )
 
 
 def _all_values_within(delexicalised: list[str], match: Match) -> bool:
