@@ -100,3 +100,75 @@ def test_only_a_derived_task_lists_the_figurines_named(nlu):
 )
 def test_a_number_after_at_is_a_speed(nlu, text, slots):
     assert frame(nlu, text) == ("execute", slots)
+
+
+@pytest.mark.parametrize(
+    ("text", "intent", "slots"),
+    [
+        ("what are you up to", "status", {}),  # the corrector made a stop of it
+        ("are you still gluing", "status", {}),
+        ("is everything okay", "status", {}),
+        ("which part are you doing", "status", {"parameter": "part"}),
+        ("what spacing have you got set", "status", {"parameter": "point_spacing_mm"}),
+        ("what is the current setup", "status", {}),
+        ("what have you got in memory", "list_tasks", {}),
+        ("what you have learned", "list_tasks", {}),  # the corrector made a model load of it
+        ("lovely job", "thanks", {}),  # the corrector made an execution of it
+        ("that is brilliant, ta", "thanks", {}),
+        ("yes, that is the one", "affirm", {}),
+        ("right, off we go", "execute", {}),
+        ("could you have a go at the rabbit", "execute", {"figurine": "figurine_two"}),
+        ("i want that you glue the body", "execute", {"part": "body"}),
+        ("is possible to use points", "set_parameters", {"glue_type": "point"}),
+        ("head only", "set_parameters", {"part": "head"}),
+        ("put it in dot mode", "set_parameters", {"glue_type": "point"}),
+        ("you might want to slow down a touch", "set_parameters", {"adjust": "decrease"}),
+        ("go more slowly", "set_parameters", {"adjust": "decrease"}),
+        ("bring the speed up to forty", "set_parameters",
+         {"speed_mm_s": 40.0, "adjust": "increase"}),  # the corrector made a stop of it
+        ("knock the speed down to twenty", "set_parameters",
+         {"speed_mm_s": 20.0, "adjust": "decrease"}),
+        ("let me change a few settings first", "reconfigure", {}),
+        ("i want to set it up differently", "reconfigure", {}),
+        ("i think it is time to teach you something new", "teach_start", {}),
+        ("let me teach you the duck", "teach_start", {"figurine": "figurine_three"}),
+        ("start teaching the outline", "teach_start", {"part": "outline"}),
+        ("the outline has come out wonky, i will show you again", "adapt", {"part": "outline"}),
+        ("the body went a bit wrong there, let us teach it again", "adapt", {"part": "body"}),
+        ("pull up the bear program", "load_model", {"figurine": "figurine_one"}),
+        ("fetch the saved duck task", "load_model", {"figurine": "figurine_three"}),
+        ("which speed you recommend", "ask_recommendation", {"parameter": "speed_mm_s"}),
+        ("what speed would you go for", "ask_recommendation", {"parameter": "speed_mm_s"}),
+        ("fine, use the speed you said", "accept_recommendation", {"parameter": "speed_mm_s"}),
+        ("carry on from there", "resume", {}),
+        ("start over from the very beginning", "restart", {}),
+        ("eh, say it once more", "say_again", {}),
+        ("what sort of things can you do", "help", {}),
+        ("right, that is me done for the day", "finish", {}),
+        ("i am off home, see you", "finish", {}),
+        ("the rabbit just the bear with a different body", "derive_task",
+         {"figurine": "figurine_one", "figurines": ["figurine_two", "figurine_one"],
+          "part": "body", "derive_order": "target_first"}),  # "the rabbit's just the bear"
+    ],
+)  # fmt: skip
+def test_the_kinds_of_english_dev4_found_are_read_whole(nlu, text, intent, slots):
+    """Questions about the robot's state, British and non-native English, hedges, terse
+    orders (session 11's development set, dev4), each kind pinned with a sentence of its own."""
+    got, got_slots, coverage = explained(nlu, text)
+    assert (got, got_slots) == (intent, slots) and coverage >= 0.6
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["glue the head or the body", "do the bear or the rabbit", "thirty or forty, i am not sure"],
+)
+def test_two_values_said_as_alternatives_are_asked_about(nlu, text):
+    assert nlu.parse(text).intent == "unknown"  # was the later value, acted on
+
+
+def test_spot_on_is_an_approval_not_a_spot_of_glue(nlu):
+    assert frame(nlu, "spot on") == ("affirm", {})
+    assert frame(nlu, "put a spot on the head") == (
+        "set_parameters",
+        {"glue_type": "point", "part": "head"},
+    )

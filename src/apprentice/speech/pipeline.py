@@ -380,7 +380,7 @@ class SpeechPipeline:
                 continue
             heard = self.parse(h)
             _, fixed, snapped = self.post_process([h])
-            mended = fixed and fixed != h and not _rewrites(heard, fixed)
+            mended = fixed and fixed != h and not _rewrites(heard, fixed, snapped)
             corrected = self.parse(fixed) if mended else None
             change = self.phonetic_change([h], fixed) if corrected else 0.0
             logprob = score / (len(h.split()) + 1)
@@ -455,15 +455,16 @@ class SpeechPipeline:
         return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
 
 
-def _rewrites(heard: Parse, fixed: str) -> bool:
-    """Whether the correction ``fixed`` of a hypothesis no rule reads (``heard``) drops or adds
-    whole words, beyond two heard words made one ("is pacing" -> "spacing"): the corrector then
-    writes a command of its own instead of mending a misheard one ("the rabbit ears are cute"
-    -> "the rabbit robot", a switch of task; "lovely job" -> "launch the job")."""
+def _rewrites(heard: Parse, fixed: str, snapped: bool) -> bool:
+    """Whether the correction ``fixed`` of a hypothesis no rule reads (``heard``) writes a
+    sentence of its own instead of mending a misheard one: it was snapped onto a domain
+    sentence ("how old are you" -> "how are you", a greeting), or it drops or adds whole words,
+    beyond two heard words made one ("is pacing" -> "spacing"; "the rabbit ears are cute" ->
+    "the rabbit robot", a switch of task; "lovely job" -> "launch the job")."""
     if heard.span:
         return False
     words, fixed_words = len(heard.text.split()), len(fixed.split())
-    return not words - 1 <= fixed_words <= words
+    return snapped or not words - 1 <= fixed_words <= words
 
 
 def _frame_key(frame) -> tuple:

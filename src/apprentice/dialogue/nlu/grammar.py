@@ -105,11 +105,11 @@ _WHO = "(i | we)"
 #: what a correction may add after the value: the value it replaces ("dots, not a line")
 _NOT_THAT = "[but] not [a | the] ({value} | {number})"
 _GO_ON = "(continue | resume | carry on | go on | keep going)"
-_FROM_START = "from (the (beginning | start | top) | scratch)"
+_FROM_START = "from (the [very] (beginning | start | top) | scratch)"
 #: the part a derived task changes ("but with a different head", "only the body is different")
 _OTHER_PART = (
     "([but | only | except] [with] (another | a different | a new | an other | its own) {part}"
-    " | [but | only | except] [the] {part} (is | being) different"
+    " | [but | only | except] [the] {part} (is | being) different | [only] [the] {part} differs"
     " | [but | and | only] change [the] {part})"
 )
 #: What an operator may put before an order ("let us start teaching"): a rule whose order can
@@ -128,11 +128,15 @@ REQUEST_FRAME = Template.parse(
     " | (can | could | would | will | may) (you | we | i) [please]"
     " | (i | we) (would like | want | need) [you | us] to"
     " | (i | we) (would like | want | need | would prefer)"
-    " | (is | would) it [be] (possible | ok | okay) [for (you | us | me)] to"
+    " | (is | would) [it] [be] (possible | ok | okay) [for (you | us | me)] to"
     " | do you think (you | we) (can | could)"
     " | ((would | will) you be | are you) able to"
     " | (can | could | would) you tell me | let me know"
     " | (i | we) (was | were | am) wondering if (you | we) (can | could)"
+    " | (i | we) would appreciate it if (you | we) (can | could | would)"
+    " | any chance (you | we) (can | could) | would you be so kind as to"
+    " | (you | we) (might | may) want to | it (might | would) be (better | best) to"
+    " | it is time to | shall (we | i) | (i | we) (want | would like) that you"
     " | (we | you) (should | could | can | might | must | need to | have to | ought to)"
     " | [let us] try [to] | (how | what) about)"
 )
@@ -171,8 +175,10 @@ RULES: tuple[Rule, ...] = (
         (
             "(thank you | thanks | cheers | ta | much appreciated) [very much | a lot | so much]"
             " [(that | it) (was | is | looks | looked) [really | very] (great | good | nice"
-            " | perfect | lovely | fine | brilliant)]",
-            "(good | nice | great) (job | work)",
+            " | perfect | lovely | fine | brilliant | grand)]",
+            "(good | nice | great | lovely | brilliant | excellent) (job | work)",
+            "(that is | that was | that looks) (brilliant | lovely | grand | excellent | wonderful"
+            " | superb) [thanks | thank you | cheers | ta]",
             "well done",
         ),
         priority=0,
@@ -191,7 +197,7 @@ RULES: tuple[Rule, ...] = (
         "affirm_phrase",
         "affirm",
         (
-            "that is (right | correct | fine | good | it | ok | okay | perfect"
+            "that is (right | correct | fine | good | it | ok | okay | perfect | the one"
             " | what i (want | wanted | meant | said | asked for))",
             "(sounds | looks) (good | fine | right | great)",
             "go ahead",
@@ -245,8 +251,8 @@ RULES: tuple[Rule, ...] = (
         "correct_no",
         "correct",
         (
-            "(no | nope | wrong | not) [i (said | meant | mean | wanted) | it (should be | is)]"
-            " [the] {value}",
+            "(no | nope | wrong | not) [wait] [i (said | meant | mean | wanted)"
+            " | it (should be | is)] [the] {value}",
             "no [it should be | make it | i want | use] [the] {value}",
         ),
         priority=1,
@@ -288,7 +294,7 @@ RULES: tuple[Rule, ...] = (
             " [the | a | some] {value}",
             "(at | with) [a] {speed_mm_s}",
             "[let us] say [a | the] {value}",
-            "[at] {speed_mm_s} [please]",
+            "[at] {speed_mm_s} [(should | will | would) do]",
         ),
         priority=1,
     ),
@@ -304,6 +310,8 @@ RULES: tuple[Rule, ...] = (
             " {point_spacing_mm} (apart"
             " | between [the] {glue_type} | {parameter} | intervals)",
             "[glue] only [the] {part}",
+            "{part} only",
+            "(put | set | switch) it (in | to | on) [a] {glue_type} [mode]",
             "[the] [whole | entire] {part} (glued | done)",
             "(on | for | along) the {part}",
         ),
@@ -325,12 +333,13 @@ RULES: tuple[Rule, ...] = (
         "increase",
         "set_parameters",
         (
-            "[go | move] [a] [bit | little] faster",
+            "[go | move | have it | make it] [a] [bit | little | touch] faster",
+            "make [the] {parameter} (faster | higher | bigger)",
             "[the] {parameter} (needs to be | should be | must be | has to be) (higher | bigger"
             " | larger | faster)",
             "{parameter} [it] up",
             "(increase | raise) the {parameter}",
-            "(bump | turn | crank | push) [the] {parameter} up",
+            "(bump | turn | crank | push | bring) [the] {parameter} up",
             "(bump | turn | crank | push) up [the] {parameter}",
             "(more | higher | bigger | larger) {parameter}",
             "[(you are | it is) (going | moving)] (too | very) (slow | sluggish)",
@@ -342,12 +351,14 @@ RULES: tuple[Rule, ...] = (
         "decrease",
         "set_parameters",
         (
-            "[go | move] [a] [bit | little] slower",
+            "[go | move | have it | make it] [a] [bit | little | touch] (slower | more slowly"
+            " | more slow)",
+            "make [the] {parameter} (slower | more slow | lower | smaller)",
             "[the] {parameter} (needs to be | should be | must be | has to be) (lower | smaller"
             " | slower)",
-            "slow [it] down",
+            "slow [it] down [a (bit | little | touch)]",
             "(decrease | reduce | lower) the {parameter}",
-            "(turn | bring | take) [the] {parameter} down",
+            "(turn | bring | take | knock) [the] {parameter} down",
             "(turn | bring | take) down [the] {parameter}",
             "(less | lower | smaller) {parameter}",
             "[(you are | it is) (going | moving)] (too | very) (fast | quick | rapid)",
@@ -364,6 +375,7 @@ RULES: tuple[Rule, ...] = (
             " | put [some] glue (on | along) | dispense [some] glue (on | along))"
             " [the] [whole | entire] ({part} | {figurine} | it | this | that | one)",
             "do the ({part} | {figurine})",
+            "have a go at [the] ({part} | {figurine})",
             "(start | begin) (to glue | gluing)",
         ),
     ),
@@ -381,7 +393,7 @@ RULES: tuple[Rule, ...] = (
         (
             "(you can | you may | let us) (start | begin | go | glue)",
             "(start | glue | begin)",
-            "(go | let us go | off you go | go for it)",
+            "(go | let us go | off you go | off we go | here we go | go for it)",
             "[let us] get (going | started | gluing)",
             "time to (glue | start | get going | go)",
         ),
@@ -406,7 +418,7 @@ RULES: tuple[Rule, ...] = (
         "resume",
         (
             "(resume | continue) [with] [the] [" + _TASK_NOUN + "]",
-            "(carry on | keep going | go on)",
+            "(carry on | keep going | go on) [from there]",
             "(" + _GO_ON[1:-1] + " | start | pick up) [from] where (you | we | it)"
             " (stopped | left off | were | was)",
             "(finish | do | glue) the rest [of it | of the " + _TASK_NOUN + "]",
@@ -416,7 +428,7 @@ RULES: tuple[Rule, ...] = (
         "derive_like",
         "derive_task",
         (
-            "[the] {figurine} is [just] [like | the same as] [the] {figurine} " + _OTHER_PART,
+            "[the] {figurine} [is] [just] [like | the same as] [the] {figurine} " + _OTHER_PART,
             "[the] {figurine} is [just] (like | the same as) [the] {figurine}",
             "(do | make | glue) [the] {figurine} (like | the same as) [the] {figurine}"
             " [" + _OTHER_PART + "]",
@@ -466,7 +478,8 @@ RULES: tuple[Rule, ...] = (
         "reconfigure",
         (
             "(reconfigure | re configure | reset | change | modify | redo | edit | adjust | tweak"
-            " | alter | update) [the] (parameters | settings | configuration | setup | config)"
+            " | alter | update) [the | a few | some] (parameters | settings | configuration | setup"
+            " | config)"
             " [first | before (we start | starting | running it | we run it | we begin)]",
             "(new | different | other) (parameters | settings | configuration)",
             "[re] configure [the] [task | parameters | gluing]",
@@ -474,6 +487,7 @@ RULES: tuple[Rule, ...] = (
             "(i | we) (want | would like | need) to change (something | the settings | a parameter"
             " | the parameters)",
             "change something",
+            "set (it | things) up (differently | again)",
         ),
     ),
     # ---------------------------------------------------------------- teaching
@@ -484,7 +498,7 @@ RULES: tuple[Rule, ...] = (
             _LEAD_IN
             + " (start | begin | enter | switch to | go to | activate | turn on) [the | a] [new] "
             + _TEACH_NOUN
-            + " [mode]",
+            + " [mode] [[of | for] [the] ({part} | {figurine})]",
             _TEACH_NOUN + " mode",
         ),
     ),
@@ -493,6 +507,9 @@ RULES: tuple[Rule, ...] = (
         "teach_start",
         (
             "(teach | show) you [a | the | this] [new] [task | path | way | movement | how]",
+            "(teach | show) you something [new]",
+            "(let me | i will | i want to | i am going to) (show | teach) you [how] [the]"
+            " {figurine} [is done | goes]",
             "(let me | i will | i want to | i am going to | i would like to) (show | teach"
             " | demonstrate) [you] [how (it is done | to do it | it goes)]",
             "(learn | record) [a | the | this] [new] (task | path | movement | demonstration"
@@ -528,14 +545,15 @@ RULES: tuple[Rule, ...] = (
             " | change | modify | update | repair) [the] [path | movement | trajectory] [of | for]"
             " [the] {part}",
             "(teach | show) [you] [the] {part} again",
-            "[the] {part} (is | was | looks | went | came out | turned out)"
-            " (wrong | bad | not good | off | not right | crooked"
-            " | incorrect | ugly)",
+            "[the] {part} (is | was | looks | went | came out | turned out | has come out"
+            " | come out) [a bit | a little] (wrong | bad | not good | not so good | no good | off"
+            " | not right | crooked | incorrect | ugly | wonky | messy | uneven) [there]",
             "(let me | i will | i want to) (redo | reteach | show you | teach you) [the] {part}",
             "[the] {part} needs (to be (taught | shown | done | redone) again | another"
             " (demonstration | try | go | attempt | pass) | fixing | redoing)",
-            "(let me | i will | i want to) (redo | reteach | fix | show [you] | teach [you])"
-            " (it | that) [again]",
+            "(let me | i will | i want to | let us) (redo | reteach | fix | show [you] | teach"
+            " [you]) (it | that) [again]",
+            "(let me | i will) (show | teach) you again",
             "(partial | partly) (reteaching | re teaching | teaching | demonstration)",
             "(reteach | re teach) [a | one] {parameter}",
         ),
@@ -576,7 +594,11 @@ RULES: tuple[Rule, ...] = (
         "load_model",
         (
             "load [the] [" + _MODEL_ADJ + "] " + _MODEL_NOUN + " [for | of] [the] [{figurine}]",
-            "(load | open | recall | retrieve | restore) [the] {figurine} [" + _MODEL_NOUN + "]",
+            "(load | open | recall | retrieve | restore | bring up | pull up | fetch) [the] ["
+            + _MODEL_ADJ
+            + "] {figurine} ["
+            + _MODEL_NOUN
+            + "]",
         ),
     ),
     Rule(
@@ -601,6 +623,8 @@ RULES: tuple[Rule, ...] = (
             "(list | show) [me] [all] [the] [" + _MODEL_ADJ[1:-1] + "] (tasks | figurines | models"
             " | skills) [[that] you (have learned | have learnt | learned | learnt | know | have)]",
             "what (can you glue | have you (learned | learnt) | do you know)",
+            "what (have you got | do you have) (in memory | saved | stored)",
+            "what you have (learned | learnt)",
         ),
     ),
     # ---------------------------------------------------------------- questions
@@ -608,8 +632,8 @@ RULES: tuple[Rule, ...] = (
         "ask_value",
         "ask_recommendation",
         (
-            "(what | which) {parameter} (do | would | can | could) you (recommend | suggest"
-            " | propose | advise | reckon)",
+            "(what | which) {parameter} [do | would | can | could] you [would] (recommend | suggest"
+            " | propose | advise | reckon | use | go for | pick | choose)",
             "(what | which) {parameter} (is | would be | works) (best | ideal | right | good"
             " | better)",
             "(recommend | suggest | propose) [me] [a | the | some] [good] {parameter}",
@@ -649,6 +673,7 @@ RULES: tuple[Rule, ...] = (
             " | parameters) | default | defaults | default values | suggested value | suggested"
             " {parameter})",
             "as you (recommend | suggest | said | recommended | suggested)",
+            "(use | take) the {parameter} you (said | suggested | recommended | proposed)",
             "(your | the | that) (recommendation | suggestion) (is fine | sounds good | is good)",
             "(i will | we will) (take | use | go with) (that | it | those | your advice)",
             "(use | take) (that | it | those) [value | values]",
@@ -667,6 +692,11 @@ RULES: tuple[Rule, ...] = (
             "status [report]",
             "where are (we | you)",
             "are you (done | ready | finished)",
+            "what (are you | you are) up to",
+            "are you still (gluing | going | running | working | busy)",
+            "have you (finished | done) [yet]",
+            "is everything (okay | ok | alright | all right | fine)",
+            "how (much longer | long) (will it take | is left | to go)",
         ),
     ),
     Rule(
@@ -676,6 +706,8 @@ RULES: tuple[Rule, ...] = (
             "what is the (current | present | actual) {parameter} [now | at the moment]",
             "(what | which) {parameter} (is | are) [currently] (set | selected | configured"
             " | active | in use)",
+            "(what | which) {parameter} (are we | are you | is it) (on | at | using | in | doing)",
+            "what {parameter} have you got [set]",
         ),
     ),
     Rule(
@@ -699,7 +731,8 @@ RULES: tuple[Rule, ...] = (
         "status_configuration",
         "status",
         (
-            "(what | which) (are | is) the [current] (parameters | settings | configuration)",
+            "(what | which) (are | is) the [current] (parameters | settings | configuration"
+            " | setup)",
             "what (task | figurine) (is | are) (loaded | selected | active)",
             "how is [the | it] [task | gluing] (configured | set up) [at the moment | currently"
             " | right]",
@@ -710,7 +743,9 @@ RULES: tuple[Rule, ...] = (
         "help",
         (
             "help [me]",
-            "what can (i | you) (say | do | tell you)",
+            "what can (i | you) (say | do | tell you) [to do]",
+            "what (sort | kind) of things can (i | you) (say | do)",
+            "i am lost",
             _WHO + " (need | want) [some] help [here]",
             "how does (this | it) work",
             "how (do | can) (i | we) (use | work) (this | it | you)",
@@ -726,7 +761,7 @@ RULES: tuple[Rule, ...] = (
         "say_again",
         (
             "what did you (say | ask | mean)",
-            "(say | repeat) (that | it) again",
+            "(say | repeat) (that | it) (again | once more | one more time)",
             "repeat (that | what you said | the question | yourself)",
             "come again",
             "(i did not | i can not) (hear | understand | catch | get) [you | that | it]",
@@ -757,7 +792,9 @@ RULES: tuple[Rule, ...] = (
             "call it a day",
             "[you can] (shut | power | switch) (down | off)",
             "(that is | that will be) it for [today | the day]",
-            "[let us] wrap [it | things] up",
+            "[let us] wrap [it | things] up [there]",
+            "that is me (done | finished) [for (today | the day)]",
+            "(i am | we are) off [home]",
         ),
     ),
     Rule(

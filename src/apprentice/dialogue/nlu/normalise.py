@@ -83,6 +83,8 @@ _ABBREVIATIONS: tuple[tuple[re.Pattern[str], str | Callable[[re.Match[str]], str
         (r"\b(i|you|we|they)'d\b", r"\1 would"),
         (r"\b([a-z]{3,})'s\b", r"\1"),  # possessive (after the "what's" -> "what is" above)
         (r"\bonto\b", "on to"),  # "move onto the rabbit", as the templates say it
+        # the idiom, not a spot of glue: "spot on" with nothing it could be on
+        (r"\bspot on\b(?!\s*(?:the|a|an|this|that|it|its|each|every|both|top)\b)", "exactly"),
         (r"\bgonna\b", "going to"),
         (r"\bwanna\b", "want to"),
     )

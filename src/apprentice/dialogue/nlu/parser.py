@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -134,6 +135,8 @@ class NLU:
         return frame
 
     def _decide(self, a: Analysis) -> Frame:
+        if _alternatives(a.delexicalised):  # "glue the head or the body": which one?
+            return Frame(intent="unknown", text=a.text, source="none", confidence=0.0)
         slots = dict(a.slots)
         if a.matches and a.matches[0].rule in NEGATED:
             if _all_values_within(a.delexicalised, a.matches[0]):
@@ -207,6 +210,18 @@ def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
         )
 
     return [best] + [m for m in spans if m != best and fits(m)]
+
+
+#: two values of one slot said as alternatives: "the head or the body", "thirty or forty"
+_ALTERNATIVES = re.compile(r"(<[a-z_]+>) or (?:(?:the|a|an) )?\1")
+#: the placeholders of the slots a number fills, as one for :data:`_ALTERNATIVES`
+_NUMBERS = re.compile(r"<(?:number|speed_mm_s|point_spacing_mm)>")
+
+
+def _alternatives(delexicalised: list[str]) -> bool:
+    """Whether two values of one slot are said as alternatives ("glue the head or the body",
+    "thirty or forty, i am not sure"): neither is what was asked for, so nothing is."""
+    return bool(_ALTERNATIVES.search(_NUMBERS.sub("<number>", " ".join(delexicalised))))
 
 
 def _corrects(later: Match, order: Match) -> bool:
