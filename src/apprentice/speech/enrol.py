@@ -88,8 +88,13 @@ def prompts(n: int = N_PROMPTS) -> list[str]:
     them an operator sentence; the same list every time."""
     if not isinstance(n, int) or n < 1:
         raise ValueError(f"the number of prompts must be a positive int, got {n!r}")
-    pool = variant_sentences(8 * n, PROMPT_SEED, exclude=operator_sentences())
-    return [s for s in pool if len(s.split()) >= 4][:n]
+    size = 8 * n  # a larger sample starts with a smaller one, so a prompt keeps its number
+    while True:
+        pool = variant_sentences(size, PROMPT_SEED, exclude=operator_sentences())
+        long = [s for s in pool if len(s.split()) >= 4]
+        if len(long) >= n or len(pool) < size:  # enough, or the grammar has no more
+            return long[:n]
+        size *= 2
 
 
 def find_tool(name: str) -> str:
