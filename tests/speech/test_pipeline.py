@@ -130,10 +130,14 @@ def test_a_correction_that_sounds_like_nothing_heard_is_no_evidence(whisper):
 def test_a_sentence_no_rule_reads_is_refused_not_rewritten_into_a_command(whisper):
     """The corrector cut "ears are cute" to make "the rabbit robot" (a switch of task) of a
     remark no rule reads (session 10's probes): a correction of such a sentence that drops or
-    adds words, or that is snapped onto a domain sentence, is no evidence, so the remark is
-    refused. A mended mishearing still counts
+    adds words, that is snapped onto a domain sentence, or that drops the "or" of a question,
+    is no evidence, so the remark is refused. A mended mishearing still counts
     ("really out line", above, is two heard words made one)."""
-    for remark in ("the rabbit ears are cute", "how old are you"):  # "how are you", snapped
+    for remark in (
+        "the rabbit ears are cute",
+        "how old are you",  # "how are you", snapped
+        "glue the head or the body",  # "glue the head the body": no longer a question
+    ):
         assert whisper.readings([remark], [-1.0])[0].corrected is None
         _, final, _, confidence, refused = whisper.decide([remark], [-1.0])
         assert (final, confidence, refused) == ("", 0.0, True)

@@ -455,16 +455,24 @@ class SpeechPipeline:
         return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
 
 
+#: Words a correction may not drop from a hypothesis no rule reads: they make it a question
+#: ("the head or the body") or a refusal ("not").
+_KEPT_WORDS = ("or", "not", "never")
+
+
 def _rewrites(heard: Parse, fixed: str, snapped: bool) -> bool:
     """Whether the correction ``fixed`` of a hypothesis no rule reads (``heard``) writes a
     sentence of its own instead of mending a misheard one: it was snapped onto a domain
-    sentence ("how old are you" -> "how are you", a greeting), or it drops or adds whole words,
+    sentence ("how old are you" -> "how are you", a greeting), it drops or adds whole words,
     beyond two heard words made one ("is pacing" -> "spacing"; "the rabbit ears are cute" ->
-    "the rabbit robot", a switch of task; "lovely job" -> "launch the job")."""
+    "the rabbit robot", a switch of task; "lovely job" -> "launch the job"), or it drops one of
+    :data:`_KEPT_WORDS` ("glue the head or the body", asked about, -> "glue the head the
+    body")."""
     if heard.span:
         return False
-    words, fixed_words = len(heard.text.split()), len(fixed.split())
-    return snapped or not words - 1 <= fixed_words <= words
+    words, fixed_words = heard.text.split(), fixed.split()
+    dropped = any(fixed_words.count(w) < words.count(w) for w in _KEPT_WORDS)
+    return snapped or dropped or not len(words) - 1 <= len(fixed_words) <= len(words)
 
 
 def _frame_key(frame) -> tuple:
