@@ -16,7 +16,7 @@ NEGATABLE = (1, 2)
 #: "can not", "never"), then perhaps a wish ("do not want you to", "would not like to") or "no
 #: need to"; matched at the end of the text before the order.
 _NEGATION = re.compile(
-    r"(?:(?:(?:do|does|did|can|could|should|would|will|must) )?(?:not|never) "
+    r"(?<!\S)(?:(?:(?:do|does|did|can|could|should|would|will|must) )?(?:not|never) "
     r"(?:(?:want|need|like|wish|mean) (?:you |us |me |it )?to )?"
     r"|no need (?:for (?:you|us) )?to )$"
 )
@@ -169,8 +169,8 @@ def _negation_of(match: Match, tokens: list[str]) -> Match:
     :data:`~apprentice.dialogue.nlu.grammar.NEGATED` spanning both (its template the
     command's, whose words the sentence said)."""
     before = " ".join(tokens[: match.start]) + " "
-    negation = _NEGATION.search(before)
-    if negation is None or match.start == 0:
+    negation = _NEGATION.search(before) if match.start else None
+    if negation is None:
         return match
     k = before[: negation.start()].count(" ")
     refusal = _NEGATED[match.rule.priority]
