@@ -371,8 +371,8 @@ class SpeechPipeline:
     def readings(self, nbest: list[str], scores: list[float]) -> list[Reading]:
         """Each hypothesis of a Whisper n-best list with its posterior, its log-probability
         per word, the NLU's reading of it as heard and, when that differs, of its correction
-        (corrected alone and snapped; :meth:`post_process`). Hypotheses under 1e-4 are left
-        out."""
+        (corrected alone and snapped; :meth:`post_process`), unless the correction writes a
+        sentence of its own (:func:`_rewrites`). Hypotheses under 1e-4 are left out."""
         post = self._posteriors(nbest, scores)
         out = []
         for h, score, p in zip(nbest, scores, post, strict=True):
@@ -380,7 +380,8 @@ class SpeechPipeline:
                 continue
             heard = self.parse(h)
             _, fixed, snapped = self.post_process([h])
-            corrected = self.parse(fixed) if fixed and fixed != h else None
+            mended = fixed and fixed != h and not _rewrites(heard, fixed, snapped)
+            corrected = self.parse(fixed) if mended else None
             change = self.phonetic_change([h], fixed) if corrected else 0.0
             logprob = score / (len(h.split()) + 1)
             out.append(Reading(float(p), logprob, heard, corrected, change, snapped))
@@ -452,6 +453,26 @@ class SpeechPipeline:
                   rec.text, len(rec.nbest), corrected, text, confidence,
                   ", refused" if refused else "")  # fmt: skip
         return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
+
+
+#: Words a correction may not drop from a hypothesis no rule reads: they make it a question
+#: ("the head or the body") or a refusal ("not").
+_KEPT_WORDS = ("or", "not", "never")
+
+
+def _rewrites(heard: Parse, fixed: str, snapped: bool) -> bool:
+    """Whether the correction ``fixed`` of a hypothesis no rule reads (``heard``) writes a
+    sentence of its own instead of mending a misheard one: it was snapped onto a domain
+    sentence ("how old are you" -> "how are you", a greeting), it drops or adds whole words,
+    beyond two heard words made one ("is pacing" -> "spacing"; "the rabbit ears are cute" ->
+    "the rabbit robot", a switch of task; "lovely job" -> "launch the job"), or it drops one of
+    :data:`_KEPT_WORDS` ("glue the head or the body", asked about, -> "glue the head the
+    body")."""
+    if heard.span:
+        return False
+    words, fixed_words = heard.text.split(), fixed.split()
+    dropped = any(fixed_words.count(w) < words.count(w) for w in _KEPT_WORDS)
+    return snapped or dropped or not len(words) - 1 <= len(fixed_words) <= len(words)
 
 
 def _frame_key(frame) -> tuple:

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import logging
+import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 
 from apprentice.dialogue.frame import Frame
 from apprentice.dialogue.nlu.classifier import NaiveBayesIntentClassifier
 from apprentice.dialogue.nlu.entities import VALUE_SLOTS, extract
-from apprentice.dialogue.nlu.grammar import RULES
+from apprentice.dialogue.nlu.grammar import NEGATED, RULES
 from apprentice.dialogue.nlu.normalise import Normaliser
 from apprentice.dialogue.nlu.rules import Match, RuleMatcher
 from apprentice.dialogue.quantities import Refusal
@@ -20,6 +21,11 @@ __all__ = ["NLU", "Analysis", "default_nlu", "parse"]
 log = logging.getLogger(__name__)
 
 _MAX_CHARS = 2000
+#: the intents of an order or a setting that a correction may follow in one sentence
+_ORDERS = frozenset(
+    {"set_parameters", "execute", "restart", "resume", "repeat", "teach_start", "adapt",
+     "switch_task", "load_model", "derive_task", "ask_recommendation"}
+)  # fmt: skip
 _DENIALS = frozenset({"no", "nope", "not", "wrong", "actually", "rather"})
 
 
@@ -112,7 +118,8 @@ class NLU:
         tokens = self.normalise(text[:_MAX_CHARS])
         delex, slots, refused = extract(tokens, self.vocabulary)
         spans = self.matcher.spans(delex)  # every template's regex runs once per sentence
-        analysis = Analysis(text, tokens, delex, slots, refused, self.matcher.ranked(spans))
+        matches = _self_corrected(self.matcher.ranked(spans))
+        analysis = Analysis(text, tokens, delex, slots, refused, matches)
         frame = self._decide(analysis)
         if analysis.matches and frame.source == "rules":
             analysis.explaining = explaining(spans, analysis.matches[0], frame)
@@ -128,13 +135,20 @@ class NLU:
         return frame
 
     def _decide(self, a: Analysis) -> Frame:
+        if _alternatives(a.delexicalised):  # "glue the head or the body": which one?
+            return Frame(intent="unknown", text=a.text, source="none", confidence=0.0)
         slots = dict(a.slots)
+        if a.matches and a.matches[0].rule in NEGATED:
+            if _all_values_within(a.delexicalised, a.matches[0]):
+                slots = {}  # "do not load the duck model": the duck is what is refused
         has_value = any(s in slots for s in VALUE_SLOTS)
         if a.matches:
             best = a.matches[0]
             intent = best.rule.intent
             slots.update(best.rule.slots)
-            if (
+            if intent == "correct" and _values_before(a.delexicalised, best.start):
+                intent = "set_parameters"  # "dots, no, continuous": one setting, said twice
+            elif (
                 has_value
                 and intent in ("deny", "affirm", "set_parameters")
                 and (intent == "deny" or (a.tokens and a.tokens[0] in _DENIALS))
@@ -144,6 +158,8 @@ class NLU:
                 intent = "set_parameters"
             if intent == "set_parameters" and _only_figurine(slots):
                 intent = "switch_task"
+            if intent != "derive_task":
+                slots.pop("figurines", None)  # "load the rabbit, er, the bear model": one
             return Frame(
                 intent=intent,
                 slots=slots,
@@ -181,11 +197,12 @@ def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
     (session 9), neither the settings said with a command ("glue the head | at thirty
     millimetres per second") nor social asides ("okay", "thanks") are counted either: they made
     misheard sentences complete ("thanks enough for that" read as the end of the session) more
-    often than they helped.
+    often than they helped. A correction said after the order explains the value the order
+    holds ("glue the body, no, the head": :func:`_self_corrected`).
     """
 
     def fits(m: Match) -> bool:
-        if m.rule is best.rule:
+        if m.rule is best.rule or _corrects(m, best):
             return True
         return (
             m.rule.intent == best.rule.intent != "set_parameters"
@@ -193,6 +210,53 @@ def explaining(spans: list[Match], best: Match, frame: Frame) -> list[Match]:
         )
 
     return [best] + [m for m in spans if m != best and fits(m)]
+
+
+#: two values of one slot said as alternatives: "the head or the body", "thirty or forty"
+_ALTERNATIVES = re.compile(r"(<[a-z_]+>) or (?:(?:the|a|an) )?\1")
+#: the placeholders of the slots a number fills, as one for :data:`_ALTERNATIVES`
+_NUMBERS = re.compile(r"<(?:number|speed_mm_s|point_spacing_mm)>")
+
+
+def _alternatives(delexicalised: list[str]) -> bool:
+    """Whether two values of one slot are said as alternatives ("glue the head or the body",
+    "thirty or forty, i am not sure"): neither is what was asked for, so nothing is."""
+    return bool(_ALTERNATIVES.search(_NUMBERS.sub("<number>", " ".join(delexicalised))))
+
+
+def _corrects(later: Match, order: Match) -> bool:
+    """Whether ``later`` is a correction said after ``order`` ("glue the body | no, the
+    head")."""
+    return later.rule.intent == "correct" and later.start >= order.start + order.covered
+
+
+def _self_corrected(matches: list[Match]) -> list[Match]:
+    """``matches`` with the order first when the best match is a correction of it said in the
+    same sentence: "glue the body, no, the head" orders the head's gluing (the later value
+    wins, :func:`~apprentice.dialogue.nlu.entities.extract`); it corrects nothing said
+    before."""
+    if not matches or matches[0].rule.intent != "correct":
+        return matches
+    orders = [m for m in matches[1:] if m.rule.intent in _ORDERS and _corrects(matches[0], m)]
+    return [orders[0], *(m for m in matches if m is not orders[0])] if orders else matches
+
+
+def _values_before(delexicalised: list[str], start: int) -> bool:
+    """Whether the sentence opens with slot values alone before a correction that starts
+    at ``start`` with a denial: "dots, no, continuous" gives one setting, said twice."""
+    return (
+        start > 0
+        and delexicalised[start] in _DENIALS | {"sorry"}
+        and all(t.startswith("<") for t in delexicalised[:start])
+    )
+
+
+def _all_values_within(delexicalised: list[str], match: Match) -> bool:
+    """Whether every slot value said lies within ``match``'s span: a negated order refuses
+    the values it holds, but a value said outside it is a correction ("not on the head, on the
+    body")."""
+    inside = set(match.tokens)
+    return all(k in inside for k, t in enumerate(delexicalised) if t.startswith("<"))
 
 
 def _only_figurine(slots: dict) -> bool:
