@@ -4,7 +4,15 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from apprentice.speech.agreement import AgreementRule, Case, Parse, Reading, agree, figures
+from apprentice.speech.agreement import (
+    AgreementRule,
+    Case,
+    Parse,
+    Reading,
+    agree,
+    confirms,
+    figures,
+)
 from apprentice.speech.calibration import choose, frontier
 
 HEAD = ("execute", (("part", "head"),))
@@ -52,6 +60,19 @@ def test_a_correction_counts_with_its_weight_and_only_when_it_sounds_like_the_hy
     assert agree([far], rule).parse is None
     heard_right = reading(0.8, HEAD, corrected=parse(BODY))  # complete as heard: kept as heard
     assert agree([heard_right], rule).parse.key == HEAD
+
+
+def test_a_second_opinion_confirms_only_the_frame_the_first_list_found_best():
+    rule = AgreementRule(min_agreement=0.7)
+    unsure = agree([reading(0.6, HEAD), reading(0.4, BODY)], rule)  # HEAD, short of 0.7
+    sure_head = agree([reading(0.9, HEAD), reading(0.1, BODY)], rule)
+    sure_body = agree([reading(0.9, BODY), reading(0.1, HEAD)], rule)
+    assert confirms(unsure, sure_head)
+    assert not confirms(unsure, sure_body)  # another command: no confirmation
+    assert not confirms(unsure, unsure)  # a second doubt is no confirmation
+    assert not confirms(sure_head, sure_head)  # nothing to settle
+    nothing = agree([reading(1.0, HEAD, coverage=0.0)], AgreementRule(min_coverage=0.6))
+    assert not confirms(nothing, sure_head)  # the first list found no frame to confirm
 
 
 def test_the_word_logprob_is_the_best_among_the_supporting_hypotheses():

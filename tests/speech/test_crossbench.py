@@ -143,3 +143,27 @@ def test_whisper_base_is_scored_beside_tiny_en_through_whispers_pipeline(models,
     assert tiny["intent_slot_acc"] == base["intent_slot_acc"] == 1.0  # the same decision
     assert (tiny["rtf"], base["rtf"]) == (pytest.approx(0.2), pytest.approx(0.4))
     assert "whisper-base" in capsys.readouterr().out
+
+
+def test_the_second_opinion_is_scored_as_the_default_pipeline_and_costs_only_where_asked(
+    models, capsys
+):
+    from apprentice.speech.crossbench import WITH_SECOND_OPINION, report
+
+    def rec(tiny, base):
+        searches = {"whisper": {"nbest": tiny, "decode_s": 0.3, "cpu_s": 0.2},
+                    "whisper-base": {"nbest": base, "decode_s": 0.6, "cpu_s": 0.4}}  # fmt: skip
+        return {"reference": "glue the head", "speaker": "piper:en_US-x/r1/clean",
+                "kind": "operator", "duration_s": 1.0, "searches": searches}  # fmt: skip
+
+    sure = [["glue the head", -0.3]]
+    unsure = [["glue the head", -1.0], ["glue the body", -1.5], ["glue the outline", -2.0]]
+    records = [rec(sure, sure), rec(unsure, sure)]  # base asked for the second only
+    result = report(records, models)
+    tiny, both = (result["figures"][s]["piper"]["all"]["clean"]
+                  for s in ("whisper", WITH_SECOND_OPINION))  # fmt: skip
+    assert tiny["intent_slot_acc"] == 0.5 and tiny["refused"] == 0.5
+    assert both["intent_slot_acc"] == 1.0 and both["confident_wrong"] == 0.0
+    assert both["rtf"] == pytest.approx((0.2 + 0.2 + 0.4) / 2)
+    assert result["goals"][0].startswith(f"{WITH_SECOND_OPINION} piper clean: intent+slot 100.0")
+    assert WITH_SECOND_OPINION in capsys.readouterr().out

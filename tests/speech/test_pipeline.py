@@ -66,6 +66,44 @@ def test_a_confident_list_is_acted_on_and_a_split_one_refused(whisper, pipeline)
     assert final == "glue the head" and confidence == 1.0 and not refused
 
 
+#: tiny.en's list finds "glue the head" best, at about half the mass: alone, it asks again
+UNSURE = (["glue the head", "glue the body", "glue the outline"], [-1.0, -1.5, -2.0])
+
+
+def test_a_second_opinion_that_hears_the_same_command_settles_a_split_list(whisper):
+    assert whisper.decide(*UNSURE)[4]
+    same = (["glue the head", "glue the head please"], [-0.5, -3.0])
+    _, final, _, confidence, refused = whisper.decide(*UNSURE, lambda: same)
+    assert final == "glue the head" and not refused and confidence > 0.9
+    other = (["glue the body", "glue the body please"], [-0.5, -3.0])
+    assert whisper.decide(*UNSURE, lambda: other)[1:5:3] == ("", True)  # another command: ask
+    assert whisper.decide(*UNSURE, lambda: ([], []))[4]  # the second heard nothing
+
+
+def test_a_second_opinion_is_asked_only_when_the_first_list_cannot_decide(whisper):
+    def never():
+        raise AssertionError("the second model was asked")
+
+    assert whisper.decide(["glue the head"], [-0.3], never)[1] == "glue the head"
+    assert whisper.decide(["my cat likes fish"], [-0.5], never)[4]  # no frame to confirm
+    assert whisper.decide(["stop", "slow"], [-1.0, -1.2], never)[1] == "stop"
+
+
+def test_without_the_second_model_the_operator_is_asked_again(tmp_path, caplog):
+    from apprentice.speech.whisper import WhisperRecogniser
+
+    pipeline = SpeechPipeline(search="whisper")
+    pipeline._parts["second"] = WhisperRecogniser(name="base", model=tmp_path)  # no model there
+    tone = (0.1 * np.sin(2 * np.pi * 440 * np.arange(16000) / 16000)).astype(np.float32)
+    second = pipeline._second_opinion_of(tone, 16000, asked := [])  # not silence: it loads
+    with caplog.at_level("WARNING", logger="apprentice.speech.pipeline"):
+        assert pipeline.decide(*UNSURE, second)[4]
+    assert "no second opinion" in caplog.text and asked == []
+    assert pipeline._parts["second"] is None  # not tried again on every utterance
+    assert SpeechPipeline(search="whisper", second_opinion=None)._part("second") is None
+    assert SpeechPipeline(search="whisper", whisper_model="base")._part("second") is None
+
+
 def test_whisper_noise_heard_as_a_word_is_refused(whisper):
     """All hypotheses agree, but at -5.5 log-probability per word nothing was said."""
     _, final, _, confidence, refused = whisper.decide(["right", "right here"], [-11.0, -14.0])
@@ -157,3 +195,20 @@ def test_a_frame_read_from_a_lone_slot_word_is_no_support(whisper):
     assert [r.heard.coverage for r in readings[1:3]] == [0.0, 0.0]
     _, final, _, _, _ = SpeechPipeline(search="whisper", refuse=False).decide(heard, scores)
     assert whisper._part("nlu").parse(final).intent == "load_model"
+
+
+@pytest.mark.slow
+def test_flite_heard_by_both_whisper_models_is_acted_on_where_tiny_en_alone_asks_again():
+    """Real audio: Flite's rms voice, clean. tiny.en's list does not agree enough on "carry on
+    where you left off"; base, decoding the same samples, hears the same command."""
+    from apprentice.speech.flite import FliteVoice
+    from apprentice.speech.tts import Synthesiser
+    from apprentice.speech.voices import speak
+
+    samples = speak("carry on where you left off", FliteVoice("rms", 0.94), Synthesiser())
+    samples = np.pad(samples, 4800)  # 0.3 s of room before and after, as the benchmark's
+    alone = SpeechPipeline(search="whisper", second_opinion=None).understand(samples, 16000)
+    assert alone.refused and alone.second_opinion is None
+    both = SpeechPipeline(search="whisper").understand(samples, 16000)
+    assert not both.refused and both.frame["intent"] == "resume"
+    assert both.second_opinion is not None and both.to_dict()["second_opinion"]

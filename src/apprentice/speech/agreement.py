@@ -250,6 +250,21 @@ def agree(readings: Sequence[Reading], rule: AgreementRule) -> Verdict:
     return Verdict(best[key][1], mass[key], logprob[key], act)
 
 
+def confirms(first: Verdict, second: Verdict) -> bool:
+    """Whether a second model's verdict on the same utterance settles a first model's doubt:
+    the first found a frame :math:`F^*` but not enough agreement to act on it, and the second
+    acts on that same frame under the same rule. Two models that hear the same command from
+    their own n-best lists are evidence one list is not; a second model's command that the
+    first did not find best confirms nothing."""
+    return (
+        first.parse is not None
+        and not first.act
+        and second.act
+        and second.parse is not None
+        and second.parse.key == first.parse.key
+    )
+
+
 @dataclass(frozen=True)
 class Case:
     """One utterance for :func:`figures`: its readings and the frame that was said."""

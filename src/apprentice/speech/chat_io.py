@@ -34,6 +34,7 @@ from apprentice.speech.duplex import DUPLEX_LATENCY_S, DuplexAudio
 from apprentice.speech.microphone import HalfDuplex, Microphone, StopOrders, Utterance
 from apprentice.speech.pipeline import NOT_CAUGHT, SpeechPipeline, Understanding
 from apprentice.speech.tts import Synthesiser, Voice
+from apprentice.speech.whisper import second_opinion_of
 
 __all__ = ["SpeechInput", "SpeechOutput", "is_stop_order", "speech_io", "spotted_taken", "taken"]
 
@@ -336,7 +337,8 @@ def speech_io(args) -> tuple[SpeechInput, SpeechOutput]:
     if pocketsphinx and model != "tiny.en":
         raise ValueError("--whisper-model is Whisper's: it does not go with pocketsphinx")
     sink = SpeechOutput(floor=floor, duplex=duplex)
-    pipeline = SpeechPipeline(search=search, speaker=args.speaker, whisper_model=model)
+    pipeline = SpeechPipeline(search=search, speaker=args.speaker, whisper_model=model,
+                              second_opinion=second_opinion_of(args))  # fmt: skip
     source = SpeechInput(pipeline,
                          microphone=microphone, floor=floor, ask_again=sink.say)  # fmt: skip
     return source, sink

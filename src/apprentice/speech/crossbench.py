@@ -1,7 +1,7 @@
 """The benchmark that cannot flatter: recognisers across synthesiser families, noise and rooms.
 
 Every sentence of two sets is spoken by three synthesiser families in several acoustic
-conditions and decoded by both recognisers:
+conditions and decoded by each recogniser:
 
 * sentences: the dialogue's operator sentences (:func:`apprentice.speech.domain.
   operator_sentences`) and the blind paraphrase set ``data/speech/paraphrases.tsv`` (written by
@@ -15,10 +15,13 @@ conditions and decoded by both recognisers:
 * conditions: :data:`apprentice.speech.conditions.CONDITIONS` (clean, white and babble noise at
   20 and 10 dB SNR, a reverberant room) for the held-apart family, the clean, 10 dB and room
   conditions for the others (:data:`FAMILY_CONDITIONS`);
-* recognisers: pocketsphinx's grammar search and Whisper tiny.en (and on request Whisper base,
-  ``whisper-base``, which shares tiny.en's corrector and agreement rule), each followed by its own
-  corrector, snapping and the pipeline's decision to act or to say "Sorry, I did not catch
-  that" (:meth:`apprentice.speech.pipeline.SpeechPipeline.decide`).
+* recognisers: pocketsphinx's grammar search, Whisper tiny.en and Whisper base (``whisper-base``,
+  which shares tiny.en's corrector and agreement rule), each followed by its own corrector,
+  snapping and the pipeline's decision to act or to say "Sorry, I did not catch that"
+  (:meth:`apprentice.speech.pipeline.SpeechPipeline.decide`); and, scored from the same
+  records, ``whisper+base`` (:data:`WITH_SECOND_OPINION`): the default pipeline, tiny.en with
+  base's second opinion where tiny.en's list cannot decide, whose figures the goals are
+  judged on.
 
 Per cell: WER of the recogniser's 1-best, intent accuracy and intent+slot accuracy of what the
 pipeline acts on (a refusal counts as wrong), how often it refused, the rate of **confident wrong
@@ -65,9 +68,12 @@ _SHORT = ("clean", "white 10 dB", "babble 10 dB", "reverb")
 FAMILY_CONDITIONS = {"espeak-ng": _SHORT, "flite": _SHORT, "piper": CONDITIONS}
 #: Renditions of each Piper voice in the benchmark (its one speaker, with scales drawn anew).
 PIPER_RENDITIONS = 4
-#: Recognisers compared: pocketsphinx's grammar search and Whisper tiny.en (the default ones),
-#: and Whisper base when ``--recognisers`` names ``whisper-base``.
+#: Recognisers compared: pocketsphinx's grammar search, Whisper tiny.en and Whisper base.
 RECOGNISERS = ("grammar", "whisper", "whisper-base")
+#: The pipeline as it runs by default, scored from records that hold both Whisper models:
+#: tiny.en, and base's second opinion where tiny.en's list cannot decide
+#: (:data:`apprentice.speech.whisper.SECOND_OPINION`).
+WITH_SECOND_OPINION = "whisper+base"
 #: The issue's goals on the held-apart family.
 GOALS = {"clean": 0.95, "white 10 dB": 0.90, "babble 10 dB": 0.90}
 MAX_CONFIDENT_WRONG = 0.01
@@ -220,11 +226,13 @@ class Judgement:
 
 
 def judge(texts: Sequence[str], scores: Sequence[float], gold: dict, pipeline,
-          nlu) -> Judgement:  # fmt: skip
-    """``pipeline.decide`` on one n-best list, and the frame ``nlu`` reads from what it acts on
-    (``{"intent": "unknown", "slots": {}}`` when it refused or heard nothing), judged against
-    ``gold``: a command acted on that is not ``gold`` is a confident wrong command."""
-    _, final, _, _, refused = pipeline.decide(list(texts), list(scores))
+          nlu, second=None) -> Judgement:  # fmt: skip
+    """``pipeline.decide`` on one n-best list (and ``second``, a second opinion: see
+    :meth:`~apprentice.speech.pipeline.SpeechPipeline.decide`), and the frame ``nlu`` reads
+    from what it acts on (``{"intent": "unknown", "slots": {}}`` when it refused or heard
+    nothing), judged against ``gold``: a command acted on that is not ``gold`` is a confident
+    wrong command."""
+    _, final, _, _, refused = pipeline.decide(list(texts), list(scores), second)
     frame: dict[str, Any] = (
         nlu.parse(final).to_dict() if final else {"intent": "unknown", "slots": {}}
     )
@@ -236,28 +244,46 @@ def judge(texts: Sequence[str], scores: Sequence[float], gold: dict, pipeline,
                      wrong and frame["intent"] in MOVING_INTENTS)  # fmt: skip
 
 
+def _nbest(rec: dict, search: str) -> tuple[list[str], list[float]]:
+    """A record's n-best texts and scores for ``search`` (Whisper's in the spoken form of
+    today's normalisation)."""
+    nbest = rec["searches"][search]["nbest"]
+    if search.startswith("whisper"):
+        nbest = [(h.text, h.score) for h in merged_hypotheses(map(tuple, nbest))]
+    return [t for t, _ in nbest], [s for _, s in nbest]
+
+
 def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
-    """Score every record for ``search`` through ``pipeline`` (its ``decide``)."""
+    """Score every record for ``search`` through ``pipeline`` (its ``decide``); for
+    :data:`WITH_SECOND_OPINION`, tiny.en's lists with base's as the second opinion, whose
+    decoding time counts only where it was asked."""
     from apprentice.speech.align import word_errors
 
     generated = in_models([r["reference"] for r in records if r["kind"] == "paraphrase"])
+    first = "whisper" if search == WITH_SECOND_OPINION else search
     out = []
     for rec in records:
         kind = rec["kind"]
         if kind == "paraphrase" and rec["reference"] in generated:
             kind = "paraphrase (in models)"
-        nbest = rec["searches"][search]["nbest"]
-        if search.startswith("whisper"):  # in the spoken form of today's normalisation
-            nbest = [(h.text, h.score) for h in merged_hypotheses(map(tuple, nbest))]
-        texts, scores = [t for t, _ in nbest], [s for _, s in nbest]
+        texts, scores = _nbest(rec, first)
+        times = [rec["searches"][first]]
+        asked: list[dict] = []
+
+        def second(rec=rec, asked=asked):
+            asked.append(rec["searches"]["whisper-base"])
+            return _nbest(rec, "whisper-base")
+
         gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
-        j = judge(texts, scores, gold, pipeline, nlu)
+        j = judge(texts, scores, gold, pipeline, nlu,
+                  second if search == WITH_SECOND_OPINION else None)  # fmt: skip
+        times += asked
         ref = rec["reference"].split()
         out.append(Outcome(
             family_of(rec["speaker"]), condition_of(rec["speaker"]), kind,
             word_errors((texts[0] if texts else "").split(), ref), len(ref),
             j.intent_ok, j.frame_ok, j.refused, j.confident_wrong,
-            rec["searches"][search]["decode_s"], rec["searches"][search]["cpu_s"],
+            sum(t["decode_s"] for t in times), sum(t["cpu_s"] for t in times),
             rec["duration_s"], j.moving_wrong,
         ))  # fmt: skip
     return out
@@ -384,13 +410,16 @@ def report(records: list[dict], models, file=None) -> dict:
 
     nlu = NLU()
     results = {}
-    for name in recognisers_of(records):
-        model = RECOGNISER_MODELS.get(name)
-        pipeline = SpeechPipeline(search="whisper" if model else name, models=models,
-                                  whisper_model=model or "tiny.en")  # fmt: skip
+    names = recognisers_of(records)
+    if {"whisper", "whisper-base"} <= set(names):
+        names += (WITH_SECOND_OPINION,)
+    for name in names:
+        model = RECOGNISER_MODELS.get(name, "tiny.en")
+        search = "whisper" if name.startswith("whisper") else name
+        pipeline = SpeechPipeline(search=search, models=models, whisper_model=model)
         results[name] = outcomes(records, name, pipeline, nlu)
     figures = tables(results)
     print_tables(figures, file=file)
-    goals = goal_lines(figures)
+    goals = goal_lines(figures, WITH_SECOND_OPINION if WITH_SECOND_OPINION in names else "whisper")
     print("\n" + "\n".join(goals), file=file)
     return {"figures": figures, "goals": goals}

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import logging
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -15,12 +16,14 @@ import jellyfish
 import numpy as np
 from rapidfuzz.distance import Levenshtein
 
-from apprentice.speech.agreement import AgreementRule, Parse, Reading, agree, frame_key
+from apprentice.speech import audio
+from apprentice.speech.agreement import AgreementRule, Parse, Reading, agree, confirms, frame_key
 from apprentice.speech.asr import ENROLLED, Recogniser, Recognition
 from apprentice.speech.correction import Corrector
 from apprentice.speech.coverage import content_coverage, template_words
 from apprentice.speech.domain import DATA_DIR, DomainModels
 from apprentice.speech.snap import Snapper
+from apprentice.speech.whisper import SECOND_OPINION
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +52,9 @@ WHISPER_RULE = AgreementRule(
     min_agreement=0.7, min_word_logprob=-1.5, min_coverage=0.6, corrected_weight=1.0,
     max_change=0.5, min_content_coverage=0.8, loose_moving_agreement=0.7, min_loose_span=2,
 )  # fmt: skip
+
+#: A second opinion's n-best list, made only when asked: ``() -> (texts, scores)``.
+SecondOpinion = Callable[[], tuple[list[str], list[float]]]
 
 #: How many of the best hypotheses are searched for a stop order (see ``SpeechPipeline``).
 STOP_WINDOW = 3
@@ -111,6 +117,10 @@ class Understanding:
     refused : bool
         The pipeline was not confident enough to act: ``text`` is ``""`` and the robot should
         say :data:`NOT_CAUGHT`.
+    second_opinion : Recognition or None
+        The second Whisper model's recognition of the utterance, when it was asked
+        (:data:`~apprentice.speech.whisper.SECOND_OPINION`); ``confidence`` is then its
+        agreement if it confirmed the frame.
     """
 
     recognition: Recognition
@@ -120,6 +130,7 @@ class Understanding:
     frame: dict | None
     confidence: float = 0.0
     refused: bool = False
+    second_opinion: Recognition | None = None
 
     def to_dict(self) -> dict:
         """A JSON-ready dictionary (what ``apprentice listen`` prints)."""
@@ -131,6 +142,7 @@ class Understanding:
             "frame": self.frame,
             "confidence": round(self.confidence, 3),
             "refused": self.refused,
+            "second_opinion": self.second_opinion and self.second_opinion.to_dict()["nbest"],
         }
 
 
@@ -182,6 +194,12 @@ class SpeechPipeline:
         With ``search="whisper"``: ``"tiny.en"`` (the default) or ``"base"``
         (:data:`apprentice.speech.whisper.MODELS`); both use the Whisper corrector and
         agreement rule, fitted on tiny.en's n-best lists.
+    second_opinion : str or None
+        With ``search="whisper"``: the Whisper model asked when ``whisper_model``'s list does
+        not agree enough on the frame it finds best
+        (:data:`~apprentice.speech.whisper.SECOND_OPINION`; None, or the same model: the
+        operator is asked again at once). Without its package installed it is off, with a
+        warning.
     """
 
     search: str = DEFAULT_SEARCH
@@ -198,6 +216,7 @@ class SpeechPipeline:
     refuse_unknown: bool = True
     trained: Corrector | None = None
     whisper_model: str = "tiny.en"
+    second_opinion: str | None = SECOND_OPINION
     _parts: dict = field(default_factory=dict, init=False, repr=False)
 
     def _part(self, name: str):
@@ -210,6 +229,13 @@ class SpeechPipeline:
                 if self.speaker is not None:
                     raise ValueError("a speaker transform is for pocketsphinx, not for whisper")
                 self._parts[name] = WhisperRecogniser(name=self.whisper_model, strict=self.strict)
+            elif name == "second":
+                from apprentice.speech.whisper import WhisperRecogniser
+
+                model = self.second_opinion
+                self._parts[name] = None
+                if self.search == "whisper" and model is not None and model != self.whisper_model:
+                    self._parts[name] = WhisperRecogniser(name=model, strict=self.strict)
             elif name == "recogniser":
                 self._parts[name] = Recogniser(self.models, search=self.search,
                                                strict=self.strict, mllr=self.speaker)  # fmt: skip
@@ -281,13 +307,40 @@ class SpeechPipeline:
 
     def understand(self, samples: np.ndarray, rate: int) -> Understanding:
         """Recognise, correct, snap and parse one utterance, shape (n,) or (n, channels)."""
-        return self._finish(self._part("recogniser").recognise(samples, rate))
+        asked: list[Recognition] = []
+        rec = self._part("recogniser").recognise(samples, rate)
+        return self._finish(rec, self._second_opinion_of(samples, rate, asked), asked)
 
     def understand_file(self, path: str | os.PathLike) -> Understanding:
         """As :meth:`understand`, for an audio file."""
-        return self._finish(self._part("recogniser").recognise_file(path))
+        return self.understand(*audio.read_wav(path))
 
-    def decide(self, nbest: list[str], scores: list[float]) -> tuple[str, str, bool, float, bool]:
+    def _second_opinion_of(self, samples: np.ndarray, rate: int,
+                           asked: list[Recognition]) -> SecondOpinion | None:  # fmt: skip
+        """The second model's n-best list of this utterance, decoded when called (its
+        recognition is appended to ``asked``); None when there is no second model."""
+        if self._part("second") is None:
+            return None
+
+        def recognise() -> tuple[list[str], list[float]]:
+            from apprentice.speech.whisper import ModelError
+
+            second = self._parts["second"]
+            try:
+                rec = second.recognise(samples, rate) if second is not None else None
+            except ModelError as exc:
+                log.warning("no second opinion (%s): asking the operator again", exc)
+                self._parts["second"] = rec = None
+            if rec is None:
+                return [], []
+            asked.append(rec)
+            return [h.text for h in rec.nbest], [h.score for h in rec.nbest]
+
+        return recognise
+
+    def decide(
+        self, nbest: list[str], scores: list[float], second: SecondOpinion | None = None
+    ) -> tuple[str, str, bool, float, bool]:
         """Whether to act, and on what: ``(corrected, final, snapped, confidence, refused)``;
         when refused, ``final`` is ``""``.
 
@@ -296,7 +349,9 @@ class SpeechPipeline:
         sooner: the stop latency); its confidence is then the posterior of those orders.
         Whisper's lists are decided by the agreement of their readings
         (:meth:`readings`, :func:`apprentice.speech.agreement.agree`; ``confidence`` is the
-        agreement); pocketsphinx's by :meth:`post_process` and :meth:`confidence`.
+        agreement), and when that finds a frame it cannot act on, by ``second`` (the second
+        model's list, :data:`~apprentice.speech.whisper.SECOND_OPINION`) confirming it;
+        pocketsphinx's by :meth:`post_process` and :meth:`confidence`.
         """
         if self.safe_stop and self.snap and nbest:
             self._part("snapper")  # loads the models the stop check reads
@@ -306,7 +361,7 @@ class SpeechPipeline:
                 bare = [self._stop_order([h]) is not None for h in nbest]
                 return stop, stop, False, float(np.sum(post[np.array(bare)])), False
         if self.search == "whisper":
-            return self._decide_by_agreement(nbest, scores)
+            return self._decide_by_agreement(nbest, scores, second)
         corrected, text, snapped = self.post_process(nbest)
         if not text:
             return corrected, text, snapped, 0.0, False
@@ -323,8 +378,10 @@ class SpeechPipeline:
             log.info("not sure what was said (%r, confidence %.2f): asking again", text, confidence)
         return corrected, "" if refused else text, snapped, confidence, refused
 
-    def _decide_by_agreement(self, nbest: list[str], scores: list[float]):
-        """:meth:`decide` for Whisper: the frame most of the n-best mass agrees on."""
+    def _decide_by_agreement(self, nbest: list[str], scores: list[float],
+                             second: SecondOpinion | None = None):  # fmt: skip
+        """:meth:`decide` for Whisper: the frame most of the n-best mass agrees on, or that a
+        second model's list confirms (:func:`~apprentice.speech.agreement.confirms`)."""
         if not nbest:
             return "", "", False, 0.0, False
         readings = self.readings(nbest, scores)
@@ -338,6 +395,12 @@ class SpeechPipeline:
         text = verdict.parse.text
         snapped = any(r.corrected is verdict.parse and r.snapped for r in readings)
         refused = self.refuse and not verdict.act and not self._is_stop(text)
+        if refused and second is not None:
+            other = agree(self.readings(*second()), self.agreement)
+            if confirms(verdict, other) and other.parse is not None:
+                log.info("a second opinion hears the same (%r, agreement %.2f, its %.2f)",
+                         other.parse.text, verdict.agreement, other.agreement)  # fmt: skip
+                return other.parse.text, other.parse.text, snapped, other.agreement, False
         if refused:
             log.info("not sure what was said (%r, agreement %.2f, %.2f per word): asking again",
                      text, verdict.agreement, verdict.word_logprob)  # fmt: skip
@@ -443,15 +506,17 @@ class SpeechPipeline:
         return float(sum(p for h, p in zip(nbest, post, strict=True)
                          if p >= 1e-4 and frame_of(h) == key))  # fmt: skip
 
-    def _finish(self, rec: Recognition) -> Understanding:
+    def _finish(self, rec: Recognition, second: SecondOpinion | None = None,
+                asked: Sequence[Recognition] = ()) -> Understanding:  # fmt: skip
         corrected, text, snapped, confidence, refused = self.decide(
-            [h.text for h in rec.nbest], [h.score for h in rec.nbest]
+            [h.text for h in rec.nbest], [h.score for h in rec.nbest], second
         )
         frame = self._part("nlu").parse(text).to_dict() if text else None
         log.debug("heard %r (best of %d), corrected %r, understood %r (confidence %.2f%s)",
                   rec.text, len(rec.nbest), corrected, text, confidence,
                   ", refused" if refused else "")  # fmt: skip
-        return Understanding(rec, corrected, text, snapped, frame, confidence, refused)
+        return Understanding(rec, corrected, text, snapped, frame, confidence, refused,
+                             asked[0] if asked else None)  # fmt: skip
 
 
 def _frame_key(frame) -> tuple:

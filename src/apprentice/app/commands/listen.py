@@ -14,7 +14,7 @@ import threading
 import time
 
 from apprentice.speech.device import add_device_argument
-from apprentice.speech.whisper import ModelError, add_model_argument
+from apprentice.speech.whisper import ModelError, add_model_argument, second_opinion_of
 
 __all__ = ["add_arguments", "run"]
 
@@ -116,8 +116,8 @@ def run(args: argparse.Namespace) -> int:
 
     pipeline = SpeechPipeline(search=search, correct=not args.no_correct,
                               snap=not args.no_snap, strict=args.strict,
-                              speaker=args.speaker,
-                              whisper_model=args.whisper_model)  # fmt: skip
+                              speaker=args.speaker, whisper_model=args.whisper_model,
+                              second_opinion=second_opinion_of(args))  # fmt: skip
     if args.microphone:
         microphone = Microphone(args.device, vad=args.vad, spotter=not args.no_spotter)
         return _listen_to_microphone(pipeline, microphone, args.count)

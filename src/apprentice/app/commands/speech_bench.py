@@ -98,10 +98,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--recognisers",
         nargs="+",
         choices=("grammar", "whisper", "whisper-base"),
-        default=("grammar", "whisper"),
-        help="decode with these (default grammar and whisper, Whisper tiny.en; whisper-base is "
-        "Whisper base, about twice as slow, side by side on the same audio; --records scores "
-        "those the records hold)",
+        default=("grammar", "whisper", "whisper-base"),
+        help="decode with these (default all three: pocketsphinx's grammar search, Whisper "
+        "tiny.en and Whisper base, on the same audio; with both Whisper models the tables also "
+        "score whisper+base, the default pipeline: tiny.en with base's second opinion where "
+        "tiny.en cannot decide, and the goals are its; --records scores those the records hold)",
     )
     parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     parser.add_argument(
