@@ -113,11 +113,15 @@ def test_the_voice_plays_on_while_another_thread_holds_the_interpreter(room, tmp
     """A recognition holds Python's interpreter lock for tenths of a second (seconds on a busy
     machine) while the robot speaks: the voice must not wait for it, or it goes on past the
     robot's turn and the microphone takes its tail for the operator (a 2 s tone played through
-    sounddevice's callback beside this spinning thread filled 33 s of the room)."""
+    sounddevice's callback beside this spinning thread filled 33 s of the room). PortAudio is
+    started before the thread spins, as the chat starts it (``available``) before it
+    recognises: its start makes hundreds of calls that each wait up to 0.2 s for the lock, and
+    took 50 s of this test's 54 when the thread already spun."""
     code = (
         "import sys, threading\n"
         "import numpy as np\n"
-        "from apprentice.speech.device import play\n"
+        "from apprentice.speech.device import available, play\n"
+        "assert available('output')\n"
         "tone = 0.3 * np.sin(2 * np.pi * 440 * np.arange(32000) / 16000)\n"
         "def spin():\n"
         "    while True:\n"
