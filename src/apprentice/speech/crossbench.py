@@ -39,6 +39,7 @@ import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -104,9 +105,15 @@ def in_models(sentences: Sequence[str]) -> set[str]:
     Some of the hand-written paraphrases turned out to be (the grammar generates them too: 15 of
     61 with the corpus of 2026-12-16); the benchmark counts them apart ("paraphrase (in
     models)"), not as paraphrases."""
+    return set(sentences) & _model_sentences()
+
+
+@cache
+def _model_sentences() -> frozenset[str]:
+    """The speech models' domain sentences, generated once per process (about 6 s)."""
     from apprentice.speech.domain import N_LM_VARIANTS, corpus_sentences
 
-    return set(sentences) & set(corpus_sentences(N_LM_VARIANTS))
+    return frozenset(corpus_sentences(N_LM_VARIANTS))
 
 
 def family_speakers(
