@@ -49,6 +49,14 @@ def test_listen_prints_nbest_correction_and_frame(tmp_path, synth, capsys):
     assert first["text"] == "use point glue"
     assert first["frame"] == {"intent": "set_parameters", "slots": {"glue_type": "point"}}
     assert second["message"] == "I did not hear anything" and second["frame"] is None
+    assert first["second_opinion"] is None  # pocketsphinx's search asks no second model
+
+
+def test_listen_asks_whisper_base_for_a_second_opinion_unless_told_not_to():
+    from apprentice.speech.whisper import SECOND_OPINION, second_opinion_of
+
+    assert second_opinion_of(_args(listen, ["x.wav"])) == SECOND_OPINION == "base"
+    assert second_opinion_of(_args(listen, ["x.wav", "--no-second-opinion"])) is None
 
 
 def test_listen_strict_refuses_other_rates(tmp_path, synth, capsys):
