@@ -396,10 +396,12 @@ class SpeechPipeline:
         snapped = any(r.corrected is verdict.parse and r.snapped for r in readings)
         refused = self.refuse and not verdict.act and not self._is_stop(text)
         if refused and second is not None:
-            other = agree(self.readings(*second()), self.agreement)
+            theirs = self.readings(*second())
+            other = agree(theirs, self.agreement)
             if confirms(verdict, other) and other.parse is not None:
                 log.info("a second opinion hears the same (%r, agreement %.2f, its %.2f)",
                          other.parse.text, verdict.agreement, other.agreement)  # fmt: skip
+                snapped = any(r.corrected is other.parse and r.snapped for r in theirs)
                 return other.parse.text, other.parse.text, snapped, other.agreement, False
         if refused:
             log.info("not sure what was said (%r, agreement %.2f, %.2f per word): asking again",
