@@ -85,13 +85,11 @@ def choose(sweeps: Sequence[Sequence[tuple]], cost: float = WRONG_COMMAND_COST,
 
 
 def gold_key(record: dict, nlu) -> tuple:
-    """The frame that was said: the record's hand label, or the NLU's frame of its reference."""
-    from apprentice.speech.pipeline import _frame_key
+    """The frame that was said (:func:`apprentice.speech.crossbench.said_frame`) as a key."""
+    from apprentice.speech.crossbench import said_frame
 
-    frame = record.get("frame")
-    if frame is None:
-        return _frame_key(nlu.parse(record["reference"]))
-    return frame_key(frame["intent"], frame["slots"])
+    said = said_frame(record, nlu)
+    return frame_key(said["intent"], said["slots"])
 
 
 def cases_of(records: Sequence[dict], pipeline, search: str = "whisper") -> list[Case]:

@@ -251,6 +251,12 @@ def judge(texts: Sequence[str], scores: Sequence[float], gold: dict, pipeline,
                      wrong and frame["intent"] in MOVING_INTENTS)  # fmt: skip
 
 
+def said_frame(record: dict, nlu) -> dict:
+    """The frame that was said: the record's hand label, or ``nlu``'s frame of its reference
+    (``{"intent": ..., "slots": ...}``)."""
+    return record.get("frame") or nlu.parse(record["reference"]).to_dict()
+
+
 def _nbest(rec: dict, search: str) -> tuple[list[str], list[float]]:
     """A record's n-best texts and scores for ``search`` (Whisper's in the spoken form of
     today's normalisation)."""
@@ -281,8 +287,7 @@ def outcomes(records: list[dict], search: str, pipeline, nlu) -> list[Outcome]:
             asked.append(rec["searches"]["whisper-base"])
             return _nbest(rec, "whisper-base")
 
-        gold = rec.get("frame") or nlu.parse(rec["reference"]).to_dict()
-        j = judge(texts, scores, gold, pipeline, nlu,
+        j = judge(texts, scores, said_frame(rec, nlu), pipeline, nlu,
                   second if search == WITH_SECOND_OPINION else None)  # fmt: skip
         times += asked
         ref = rec["reference"].split()

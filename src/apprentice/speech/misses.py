@@ -40,13 +40,14 @@ def box_of(record: dict, pipeline, nlu, search: str = "whisper") -> tuple[str, l
     """The box of one record and its tags (see the module docstring). *Right* is the
     benchmark's judgement (:func:`apprentice.speech.crossbench.judge`): a refused sentence
     that is no command (its label ``"unknown"``) is right."""
-    from apprentice.speech.calibration import gold_key
-    from apprentice.speech.crossbench import judge
+    from apprentice.speech.agreement import frame_key
+    from apprentice.speech.crossbench import judge, said_frame
     from apprentice.speech.pipeline import _frame_key
 
     texts = [t for t, _ in record["searches"][search]["nbest"]]
     scores = [s for _, s in record["searches"][search]["nbest"]]
-    gold = gold_key(record, nlu)
+    said = said_frame(record, nlu)
+    gold = frame_key(said["intent"], said["slots"])  # calibration.gold_key, parsed once
 
     def key(text: str) -> tuple:
         frame = nlu.parse(text)
@@ -54,7 +55,6 @@ def box_of(record: dict, pipeline, nlu, search: str = "whisper") -> tuple[str, l
 
     if not texts:
         return "nothing heard", []
-    said = record.get("frame") or nlu.parse(record["reference"]).to_dict()
     judgement = judge(texts, scores, said, pipeline, nlu)
     if judgement.frame_ok:
         return "right", []

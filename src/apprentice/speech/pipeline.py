@@ -319,19 +319,18 @@ class SpeechPipeline:
                            asked: list[Recognition]) -> SecondOpinion | None:  # fmt: skip
         """The second model's n-best list of this utterance, decoded when called (its
         recognition is appended to ``asked``); None when there is no second model."""
-        if self._part("second") is None:
+        second = self._part("second")
+        if second is None:
             return None
 
         def recognise() -> tuple[list[str], list[float]]:
             from apprentice.speech.whisper import ModelError
 
-            second = self._parts["second"]
             try:
-                rec = second.recognise(samples, rate) if second is not None else None
+                rec = second.recognise(samples, rate)
             except ModelError as exc:
                 log.warning("no second opinion (%s): asking the operator again", exc)
-                self._parts["second"] = rec = None
-            if rec is None:
+                self._parts["second"] = None  # not tried again on every utterance
                 return [], []
             asked.append(rec)
             return [h.text for h in rec.nbest], [h.score for h in rec.nbest]
