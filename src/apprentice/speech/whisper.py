@@ -103,7 +103,8 @@ DEFAULT_MODEL = "tiny.en"
 #: not enough agreement to act on it (:func:`apprentice.speech.agreement.confirms`): the robot
 #: acts when Whisper base, decoding the same audio, acts on the same frame under the same rule,
 #: and asks the operator again otherwise (:class:`apprentice.speech.pipeline.SpeechPipeline`).
-#: Chosen on development records (docs/speech.md, "Session 11: a second opinion").
+#: Chosen on development records by benchmarks/bench_second_opinion.py (docs/speech.md,
+#: "Session 11: a second opinion").
 SECOND_OPINION = "base"
 #: Recogniser names (``speech-bench --recognisers``) -> the Whisper model each decodes with.
 RECOGNISER_MODELS = {"whisper": "tiny.en", "whisper-base": "base"}
